@@ -1,0 +1,146 @@
+"""Canonical linear equations of the Whipple bicycle (Meijaard et al. 2007, Appendix A).
+
+``M q'' + v C1 q' + (g K0 + v^2 K2) q = f`` with ``q = [phi, delta]`` (rad) and
+``f = [T_phi, T_delta]`` (N m). Every function accepts parameters as floats or as
+broadcastable arrays (many bicycles at once); results carry the broadcast shape in
+front of the matrix axes.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from .parameters import ParameterSet
+
+__all__ = ["CanonicalMatrices", "canonical", "kinematic_coefficients"]
+
+Params = ParameterSet | Mapping[str, "float | np.ndarray"]
+
+
+def _values(p: Params) -> Mapping[str, float | np.ndarray]:
+    return p.values if isinstance(p, ParameterSet) else p
+
+
+@dataclass(frozen=True)
+class CanonicalMatrices:
+    """Coefficient matrices of the canonical linear equations.
+
+    Attributes
+    ----------
+    M : ndarray, shape (..., 2, 2)
+        Mass matrix (kg m^2, kg m^2 on the cross terms as in Meijaard 2007).
+    C1 : ndarray, shape (..., 2, 2)
+        Velocity-sensitivity matrix, multiplied by ``v`` (kg m).
+    K0 : ndarray, shape (..., 2, 2)
+        Gravitational stiffness matrix, multiplied by ``g`` (kg m).
+    K2 : ndarray, shape (..., 2, 2)
+        Velocity-dependent stiffness matrix, multiplied by ``v^2`` (kg).
+    g : float or ndarray
+        Gravitational acceleration (m/s^2).
+    """
+
+    M: np.ndarray
+    C1: np.ndarray
+    K0: np.ndarray
+    K2: np.ndarray
+    g: float | np.ndarray
+
+    def stiffness(self, v: float | np.ndarray) -> np.ndarray:
+        """Total stiffness ``g K0 + v^2 K2`` (N m/rad) at speed ``v`` (m/s)."""
+        v = np.asarray(v, dtype=float)[..., None, None]
+        return np.asarray(self.g)[..., None, None] * self.K0 + v**2 * self.K2
+
+    def damping(self, v: float | np.ndarray) -> np.ndarray:
+        """Total damping ``v C1`` (N m s/rad) at speed ``v`` (m/s)."""
+        return np.asarray(v, dtype=float)[..., None, None] * self.C1
+
+
+def _mat(a, b, c, d) -> np.ndarray:
+    a, b, c, d = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (a, b, c, d)))
+    return np.stack([np.stack([a, b], -1), np.stack([c, d], -1)], -2)
+
+
+def canonical(p: Params) -> CanonicalMatrices:
+    """Compute M, C1, K0, K2 from the benchmark parameters (Meijaard 2007, Appendix A).
+
+    Parameters
+    ----------
+    p : ParameterSet or mapping of str to float or ndarray
+        The 26 parameters (SI, Meijaard axes). Arrays broadcast: pass one array per
+        parameter to build the matrices of many bicycles at once.
+
+    Returns
+    -------
+    CanonicalMatrices
+    """
+    q = _values(p)
+    w, c, lam, g = q["w"], q["c"], q["lambda"], q["g"]
+    rR, mR, IRxx, IRyy = q["rR"], q["mR"], q["IRxx"], q["IRyy"]
+    xB, zB, mB = q["xB"], q["zB"], q["mB"]
+    IBxx, IBzz, IBxz = q["IBxx"], q["IBzz"], q["IBxz"]
+    xH, zH, mH = q["xH"], q["zH"], q["mH"]
+    IHxx, IHzz, IHxz = q["IHxx"], q["IHzz"], q["IHxz"]
+    rF, mF, IFxx, IFyy = q["rF"], q["mF"], q["IFxx"], q["IFyy"]
+    sl, cl = np.sin(lam), np.cos(lam)
+
+    # Total mass and mass centre (A1-A3)
+    mT = mR + mB + mH + mF
+    xT = (xB * mB + xH * mH + w * mF) / mT
+    zT = (-rR * mR + zB * mB + zH * mH - rF * mF) / mT
+    # Total inertias about the rear contact point (A4-A7); wheels: Izz = Ixx
+    ITxx = IRxx + IBxx + IHxx + IFxx + mR * rR**2 + mB * zB**2 + mH * zH**2 + mF * rF**2
+    ITxz = IBxz + IHxz - mB * xB * zB - mH * xH * zH + mF * w * rF
+    ITzz = IRxx + IBzz + IHzz + IFxx + mB * xB**2 + mH * xH**2 + mF * w**2
+    # Front assembly (A8-A12)
+    mA = mH + mF
+    xA = (xH * mH + w * mF) / mA
+    zA = (zH * mH - rF * mF) / mA
+    IAxx = IHxx + IFxx + mH * (zH - zA) ** 2 + mF * (rF + zA) ** 2
+    IAxz = IHxz - mH * (xH - xA) * (zH - zA) + mF * (w - xA) * (rF + zA)
+    IAzz = IHzz + IFxx + mH * (xH - xA) ** 2 + mF * (w - xA) ** 2
+    # Steer axis quantities (A13-A16)
+    uA = (xA - w - c) * cl - zA * sl
+    IAll = mA * uA**2 + IAxx * sl**2 + 2 * IAxz * sl * cl + IAzz * cl**2
+    IAlx = -mA * uA * zA + IAxx * sl + IAxz * cl
+    IAlz = mA * uA * xA + IAxz * sl + IAzz * cl
+    mu = c / w * cl
+    # Gyrostatic coefficients (A17-A19)
+    SR = IRyy / rR
+    SF = IFyy / rF
+    ST = SR + SF
+    SA = mA * uA + mu * mT * xT
+
+    M = _mat(ITxx, IAlx + mu * ITxz, IAlx + mu * ITxz, IAll + 2 * mu * IAlz + mu**2 * ITzz)
+    K0 = _mat(mT * zT, -SA, -SA, -SA * sl)
+    zero = np.zeros_like(np.asarray(K0[..., 0, 0]))
+    K2 = _mat(zero, (ST - mT * zT) * cl / w, zero, (SA + SF * sl) * cl / w)
+    C1 = _mat(
+        zero,
+        mu * ST + SF * cl + ITxz * cl / w - mu * mT * zT,
+        -(mu * ST + SF * cl),
+        IAlz * cl / w + mu * (SA + ITzz * cl / w),
+    )
+    return CanonicalMatrices(M=M, C1=C1, K0=K0, K2=K2, g=np.asarray(g, dtype=float)[()])
+
+
+def kinematic_coefficients(p: Params) -> tuple[np.ndarray, np.ndarray]:
+    """Coefficients of the linearised yaw rate ``psi' = A delta' + B v delta``.
+
+    Parameters
+    ----------
+    p : ParameterSet or mapping
+        Parameters (SI).
+
+    Returns
+    -------
+    A : float or ndarray
+        ``c cos(lambda) / w`` (dimensionless).
+    B : float or ndarray
+        ``cos(lambda) / w`` (1/m).
+    """
+    q = _values(p)
+    cl = np.cos(q["lambda"])
+    return np.asarray(q["c"] * cl / q["w"])[()], np.asarray(cl / q["w"])[()]

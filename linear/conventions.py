@@ -1,0 +1,76 @@
+"""Conventions of the rig, stated once.
+
+Axes (Meijaard et al. 2007, section 2)
+    Origin at the rear-wheel contact point in the upright reference configuration;
+    ``x`` forward, ``y`` to the right, ``z`` down. Roll ``phi`` (rear-frame lean) and
+    steer ``delta`` are positive to the right; yaw ``psi`` (heading of the rear frame,
+    about the downward ``z`` axis) is positive to the right. ``lambda`` is the steer-axis
+    tilt from the vertical, positive with the top of the axis leaning backward.
+
+MuJoCo frame
+    The MJCF model uses ``x`` forward, ``y`` to the left, ``z`` up: a rotation of pi
+    about ``x``, ``(x, y, z)_mj = (x, -y, -z)_meijaard``. Under it a vector's ``y`` and
+    ``z`` change sign, an inertia tensor's ``Ixy`` and ``Ixz`` change sign (``Iyz`` does
+    not), roll about ``+x`` keeps its sign, and yaw about ``+z_mj`` is ``-psi``. The steer
+    hinge axis is the steer axis pointing *down* in MuJoCo coordinates,
+    ``(sin lambda, 0, -cos lambda)``, so a positive hinge angle is a positive (right)
+    steer ``delta`` of Meijaard. Angles in the MJCF are radians
+    (``<compiler angle="radian"/>``).
+
+Linear state
+    Second-order coordinates ``q = [phi, delta]`` (rad). First-order state
+    ``x = [phi, delta, phi_dot, delta_dot]`` (rad, rad, rad/s, rad/s) — the assignment's
+    ``[rho, omega, phi, delta]`` reordered with ``rho = phi_dot``, ``omega = delta_dot``.
+    The eigenmotion system of assignment task (e) appends yaw ``psi`` (rad) and the
+    lateral position ``y`` (m) of the rear contact point: ``[phi, delta, phi_dot,
+    delta_dot, psi, y]``; the forward position is ``x = v t``.
+
+Speed
+    ``v`` (m/s) is the forward speed of the rear-wheel contact point; the rear wheel spins
+    at ``-v / rR`` about its axle ``y`` (Meijaard's ``theta_R`` rate).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = [
+    "STATE_NAMES",
+    "STATE_UNITS",
+    "EIGENMOTION_STATE_NAMES",
+    "EIGENMOTION_STATE_UNITS",
+    "MEIJAARD_TO_MUJOCO",
+    "vector_to_mujoco",
+    "inertia_to_mujoco",
+    "steer_axis_mujoco",
+]
+
+STATE_NAMES: tuple[str, ...] = ("phi", "delta", "phi_dot", "delta_dot")
+STATE_UNITS: tuple[str, ...] = ("rad", "rad", "rad/s", "rad/s")
+EIGENMOTION_STATE_NAMES: tuple[str, ...] = (*STATE_NAMES, "psi", "y")
+EIGENMOTION_STATE_UNITS: tuple[str, ...] = (*STATE_UNITS, "rad", "m")
+
+#: Rotation taking Meijaard coordinates to MuJoCo's z-up coordinates.
+MEIJAARD_TO_MUJOCO = np.diag([1.0, -1.0, -1.0])
+
+
+def vector_to_mujoco(v: np.ndarray) -> np.ndarray:
+    """Express a vector (or array of vectors, last axis 3) of Meijaard axes in MuJoCo axes."""
+    return np.asarray(v, dtype=float) @ MEIJAARD_TO_MUJOCO.T
+
+
+def inertia_to_mujoco(inertia: np.ndarray) -> np.ndarray:
+    """Express a 3x3 inertia tensor (kg m^2) of Meijaard axes in MuJoCo axes."""
+    r = MEIJAARD_TO_MUJOCO
+    return r @ np.asarray(inertia, dtype=float) @ r.T
+
+
+def steer_axis_mujoco(lam: float) -> np.ndarray:
+    """Unit steer-axis direction, pointing down, in MuJoCo axes.
+
+    Parameters
+    ----------
+    lam : float
+        Steer-axis tilt ``lambda`` (rad).
+    """
+    return vector_to_mujoco(np.array([np.sin(lam), 0.0, np.cos(lam)]))

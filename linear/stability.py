@@ -1,0 +1,301 @@
+"""Exact self-stable speed range from the Routh-Hurwitz conditions.
+
+With ``u = v^2`` and ``v > 0`` the quartic ``A s^4 + B s^3 + C s^2 + D s + E``
+(:mod:`linear.polynomial`) has all roots in the open left half-plane if and only if
+(Routh-Hurwitz, with ``A = det M > 0``)::
+
+    B / v = b1 > 0,  C = c0 + c2 u > 0,  D / v = d1 + d3 u > 0,  E = e0 + e2 u > 0,
+    R(u) = (B C D - A D^2 - B^2 E) / v^2 = r0 + r1 u + r2 u^2 > 0.
+
+Each test is a polynomial of degree at most two in ``u``, so the stable set is a union
+of intervals whose ends are roots found in closed form and polished by Newton's
+method — no speed grid. ``R = 0`` is a Hopf crossing (a complex pair, the weave,
+crosses the imaginary axis); ``E = 0`` is a real root crossing zero (capsize at the
+upper end for a standard bicycle). Everything is vectorised over bicycles.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import brentq
+
+from .canonical import Params
+from .eigen import _discriminant, structure
+from .polynomial import StabilityCoefficients, coefficients
+
+__all__ = ["TESTS", "StabilityRanges", "StabilitySummary", "stable_ranges", "summary"]
+
+#: Names of the Routh-Hurwitz tests, in the order of the boundary codes.
+TESTS: tuple[str, ...] = ("B", "C", "D", "E", "RH")
+_NONE = -1
+
+
+def _linear_root(c0: np.ndarray, c1: np.ndarray) -> np.ndarray:
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u = -c0 / c1
+    return np.where(c1 != 0, u, np.nan)
+
+
+def _quadratic_roots_u(r0, r1, r2) -> tuple[np.ndarray, np.ndarray]:
+    """Real roots of r0 + r1 u + r2 u^2 (NaN where absent), cancellation-free."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        disc = r1 * r1 - 4.0 * r0 * r2
+        sq = np.sqrt(np.where(disc >= 0, disc, np.nan))
+        qq = -0.5 * (r1 + np.copysign(sq, r1))
+        u1 = np.where(r2 != 0, qq / r2, _linear_root(r0, r1))
+        u2 = np.where((r2 != 0) & (qq != 0), r0 / qq, np.nan)
+        # Newton polish (one step is enough from the stable formula; two for safety).
+        for _ in range(2):
+            for u in (u1, u2):
+                f = r0 + u * (r1 + u * r2)
+                df = r1 + 2.0 * u * r2
+                u -= np.where(np.isfinite(df) & (df != 0), f / df, 0.0)
+    return u1, u2
+
+
+def _tests_at(c: StabilityCoefficients, u: np.ndarray) -> np.ndarray:
+    """Values of the five tests at ``u`` (shape ``(5,) + broadcast``)."""
+    ones = np.ones_like(u)
+    return np.stack(
+        [
+            c.b1 * ones,
+            c.c0 + c.c2 * u,
+            c.d1 + c.d3 * u,
+            c.e0 + c.e2 * u,
+            c.hurwitz_factor(u),
+        ]
+    )
+
+
+@dataclass(frozen=True)
+class StabilityRanges:
+    """Self-stable speed intervals of many bicycles.
+
+    Attributes
+    ----------
+    low, high : ndarray, shape (..., k)
+        Ends (m/s) of up to ``k`` disjoint stable intervals in increasing order, NaN for
+        unused slots; ``high`` is ``inf`` for an interval with no upper end.
+    low_test, high_test : ndarray of int, shape (..., k)
+        Index into :data:`TESTS` of the test that vanishes at each end, -1 where none.
+    """
+
+    low: np.ndarray
+    high: np.ndarray
+    low_test: np.ndarray
+    high_test: np.ndarray
+
+    @property
+    def count(self) -> np.ndarray:
+        """Number of stable intervals of each bicycle."""
+        return np.sum(np.isfinite(self.low), axis=-1)
+
+
+def stable_ranges(p: Params | StabilityCoefficients, vmax: float = np.inf) -> StabilityRanges:
+    """Self-stable speed intervals for ``0 < v < vmax``, exact to rounding.
+
+    Parameters
+    ----------
+    p : ParameterSet, mapping of arrays, or StabilityCoefficients
+        One bicycle or many.
+    vmax : float, optional
+        Upper limit of speeds considered (m/s); default unbounded.
+
+    Returns
+    -------
+    StabilityRanges
+        Up to three intervals per bicycle (the tests allow no more between their at
+        most five roots with the required signs).
+    """
+    c = p if isinstance(p, StabilityCoefficients) else coefficients(p)
+    r0, r1, r2 = c.hurwitz_poly()
+    ra, rb = _quadratic_roots_u(r0, r1, r2)
+    nan = np.full(np.shape(ra), np.nan)
+    cands = np.stack(
+        [
+            nan,  # B does not depend on u
+            _linear_root(c.c0, c.c2),
+            _linear_root(c.d1, c.d3),
+            _linear_root(c.e0, c.e2),
+            ra,
+            rb,
+        ],
+        axis=-1,
+    )
+    codes = np.array([0, 1, 2, 3, 4, 4])
+    umax = vmax * vmax
+    valid = np.isfinite(cands) & (cands > 0) & (cands < umax)
+    cands = np.where(valid, cands, np.inf)
+    order = np.argsort(cands, axis=-1)
+    bnd = np.take_along_axis(cands, order, axis=-1)  # sorted, inf padded
+    bcode = np.where(np.isfinite(bnd), codes[order], _NONE)
+    # Sample points: one inside each gap between successive boundaries.
+    edges = np.concatenate([np.zeros(bnd.shape[:-1] + (1,)), bnd], axis=-1)
+    nxt = np.concatenate([bnd, np.full(bnd.shape[:-1] + (1,), np.inf)], axis=-1)
+    fin_next = np.isfinite(nxt)
+    top = np.where(np.isfinite(umax), umax, np.maximum(2 * edges, edges + 1.0))
+    mid = np.where(fin_next, 0.5 * (edges + nxt), 0.5 * (edges + top))
+    mid = np.where(np.isfinite(edges), mid, np.nan)
+    tests = _tests_at(c, np.moveaxis(mid, -1, 0))  # (5, n_gaps, ...)
+    stable = np.all(tests > 0, axis=0)
+    stable = np.moveaxis(stable, 0, -1) & np.isfinite(mid)  # (..., n_gaps)
+    # Turn the stable gaps into merged intervals.
+    prev = np.concatenate([np.zeros(stable.shape[:-1] + (1,), bool), stable[..., :-1]], -1)
+    follow = np.concatenate([stable[..., 1:], np.zeros(stable.shape[:-1] + (1,), bool)], -1)
+    starts = stable & ~prev
+    ends = stable & ~follow
+    k = 3
+    shape = stable.shape[:-1] + (k,)
+    low = np.full(shape, np.nan)
+    high = np.full(shape, np.nan)
+    low_test = np.full(shape, _NONE)
+    high_test = np.full(shape, _NONE)
+    flat_s = starts.reshape(-1, starts.shape[-1])
+    flat_e = ends.reshape(-1, ends.shape[-1])
+    eflat = edges.reshape(-1, edges.shape[-1])
+    nflat = nxt.reshape(-1, nxt.shape[-1])
+    codes_lo = np.concatenate([np.full(bcode.shape[:-1] + (1,), _NONE), bcode], -1)
+    codes_hi = np.concatenate([bcode, np.full(bcode.shape[:-1] + (1,), _NONE)], -1)
+    clo = codes_lo.reshape(-1, codes_lo.shape[-1])
+    chi = codes_hi.reshape(-1, codes_hi.shape[-1])
+    lo_f, hi_f = low.reshape(-1, k), high.reshape(-1, k)
+    lt_f, ht_f = low_test.reshape(-1, k), high_test.reshape(-1, k)
+    rank_s = np.cumsum(flat_s, axis=-1) - 1
+    rank_e = np.cumsum(flat_e, axis=-1) - 1
+    rows, cols = np.nonzero(flat_s & (rank_s < k))
+    lo_f[rows, rank_s[rows, cols]] = np.sqrt(eflat[rows, cols])
+    lt_f[rows, rank_s[rows, cols]] = clo[rows, cols]
+    rows, cols = np.nonzero(flat_e & (rank_e < k))
+    hi_f[rows, rank_e[rows, cols]] = np.sqrt(nflat[rows, cols])
+    ht_f[rows, rank_e[rows, cols]] = chi[rows, cols]
+    if np.isfinite(vmax):
+        hi_f[np.isinf(hi_f)] = vmax
+    return StabilityRanges(
+        low=lo_f.reshape(shape),
+        high=hi_f.reshape(shape),
+        low_test=lt_f.reshape(shape),
+        high_test=ht_f.reshape(shape),
+    )
+
+
+def _crossing_speeds(u_roots: np.ndarray) -> list[float]:
+    return sorted(float(np.sqrt(u)) for u in np.atleast_1d(u_roots) if np.isfinite(u) and u > 0)
+
+
+def _bifurcation_speeds(c: StabilityCoefficients, vmax: float) -> list[float]:
+    """Speeds where two real eigenvalues meet (the discriminant changes sign)."""
+    grid = np.linspace(0.0, vmax, 2001)[1:]
+
+    def disc(v: np.ndarray) -> np.ndarray:
+        a, b, cc, d, e = np.moveaxis(c.quartic(v), -1, 0)
+        return _discriminant(a, b, cc, d, e)
+
+    vals = disc(grid)
+    nreal = structure(c.quartic(grid))
+    out = []
+    for i in np.nonzero(nreal[:-1] != nreal[1:])[0]:
+        lo, hi = grid[i], grid[i + 1]
+        if np.sign(vals[i]) != np.sign(vals[i + 1]):
+            out.append(brentq(lambda x: float(disc(np.array(x))), lo, hi, xtol=1e-15, rtol=1e-15))
+    return out
+
+
+@dataclass(frozen=True)
+class StabilitySummary:
+    """Stability of one bicycle in speed.
+
+    Attributes
+    ----------
+    stable_ranges : list of (float, float or None)
+        Stable speed intervals (m/s); ``None`` as upper end when stable at all higher
+        speeds.
+    limiting_tests : list of (str or None, str or None)
+        The test of :data:`TESTS` that vanishes at each end (``None`` for no end).
+    weave_speeds : list of float
+        Speeds (m/s) where ``R = 0`` (a complex pair crosses the imaginary axis).
+    capsize_speeds : list of float
+        Speeds (m/s) where ``E = 0`` (a real root crosses zero).
+    bifurcation_speeds : list of float
+        Speeds (m/s) in ``(0, 10 * max(1, stable ends))`` where two real roots meet.
+    coefficients : dict of str to float
+        ``a0, b1, c0, c2, d1, d3, e0, e2``.
+    """
+
+    stable_ranges: list[tuple[float, float | None]]
+    limiting_tests: list[tuple[str | None, str | None]]
+    weave_speeds: list[float]
+    capsize_speeds: list[float]
+    bifurcation_speeds: list[float]
+    coefficients: dict[str, float]
+
+    @property
+    def stable_range(self) -> tuple[float, float | None] | None:
+        """The lowest stable interval, or ``None`` when nowhere stable."""
+        return self.stable_ranges[0] if self.stable_ranges else None
+
+    @property
+    def weave_speed(self) -> float | None:
+        """Weave speed (m/s): the lowest ``R = 0`` crossing, or ``None``."""
+        return self.weave_speeds[0] if self.weave_speeds else None
+
+    @property
+    def capsize_speed(self) -> float | None:
+        """Capsize speed (m/s): the lowest ``E = 0`` crossing, or ``None``."""
+        return self.capsize_speeds[0] if self.capsize_speeds else None
+
+    @property
+    def bifurcation_speed(self) -> float | None:
+        """Lowest speed (m/s) where two real roots join, or ``None``."""
+        return self.bifurcation_speeds[0] if self.bifurcation_speeds else None
+
+    def as_dict(self) -> dict:
+        """JSON-ready dictionary (the ``whipple stability --json`` contract)."""
+        return {
+            "stable_range": list(self.stable_range) if self.stable_range else None,
+            "stable_ranges": [list(r) for r in self.stable_ranges],
+            "limiting_tests": [list(t) for t in self.limiting_tests],
+            "weave_speed": self.weave_speed,
+            "capsize_speed": self.capsize_speed,
+            "bifurcation_speed": self.bifurcation_speed,
+            "weave_speeds": self.weave_speeds,
+            "capsize_speeds": self.capsize_speeds,
+            "bifurcation_speeds": self.bifurcation_speeds,
+            "coefficients": self.coefficients,
+        }
+
+
+def summary(p: Params) -> StabilitySummary:
+    """Stable range, limiting tests and critical speeds of one bicycle.
+
+    Parameters
+    ----------
+    p : ParameterSet or mapping of floats
+        One bicycle.
+
+    Returns
+    -------
+    StabilitySummary
+    """
+    c = coefficients(p)
+    rng = stable_ranges(c)
+    ranges, tests = [], []
+    for lo, hi, lt, ht in zip(rng.low, rng.high, rng.low_test, rng.high_test, strict=True):
+        if not np.isfinite(lo):
+            continue
+        ranges.append((float(lo), None if np.isinf(hi) else float(hi)))
+        tests.append((TESTS[lt] if lt >= 0 else None, TESTS[ht] if ht >= 0 else None))
+    r0, r1, r2 = c.hurwitz_poly()
+    weave = _crossing_speeds(np.array(_quadratic_roots_u(r0, r1, r2)))
+    capsize = _crossing_speeds(_linear_root(c.e0, c.e2))
+    ends = [x for r in ranges for x in r if x is not None] + weave + capsize
+    vmax = 10.0 * max([1.0, *ends])
+    return StabilitySummary(
+        stable_ranges=ranges,
+        limiting_tests=tests,
+        weave_speeds=weave,
+        capsize_speeds=capsize,
+        bifurcation_speeds=_bifurcation_speeds(c, vmax),
+        coefficients={k: float(v) for k, v in c.as_dict().items()},
+    )

@@ -1,0 +1,5 @@
+import sys
+
+from whipple.cli import main
+
+sys.exit(main())
