@@ -132,8 +132,8 @@ def stable_ranges(p: Params | StabilityCoefficients, vmax: float = np.inf) -> St
     bnd = np.take_along_axis(cands, order, axis=-1)  # sorted, inf padded
     bcode = np.where(np.isfinite(bnd), codes[order], _NONE)
     # Sample points: one inside each gap between successive boundaries.
-    edges = np.concatenate([np.zeros(bnd.shape[:-1] + (1,)), bnd], axis=-1)
-    nxt = np.concatenate([bnd, np.full(bnd.shape[:-1] + (1,), np.inf)], axis=-1)
+    edges = np.concatenate([np.zeros((*bnd.shape[:-1], 1)), bnd], axis=-1)
+    nxt = np.concatenate([bnd, np.full((*bnd.shape[:-1], 1), np.inf)], axis=-1)
     fin_next = np.isfinite(nxt)
     top = np.where(np.isfinite(umax), umax, np.maximum(2 * edges, edges + 1.0))
     mid = np.where(fin_next, 0.5 * (edges + nxt), 0.5 * (edges + top))
@@ -142,12 +142,12 @@ def stable_ranges(p: Params | StabilityCoefficients, vmax: float = np.inf) -> St
     stable = np.all(tests > 0, axis=0)
     stable = np.moveaxis(stable, 0, -1) & np.isfinite(mid)  # (..., n_gaps)
     # Turn the stable gaps into merged intervals.
-    prev = np.concatenate([np.zeros(stable.shape[:-1] + (1,), bool), stable[..., :-1]], -1)
-    follow = np.concatenate([stable[..., 1:], np.zeros(stable.shape[:-1] + (1,), bool)], -1)
+    prev = np.concatenate([np.zeros((*stable.shape[:-1], 1), bool), stable[..., :-1]], -1)
+    follow = np.concatenate([stable[..., 1:], np.zeros((*stable.shape[:-1], 1), bool)], -1)
     starts = stable & ~prev
     ends = stable & ~follow
     k = 3
-    shape = stable.shape[:-1] + (k,)
+    shape = (*stable.shape[:-1], k)
     low = np.full(shape, np.nan)
     high = np.full(shape, np.nan)
     low_test = np.full(shape, _NONE)
@@ -156,8 +156,8 @@ def stable_ranges(p: Params | StabilityCoefficients, vmax: float = np.inf) -> St
     flat_e = ends.reshape(-1, ends.shape[-1])
     eflat = edges.reshape(-1, edges.shape[-1])
     nflat = nxt.reshape(-1, nxt.shape[-1])
-    codes_lo = np.concatenate([np.full(bcode.shape[:-1] + (1,), _NONE), bcode], -1)
-    codes_hi = np.concatenate([bcode, np.full(bcode.shape[:-1] + (1,), _NONE)], -1)
+    codes_lo = np.concatenate([np.full((*bcode.shape[:-1], 1), _NONE), bcode], -1)
+    codes_hi = np.concatenate([bcode, np.full((*bcode.shape[:-1], 1), _NONE)], -1)
     clo = codes_lo.reshape(-1, codes_lo.shape[-1])
     chi = codes_hi.reshape(-1, codes_hi.shape[-1])
     lo_f, hi_f = low.reshape(-1, k), high.reshape(-1, k)
@@ -214,13 +214,18 @@ class StabilitySummary:
     limiting_tests : list of (str or None, str or None)
         The test of :data:`TESTS` that vanishes at each end (``None`` for no end).
     weave_speeds : list of float
-        Speeds (m/s) where ``R = 0`` (a complex pair crosses the imaginary axis).
+        All speeds (m/s) where ``R = 0`` (for a complex pair: it crosses the
+        imaginary axis).
     capsize_speeds : list of float
-        Speeds (m/s) where ``E = 0`` (a real root crosses zero).
+        All speeds (m/s) where ``E = 0`` (a real root crosses zero).
     bifurcation_speeds : list of float
         Speeds (m/s) in ``(0, 10 * max(1, stable ends))`` where two real roots meet.
     coefficients : dict of str to float
         ``a0, b1, c0, c2, d1, d3, e0, e2``.
+    weave_stabilising : list of float
+        Those of ``weave_speeds`` where ``R`` turns positive with rising speed.
+    capsize_destabilising : list of float
+        Those of ``capsize_speeds`` where ``E`` turns negative with rising speed.
     """
 
     stable_ranges: list[tuple[float, float | None]]
@@ -229,6 +234,8 @@ class StabilitySummary:
     capsize_speeds: list[float]
     bifurcation_speeds: list[float]
     coefficients: dict[str, float]
+    weave_stabilising: list[float]
+    capsize_destabilising: list[float]
 
     @property
     def stable_range(self) -> tuple[float, float | None] | None:
@@ -237,13 +244,13 @@ class StabilitySummary:
 
     @property
     def weave_speed(self) -> float | None:
-        """Weave speed (m/s): the lowest ``R = 0`` crossing, or ``None``."""
-        return self.weave_speeds[0] if self.weave_speeds else None
+        """Weave speed (m/s): the lowest speed where ``R`` turns positive, or ``None``."""
+        return self.weave_stabilising[0] if self.weave_stabilising else None
 
     @property
     def capsize_speed(self) -> float | None:
-        """Capsize speed (m/s): the lowest ``E = 0`` crossing, or ``None``."""
-        return self.capsize_speeds[0] if self.capsize_speeds else None
+        """Capsize speed (m/s): the lowest speed where ``E`` turns negative, or ``None``."""
+        return self.capsize_destabilising[0] if self.capsize_destabilising else None
 
     @property
     def bifurcation_speed(self) -> float | None:
@@ -289,6 +296,12 @@ def summary(p: Params) -> StabilitySummary:
     r0, r1, r2 = c.hurwitz_poly()
     weave = _crossing_speeds(np.array(_quadratic_roots_u(r0, r1, r2)))
     capsize = _crossing_speeds(_linear_root(c.e0, c.e2))
+    # The weave speed is where R turns positive with rising speed (the weave pair
+    # becomes stable); the capsize speed is where E turns negative (a real root
+    # becomes positive). Other zero crossings stay in the lists.
+    slope_r = [float(r1 + 2 * r2 * v * v) for v in weave]
+    weave_up = [v for v, d in zip(weave, slope_r, strict=True) if d > 0]
+    capsize_down = [v for v in capsize if float(c.e2) < 0]
     ends = [x for r in ranges for x in r if x is not None] + weave + capsize
     vmax = 10.0 * max([1.0, *ends])
     return StabilitySummary(
@@ -298,4 +311,6 @@ def summary(p: Params) -> StabilitySummary:
         capsize_speeds=capsize,
         bifurcation_speeds=_bifurcation_speeds(c, vmax),
         coefficients={k: float(v) for k, v in c.as_dict().items()},
+        weave_stabilising=weave_up,
+        capsize_destabilising=capsize_down,
     )

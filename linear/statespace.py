@@ -56,7 +56,7 @@ def state_matrices(
     m = _mats(p)
     v = np.asarray(speeds, dtype=float)[..., None, None]
     minv = np.linalg.inv(m.M)
-    a = np.zeros(v.shape[:-2] + (4, 4))
+    a = np.zeros((*v.shape[:-2], 4, 4))
     a[..., 0:2, 2:4] = np.eye(2)
     a[..., 2:4, 0:2] = -minv @ (np.asarray(m.g) * m.K0 + v**2 * m.K2)
     a[..., 2:4, 2:4] = -v * (minv @ m.C1)

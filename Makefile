@@ -1,0 +1,47 @@
+# whipple-rig: two commands do everything on a fresh machine.
+#   make demo   set up .venv and run the main job on the built-in benchmark bicycle
+#   make test   set up .venv and run the full test suite (what CI runs)
+PYTHON ?= python3
+VENV   ?= .venv
+BIN     = $(VENV)/bin
+OUT    ?= demo-out
+export MUJOCO_GL ?= egl
+
+.PHONY: demo test test-fast lint bench setup system-deps models clean
+
+$(BIN)/python:
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install -q --upgrade pip
+
+$(VENV)/.installed: $(BIN)/python pyproject.toml
+	$(BIN)/pip install -q -e '.[test]'
+	touch $@
+
+setup: system-deps $(VENV)/.installed
+
+# Debian packages for offscreen rendering (Mesa EGL); skipped when present or not root.
+system-deps:
+	@bash tools/system-deps.sh
+
+demo: setup
+	mkdir -p $(OUT)
+	$(BIN)/whipple stability --bike benchmark
+	$(BIN)/whipple stability --bike benchmark --json > $(OUT)/stability.json
+	$(BIN)/whipple eig --bike benchmark --speeds 0,1,2,3,4,5,6,7,8,9,10
+	$(BIN)/whipple plot eig --bike benchmark --out $(OUT)/eigenvalues.png
+	@echo "demo outputs in $(OUT)/"
+
+test: setup
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
+	$(BIN)/python -m pytest -m "" -q
+
+test-fast: $(VENV)/.installed
+	$(BIN)/python -m pytest -q
+
+bench: setup
+	$(BIN)/pip install -q -e '.[bench]'
+	$(BIN)/python benchmarks/bench_linear.py
+
+clean:
+	rm -rf $(VENV) $(OUT) .pytest_cache .ruff_cache *.egg-info

@@ -1,0 +1,112 @@
+"""Exact stable speed range (Routh-Hurwitz) against Meijaard 2007 and eigenvalue signs."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from linear.eigen import eigenvalues, quartic_roots
+from linear.parameters import load
+from linear.polynomial import coefficients
+from linear.stability import TESTS, stable_ranges, summary
+
+
+def test_benchmark_critical_speeds(meijaard2007):
+    # Meijaard et al. 2007, section 5: v_w = 4.29238253634111, v_c = 6.02426201538837,
+    # v_d = 0.68428307889246 m/s.
+    s = summary(load("benchmark"))
+    ref = meijaard2007["speeds"]
+    assert abs(s.weave_speed - ref["weave"]) < 1e-10
+    assert abs(s.capsize_speed - ref["capsize"]) < 1e-10
+    assert abs(s.bifurcation_speed - ref["bifurcation"]) < 1e-10
+    assert s.stable_range == (s.weave_speed, s.capsize_speed)
+    assert s.limiting_tests == [("RH", "E")]
+
+
+def test_weave_frequency_at_weave_speed(meijaard2007):
+    # Meijaard et al. 2007: weave frequency 3.43503384866144 rad/s at v_w.
+    s = summary(load("benchmark"))
+    lam = eigenvalues(load("benchmark"), s.weave_speed)[0, 0]
+    assert abs(lam.real) < 1e-12
+    assert abs(lam.imag - meijaard2007["speeds"]["weave_frequency_at_weave_speed"]) < 1e-10
+
+
+def test_coefficients_are_those_of_the_determinant():
+    # det(M s^2 + v C1 s + g K0 + v^2 K2) expanded numerically at random (s, v).
+    from linear.canonical import canonical
+
+    p = load("benchmark")
+    m = canonical(p)
+    c = coefficients(p)
+    rng = np.random.default_rng(3)
+    for s, v in rng.uniform(-5, 5, (10, 2)):
+        det = np.linalg.det(m.M * s * s + v * m.C1 * s + m.g * m.K0 + v * v * m.K2)
+        assert np.polyval(c.quartic(v), s) == pytest.approx(det, rel=1e-12, abs=1e-9)
+
+
+def test_assignment_stable_range_three_digits():
+    # Assignment task (c): bounds with at least 3 significant digits, confirmed by signs.
+    p = load("assignment")
+    s = summary(p)
+    lo, hi = s.stable_range
+    for v, stable in ((lo - 1e-6, False), (lo + 1e-6, True), (hi - 1e-6, True), (hi + 1e-6, False)):
+        assert np.all(eigenvalues(p, v).real < 0) == stable
+    assert (round(lo, 2), round(hi, 2)) == (4.30, 6.06)
+
+
+def _random_bikes(n, seed, spread):
+    rng = np.random.default_rng(seed)
+    base = load("benchmark").values
+    return {k: v * rng.uniform(1 - spread, 1 + spread, n) for k, v in base.items()}
+
+
+def test_ranges_agree_with_eigenvalue_signs_on_a_sweep():
+    bikes = _random_bikes(1000, 11, 0.4)
+    r = stable_ranges(bikes)
+    v = np.linspace(0.05, 25.0, 300)
+    lam = quartic_roots(coefficients(bikes).quartic(v[:, None]))
+    stable = np.all(lam.real < 0, axis=-1)
+    inside = np.zeros_like(stable)
+    for j in range(r.low.shape[-1]):
+        inside |= (v[:, None] > r.low[:, j]) & (v[:, None] < r.high[:, j])
+    # Points within 1e-9 of an end can go either way by rounding; none here.
+    assert np.array_equal(stable, inside)
+    assert 0 < np.mean(r.count > 0) < 1  # both stable and never-stable bicycles occur
+
+
+def test_empty_range_negative_trail():
+    s = summary(load("benchmark").replace(c=-0.08))
+    assert s.stable_range is None and s.stable_ranges == []
+    assert not np.any(
+        np.all(
+            eigenvalues(load("benchmark").replace(c=-0.08), np.linspace(0, 50, 1001)).real < 0,
+            axis=1,
+        )
+    )
+
+
+def test_range_without_upper_end():
+    # Benchmark coefficients with e2 made positive: E never vanishes, stable above v_w.
+    c = coefficients(load("benchmark"))
+    c2 = dataclasses.replace(c, e2=np.float64(10.0))
+    r = stable_ranges(c2)
+    assert np.isinf(r.high[0]) and r.high_test[0] == -1 and TESTS[r.low_test[0]] == "RH"
+    lo = r.low[0]
+    from linear.stability import _tests_at
+
+    assert np.all(_tests_at(c2, np.array([lo * lo * 1.01, 1e4, 1e8])) > 0)
+    assert np.all(_tests_at(c2, np.array([lo * lo * 0.99]))[4] < 0)
+
+
+def test_vmax_caps_the_range():
+    r = stable_ranges(load("benchmark"), vmax=5.0)
+    assert r.high[0] == 5.0 and r.high_test[0] == -1
+
+
+def test_limiting_test_names_and_json_contract():
+    d = summary(load("benchmark")).as_dict()
+    assert set(d) >= {"stable_range", "weave_speed", "capsize_speed"}
+    assert d["limiting_tests"] == [["RH", "E"]]
+    assert TESTS == ("B", "C", "D", "E", "RH")
