@@ -1,0 +1,273 @@
+"""Modal eigenvalues fitted from simulated lean and steer traces.
+
+Two independent estimators of the continuous-time eigenvalues ``s_k`` (1/s) of a
+multichannel signal ``y_c(t) = sum_k Re(a_ck exp(s_k t))``:
+
+* :func:`fit_varpro` — variable-projection nonlinear least squares: for given ``s`` the
+  complex amplitudes of every channel follow by linear least squares, leaving only the
+  eigenvalues as unknowns (Golub & Pereyra). Uncertainty from the Gauss-Newton
+  covariance ``sigma^2 (J^T J)^-1`` of the projected residual.
+* :func:`fit_pencil` — multichannel matrix pencil (Hua & Sarkar): the eigenvalues of the
+  pencil of shifted block-Hankel matrices, truncated to the model order by SVD.
+  Uncertainty from the spread of the estimates over three overlapping sub-windows
+  (jackknife-like), which makes it independent of the first method's error model.
+
+Neither method uses the linear prediction except :func:`fit_varpro`'s starting point,
+which the pencil estimate can supply instead.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import least_squares
+
+__all__ = ["ModalFit", "FitRefused", "fit_varpro", "fit_pencil", "model_signal"]
+
+
+class FitRefused(ValueError):
+    """The data cannot support the requested fit; the message says why."""
+
+
+@dataclass(frozen=True)
+class ModalFit:
+    """Fitted eigenvalues of a multichannel trace.
+
+    Attributes
+    ----------
+    method : str
+        ``"varpro"`` or ``"pencil"``.
+    eigenvalues : ndarray of complex, shape (k,)
+        One entry per real mode and one (``Im > 0``) per oscillatory pair (1/s).
+    sigma : ndarray of complex, shape (k,)
+        One-standard-deviation uncertainty of the real and imaginary parts (1/s),
+        as ``sigma_re + 1j sigma_im``.
+    amplitudes : ndarray of complex, shape (channels, k)
+        Complex amplitudes at the window start (channel units).
+    t0 : float
+        Start of the fit window (s); the model is ``Re(a exp(s (t - t0)))``.
+    rms_residual : float
+        Root-mean-square residual (channel units).
+    extra : dict
+        Method-specific diagnostics.
+    """
+
+    method: str
+    eigenvalues: np.ndarray
+    sigma: np.ndarray
+    amplitudes: np.ndarray
+    t0: float
+    rms_residual: float
+    extra: dict = field(default_factory=dict)
+
+
+def _basis(t: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Real basis: for real s one column exp(st); for complex s, Re and Im of exp(st)."""
+    cols = []
+    for sk in s:
+        e = np.exp(sk * t)
+        if sk.imag == 0:
+            cols.append(e.real)
+        else:
+            cols.extend([e.real, e.imag])
+    return np.stack(cols, axis=1)
+
+
+def _unpack(x: np.ndarray, n_pairs: int, n_real: int) -> np.ndarray:
+    pairs = x[: 2 * n_pairs].reshape(n_pairs, 2)
+    return np.concatenate([pairs[:, 0] + 1j * np.abs(pairs[:, 1]), x[2 * n_pairs :] + 0j])
+
+
+def _amplitudes(coef: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Complex amplitudes a with y = Re(a exp(st)) from the real basis coefficients."""
+    out, i = [], 0
+    for sk in s:
+        if sk.imag == 0:
+            out.append(coef[i] + 0j)
+            i += 1
+        else:
+            out.append(coef[i] - 1j * coef[i + 1])
+            i += 2
+    return np.array(out).T  # (channels, k)
+
+
+def model_signal(t: np.ndarray, fit: ModalFit) -> np.ndarray:
+    """Evaluate a fit at times ``t`` (s); returns shape (channels, len(t))."""
+    tt = np.asarray(t, dtype=float) - fit.t0
+    e = np.exp(np.outer(fit.eigenvalues, tt))  # (k, n)
+    return (fit.amplitudes @ e).real
+
+
+def _check_window(t: np.ndarray, y: np.ndarray, min_samples: int) -> None:
+    if t.ndim != 1 or y.ndim != 2 or y.shape[1] != t.size:
+        raise FitRefused("traces: expected y of shape (channels, samples) matching t")
+    if t.size < min_samples:
+        raise FitRefused(f"window: only {t.size} samples in the fit window (need {min_samples})")
+    if not np.all(np.isfinite(y)):
+        raise FitRefused("traces: non-finite samples in the fit window")
+
+
+def fit_varpro(
+    t: np.ndarray,
+    y: np.ndarray,
+    guess: np.ndarray,
+    weights: np.ndarray | None = None,
+) -> ModalFit:
+    """Variable-projection least-squares fit of damped modes to several channels.
+
+    Parameters
+    ----------
+    t : ndarray, shape (n,)
+        Sample times (s), uniformly spaced or not.
+    y : ndarray, shape (channels, n)
+        Traces (e.g. roll and steer, rad).
+    guess : array_like of complex
+        Starting eigenvalues (1/s): one ``Im > 0`` entry per oscillatory pair, real
+        entries for real modes. The structure (which are complex) is kept.
+    weights : ndarray, shape (channels,), optional
+        Channel weights; default ``1 / rms`` of each channel so both count equally.
+
+    Returns
+    -------
+    ModalFit
+
+    Raises
+    ------
+    FitRefused
+        Too few samples, non-finite data, or a singular fit.
+    """
+    t = np.asarray(t, dtype=float)
+    y = np.atleast_2d(np.asarray(y, dtype=float))
+    guess = np.asarray(guess, dtype=complex)
+    _check_window(t, y, 4 * (2 * guess.size + 1))
+    t0 = t[0]
+    tt = t - t0
+    if weights is None:
+        rms = np.sqrt(np.mean(y * y, axis=1))
+        weights = 1.0 / np.where(rms > 0, rms, 1.0)
+    yw = y * weights[:, None]
+    pairs = guess[guess.imag > 0]
+    reals = guess[guess.imag == 0].real
+    x0 = np.concatenate([np.column_stack([pairs.real, pairs.imag]).ravel(), reals])
+
+    def residual(x: np.ndarray) -> np.ndarray:
+        s = _unpack(x, pairs.size, reals.size)
+        basis = _basis(tt, s)
+        coef, *_ = np.linalg.lstsq(basis, yw.T, rcond=None)
+        return (yw.T - basis @ coef).ravel()
+
+    sol = least_squares(
+        residual, x0, method="lm", x_scale="jac", xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=2000
+    )
+    s = _unpack(sol.x, pairs.size, reals.size)
+    basis = _basis(tt, s)
+    coef, *_ = np.linalg.lstsq(basis, y.T, rcond=None)
+    amps = _amplitudes(coef, s)
+    dof = max(sol.fun.size - sol.x.size - basis.shape[1] * y.shape[0], 1)
+    s2 = float(sol.fun @ sol.fun) / dof
+    jtj = sol.jac.T @ sol.jac
+    try:
+        cov = np.linalg.inv(jtj) * s2
+    except np.linalg.LinAlgError:
+        raise FitRefused("fit: singular Jacobian (modes not separable in this window)") from None
+    sd = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+    sd_pairs = sd[: 2 * pairs.size].reshape(-1, 2)
+    sigma = np.concatenate([sd_pairs[:, 0] + 1j * sd_pairs[:, 1], sd[2 * pairs.size :] + 0j])
+    resid = y.T - basis @ coef
+    return ModalFit(
+        method="varpro",
+        eigenvalues=s,
+        sigma=sigma,
+        amplitudes=amps,
+        t0=float(t0),
+        rms_residual=float(np.sqrt(np.mean(resid**2))),
+        extra={"nfev": int(sol.nfev), "status": int(sol.status)},
+    )
+
+
+def _pencil_once(y: np.ndarray, dt: float, order: int) -> tuple[np.ndarray, np.ndarray]:
+    """Eigenvalues (1/s) and singular values of one multichannel matrix pencil."""
+    n = y.shape[1]
+    rows = n // 3  # pencil parameter L ~ n/3 (Hua & Sarkar)
+    cols = n - rows
+    # Block-Hankel: rows = channels x lags, columns = time.
+    idx = np.arange(rows + 1)[:, None] + np.arange(cols)[None, :]
+    hank = np.concatenate([yc[idx] for yc in y], axis=0)  # (ch*(rows+1), cols)
+    # Shifted pencils along time: Y0 = columns 0..cols-2, Y1 = 1..cols-1.
+    y0, y1 = hank[:, :-1], hank[:, 1:]
+    u, sv, vh = np.linalg.svd(y0, full_matrices=False)
+    u, sv, vh = u[:, :order], sv[:order], vh[:order]
+    a = (u.conj().T @ y1 @ vh.conj().T) / sv[None, :]
+    z = np.linalg.eigvals(a)
+    return np.log(z.astype(complex)) / dt, sv
+
+
+def _reduce(s: np.ndarray) -> np.ndarray:
+    """Keep one member (Im > 0) of each conjugate pair, real roots as real."""
+    out = []
+    for sk in s:
+        if abs(sk.imag) < 1e-9 * max(1.0, abs(sk)):
+            out.append(complex(sk.real, 0.0))
+        elif sk.imag > 0:
+            out.append(sk)
+    return np.array(sorted(out, key=lambda z: (-abs(z.imag), z.real)))
+
+
+def fit_pencil(t: np.ndarray, y: np.ndarray, order: int, decimate_to: int = 600) -> ModalFit:
+    """Multichannel matrix-pencil estimate of ``order`` real-signal poles.
+
+    Parameters
+    ----------
+    t : ndarray, shape (n,)
+        Uniformly spaced sample times (s).
+    y : ndarray, shape (channels, n)
+        Traces.
+    order : int
+        Number of poles (a conjugate pair counts two).
+    decimate_to : int, optional
+        The window is decimated to at most this many samples (the SVD is O(n^3)).
+
+    Returns
+    -------
+    ModalFit
+        Uncertainty from the spread over three overlapping sub-windows (each 2/3 of the
+        window).
+    """
+    t = np.asarray(t, dtype=float)
+    y = np.atleast_2d(np.asarray(y, dtype=float))
+    _check_window(t, y, 6 * order)
+    dts = np.diff(t)
+    if np.ptp(dts) > 1e-6 * dts.mean():
+        raise FitRefused("traces: the matrix pencil needs uniformly spaced samples")
+    step = max(1, t.size // decimate_to)
+    t, y = t[::step], y[:, ::step]
+    dt = float(t[1] - t[0])
+    rms = np.sqrt(np.mean(y * y, axis=1))
+    yw = y / np.where(rms > 0, rms, 1.0)[:, None]
+    s_full, sv = _pencil_once(yw, dt, order)
+    s = _reduce(s_full)
+    n = t.size
+    subs = []
+    for start in (0, n // 6, n // 3):
+        part = yw[:, start : start + (2 * n) // 3]
+        ss = _reduce(_pencil_once(part, dt, order)[0])
+        if ss.size == s.size:
+            subs.append(ss)
+    if len(subs) >= 2:
+        arr = np.array(subs)
+        spread = np.std(arr.real, axis=0, ddof=1) + 1j * np.std(arr.imag, axis=0, ddof=1)
+    else:
+        spread = np.full(s.shape, np.nan + 1j * np.nan)
+    basis = _basis(t - t[0], s)
+    coef, *_ = np.linalg.lstsq(basis, y.T, rcond=None)
+    resid = y.T - basis @ coef
+    return ModalFit(
+        method="pencil",
+        eigenvalues=s,
+        sigma=spread,
+        amplitudes=_amplitudes(coef, s),
+        t0=float(t[0]),
+        rms_residual=float(np.sqrt(np.mean(resid**2))),
+        extra={"singular_values": sv.tolist(), "decimation": step},
+    )

@@ -1,0 +1,295 @@
+"""From lean and steer traces to named modal eigenvalues beside the linear prediction.
+
+Window
+    The fit starts at ``t_start`` (default 0.05 s, about 250 contact time constants of
+    the accurate profile, so the stiff contact modes have died out) and stops at the
+    first sample where ``|roll|`` or ``|steer|`` exceeds ``amplitude_limit`` (default
+    0.05 rad, about 3 degrees: the relative size of the neglected cubic terms is then of
+    order ``amplitude^2`` ~ 2.5e-3, and with the default 0.01 rad/s kick the motion stays
+    far smaller) or at the fall of the bicycle. A fit is refused, with the reason,
+    when the window holds fewer than ``min_samples`` samples or less than
+    ``min_periods`` weave periods, when the motion is below ``noise_floor`` (rad), or
+    when the fitted model leaves a residual above ``max_relative_residual`` of the
+    signal.
+
+Modes
+    The model has the linear prediction's structure at that speed: one oscillatory pair
+    (weave) and the real modes (capsize, castor). A real mode is reported only when the
+    data supports it: its fitted contribution in the window is above ``noise_floor``
+    and its uncertainty is below a third of its magnitude; otherwise the reason is given.
+    Fitted modes are matched to the linear ones by name (complex to weave, reals to the
+    nearest real prediction).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from linear.eigen import MODE_NAMES
+
+from .fit import FitRefused, ModalFit, fit_pencil, fit_varpro
+
+__all__ = ["FitSettings", "ModeResult", "TraceFit", "fit_traces", "choose_window"]
+
+
+@dataclass(frozen=True)
+class FitSettings:
+    """Settings of the fit window and acceptance (see the module docstring).
+
+    Attributes
+    ----------
+    t_start : float
+        Start of the window (s).
+    amplitude_limit : float
+        Largest ``|roll|`` or ``|steer|`` (rad) inside the window.
+    min_samples : int
+        Fewest samples in the window.
+    min_periods : float
+        Fewest weave periods in the window.
+    noise_floor : float
+        Smallest motion (rad) a fit may rest on.
+    max_relative_residual : float
+        Largest rms residual relative to the rms signal.
+    agreement_sigmas : float
+        The two methods agree when within this many combined standard deviations...
+    agreement_floor : float
+        ... or within this absolute difference (1/s), which covers noise-free data
+        whose statistical uncertainties are at rounding level.
+    """
+
+    t_start: float = 0.05
+    amplitude_limit: float = 0.05
+    min_samples: int = 200
+    min_periods: float = 1.5
+    noise_floor: float = 1e-7
+    max_relative_residual: float = 0.05
+    agreement_sigmas: float = 3.0
+    agreement_floor: float = 1e-6
+
+
+@dataclass
+class ModeResult:
+    """One mode: linear prediction, the two fits, and the error of the primary fit.
+
+    Attributes
+    ----------
+    name : str
+        ``weave``, ``capsize`` or ``castor``.
+    linear : complex
+        Linear eigenvalue (1/s); for weave the member with ``Im > 0``.
+    varpro, pencil : complex or None
+        Fitted eigenvalues (1/s) of the two methods.
+    varpro_sigma, pencil_sigma : complex or None
+        Their uncertainties (``sigma_re + 1j sigma_im``, 1/s).
+    error : complex or None
+        ``varpro - linear`` (1/s).
+    methods_agree : bool or None
+        Whether the two fits lie within ``agreement_sigmas`` combined sigmas.
+    reason : str or None
+        Why no fit is reported for this mode.
+    """
+
+    name: str
+    linear: complex
+    varpro: complex | None = None
+    varpro_sigma: complex | None = None
+    pencil: complex | None = None
+    pencil_sigma: complex | None = None
+    error: complex | None = None
+    methods_agree: bool | None = None
+    reason: str | None = None
+
+    def as_dict(self) -> dict:
+        """JSON-ready dict; complex numbers as ``[re, im]``."""
+        out = {}
+        for k, v in asdict(self).items():
+            out[k] = [v.real, v.imag] if isinstance(v, complex) else v
+        return out
+
+
+@dataclass
+class TraceFit:
+    """Fit of one rollout.
+
+    Attributes
+    ----------
+    window : (float, float) or None
+        Fit window (s).
+    modes : list of ModeResult
+    refused : str or None
+        Why the whole fit was refused.
+    fits : dict of str to ModalFit
+        The raw fits, keyed by method.
+    """
+
+    window: tuple[float, float] | None
+    modes: list[ModeResult]
+    refused: str | None = None
+    fits: dict[str, ModalFit] = field(default_factory=dict)
+
+    def mode(self, name: str) -> ModeResult:
+        """The result of the mode called ``name``."""
+        return next(m for m in self.modes if m.name == name)
+
+
+def choose_window(
+    t: np.ndarray, roll: np.ndarray, steer: np.ndarray, settings: FitSettings
+) -> slice:
+    """Indices of the fit window; raises :class:`FitRefused` with the reason."""
+    start = int(np.searchsorted(t, settings.t_start))
+    big = (np.abs(roll) > settings.amplitude_limit) | (np.abs(steer) > settings.amplitude_limit)
+    big[:start] = False
+    stop = int(np.argmax(big)) if np.any(big) else t.size
+    if stop - start < settings.min_samples:
+        raise FitRefused(
+            f"window: {max(stop - start, 0)} samples between t = {settings.t_start:g} s and the "
+            f"amplitude limit {settings.amplitude_limit:g} rad (need {settings.min_samples})"
+        )
+    return slice(start, stop)
+
+
+def _linear_modes(linear: np.ndarray) -> list[tuple[str, complex]]:
+    """Named linear modes: weave (Im > 0) once, then the real ones."""
+    out: list[tuple[str, complex]] = []
+    for name, lam in zip(MODE_NAMES, linear, strict=True):
+        if name == "weave":
+            if lam.imag > 0:
+                out.append((name, complex(lam)))
+            continue
+        out.append((name, complex(lam)))
+    return out
+
+
+def fit_traces(
+    t: np.ndarray,
+    roll: np.ndarray,
+    steer: np.ndarray,
+    linear: np.ndarray,
+    settings: FitSettings | None = None,
+) -> TraceFit:
+    """Fit modal eigenvalues to one rollout and set them beside the linear ones.
+
+    Parameters
+    ----------
+    t : ndarray, shape (n,)
+        Times (s), uniformly spaced.
+    roll, steer : ndarray, shape (n,)
+        Lean and steer angles (rad).
+    linear : ndarray of complex, shape (4,)
+        Linear eigenvalues at the rollout's speed, columns as
+        :data:`linear.eigen.MODE_NAMES`.
+    settings : FitSettings, optional
+
+    Returns
+    -------
+    TraceFit
+        Never raises for bad data: a refused fit carries its reason.
+    """
+    settings = settings or FitSettings()
+    names = _linear_modes(np.asarray(linear, dtype=complex))
+    modes = [ModeResult(name=n, linear=lam) for n, lam in names]
+    t = np.asarray(t, dtype=float)
+    y = np.vstack([roll, steer]).astype(float)
+    try:
+        win = choose_window(t, y[0], y[1], settings)
+        tw, yw = t[win], y[:, win]
+        window = (float(tw[0]), float(tw[-1]))
+        span = window[1] - window[0]
+        weave = [lam for n, lam in names if n == "weave"]
+        if weave and span * weave[0].imag / (2 * np.pi) < settings.min_periods:
+            raise FitRefused(
+                f"window: {span:.3g} s holds {span * weave[0].imag / (2 * np.pi):.2f} weave "
+                f"periods (need {settings.min_periods:g})"
+            )
+        if np.max(np.abs(yw)) < settings.noise_floor:
+            raise FitRefused(f"traces: motion below the noise floor {settings.noise_floor:g} rad")
+        guess = np.array([lam for _, lam in names])
+        order = sum(2 if lam.imag > 0 else 1 for lam in guess)
+        pencil = fit_pencil(tw, yw, order)
+        # Start the least-squares fit from the pencil where its structure matches,
+        # so the primary estimate does not lean on the prediction it is compared to.
+        start = guess
+        if pencil.eigenvalues.size == guess.size and np.sum(pencil.eigenvalues.imag > 0) == np.sum(
+            guess.imag > 0
+        ):
+            start = _match(guess, pencil.eigenvalues)
+        varpro = fit_varpro(tw, yw, start)
+    except FitRefused as exc:
+        return TraceFit(window=None, modes=modes, refused=str(exc))
+    signal_rms = float(np.sqrt(np.mean(yw**2)))
+    if varpro.rms_residual > settings.max_relative_residual * signal_rms:
+        return TraceFit(
+            window=window,
+            modes=modes,
+            refused=(
+                f"fit: residual {varpro.rms_residual:.3g} rad is above "
+                f"{settings.max_relative_residual:g} of the signal rms {signal_rms:.3g} rad"
+            ),
+            fits={"varpro": varpro, "pencil": pencil},
+        )
+    vp = _match_fit(names, varpro)
+    pc = _match_fit(names, pencil)
+    tt = tw - tw[0]
+    for m in modes:
+        k = vp.get(m.name)
+        if k is None:
+            m.reason = "fit: no fitted mode of this kind"
+            continue
+        lam, sig = varpro.eigenvalues[k], varpro.sigma[k]
+        contribution = np.max(np.abs((varpro.amplitudes[:, k, None] * np.exp(lam * tt)).real))
+        if m.name != "weave":
+            if contribution < settings.noise_floor:
+                m.reason = (
+                    f"data: contribution {contribution:.2g} rad is below the noise "
+                    f"floor {settings.noise_floor:g} rad"
+                )
+                continue
+            if abs(sig) > abs(lam) / 3:
+                m.reason = f"data: uncertainty {abs(sig):.2g} 1/s is above a third of |lambda|"
+                continue
+        m.varpro, m.varpro_sigma = complex(lam), complex(sig)
+        m.error = complex(lam - m.linear)
+        j = pc.get(m.name)
+        if j is not None:
+            m.pencil, m.pencil_sigma = complex(pencil.eigenvalues[j]), complex(pencil.sigma[j])
+            d = m.varpro - m.pencil
+            sre = np.hypot(m.varpro_sigma.real, m.pencil_sigma.real)
+            sim = np.hypot(m.varpro_sigma.imag, m.pencil_sigma.imag)
+            k_sig, floor = settings.agreement_sigmas, settings.agreement_floor
+            m.methods_agree = bool(
+                abs(d.real) <= max(k_sig * sre, floor) and abs(d.imag) <= max(k_sig * sim, floor)
+            )
+    return TraceFit(window=window, modes=modes, fits={"varpro": varpro, "pencil": pencil})
+
+
+def _match(reference: np.ndarray, candidates: np.ndarray) -> np.ndarray:
+    """Reorder ``candidates`` to the structure of ``reference`` (complex to complex)."""
+    ref_c = [i for i, z in enumerate(reference) if z.imag > 0]
+    cand_c = sorted((z for z in candidates if z.imag > 0), key=lambda z: -z.imag)
+    cand_r = [z for z in candidates if z.imag <= 0]
+    out = np.array(reference, dtype=complex)
+    for i, z in zip(ref_c, cand_c, strict=False):
+        out[i] = z
+    for i in [i for i, z in enumerate(reference) if z.imag <= 0]:
+        if not cand_r:
+            break
+        j = int(np.argmin([abs(z - reference[i]) for z in cand_r]))
+        out[i] = complex(cand_r.pop(j).real, 0.0)
+    return out
+
+
+def _match_fit(names: list[tuple[str, complex]], fit: ModalFit) -> dict[str, int]:
+    """Map mode names to indices of ``fit.eigenvalues``."""
+    out: dict[str, int] = {}
+    lam = fit.eigenvalues
+    complex_idx = [i for i, z in enumerate(lam) if z.imag > 0]
+    real_idx = [i for i, z in enumerate(lam) if z.imag == 0]
+    for name, ref in names:
+        if ref.imag > 0 and complex_idx:
+            out[name] = complex_idx.pop(0)
+        elif ref.imag == 0 and real_idx:
+            j = int(np.argmin([abs(lam[i] - ref) for i in real_idx]))
+            out[name] = real_idx.pop(j)
+    return out
