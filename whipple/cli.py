@@ -188,6 +188,9 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--speeds", default="0:10:1001", help="speeds (default 0:10:1001)")
     q.set_defaults(func=_cmd_plot_eig)
 
+    from whipple.design_cli import add_design_parser
+
+    add_design_parser(sub)
     try:
         from sim.cli import add_simulate_parser
     except ImportError:  # the simulation layer is optional for the linear commands

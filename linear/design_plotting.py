@@ -1,0 +1,98 @@
+"""Plots of the design studies; every function draws on a given Matplotlib ``ax``."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .optimise import Step
+from .sensitivity import SensitivityRow
+
+__all__ = ["plot_sensitivity", "plot_history", "plot_high_speed"]
+
+
+def plot_sensitivity(ax, rows: list[SensitivityRow], elasticity: bool = True, title: str = ""):
+    """Horizontal bars: effect of each parameter on the low and high ends.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+    rows : list of SensitivityRow
+        From :func:`linear.sensitivity.sensitivity`.
+    elasticity : bool
+        Plot elasticities ``(p/v) dv/dp`` (dimensionless, comparable across units);
+        otherwise ``dv/dp`` ((m/s) per unit).
+    title : str
+    """
+    names = [r.name for r in rows]
+    lo = np.array([r.el_low if elasticity else r.d_low for r in rows])
+    hi = np.array([r.el_high if elasticity else r.d_high for r in rows])
+    y = np.arange(len(rows))
+    ax.barh(y - 0.2, np.nan_to_num(lo), height=0.4, color="tab:blue", label="low end (weave)")
+    ax.barh(y + 0.2, np.nan_to_num(hi), height=0.4, color="tab:red", label="high end (capsize)")
+    ax.set_yticks(y, names)
+    ax.invert_yaxis()
+    ax.axvline(0.0, color="k", lw=0.8)
+    ax.set_xlabel("elasticity (p/v) dv/dp (-)" if elasticity else "dv/dp ((m/s) per unit)")
+    ax.legend(loc="lower right", fontsize=8)
+    ax.grid(True, axis="x", alpha=0.3)
+    if title:
+        ax.set_title(title)
+    return ax
+
+
+def plot_history(ax, steps: list[Step], vcap: float | None = None, title: str = ""):
+    """Stable range (m/s) of each recorded optimisation step.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+    steps : list of Step
+        From :class:`linear.optimise.OptimisationResult`.
+    vcap : float, optional
+        Where to draw an unbounded upper end (m/s).
+    title : str
+    """
+    it = np.array([s.iteration for s in steps])
+    lo = np.array([s.low for s in steps])
+    hi = np.array([s.high for s in steps])
+    top = vcap if vcap is not None else np.nanmax(np.where(np.isfinite(hi), hi, np.nan)) * 1.2
+    hi_plot = np.where(np.isfinite(hi), np.minimum(hi, top), top)
+    ax.fill_between(it, lo, hi_plot, color="tab:green", alpha=0.25, step="mid", label="stable")
+    ax.plot(it, lo, "o-", color="tab:blue", ms=3, label="low end")
+    ax.plot(it, hi_plot, "s-", color="tab:red", ms=3, label="high end (capped)")
+    ax.set_xlabel("step")
+    ax.set_ylabel("speed (m/s)")
+    ax.legend(fontsize=8)
+    ax.grid(True, alpha=0.3)
+    if title:
+        ax.set_title(title)
+    return ax
+
+
+def plot_high_speed(ax, speeds: np.ndarray, exact: np.ndarray, approx: np.ndarray, title: str = ""):
+    """Exact real parts against Appendix C's high-speed approximations.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+    speeds : ndarray, shape (n,)
+        Speeds (m/s).
+    exact : ndarray of complex, shape (n, 4)
+        Exact eigenvalues (1/s).
+    approx : ndarray of complex, shape (n, 4)
+        :func:`linear.papadopoulos.high_speed_roots` (1/s).
+    title : str
+    """
+    ax.plot(speeds, exact.real, "k-", lw=1.2)
+    ax.plot([], [], "k-", label="exact (real parts)")
+    labels = ["cubic pair V x", "", "cubic real root V x", "small root -E/D"]
+    colours = ["tab:blue", "tab:blue", "tab:green", "tab:red"]
+    for k in range(4):
+        ax.plot(speeds, approx[:, k].real, "--", color=colours[k], label=labels[k] or None)
+    ax.set_xlabel("speed V (m/s)")
+    ax.set_ylabel("Re(s) (1/s)")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    if title:
+        ax.set_title(title)
+    return ax

@@ -1,0 +1,212 @@
+"""Physical designs (F1) -> benchmark and 17-parameter files (F2) -> F_CO, and the CLI."""
+
+from __future__ import annotations
+
+import json
+import math
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from linear import papadopoulos as pap
+from linear.design import (
+    Body,
+    combine,
+    design_to_parameters,
+    typical_design,
+    wheel_inertia,
+)
+from linear.parameters import InertiaWarning, ParameterError, load
+from linear.sensitivity import range_ends
+from whipple.cli import _Parser
+from whipple.design_cli import add_design_parser
+
+DOCS = Path(__file__).resolve().parents[1] / "docs" / "design"
+
+
+def benchmark_f1() -> dict:
+    """An F1 description whose bodies are exactly the benchmark's (Meijaard 2007 Table 1)."""
+    lam = math.pi / 10
+    rF, c = 0.35, 0.08
+    offset = rF * math.sin(lam) - c * math.cos(lam)
+    return {
+        "name": "benchmark-f1",
+        "frame": {
+            "wheelbase": 1.02, "head_angle": 90 - 18.0, "fork_offset": offset, "mass": 85.0,
+            "cm": [0.3, 0.9], "inertia": {"xx": 9.2, "yy": 11.0, "zz": 2.8, "xz": 2.4},
+        },
+        "fork": {
+            "mass": 4.0, "cm": [0.9, 0.7],
+            "inertia": {"xx": 0.05892, "yy": 0.06, "zz": 0.00708, "xz": -0.00756},
+        },
+        "wheels": {
+            "rear": {"radius": 0.3, "mass": 2.0, "inertia": [0.0603, 0.12]},
+            "front": {"radius": 0.35, "mass": 3.0, "inertia": [0.1405, 0.28]},
+        },
+        "rider": {"mass": 0.0},
+    }  # fmt: skip
+
+
+def test_f1_of_the_benchmark_reproduces_table_1():
+    # Section IV: F1 (head angle, fork rake, ...) -> F2; trail c = (r_F sin - offset) / cos.
+    p = design_to_parameters(benchmark_f1())
+    ref = load("benchmark")
+    for k, v in ref.values.items():
+        assert p[k] == pytest.approx(v, rel=1e-12, abs=1e-15), k
+    e = range_ends(p)
+    assert e.low == pytest.approx(4.29238253634111, rel=1e-10)
+    assert e.high == pytest.approx(6.02426201538837, rel=1e-10)
+
+
+def test_rider_and_bag_are_added_by_parallel_axes():
+    # Two 1 kg points 1 m apart: centre midway, Iyy = 2 * 0.5^2 = 0.5 kg m^2.
+    b = combine([Body(1, 0, 0, 0, 0, 0, 0), Body(1, 1, -1, 0, 0, 0, 0)])
+    assert (b.mass, b.x, b.z) == (2, 0.5, -0.5)
+    assert b.ixx == pytest.approx(0.5) and b.izz == pytest.approx(0.5)
+    assert b.iyy == pytest.approx(1.0) and b.ixz == pytest.approx(0.5)  # -sum m dx dz
+    doc = benchmark_f1()
+    doc["extra"] = [{"mass": 2.0, "cm": [1.0, 1.0], "assembly": "front"}]
+    p = design_to_parameters(doc)
+    assert p["mH"] == 6.0
+    assert p["xH"] == pytest.approx((0.9 * 4 + 1.0 * 2) / 6, rel=1e-13)
+
+
+def test_wheel_from_tyre_and_rim():
+    # A ring only (tyre + rim at r - section/2): spin = m r^2, diametral = spin / 2.
+    _, m, dia, spin = wheel_inertia(
+        {"radius": 0.35, "tyre_mass": 0.5, "rim_mass": 0.5, "tyre_section": 0.04}
+    )
+    assert m == 1.0 and spin == pytest.approx(0.33**2, rel=1e-13)
+    assert dia == pytest.approx(0.5 * 0.33**2, rel=1e-13)
+
+
+def test_typical_design_has_orders_of_magnitude_right():
+    p = typical_design()
+    total = p["mR"] + p["mB"] + p["mH"] + p["mF"]
+    assert 80 < total < 110  # kg, bicycle + rider + bag
+    assert 0.05 < p["c"] < 0.09  # trail from head angle 71 deg, offset 45 mm
+    e = range_ends(p)
+    assert 3.0 < e.low < 8.0 and e.low_test == "RH" and e.high_test == "E"
+
+
+@pytest.mark.parametrize(
+    ("path", "value", "name"),
+    [
+        (("frame", "wheelbase"), 0.6, "frame.wheelbase"),  # wheels would overlap
+        (("frame", "head_angle"), 0.0, "frame.head_angle"),
+        (("frame", "fork_offset"), 0.4, "frame.fork_offset"),
+        (("frame", "mass"), -1.0, "frame.mass"),
+        (("fork", "cm"), [0.9, -0.1], "fork.cm"),
+        (("wheels", "rear", "radius"), 0.0, "wheels.rear.radius"),
+        (("wheels", "front", "inertia"), [0.1, 0.3], "wheels.front.inertia"),
+    ],
+)
+def test_unbuildable_designs_name_the_entry(path, value, name):
+    doc = benchmark_f1()
+    t = doc
+    for key in path[:-1]:
+        t = t[key]
+    t[path[-1]] = value
+    with pytest.raises(ParameterError, match=rf"^parameter '{name}':"):
+        design_to_parameters(doc)
+
+
+def run(argv: list[str]) -> int:
+    parser = _Parser(prog="whipple")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    add_design_parser(sub)
+    args = parser.parse_args(argv)
+    return args.func(args)
+
+
+def test_cli_chain_f1_f2_fco(tmp_path, capsys):
+    f2 = tmp_path / "F2.toml"
+    assert run(["design", "params", "--design", "typical", "--out", str(f2)]) == 0
+    p = load(f2)  # readable by linear.parameters.load
+    assert p.values == typical_design().values
+    q = pap.load(tmp_path / "F2_p17.toml")
+    assert q["m_t"] == pytest.approx(p["mR"] + p["mB"] + p["mH"] + p["mF"], rel=1e-13)
+    fco = tmp_path / "FCO.json"
+    assert run(["design", "coefficients", "--bike", str(f2), "--out", str(fco)]) == 0
+    rep = json.loads(fco.read_text())
+    assert rep["limiting_tests"][0] == ["RH", "E"]
+    assert rep["stable_ranges"][0][0] == pytest.approx(range_ends(p).low, rel=1e-12)
+    # The 17-parameter file gives the same F_CO.
+    fco2 = tmp_path / "FCO2.json"
+    run(["design", "coefficients", "--bike", str(tmp_path / "F2_p17.toml"), "--out", str(fco2)])
+    rep2 = json.loads(fco2.read_text())
+    assert rep2["level"] == "papadopoulos17"
+    assert rep2["stable_ranges"][0][0] == pytest.approx(rep["stable_ranges"][0][0], rel=1e-12)
+
+
+def test_cli_sensitivity_and_optimise(tmp_path, capsys):
+    csv = tmp_path / "s.csv"
+    png = tmp_path / "s.png"
+    assert run(["design", "sensitivity", "--bike", "benchmark", "--out", str(csv),
+                "--plot", str(png)]) == 0  # fmt: skip
+    lines = csv.read_text().splitlines()
+    assert len(lines) == 27 and lines[0].startswith("parameter,unit")
+    assert png.stat().st_size > 10_000
+    assert "NO" not in capsys.readouterr().out.split("fd ok")[1]
+    best = tmp_path / "best.toml"
+    assert run(["design", "optimise", "--bike", "benchmark", "--out", str(best),
+                "--steps", "5"]) == 0  # fmt: skip
+    text = best.read_text()
+    assert text.count("\n#    ") >= 3  # steps recorded as comments
+    b = load(best)
+    assert range_ends(b).width > range_ends(load("benchmark")).width
+    with pytest.raises(SystemExit):  # argparse usage error -> _UsageError in whipple
+        pass_through_usage(["design", "optimise", "--bike", "benchmark", "--out", "x.toml",
+                            "--steps", "0"])  # fmt: skip
+
+
+def pass_through_usage(argv):
+    import argparse
+
+    parser = argparse.ArgumentParser(prog="whipple", exit_on_error=True)
+    sub = parser.add_subparsers(dest="command", required=True)
+    add_design_parser(sub)
+    parser.parse_args(argv)
+
+
+def test_cli_errors_name_the_option(tmp_path):
+    with pytest.raises(ValueError, match=r"^parameter 'frame.wheelbase'"):
+        doc = tmp_path / "bad.toml"
+        doc.write_text(
+            (Path(__file__).parents[1] / "linear/data/typical_design.toml")
+            .read_text()
+            .replace("wheelbase = 1.05", "wheelbase = 0.5")
+        )
+        run(["design", "params", "--design", str(doc), "--out", str(tmp_path / "o.toml")])
+    with pytest.raises(ValueError, match=r"^out:"):
+        run(["design", "coefficients", "--bike", "benchmark", "--out", str(tmp_path / "no/x")])
+    with pytest.raises(ValueError, match=r"^plot:"):
+        run(["design", "sensitivity", "--bike", "benchmark", "--plot", "x.jpg"])
+
+
+@pytest.mark.parametrize(
+    ("fname", "check"),
+    [
+        ("gyro_free_stable.toml", "gyro"),
+        ("negative_trail_stable.toml", "trail"),
+        ("benchmark_widened.toml", "wide"),
+    ],
+)
+def test_special_designs_in_docs_are_self_stable(fname, check):
+    # Section IV: Hand showed self-stability without gyroscopic effects and with
+    # negative trail; the searched designs are saved in docs/design/.
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", InertiaWarning)
+        p = load(DOCS / fname)
+    e = range_ends(p)
+    assert np.isfinite(e.low)
+    q = pap.from_parameter_set(p)
+    if check == "gyro":
+        assert q["S_f"] + q["S_r"] < 1e-8  # kg m: no spin momentum to speak of
+        assert pap.coefficients(q).d3 < 1e-6
+    elif check == "trail":
+        assert p["c"] < 0
+    else:
+        assert e.width > range_ends(load("benchmark")).width

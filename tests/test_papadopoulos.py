@@ -1,0 +1,288 @@
+"""Papadopoulos (1987) 17-parameter form, Appendix A equations and Appendix C claims."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from linear import papadopoulos as pap
+from linear.canonical import CanonicalMatrices, canonical
+from linear.eigen import eigenvalues
+from linear.parameters import ParameterError, load
+from linear.polynomial import coefficients
+from linear.stability import stable_ranges, summary
+
+COEFS = ("a0", "b1", "c0", "c2", "d1", "d3", "e0", "e2")
+LENGTHS = ("w", "c", "rR", "rF", "xB", "zB", "xH", "zH")
+MASSES = ("mR", "mB", "mH", "mF")
+
+
+def random_bicycles(n: int, seed: int = 1, spread: float = 0.2) -> dict[str, np.ndarray]:
+    """Benchmark parameters each scaled by an independent factor in [1 - s, 1 + s]."""
+    rng = np.random.default_rng(seed)
+    base = load("benchmark").as_dict()
+    return {k: v * rng.uniform(1 - spread, 1 + spread, n) for k, v in base.items()}
+
+
+def _rel(a: np.ndarray, b: np.ndarray, scale: np.ndarray) -> float:
+    return float(np.max(np.abs(a - b) / scale))
+
+
+@pytest.mark.parametrize("name", ["benchmark", "assignment"])
+def test_appendix_a_equals_meijaard_canonical(name):
+    # Appendix A lean and steer coefficients, mapped by chi = phi, psi = -delta, equal
+    # Meijaard 2007 eqs. (A20-A28) to rounding.
+    p = load(name)
+    a = canonical(p)
+    b = pap.to_canonical(pap.from_parameter_set(p))
+    for key in ("M", "C1", "K0", "K2"):
+        x, y = getattr(a, key), getattr(b, key)
+        assert np.max(np.abs(x - y)) <= 1e-12 * np.max(np.abs(x)), key
+
+
+def test_appendix_a_equals_canonical_on_random_bicycles():
+    q = random_bicycles(500)
+    a = canonical(q)
+    b = pap.to_canonical(pap.from_benchmark(q))
+    for key in ("M", "C1", "K0", "K2"):
+        x, y = getattr(a, key), getattr(b, key)
+        scale = np.max(np.abs(x), axis=(-1, -2), keepdims=True)
+        assert _rel(x, y, scale) < 1e-12, key
+
+
+def test_closed_form_coefficients_match_numeric_ones():
+    # Supplement sheets 23.1-23.2 (A ... E written out) against det of linear.canonical.
+    for q in (load("benchmark").as_dict(), load("assignment").as_dict(), random_bicycles(500)):
+        num = coefficients(q).as_dict()
+        closed = pap.coefficients(pap.from_benchmark(q)).as_dict()
+        # Scale of each coefficient: its value at the benchmark order of magnitude.
+        for k in COEFS:
+            scale = np.abs(num[k]) + 1e-9 * np.max(np.abs(list(map(np.max, num.values()))))
+            assert _rel(num[k], closed[k], scale) < 1e-11, k
+    # benchmark numbers (Meijaard 2007 eq. A23-A28 matrices): e.g. a0 = det M
+    c = pap.coefficients(pap.from_parameter_set(load("benchmark")))
+    assert c.a0 == pytest.approx(18.691074743878833, rel=1e-13)
+    assert c.e0 == pytest.approx(5607.603737840251, rel=1e-13)
+
+
+def test_appendix_a_rows_follow_from_equations_2a_2b_3():
+    # Reduced equations: (2a) with X'' = -V theta', theta' = mu psi' + V kappa psi is the
+    # lean equation; (3) + (c_f / c_w) (2b) eliminates F_Xf and is the steer equation.
+    q = pap.from_parameter_set(load("benchmark")).values
+    V = 4.7
+    rng = np.random.default_rng(3)
+    chi, psi, chid, psid, chidd, psidd = rng.standard_normal(6)
+    sl, cl = np.sin(q["lambda"]), np.cos(q["lambda"])
+    mu, kap = q["c_f"] / q["c_w"], cl / q["c_w"]
+    mt, ht, lt, g = q["m_t"], q["h_t"], q["l_t"], q["g"]
+    Hf, Ht = q["S_f"] * V, (q["S_f"] + q["S_r"]) * V
+    d, nu = pap.front_distance(q), pap.nu(q)
+    thd = mu * psid + V * kap * psi
+    thdd = mu * psidd + V * kap * psid
+    xdd = -V * thd
+    lhs2a = mt * ht * xdd + q["T_yy"] * chidd + q["T_yz"] * thdd + q["F_ly"] * psidd
+    lhs2a += -Ht * thd - Hf * cl * psid
+    lean = lhs2a - (g * mt * ht * chi - g * nu * psi)
+    lhs2b = -mt * lt * xdd + q["T_yz"] * chidd + q["T_zz"] * thdd + q["F_lz"] * psidd
+    lhs2b += Ht * chid - Hf * sl * psid  # = -c_w F_Xf
+    lhs3 = -q["m_f"] * d * xdd + q["F_ly"] * chidd + q["F_lz"] * thdd + q["F_ll"] * psidd
+    lhs3 += Hf * (chid * cl + thd * sl)
+    # (3): lhs3 = M_psi + c_f F_Xf - g nu chi + g sin(lambda) nu psi
+    steer = lhs3 + mu * lhs2b + g * nu * chi - g * sl * nu * psi  # = M_psi
+    m, c, k = pap.appendix_a(q, V)
+    qv, qd, qdd = np.array([chi, psi]), np.array([chid, psid]), np.array([chidd, psidd])
+    row = m @ qdd + c @ qd + k @ qv
+    assert row[0] == pytest.approx(lean, rel=1e-12, abs=1e-12)
+    assert row[1] == pytest.approx(steer, rel=1e-12, abs=1e-12)
+
+
+def test_front_assembly_identity_and_validation_messages():
+    q = pap.from_parameter_set(load("benchmark")).as_dict()
+    sl, cl = np.sin(q["lambda"]), np.cos(q["lambda"])
+    d = pap.front_distance(q)
+    ident = -sl * q["F_ly"] + cl * q["F_lz"] - q["m_f"] * d * (q["c_w"] * cl + q["c_f"])
+    assert ident == pytest.approx(q["F_ll"], rel=1e-13)
+    # d is Meijaard's u_A = (x_A - w - c) cos(lambda) - z_A sin(lambda), eq. (A13).
+    xa, za = (0.9 * 4 + 1.02 * 3) / 7, (-0.7 * 4 - 0.35 * 3) / 7
+    assert d == pytest.approx((xa - 1.1) * cl - za * sl, rel=1e-13)
+    assert d == pytest.approx(0.0286595216, rel=1e-9)
+    cases = {
+        "F_ll": dict(F_ll=q["F_ll"] * 1.1),
+        "m_f": dict(m_f=-1.0),
+        "m_t": dict(m_t=0.0),
+        "T_yz": dict(T_yz=100.0),
+        "lambda": dict(**{"lambda": 2.0}),
+        "c_w": dict(c_w=-1.0),
+        "h_t": dict(h_t=-0.1),
+    }
+    for name, change in cases.items():
+        bad = dict(q, **change)
+        with pytest.raises(ParameterError, match=rf"^parameter '{name}':"):
+            pap.validate(bad)
+    with pytest.raises(ParameterError, match=r"^parameter 'S_x': unknown"):
+        pap.validate(dict(q, S_x=1.0))
+
+
+def test_gyro_cancelled_standard_bicycle_is_never_self_stable():
+    # Section IV, first special case: with H_f = H_r = 0, d3 = 0 and D = d1 V with
+    # d1 < 0, so the D > 0 test fails at every speed.
+    for name in ("benchmark", "assignment"):
+        q = pap.from_parameter_set(load(name)).replace(S_f=0.0, S_r=0.0)
+        c = pap.coefficients(q)
+        assert c.d3 == 0.0
+        assert c.d1 < 0.0
+        assert not np.isfinite(stable_ranges(c).low).any()
+        assert c.e2 == 0.0  # e2 carries the spin momentum as a factor (Appendix C)
+
+
+def test_massless_front_e0_sign_condition():
+    # Appendix C: with m_f = 0, e0 = g^2 mu m_t l_t (m_t h_t sin(lambda) - mu m_t l_t),
+    # positive (for c_f > 0) exactly when sin(lambda) > c_f l_t / (c_w h_t).
+    rng = np.random.default_rng(7)
+    n = 2000
+    base = pap.from_parameter_set(load("benchmark")).as_dict()
+    q = {k: np.full(n, v) for k, v in base.items()}
+    q.update(m_f=np.zeros(n), F_ll=np.zeros(n), F_ly=np.zeros(n), F_lz=np.zeros(n))
+    q["lambda"] = rng.uniform(-0.3, 0.6, n)
+    q["c_f"] = rng.uniform(0.0, 0.4, n)
+    q["l_t"] = rng.uniform(0.1, 0.9, n)
+    e0 = pap.coefficients(q).e0
+    mu = q["c_f"] / q["c_w"]
+    mh, ml = q["m_t"] * q["h_t"], q["m_t"] * q["l_t"]
+    assert np.allclose(e0, q["g"] ** 2 * mu * ml * (mh * np.sin(q["lambda"]) - mu * ml), rtol=1e-12)
+    cond = np.sin(q["lambda"]) > q["c_f"] * q["l_t"] / (q["c_w"] * q["h_t"])
+    assert np.array_equal(e0 > 0, cond)
+    assert 0.1 < cond.mean() < 0.9  # both signs sampled
+
+
+def test_steer_spring_raises_c_by_k_tyy_and_lowers_e_by_k_g_mt_ht():
+    # Appendix C footnote: a steer-centering spring k adds k to K_psipsi, raising C by
+    # k T_yy and lowering E by k g m_t h_t; checked against det with K_deltadelta + k.
+    p = load("benchmark")
+    q = pap.from_parameter_set(p)
+    k = 1.0  # N m/rad
+    c0, c1 = pap.coefficients(q), pap.coefficients(q, steer_spring=k)
+    assert c1.c0 - c0.c0 == pytest.approx(k * q["T_yy"], rel=1e-12)
+    assert c0.e0 - c1.e0 == pytest.approx(k * q["g"] * q["m_t"] * q["h_t"], rel=1e-12)
+    for key in ("a0", "b1", "c2", "d1", "d3", "e2"):
+        assert getattr(c1, key) == getattr(c0, key)
+    m = canonical(p)
+    k0 = m.K0.copy()
+    k0[1, 1] += k / m.g
+    num = coefficients(CanonicalMatrices(M=m.M, C1=m.C1, K0=k0, K2=m.K2, g=m.g)).as_dict()
+    for key in COEFS:
+        assert num[key] == pytest.approx(getattr(c1, key), rel=1e-12, abs=1e-10)
+    # A centering spring lowers the capsize speed (E = 0 earlier).
+    r0, r1 = stable_ranges(c0), stable_ranges(c1)
+    assert r1.high[0] < r0.high[0]
+
+
+def _scaled(k: float) -> dict[str, float]:
+    p = load("benchmark").as_dict()
+    out = {}
+    for key, v in p.items():
+        if key in LENGTHS:
+            out[key] = v * k
+        elif key in MASSES:
+            out[key] = v * k**3
+        elif key.startswith("I"):
+            out[key] = v * k**5
+        else:
+            out[key] = v
+    return out
+
+
+def test_length_scaling_rule():
+    # Appendix C scaling: lengths x k (same densities: masses x k^3, inertias x k^5) and
+    # speeds x sqrt(k) give the same stability, with times x sqrt(k).
+    k = 1.7
+    base = stable_ranges(coefficients(load("benchmark")))
+    big = stable_ranges(coefficients(_scaled(k)))
+    assert float(big.low[0]) == pytest.approx(np.sqrt(k) * float(base.low[0]), rel=1e-12)
+    assert float(big.high[0]) == pytest.approx(np.sqrt(k) * float(base.high[0]), rel=1e-12)
+    v = np.array([1.0, 3.0, 5.0, 8.0])
+    lam0 = eigenvalues(load("benchmark"), v)
+    lam1 = eigenvalues(_scaled(k), np.sqrt(k) * v)
+    assert np.max(np.abs(lam1 * np.sqrt(k) - lam0)) < 1e-11 * np.max(np.abs(lam0))
+
+
+def test_doubling_all_densities_changes_nothing():
+    # Appendix C, mass scaling: all masses and inertias x 2 leave the equations' roots
+    # unchanged (M, C, K all double).
+    p = load("benchmark").as_dict()
+    q = {k: (2 * v if k in MASSES or k.startswith("I") else v) for k, v in p.items()}
+    a, b = summary(p), summary(q)
+    assert b.stable_range[0] == pytest.approx(a.stable_range[0], rel=1e-13)
+    assert b.stable_range[1] == pytest.approx(a.stable_range[1], rel=1e-13)
+    v = np.linspace(0.5, 10, 7)
+    assert np.allclose(eigenvalues(q, v), eigenvalues(p, v), rtol=1e-12, atol=1e-12)
+
+
+def test_high_speed_approximations_converge_to_exact_eigenvalues():
+    # Appendix C items (2)-(3): three roots ~ V x with a0 x^3 + b1 x^2 + c2 x + d3 = 0,
+    # the small real root ~ -E/D; relative errors shrink like 1/V^2.
+    c = coefficients(load("benchmark"))
+    errs = []
+    for V in (50.0, 100.0, 200.0):
+        exact = eigenvalues(c, V)[0]
+        approx = pap.high_speed_roots(c, V)[0]
+        # Match by nearest root.
+        e = [np.min(np.abs(exact - z)) / abs(z) for z in approx]
+        errs.append(e)
+    errs = np.array(errs)
+    assert np.all(errs[-1] < 2e-3)
+    assert np.all(errs[2] < errs[1] / 3) and np.all(errs[1] < errs[0] / 3)
+    sp = pap.characteristic_speeds(c)
+    # Benchmark: V_E = sqrt(e0 / |e2|) = 6.0243 m/s, the capsize speed.
+    assert float(sp["V_E"]) == pytest.approx(6.02426201538837, rel=1e-12)
+    assert 0 < float(sp["V_sr"]) < 50.0
+
+
+def test_rh_quantity_vanishes_at_the_weave_speed():
+    # Section III: RH = C - A D/B - E B/D; R = RH B D / V^2 (linear.stability's form).
+    c = coefficients(load("benchmark"))
+    v = np.array([3.0, 4.29238253634111, 5.0])  # Meijaard 2007 weave speed in the middle
+    rh = pap.routh_hurwitz(c, v)
+    assert np.allclose(rh["R"], rh["RH"] * rh["B"] * rh["D"] / v**2, rtol=1e-12)
+    assert abs(rh["RH"][1]) < 1e-9 * abs(rh["C"][1])
+    assert rh["RH"][0] < 0 < rh["RH"][2]
+
+
+def test_skate_bicycle_is_stable_up_to_infinite_speed():
+    # Section IV, Fig. 3a: massless front, no gyroscopic effect, small trail, small
+    # backward tilt, rider mass along a forward-leaning line: self-stable from a low
+    # speed to infinity. Point masses of 40 kg at (l, h) = (0.25, 0.30) and (0.50, 1.60) m,
+    # lambda = 0.02 rad, c_f = 0.05 m: stable from 0.515 m/s on.
+    q = pap.Papadopoulos17(pap.validate(skate_values()))
+    c = pap.coefficients(q)
+    assert c.d3 == 0.0 and c.e2 == 0.0
+    r = stable_ranges(c)
+    assert np.isfinite(r.low[0]) and np.isinf(r.high[0])
+    assert float(r.low[0]) == pytest.approx(0.5153861550602611, rel=1e-9)
+    lam = eigenvalues(c, np.array([float(r.low[0]) * 1.5, 20.0, 200.0]))
+    assert np.all(lam.real < 0)
+
+
+def skate_values() -> dict[str, float]:
+    """The skate bicycle of the docs (17-parameter level)."""
+    m1 = m2 = 40.0
+    (l1, h1), (l2, h2) = (0.25, 0.30), (0.50, 1.60)
+    k = 0.4  # kg m^2, small central inertia of each mass about every axis
+    mt = m1 + m2
+    return {
+        "m_t": mt, "h_t": (m1 * h1 + m2 * h2) / mt, "l_t": (m1 * l1 + m2 * l2) / mt,
+        "m_f": 0.0, "h_f": 0.0, "l_f": 0.0,
+        "T_yy": m1 * h1**2 + m2 * h2**2 + 2 * k, "T_yz": -(m1 * h1 * l1 + m2 * h2 * l2),
+        "T_zz": m1 * l1**2 + m2 * l2**2 + 2 * k,
+        "F_ll": 0.0, "F_ly": 0.0, "F_lz": 0.0, "S_f": 0.0, "S_r": 0.0,
+        "lambda": 0.02, "c_f": 0.05, "c_w": 1.0, "g": 9.81,
+    }  # fmt: skip
+
+
+def test_p17_toml_round_trip(tmp_path):
+    q = pap.from_parameter_set(load("assignment"))
+    path = tmp_path / "a_p17.toml"
+    path.write_text(pap.to_toml(q))
+    back = pap.load(path)
+    assert back.values == q.values
+    assert back.name == "assignment"

@@ -1,0 +1,129 @@
+"""Steady states and forced responses (Papadopoulos 1987, section V, Appendix B)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from linear import papadopoulos as pap
+from linear.parameters import load
+from linear.polynomial import coefficients
+from linear.statespace import state_matrices
+from linear.steady import (
+    contact_forces,
+    steady_response,
+    steady_turn_torque,
+    steer_torque_response,
+    tricycle,
+)
+
+
+@pytest.fixture(scope="module")
+def bench():
+    return load("benchmark")
+
+
+def test_steady_turn_torque_is_det_k_over_k_chichi(bench):
+    # Section V: M_psi_bal = det K / K_chichi psi and det K = E; negative (the rider
+    # restrains the handlebar) inside the stable range, positive above capsize.
+    v = np.array([3.0, 5.0, 7.0])
+    s = steady_turn_torque(bench, v)
+    c = coefficients(bench)
+    q = pap.from_parameter_set(bench)
+    e = c.e0 + c.e2 * v**2
+    assert np.allclose(s["detK"], e, rtol=1e-12)
+    assert np.allclose(s["torque_per_steer"], e / (-q["g"] * q["m_t"] * q["h_t"]), rtol=1e-12)
+    assert s["torque_per_steer"][1] < 0 < s["torque_per_steer"][2]
+    # Benchmark at 5 m/s: -1.6287... N m per rad of left steer.
+    assert s["torque_per_steer"][1] == pytest.approx(
+        (5607.603737840251 - 154.51463186119759 * 25) / (-9.81 * 94 * 0.8611702127659573),
+        rel=1e-12,
+    )
+
+
+def test_constant_steer_moment_ends_steered_the_other_way(bench):
+    # Section V: a constant right-steering moment on a stable bicycle ends with the front
+    # wheel steered to the *left*. Integration converges to K^-1 f.
+    V, m_psi = 5.0, -0.1  # N m turning the handlebar right (M_psi > 0 turns it left)
+    final = steady_response(bench, V, steer_moment=m_psi)
+    assert final["psi"] > 0  # steered left
+    assert final["chi"] < 0  # leaning left into the left turn
+    r = steer_torque_response(bench, V, lambda t: m_psi, t_end=80.0, n=801)
+    assert r.psi[-1] == pytest.approx(float(final["psi"]), rel=1e-6)
+    assert r.chi[-1] == pytest.approx(float(final["chi"]), rel=1e-6)
+    # It first steers with the moment (second-derivative terms: psi'' = (M^-1 f)_psi).
+    assert r.psi_ddot[0] < 0
+
+
+def test_lean_moment_response_of_standard_bicycle(bench):
+    # Section V: chi = K_psipsi / det K M_chi, psi = -K_psichi / det K M_chi; a standard
+    # bicycle (K_psipsi > 0) leans and steers to the right under a right tipping moment.
+    V = 5.0
+    _, _, k = pap.appendix_a(pap.from_parameter_set(bench), V)
+    assert k[1, 1] > 0
+    out = steady_response(bench, V, lean_moment=1.0)
+    det = np.linalg.det(k)
+    assert float(out["chi"]) == pytest.approx(k[1, 1] / det, rel=1e-12)
+    assert float(out["psi"]) == pytest.approx(-k[1, 0] / det, rel=1e-12)
+    assert out["chi"] > 0 and out["psi"] < 0  # lean right, steer right (psi is left)
+
+
+def test_tricycle_is_the_steer_equation_with_chi_zero(bench):
+    # Section IV / Appendix B: with chi = 0 the steer equation alone; its roots are those
+    # of M_dd s^2 + v C1_dd s + g K0_dd + v^2 K2_dd of Meijaard's canonical form.
+    from linear.canonical import canonical
+
+    v = np.array([0.5, 2.0, 6.0])
+    tri = tricycle(bench, v)
+    m = canonical(bench)
+    for i, vi in enumerate(v):
+        poly = [m.M[1, 1], vi * m.C1[1, 1], m.g * m.K0[1, 1] + vi**2 * m.K2[1, 1]]
+        ref = np.sort_complex(np.roots(poly))
+        assert np.allclose(np.sort_complex(tri.eigenvalues[i]), ref, rtol=1e-10)
+    # The benchmark tricycle steers stably hands-off at speed (K_psipsi > 0 once
+    # v^2 kappa (S_f sin + nu) exceeds g nu sin): not at 0.5 m/s, yes at 2 and 6 m/s.
+    assert tri.stable.tolist() == [False, True, True]
+
+
+def test_contact_forces_in_a_steady_turn(bench):
+    # Eqs. (1) and (2b): in a steady turn the horizontal forces sum to m_t X'' with
+    # X'' = -V^2 cos(lambda) psi / c_w, shared as the static loads (front l_t / c_w).
+    q = pap.from_parameter_set(bench)
+    V, psi = 5.0, 0.02
+    chi = float(steady_turn_torque(bench, V)["lean_per_steer"]) * psi
+    f = contact_forces(bench, V, chi, psi, 0.0, 0.0, 0.0, 0.0)
+    xdd = -V * V * np.cos(q["lambda"]) / q["c_w"] * psi
+    assert f["F_Xr"] + f["F_Xf"] == pytest.approx(q["m_t"] * xdd, rel=1e-12)
+    assert f["F_Xf"] == pytest.approx(q["m_t"] * xdd * q["l_t"] / q["c_w"], rel=1e-12)
+
+
+def test_forced_response_matches_meijaard_state_space_and_equation_3(bench):
+    # Appendix B "steer moment given as a function of time": the report's equations
+    # integrated here equal Meijaard's state space with T_delta = -M_psi, delta = -psi;
+    # and the front-assembly equation (3) holds along the motion with F_Xf of (2b).
+    V = 4.0
+
+    def pulse(t):
+        return 0.5 if 0.1 <= t < 0.4 else 0.0  # N m turning left
+
+    r = steer_torque_response(bench, V, pulse, t_end=3.0, n=301)
+    a, bu = state_matrices(bench, V)
+    sol = solve_ivp(
+        lambda t, x: a @ x + bu @ np.array([0.0, -pulse(t)]),
+        (0, 3.0), np.zeros(4), t_eval=r.t, method="DOP853", rtol=1e-10, atol=1e-12,
+    )  # fmt: skip
+    assert np.max(np.abs(sol.y[0] - r.chi)) < 1e-8
+    assert np.max(np.abs(sol.y[1] + r.psi)) < 1e-8
+    q = pap.from_parameter_set(bench).values
+    sl, cl = np.sin(q["lambda"]), np.cos(q["lambda"])
+    mu, kap = q["c_f"] / q["c_w"], cl / q["c_w"]
+    thd = mu * r.psi_dot + V * kap * r.psi
+    thdd = mu * r.psi_ddot + V * kap * r.psi_dot
+    lhs3 = -q["m_f"] * pap.front_distance(q) * (-V * thd) + q["F_ly"] * r.chi_ddot
+    lhs3 += q["F_lz"] * thdd + q["F_ll"] * r.psi_ddot + q["S_f"] * V * (r.chi_dot * cl + thd * sl)
+    nu = pap.nu(q)
+    rhs3 = r.steer_moment + q["c_f"] * r.forces["F_Xf"] - q["g"] * nu * (r.chi - sl * r.psi)
+    assert np.max(np.abs(lhs3 - rhs3)) < 1e-9
+    # Peak front lateral force of this 0.5 N m, 0.3 s pulse at 4 m/s (N).
+    assert 1.0 < np.max(np.abs(r.forces["lateral_f"])) < 50.0

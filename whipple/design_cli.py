@@ -1,0 +1,263 @@
+"""``whipple design ...``: Papadopoulos's chain of programs F1 -> F2 -> F_CO and studies.
+
+Subcommands (wire them in with :func:`add_design_parser`)::
+
+    whipple design params --design F1.toml|typical --out F2.toml [--out17 F2_p17.toml]
+    whipple design coefficients --bike NAME|FILE --out FCO.json
+    whipple design sensitivity --bike NAME|FILE [--out table.csv] [--plot bars.png]
+    whipple design optimise --bike NAME|FILE --out best.toml
+                            [--objective widen|lower-weave] [--steps N]
+
+``--bike`` takes what :func:`linear.parameters.load` takes, or a 17-parameter TOML file
+with a ``[papadopoulos]`` table (``coefficients`` only: the others need the 25
+benchmark parameters). Bad input raises ``ValueError`` naming the option or parameter.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import tomllib
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["add_design_parser", "coefficient_report"]
+
+
+def _write(path: str, text: str, option: str = "out") -> None:
+    try:
+        Path(path).write_text(text, "utf-8")
+    except OSError as exc:
+        raise ValueError(f"{option}: cannot write {path!r} ({exc.strerror or exc})") from None
+
+
+def _is_p17(spec: str) -> bool:
+    path = Path(spec)
+    if path.suffix.lower() != ".toml" or not path.is_file():
+        return False
+    try:
+        return "papadopoulos" in tomllib.loads(path.read_text("utf-8"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
+        return False
+
+
+def _load_bike(spec: str):
+    from linear.parameters import load
+
+    return load(spec)
+
+
+def _finite(x: float) -> float | None:
+    return float(x) if math.isfinite(x) else None
+
+
+def coefficient_report(spec: str) -> dict:
+    """The F_CO content for one bicycle: coefficients, RH polynomial, stable range.
+
+    Parameters
+    ----------
+    spec : str
+        Built-in name, benchmark-parameter file or 17-parameter file.
+
+    Returns
+    -------
+    dict
+        JSON-ready: ``bike``, ``level`` (``benchmark`` or ``papadopoulos17``),
+        ``coefficients`` (``a0 ... e2``, SI), ``hurwitz_poly`` (``r0, r1, r2`` of ``R(u) =
+        (BCD - AD^2 - B^2 E) / V^2``, ``u = V^2``), ``characteristic_speeds`` (m/s),
+        ``stable_ranges`` ([low, high] m/s, ``null`` for no upper end) and
+        ``limiting_tests``.
+    """
+    from linear import papadopoulos as pap
+    from linear.stability import TESTS, stable_ranges
+
+    if _is_p17(spec):
+        q = pap.load(spec)
+        name, level = q.name, "papadopoulos17"
+    else:
+        p = _load_bike(spec)
+        q = pap.from_parameter_set(p)
+        name, level = p.name, "benchmark"
+    c = pap.coefficients(q)
+    r0, r1, r2 = c.hurwitz_poly()
+    rng = stable_ranges(c)
+    ranges, tests = [], []
+    for lo, hi, lt, ht in zip(rng.low, rng.high, rng.low_test, rng.high_test, strict=True):
+        if np.isfinite(lo):
+            ranges.append([float(lo), _finite(float(hi))])
+            tests.append([TESTS[lt] if lt >= 0 else None, TESTS[ht] if ht >= 0 else None])
+    return {
+        "bike": name,
+        "level": level,
+        "papadopoulos17": {k: float(v) for k, v in q.values.items()},
+        "coefficients": {k: float(v) for k, v in c.as_dict().items()},
+        "hurwitz_poly": {"r0": float(r0), "r1": float(r1), "r2": float(r2)},
+        "characteristic_speeds": {
+            k: _finite(float(v)) for k, v in pap.characteristic_speeds(c).items()
+        },
+        "stable_ranges": ranges,
+        "limiting_tests": tests,
+    }
+
+
+def _cmd_params(args: argparse.Namespace) -> int:
+    from linear import papadopoulos as pap
+    from linear.design import design_from_file, parameters_to_toml
+    from linear.parameters import InertiaWarning
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", InertiaWarning)
+        p = design_from_file(args.design)
+    q = pap.from_parameter_set(p)
+    notes = [f"F2 (benchmark parameters, Meijaard 2007 Table 1) from F1 design {args.design}"]
+    notes += [f"warning: {w.message}" for w in caught]
+    notes += ["17-parameter form (Papadopoulos 1987; SI):"]
+    notes += [f"  {k} = {q.values[k]!r}" for k in pap.NAMES]
+    _write(args.out, parameters_to_toml(p, notes))
+    out17 = args.out17 or str(Path(args.out).with_name(Path(args.out).stem + "_p17.toml"))
+    _write(out17, pap.to_toml(q), "out17")
+    for w in caught:
+        print(f"warning: {w.message}")
+    print(args.out)
+    print(out17)
+    return 0
+
+
+def _cmd_coefficients(args: argparse.Namespace) -> int:
+    report = coefficient_report(args.bike)
+    _write(args.out, json.dumps(report, indent=2) + "\n")
+    rngs = report["stable_ranges"]
+    print(f"bicycle: {report['bike']} ({report['level']})")
+    for (lo, hi), (lt, ht) in zip(rngs, report["limiting_tests"], strict=True):
+        top = "no upper end" if hi is None else f"{hi:.6f} m/s ({ht} = 0)"
+        print(f"stable range: {lo:.6f} m/s ({lt} = 0) to {top}")
+    if not rngs:
+        print("stable range: none")
+    print(args.out)
+    return 0
+
+
+def _cmd_sensitivity(args: argparse.Namespace) -> int:
+    from linear.sensitivity import sensitivity, to_csv
+
+    p = _load_bike(args.bike)
+    ends, rows = sensitivity(p)
+    if not math.isfinite(ends.low):
+        raise ValueError(f"bike: {p.name} is nowhere self-stable; no range to differentiate")
+    print(
+        f"bicycle: {p.name}; stable {ends.low:.6f} ({ends.low_test}) to "
+        f"{ends.high:.6f} m/s ({ends.high_test})"
+    )
+    print(f"{'param':>7} {'unit':>7} {'value':>10} {'dlow/dp':>12} {'dhigh/dp':>12} {'fd ok':>6}")
+    for r in rows:
+        ok = all(
+            (not math.isfinite(a)) or abs(a - b) <= 1e-4 * max(abs(a), 1e-3)
+            for a, b in ((r.d_low, r.fd_low), (r.d_high, r.fd_high))
+        )
+        print(
+            f"{r.name:>7} {r.unit:>7} {r.value:10.4g} {r.d_low:12.5g} {r.d_high:12.5g} "
+            f"{'yes' if ok else 'NO':>6}"
+        )
+    if args.out:
+        _write(args.out, to_csv(rows))
+        print(args.out)
+    if args.plot:
+        if not args.plot.lower().endswith(".png"):
+            raise ValueError(f"plot: must be a .png file, got {args.plot!r}")
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        from linear.design_plotting import plot_sensitivity
+
+        fig, ax = plt.subplots(figsize=(7, 7), dpi=110)
+        plot_sensitivity(ax, rows, title=f"Sensitivity of the stable range: {p.name}")
+        fig.tight_layout()
+        try:
+            fig.savefig(args.plot)
+        except OSError as exc:
+            raise ValueError(f"plot: cannot write {args.plot!r} ({exc.strerror or exc})") from None
+        finally:
+            plt.close(fig)
+        print(args.plot)
+    return 0
+
+
+def _cmd_optimise(args: argparse.Namespace) -> int:
+    from linear.design import parameters_to_toml
+    from linear.optimise import optimise
+
+    p = _load_bike(args.bike)
+    res = optimise(p, objective=args.objective, steps=args.steps)
+    log = [
+        f"optimised by whipple design optimise --objective {args.objective} --steps {args.steps}",
+        f"from {p.name}; scipy: {res.message}",
+        "step  low(m/s) test  high(m/s) test  objective  " + "  ".join(res.steps[0].values),
+    ]
+    for s in res.steps:
+        vals = "  ".join(f"{v:.6g}" for v in s.values.values())
+        log.append(
+            f"{s.iteration:4d}  {s.low:.6f} {s.low_test}  {s.high:.6f} {s.high_test}  "
+            f"{s.objective:.6f}  {vals}"
+        )
+    _write(args.out, parameters_to_toml(res.best, log))
+    for line in log[2:]:
+        print(line)
+    print(args.out)
+    return 0
+
+
+def _positive_int(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text!r}") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text!r}")
+    return n
+
+
+def add_design_parser(subparsers) -> argparse.ArgumentParser:
+    """Register ``design`` and its subcommands on a ``whipple`` subparsers object.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        From ``parser.add_subparsers(...)``; its ``parser_class`` is reused.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The ``design`` parser.
+    """
+    design = subparsers.add_parser("design", help="design chain F1 -> F2 -> F_CO and studies")
+    sub = design.add_subparsers(dest="design_command", required=True, parser_class=type(design))
+
+    p = sub.add_parser("params", help="F1 physical design -> F2 benchmark + 17-parameter files")
+    p.add_argument("--design", required=True, help="F1 TOML file, or 'typical'")
+    p.add_argument("--out", required=True, help="F2 TOML (readable by --bike)")
+    p.add_argument("--out17", help="17-parameter TOML (default: OUT stem + _p17.toml)")
+    p.set_defaults(func=_cmd_params)
+
+    p = sub.add_parser("coefficients", help="F_CO: coefficients, RH polynomial, stable range")
+    p.add_argument("--bike", required=True, help="built-in, benchmark TOML/txt or 17-param TOML")
+    p.add_argument("--out", required=True, help="output JSON file")
+    p.set_defaults(func=_cmd_coefficients)
+
+    p = sub.add_parser("sensitivity", help="d(stable-range ends)/d(parameter) table")
+    p.add_argument("--bike", required=True, help="built-in name or benchmark-parameter file")
+    p.add_argument("--out", help="CSV table")
+    p.add_argument("--plot", help="PNG bar chart")
+    p.set_defaults(func=_cmd_sensitivity)
+
+    p = sub.add_parser("optimise", help="iterate to a more stable design")
+    p.add_argument("--bike", required=True, help="built-in name or benchmark-parameter file")
+    p.add_argument("--out", required=True, help="TOML of the best design, steps as comments")
+    p.add_argument("--objective", default="widen", choices=("widen", "lower-weave"))
+    p.add_argument("--steps", type=_positive_int, default=30, help="max iterations (30)")
+    p.set_defaults(func=_cmd_optimise)
+    return design
