@@ -14,6 +14,7 @@ or option and the problem.
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import sys
 from collections.abc import Sequence
@@ -23,6 +24,8 @@ import numpy as np
 __all__ = ["main", "parse_speeds", "build_parser"]
 
 _MAX_SPEEDS = 10_000_000
+# Subcommand modules that could not be imported, and why (shown on invalid choice).
+_MISSING: dict[str, str] = {}
 
 
 class _Parser(argparse.ArgumentParser):
@@ -191,12 +194,17 @@ def build_parser() -> argparse.ArgumentParser:
     from whipple.design_cli import add_design_parser
 
     add_design_parser(sub)
-    try:
-        from sim.cli import add_simulate_parser
-    except ImportError:  # the simulation layer is optional for the linear commands
-        pass
-    else:
-        add_simulate_parser(sub)
+    # The MuJoCo layers: importing mujoco can fail (not installed, or a MUJOCO_GL it
+    # cannot load); the linear commands must keep working, and the MuJoCo commands say
+    # why they are missing.
+    for module, adder in (
+        ("sim.cli", "add_simulate_parser"),
+        ("whipple.render_cli", "add_render_parser"),
+    ):
+        try:
+            getattr(importlib.import_module(module), adder)(sub)
+        except Exception as exc:
+            _MISSING[module] = f"{type(exc).__name__}: {exc}".splitlines()[0]
     return parser
 
 
@@ -207,7 +215,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = parser.parse_args(argv)
         return int(args.func(args) or 0)
     except _UsageError as exc:
-        print(f"whipple: {exc}", file=sys.stderr)
+        why = "; ".join(f"{m} unavailable ({e})" for m, e in _MISSING.items())
+        print(
+            f"whipple: {exc}" + (f" [{why}]" if why and "invalid choice" in str(exc) else ""),
+            file=sys.stderr,
+        )
         return 2
     except ValueError as exc:  # ParameterError and option errors
         print(f"whipple: {exc}", file=sys.stderr)

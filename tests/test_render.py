@@ -1,0 +1,235 @@
+"""Offscreen rendering of the eigenmotions (task e) and ``whipple render``.
+
+Frames are small (96x72 to 160x120) and clips short so that the file runs in seconds on
+Mesa's software renderer. The GL tests skip with the installer hint where no offscreen
+OpenGL exists; the failure path itself is tested in subprocesses with a broken
+``MUJOCO_GL``.
+"""
+
+from __future__ import annotations
+
+import ctypes.util
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from compare import render as R
+from compare.modeshapes import complete_eigenmotion, mode_shape
+from linear.parameters import load
+
+SPEEDS = [0.0, 1.0, 2.0, 4.0, 5.0, 6.0, 7.0, 10.0]
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def bench():
+    return load("benchmark")
+
+
+@pytest.fixture(scope="module")
+def model(bench):
+    return R.build_render_model(bench)
+
+
+@pytest.fixture(scope="module")
+def renderer(model):
+    try:
+        R.check_gl()
+    except R.RenderUnavailableError as exc:
+        pytest.skip(str(exc))
+    with R.OffscreenRenderer(model, 160, 120) as r:
+        yield r
+
+
+def _motion(bench, v, mode, fps=25.0):
+    return complete_eigenmotion(bench, mode_shape(bench, v, mode), fps=fps)
+
+
+# --- kinematic placement (MuJoCo, no GL) -------------------------------------------------
+
+
+@pytest.mark.parametrize(("v", "mode"), [(4.0, "weave"), (6.0, "capsize"), (2.0, "castor")])
+def test_qpos_reproduces_the_linear_motion(bench, model, v, mode):
+    from sim.kinematics import Geometry, contact_points, observe
+
+    m = _motion(bench, v, mode)
+    q = R.eigenmotion_qpos(model, m)
+    g = Geometry.from_model(model)
+    obs = observe(g, q, np.zeros((len(m), model.nv)))
+    for key, lin in (("roll", m.phi), ("steer", m.delta), ("yaw", m.psi)):
+        np.testing.assert_allclose(obs[key], lin, atol=1e-12)
+    rear, front = contact_points(g, q)
+    np.testing.assert_allclose(rear[:, :2], np.stack([m.x, -m.y], -1), atol=1e-12)
+    assert np.max(np.abs(front[:, 2])) < 1e-10  # pitch solved: front tyre on the ground
+    assert np.max(np.abs(R.pitch_of(q))) < 3e-3  # second order in the angles
+
+
+def test_follow_camera_moves_at_v(bench):
+    m = _motion(bench, 7.0, "weave")
+    view = R.View()
+    la = R.follow_lookat(m, view)
+    np.testing.assert_allclose(la[:, 0], 7.0 * m.t + view.ahead)
+    assert np.ptp(la[:, 1]) == 0.0 and np.all(la[:, 2] == view.height)
+
+
+# --- rendering -----------------------------------------------------------------------------
+
+
+def test_frames_are_not_blank_and_repeatable(bench, model, renderer):
+    m = _motion(bench, 5.0, "weave")
+    idx = [0, len(m) // 2, len(m) - 1]
+    a = R.render_eigenmotion(bench, m, idx, renderer=renderer)
+    b = R.render_eigenmotion(bench, m, idx, renderer=renderer)
+    assert a.shape == (3, 120, 160, 3) and a.dtype == np.uint8
+    assert np.array_equal(a, b)
+    for f in a:
+        assert f.std() > 10.0
+        assert len(np.unique(f.reshape(-1, 3), axis=0)) > 50
+    # The ghost (linear prediction) is drawn: it changes the picture, in green.
+    c = R.render_eigenmotion(bench, m, idx[:1], ghost=False, renderer=renderer)
+    diff = np.any(a[0] != c[0], axis=-1)
+    assert diff.mean() > 0.002
+    assert np.mean(a[0][diff, 1].astype(float) - a[0][diff, 0]) > 10.0  # greener
+    # A fresh renderer gives the same bytes.
+    d = R.render_eigenmotion(bench, m, idx, size=(160, 120), model=model)
+    assert np.array_equal(a, d)
+
+
+def test_bicycle_in_frame_at_every_speed(bench, model, renderer):
+    for v in SPEEDS:
+        for mode in ("weave", "capsize", "castor"):
+            m = _motion(bench, v, mode)
+            q = R.eigenmotion_qpos(model, m)
+            la = R.follow_lookat(m)
+            for k in (0, len(m) - 1):
+                mask = R.bicycle_mask(model, renderer.segment(q[k], la[k]))
+                assert mask.mean() > 0.01, (v, mode, k)
+                rows, cols = np.nonzero(mask)
+                # Inside the frame with a margin: the whole bicycle is seen.
+                assert rows.min() > 0 and rows.max() < mask.shape[0] - 1, (v, mode, k)
+                assert cols.min() > 0 and cols.max() < mask.shape[1] - 1, (v, mode, k)
+
+
+def test_camera_follows_the_bicycle(bench, model, renderer):
+    m = _motion(bench, 10.0, "weave")
+    q = R.eigenmotion_qpos(model, m)
+    la = R.follow_lookat(m)
+    assert m.x[-1] - m.x[0] > 5.0
+    centres = []
+    for k in (0, len(m) // 2, len(m) - 1):
+        rows, cols = np.nonzero(R.bicycle_mask(model, renderer.segment(q[k], la[k])))
+        centres.append((rows.mean(), cols.mean()))
+    centres = np.array(centres)
+    # Travelling more than 5 m, the bicycle stays within a few pixels of its place.
+    assert np.max(np.ptp(centres, axis=0)) < 12.0
+    # A fixed camera would lose it.
+    fixed = R.bicycle_mask(model, renderer.segment(q[-1], la[0]))
+    assert fixed.sum() < 0.2 * R.bicycle_mask(model, renderer.segment(q[-1], la[-1])).sum()
+
+
+def test_movie_frame_count_and_size(bench, renderer, tmp_path):
+    from PIL import Image
+
+    m = _motion(bench, 10.0, "castor")
+    frames = R.render_eigenmotion(bench, m, renderer=renderer)
+    assert frames.shape == (len(m), 120, 160, 3)
+    enc = R.write_movie(tmp_path / "castor.gif", frames, fps=25.0)
+    assert enc == "Pillow"
+    with Image.open(tmp_path / "castor.gif") as im:
+        assert im.size == (160, 120)
+        assert im.n_frames == len(m)
+        assert im.info["duration"] == 40
+    with pytest.raises(ValueError, match=r"^movie:"):
+        R.write_movie(tmp_path / "x.avi", frames)
+
+
+def test_render_command(tmp_path, renderer):
+    from whipple.render_cli import main
+
+    out = tmp_path / "out"
+    args = ["--bike", "benchmark", "--speeds", "2,10", "--out", str(out), "--mode", "castor"]
+    rc = main([*args, "--size", "96x72", "--stills", "2", "--movie"])
+    assert rc == 0
+    names = sorted(f.name for f in out.iterdir())
+    assert names == sorted(
+        [
+            "contact_sheet.png",
+            "eigenmotion_v02.00_castor.gif",
+            "eigenmotion_v02.00_castor.png",
+            "eigenmotion_v10.00_castor.gif",
+            "eigenmotion_v10.00_castor.png",
+            "modeshape_v02.00.png",
+            "modeshape_v10.00.png",
+            "modeshapes_vs_speed.png",
+        ]
+    )
+    from PIL import Image
+
+    with Image.open(out / "eigenmotion_v10.00_castor.gif") as im:
+        assert im.size == (96, 72) and im.n_frames == len(_motion(load("benchmark"), 10, "castor"))
+
+
+def test_render_parser_registers_on_whipple(capsys):
+    import argparse
+
+    from whipple.render_cli import add_render_parser, main
+
+    parser = argparse.ArgumentParser()
+    sub = parser.add_subparsers(dest="command")
+    add_render_parser(sub)
+    args = parser.parse_args(["render", "--bike", "benchmark", "--speeds", "1", "--out", "x"])
+    assert callable(args.func) and args.mode is None and not args.movie
+    assert main(["--bike", "benchmark", "--speeds", "1", "--out", "x", "--size", "9x"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("whipple: size:")
+
+
+# --- no usable OpenGL ------------------------------------------------------------------------
+
+
+def _run(code: str, gl: str) -> subprocess.CompletedProcess:
+    env = {**os.environ, "MUJOCO_GL": gl}
+    env.pop("PYOPENGL_PLATFORM", None)
+    return subprocess.run(
+        [sys.executable, "-c", code], cwd=ROOT, env=env, capture_output=True, text=True, timeout=60
+    )
+
+
+def test_no_gl_is_a_clear_error():
+    code = (
+        "from compare.render import check_gl, RenderUnavailableError\n"
+        "try:\n    check_gl()\nexcept RenderUnavailableError as e:\n    print(e)\n"
+        "else:\n    print('rendered')\n"
+    )
+    res = _run(code, "invalid")
+    assert res.returncode == 0, res.stderr
+    line = res.stdout.strip()
+    assert line.startswith("render: no usable OpenGL") and "MUJOCO_GL='invalid'" in line
+    assert R.INSTALL_HINT in line and "\n" not in line
+
+
+def test_no_gl_cli_exits_2_with_one_line(tmp_path):
+    code = (
+        "import sys\nfrom whipple.render_cli import main\n"
+        f"sys.exit(main(['--bike', 'benchmark', '--speeds', '1', '--out', {str(tmp_path)!r}]))\n"
+    )
+    res = _run(code, "invalid")
+    assert res.returncode == 2
+    err = res.stderr.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("whipple: render: no usable OpenGL")
+    assert R.INSTALL_HINT in err[0]
+
+
+@pytest.mark.skipif(ctypes.util.find_library("OSMesa") is not None, reason="OSMesa installed")
+def test_missing_osmesa_is_a_clear_error():
+    code = (
+        "from compare.render import check_gl, RenderUnavailableError\n"
+        "try:\n    check_gl()\nexcept RenderUnavailableError as e:\n    print(e)\n"
+    )
+    res = _run(code, "osmesa")
+    assert res.returncode == 0, res.stderr
+    assert R.INSTALL_HINT in res.stdout

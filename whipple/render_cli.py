@@ -1,0 +1,415 @@
+"""``whipple render``: pictures of the mode shapes and movies of the complete eigenmotions.
+
+Usage::
+
+    whipple render --bike NAME|FILE --speeds SPEC --out DIR
+                   [--mode weave|capsize|castor] [--movie] [--movie-format gif|mp4]
+                   [--size WxH] [--stills N]
+
+Writes into ``DIR``:
+
+* ``modeshape_vSS.SS.png`` per speed (task d): for each mode the eigenvector as phasors,
+  the displaced bicycle in rear view (lean) and top view (steer) at eight phases of one
+  period (or instants over one time constant for a real mode), and lean and steer over
+  that period; and ``modeshapes_vs_speed.png``, amplitude ratio and phase against speed;
+* ``eigenmotion_vSS.SS.png`` per speed (``eigenmotion_vSS.SS_MODE.png`` with ``--mode``),
+  task e: stills of the MuJoCo model placed on the linear eigenmotion, camera moving
+  forward at ``v``, the linear prediction in green over it, and the contact paths in top
+  view;
+* ``contact_sheet.png``: one still per speed and mode;
+* with ``--movie``, ``eigenmotion_vSS.SS_MODE.gif`` (Pillow) or ``.mp4`` (needs an
+  ``ffmpeg`` executable) per speed and mode, in real time at 25 frames per second.
+
+Rendering is offscreen (``MUJOCO_GL=egl`` unless set; Mesa's software renderer without a
+GPU). Without usable OpenGL the command prints one line saying what to install and exits
+with status 2, like every other bad input of ``whipple``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import numpy as np
+
+__all__ = [
+    "add_render_parser",
+    "parse_size",
+    "render_outputs",
+    "figure_modeshapes",
+    "figure_shape_curves",
+    "figure_stills",
+    "figure_contact_sheet",
+    "main",
+]
+
+MODES = ("weave", "capsize", "castor")
+
+
+def parse_size(spec: str) -> tuple[int, int]:
+    """Parse ``WIDTHxHEIGHT`` (pixels).
+
+    Raises
+    ------
+    ValueError
+        ``size: ...`` naming the problem.
+    """
+    try:
+        w, h = (int(x) for x in spec.lower().split("x"))
+    except ValueError:
+        raise ValueError(f"size: expected WIDTHxHEIGHT like 640x480, got {spec!r}") from None
+    if not (16 <= w <= 4096 and 16 <= h <= 4096):
+        raise ValueError(f"size: width and height must be 16..4096 pixels, got {spec!r}")
+    return w, h
+
+
+def _tag(v: float) -> str:
+    return f"v{v:05.2f}"
+
+
+def _figure(figsize: tuple[float, float], dpi: float = 100):
+    from matplotlib.figure import Figure
+
+    return Figure(figsize=figsize, dpi=dpi, layout="constrained")
+
+
+def figure_modeshapes(p, speed: float, modes: Sequence[str] = MODES, n_poses: int = 8):
+    """Task (d) figure at one speed: one row per mode.
+
+    Columns: eigenvector phasors, rear view (lean), top view (steer), lean and steer
+    over one period (or time constant). Poses are coloured dark to light in phase order.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    from compare import pictures
+    from compare.modeshapes import mode_shape, phase_poses
+
+    fig = _figure((12.5, 3.0 * len(modes)))
+    axes = fig.subplots(len(modes), 4, squeeze=False, width_ratios=[1, 1.3, 1.0, 1.6])
+    for row, mode in zip(axes, modes, strict=True):
+        shape = mode_shape(p, speed, mode)
+        poses = phase_poses(shape, n_poses)
+        cols = pictures.pose_colours(n_poses)
+        pictures.draw_phasors(row[0], shape)
+        pictures.draw_rear_view(row[1], p, poses["phi"], cols)
+        pictures.draw_top_view(row[2], p, poses["delta"], cols)
+        pictures.draw_pose_traces(row[3], shape, poses)
+        s = shape.eigenvalue
+        kind = (
+            f"period {shape.period:.2f} s, "
+            f"{'grows' if s.real > 0 else 'decays'} x e in {shape.time_constant:.2f} s"
+            if shape.oscillatory
+            else f"{'grows' if s.real > 0 else 'decays'} x e in {shape.time_constant:.3g} s"
+        )
+        lam = f"{s.real:+.3f} {s.imag:+.3f}i" if shape.oscillatory else f"{s.real:+.3f}"
+        row[0].set_title(f"{mode}: s = {lam} 1/s", fontsize=9, loc="left")
+        row[1].set_title("rear view (lean)", fontsize=9)
+        row[2].set_title("top view (steer)", fontsize=9)
+        row[3].set_title(kind, fontsize=9)
+    fig.suptitle(
+        f"Mode shapes of the {p.name} bicycle at v = {speed:g} m/s "
+        f"(eigenvector |q0| = 1, φ0 real; poses scaled to 0.2 rad)",
+        fontsize=11,
+    )
+    return fig
+
+
+def figure_shape_curves(p, speeds: np.ndarray, marks: Sequence[float] = ()):
+    """Amplitude ratio and phase of the modes against speed.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    from compare import pictures
+    from compare.modeshapes import shape_curves
+
+    curves = shape_curves(p, speeds)
+    fig = _figure((11, 4))
+    a, b = fig.subplots(1, 2)
+    pictures.draw_shape_ratio(a, curves, marks)
+    pictures.draw_shape_phase(b, curves, marks)
+    fig.suptitle(f"Mode shapes of the {p.name} bicycle: steer relative to lean", fontsize=11)
+    return fig
+
+
+def figure_stills(p, speed: float, rows: list[dict]):
+    """Task (e) stills at one speed: one row per mode, frames then the contact paths.
+
+    Parameters
+    ----------
+    p : ParameterSet
+    speed : float
+        m/s.
+    rows : list of dict
+        Each with ``motion`` (Eigenmotion), ``frames`` (k, h, w, 3), ``index`` (k,) the
+        sample of each frame, ``rear`` and ``front`` MuJoCo contact points (n, 3).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    from compare import pictures
+
+    k = max(len(r["index"]) for r in rows)
+    h, w = rows[0]["frames"].shape[1:3]
+    cell = 3.2
+    fig = _figure((cell * k + 2.2, len(rows) * cell * h / w + 0.6))
+    axes = fig.subplots(len(rows), k + 1, squeeze=False, width_ratios=[1] * k + [0.55])
+    for ax_row, r in zip(axes, rows, strict=True):
+        m = r["motion"]
+        for j, ax in enumerate(ax_row[:-1]):
+            if j < len(r["index"]):
+                i = r["index"][j]
+                pictures.draw_image(ax, r["frames"][j], f"{m.shape.mode}, t = {m.t[i]:.2f} s")
+            else:
+                ax.set_axis_off()
+        pictures.draw_paths(ax_row[-1], p, m, r["rear"], r["front"])
+        ax_row[-1].set_title(f"paths (a = {m.amplitude:.3g})", fontsize=8)
+    fig.suptitle(
+        f"Complete eigenmotions of the {p.name} bicycle at v = {speed:g} m/s: MuJoCo model "
+        "placed on the linear eigenmotion, linear prediction in green, MuJoCo contacts red; "
+        "camera moving forward at v",
+        fontsize=9,
+    )
+    return fig
+
+
+def figure_contact_sheet(p, cells: dict[tuple[float, str], np.ndarray], speeds, modes):
+    """One still per speed (rows) and mode (columns).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    from compare import pictures
+
+    h, w = next(iter(cells.values())).shape[:2]
+    cell = 2.6
+    fig = _figure((cell * len(modes), len(speeds) * cell * h / w + 0.5))
+    axes = fig.subplots(len(speeds), len(modes), squeeze=False)
+    for i, v in enumerate(speeds):
+        for j, mode in enumerate(modes):
+            pictures.draw_image(axes[i, j], cells[(v, mode)], f"v = {v:g} m/s, {mode}")
+    fig.suptitle(f"Eigenmotions of the {p.name} bicycle (mid-clip stills)", fontsize=10)
+    return fig
+
+
+def _save(fig, path: Path, written: list[Path]) -> None:
+    try:
+        fig.savefig(path)
+    except OSError as exc:
+        raise ValueError(f"out: cannot write {str(path)!r} ({exc.strerror or exc})") from None
+    written.append(path)
+
+
+def render_outputs(
+    p,
+    speeds: Sequence[float],
+    out: str | Path,
+    modes: Sequence[str] = MODES,
+    movie: bool = False,
+    movie_format: str = "gif",
+    size: tuple[int, int] = (640, 480),
+    stills: int = 4,
+    log=None,
+) -> dict:
+    """Write every picture of ``whipple render`` (see the module docstring).
+
+    Parameters
+    ----------
+    p : ParameterSet
+    speeds : sequence of float
+        m/s.
+    out : str or Path
+        Output folder (created).
+    modes : sequence of str
+    movie : bool
+    movie_format : {'gif', 'mp4'}
+    size : (int, int)
+        Frame width and height (pixels).
+    stills : int
+        Stills per mode in each eigenmotion PNG.
+    log : callable, optional
+        Called with one line per file written.
+
+    Returns
+    -------
+    dict
+        ``files`` (list of Path), ``frames`` rendered, ``render_s`` seconds spent in
+        rendering, ``encoder`` of the movies (or None).
+    """
+    from compare import render as R
+    from compare.modeshapes import complete_eigenmotion, mode_shape
+
+    outdir = Path(out)
+    try:
+        outdir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ValueError(f"out: cannot create {str(out)!r} ({exc.strerror or exc})") from None
+    if movie:
+        enc = R.movie_encoders()
+        if movie_format not in enc:
+            raise ValueError(
+                f"movie: no {movie_format} encoder here (available: {', '.join(enc) or 'none'})"
+            )
+    log = log or (lambda line: None)
+    written: list[Path] = []
+    speeds = [float(v) for v in speeds]
+    model = R.build_render_model(p)
+    nframes, render_s, encoder = 0, 0.0, None
+    thumbs: dict[tuple[float, str], np.ndarray] = {}
+    from sim.kinematics import Geometry, contact_points
+
+    geom = Geometry.from_model(model)
+    with R.OffscreenRenderer(model, *size) as renderer:
+        for v in speeds:
+            fig = figure_modeshapes(p, v, modes)
+            _save(fig, outdir / f"modeshape_{_tag(v)}.png", written)
+            log(str(written[-1]))
+            rows = []
+            for mode in modes:
+                motion = complete_eigenmotion(p, mode_shape(p, v, mode))
+                qpos = R.eigenmotion_qpos(model, motion)
+                idx = R.sample_frames(len(motion), stills)
+                mid = R.sample_frames(len(motion), 3)[1]
+                want = sorted({*idx, mid})
+                t0 = time.perf_counter()
+                frames = R.render_eigenmotion(p, motion, want, text=False, renderer=renderer)
+                clip = R.render_eigenmotion(p, motion, renderer=renderer) if movie else None
+                render_s += time.perf_counter() - t0
+                nframes += len(want) + (len(clip) if movie else 0)
+                pick = dict(zip(want, frames, strict=True))
+                rear, front = contact_points(geom, qpos)
+                rows.append(
+                    {
+                        "motion": motion,
+                        "frames": np.stack([pick[k] for k in idx]),
+                        "index": idx,
+                        "rear": rear,
+                        "front": front,
+                    }
+                )
+                thumbs[(v, mode)] = pick[mid]
+                if movie:
+                    path = outdir / f"eigenmotion_{_tag(v)}_{mode}.{movie_format}"
+                    encoder = R.write_movie(path, clip, fps=25.0)
+                    written.append(path)
+                    log(str(path))
+            name = f"eigenmotion_{_tag(v)}" + (f"_{modes[0]}" if len(modes) == 1 else "")
+            _save(figure_stills(p, v, rows), outdir / f"{name}.png", written)
+            log(str(written[-1]))
+    grid = np.linspace(min(0.0, *speeds), max(10.0, *speeds), 401)
+    _save(figure_shape_curves(p, grid, speeds), outdir / "modeshapes_vs_speed.png", written)
+    log(str(written[-1]))
+    _save(figure_contact_sheet(p, thumbs, speeds, modes), outdir / "contact_sheet.png", written)
+    log(str(written[-1]))
+    return {"files": written, "frames": nframes, "render_s": render_s, "encoder": encoder}
+
+
+def _cmd_render(args: argparse.Namespace) -> int:
+    from compare.render import RenderUnavailableError
+    from linear.parameters import load
+    from whipple.cli import parse_speeds
+
+    p = load(args.bike)
+    speeds = parse_speeds(args.speeds)
+    if speeds.size > 50:
+        raise ValueError(f"speeds: at most 50 speeds can be rendered, got {speeds.size}")
+    size = parse_size(args.size)
+    if not 1 <= args.stills <= 12:
+        raise ValueError(f"stills: must be 1..12, got {args.stills}")
+    modes = (args.mode,) if args.mode else MODES
+    try:
+        res = render_outputs(
+            p,
+            speeds,
+            args.out,
+            modes=modes,
+            movie=args.movie,
+            movie_format=args.movie_format,
+            size=size,
+            stills=args.stills,
+            log=print,
+        )
+    except RenderUnavailableError as exc:
+        raise ValueError(str(exc)) from None
+    ms = 1000.0 * res["render_s"] / max(res["frames"], 1)
+    enc = f"; movies encoded with {res['encoder']}" if res["encoder"] else ""
+    print(
+        f"rendered {res['frames']} frames of {size[0]}x{size[1]} in {res['render_s']:.1f} s "
+        f"({ms:.0f} ms/frame){enc}",
+        file=sys.stderr,
+    )
+    return 0
+
+
+def add_render_parser(subparsers) -> argparse.ArgumentParser:
+    """Register ``whipple render`` on the sub-parsers of :func:`whipple.cli.build_parser`.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        From ``parser.add_subparsers(...)``.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The ``render`` parser (its ``func`` default runs the command).
+    """
+    p = subparsers.add_parser(
+        "render",
+        help="mode-shape pictures and eigenmotion stills/movies (assignment tasks d, e)",
+        description=(__doc__ or "").split("\n\n")[0],
+    )
+    p.add_argument(
+        "--bike", required=True, help="built-in name (benchmark, assignment) or a .toml / .txt file"
+    )
+    p.add_argument(
+        "--speeds",
+        required=True,
+        help="comma list or start:stop:count (m/s), e.g. 0,1,2,4,5,6,7,10",
+    )
+    p.add_argument("--out", required=True, help="output folder (created)")
+    p.add_argument("--mode", choices=MODES, help="only this mode (default all three)")
+    p.add_argument("--movie", action="store_true", help="also write one movie per speed and mode")
+    p.add_argument(
+        "--movie-format",
+        choices=("gif", "mp4"),
+        default="gif",
+        help="gif (Pillow, default) or mp4 (needs ffmpeg on PATH)",
+    )
+    p.add_argument("--size", default="640x480", help="frame size WxH in pixels (default 640x480)")
+    p.add_argument("--stills", type=int, default=4, help="stills per mode (default 4)")
+    p.set_defaults(func=_cmd_render)
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``render`` on its own (``python -m whipple.render_cli --bike ...``)."""
+    from whipple import cli
+
+    parser = cli._Parser(prog="whipple")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=cli._Parser)
+    add_render_parser(sub)
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv or argv[0] != "render":
+        argv = ["render", *argv]
+    try:
+        args = parser.parse_args(argv)
+        return int(args.func(args) or 0)
+    except (cli._UsageError, ValueError) as exc:
+        print(f"whipple: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
