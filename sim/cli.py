@@ -1,0 +1,175 @@
+"""The ``simulate`` subcommand: one rollout of the MuJoCo bicycle to an MCAP file.
+
+Wired into the ``whipple`` command by :mod:`whipple.cli` through
+:func:`add_simulate_parser` and :func:`run_simulate`. Bad input raises ``ValueError``
+with a message naming the option.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+
+from linear.parameters import load
+from models.profiles import PROFILES
+
+from .mcaplog import record
+from .rollout import DEFAULT_FALL_ANGLE
+from .state import Perturbation
+
+__all__ = ["add_simulate_parser", "run_simulate", "TorquePulse"]
+
+
+class TorquePulse:
+    """Rectangular steer-torque pulse ``T(t)`` (picklable).
+
+    Parameters
+    ----------
+    torque : float
+        Torque during the pulse (N m).
+    start, duration : float
+        Start time and length of the pulse (s).
+    """
+
+    def __init__(self, torque: float, start: float, duration: float):
+        self.torque, self.start, self.duration = float(torque), float(start), float(duration)
+
+    def __call__(self, t: float) -> float:
+        return self.torque if self.start <= t < self.start + self.duration else 0.0
+
+    def __repr__(self) -> str:
+        return f"TorquePulse({self.torque}, {self.start}, {self.duration})"
+
+
+def add_simulate_parser(subparsers) -> argparse.ArgumentParser:
+    """Register the ``simulate`` subcommand on an ``argparse`` subparsers object.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The new subparser (its ``func`` default is :func:`run_simulate`).
+    """
+    ps = subparsers.add_parser(
+        "simulate",
+        help="coast the MuJoCo bicycle from a perturbed upright start and log it to MCAP",
+        description=(
+            "No-hands coasting rollout of the MuJoCo Whipple bicycle. The start is upright "
+            "at --speed with the wheels rolling, plus a perturbation: a roll-rate kick, "
+            "explicit lean/steer angles and rates, or a linear eigenmode. Writes an MCAP "
+            "file (topics /sim/state and /linear/eigenvalues, JSON) that Foxglove opens."
+        ),
+    )
+    ps.add_argument("--bike", default="benchmark", help="built-in name or parameter file")
+    ps.add_argument("--speed", type=float, required=True, help="initial speed (m/s)")
+    ps.add_argument("--duration", type=float, default=5.0, help="simulated time (s)")
+    ps.add_argument("--out", required=True, help="output file (.mcap)")
+    ps.add_argument("--profile", default="fast", choices=sorted(PROFILES), help="model profile")
+    ps.add_argument("--record-rate", type=float, default=100.0, help="records per second (Hz)")
+    ps.add_argument(
+        "--fall-angle",
+        type=float,
+        default=math.degrees(DEFAULT_FALL_ANGLE),
+        help="lean (deg) at which the bicycle counts as fallen and the run stops",
+    )
+    g = ps.add_argument_group("perturbation (default: --kick 0.5)")
+    g.add_argument("--kick", type=float, help="roll-rate kick from upright (rad/s)")
+    g.add_argument("--roll", type=float, help="initial lean (rad)")
+    g.add_argument("--steer", type=float, help="initial steer (rad)")
+    g.add_argument("--roll-rate", type=float, help="initial lean rate (rad/s)")
+    g.add_argument("--steer-rate", type=float, help="initial steer rate (rad/s)")
+    g.add_argument(
+        "--mode", choices=("weave", "capsize", "castor"), help="start in a linear eigenmode"
+    )
+    g.add_argument(
+        "--amplitude", type=float, default=0.01, help="eigenmode amplitude (rad, with --mode)"
+    )
+    g.add_argument(
+        "--torque-pulse",
+        type=float,
+        nargs=3,
+        metavar=("TORQUE", "START", "DURATION"),
+        help="steer-torque pulse: torque (N m) from START for DURATION (s)",
+    )
+    ps.set_defaults(func=run_simulate)
+    return ps
+
+
+def _perturbation(args, p, speed: float) -> Perturbation:
+    explicit = {k: getattr(args, k) for k in ("roll", "steer", "roll_rate", "steer_rate")}
+    given = [k for k, v in explicit.items() if v is not None]
+    flag = {k: "--" + k.replace("_", "-") for k in explicit}
+    if args.mode is not None:
+        if given or args.kick is not None:
+            other = flag[given[0]] if given else "--kick"
+            raise ValueError(f"--mode: cannot be combined with {other}")
+        if not (math.isfinite(args.amplitude) and 0.0 < abs(args.amplitude) < 1.0):
+            raise ValueError(f"--amplitude: must be in (0, 1) rad, got {args.amplitude!r}")
+        return Perturbation.eigenmode(p, speed, args.mode, args.amplitude)
+    if args.kick is not None:
+        if given:
+            raise ValueError(f"--kick: cannot be combined with {flag[given[0]]}")
+        if not math.isfinite(args.kick):
+            raise ValueError("--kick: must be finite")
+        return Perturbation.kick(args.kick)
+    if given:
+        vals = {k: (v or 0.0) for k, v in explicit.items()}
+        try:
+            return Perturbation(**vals, label="explicit")
+        except ValueError as exc:
+            key, _, problem = str(exc).partition(":")
+            raise ValueError(f"{flag.get(key, '--' + key)}: {problem.strip()}") from None
+    return Perturbation.kick(0.5)
+
+
+def run_simulate(args: argparse.Namespace) -> int:
+    """Run the ``simulate`` subcommand.
+
+    Returns
+    -------
+    int
+        0 on success (also when the bicycle falls: that is a result, reported).
+
+    Raises
+    ------
+    ValueError
+        For bad input; the message names the option or parameter.
+    """
+    p = load(args.bike)
+    for name in ("speed", "duration", "record_rate"):
+        val = getattr(args, name)
+        if not (math.isfinite(val) and val > 0.0):
+            raise ValueError(f"--{name.replace('_', '-')}: must be positive, got {val!r}")
+    if not 0.0 < args.fall_angle < 90.0:
+        raise ValueError(f"--fall-angle: must lie in (0, 90) deg, got {args.fall_angle!r}")
+    out = Path(args.out)
+    if out.suffix != ".mcap":
+        raise ValueError(f"--out: must end in .mcap, got {args.out!r}")
+    if not out.parent.exists():
+        raise ValueError(f"--out: directory {str(out.parent)!r} does not exist")
+    pert = _perturbation(args, p, args.speed)
+    torque = None
+    if args.torque_pulse is not None:
+        amp, start, dur = args.torque_pulse
+        if not all(math.isfinite(x) for x in (amp, start, dur)) or dur <= 0.0:
+            raise ValueError("--torque-pulse: need finite TORQUE, START and positive DURATION")
+        torque = TorquePulse(amp, start, dur)
+    result = record(
+        out,
+        p,
+        args.speed,
+        args.duration,
+        pert,
+        profile=args.profile,
+        record_rate=args.record_rate,
+        steer_torque=torque,
+        fall_angle=math.radians(args.fall_angle),
+    )
+    t_end = float(result.t[-1])
+    state = f"fell at t = {result.fall_time:.3f} s" if result.fallen else f"completed {t_end:.3f} s"
+    print(
+        f"simulate: {p.name} at {args.speed:g} m/s, {pert.label}, profile {args.profile}: "
+        f"{state}; final roll {result['roll'][-1]:+.4f} rad, speed {result['speed'][-1]:.4f} "
+        f"m/s; {len(result.t)} records in {result.wall_time:.2f} s -> {out}"
+    )
+    return 0

@@ -1,0 +1,213 @@
+"""MuJoCo's own linearisation of steady upright rolling, and its weave and capsize speeds.
+
+Method
+    1. Start upright at speed ``v`` (:func:`sim.state.initial_state`) and step for
+       ``settle`` seconds, so that the soft contacts reach their equilibrium.
+    2. ``mujoco.mjd_transitionFD`` (centred differences) gives the discrete transition
+       matrix ``A`` (``2 nv = 18`` states: tangent-space positions, velocities) of one
+       time step about that state. Steady upright rolling is a relative equilibrium, so
+       ``A`` does not depend on where along the motion it is taken.
+    3. Mode separation. The left-right mirror symmetry of the model decouples the
+       lateral states ``[y, roll, yaw, steer]`` and their rates from the in-plane ones
+       (``x, z``, pitch, wheel angles, forward speed: all neutral or stiff contact modes),
+       so only the 8x8 lateral block is kept. In it the lateral position ``y`` and the
+       heading are cyclic; after replacing the world-frame lateral velocity by the
+       heading-frame one (``u_y = v_y - v_x yaw + v_z roll``) their columns are unit
+       vectors, and deleting their rows and columns leaves a 6x6 matrix whose
+       eigenvalues are exactly the four physical modes and the two stiff lateral-contact
+       modes (``|lambda| ~ 1/timeconst_friction``), which are dropped.
+    4. Continuous eigenvalues ``log(z) / dt`` (principal branch, ``|Im| dt << pi``),
+       ordered as :data:`sim.theory.MODE_NAMES`.
+
+The weave speed (``Re`` of the weave pair crosses zero) and capsize speed (the capsize
+eigenvalue crosses zero) of the MuJoCo model follow by Brent's method on these.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from scipy.optimize import brentq
+
+from linear.parameters import ParameterSet
+from models.profiles import Profile
+
+from .rollout import Simulator
+from .theory import _order, linear_eigenvalues
+
+__all__ = ["Linearisation", "linearise", "critical_speeds", "CriticalSpeeds"]
+
+
+@dataclass(frozen=True)
+class Linearisation:
+    """MuJoCo's linearisation about steady upright rolling at one speed.
+
+    Attributes
+    ----------
+    speed : float
+        Rolling speed at the linearisation point, after settling (m/s).
+    eigenvalues : ndarray, shape (4,), complex
+        Physical modes (1/s), order :data:`sim.theory.MODE_NAMES`.
+    stiff : ndarray, shape (2,), complex
+        The two lateral contact modes (1/s), dropped.
+    full_spectrum : ndarray, shape (2 nv,), complex
+        Continuous eigenvalues of the whole transition matrix (1/s), for inspection.
+    cyclic_residual : float
+        Largest off-unit entry of the cyclic columns (dimensionless); small values confirm
+        that the reduction is exact.
+    dt : float
+        Time step (s).
+    """
+
+    speed: float
+    eigenvalues: np.ndarray
+    stiff: np.ndarray
+    full_spectrum: np.ndarray
+    cyclic_residual: float
+    dt: float
+
+
+def linearise(
+    sim: Simulator, speed: float, *, settle: float = 0.02, eps: float = 1e-6
+) -> Linearisation:
+    """Linearise the MuJoCo model about steady upright rolling.
+
+    Parameters
+    ----------
+    sim : Simulator
+        Model and data (the data is overwritten).
+    speed : float
+        Rolling speed (m/s).
+    settle : float
+        Time (s) stepped upright before differencing, so the contacts reach equilibrium.
+    eps : float
+        Finite-difference step (``mjd_transitionFD``).
+
+    Returns
+    -------
+    Linearisation
+    """
+    m, d = sim.model, sim.data
+    if not speed > 0.0:
+        raise ValueError(f"speed: must be positive, got {speed!r}")
+    sim.reset(*sim.initial_state(speed))
+    mujoco.mj_step(m, d, max(1, round(settle / m.opt.timestep)))
+    sim._check()
+    nv = m.nv
+    a = np.zeros((2 * nv, 2 * nv))
+    mujoco.mjd_transitionFD(m, d, eps, True, a, None, None, None)
+    sim._check()
+    dt = m.opt.timestep
+    full = np.log(np.linalg.eigvals(a).astype(complex)) / dt
+    va = sim.geometry.vadr
+    free, steer = va["rear_frame"], va["steer"]
+    # Lateral states: y, roll (local x rotation), yaw (local z rotation), steer, and rates.
+    pos = [free + 1, free + 3, free + 5, steer]
+    lat = pos + [nv + i for i in pos]
+    al = a[np.ix_(lat, lat)]
+    t = np.eye(8)
+    t[4, 2] = -d.qvel[free]  # u_y = v_y - v_x * yaw
+    t[4, 1] = d.qvel[free + 2]  # + v_z * roll
+    ap = t @ al @ np.linalg.inv(t)
+    cyc, rest = [0, 2], [1, 3, 4, 5, 6, 7]
+    residual = float(np.abs(ap[np.ix_(rest, cyc)]).max())
+    z = np.linalg.eigvals(ap[np.ix_(rest, rest)])
+    lam = np.log(z.astype(complex)) / dt
+    lam = lam[np.argsort(np.abs(lam))]
+    phys, stiff = lam[:4], lam[4:]
+    phys = phys[_order(phys)]
+    speed_now = float(
+        sim.geometry.r_rear
+        * (d.qvel[va["rear_wheel"]] + d.qvel[free + 4])  # spin + pitch rate about the axle
+    )
+    return Linearisation(
+        speed=speed_now,
+        eigenvalues=phys,
+        stiff=stiff,
+        full_spectrum=full,
+        cyclic_residual=residual,
+        dt=dt,
+    )
+
+
+@dataclass(frozen=True)
+class CriticalSpeeds:
+    """Stability boundaries of the MuJoCo model and of the linear theory (m/s)."""
+
+    weave: float
+    capsize: float
+    weave_theory: float
+    capsize_theory: float
+
+    def as_dict(self) -> dict[str, float]:
+        """Plain dict."""
+        return {
+            "weave": self.weave,
+            "capsize": self.capsize,
+            "weave_theory": self.weave_theory,
+            "capsize_theory": self.capsize_theory,
+        }
+
+
+def _theory_root(p: ParameterSet, col: int, lo: float, hi: float) -> float:
+    return brentq(
+        lambda v: float(linear_eigenvalues(p, v)[0, col].real), lo, hi, xtol=1e-13, rtol=1e-14
+    )
+
+
+def critical_speeds(
+    p: ParameterSet,
+    profile: str | Profile = "accurate",
+    *,
+    bracket_width: float = 0.3,
+    xtol: float = 1e-6,
+) -> CriticalSpeeds:
+    """Weave and capsize speeds of the MuJoCo model by root-finding on its linearisation.
+
+    Parameters
+    ----------
+    p : ParameterSet
+    profile : str or Profile
+    bracket_width : float
+        Half-width (m/s) of the search bracket around the linear-theory speed.
+    xtol : float
+        Absolute tolerance of the roots (m/s).
+
+    Returns
+    -------
+    CriticalSpeeds
+
+    Raises
+    ------
+    ValueError
+        If the theory or the model has no sign change in the searched range.
+    """
+    vs = np.linspace(0.5, 12.0, 231)
+    lam = linear_eigenvalues(p, vs)
+    weave_re, caps = lam[:, 0].real, lam[:, 2].real
+    iw = np.flatnonzero((weave_re[:-1] > 0) & (weave_re[1:] <= 0) & (np.abs(lam[:-1, 0].imag) > 0))
+    ic = np.flatnonzero((caps[:-1] < 0) & (caps[1:] >= 0))
+    if iw.size == 0 or ic.size == 0:
+        raise ValueError(f"bike: '{p.name}' has no weave or capsize speed in 0.5-12 m/s")
+    vw = _theory_root(p, 0, vs[iw[0]], vs[iw[0] + 1])
+    vc = _theory_root(p, 2, vs[ic[0]], vs[ic[0] + 1])
+    sim = Simulator(p, profile)
+
+    def mode(v: float, col: int) -> float:
+        return float(linearise(sim, v).eigenvalues[col].real)
+
+    def root(v0: float, col: int) -> float:
+        lo, hi = v0 - bracket_width, v0 + bracket_width
+        try:
+            return brentq(lambda v: mode(v, col), lo, hi, xtol=xtol)
+        except ValueError:
+            raise ValueError(
+                f"profile: the MuJoCo model has no {'weave' if col == 0 else 'capsize'} "
+                f"speed within {bracket_width} m/s of the theory ({v0:.4f} m/s)"
+            ) from None
+
+    return CriticalSpeeds(
+        weave=root(vw, 0), capsize=root(vc, 2), weave_theory=vw, capsize_theory=vc
+    )

@@ -1,0 +1,431 @@
+"""MCAP logs of rollouts: a streaming writer that survives SIGKILL, and a reader.
+
+File layout
+    * metadata record ``run`` (written first): bicycle name and source, ``parameters``
+      and ``parameters_used`` (JSON), ``inertia_adjustments`` (JSON list), ``profile``
+      (JSON), ``perturbation`` (JSON), ``speed``, ``duration``, ``mujoco_version``,
+      ``git_revision``, ``rig`` (package name and version).
+    * topic ``/linear/eigenvalues`` (one message at ``t = 0``): the linear prediction at
+      the initial speed, ``modes`` (names), ``real``, ``imag`` (1/s) and flat fields
+      ``weave_real``, ``weave_imag``, ``capsize``, ``castor``.
+    * topic ``/sim/state`` (one message per record): the traces of :data:`STATE_FIELDS`
+      (SI units, radians, Meijaard signs; see :data:`sim.rollout.TRACE_UNITS`).
+    * metadata record ``result`` (written last): ``status``, ``fall_time``,
+      ``n_records``, ``n_steps``, ``wall_time`` (s), ``t_end`` (s), ``speed_start``,
+      ``speed_end`` (m/s), ``energy_start``, ``energy_end`` (J), ``max_slip`` (m/s).
+
+All messages are JSON with a JSON-Schema (``jsonschema`` encoding), so Foxglove opens
+them. Log times are simulated time in nanoseconds from the start.
+
+Crash safety
+    The writer closes the current chunk and flushes the file after every block of
+    ``block_duration`` simulated seconds (0.25 s by default), so a process killed with
+    SIGKILL leaves every completed block on disk; only the summary section at the end and
+    the block in progress are missing. :func:`read_log` reads such a file record by
+    record and reports ``complete = False``; :func:`recover` (``python -m sim.mcaplog
+    recover killed.mcap fixed.mcap``) rewrites it as a complete, indexed file for viewers.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from mcap.reader import StreamReader
+from mcap.records import Channel, Message, Metadata
+from mcap.writer import CompressionType, Writer
+
+from linear.parameters import ParameterSet
+from models.profiles import Profile
+
+from .rollout import TRACE_UNITS, Rollout, Simulator
+from .state import Perturbation
+from .theory import MODE_NAMES, linear_eigenvalues
+
+__all__ = [
+    "STATE_TOPIC",
+    "EIGEN_TOPIC",
+    "STATE_FIELDS",
+    "McapLog",
+    "LogWriter",
+    "record",
+    "read_log",
+    "recover",
+]
+
+STATE_TOPIC = "/sim/state"
+EIGEN_TOPIC = "/linear/eigenvalues"
+
+#: Fields of a ``/sim/state`` message: a subset of :data:`sim.rollout.TRACE_NAMES` (the
+#: per-message JSON encoding is the main logging cost; energy and slip speed, which need
+#: the front-frame kinematics, are summarised in the ``result`` record instead).
+STATE_FIELDS: tuple[str, ...] = (
+    "t",
+    "roll",
+    "steer",
+    "roll_rate",
+    "steer_rate",
+    "yaw",
+    "yaw_rate",
+    "speed",
+    "x",
+    "y",
+    "steer_torque",
+)
+
+_STATE_SCHEMA = {
+    "title": "whipple.SimState",
+    "description": "State of the MuJoCo bicycle at one record (SI units, radians; "
+    "Meijaard 2007 signs: roll, steer, yaw and y positive to the right).",
+    "type": "object",
+    "properties": {
+        name: {"type": "number", "description": f"{name} ({TRACE_UNITS[name]})"}
+        for name in STATE_FIELDS
+    },
+    "required": list(STATE_FIELDS),
+}
+_EIGEN_SCHEMA = {
+    "title": "whipple.LinearEigenvalues",
+    "description": "Eigenvalues (1/s) of the linear Whipple model at the run's speed.",
+    "type": "object",
+    "properties": {
+        "speed": {"type": "number", "description": "forward speed (m/s)"},
+        "modes": {"type": "array", "items": {"type": "string"}},
+        "real": {"type": "array", "items": {"type": "number"}},
+        "imag": {"type": "array", "items": {"type": "number"}},
+        "weave_real": {"type": "number"},
+        "weave_imag": {"type": "number"},
+        "capsize": {"type": "number"},
+        "castor": {"type": "number"},
+    },
+    "required": ["speed", "modes", "real", "imag"],
+}
+
+
+# %.17g round-trips every double exactly and is faster than repr (the encoding of the
+# numbers is most of the logging cost).
+_STATE_TEMPLATE = "{" + ", ".join(f'"{k}": %.17g' for k in STATE_FIELDS) + "}"
+
+
+def _ns(t: float) -> int:
+    return round(t * 1e9)
+
+
+def _compression() -> CompressionType:
+    try:
+        import zstandard  # noqa: F401
+    except ImportError:  # pragma: no cover - depends on the environment
+        return CompressionType.NONE
+    return CompressionType.ZSTD
+
+
+class LogWriter:
+    """Streaming MCAP writer for one rollout.
+
+    Parameters
+    ----------
+    path : str or Path
+        Output file (overwritten).
+    metadata : dict
+        Run metadata; values that are not strings are stored as JSON.
+
+    Use :meth:`write_eigenvalues`, then :meth:`write_block` for each block of traces
+    (each call ends a chunk and flushes), then :meth:`close`.
+    """
+
+    def __init__(self, path: str | Path, metadata: dict):
+        self.path = Path(path)
+        self._file = open(self.path, "wb")  # closed in close()
+        self._writer = Writer(self._file, chunk_size=1 << 16, compression=_compression())
+        self._writer.start(profile="", library="whipple-rig")
+        self._writer.add_metadata("run", _stringify(metadata))
+        sid = self._writer.register_schema(
+            "whipple.SimState", "jsonschema", json.dumps(_STATE_SCHEMA).encode()
+        )
+        eid = self._writer.register_schema(
+            "whipple.LinearEigenvalues", "jsonschema", json.dumps(_EIGEN_SCHEMA).encode()
+        )
+        self._state = self._writer.register_channel(STATE_TOPIC, "json", sid)
+        self._eigen = self._writer.register_channel(EIGEN_TOPIC, "json", eid)
+        self._seq = 0
+        self._writer.flush()
+
+    def write_eigenvalues(self, speed: float, eigenvalues: np.ndarray) -> None:
+        """Write the linear prediction (eigenvalues in 1/s, order MODE_NAMES) at ``t = 0``."""
+        lam = np.asarray(eigenvalues, dtype=complex)
+        msg = {
+            "speed": float(speed),
+            "modes": list(MODE_NAMES),
+            "real": lam.real.tolist(),
+            "imag": lam.imag.tolist(),
+            "weave_real": float(lam[0].real),
+            "weave_imag": float(lam[0].imag),
+            "capsize": float(lam[2].real),
+            "castor": float(lam[3].real),
+        }
+        self._writer.add_message(self._eigen, 0, json.dumps(msg).encode(), 0)
+        self._writer.flush()
+
+    def write_block(self, traces: dict[str, np.ndarray]) -> None:
+        """Write one message per record of a block of traces, then end the chunk and flush."""
+        cols = [np.asarray(traces[k], dtype=float).tolist() for k in STATE_FIELDS]
+        add = self._writer.add_message
+        ch = self._state
+        template = _STATE_TEMPLATE
+        for row in zip(*cols, strict=True):
+            ns = _ns(row[0])
+            # valid JSON for finite values (rollouts stop on non-finite states)
+            add(ch, ns, (template % row).encode(), ns, self._seq)
+            self._seq += 1
+        self._writer.flush()
+
+    def close(self, result: dict | None = None) -> None:
+        """Write the ``result`` metadata and the summary, and close the file."""
+        if result is not None:
+            self._writer.add_metadata("result", _stringify(result))
+        self._writer.finish()
+        self._file.close()
+
+
+def _stringify(meta: dict) -> dict[str, str]:
+    return {k: v if isinstance(v, str) else json.dumps(v) for k, v in meta.items()}
+
+
+def record(
+    path: str | Path,
+    p: ParameterSet | Simulator,
+    speed: float,
+    duration: float,
+    perturbation: Perturbation | None = None,
+    *,
+    profile: str | Profile = "fast",
+    block_duration: float = 0.25,
+    on_block: Callable[[dict[str, np.ndarray]], None] | None = None,
+    **run_kwargs,
+) -> Rollout:
+    """Run one rollout and stream it to an MCAP file.
+
+    Parameters
+    ----------
+    path : str or Path
+        Output ``.mcap`` file.
+    p : ParameterSet or Simulator
+        The bicycle, or an already built simulator (its profile is used and ``profile``
+        is ignored).
+    speed, duration : float
+        Initial speed (m/s) and simulated time (s).
+    perturbation : Perturbation, optional
+    profile : str or Profile
+    block_duration : float
+        Simulated seconds between flushes (s); bounds what a killed run loses.
+    on_block : callable, optional
+        Also called with each block after it is on disk.
+    **run_kwargs
+        Passed to :meth:`sim.rollout.Simulator.run`.
+
+    Returns
+    -------
+    Rollout
+    """
+    if isinstance(p, Simulator):
+        sim, p = p, p.params
+    else:
+        sim = Simulator(p, profile)
+    pert = perturbation or Perturbation()
+    from .rollout import run_metadata
+
+    meta = run_metadata(sim.built, p)
+    meta.update(
+        {
+            "speed": float(speed),
+            "duration": float(duration),
+            "perturbation": pert.as_dict(),
+            "rig": "whipple-rig",
+        }
+    )
+    writer = LogWriter(path, meta)
+    try:
+        writer.write_eigenvalues(speed, linear_eigenvalues(p, speed)[0])
+
+        def block(traces: dict[str, np.ndarray]) -> None:
+            writer.write_block(traces)
+            if on_block is not None:
+                on_block(traces)
+
+        result = sim.run(
+            speed, duration, pert, on_block=block, block_duration=block_duration, **run_kwargs
+        )
+    except BaseException:
+        writer.close({"status": "error"})
+        raise
+    writer.close(
+        {
+            "status": result.status,
+            "fall_time": result.fall_time,
+            "n_records": len(result.t),
+            "n_steps": result.n_steps,
+            "wall_time": result.wall_time,
+            "t_end": float(result.t[-1]),
+            "speed_start": float(result["speed"][0]),
+            "speed_end": float(result["speed"][-1]),
+            "energy_start": float(result["energy"][0]),
+            "energy_end": float(result["energy"][-1]),
+            "max_slip": float(result["slip"].max()),
+        }
+    )
+    return result
+
+
+@dataclass
+class McapLog:
+    """Contents of a rollout log.
+
+    Attributes
+    ----------
+    traces : dict of str to ndarray
+        ``/sim/state`` fields, one value per message, in time order.
+    eigenvalues : ndarray (4,), complex, or None
+        Linear prediction from ``/linear/eigenvalues`` (1/s).
+    eigen_speed : float or None
+        Its speed (m/s).
+    metadata : dict of str to dict
+        Metadata records by name (``run``, ``result``), JSON values decoded.
+    complete : bool
+        False if the file ends early (killed writer): no ``result`` record or a truncated
+        tail.
+    """
+
+    traces: dict[str, np.ndarray]
+    eigenvalues: np.ndarray | None
+    eigen_speed: float | None
+    metadata: dict[str, dict] = field(default_factory=dict)
+    complete: bool = True
+
+    @property
+    def t(self) -> np.ndarray:
+        """Record times (s)."""
+        return self.traces.get("t", np.zeros(0))
+
+
+def _decode(value: str):
+    try:
+        return json.loads(value)
+    except ValueError:
+        return value
+
+
+def read_log(path: str | Path) -> McapLog:
+    """Read a log written by :func:`record`, also one whose writer was killed.
+
+    The file is read record by record from the start (no index needed), so a file cut
+    short by SIGKILL yields every message up to the last complete chunk.
+
+    Parameters
+    ----------
+    path : str or Path
+
+    Returns
+    -------
+    McapLog
+    """
+    channels: dict[int, str] = {}
+    rows: list[dict] = []
+    eigen: dict | None = None
+    metadata: dict[str, dict] = {}
+    truncated = False
+    with open(path, "rb") as f:
+        reader = StreamReader(f, skip_magic=False)
+        try:
+            for rec in reader.records:
+                if isinstance(rec, Channel):
+                    channels[rec.id] = rec.topic
+                elif isinstance(rec, Message):
+                    topic = channels.get(rec.channel_id)
+                    if topic == STATE_TOPIC:
+                        rows.append(json.loads(rec.data))
+                    elif topic == EIGEN_TOPIC:
+                        eigen = json.loads(rec.data)
+                elif isinstance(rec, Metadata):
+                    metadata[rec.name] = {k: _decode(v) for k, v in rec.metadata.items()}
+        except Exception:  # any decoding failure means a truncated tail
+            truncated = True
+    traces = {k: np.array([r.get(k, math.nan) for r in rows]) for k in STATE_FIELDS}
+    lam = None
+    speed = None
+    if eigen is not None:
+        lam = np.array(eigen["real"]) + 1j * np.array(eigen["imag"])
+        speed = float(eigen["speed"])
+    complete = not truncated and "result" in metadata
+    return McapLog(traces, lam, speed, metadata, complete)
+
+
+def recover(src: str | Path, dst: str | Path) -> McapLog:
+    """Rewrite a (possibly truncated) log as a complete, indexed MCAP file.
+
+    For viewers that need the summary section (index) of a file whose writer was killed.
+    The ``result`` record of the copy has ``status = "recovered"`` unless the source had
+    one.
+
+    Parameters
+    ----------
+    src : str or Path
+        Log written by :func:`record`, complete or not.
+    dst : str or Path
+        Output file.
+
+    Returns
+    -------
+    McapLog
+        What was read from ``src``.
+    """
+    log = read_log(src)
+    writer = LogWriter(dst, log.metadata.get("run", {}))
+    if log.eigenvalues is not None:
+        writer.write_eigenvalues(log.eigen_speed, log.eigenvalues)
+    if log.t.size:
+        writer.write_block(log.traces)
+    result = log.metadata.get(
+        "result", {"status": "recovered", "n_records": int(log.t.size), "source": str(src)}
+    )
+    writer.close(result)
+    return log
+
+
+def _main(argv: list[str] | None = None) -> int:
+    import argparse
+
+    ap = argparse.ArgumentParser(
+        prog="python -m sim.mcaplog", description="Inspect or recover a rollout log."
+    )
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    info = sub.add_parser("info", help="print what a log holds")
+    info.add_argument("path")
+    rec = sub.add_parser("recover", help="rewrite a killed log as a complete file")
+    rec.add_argument("src")
+    rec.add_argument("dst")
+    args = ap.parse_args(argv)
+    if args.cmd == "recover":
+        log = recover(args.src, args.dst)
+        print(f"recovered {log.t.size} records (t = 0 to {log.t[-1] if log.t.size else 0:g} s)")
+        return 0
+    log = read_log(args.path)
+    run = log.metadata.get("run", {})
+    t_end = f"{log.t[-1]:g}" if log.t.size else "-"
+    print(f"{args.path}: {'complete' if log.complete else 'INCOMPLETE (writer killed?)'}")
+    print(
+        f"  bike {run.get('bike')}, profile {run.get('profile', {}).get('name')}, "
+        f"speed {run.get('speed')} m/s, MuJoCo {run.get('mujoco_version')}, "
+        f"git {run.get('git_revision')}"
+    )
+    print(f"  {log.t.size} records, t = 0 to {t_end} s; result {log.metadata.get('result')}")
+    return 0
+
+
+if __name__ == "__main__":
+    import sys
+
+    sys.exit(_main())

@@ -1,0 +1,146 @@
+"""Parallel speed sweeps: one rollout per speed, over processes, with a progress bar.
+
+Each worker builds its own model, so results are bitwise those of a serial run. Work is
+sent with the ``spawn`` start method (safe with threads); arguments must be picklable
+(module-level functions for ``steer_torque``, :class:`EigenmodeStart` for per-speed
+eigenmode starts).
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from multiprocessing import get_context
+from typing import TextIO
+
+from linear.parameters import ParameterSet
+from models.profiles import Profile
+
+from .richardson import extrapolated_rollout
+from .rollout import Rollout, Simulator
+from .state import Perturbation
+
+__all__ = ["EigenmodeStart", "sweep", "ProgressBar"]
+
+
+@dataclass(frozen=True)
+class EigenmodeStart:
+    """Per-speed start in the shape of a linear eigenmode (picklable).
+
+    Attributes
+    ----------
+    mode : str
+        ``weave``, ``capsize`` or ``castor``.
+    amplitude : float
+        Larger of the lean and steer components (rad).
+    phase : float
+        Phase of the complex eigenvector (rad).
+    """
+
+    mode: str = "weave"
+    amplitude: float = 1e-3
+    phase: float = 0.0
+
+    def __call__(self, p: ParameterSet, speed: float) -> Perturbation:
+        return Perturbation.eigenmode(p, speed, self.mode, self.amplitude, self.phase)
+
+
+class ProgressBar:
+    """A minimal text progress bar on a stream (stderr by default)."""
+
+    def __init__(self, total: int, label: str = "", stream: TextIO | None = None, width: int = 30):
+        self.total, self.label, self.width = total, label, width
+        self.stream = stream if stream is not None else sys.stderr
+        self.done = 0
+        self.t0 = time.perf_counter()
+        self._draw()
+
+    def update(self, n: int = 1) -> None:
+        """Advance by ``n`` items."""
+        self.done += n
+        self._draw()
+
+    def _draw(self) -> None:
+        filled = int(self.width * self.done / max(self.total, 1))
+        bar = "#" * filled + "." * (self.width - filled)
+        el = time.perf_counter() - self.t0
+        self.stream.write(f"\r{self.label} [{bar}] {self.done}/{self.total} {el:6.1f} s")
+        if self.done >= self.total:
+            self.stream.write("\n")
+        self.stream.flush()
+
+
+def _one(args) -> tuple[int, Rollout]:
+    i, p, speed, duration, start, profile, method, kwargs = args
+    pert = start(p, speed) if callable(start) else start
+    if method == "extrapolated":
+        return i, extrapolated_rollout(p, speed, duration, pert, profile=profile, **kwargs)
+    return i, Simulator(p, profile).run(speed, duration, pert, **kwargs)
+
+
+def sweep(
+    p: ParameterSet,
+    speeds: Sequence[float],
+    duration: float,
+    start: Perturbation | Callable[[ParameterSet, float], Perturbation] | None = None,
+    *,
+    profile: str | Profile = "fast",
+    method: str = "single",
+    jobs: int | None = None,
+    progress: bool = True,
+    **kwargs,
+) -> list[Rollout]:
+    """Run one rollout per speed in parallel.
+
+    Parameters
+    ----------
+    p : ParameterSet
+    speeds : sequence of float
+        Initial speeds (m/s).
+    duration : float
+        Simulated time of each run (s).
+    start : Perturbation or callable, optional
+        The same perturbation for every speed, or ``start(p, speed)`` (picklable), e.g.
+        :class:`EigenmodeStart`.
+    profile : str or Profile
+    method : {'single', 'extrapolated'}
+        One run per speed, or a Richardson-extrapolated pair (:mod:`sim.richardson`).
+    jobs : int, optional
+        Worker processes; default the number of CPUs available. ``1`` runs serially in
+        this process.
+    progress : bool
+        Draw a progress bar on stderr.
+    **kwargs
+        Passed to :meth:`sim.rollout.Simulator.run`.
+
+    Returns
+    -------
+    list of Rollout
+        In the order of ``speeds``.
+    """
+    if method not in ("single", "extrapolated"):
+        raise ValueError(f"method: unknown method {method!r} (single or extrapolated)")
+    speeds = [float(v) for v in speeds]
+    jobs = jobs or len(os.sched_getaffinity(0))
+    tasks = [(i, p, v, duration, start, profile, method, kwargs) for i, v in enumerate(speeds)]
+    bar = ProgressBar(len(tasks), "sweep") if progress else None
+    out: list[Rollout | None] = [None] * len(tasks)
+    if jobs <= 1 or len(tasks) <= 1:
+        for task in tasks:
+            i, r = _one(task)
+            out[i] = r
+            if bar:
+                bar.update()
+    else:
+        with ProcessPoolExecutor(max_workers=jobs, mp_context=get_context("spawn")) as ex:
+            futures = [ex.submit(_one, task) for task in tasks]
+            for fut in as_completed(futures):
+                i, r = fut.result()
+                out[i] = r
+                if bar:
+                    bar.update()
+    return out  # type: ignore[return-value]
