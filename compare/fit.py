@@ -9,8 +9,8 @@ multichannel signal ``y_c(t) = sum_k Re(a_ck exp(s_k t))``:
   covariance ``sigma^2 (J^T J)^-1`` of the projected residual.
 * :func:`fit_pencil` — multichannel matrix pencil (Hua & Sarkar): the eigenvalues of the
   pencil of shifted block-Hankel matrices, truncated to the model order by SVD.
-  Uncertainty from the spread of the estimates over three overlapping sub-windows
-  (jackknife-like), which makes it independent of the first method's error model.
+  Uncertainty from the spread of re-estimates on other decimation phases and on
+  windows shortened at the end, independent of the first method's error model.
 
 Neither method uses the linear prediction except :func:`fit_varpro`'s starting point,
 which the pencil estimate can supply instead.
@@ -154,12 +154,35 @@ def fit_varpro(
     def residual(x: np.ndarray) -> np.ndarray:
         s = _unpack(x, pairs.size, reals.size)
         basis = _basis(tt, s)
+        if not np.all(np.isfinite(basis)):
+            return np.full(yw.size, 1e150)
         coef, *_ = np.linalg.lstsq(basis, yw.T, rcond=None)
         return (yw.T - basis @ coef).ravel()
 
-    sol = least_squares(
-        residual, x0, method="lm", x_scale="jac", xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=2000
-    )
+    # Bounds only keep the search away from overflow (|Re s| t of several hundred); they
+    # are far outside any bicycle mode in the window.
+    span = max(float(tt[-1]), 1e-9)
+    re_max = 200.0 / span
+    lo = np.concatenate([np.tile([-1e3, 0.0], pairs.size), np.full(reals.size, -1e3)])
+    hi = np.concatenate([np.tile([re_max, 1e3], pairs.size), np.full(reals.size, re_max)])
+    x0 = np.clip(x0, lo + 1e-9, hi - 1e-9)
+    with np.errstate(over="ignore", invalid="ignore"):
+        try:
+            sol = least_squares(
+                residual,
+                x0,
+                method="trf",
+                bounds=(lo, hi),
+                x_scale="jac",
+                xtol=1e-15,
+                ftol=1e-15,
+                gtol=1e-15,
+                max_nfev=2000,
+            )
+        except (np.linalg.LinAlgError, ValueError) as exc:
+            raise FitRefused(f"fit: least squares failed ({exc})") from None
+    if not np.all(np.isfinite(sol.fun)):
+        raise FitRefused("fit: least squares left a non-finite residual")
     s = _unpack(sol.x, pairs.size, reals.size)
     basis = _basis(tt, s)
     coef, *_ = np.linalg.lstsq(basis, y.T, rcond=None)
@@ -231,8 +254,9 @@ def fit_pencil(t: np.ndarray, y: np.ndarray, order: int, decimate_to: int = 600)
     Returns
     -------
     ModalFit
-        Uncertainty from the spread over three overlapping sub-windows (each 2/3 of the
-        window).
+        Uncertainty: root-mean-square deviation of re-estimates from the other
+        decimation phases and from windows shortened to 5/6 and 2/3 at the end (the
+        start, where fast-decaying modes are visible, is always kept).
     """
     t = np.asarray(t, dtype=float)
     y = np.atleast_2d(np.asarray(y, dtype=float))
@@ -241,22 +265,32 @@ def fit_pencil(t: np.ndarray, y: np.ndarray, order: int, decimate_to: int = 600)
     if np.ptp(dts) > 1e-6 * dts.mean():
         raise FitRefused("traces: the matrix pencil needs uniformly spaced samples")
     step = max(1, t.size // decimate_to)
+    t_all, y_all = t, y
     t, y = t[::step], y[:, ::step]
     dt = float(t[1] - t[0])
     rms = np.sqrt(np.mean(y * y, axis=1))
     yw = y / np.where(rms > 0, rms, 1.0)[:, None]
     s_full, sv = _pencil_once(yw, dt, order)
     s = _reduce(s_full)
-    n = t.size
+    # Uncertainty: the spread over re-estimates from the other decimation phases and from
+    # windows shortened at the end (all keep the start, where fast modes live).
     subs = []
-    for start in (0, n // 6, n // 3):
-        part = yw[:, start : start + (2 * n) // 3]
-        ss = _reduce(_pencil_once(part, dt, order)[0])
-        if ss.size == s.size:
-            subs.append(ss)
+    for phase in range(min(step, 3)):
+        tp = np.asarray(t_all[phase::step], dtype=float)
+        yp = y_all[:, phase::step] / np.where(rms > 0, rms, 1.0)[:, None]
+        for frac in (1.0, 5 / 6, 2 / 3):
+            if phase == 0 and frac == 1.0:
+                continue
+            m = int(frac * tp.size)
+            if m < 6 * order:
+                continue
+            ss = _reduce(_pencil_once(yp[:, :m], dt, order)[0])
+            if ss.size == s.size and np.sum(ss.imag > 0) == np.sum(s.imag > 0):
+                subs.append(ss)
     if len(subs) >= 2:
         arr = np.array(subs)
-        spread = np.std(arr.real, axis=0, ddof=1) + 1j * np.std(arr.imag, axis=0, ddof=1)
+        dev = arr - s[None, :]
+        spread = np.sqrt(np.mean(dev.real**2, axis=0)) + 1j * np.sqrt(np.mean(dev.imag**2, axis=0))
     else:
         spread = np.full(s.shape, np.nan + 1j * np.nan)
     basis = _basis(t - t[0], s)

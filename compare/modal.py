@@ -4,9 +4,10 @@ Window
     The fit starts at ``t_start`` (default 0.05 s, about 250 contact time constants of
     the accurate profile, so the stiff contact modes have died out) and stops at the
     first sample where ``|roll|`` or ``|steer|`` exceeds ``amplitude_limit`` (default
-    0.05 rad, about 3 degrees: the relative size of the neglected cubic terms is then of
-    order ``amplitude^2`` ~ 2.5e-3, and with the default 0.01 rad/s kick the motion stays
-    far smaller) or at the fall of the bicycle. A fit is refused, with the reason,
+    0.02 rad, about 1.1 degrees: the relative size of the neglected cubic terms is then of
+    order ``amplitude^2`` ~ 4e-4, which shifts a weave eigenvalue by a few 1e-4 1/s; an
+    unstable weave grows into this limit, a stable one starts well below it) or at the
+    fall of the bicycle. A fit is refused, with the reason,
     when the window holds fewer than ``min_samples`` samples or less than
     ``min_periods`` weave periods, when the motion is below ``noise_floor`` (rad), or
     when the fitted model leaves a residual above ``max_relative_residual`` of the
@@ -15,8 +16,10 @@ Window
 Modes
     The model has the linear prediction's structure at that speed: one oscillatory pair
     (weave) and the real modes (capsize, castor). A real mode is reported only when the
-    data supports it: its fitted contribution in the window is above ``noise_floor``
-    and its uncertainty is below a third of its magnitude; otherwise the reason is given.
+    data supports it: its fitted contribution in the window is above ``noise_floor`` and
+    above ``min_relative_contribution`` of the motion, the uncertainties of both methods
+    are below a third of its magnitude, and the two methods agree; otherwise the reason
+    is given.
     Fitted modes are matched to the linear ones by name (complex to weave, reals to the
     nearest real prediction).
 """
@@ -57,16 +60,21 @@ class FitSettings:
     agreement_floor : float
         ... or within this absolute difference (1/s), which covers noise-free data
         whose statistical uncertainties are at rounding level.
+    min_relative_contribution : float
+        A real mode is reported only if its largest contribution in the window is at
+        least this fraction of the largest motion: smaller ones drown in the neglected
+        nonlinear terms (relative size ``amplitude^2``).
     """
 
     t_start: float = 0.05
-    amplitude_limit: float = 0.05
+    amplitude_limit: float = 0.02
     min_samples: int = 200
     min_periods: float = 1.5
     noise_floor: float = 1e-7
     max_relative_residual: float = 0.05
     agreement_sigmas: float = 3.0
     agreement_floor: float = 1e-6
+    min_relative_contribution: float = 1e-2
 
 
 @dataclass
@@ -210,12 +218,17 @@ def fit_traces(
         pencil = fit_pencil(tw, yw, order)
         # Start the least-squares fit from the pencil where its structure matches,
         # so the primary estimate does not lean on the prediction it is compared to.
-        start = guess
-        if pencil.eigenvalues.size == guess.size and np.sum(pencil.eigenvalues.imag > 0) == np.sum(
-            guess.imag > 0
-        ):
-            start = _match(guess, pencil.eigenvalues)
-        varpro = fit_varpro(tw, yw, start)
+        # The least-squares estimate is the best of two starts: the pencil estimate
+        # (reordered to the prediction's structure) and the prediction itself.
+        candidates, failure = [], None
+        for start in (_match(guess, pencil.eigenvalues), guess):
+            try:
+                candidates.append(fit_varpro(tw, yw, start))
+            except FitRefused as exc:
+                failure = exc
+        if not candidates:
+            raise failure
+        varpro = min(candidates, key=lambda f: f.rms_residual)
     except FitRefused as exc:
         return TraceFit(window=None, modes=modes, refused=str(exc))
     signal_rms = float(np.sqrt(np.mean(yw**2)))
@@ -232,6 +245,7 @@ def fit_traces(
     vp = _match_fit(names, varpro)
     pc = _match_fit(names, pencil)
     tt = tw - tw[0]
+    peak = float(np.max(np.abs(yw)))
     for m in modes:
         k = vp.get(m.name)
         if k is None:
@@ -246,22 +260,44 @@ def fit_traces(
                     f"floor {settings.noise_floor:g} rad"
                 )
                 continue
-            if abs(sig) > abs(lam) / 3:
-                m.reason = f"data: uncertainty {abs(sig):.2g} 1/s is above a third of |lambda|"
+            if contribution < settings.min_relative_contribution * peak:
+                m.reason = (
+                    f"data: contribution {contribution:.2g} rad is below "
+                    f"{settings.min_relative_contribution:g} of the motion ({peak:.2g} rad)"
+                )
+                continue
+            j = pc.get(m.name)
+            sig_p = np.nan if j is None else abs(pencil.sigma[j])
+            if max(abs(sig), sig_p) > abs(lam) / 3 or not np.isfinite(sig_p):
+                m.reason = (
+                    f"data: uncertainty {max(abs(sig), sig_p):.2g} 1/s is above a third of "
+                    f"|lambda| = {abs(lam):.3g} 1/s"
+                )
+                continue
+            if not _agree(lam, sig, pencil.eigenvalues[j], pencil.sigma[j], settings):
+                other = "none" if j is None else f"{pencil.eigenvalues[j].real:.4g}"
+                m.reason = (
+                    f"data: the two methods disagree (varpro {lam.real:.4g}, pencil {other} 1/s)"
+                )
                 continue
         m.varpro, m.varpro_sigma = complex(lam), complex(sig)
         m.error = complex(lam - m.linear)
         j = pc.get(m.name)
         if j is not None:
             m.pencil, m.pencil_sigma = complex(pencil.eigenvalues[j]), complex(pencil.sigma[j])
-            d = m.varpro - m.pencil
-            sre = np.hypot(m.varpro_sigma.real, m.pencil_sigma.real)
-            sim = np.hypot(m.varpro_sigma.imag, m.pencil_sigma.imag)
-            k_sig, floor = settings.agreement_sigmas, settings.agreement_floor
-            m.methods_agree = bool(
-                abs(d.real) <= max(k_sig * sre, floor) and abs(d.imag) <= max(k_sig * sim, floor)
-            )
+            m.methods_agree = _agree(m.varpro, m.varpro_sigma, m.pencil, m.pencil_sigma, settings)
     return TraceFit(window=window, modes=modes, fits={"varpro": varpro, "pencil": pencil})
+
+
+def _agree(a: complex, sa: complex, b: complex, sb: complex, settings: FitSettings) -> bool:
+    """Whether two estimates lie within the combined uncertainty (or the floor)."""
+    d = a - b
+    sre = np.hypot(sa.real, sb.real)
+    sim = np.hypot(sa.imag, sb.imag)
+    k_sig, floor = settings.agreement_sigmas, settings.agreement_floor
+    if not (np.isfinite(sre) and np.isfinite(sim)):
+        return False
+    return bool(abs(d.real) <= max(k_sig * sre, floor) and abs(d.imag) <= max(k_sig * sim, floor))
 
 
 def _match(reference: np.ndarray, candidates: np.ndarray) -> np.ndarray:

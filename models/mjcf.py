@@ -44,6 +44,7 @@ __all__ = [
     "JOINT_NAMES",
     "BuiltModel",
     "build",
+    "build_from_xml",
     "build_mjcf",
     "build_model",
     "body_inertia_mujoco",
@@ -315,6 +316,30 @@ def build(p: ParameterSet, profile: str | Profile = "accurate", *, warn: bool = 
     except ValueError as exc:
         raise ValueError(f"bike: MuJoCo cannot compile the model of '{p.name}': {exc}") from None
     return BuiltModel(model=model, xml=xml, profile=prof, values=values, adjustments=changes)
+
+
+def build_from_xml(p: ParameterSet, xml: str, profile: str | Profile = "accurate") -> BuiltModel:
+    """Compile a given MJCF text as the model of ``p`` (e.g. a deliberately altered copy).
+
+    Parameters
+    ----------
+    p : ParameterSet
+        The bicycle the MJCF is meant to represent (for metadata).
+    xml : str
+        MJCF text, normally :func:`build_mjcf` output edited by hand or by a test.
+    profile : str or Profile
+        The profile the text was generated with (for metadata).
+
+    Raises
+    ------
+    ValueError
+        If MuJoCo refuses the text (message starts with ``mjcf:``).
+    """
+    try:
+        model = mujoco.MjModel.from_xml_string(xml)
+    except ValueError as exc:
+        raise ValueError(f"mjcf: MuJoCo cannot compile the given model: {exc}") from None
+    return BuiltModel(model=model, xml=xml, profile=get_profile(profile), values=dict(p.values))
 
 
 def build_model(

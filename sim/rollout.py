@@ -26,7 +26,7 @@ import mujoco
 import numpy as np
 
 from linear.parameters import ParameterSet
-from models.mjcf import BuiltModel, build
+from models.mjcf import BuiltModel, build, build_from_xml
 from models.profiles import Profile
 
 from .kinematics import Geometry, observe
@@ -160,11 +160,23 @@ class Simulator:
         Numerical settings (:data:`models.profiles.PROFILES`).
     warn : bool
         Warn if inertias had to be adjusted for MuJoCo.
+    mjcf : str, optional
+        Simulate this MJCF text instead of the model generated from ``p`` (which still
+        supplies the metadata and the theory).
     """
 
-    def __init__(self, p: ParameterSet, profile: str | Profile = "fast", *, warn: bool = True):
+    def __init__(
+        self,
+        p: ParameterSet,
+        profile: str | Profile = "fast",
+        *,
+        warn: bool = True,
+        mjcf: str | None = None,
+    ):
         self.params = p
-        self.built = build(p, profile, warn=warn)
+        self.built = (
+            build(p, profile, warn=warn) if mjcf is None else build_from_xml(p, mjcf, profile)
+        )
         self.model = self.built.model
         self.data = mujoco.MjData(self.model)
         self.geometry = Geometry.from_model(self.model)

@@ -200,6 +200,7 @@ def build_parser() -> argparse.ArgumentParser:
     for module, adder in (
         ("sim.cli", "add_simulate_parser"),
         ("whipple.render_cli", "add_render_parser"),
+        ("whipple.compare_cli", "add_compare_parser"),
     ):
         try:
             getattr(importlib.import_module(module), adder)(sub)

@@ -1,0 +1,409 @@
+"""The comparison run: rollouts per speed, fits, critical speeds, resumable on disk.
+
+Layout of the output directory::
+
+    DIR/rollouts/v5.0000.mcap   one log per speed (written as *.partial, renamed when
+                                complete); carries /sim/state, /linear/eigenvalues and,
+                                after the fit, /compare/fit
+    DIR/critical_speeds.json    weave and capsize speeds of the MuJoCo model (cached)
+    DIR/report.md, report.json, *.png   written by :mod:`compare.report`
+
+Resuming: a complete log whose run metadata matches the requested bicycle, profile,
+duration and perturbation is reused as it is (and its stored fit, if any); a
+``*.partial`` file (interrupted run) is discarded and the speed simulated again.
+
+Perturbation: a roll-rate kick sized per speed from the linear prediction so that the
+predicted motion stays below a fifth of the fit's amplitude limit over the run (at most
+0.01 rad/s, at least 1e-5 rad/s: below that the start transient of the soft contact
+is no longer negligible; an unstable run then ends at the amplitude limit).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from multiprocessing import get_context
+from pathlib import Path
+
+import numpy as np
+from scipy.linalg import expm
+
+from linear.eigen import eigenvalues
+from linear.parameters import ParameterSet
+from linear.stability import StabilitySummary, summary
+from linear.statespace import state_matrices
+
+from .mcapfit import add_fit, read_fit
+from .modal import FitSettings, ModeResult, fit_traces
+
+__all__ = [
+    "DEFAULT_TOLERANCE",
+    "DEFAULT_RTOL",
+    "SpeedResult",
+    "Comparison",
+    "run_comparison",
+    "kick_for",
+    "within",
+    "log_path",
+]
+
+#: Default pass/fail tolerance: an eigenvalue passes when both ``|Re error|`` and
+#: ``|Im error|`` are at most ``DEFAULT_TOLERANCE + DEFAULT_RTOL * |lambda|`` (1/s), as
+#: ``numpy.isclose``. The soft contact of the accurate profile errs by up to about 3e-4
+#: 1/s on the benchmark's weave and capsize at 3-7 m/s and by about 1e-4 |lambda| on the
+#: fast castor (docs/sim.md, and the measured report in the README), so a correct model
+#: passes with a margin of several times, while an inertia 10 % off (weave errors of
+#: order 1e-2 1/s) fails.
+DEFAULT_TOLERANCE = 2e-3
+DEFAULT_RTOL = 1e-4
+
+_KICK_MAX = 1e-2
+_KICK_MIN = 1e-5
+_PEAK_FRACTION = 0.2
+
+
+def kick_for(p: ParameterSet, speed: float, duration: float, limit: float) -> float:
+    """Roll-rate kick (rad/s) whose linear response stays below ``limit / 5`` (rad).
+
+    Parameters
+    ----------
+    p : ParameterSet
+    speed : float
+        Forward speed (m/s).
+    duration : float
+        Length of the run (s).
+    limit : float
+        Amplitude limit of the fit window (rad).
+    """
+    a, _ = state_matrices(p, speed)
+    t = np.linspace(0.0, duration, 400)
+    step = expm(a * (t[1] - t[0]))
+    x = np.array([0.0, 0.0, 1.0, 0.0])
+    peak = 0.0
+    for _ in t:
+        peak = max(peak, abs(x[0]), abs(x[1]))
+        x = step @ x
+    return float(np.clip(_PEAK_FRACTION * limit / max(peak, 1e-12), _KICK_MIN, _KICK_MAX))
+
+
+def log_path(out: Path, speed: float) -> Path:
+    """Path of the log of one speed (m/s) under ``out``."""
+    return Path(out) / "rollouts" / f"v{speed:07.4f}.mcap"
+
+
+@dataclass
+class SpeedResult:
+    """Comparison at one speed.
+
+    Attributes
+    ----------
+    speed : float
+        Initial forward speed (m/s).
+    log : str
+        Path of the MCAP log.
+    status : str
+        Rollout status (``completed`` or ``fallen``).
+    kick : float
+        Initial roll rate (rad/s).
+    linear : ndarray of complex, shape (4,)
+        Linear eigenvalues (1/s), columns as :data:`linear.eigen.MODE_NAMES`.
+    window : (float, float) or None
+        Fit window (s).
+    refused : str or None
+        Why the whole fit was refused.
+    modes : list of ModeResult
+    passed : bool
+        Every compared eigenvalue within the tolerance, and the weave compared.
+    reused : bool
+        The rollout came from an earlier run's log.
+    drift : dict of str to float
+        ``speed_change`` (m/s) over the fit window, ``energy_change`` (J) and
+        ``max_slip`` (m/s) over the whole run.
+    """
+
+    speed: float
+    log: str
+    status: str
+    kick: float
+    linear: np.ndarray
+    window: tuple[float, float] | None
+    refused: str | None
+    modes: list[ModeResult]
+    passed: bool
+    reused: bool = False
+    drift: dict[str, float] = field(default_factory=dict)
+    traces: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
+    fit_curves: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
+
+
+@dataclass
+class Comparison:
+    """A whole comparison.
+
+    Attributes
+    ----------
+    bike : ParameterSet
+    profile : str
+    tolerance : float
+        Absolute pass/fail tolerance (1/s).
+    speeds : list of SpeedResult
+    theory : StabilitySummary
+    mujoco_speeds : dict or None
+        ``weave`` and ``capsize`` speeds of the MuJoCo model (m/s), or ``error``.
+    wall_time : float
+        Seconds for the whole run.
+    """
+
+    bike: ParameterSet
+    profile: str
+    tolerance: float
+    speeds: list[SpeedResult]
+    theory: StabilitySummary
+    mujoco_speeds: dict | None
+    wall_time: float
+    settings: FitSettings = field(default_factory=FitSettings)
+    rtol: float = DEFAULT_RTOL
+
+    @property
+    def passed(self) -> bool:
+        """True when every speed passed."""
+        return all(s.passed for s in self.speeds)
+
+
+def _run_one(args) -> tuple[float, str]:
+    """Worker: simulate one speed into ``path.partial`` and rename it when complete."""
+    p, speed, duration, kick, profile, path, mjcf = args
+    from sim.mcaplog import record
+    from sim.rollout import Simulator
+    from sim.state import Perturbation
+
+    partial = Path(str(path) + ".partial")
+    partial.parent.mkdir(parents=True, exist_ok=True)
+    sim = Simulator(p, profile, mjcf=mjcf)
+    record(partial, sim, speed, duration, Perturbation.kick(kick), record_rate=500.0)
+    os.replace(partial, path)
+    return speed, str(path)
+
+
+def _matches(meta: dict, p: ParameterSet, profile: str, duration: float, kick: float) -> bool:
+    run = meta.get("run", {})
+    prof = run.get("profile", {})
+    pert = run.get("perturbation", {})
+    params = run.get("parameters", {})
+    return (
+        isinstance(prof, dict)
+        and prof.get("name") == profile
+        and abs(float(run.get("duration", -1)) - duration) < 1e-12
+        and isinstance(pert, dict)
+        and abs(float(pert.get("roll_rate", -1)) - kick) < 1e-15
+        and params == p.values
+    )
+
+
+def within(m: ModeResult, tol: float, rtol: float) -> bool:
+    """Whether a compared mode's error is inside ``tol + rtol |lambda|`` (1/s)."""
+    bound = tol + rtol * abs(m.linear)
+    return m.error is not None and abs(m.error.real) <= bound and abs(m.error.imag) <= bound
+
+
+def _judge(modes: list[ModeResult], refused: str | None, tol: float, rtol: float) -> bool:
+    weave = next((m for m in modes if m.name == "weave"), None)
+    if refused is not None or (weave is not None and weave.error is None):
+        return False
+    return all(within(m, tol, rtol) for m in modes if m.error is not None)
+
+
+def _critical(p: ParameterSet, profile: str, out: Path, mjcf: str | None) -> dict:
+    cache = out / "critical_speeds.json"
+    key = {"profile": profile, "parameters": p.values, "mjcf": mjcf is not None}
+    if cache.is_file():
+        try:
+            stored = json.loads(cache.read_text())
+            if stored.get("key") == key:
+                return stored["value"]
+        except (OSError, ValueError):
+            pass
+    try:
+        from sim.linearize import critical_speeds
+
+        value = (
+            critical_speeds(p, profile).as_dict()
+            if mjcf is None
+            else {"error": "not computed for a user-supplied MJCF"}
+        )
+    except ValueError as exc:
+        value = {"error": str(exc)}
+    cache.write_text(json.dumps({"key": key, "value": value}))
+    return value
+
+
+def run_comparison(
+    p: ParameterSet,
+    speeds: np.ndarray,
+    out: str | Path,
+    *,
+    profile: str = "accurate",
+    tolerance: float = DEFAULT_TOLERANCE,
+    rtol: float = DEFAULT_RTOL,
+    duration: float = 8.0,
+    settings: FitSettings | None = None,
+    jobs: int | None = None,
+    progress: bool = True,
+    mjcf: str | None = None,
+) -> Comparison:
+    """Simulate, fit and compare at each speed; resumable (see the module docstring).
+
+    Parameters
+    ----------
+    p : ParameterSet
+        The bicycle (the theory always comes from it).
+    speeds : ndarray
+        Speeds (m/s), positive.
+    out : str or Path
+        Output directory.
+    profile : str
+        Simulation profile of :mod:`models.profiles`.
+    tolerance : float
+        Absolute pass/fail tolerance on real and imaginary parts (1/s).
+    rtol : float
+        Relative part of the tolerance (times ``|lambda|``).
+    duration : float
+        Simulated time per speed (s).
+    settings : FitSettings, optional
+    jobs : int, optional
+        Worker processes (default: CPUs available).
+    progress : bool
+        Progress bar on stderr.
+    mjcf : str, optional
+        MJCF text to simulate instead of the model generated from ``p`` (to check that
+        the gate catches a mis-built model).
+
+    Returns
+    -------
+    Comparison
+    """
+    from sim.mcaplog import read_log
+    from sim.sweep import ProgressBar
+
+    settings = settings or FitSettings()
+    t_start = time.perf_counter()
+    speeds = np.asarray(speeds, dtype=float)
+    if np.any(~np.isfinite(speeds)) or np.any(speeds <= 0):
+        raise ValueError("speeds: the comparison needs positive finite speeds")
+    if not (np.isfinite(tolerance) and tolerance > 0):
+        raise ValueError(f"tolerance: must be a positive number, got {tolerance!r}")
+    if not (np.isfinite(rtol) and rtol >= 0):
+        raise ValueError(f"rtol: must be a non-negative number, got {rtol!r}")
+    if not (np.isfinite(duration) and duration > 0):
+        raise ValueError(f"duration: must be a positive number, got {duration!r}")
+    out = Path(out)
+    (out / "rollouts").mkdir(parents=True, exist_ok=True)
+    kicks = {float(v): kick_for(p, float(v), duration, settings.amplitude_limit) for v in speeds}
+
+    todo, reused = [], set()
+    for v in speeds:
+        path = log_path(out, float(v))
+        partial = Path(str(path) + ".partial")
+        if partial.exists():
+            partial.unlink()
+        if path.exists():
+            log = read_log(path)
+            if log.complete and _matches(log.metadata, p, profile, duration, kicks[float(v)]):
+                reused.add(float(v))
+                continue
+            path.unlink()
+        todo.append((p, float(v), duration, kicks[float(v)], profile, path, mjcf))
+
+    if todo:
+        bar = ProgressBar(len(todo), "rollouts") if progress else None
+        workers = min(jobs or len(os.sched_getaffinity(0)), len(todo))
+        if workers <= 1:
+            for task in todo:
+                _run_one(task)
+                if bar:
+                    bar.update()
+        else:
+            ctx = get_context("spawn")
+            with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as ex:
+                for fut in as_completed([ex.submit(_run_one, task) for task in todo]):
+                    fut.result()
+                    if bar:
+                        bar.update()
+
+    results = []
+    for v in speeds:
+        v = float(v)
+        path = log_path(out, v)
+        log = read_log(path)
+        lam = eigenvalues(p, v)[0]
+        tr = log.traces
+        fit = fit_traces(tr["t"], tr["roll"], tr["steer"], lam, settings)
+        stored = read_fit(path) if v in reused else None
+        passed = _judge(fit.modes, fit.refused, tolerance, rtol)
+        record = _fit_record(v, fit, tolerance, rtol, passed)
+        if stored != record:
+            add_fit(path, record)
+        res = log.metadata.get("result", {})
+        curves = {}
+        if "varpro" in fit.fits and fit.window is not None:
+            from .fit import model_signal
+
+            tw = tr["t"][(tr["t"] >= fit.window[0]) & (tr["t"] <= fit.window[1])]
+            curves = {"t": tw, "y": model_signal(tw, fit.fits["varpro"])}
+        results.append(
+            SpeedResult(
+                speed=v,
+                log=str(path),
+                status=str(res.get("status", "unknown")),
+                kick=kicks[v],
+                linear=lam,
+                window=fit.window,
+                refused=fit.refused,
+                modes=fit.modes,
+                passed=passed,
+                reused=v in reused,
+                drift={
+                    "speed_change": _window_change(tr, fit.window),
+                    "energy_change": float(res.get("energy_end", np.nan))
+                    - float(res.get("energy_start", np.nan)),
+                    "max_slip": float(res.get("max_slip", np.nan)),
+                },
+                traces={k: tr[k] for k in ("t", "roll", "steer")},
+                fit_curves=curves,
+            )
+        )
+    return Comparison(
+        bike=p,
+        profile=profile,
+        tolerance=tolerance,
+        speeds=results,
+        theory=summary(p),
+        mujoco_speeds=_critical(p, profile, out, mjcf),
+        wall_time=time.perf_counter() - t_start,
+        settings=settings,
+        rtol=rtol,
+    )
+
+
+def _window_change(tr: dict, window: tuple[float, float] | None) -> float:
+    """Change of forward speed (m/s) over the fit window (whole run if none)."""
+    t, v = tr["t"], tr["speed"]
+    if window is None:
+        return float(v[-1] - v[0])
+    i, j = np.searchsorted(t, window[0]), np.searchsorted(t, window[1])
+    return float(v[min(j, t.size - 1)] - v[i])
+
+
+def _fit_record(speed: float, fit, tolerance: float, rtol: float, passed: bool) -> dict:
+    return {
+        "speed": speed,
+        "window": list(fit.window) if fit.window else None,
+        "refused": fit.refused,
+        "tolerance": tolerance,
+        "rtol": rtol,
+        "passed": passed,
+        "modes": [m.as_dict() for m in fit.modes],
+    }

@@ -1,0 +1,210 @@
+"""Write a comparison as ``report.md``, ``report.json`` and PNG plots."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from linear.eigen import eigenvalues
+
+from .pipeline import Comparison, within
+
+__all__ = ["write_report", "report_dict"]
+
+
+def _c(z: complex | None) -> list[float] | None:
+    return None if z is None else [float(z.real), float(z.imag)]
+
+
+def report_dict(c: Comparison) -> dict:
+    """The machine-readable report (``report.json``)."""
+    th = c.theory
+    sim_range = None
+    ms = c.mujoco_speeds or {}
+    if "weave" in ms and "capsize" in ms:
+        sim_range = [ms["weave"], ms["capsize"]]
+    return {
+        "bike": c.bike.name,
+        "source": c.bike.source,
+        "profile": c.profile,
+        "tolerance": c.tolerance,
+        "rtol": c.rtol,
+        "passed": c.passed,
+        "wall_time_s": c.wall_time,
+        "fit_settings": c.settings.__dict__,
+        "theory": {
+            "stable_range": list(th.stable_range) if th.stable_range else None,
+            "limiting_tests": [list(t) for t in th.limiting_tests],
+            "weave_speed": th.weave_speed,
+            "capsize_speed": th.capsize_speed,
+        },
+        "mujoco": {"stable_range": sim_range, **ms},
+        "speeds": [
+            {
+                "speed": s.speed,
+                "passed": s.passed,
+                "status": s.status,
+                "kick_roll_rate": s.kick,
+                "window": list(s.window) if s.window else None,
+                "refused": s.refused,
+                "reused_rollout": s.reused,
+                "log": s.log,
+                "drift": s.drift,
+                "modes": [m.as_dict() for m in s.modes],
+            }
+            for s in c.speeds
+        ],
+    }
+
+
+def _fmt(z: complex | None, digits: int = 5) -> str:
+    if z is None:
+        return "—"
+    if z.imag == 0:
+        return f"{z.real:.{digits}f}"
+    return f"{z.real:.{digits}f} {'+' if z.imag >= 0 else '−'} {abs(z.imag):.{digits}f}i"
+
+
+def _err(z: complex | None) -> str:
+    if z is None:
+        return "—"
+    return f"{z.real:+.2e}" + (f", {z.imag:+.2e}i" if z.imag else "")
+
+
+def _markdown(c: Comparison, plots: list[str]) -> str:
+    th = c.theory
+    ms = c.mujoco_speeds or {}
+    lines = [f"# whipple-rig comparison: {c.bike.name}", ""]
+    verdict = "PASS" if c.passed else "FAIL"
+    n_ok = sum(s.passed for s in c.speeds)
+    lines += [
+        f"**{verdict}**: {n_ok} of {len(c.speeds)} speeds within ±({c.tolerance:g} + "
+        f"{c.rtol:g}·|λ|) 1/s on real and imaginary parts — profile `{c.profile}`, "
+        f"{c.wall_time:.1f} s.",
+        "",
+        f"Bicycle: {c.bike.name} ({c.bike.source}).",
+        "",
+        "| | weave speed (m/s) | capsize speed (m/s) | self-stable range (m/s) |",
+        "|---|---|---|---|",
+    ]
+    rng = th.stable_range
+    lines.append(
+        f"| linear theory | {th.weave_speed:.6f} | {th.capsize_speed:.6f} | "
+        f"{rng[0]:.6f} – {'∞' if rng[1] is None else f'{rng[1]:.6f}'} |"
+        if th.weave_speed and th.capsize_speed and rng
+        else f"| linear theory | {th.weave_speed} | {th.capsize_speed} | {rng} |"
+    )
+    if "weave" in ms:
+        lines.append(
+            f"| MuJoCo (finite-difference linearisation) | {ms['weave']:.6f} "
+            f"({ms['weave'] - th.weave_speed:+.1e}) | {ms['capsize']:.6f} "
+            f"({ms['capsize'] - th.capsize_speed:+.1e}) | {ms['weave']:.6f} – "
+            f"{ms['capsize']:.6f} |"
+        )
+    else:
+        lines.append(f"| MuJoCo | {ms.get('error', 'not computed')} | | |")
+    lines += ["", "## Eigenvalues per speed (1/s)", ""]
+    lines += [
+        "Fit: variable projection on roll and steer (± 1σ); cross-check: matrix pencil. "
+        f"Window from t = {c.settings.t_start:g} s to the end of the run or the first "
+        f"|roll| or |steer| above {c.settings.amplitude_limit:g} rad.",
+        "",
+        "| v (m/s) | mode | linear | fitted (varpro) | σ | error | pencil | methods agree "
+        "| result |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for s in c.speeds:
+        if s.refused is not None:
+            lines.append(f"| {s.speed:g} | all | | | | | | | **FAIL**: {s.refused} |")
+            continue
+        for m in s.modes:
+            if m.error is None:
+                res = f"not compared: {m.reason}" if m.name != "weave" else f"**FAIL**: {m.reason}"
+            else:
+                res = "pass" if within(m, c.tolerance, c.rtol) else "**FAIL**"
+            agree = {True: "yes", False: "no", None: "—"}[m.methods_agree]
+            sig = (
+                "—"
+                if m.varpro_sigma is None
+                else (
+                    f"{m.varpro_sigma.real:.1e}"
+                    + (f", {m.varpro_sigma.imag:.1e}i" if m.varpro_sigma.imag else "")
+                )
+            )
+            lines.append(
+                f"| {s.speed:g} | {m.name} | {_fmt(m.linear)} | {_fmt(m.varpro)} | {sig} | "
+                f"{_err(m.error)} | {_fmt(m.pencil)} | {agree} | {res} |"
+            )
+    lines += [
+        "",
+        "## Runs",
+        "",
+        "| v (m/s) | status | kick (rad/s) | window (s) | speed change (m/s) | "
+        "energy change (J) | max slip (m/s) | log |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for s in c.speeds:
+        w = "—" if s.window is None else f"{s.window[0]:.2f} – {s.window[1]:.2f}"
+        d = s.drift
+        lines.append(
+            f"| {s.speed:g} | {s.status}{' (reused)' if s.reused else ''} | {s.kick:.2e} | {w} "
+            f"| {d['speed_change']:+.2e} | {d['energy_change']:+.2e} | {d['max_slip']:.1e} | "
+            f"`{Path(s.log).relative_to(Path(s.log).parents[1])}` |"
+        )
+    lines += ["", "## Plots", ""] + [f"![{p}]({p})" for p in plots] + [""]
+    return "\n".join(lines)
+
+
+def write_report(c: Comparison, out: str | Path) -> dict:
+    """Write ``report.md``, ``report.json`` and the plots into ``out``.
+
+    Returns
+    -------
+    dict
+        The contents of ``report.json``.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .report_plots import plot_errors, plot_fitted_over_theory, plot_trace_fit
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    vmax = max(10.0, max(s.speed for s in c.speeds) * 1.1)
+    dense = np.linspace(0.0, vmax, 1001)
+    fig, ax = plt.subplots(figsize=(8, 5), dpi=110)
+    plot_fitted_over_theory(ax, c, dense, eigenvalues(c.bike, dense))
+    fig.tight_layout()
+    fig.savefig(out / "eigenvalues.png")
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(6, 4), dpi=110)
+    plot_errors(ax, c)
+    fig.tight_layout()
+    fig.savefig(out / "errors.png")
+    plt.close(fig)
+
+    n = len(c.speeds)
+    fig, axes = plt.subplots(
+        2,
+        n,
+        figsize=(3.2 * n, 5),
+        dpi=100,
+        squeeze=False,
+        sharex="col",
+        gridspec_kw={"height_ratios": [2, 1]},
+    )
+    for j, s in enumerate(c.speeds):
+        plot_trace_fit(axes[0, j], axes[1, j], s)
+    fig.tight_layout()
+    fig.savefig(out / "traces.png")
+    plt.close(fig)
+
+    data = report_dict(c)
+    (out / "report.json").write_text(json.dumps(data, indent=1))
+    (out / "report.md").write_text(_markdown(c, ["eigenvalues.png", "errors.png", "traces.png"]))
+    return data

@@ -1,0 +1,101 @@
+"""Plots of a comparison; every function draws on a given Matplotlib ``ax``."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from linear.plotting import MODE_COLOURS, plot_eigenvalues
+
+__all__ = ["plot_fitted_over_theory", "plot_trace_fit", "plot_errors"]
+
+
+def plot_fitted_over_theory(ax, comparison, speeds: np.ndarray, lam: np.ndarray):
+    """Linear eigenvalues against speed with the fitted points overlaid.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+    comparison : compare.pipeline.Comparison
+    speeds : ndarray
+        Dense speeds for the theory curves (m/s).
+    lam : ndarray of complex, shape (n, 4)
+        Linear eigenvalues at ``speeds`` (1/s).
+    """
+    plot_eigenvalues(
+        ax,
+        speeds,
+        lam,
+        comparison.theory,
+        title=f"{comparison.bike.name}: linear theory (lines) and MuJoCo fits "
+        f"(markers), profile {comparison.profile}",
+    )
+    for s in comparison.speeds:
+        for m in s.modes:
+            if m.varpro is None:
+                continue
+            c = MODE_COLOURS[m.name]
+            ax.plot(s.speed, m.varpro.real, "o", mfc="none", mec=c, ms=7, mew=1.5)
+            if m.varpro.imag:
+                ax.plot(s.speed, abs(m.varpro.imag), "s", mfc="none", mec=c, ms=7, mew=1.5)
+    ax.plot([], [], "ko", mfc="none", label="fit Re")
+    ax.plot([], [], "ks", mfc="none", label="fit |Im|")
+    ax.legend(fontsize=8, loc="lower left")
+    return ax
+
+
+def plot_trace_fit(ax_trace, ax_resid, result):
+    """One rollout's roll and steer with the fitted curve (top) and the residual (bottom).
+
+    Parameters
+    ----------
+    ax_trace, ax_resid : matplotlib.axes.Axes
+    result : compare.pipeline.SpeedResult
+    """
+    tr = result.traces
+    ax_trace.plot(tr["t"], tr["roll"], color="k", lw=1.0, label="roll (MuJoCo)")
+    ax_trace.plot(tr["t"], tr["steer"], color="tab:orange", lw=1.0, label="steer (MuJoCo)")
+    if result.fit_curves:
+        t, y = result.fit_curves["t"], result.fit_curves["y"]
+        ax_trace.plot(t, y[0], "--", color="tab:blue", lw=1.2, label="fit")
+        ax_trace.plot(t, y[1], "--", color="tab:blue", lw=1.2)
+        sel = np.searchsorted(tr["t"], t)
+        ax_resid.plot(t, tr["roll"][sel] - y[0], color="k", lw=0.8, label="roll")
+        ax_resid.plot(t, tr["steer"][sel] - y[1], color="tab:orange", lw=0.8, label="steer")
+        for ax in (ax_trace, ax_resid):
+            ax.axvspan(*result.window, color="0.92", zorder=0)
+    ax_trace.set_title(
+        f"v = {result.speed:g} m/s"
+        + ("" if result.refused is None else f" (refused: {result.refused})"),
+        fontsize=9,
+    )
+    ax_trace.set_ylabel("angle (rad)")
+    ax_trace.legend(fontsize=7, loc="upper right")
+    ax_resid.set_ylabel("residual (rad)")
+    ax_resid.set_xlabel("time (s)")
+    ax_resid.ticklabel_format(axis="y", style="sci", scilimits=(-2, 2))
+    return ax_trace, ax_resid
+
+
+def plot_errors(ax, comparison):
+    """Absolute errors of the fitted eigenvalues against speed, with the tolerance."""
+    for name, marker in (("weave", "o"), ("capsize", "s"), ("castor", "^")):
+        v, re, im = [], [], []
+        for s in comparison.speeds:
+            m = next((m for m in s.modes if m.name == name), None)
+            if m is not None and m.error is not None:
+                v.append(s.speed)
+                re.append(abs(m.error.real))
+                im.append(abs(m.error.imag))
+        if v:
+            c = MODE_COLOURS[name]
+            ax.semilogy(v, np.maximum(re, 1e-12), marker, color=c, label=f"{name} |Re err|")
+            if any(im):
+                ax.semilogy(
+                    v, np.maximum(im, 1e-12), marker, color=c, mfc="none", label=f"{name} |Im err|"
+                )
+    ax.axhline(comparison.tolerance, color="r", ls="--", lw=1, label="tolerance (absolute part)")
+    ax.set_xlabel("speed (m/s)")
+    ax.set_ylabel("|fit - linear| (1/s)")
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3, which="both")
+    return ax

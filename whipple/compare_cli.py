@@ -1,0 +1,121 @@
+"""``whipple compare``: MuJoCo rollouts against linear theory, as a report CI can gate on.
+
+Exit status: 0 when every compared eigenvalue is within the tolerance, 1 when any is not
+(or a fit that must exist was refused), 2 for bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+__all__ = ["add_compare_parser", "run_compare"]
+
+
+def add_compare_parser(subparsers) -> argparse.ArgumentParser:
+    """Register the ``compare`` subcommand."""
+    from compare.modal import FitSettings
+    from compare.pipeline import DEFAULT_RTOL, DEFAULT_TOLERANCE
+
+    p = subparsers.add_parser(
+        "compare", help="fit eigenvalues from MuJoCo rollouts and compare with linear theory"
+    )
+    p.add_argument("--bike", required=True, help="built-in name or parameter file")
+    p.add_argument("--speeds", required=True, help="comma list or start:stop:count (m/s)")
+    p.add_argument("--out", required=True, help="output directory (resumable)")
+    p.add_argument(
+        "--tolerance",
+        type=float,
+        default=DEFAULT_TOLERANCE,
+        help=f"pass/fail tolerance on Re and Im (1/s), default {DEFAULT_TOLERANCE:g}",
+    )
+    p.add_argument(
+        "--rtol",
+        type=float,
+        default=DEFAULT_RTOL,
+        help=f"relative tolerance, times |lambda|, default {DEFAULT_RTOL:g}",
+    )
+    p.add_argument("--profile", default="accurate", help="simulation profile (default accurate)")
+    p.add_argument("--duration", type=float, default=8.0, help="simulated seconds per speed")
+    p.add_argument(
+        "--amplitude-limit",
+        type=float,
+        default=FitSettings.amplitude_limit,
+        help="largest |roll| or |steer| in the fit window (rad)",
+    )
+    p.add_argument("--jobs", type=int, default=None, help="worker processes (default: CPUs)")
+    p.add_argument(
+        "--mjcf",
+        default=None,
+        help="simulate this MJCF file instead of the generated model (gate check)",
+    )
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=run_compare)
+    return p
+
+
+def run_compare(args: argparse.Namespace) -> int:
+    """Run the comparison and write the report; return the exit status."""
+    from compare.modal import FitSettings
+    from compare.pipeline import run_comparison
+    from compare.report import write_report
+    from linear.parameters import load
+    from models.profiles import get_profile
+    from whipple.cli import parse_speeds
+
+    p = load(args.bike)
+    speeds = parse_speeds(args.speeds)
+    get_profile(args.profile)  # validates the name
+    if not args.amplitude_limit > 0:
+        raise ValueError(f"amplitude-limit: must be positive, got {args.amplitude_limit!r}")
+    if args.jobs is not None and args.jobs < 1:
+        raise ValueError(f"jobs: must be at least 1, got {args.jobs!r}")
+    mjcf = None
+    if args.mjcf is not None:
+        try:
+            mjcf = Path(args.mjcf).read_text()
+        except OSError as exc:
+            raise ValueError(f"mjcf: cannot read {args.mjcf!r} ({exc.strerror})") from None
+    settings = FitSettings(amplitude_limit=args.amplitude_limit)
+    comp = run_comparison(
+        p,
+        speeds,
+        args.out,
+        profile=args.profile,
+        tolerance=args.tolerance,
+        duration=args.duration,
+        settings=settings,
+        jobs=args.jobs,
+        progress=not args.quiet,
+        mjcf=mjcf,
+    )
+    write_report(comp, args.out)
+    n_ok = sum(s.passed for s in comp.speeds)
+    verdict = "PASS" if comp.passed else "FAIL"
+    print(
+        f"{verdict}: {n_ok}/{len(comp.speeds)} speeds within {args.tolerance:g} 1/s; "
+        f"report in {Path(args.out) / 'report.md'} ({comp.wall_time:.1f} s)"
+    )
+    if not comp.passed:
+        for s in comp.speeds:
+            if not s.passed:
+                print(
+                    f"  v = {s.speed:g} m/s: "
+                    + (
+                        s.refused
+                        or "; ".join(
+                            f"{m.name} error {m.error:.2e}"
+                            if m.error is not None
+                            else f"{m.name}: {m.reason}"
+                            for m in s.modes
+                            if (m.error is None and m.name == "weave")
+                            or (
+                                m.error is not None
+                                and max(abs(m.error.real), abs(m.error.imag)) > args.tolerance
+                            )
+                        )
+                    ),
+                    file=sys.stderr,
+                )
+    return 0 if comp.passed else 1
