@@ -1,0 +1,224 @@
+"""The comparison layer end to end: report, resume, MCAP fit topic, and the CI gate."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from compare.mcapfit import FIT_TOPIC, read_fit
+from compare.pipeline import DEFAULT_TOLERANCE, log_path, run_comparison
+from compare.report import write_report
+from linear.parameters import load
+from models.mjcf import build_mjcf
+from sim.mcaplog import read_log
+from whipple.cli import main
+
+# The fast profile's soft contact errs by up to ~2.5e-3 1/s on the weave at 5-6 m/s
+# (docs/sim.md) and by ~7e-4 |lambda| on the castor, so the fast tests gate at
+# 5e-3 + 1e-3 |lambda|; the accurate profile's defaults are tested below.
+FAST_TOL = 5e-3
+FAST_RTOL = 1e-3
+
+
+@pytest.fixture(scope="module")
+def fast_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("cmp")
+    comp = run_comparison(
+        load("benchmark"),
+        np.array([5.0, 6.0]),
+        out,
+        profile="fast",
+        tolerance=FAST_TOL,
+        rtol=FAST_RTOL,
+        duration=5.0,
+        jobs=1,
+        progress=False,
+    )
+    return out, comp
+
+
+def test_fast_comparison_passes_and_reports(fast_run):
+    out, comp = fast_run
+    assert comp.passed
+    data = write_report(comp, out)
+    for name in ("report.md", "report.json", "eigenvalues.png", "errors.png", "traces.png"):
+        assert (out / name).stat().st_size > 500, name
+    assert json.loads((out / "report.json").read_text()) == json.loads(json.dumps(data))
+    weave5 = data["speeds"][0]["modes"][0]
+    assert weave5["name"] == "weave" and weave5["error"] is not None
+    # Meijaard 2007 Table 2 at 5 m/s: weave -0.77534188219585 +- 4.46486771378823i.
+    assert weave5["linear"] == pytest.approx([-0.77534188219585, 4.46486771378823], abs=1e-12)
+    assert abs(weave5["error"][0]) < FAST_TOL and abs(weave5["error"][1]) < FAST_TOL
+    md = (out / "report.md").read_text()
+    assert md.startswith("# whipple-rig comparison: benchmark") and "**PASS**" in md
+    assert data["theory"]["stable_range"] == pytest.approx([4.29238253634111, 6.02426201538837])
+    # The MuJoCo model's critical speeds are within 5e-3 m/s of theory even on fast.
+    assert abs(data["mujoco"]["weave"] - 4.29238253634111) < 5e-3
+    assert abs(data["mujoco"]["capsize"] - 6.02426201538837) < 5e-3
+
+
+def test_logs_carry_prediction_and_fit(fast_run):
+    out, comp = fast_run
+    path = log_path(out, 5.0)
+    log = read_log(path)
+    assert log.complete
+    np.testing.assert_allclose(log.eigenvalues, comp.speeds[0].linear, atol=1e-14)
+    fit = read_fit(path)
+    assert fit["speed"] == 5.0 and fit["passed"] is True
+    assert [m["name"] for m in fit["modes"]] == ["weave", "capsize", "castor"]
+    from mcap.reader import make_reader
+
+    with open(path, "rb") as f:
+        topics = {c.topic for c in make_reader(f).get_summary().channels.values()}
+    assert {"/sim/state", "/linear/eigenvalues", FIT_TOPIC} <= topics
+
+
+def test_rerun_resumes_without_recomputing(fast_run):
+    out, _ = fast_run
+    before = {v: log_path(out, v).read_bytes() for v in (5.0, 6.0)}
+    # An interrupted earlier run of another speed left a partial log behind.
+    partial = log_path(out, 4.5).with_suffix(".mcap.partial")
+    partial.write_bytes(b"\x89MCAP0\r\n garbage of a killed writer")
+    comp = run_comparison(
+        load("benchmark"),
+        np.array([5.0, 6.0, 4.5]),
+        out,
+        profile="fast",
+        tolerance=FAST_TOL,
+        rtol=FAST_RTOL,
+        duration=5.0,
+        jobs=1,
+        progress=False,
+    )
+    assert [s.reused for s in comp.speeds] == [True, True, False]
+    for v in (5.0, 6.0):
+        assert log_path(out, v).read_bytes() == before[v]  # untouched, fit already stored
+    assert not partial.exists() and read_log(log_path(out, 4.5)).complete
+
+
+def test_changed_request_is_not_reused(tmp_path):
+    p = load("benchmark")
+    run_comparison(
+        p,
+        np.array([6.0]),
+        tmp_path,
+        profile="fast",
+        duration=2.0,
+        jobs=1,
+        progress=False,
+        tolerance=FAST_TOL,
+        rtol=FAST_RTOL,
+    )
+    comp = run_comparison(
+        p,
+        np.array([6.0]),
+        tmp_path,
+        profile="fast",
+        duration=2.5,
+        jobs=1,
+        progress=False,
+        tolerance=FAST_TOL,
+        rtol=FAST_RTOL,
+    )
+    assert not comp.speeds[0].reused
+    assert read_log(log_path(tmp_path, 6.0)).metadata["run"]["duration"] == 2.5
+
+
+def test_gate_fails_for_impossible_tolerance(tmp_path, capsys):
+    code = main(
+        [
+            "compare",
+            "--bike",
+            "benchmark",
+            "--speeds",
+            "6",
+            "--out",
+            str(tmp_path),
+            "--profile",
+            "fast",
+            "--duration",
+            "3",
+            "--tolerance",
+            "1e-9",
+            "--rtol",
+            "0",
+            "--jobs",
+            "1",
+            "--quiet",
+        ]
+    )
+    out = capsys.readouterr()
+    assert code == 1
+    assert out.out.startswith("FAIL: 0/1 speeds")
+    assert "weave error" in out.err
+
+
+def test_gate_catches_a_corrupted_inertia(tmp_path, capsys):
+    # The rear frame's roll inertia IBxx 9.2 -> 11.0 kg m^2 in the MJCF only; the theory
+    # still uses 9.2: the report must fail.
+    xml = build_mjcf(load("benchmark"), "fast")
+    good = 'fullinertia="9.2 11.0 2.8 0 -2.4 0"'
+    assert xml.count(good) == 1
+    bad = tmp_path / "corrupt.xml"
+    bad.write_text(xml.replace(good, 'fullinertia="11.0 11.0 2.8 0 -2.4 0"'))
+    code = main(
+        [
+            "compare",
+            "--bike",
+            "benchmark",
+            "--speeds",
+            "5,6",
+            "--out",
+            str(tmp_path / "r"),
+            "--profile",
+            "fast",
+            "--duration",
+            "4",
+            "--jobs",
+            "1",
+            "--tolerance",
+            str(FAST_TOL),
+            "--mjcf",
+            str(bad),
+            "--quiet",
+        ]
+    )
+    assert code == 1
+    data = json.loads((tmp_path / "r" / "report.json").read_text())
+    errs = [abs(complex(*s["modes"][0]["error"])) for s in data["speeds"]]
+    assert min(errs) > 10 * FAST_TOL
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--tolerance", "-1"], "whipple: tolerance: must be a positive number"),
+        (["--profile", "bogus"], "whipple: profile"),
+        (["--speeds", "0,5"], "whipple: speeds: the comparison needs positive"),
+        (["--mjcf", "/no/such.xml"], "whipple: mjcf: cannot read"),
+    ],
+)
+def test_compare_bad_input(tmp_path, capsys, argv, message):
+    base = ["compare", "--bike", "benchmark", "--speeds", "5", "--out", str(tmp_path), "--quiet"]
+    args = base + argv
+    if "--speeds" in argv:
+        args = ["compare", "--bike", "benchmark", "--out", str(tmp_path), "--quiet", *argv]
+    code = main(args)
+    err = capsys.readouterr().err
+    assert code == 2 and err.startswith(message) and err.count("\n") == 1, err
+
+
+@pytest.mark.slow
+def test_accurate_profile_meets_the_must_show_numbers(tmp_path):
+    # Issue: on the benchmark at 3-7 m/s the fitted weave within 2e-3 1/s of theory, the
+    # two methods within their uncertainty, capsize and castor where the data supports.
+    comp = run_comparison(load("benchmark"), np.arange(3.0, 8.0), tmp_path, progress=False)
+    assert comp.passed and comp.tolerance == DEFAULT_TOLERANCE
+    for s in comp.speeds:
+        w = s.modes[0]
+        assert abs(w.error.real) < 2e-3 and abs(w.error.imag) < 2e-3, (s.speed, w.error)
+        assert w.methods_agree, s.speed
+    compared = {(s.speed, m.name) for s in comp.speeds for m in s.modes if m.error is not None}
+    assert {(5.0, "capsize"), (6.0, "capsize"), (7.0, "capsize"), (5.0, "castor")} <= compared
