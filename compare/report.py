@@ -157,8 +157,15 @@ def _markdown(c: Comparison, plots: list[str]) -> str:
     return "\n".join(lines)
 
 
-def write_report(c: Comparison, out: str | Path) -> dict:
+def write_report(c: Comparison, out: str | Path, convergence=None) -> dict:
     """Write ``report.md``, ``report.json`` and the plots into ``out``.
+
+    Parameters
+    ----------
+    c : Comparison
+    out : str or Path
+    convergence : compare.convergence.ConvergenceStudy, optional
+        Adds ``convergence.png`` and its section.
 
     Returns
     -------
@@ -170,7 +177,12 @@ def write_report(c: Comparison, out: str | Path) -> dict:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .report_plots import plot_errors, plot_fitted_over_theory, plot_trace_fit
+    from .report_plots import (
+        plot_convergence,
+        plot_errors,
+        plot_fitted_over_theory,
+        plot_trace_fit,
+    )
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -204,7 +216,51 @@ def write_report(c: Comparison, out: str | Path) -> dict:
     fig.savefig(out / "traces.png")
     plt.close(fig)
 
+    plots = ["eigenvalues.png", "errors.png", "traces.png"]
     data = report_dict(c)
+    md = _markdown(c, plots)
+    if convergence is not None:
+        fig, axes = plt.subplots(1, 2, figsize=(11, 4), dpi=110)
+        plot_convergence(axes[0], axes[1], convergence)
+        fig.tight_layout()
+        fig.savefig(out / "convergence.png")
+        plt.close(fig)
+        data["convergence"] = convergence.as_dict()
+        md += _convergence_markdown(convergence)
     (out / "report.json").write_text(json.dumps(data, indent=1))
-    (out / "report.md").write_text(_markdown(c, ["eigenvalues.png", "errors.png", "traces.png"]))
+    (out / "report.md").write_text(md)
     return data
+
+
+def _convergence_markdown(s) -> str:
+    lines = [
+        "## Convergence",
+        "",
+        f"Fitted weave minus theory at {s.speed:g} m/s (1/s). Amplitude (accurate profile):",
+        "",
+        "| kick (rad/s) | largest angle (rad) | Re error | Im error |",
+        "|---|---|---|---|",
+    ]
+    for k, a, e in zip(s.kicks, s.peaks, s.amplitude_errors, strict=True):
+        lines.append(f"| {k:g} | {a:.4f} | {e.real:+.2e} | {e.imag:+.2e} |")
+    lines += [
+        "",
+        f"Friction time constant τ = 2 dt (kick {s.kicks.min():g} rad/s):",
+        "",
+        "| τ (s) | Re error | Im error |",
+        "|---|---|---|",
+    ]
+    for t, e in zip(s.taus, s.tau_errors, strict=True):
+        lines.append(f"| {t:.0e} | {e.real:+.2e} | {e.imag:+.2e} |")
+    x, sx = s.extrapolated_error, s.extrapolated_sigma
+    lines += [
+        "",
+        f"Richardson (straight line in τ through all points) to τ = 0: "
+        f"{x.real:+.2e} ± {sx.real:.0e}, {x.imag:+.2e} ± {sx.imag:.0e} i 1/s — the "
+        "contact-free MuJoCo model on the theory up to the amplitude error of the "
+        "smallest kick.",
+        "",
+        "![convergence](convergence.png)",
+        "",
+    ]
+    return "\n".join(lines)

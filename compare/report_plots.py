@@ -6,7 +6,7 @@ import numpy as np
 
 from linear.plotting import MODE_COLOURS, plot_eigenvalues
 
-__all__ = ["plot_fitted_over_theory", "plot_trace_fit", "plot_errors"]
+__all__ = ["plot_fitted_over_theory", "plot_trace_fit", "plot_errors", "plot_convergence"]
 
 
 def plot_fitted_over_theory(ax, comparison, speeds: np.ndarray, lam: np.ndarray):
@@ -99,3 +99,44 @@ def plot_errors(ax, comparison):
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3, which="both")
     return ax
+
+
+def plot_convergence(ax_amp, ax_tau, study):
+    """Fitted-weave errors against perturbation size (left) and friction time constant.
+
+    Parameters
+    ----------
+    ax_amp, ax_tau : matplotlib.axes.Axes
+    study : compare.convergence.ConvergenceStudy
+    """
+    e = study.amplitude_errors
+    ax_amp.loglog(study.peaks, np.abs(e.real), "o-", color="tab:blue", label="|Re error|")
+    ax_amp.loglog(
+        study.peaks, np.abs(e.imag), "s--", color="tab:blue", mfc="none", label="|Im error|"
+    )
+    ref = np.abs(e.imag[-1]) * (study.peaks / study.peaks[-1]) ** 2
+    ax_amp.loglog(study.peaks, ref, ":", color="0.5", label="∝ amplitude²")
+    from matplotlib.ticker import NullFormatter
+
+    ax_amp.xaxis.set_minor_formatter(NullFormatter())
+    ax_amp.set_xlabel("largest |roll|, |steer| of the run (rad)")
+    ax_amp.set_ylabel("fitted weave − theory (1/s)")
+    ax_amp.set_title(f"amplitude, accurate profile, v = {study.speed:g} m/s", fontsize=9)
+    ax_amp.legend(fontsize=7)
+    ax_amp.grid(alpha=0.3, which="both")
+    t = study.taus * 1e3
+    ax_tau.plot(t, study.tau_errors.real, "o", color="tab:blue", label="Re error")
+    ax_tau.plot(t, study.tau_errors.imag, "s", color="tab:blue", mfc="none", label="Im error")
+    x0 = study.extrapolated_error
+    ax_tau.plot(
+        [0], [x0.real], "*", color="tab:red", ms=10, label=f"τ→0: {x0.real:+.1e}, {x0.imag:+.1e}i"
+    )
+    ax_tau.plot([0], [x0.imag], "*", color="tab:red", ms=10, mfc="none")
+    ax_tau.axhline(0.0, color="k", lw=0.8)
+    ax_tau.set_xlim(left=-0.02 * t.max())
+    ax_tau.set_xlabel("friction time constant τ = 2 dt (ms)")
+    ax_tau.set_ylabel("fitted weave − theory (1/s)")
+    ax_tau.set_title("contact time constant, Richardson extrapolation to τ = 0", fontsize=9)
+    ax_tau.legend(fontsize=7)
+    ax_tau.grid(alpha=0.3)
+    return ax_amp, ax_tau

@@ -151,7 +151,7 @@ def test_gate_fails_for_impossible_tolerance(tmp_path, capsys):
     )
     out = capsys.readouterr()
     assert code == 1
-    assert out.out.startswith("FAIL: 0/1 speeds")
+    assert out.out.startswith("FAIL: 0/1 speeds within 1e-09 + 0 |lambda| 1/s")
     assert "weave error" in out.err
 
 

@@ -50,6 +50,13 @@ def add_compare_parser(subparsers) -> argparse.ArgumentParser:
         default=None,
         help="simulate this MJCF file instead of the generated model (gate check)",
     )
+    p.add_argument(
+        "--convergence",
+        type=float,
+        default=None,
+        metavar="SPEED",
+        help="also run the amplitude and contact-time-constant study at SPEED",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run_compare)
     return p
@@ -77,6 +84,8 @@ def run_compare(args: argparse.Namespace) -> int:
             mjcf = Path(args.mjcf).read_text()
         except OSError as exc:
             raise ValueError(f"mjcf: cannot read {args.mjcf!r} ({exc.strerror})") from None
+    if args.convergence is not None and not args.convergence > 0:
+        raise ValueError(f"convergence: speed must be positive, got {args.convergence!r}")
     settings = FitSettings(amplitude_limit=args.amplitude_limit)
     comp = run_comparison(
         p,
@@ -90,11 +99,17 @@ def run_compare(args: argparse.Namespace) -> int:
         progress=not args.quiet,
         mjcf=mjcf,
     )
-    write_report(comp, args.out)
+    study = None
+    if args.convergence is not None:
+        from compare.convergence import convergence_study
+
+        study = convergence_study(p, args.convergence, jobs=args.jobs)
+    write_report(comp, args.out, study)
     n_ok = sum(s.passed for s in comp.speeds)
     verdict = "PASS" if comp.passed else "FAIL"
     print(
-        f"{verdict}: {n_ok}/{len(comp.speeds)} speeds within {args.tolerance:g} 1/s; "
+        f"{verdict}: {n_ok}/{len(comp.speeds)} speeds within {args.tolerance:g} + "
+        f"{args.rtol:g} |lambda| 1/s; "
         f"report in {Path(args.out) / 'report.md'} ({comp.wall_time:.1f} s)"
     )
     if not comp.passed:
