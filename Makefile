@@ -29,7 +29,9 @@ demo: setup
 	$(BIN)/whipple stability --bike benchmark --json > $(OUT)/stability.json
 	$(BIN)/whipple eig --bike benchmark --speeds 0,1,2,3,4,5,6,7,8,9,10
 	$(BIN)/whipple plot eig --bike benchmark --out $(OUT)/eigenvalues.png
-	@echo "demo outputs in $(OUT)/"
+	$(BIN)/whipple compare --bike benchmark --speeds 3,4,5,6,7 --profile accurate --out $(OUT)/compare
+	$(BIN)/whipple render --bike benchmark --speeds 0,1,2,4,5,6,7,10 --out $(OUT)/render
+	@echo "demo outputs in $(OUT)/ (report: $(OUT)/compare/report.md)"
 
 test: setup
 	$(BIN)/ruff check .
@@ -42,6 +44,8 @@ test-fast: $(VENV)/.installed
 bench: setup
 	$(BIN)/pip install -q -e '.[bench]'
 	$(BIN)/python benchmarks/bench_linear.py
+	$(BIN)/python benchmarks/bench_design.py
+	$(BIN)/python benchmarks/bench_sim.py
 
 clean:
 	rm -rf $(VENV) $(OUT) .pytest_cache .ruff_cache *.egg-info
