@@ -15,7 +15,7 @@ import numpy as np
 
 from .parameters import ParameterSet
 
-__all__ = ["CanonicalMatrices", "canonical", "kinematic_coefficients"]
+__all__ = ["CanonicalMatrices", "assembly", "canonical", "kinematic_coefficients"]
 
 Params = ParameterSet | Mapping[str, "float | np.ndarray"]
 
@@ -63,21 +63,26 @@ def _mat(a, b, c, d) -> np.ndarray:
     return np.stack([np.stack([a, b], -1), np.stack([c, d], -1)], -2)
 
 
-def canonical(p: Params) -> CanonicalMatrices:
-    """Compute M, C1, K0, K2 from the benchmark parameters (Meijaard 2007, Appendix A).
+def assembly(p: Params) -> dict[str, np.ndarray]:
+    """Whole-bicycle and front-assembly quantities of Meijaard 2007, eqs. (A1)-(A19).
 
     Parameters
     ----------
     p : ParameterSet or mapping of str to float or ndarray
-        The 26 parameters (SI, Meijaard axes). Arrays broadcast: pass one array per
-        parameter to build the matrices of many bicycles at once.
+        The 26 parameters (SI, Meijaard axes); arrays broadcast.
 
     Returns
     -------
-    CanonicalMatrices
+    dict of str to ndarray
+        ``mT`` (kg), ``xT``, ``zT`` (m): total mass and mass centre; ``ITxx``, ``ITxz``,
+        ``ITzz`` (kg m^2): total inertia about the rear contact point; ``mA`` (kg),
+        ``xA``, ``zA`` (m), ``IAxx``, ``IAxz``, ``IAzz`` (kg m^2): front assembly;
+        ``uA`` (m): its mass centre's distance from the steer axis; ``IAll``, ``IAlx``,
+        ``IAlz`` (kg m^2): its inertias about the steer axis; ``mu`` (-): ``c cos(lambda)
+        / w``; ``SR``, ``SF``, ``ST`` (kg m): gyrostatic coefficients; ``SA`` (kg m).
     """
     q = _values(p)
-    w, c, lam, g = q["w"], q["c"], q["lambda"], q["g"]
+    w, c, lam = q["w"], q["c"], q["lambda"]
     rR, mR, IRxx, IRyy = q["rR"], q["mR"], q["IRxx"], q["IRyy"]
     xB, zB, mB = q["xB"], q["zB"], q["mB"]
     IBxx, IBzz, IBxz = q["IBxx"], q["IBzz"], q["IBxz"]
@@ -112,8 +117,36 @@ def canonical(p: Params) -> CanonicalMatrices:
     SF = IFyy / rF
     ST = SR + SF
     SA = mA * uA + mu * mT * xT
+    names = (
+        "mT", "xT", "zT", "ITxx", "ITxz", "ITzz", "mA", "xA", "zA", "IAxx", "IAxz", "IAzz",
+        "uA", "IAll", "IAlx", "IAlz", "mu", "SR", "SF", "ST", "SA",
+    )  # fmt: skip
+    loc = locals()
+    return {k: loc[k] for k in names}
 
-    M = _mat(ITxx, IAlx + mu * ITxz, IAlx + mu * ITxz, IAll + 2 * mu * IAlz + mu**2 * ITzz)
+
+def canonical(p: Params) -> CanonicalMatrices:
+    """Compute M, C1, K0, K2 from the benchmark parameters (Meijaard 2007, Appendix A).
+
+    Parameters
+    ----------
+    p : ParameterSet or mapping of str to float or ndarray
+        The 26 parameters (SI, Meijaard axes). Arrays broadcast: pass one array per
+        parameter to build the matrices of many bicycles at once.
+
+    Returns
+    -------
+    CanonicalMatrices
+    """
+    q = _values(p)
+    a = assembly(q)
+    w, lam, g = q["w"], q["lambda"], q["g"]
+    sl, cl = np.sin(lam), np.cos(lam)
+    mT, zT, ITxz, ITzz = a["mT"], a["zT"], a["ITxz"], a["ITzz"]
+    IAll, IAlx, IAlz, mu = a["IAll"], a["IAlx"], a["IAlz"], a["mu"]
+    SF, ST, SA = a["SF"], a["ST"], a["SA"]
+
+    M = _mat(a["ITxx"], IAlx + mu * ITxz, IAlx + mu * ITxz, IAll + 2 * mu * IAlz + mu**2 * ITzz)
     K0 = _mat(mT * zT, -SA, -SA, -SA * sl)
     zero = np.zeros_like(np.asarray(K0[..., 0, 0]))
     K2 = _mat(zero, (ST - mT * zT) * cl / w, zero, (SA + SF * sl) * cl / w)

@@ -46,8 +46,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .canonical import CanonicalMatrices, Params
-from .parameters import ParameterError, ParameterSet
+from .canonical import CanonicalMatrices, Params, assembly
+from .parameters import ParameterError, ParameterSet, _as_float
 from .polynomial import StabilityCoefficients
 
 __all__ = [
@@ -161,25 +161,12 @@ def from_benchmark(p: Params) -> dict[str, float | np.ndarray]:
         Keyed by :data:`NAMES` (not validated; see :func:`validate`).
     """
     q = p.values if isinstance(p, ParameterSet) else p
+    a = assembly(q)
     w, c, lam = q["w"], q["c"], q["lambda"]
-    rR, mR, IRxx, IRyy = q["rR"], q["mR"], q["IRxx"], q["IRyy"]
-    xB, zB, mB, IBxx, IBzz, IBxz = q["xB"], q["zB"], q["mB"], q["IBxx"], q["IBzz"], q["IBxz"]
-    xH, zH, mH, IHxx, IHzz, IHxz = q["xH"], q["zH"], q["mH"], q["IHxx"], q["IHzz"], q["IHxz"]
-    rF, mF, IFxx, IFyy = q["rF"], q["mF"], q["IFxx"], q["IFyy"]
-    sl, cl = np.sin(lam), np.cos(lam)
-    mT = mR + mB + mH + mF
-    xT = (xB * mB + xH * mH + w * mF) / mT
-    zT = (-rR * mR + zB * mB + zH * mH - rF * mF) / mT
-    ITxx = IRxx + IBxx + IHxx + IFxx + mR * rR**2 + mB * zB**2 + mH * zH**2 + mF * rF**2
-    ITxz = IBxz + IHxz - mB * xB * zB - mH * xH * zH + mF * w * rF
-    ITzz = IRxx + IBzz + IHzz + IFxx + mB * xB**2 + mH * xH**2 + mF * w**2
-    mA = mH + mF
-    xA = (xH * mH + w * mF) / mA
-    zA = (zH * mH - rF * mF) / mA
-    IAxx = IHxx + IFxx + mH * (zH - zA) ** 2 + mF * (rF + zA) ** 2
-    IAxz = IHxz - mH * (xH - xA) * (zH - zA) + mF * (w - xA) * (rF + zA)
-    IAzz = IHzz + IFxx + mH * (xH - xA) ** 2 + mF * (w - xA) ** 2
-    uA = (xA - w - c) * cl - zA * sl
+    cl = np.cos(lam)
+    mT, xT, zT, mA, xA, zA = (a[k] for k in ("mT", "xT", "zT", "mA", "xA", "zA"))
+    IRyy, rR, IFyy, rF = q["IRyy"], q["rR"], q["IFyy"], q["rF"]
+    ITxx, ITxz, ITzz = a["ITxx"], a["ITxz"], a["ITzz"]
     return {
         "m_t": mT,
         "h_t": -zT,
@@ -190,9 +177,9 @@ def from_benchmark(p: Params) -> dict[str, float | np.ndarray]:
         "T_yy": ITxx,
         "T_yz": -ITxz,
         "T_zz": ITzz,
-        "F_ll": mA * uA**2 + IAxx * sl**2 + 2 * IAxz * sl * cl + IAzz * cl**2,
-        "F_ly": -(-mA * uA * zA + IAxx * sl + IAxz * cl),
-        "F_lz": mA * uA * xA + IAxz * sl + IAzz * cl,
+        "F_ll": a["IAll"],
+        "F_ly": -a["IAlx"],
+        "F_lz": a["IAlz"],
         "S_f": IFyy / rF,
         "S_r": IRyy / rR,
         "lambda": lam,
@@ -200,15 +187,6 @@ def from_benchmark(p: Params) -> dict[str, float | np.ndarray]:
         "c_w": w,
         "g": q["g"],
     }
-
-
-def _num(name: str, value: object) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-        raise _fail(name, f"must be a number, got {value!r}")
-    x = float(value)
-    if not math.isfinite(x):
-        raise _fail(name, f"must be finite, got {x!r}")
-    return x
 
 
 def validate(values: Mapping[str, object]) -> dict[str, float]:
@@ -243,7 +221,7 @@ def validate(values: Mapping[str, object]) -> dict[str, float]:
     for key in NAMES:
         if key not in raw:
             raise _fail(key, "missing")
-    q = {k: _num(k, raw[k]) for k in NAMES}
+    q = {k: _as_float(k, raw[k]) for k in NAMES}
     for key in ("m_t", "h_t", "c_w", "g"):
         if q[key] <= 0.0:
             raise _fail(key, f"must be positive, got {q[key]!r} {UNITS[key]}")
