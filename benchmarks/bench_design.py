@@ -16,25 +16,14 @@ three repeats (``time.perf_counter``).
 from __future__ import annotations
 
 import sys
-import time
-from collections.abc import Callable
 
 import numpy as np
+from timing import best_of
 
 from linear import papadopoulos as pap
 from linear.parameters import load
 from linear.polynomial import coefficients
 from linear.stability import stable_ranges
-
-
-def best_of(fn: Callable[[], object], repeat: int = 3) -> float:
-    """Best wall time (s) of ``repeat`` calls."""
-    best = np.inf
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
 
 
 def random_designs(n: int, seed: int = 0) -> dict[str, np.ndarray]:

@@ -15,26 +15,14 @@ Times are the best of several repeats (``time.perf_counter``).
 
 from __future__ import annotations
 
-import time
-from collections.abc import Callable
-
 import numpy as np
 from scipy.optimize import brentq
+from timing import best_of
 
 from linear.eigen import eigenvalues
 from linear.parameters import load
 from linear.stability import stable_ranges
 from linear.statespace import state_matrices
-
-
-def best_of(fn: Callable[[], object], repeat: int = 5) -> float:
-    """Best wall time (s) of ``repeat`` calls."""
-    best = np.inf
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
 
 
 def _bp_model():
