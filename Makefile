@@ -6,6 +6,8 @@ VENV   ?= .venv
 BIN     = $(VENV)/bin
 OUT    ?= demo-out
 export MUJOCO_GL ?= egl
+# Worker processes fill the cores; nested BLAS threads only slow small matrices down.
+export OPENBLAS_NUM_THREADS ?= 1
 
 .PHONY: demo test test-fast lint bench setup system-deps models clean
 

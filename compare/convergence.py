@@ -15,9 +15,7 @@ Two error sources separate the MuJoCo bicycle from the linear Whipple model:
 from __future__ import annotations
 
 import os
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
-from multiprocessing import get_context
 
 import numpy as np
 
@@ -152,7 +150,9 @@ def convergence_study(
     if workers == 1:
         out = [_run(t) for t in tasks]
     else:
-        with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as ex:
+        from sim.sweep import worker_pool
+
+        with worker_pool(workers) as ex:
             out = list(ex.map(_run, tasks))
     n = len(kicks)
     peaks = np.array([o[0] for o in out[:n]])

@@ -23,9 +23,8 @@ from __future__ import annotations
 import json
 import os
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import as_completed
 from dataclasses import dataclass, field
-from multiprocessing import get_context
 from pathlib import Path
 
 import numpy as np
@@ -326,8 +325,9 @@ def run_comparison(
                 if bar:
                     bar.update()
         else:
-            ctx = get_context("spawn")
-            with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as ex:
+            from sim.sweep import worker_pool
+
+            with worker_pool(workers) as ex:
                 for fut in as_completed([ex.submit(_run_one, task) for task in todo]):
                     fut.result()
                     if bar:

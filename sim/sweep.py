@@ -11,8 +11,9 @@ from __future__ import annotations
 import os
 import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from contextlib import contextmanager
 from dataclasses import dataclass
 from multiprocessing import get_context
 from typing import TextIO
@@ -24,7 +25,35 @@ from .richardson import extrapolated_rollout
 from .rollout import Rollout, Simulator
 from .state import Perturbation
 
-__all__ = ["EigenmodeStart", "sweep", "ProgressBar"]
+__all__ = ["EigenmodeStart", "sweep", "ProgressBar", "worker_pool"]
+
+#: Thread-count variables of the BLAS libraries numpy may use. Worker processes get 1:
+#: the workers already fill the cores, and nested BLAS threads on a loaded 2-core machine
+#: were measured to slow small linear algebra down by an order of magnitude.
+_BLAS_THREAD_VARS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+@contextmanager
+def worker_pool(workers: int) -> Iterator[ProcessPoolExecutor]:
+    """A ``spawn`` process pool whose workers run single-threaded BLAS.
+
+    Parameters
+    ----------
+    workers : int
+        Number of worker processes.
+    """
+    saved = {k: os.environ.get(k) for k in _BLAS_THREAD_VARS}
+    for k in _BLAS_THREAD_VARS:
+        os.environ.setdefault(k, "1")
+    try:
+        with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as ex:
+            yield ex
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
 
 
 @dataclass(frozen=True)
@@ -136,7 +165,7 @@ def sweep(
             if bar:
                 bar.update()
     else:
-        with ProcessPoolExecutor(max_workers=jobs, mp_context=get_context("spawn")) as ex:
+        with worker_pool(jobs) as ex:
             futures = [ex.submit(_one, task) for task in tasks]
             for fut in as_completed(futures):
                 i, r = fut.result()
