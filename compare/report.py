@@ -82,7 +82,8 @@ def _markdown(c: Comparison, plots: list[str]) -> str:
     lines += [
         f"**{verdict}**: {n_ok} of {len(c.speeds)} speeds within ±({c.tolerance:g} + "
         f"{c.rtol:g}·|λ|) 1/s on real and imaginary parts — profile `{c.profile}`, "
-        f"{c.wall_time:.1f} s.",
+        f"{c.wall_time:.1f} s ({sum(s.reused for s in c.speeds)} of {len(c.speeds)} "
+        "rollouts reused from an earlier run).",
         "",
         f"Bicycle: {c.bike.name} ({c.bike.source}).",
         "",
