@@ -5,6 +5,8 @@ from __future__ import annotations
 import json
 import shutil
 import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -99,10 +101,13 @@ def test_parse_speeds():
     np.testing.assert_array_equal(parse_speeds("0:10:3"), [0.0, 5.0, 10.0])
 
 
-@pytest.mark.skipif(shutil.which("whipple") is None, reason="console script not installed")
 def test_console_script_installed():
+    # The entry point of pyproject.toml, installed beside this interpreter.
+    script = Path(sys.executable).with_name("whipple")
+    exe = str(script) if script.exists() else shutil.which("whipple")
+    assert exe is not None, "the whipple console script is not installed"
     proc = subprocess.run(
-        ["whipple", "stability", "--bike", "benchmark", "--json"],
+        [exe, "stability", "--bike", "benchmark", "--json"],
         capture_output=True,
         text=True,
         check=True,
