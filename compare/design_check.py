@@ -60,8 +60,8 @@ from linear.stability import summary
 from linear.statespace import state_matrices
 from linear.steady import steer_torque_response
 
-from .fit import FitRefused, ModalFit, fit_pencil, fit_varpro
-from .modal import FitSettings, choose_window, fit_traces
+from .fit import FitRefused
+from .modal import FitSettings, ResidualTooLarge, fit_traces, fit_window
 from .pipeline import kick_for
 
 if TYPE_CHECKING:
@@ -268,19 +268,6 @@ def _is_standard(linear: np.ndarray) -> bool:
     return [n for n, _ in _named_modes(linear)] == ["weave", "capsize", "castor"]
 
 
-def _start_from(guess: np.ndarray, pencil: np.ndarray) -> np.ndarray:
-    """Pencil estimates put in the places of the nearest guesses of the same kind."""
-    out = guess.copy()
-    pool = list(pencil)
-    for i in np.argsort(-np.abs(guess.imag)):  # oscillatory guesses first
-        same = [j for j, z in enumerate(pool) if (z.imag > 0) == (guess[i].imag > 0)]
-        if not same:
-            continue
-        j = min(same, key=lambda j: abs(pool[j] - guess[i]))
-        out[i] = pool.pop(j) if guess[i].imag > 0 else complex(pool.pop(j).real, 0.0)
-    return out
-
-
 def _varpro_order(guess: np.ndarray) -> np.ndarray:
     """Indices into ``guess`` in the order :func:`compare.fit.fit_varpro` returns modes."""
     return np.concatenate([np.flatnonzero(guess.imag > 0), np.flatnonzero(guess.imag == 0)])
@@ -322,42 +309,11 @@ def fit_growth(
     t = np.asarray(t, dtype=float)
     y = np.vstack([roll, steer]).astype(float)
     try:
-        win = choose_window(t, y[0], y[1], settings)
-        tw, yw = t[win], y[:, win]
-        window = (float(tw[0]), float(tw[-1]))
-        span = window[1] - window[0]
-        if guess[0].imag > 0 and span * guess[0].imag / (2 * np.pi) < settings.min_periods:
-            raise FitRefused(
-                f"window: {span:.3g} s holds {span * guess[0].imag / (2 * np.pi):.2f} weave "
-                f"periods (need {settings.min_periods:g})"
-            )
-        if np.max(np.abs(yw)) < settings.noise_floor:
-            raise FitRefused(f"traces: motion below the noise floor {settings.noise_floor:g} rad")
-        order = int(sum(2 if z.imag > 0 else 1 for z in guess))
-        pencil = fit_pencil(tw, yw, order)
-        candidates: list[tuple[ModalFit, np.ndarray]] = []
-        failure: FitRefused | None = None
-        for start in (_start_from(guess, pencil.eigenvalues), guess):
-            try:
-                candidates.append((fit_varpro(tw, yw, start), start))
-            except FitRefused as exc:
-                failure = exc
-        if not candidates:
-            raise failure if failure else FitRefused("fit: no start converged")
-        varpro, _ = min(candidates, key=lambda c: c[0].rms_residual)
+        window, tw, yw, _, varpro = fit_window(t, y, guess, settings)
+    except ResidualTooLarge as exc:
+        return GrowthFit("fit_growth", exc.window, modes, refused=str(exc))
     except FitRefused as exc:
         return GrowthFit("fit_growth", None, modes, refused=str(exc))
-    signal_rms = float(np.sqrt(np.mean(yw**2)))
-    if varpro.rms_residual > settings.max_relative_residual * signal_rms:
-        return GrowthFit(
-            "fit_growth",
-            window,
-            modes,
-            refused=(
-                f"fit: residual {varpro.rms_residual:.3g} rad is above "
-                f"{settings.max_relative_residual:g} of the signal rms {signal_rms:.3g} rad"
-            ),
-        )
     order_idx = _varpro_order(guess)
     fitted = np.empty(guess.size, dtype=complex)
     sigma = np.empty(guess.size, dtype=complex)

@@ -34,7 +34,15 @@ from linear.eigen import MODE_NAMES
 
 from .fit import FitRefused, ModalFit, fit_pencil, fit_varpro
 
-__all__ = ["FitSettings", "ModeResult", "TraceFit", "fit_traces", "choose_window"]
+__all__ = [
+    "FitSettings",
+    "ModeResult",
+    "TraceFit",
+    "fit_traces",
+    "fit_window",
+    "choose_window",
+    "ResidualTooLarge",
+]
 
 
 @dataclass(frozen=True)
@@ -170,6 +178,81 @@ def _linear_modes(linear: np.ndarray) -> list[tuple[str, complex]]:
     return out
 
 
+class ResidualTooLarge(FitRefused):
+    """The fitted model leaves too large a residual; carries the fits for plotting."""
+
+    def __init__(self, message: str, window, varpro: ModalFit, pencil: ModalFit):
+        super().__init__(message)
+        self.window, self.varpro, self.pencil = window, varpro, pencil
+
+
+def fit_window(
+    t: np.ndarray, y: np.ndarray, guess: np.ndarray, settings: FitSettings
+) -> tuple[tuple[float, float], np.ndarray, np.ndarray, ModalFit, ModalFit]:
+    """Choose the window and fit it by both methods (the step shared by all callers).
+
+    Parameters
+    ----------
+    t : ndarray, shape (n,)
+        Times (s).
+    y : ndarray, shape (2, n)
+        Roll and steer (rad).
+    guess : ndarray of complex
+        Predicted eigenvalues (1/s), one ``Im > 0`` entry per oscillatory pair; the
+        first oscillatory one sets the period test.
+    settings : FitSettings
+
+    Returns
+    -------
+    window : (float, float)
+        Fit window (s).
+    tw, yw : ndarray
+        Times and traces in the window.
+    pencil, varpro : ModalFit
+        The matrix-pencil fit and the least-squares fit, the best of two starts (the
+        pencil estimate reordered to the prediction's structure, so the primary estimate
+        does not lean on the prediction it is compared with, and the prediction itself).
+
+    Raises
+    ------
+    FitRefused
+        With the reason (a subclass when the residual is too large).
+    """
+    win = choose_window(t, y[0], y[1], settings)
+    tw, yw = t[win], y[:, win]
+    window = (float(tw[0]), float(tw[-1]))
+    span = window[1] - window[0]
+    osc = [z for z in guess if z.imag > 0]
+    if osc and span * osc[0].imag / (2 * np.pi) < settings.min_periods:
+        raise FitRefused(
+            f"window: {span:.3g} s holds {span * osc[0].imag / (2 * np.pi):.2f} weave "
+            f"periods (need {settings.min_periods:g})"
+        )
+    if np.max(np.abs(yw)) < settings.noise_floor:
+        raise FitRefused(f"traces: motion below the noise floor {settings.noise_floor:g} rad")
+    order = int(sum(2 if z.imag > 0 else 1 for z in guess))
+    pencil = fit_pencil(tw, yw, order)
+    candidates, failure = [], None
+    for start in (_match(guess, pencil.eigenvalues), guess):
+        try:
+            candidates.append(fit_varpro(tw, yw, start))
+        except FitRefused as exc:
+            failure = exc
+    if not candidates:
+        raise failure
+    varpro = min(candidates, key=lambda f: f.rms_residual)
+    signal_rms = float(np.sqrt(np.mean(yw**2)))
+    if varpro.rms_residual > settings.max_relative_residual * signal_rms:
+        raise ResidualTooLarge(
+            f"fit: residual {varpro.rms_residual:.3g} rad is above "
+            f"{settings.max_relative_residual:g} of the signal rms {signal_rms:.3g} rad",
+            window,
+            varpro,
+            pencil,
+        )
+    return window, tw, yw, pencil, varpro
+
+
 def fit_traces(
     t: np.ndarray,
     roll: np.ndarray,
@@ -200,48 +283,18 @@ def fit_traces(
     modes = [ModeResult(name=n, linear=lam) for n, lam in names]
     t = np.asarray(t, dtype=float)
     y = np.vstack([roll, steer]).astype(float)
+    guess = np.array([lam for _, lam in names])
     try:
-        win = choose_window(t, y[0], y[1], settings)
-        tw, yw = t[win], y[:, win]
-        window = (float(tw[0]), float(tw[-1]))
-        span = window[1] - window[0]
-        weave = [lam for n, lam in names if n == "weave"]
-        if weave and span * weave[0].imag / (2 * np.pi) < settings.min_periods:
-            raise FitRefused(
-                f"window: {span:.3g} s holds {span * weave[0].imag / (2 * np.pi):.2f} weave "
-                f"periods (need {settings.min_periods:g})"
-            )
-        if np.max(np.abs(yw)) < settings.noise_floor:
-            raise FitRefused(f"traces: motion below the noise floor {settings.noise_floor:g} rad")
-        guess = np.array([lam for _, lam in names])
-        order = sum(2 if lam.imag > 0 else 1 for lam in guess)
-        pencil = fit_pencil(tw, yw, order)
-        # Start the least-squares fit from the pencil where its structure matches,
-        # so the primary estimate does not lean on the prediction it is compared to.
-        # The least-squares estimate is the best of two starts: the pencil estimate
-        # (reordered to the prediction's structure) and the prediction itself.
-        candidates, failure = [], None
-        for start in (_match(guess, pencil.eigenvalues), guess):
-            try:
-                candidates.append(fit_varpro(tw, yw, start))
-            except FitRefused as exc:
-                failure = exc
-        if not candidates:
-            raise failure
-        varpro = min(candidates, key=lambda f: f.rms_residual)
+        window, tw, yw, pencil, varpro = fit_window(t, y, guess, settings)
+    except ResidualTooLarge as exc:
+        return TraceFit(
+            window=exc.window,
+            modes=modes,
+            refused=str(exc),
+            fits={"varpro": exc.varpro, "pencil": exc.pencil},
+        )
     except FitRefused as exc:
         return TraceFit(window=None, modes=modes, refused=str(exc))
-    signal_rms = float(np.sqrt(np.mean(yw**2)))
-    if varpro.rms_residual > settings.max_relative_residual * signal_rms:
-        return TraceFit(
-            window=window,
-            modes=modes,
-            refused=(
-                f"fit: residual {varpro.rms_residual:.3g} rad is above "
-                f"{settings.max_relative_residual:g} of the signal rms {signal_rms:.3g} rad"
-            ),
-            fits={"varpro": varpro, "pencil": pencil},
-        )
     vp = _match_fit(names, varpro)
     pc = _match_fit(names, pencil)
     tt = tw - tw[0]
