@@ -111,10 +111,6 @@ _EIGEN_SCHEMA = {
 _STATE_TEMPLATE = "{" + ", ".join(f'"{k}": %.17g' for k in STATE_FIELDS) + "}"
 
 
-def _ns(t: float) -> int:
-    return round(t * 1e9)
-
-
 def _compression() -> CompressionType:
     try:
         import zstandard  # noqa: F401
@@ -173,14 +169,15 @@ class LogWriter:
     def write_block(self, traces: dict[str, np.ndarray]) -> None:
         """Write one message per record of a block of traces, then end the chunk and flush."""
         cols = [np.asarray(traces[k], dtype=float).tolist() for k in STATE_FIELDS]
+        stamps = np.rint(np.asarray(traces["t"], dtype=float) * 1e9).astype(np.int64).tolist()
         add = self._writer.add_message
         ch = self._state
         template = _STATE_TEMPLATE
-        for row in zip(*cols, strict=True):
-            ns = _ns(row[0])
-            # valid JSON for finite values (rollouts stop on non-finite states)
-            add(ch, ns, (template % row).encode(), ns, self._seq)
-            self._seq += 1
+        seq = self._seq
+        # valid JSON for finite values (rollouts stop on non-finite states)
+        for i, (ns, row) in enumerate(zip(stamps, zip(*cols, strict=True), strict=True), seq):
+            add(ch, ns, (template % row).encode(), ns, i)
+        self._seq = seq + len(stamps)
         self._writer.flush()
 
     def close(self, result: dict | None = None) -> None:

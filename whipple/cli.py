@@ -21,6 +21,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from whipple.figures import save_figure
+
 __all__ = ["main", "parse_speeds", "build_parser"]
 
 _MAX_SPEEDS = 10_000_000
@@ -150,12 +152,7 @@ def _cmd_plot_eig(args: argparse.Namespace) -> int:
         ax, speeds, eigenvalues(p, speeds), summary(p), title=f"Eigenvalues of the {p.name} bicycle"
     )
     fig.tight_layout()
-    try:
-        fig.savefig(args.out)
-    except OSError as exc:
-        raise ValueError(f"out: cannot write {args.out!r} ({exc.strerror or exc})") from None
-    finally:
-        plt.close(fig)
+    save_figure(fig, args.out, "out")
     print(args.out)
     return 0
 

@@ -24,6 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
+from whipple.figures import save_figure
+
 __all__ = ["add_design_parser", "coefficient_report"]
 
 
@@ -177,12 +179,7 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
         fig, ax = plt.subplots(figsize=(7, 7), dpi=110)
         plot_sensitivity(ax, rows, title=f"Sensitivity of the stable range: {p.name}")
         fig.tight_layout()
-        try:
-            fig.savefig(args.plot)
-        except OSError as exc:
-            raise ValueError(f"plot: cannot write {args.plot!r} ({exc.strerror or exc})") from None
-        finally:
-            plt.close(fig)
+        save_figure(fig, args.plot, "plot")
         print(args.plot)
     return 0
 

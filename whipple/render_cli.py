@@ -38,6 +38,8 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import numpy as np
 
+from whipple.figures import save_figure
+
 __all__ = [
     "add_render_parser",
     "parse_size",
@@ -204,11 +206,7 @@ def figure_contact_sheet(p, cells: dict[tuple[float, str], np.ndarray], speeds, 
 
 
 def _save(fig, path: Path, written: list[Path]) -> None:
-    try:
-        fig.savefig(path)
-    except OSError as exc:
-        raise ValueError(f"out: cannot write {str(path)!r} ({exc.strerror or exc})") from None
-    written.append(path)
+    written.append(save_figure(fig, path, "out", close=False))
 
 
 def render_outputs(
