@@ -320,17 +320,20 @@ def fit_traces(
                 )
                 continue
             j = pc.get(m.name)
-            sig_p = np.nan if j is None else abs(pencil.sigma[j])
-            if max(abs(sig), sig_p) > abs(lam) / 3 or not np.isfinite(sig_p):
+            if j is None:
+                m.reason = "data: the matrix pencil finds no mode of this kind"
+                continue
+            worst = max(abs(sig), abs(pencil.sigma[j]))
+            if not np.isfinite(worst) or worst > abs(lam) / 3:
                 m.reason = (
-                    f"data: uncertainty {max(abs(sig), sig_p):.2g} 1/s is above a third of "
+                    f"data: uncertainty {worst:.2g} 1/s is above a third of "
                     f"|lambda| = {abs(lam):.3g} 1/s"
                 )
                 continue
             if not _agree(lam, sig, pencil.eigenvalues[j], pencil.sigma[j], settings):
-                other = "none" if j is None else f"{pencil.eigenvalues[j].real:.4g}"
                 m.reason = (
-                    f"data: the two methods disagree (varpro {lam.real:.4g}, pencil {other} 1/s)"
+                    f"data: the two methods disagree (varpro {lam.real:.4g}, "
+                    f"pencil {pencil.eigenvalues[j].real:.4g} 1/s)"
                 )
                 continue
         m.varpro, m.varpro_sigma = complex(lam), complex(sig)

@@ -2,15 +2,16 @@
 
 Layout of the output directory::
 
-    DIR/rollouts/v5.0000.mcap   one log per speed (written as *.partial, renamed when
+    DIR/rollouts/v5.mcap        one log per speed (written as *.partial, renamed when
                                 complete); carries /sim/state, /linear/eigenvalues and,
                                 after the fit, /compare/fit
     DIR/critical_speeds.json    weave and capsize speeds of the MuJoCo model (cached)
     DIR/report.md, report.json, *.png   written by :mod:`compare.report`
 
 Resuming: a complete log whose run metadata matches the requested bicycle, profile,
-duration and perturbation is reused as it is (and its stored fit, if any); a
-``*.partial`` file (interrupted run) is discarded and the speed simulated again.
+duration, perturbation and model (SHA-256 of the MJCF text) is reused as it is (and its
+stored fit, if any); a ``*.partial`` file (interrupted run) is discarded and the speed
+simulated again.
 
 Perturbation: a roll-rate kick sized per speed from the linear prediction so that the
 predicted motion stays below a fifth of the fit's amplitude limit over the run (at most
@@ -89,8 +90,12 @@ def kick_for(p: ParameterSet, speed: float, duration: float, limit: float) -> fl
 
 
 def log_path(out: Path, speed: float) -> Path:
-    """Path of the log of one speed (m/s) under ``out``."""
-    return Path(out) / "rollouts" / f"v{speed:07.4f}.mcap"
+    """Path of the log of one speed (m/s) under ``out``.
+
+    The name holds the speed to 10 significant digits (``v5.mcap``, ``v4.25.mcap``);
+    :func:`run_comparison` refuses two speeds that would share a name.
+    """
+    return Path(out) / "rollouts" / f"v{speed:.10g}.mcap"
 
 
 @dataclass
@@ -187,7 +192,9 @@ def _run_one(args) -> tuple[float, str]:
     return speed, str(path)
 
 
-def _matches(meta: dict, p: ParameterSet, profile: str, duration: float, kick: float) -> bool:
+def _matches(
+    meta: dict, p: ParameterSet, profile: str, duration: float, kick: float, digest: str
+) -> bool:
     run = meta.get("run", {})
     prof = run.get("profile", {})
     pert = run.get("perturbation", {})
@@ -199,6 +206,7 @@ def _matches(meta: dict, p: ParameterSet, profile: str, duration: float, kick: f
         and isinstance(pert, dict)
         and abs(float(pert.get("roll_rate", -1)) - kick) < 1e-15
         and params == p.values
+        and run.get("mjcf_sha256") == digest
     )
 
 
@@ -210,7 +218,7 @@ def within(m: ModeResult, tol: float, rtol: float) -> bool:
 
 def _judge(modes: list[ModeResult], refused: str | None, tol: float, rtol: float) -> bool:
     weave = next((m for m in modes if m.name == "weave"), None)
-    if refused is not None or (weave is not None and weave.error is None):
+    if refused is not None or weave is None or weave.error is None:
         return False
     return all(within(m, tol, rtol) for m in modes if m.error is not None)
 
@@ -298,6 +306,22 @@ def run_comparison(
         raise ValueError(f"rtol: must be a non-negative number, got {rtol!r}")
     if not (np.isfinite(duration) and duration > 0):
         raise ValueError(f"duration: must be a positive number, got {duration!r}")
+    lin = eigenvalues(p, speeds)
+    real_weave = speeds[np.abs(lin[:, 0].imag) == 0.0]
+    if real_weave.size:
+        raise ValueError(
+            f"speeds: at {real_weave[0]:g} m/s the linear weave is not oscillatory (two real "
+            "roots, below the bifurcation speed); the comparison fits the oscillatory weave, "
+            "so choose speeds where it is complex"
+        )
+    names = [log_path(Path(), float(v)).name for v in speeds]
+    if len(set(names)) < len(names):
+        dup = next(float(v) for v, n in zip(speeds, names, strict=True) if names.count(n) > 1)
+        raise ValueError(f"speeds: {dup:.10g} m/s is given twice (speeds must differ in 10 digits)")
+    from models.mjcf import build_mjcf
+    from sim.rollout import mjcf_digest
+
+    digest = mjcf_digest(mjcf if mjcf is not None else build_mjcf(p, profile, warn=False))
     out = Path(out)
     (out / "rollouts").mkdir(parents=True, exist_ok=True)
     kicks = {float(v): kick_for(p, float(v), duration, settings.amplitude_limit) for v in speeds}
@@ -310,7 +334,9 @@ def run_comparison(
             partial.unlink()
         if path.exists():
             log = read_log(path)
-            if log.complete and _matches(log.metadata, p, profile, duration, kicks[float(v)]):
+            if log.complete and _matches(
+                log.metadata, p, profile, duration, kicks[float(v)], digest
+            ):
                 reused.add(float(v))
                 continue
             path.unlink()

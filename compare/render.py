@@ -270,6 +270,7 @@ class OffscreenRenderer:
         mj = self._mj
         scn = self._scene
         eye = np.eye(3).ravel()
+        camera = 0.5 * (np.asarray(scn.camera[0].pos, float) + np.asarray(scn.camera[1].pos, float))
         for prim in prims:
             if scn.ngeom >= scn.maxgeom:
                 raise ValueError(f"overlay: more than {scn.maxgeom} geoms in the scene")
@@ -298,7 +299,15 @@ class OffscreenRenderer:
                     np.asarray(prim.a, float),
                     np.asarray(prim.b, float),
                 )
+            # mjv_initGeom leaves these fields as they were in the (reused or freshly
+            # allocated) scene memory; left so, the transparency and depth order of the
+            # ghost change from frame to frame (measured: ~16 pixels in 1 of ~100 frames).
             g.category = mj.mjtCatBit.mjCAT_DECOR
+            g.transparent = int(rgba[3] < 1.0)
+            g.objtype = mj.mjtObj.mjOBJ_UNKNOWN
+            g.objid = -1
+            g.segid = -1
+            g.camdist = float(np.linalg.norm(np.asarray(g.pos, float) - camera))
             scn.ngeom += 1
 
     def render(

@@ -233,6 +233,7 @@ def record(
     else:
         sim = Simulator(p, profile)
     pert = perturbation or Perturbation()
+    sim.plan(speed, duration, block_duration=block_duration, **run_kwargs)  # before the file
     from .rollout import run_metadata
 
     meta = run_metadata(sim.built, p)

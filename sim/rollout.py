@@ -17,6 +17,7 @@ single-threaded and deterministic; nothing here draws random numbers).
 
 from __future__ import annotations
 
+import hashlib
 import math
 import time
 from collections.abc import Callable
@@ -71,6 +72,19 @@ _WARNINGS = tuple(mujoco.mjtWarning(i).name for i in range(int(mujoco.mjtWarning
 
 class SimulationError(RuntimeError):
     """MuJoCo reported a warning or the state became non-finite: the result would be wrong."""
+
+
+#: The first MuJoCo warning text since the last reset (MuJoCo would print it to stderr;
+#: here every warning stops the run with a SimulationError that quotes it instead).
+_warning_text: list[str] = []
+
+
+def _on_mujoco_warning(text: str) -> None:
+    if not _warning_text:
+        _warning_text.append(" ".join(str(text).split()))
+
+
+mujoco.set_mju_user_warning(_on_mujoco_warning)
 
 
 @dataclass
@@ -133,6 +147,15 @@ class Rollout:
         return self.traces[name]
 
 
+#: Largest memory (bytes) that the records of one rollout may take.
+_MAX_TRACE_BYTES = 4 * 2**30
+
+
+def mjcf_digest(xml: str) -> str:
+    """SHA-256 (hex) of an MJCF text: identifies the model a run simulated."""
+    return hashlib.sha256(xml.encode("utf-8")).hexdigest()
+
+
 def run_metadata(built: BuiltModel, p: ParameterSet) -> dict:
     """Metadata of a run: bicycle, profile, inertia adjustments, MuJoCo version, git revision."""
     from .provenance import git_revision
@@ -140,6 +163,7 @@ def run_metadata(built: BuiltModel, p: ParameterSet) -> dict:
     return {
         "bike": p.name,
         "bike_source": p.source,
+        "mjcf_sha256": mjcf_digest(built.xml),
         "parameters": p.as_dict(),
         "parameters_used": dict(built.values),
         "inertia_adjustments": [a.as_dict() for a in built.adjustments],
@@ -199,6 +223,7 @@ class Simulator:
     def reset(self, qpos: np.ndarray, qvel: np.ndarray) -> None:
         """Reset the data to a state at ``t = 0`` (clears warm start and warnings)."""
         mujoco.mj_resetData(self.model, self.data)
+        _warning_text.clear()
         self.data.qpos[:] = qpos
         self.data.qvel[:] = qvel
         mujoco.mj_forward(self.model, self.data)
@@ -208,10 +233,62 @@ class Simulator:
         number = self.data.warning.number
         if number.any():
             bad = [f"{_WARNINGS[i]} (x{number[i]})" for i in np.flatnonzero(number)]
+            first = f" (first: {_warning_text[0]})" if _warning_text else ""
             raise SimulationError(
-                f"MuJoCo warning at t = {self.data.time:.6f} s: {', '.join(bad)}; "
+                f"MuJoCo warning at t = {self.data.time:.6f} s: {', '.join(bad)}{first}; "
                 "the simulation is unstable or the model is wrong"
             )
+
+    def plan(
+        self,
+        speed: float,
+        duration: float,
+        *,
+        record_rate: float = 200.0,
+        steer_torque: Callable[[float], float] | None = None,
+        control_rate: float | None = None,
+        fall_angle: float = DEFAULT_FALL_ANGLE,
+        block_duration: float = 0.1,
+        **_ignored,
+    ) -> tuple[int, int]:
+        """Check the arguments of :meth:`run` (same names) before anything is written.
+
+        Returns
+        -------
+        (int, int)
+            Steps per record and per control update (0 without ``steer_torque``).
+
+        Raises
+        ------
+        ValueError
+            Naming the argument and the problem.
+        """
+        m = self.model
+        dt = m.opt.timestep
+        _check_positive("speed", speed)
+        _check_positive("duration", duration)
+        _check_positive("record_rate", record_rate)
+        if not 0.0 < fall_angle < math.pi / 2:
+            raise ValueError(f"fall_angle: must lie in (0, pi/2) rad, got {fall_angle!r}")
+        if record_rate * dt > 1.0 + 1e-9:
+            raise ValueError(
+                f"record_rate: at most one record per time step ({1.0 / dt:g} Hz for profile "
+                f"{self.profile.name!r}), got {record_rate:g} Hz"
+            )
+        n_rec = max(1, round(1.0 / (record_rate * dt)))
+        size = (duration / (n_rec * dt) + 1) * (m.nq + m.nv + 1) * 8
+        if size > _MAX_TRACE_BYTES:
+            raise ValueError(
+                f"duration: {duration:g} s at {1.0 / (n_rec * dt):g} Hz would hold "
+                f"{size / 2**30:.1f} GiB of records (limit {_MAX_TRACE_BYTES / 2**30:g} GiB); "
+                "lower duration or record_rate"
+            )
+        n_ctl = 0
+        if steer_torque is not None:
+            _check_positive("control_rate", control_rate or record_rate)
+            n_ctl = max(1, round(1.0 / ((control_rate or record_rate) * dt)))
+        _check_positive("block_duration", block_duration)
+        return n_rec, n_ctl
 
     def run(
         self,
@@ -269,18 +346,15 @@ class Simulator:
         """
         m, d = self.model, self.data
         dt = m.opt.timestep
-        _check_positive("speed", speed)
-        _check_positive("duration", duration)
-        _check_positive("record_rate", record_rate)
-        if not 0.0 < fall_angle < math.pi / 2:
-            raise ValueError(f"fall_angle: must lie in (0, pi/2) rad, got {fall_angle!r}")
-        n_rec = max(1, round(1.0 / (record_rate * dt)))
-        if steer_torque is not None:
-            _check_positive("control_rate", control_rate or record_rate)
-            n_ctl = max(1, round(1.0 / ((control_rate or record_rate) * dt)))
-        else:
-            n_ctl = 0
-        _check_positive("block_duration", block_duration)
+        n_rec, n_ctl = self.plan(
+            speed,
+            duration,
+            record_rate=record_rate,
+            steer_torque=steer_torque,
+            control_rate=control_rate,
+            fall_angle=fall_angle,
+            block_duration=block_duration,
+        )
         n_records = round(duration / dt) // n_rec + 1
         perturbation = perturbation or Perturbation()
         qpos0, qvel0 = state if state is not None else self.initial_state(speed, perturbation)

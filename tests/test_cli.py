@@ -71,6 +71,9 @@ def test_plot_eig_writes_png(capsys, tmp_path):
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and out.stat().st_size > 20_000
 
 
+_SIM = ["simulate", "--bike", "benchmark", "--speed", "5", "--out", "x.mcap"]
+
+
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
@@ -86,14 +89,29 @@ def test_plot_eig_writes_png(capsys, tmp_path):
             "whipple: out: cannot write",
         ),
         (["frobnicate"], "whipple: argument command: invalid choice"),
+        (["eig", "--bike", "benchmark", "--speeds", "1e300"], "whipple: speeds: |v| must be at"),
+        (
+            ["plot", "eig", "--bike", "benchmark", "--speeds", "5", "--out", "x.png"],
+            "whipple: speeds: a plot needs at least two",
+        ),
+        (
+            [*_SIM, "--record-rate", "1e6"],
+            "whipple: record_rate: at most one record per time step",
+        ),
+        (
+            [*_SIM, "--duration", "1e9", "--record-rate", "1e4"],
+            "whipple: duration: 1e+09 s at 10000 Hz would hold",
+        ),
     ],
 )
-def test_bad_input_one_line_exit_2(capsys, argv, message):
+def test_bad_input_one_line_exit_2(capsys, tmp_path, monkeypatch, argv, message):
+    monkeypatch.chdir(tmp_path)
     code, out, err = run(capsys, *argv)
     assert code == 2
     assert out == ""
     assert err.startswith(message), err
     assert err.count("\n") == 1
+    assert not any(tmp_path.iterdir())  # bad input writes nothing
 
 
 def test_parse_speeds():

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import shutil
 
 import numpy as np
 import pytest
@@ -126,38 +127,47 @@ def test_changed_request_is_not_reused(tmp_path):
     assert read_log(log_path(tmp_path, 6.0)).metadata["run"]["duration"] == 2.5
 
 
+_COMPARE_6 = [
+    "compare",
+    "--bike",
+    "benchmark",
+    "--speeds",
+    "6",
+    "--profile",
+    "fast",
+    "--duration",
+    "3",
+    "--tolerance",
+    "1e-9",
+    "--rtol",
+    "0",
+    "--jobs",
+    "1",
+    "--quiet",
+]
+
+
 def test_gate_fails_for_impossible_tolerance(tmp_path, capsys):
-    code = main(
-        [
-            "compare",
-            "--bike",
-            "benchmark",
-            "--speeds",
-            "6",
-            "--out",
-            str(tmp_path),
-            "--profile",
-            "fast",
-            "--duration",
-            "3",
-            "--tolerance",
-            "1e-9",
-            "--rtol",
-            "0",
-            "--jobs",
-            "1",
-            "--quiet",
-        ]
-    )
+    code = main([*_COMPARE_6[:3], "--out", str(tmp_path), *_COMPARE_6[3:]])
     out = capsys.readouterr()
     assert code == 1
     assert out.out.startswith("FAIL: 0/1 speeds within 1e-09 + 0 |lambda| 1/s")
     assert "weave error" in out.err
+    # --rtol reaches the gate: the same logs (reused) pass within 1e-9 + 1 |lambda|.
+    argv = [a if a != "0" else "1" for a in _COMPARE_6]
+    code = main([*argv[:3], "--out", str(tmp_path), *argv[3:]])
+    out = capsys.readouterr()
+    assert code == 0, out.err
+    assert out.out.startswith("PASS: 1/1 speeds within 1e-09 + 1 |lambda| 1/s")
+    report = json.loads((tmp_path / "report.json").read_text())
+    assert report["speeds"][0]["reused_rollout"]
 
 
-def test_gate_catches_a_corrupted_inertia(tmp_path, capsys):
+def test_gate_catches_a_corrupted_inertia(fast_run, tmp_path, capsys):
     # The rear frame's roll inertia IBxx 9.2 -> 11.0 kg m^2 in the MJCF only; the theory
-    # still uses 9.2: the report must fail.
+    # still uses 9.2: the report must fail, also in a directory that holds the good
+    # model's logs of the same request (they must not be reused).
+    shutil.copytree(fast_run[0] / "rollouts", tmp_path / "r" / "rollouts")
     xml = build_mjcf(load("benchmark"), "fast")
     good = 'fullinertia="9.2 11.0 2.8 0 -2.4 0"'
     assert xml.count(good) == 1
@@ -175,11 +185,13 @@ def test_gate_catches_a_corrupted_inertia(tmp_path, capsys):
             "--profile",
             "fast",
             "--duration",
-            "4",
+            "5",
             "--jobs",
             "1",
             "--tolerance",
             str(FAST_TOL),
+            "--rtol",
+            str(FAST_RTOL),
             "--mjcf",
             str(bad),
             "--quiet",
@@ -187,6 +199,7 @@ def test_gate_catches_a_corrupted_inertia(tmp_path, capsys):
     )
     assert code == 1
     data = json.loads((tmp_path / "r" / "report.json").read_text())
+    assert not any(s["reused_rollout"] for s in data["speeds"])
     errs = [abs(complex(*s["modes"][0]["error"])) for s in data["speeds"]]
     assert min(errs) > 10 * FAST_TOL
 
@@ -198,6 +211,8 @@ def test_gate_catches_a_corrupted_inertia(tmp_path, capsys):
         (["--profile", "bogus"], "whipple: profile"),
         (["--speeds", "0,5"], "whipple: speeds: the comparison needs positive"),
         (["--mjcf", "/no/such.xml"], "whipple: mjcf: cannot read"),
+        (["--speeds", "5,6,5"], "whipple: speeds: 5 m/s is given twice"),
+        (["--speeds", "0.5,5"], "whipple: speeds: at 0.5 m/s the linear weave is not"),
     ],
 )
 def test_compare_bad_input(tmp_path, capsys, argv, message):

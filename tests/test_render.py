@@ -233,3 +233,27 @@ def test_missing_osmesa_is_a_clear_error():
     res = _run(code, "osmesa")
     assert res.returncode == 0, res.stderr
     assert R.INSTALL_HINT in res.stdout
+
+
+def test_overlay_geoms_do_not_inherit_scene_memory(bench, model, renderer):
+    """Fields that ``mjv_initGeom`` leaves alone are set for every overlay geom.
+
+    Left to the scene's memory, ``transparent`` and ``camdist`` of the ghost changed the
+    blending of a few pixels in about one frame of a hundred.
+    """
+    m = _motion(bench, 5.0, "weave")
+    q = R.eigenmotion_qpos(model, m)
+    prims = R.overlay_primitives(bench, m, q, model, 0)
+    renderer._update(q[0], R.follow_lookat(m)[0], R.View())
+    scn = renderer._scene
+    n0 = scn.ngeom
+    for i in range(n0, n0 + len(prims)):  # garbage where the overlay will go
+        g = scn.geoms[i]
+        g.transparent, g.camdist, g.objid, g.segid = 7, -5.0, 99, 99
+    renderer._add(prims)
+    cam = 0.5 * (np.asarray(scn.camera[0].pos) + np.asarray(scn.camera[1].pos))
+    for prim, i in zip(prims, range(n0, scn.ngeom), strict=True):
+        g = scn.geoms[i]
+        assert g.transparent == int(prim.rgba[3] < 1.0)
+        assert g.camdist == pytest.approx(np.linalg.norm(np.asarray(g.pos) - cam), rel=1e-6)
+        assert g.objid == -1 and g.segid == -1

@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
+import os
 import sys
 from collections.abc import Sequence
 
@@ -25,7 +26,10 @@ from whipple.figures import save_figure
 
 __all__ = ["main", "parse_speeds", "build_parser"]
 
-_MAX_SPEEDS = 10_000_000
+_MAX_SPEEDS = 1_000_000
+#: Largest |speed| (m/s) the commands accept; beyond it the quartic's coefficients (v^4)
+#: leave the range where the eigenvalues are accurate.
+_MAX_SPEED = 1e6
 # Subcommand modules that could not be imported, and why (shown on invalid choice).
 _MISSING: dict[str, str] = {}
 
@@ -70,6 +74,10 @@ def parse_speeds(spec: str) -> np.ndarray:
         ) from None
     if values.size == 0 or not np.all(np.isfinite(values)):
         raise ValueError(f"speeds: all speeds must be finite numbers, got {spec!r}")
+    if np.max(np.abs(values)) > _MAX_SPEED:
+        raise ValueError(
+            f"speeds: |v| must be at most {_MAX_SPEED:g} m/s, got {np.max(np.abs(values)):g}"
+        )
     return values
 
 
@@ -90,7 +98,7 @@ def _cmd_stability(args: argparse.Namespace) -> int:
     s = summary(p)
     if args.json:
         out = {"bike": p.name, "source": p.source, **s.as_dict()}
-        print(json.dumps(out))
+        print(json.dumps(out, allow_nan=False))
         return 0
     print(f"bicycle: {p.name}  ({p.source})")
     if not s.stable_ranges:
@@ -119,7 +127,7 @@ def _cmd_eig(args: argparse.Namespace) -> int:
             "speeds": speeds.tolist(),
             "eigenvalues": np.stack([lam.real, lam.imag], axis=-1).tolist(),
         }
-        print(json.dumps(out))
+        print(json.dumps(out, allow_nan=False))
         return 0
     print(f"bicycle: {p.name}; eigenvalues in 1/s")
     print(f"{'v (m/s)':>9}  {'weave':>26}  {'capsize':>12}  {'castor':>12}")
@@ -145,6 +153,8 @@ def _cmd_plot_eig(args: argparse.Namespace) -> int:
 
     p = _load(args.bike)
     speeds = parse_speeds(args.speeds)
+    if np.unique(speeds).size < 2:
+        raise ValueError(f"speeds: a plot needs at least two different speeds, got {args.speeds!r}")
     if not args.out.lower().endswith(".png"):
         raise ValueError(f"out: must be a .png file, got {args.out!r}")
     fig, ax = plt.subplots(figsize=(8, 5), dpi=120)
@@ -225,6 +235,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("whipple: interrupted", file=sys.stderr)
         return 130
+    except Exception as exc:  # a failure while running (e.g. an unstable simulation)
+        if os.environ.get("WHIPPLE_DEBUG"):
+            raise
+        first = (str(exc).strip().splitlines() or [""])[0]
+        print(f"whipple: {type(exc).__name__}: {first}", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -93,6 +93,7 @@ def run_compare(args: argparse.Namespace) -> int:
         args.out,
         profile=args.profile,
         tolerance=args.tolerance,
+        rtol=args.rtol,
         duration=args.duration,
         settings=settings,
         jobs=args.jobs,
