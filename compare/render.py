@@ -112,7 +112,10 @@ def _gl_context(width: int, height: int):
             from mujoco.glfw import GLContext
         else:
             raise RuntimeError(f"unsupported backend {backend!r} (use egl, osmesa or glfw)")
-        ctx = GLContext(width, height)
+        # A class default for ``_context``: a constructor that fails half way (OSMesa
+        # without libOSMesa) leaves an object whose ``__del__`` would otherwise raise.
+        safe = type("GLContext", (GLContext,), {"_context": None})
+        ctx = safe(width, height)
         ctx.make_current()
     except Exception as exc:
         raise _fail(backend, exc) from None

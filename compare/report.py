@@ -18,13 +18,35 @@ def _c(z: complex | None) -> list[float] | None:
     return None if z is None else [float(z.real), float(z.imag)]
 
 
+def _speed(v: float | None, theory: float | None = None) -> str:
+    """A critical speed (m/s) for the summary table, with its error against theory."""
+    if v is None:
+        return "none"
+    return f"{v:.6f}" + (f" ({v - theory:+.1e})" if theory is not None else "")
+
+
+def _range(r) -> str:
+    if not r:
+        return "nowhere stable"
+    return f"{r[0]:.6f} – {'∞' if r[1] is None else f'{r[1]:.6f}'}"
+
+
+def _mujoco_range(ms: dict) -> list | None:
+    """The MuJoCo model's stable range between its own weave and capsize speeds (m/s).
+
+    Stable above the weave speed and below the capsize speed, as for the bicycles whose
+    theoretical range those two crossings bound; ``None`` without a weave speed.
+    """
+    if ms.get("weave") is None:
+        return None
+    return [ms["weave"], ms.get("capsize")]
+
+
 def report_dict(c: Comparison) -> dict:
     """The machine-readable report (``report.json``)."""
     th = c.theory
-    sim_range = None
     ms = c.mujoco_speeds or {}
-    if "weave" in ms and "capsize" in ms:
-        sim_range = [ms["weave"], ms["capsize"]]
+    sim_range = _mujoco_range(ms)
     return {
         "bike": c.bike.name,
         "source": c.bike.source,
@@ -90,19 +112,15 @@ def _markdown(c: Comparison, plots: list[str]) -> str:
         "| | weave speed (m/s) | capsize speed (m/s) | self-stable range (m/s) |",
         "|---|---|---|---|",
     ]
-    rng = th.stable_range
     lines.append(
-        f"| linear theory | {th.weave_speed:.6f} | {th.capsize_speed:.6f} | "
-        f"{rng[0]:.6f} – {'∞' if rng[1] is None else f'{rng[1]:.6f}'} |"
-        if th.weave_speed and th.capsize_speed and rng
-        else f"| linear theory | {th.weave_speed} | {th.capsize_speed} | {rng} |"
+        f"| linear theory | {_speed(th.weave_speed)} | {_speed(th.capsize_speed)} | "
+        f"{_range(th.stable_range)} |"
     )
-    if "weave" in ms:
+    if "error" not in ms and ms:
         lines.append(
-            f"| MuJoCo (finite-difference linearisation) | {ms['weave']:.6f} "
-            f"({ms['weave'] - th.weave_speed:+.1e}) | {ms['capsize']:.6f} "
-            f"({ms['capsize'] - th.capsize_speed:+.1e}) | {ms['weave']:.6f} – "
-            f"{ms['capsize']:.6f} |"
+            "| MuJoCo (finite-difference linearisation) | "
+            f"{_speed(ms.get('weave'), th.weave_speed)} | "
+            f"{_speed(ms.get('capsize'), th.capsize_speed)} | {_range(_mujoco_range(ms))} |"
         )
     else:
         lines.append(f"| MuJoCo | {ms.get('error', 'not computed')} | | |")

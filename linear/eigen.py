@@ -13,15 +13,28 @@ Mode names and column order
     * Two real roots and a complex pair: weave is the pair (column 0 with ``Im > 0``,
       column 1 its conjugate); capsize is the larger real root, castor the smaller.
     * Four real roots (below the bifurcation speed, about 0.684 m/s for the
-      benchmark): the two largest are the two real branches that join into the weave
-      pair (column 0 the larger), then capsize, then castor.
-    * Two complex pairs (not met by the benchmark in 0-10 m/s): weave is the pair of
-      larger imaginary part; capsize holds the other with ``Im > 0``, castor its
-      conjugate — capsize and castor have merged into one oscillation.
+      benchmark): the weave columns hold the two real branches that join into the weave
+      pair at the end of this interval of speeds (for the benchmark the two largest;
+      for other bicycles it can be another adjacent pair), column 0 the larger; then
+      the other two, larger first, as capsize and castor.
+    * Two complex pairs (not met by the benchmark in 0-10 m/s): weave is the pair that
+      stays complex where the interval meets one of two real roots and a pair, followed
+      continuously through the interval (so the names do not swap where the pairs'
+      imaginary parts cross); capsize holds the other with ``Im > 0``, castor its
+      conjugate — capsize and castor have merged into one oscillation. Without such an
+      end, the pair of larger imaginary part.
 
-    The rule makes every column continuous in speed through the bifurcation (two real
-    roots meet and leave as a conjugate pair) and through zero crossings (capsize near
-    6.02 m/s for the benchmark), which is tested on a fine sweep.
+    The ends of those intervals are found on a fixed grid of |v| from 0 to 30 m/s
+    (0.01 m/s; ``_SCAN``), so the names at a speed never depend on the other speeds asked
+    for. The rule makes every column continuous in speed through the bifurcation (two
+    real roots meet and leave as a conjugate pair) and through zero crossings (capsize
+    near 6.02 m/s for the benchmark), which is tested on a fine sweep. For some
+    bicycles far from the benchmark no naming can be continuous at every speed: where
+    one pair splits into two real roots and a different pair of real roots later merges,
+    the complex pair called weave above the merger is another branch than the one below
+    the split, and the names change there (measured: 4 of 150 bicycles with 12 %
+    random changes of the benchmark's parameters, 34 of 150 with 35 % changes and
+    trail and head angle far from it, all eigenvalues themselves exact).
 
 Eigenvector normalisation
     ``q0 = [phi0, delta0]`` of unit Euclidean norm with ``phi0`` real and non-negative
@@ -261,9 +274,9 @@ _SWEEP_NODES = 257
 _SWEEP_STEPS = 4
 
 
-def _sweep_roots(coef: StabilityCoefficients, v: np.ndarray) -> np.ndarray:
+def _sweep_roots(coef: StabilityCoefficients, v: np.ndarray, memo: dict) -> np.ndarray:
     nodes = np.linspace(v.min(), v.max(), _SWEEP_NODES)
-    z = quartic_roots(coef.quartic(nodes))
+    z = _relabel(coef, nodes, quartic_roots(coef.quartic(nodes)), memo)
     p1n = -(z[:, 0] + z[:, 1]).real
     q1n = (z[:, 0] * z[:, 1]).real
     quart = coef.quartic(v)
@@ -274,6 +287,145 @@ def _sweep_roots(coef: StabilityCoefficients, v: np.ndarray) -> np.ndarray:
     bad = ~(resid < 1e-13)
     if np.any(bad):
         out[bad] = quartic_roots(quart[bad])
+    return out
+
+
+#: Speeds (m/s) scanned for the ends of four-real-root intervals: a fixed grid, so that
+#: the names at a speed do not depend on which other speeds are asked for.
+_SCAN = np.linspace(0.0, 30.0, 3001)
+
+
+def _four_real_ends(coef: StabilityCoefficients, memo: dict) -> tuple[np.ndarray, np.ndarray]:
+    """Grid cells of ``_SCAN`` where four real roots begin or end, and the merging pair.
+
+    Kept in ``memo`` (one bicycle): a sweep asks for it twice.
+    """
+    if "four" in memo:
+        return memo["four"]
+    grid = _SCAN
+    four = structure(coef.quartic(grid)) == 4
+    change = np.flatnonzero(four[:-1] != four[1:])  # between grid[k] and grid[k+1]
+    pair_at = np.zeros(0, dtype=int)
+    if change.size:
+        lo, hi = grid[change].copy(), grid[change + 1].copy()
+        lo_four = four[change]
+        for _ in range(12):  # bisect each change of structure to ~2e-6 m/s
+            mid = 0.5 * (lo + hi)
+            same = (structure(coef.quartic(mid)) == 4) == lo_four
+            lo = np.where(same, mid, lo)
+            hi = np.where(same, hi, mid)
+        inside = np.where(lo_four, lo, hi)  # the four-real side of each end
+        r = np.sort(quartic_roots(coef.quartic(inside)).real, axis=-1)[..., ::-1]
+        pair_at = np.argmin(-np.diff(r, axis=-1), axis=-1)  # smallest gap: merging pair
+    memo["four"] = change, pair_at
+    return change, pair_at
+
+
+def _weave_pairs(coef: StabilityCoefficients, v: np.ndarray, memo: dict) -> np.ndarray:
+    """For speeds with four real roots: which adjacent pair of them is the weave.
+
+    Returns ``i`` per speed such that the weave is the ``i``-th and ``(i+1)``-th largest
+    real root: the pair that merges into the complex weave pair at an end of the
+    four-real interval of ``|v|`` containing the speed (its upper end when that is a
+    merger, else its lower end), found on the fixed grid ``_SCAN`` and bisected. Real
+    roots cannot pass each other without merging, so the order found at that end holds
+    across the interval. ``0`` (the two largest, as for the benchmark below 0.684 m/s)
+    where no end is found. At ``-v`` the roots are those at ``v`` negated (``B`` and
+    ``D`` are odd in ``v``), so the index becomes ``2 - i``.
+    """
+    grid = _SCAN
+    change, pair_at = _four_real_ends(coef, memo)
+    out = np.zeros(v.shape, dtype=int)
+    if change.size == 0:
+        return out
+    u = np.minimum(np.abs(v), grid[-1])
+    k = np.clip(np.searchsorted(grid, u, side="right") - 1, 0, grid.size - 2)
+    j_up = np.searchsorted(change, k)  # first end at or above the speed's grid cell
+    has_up = j_up < change.size
+    out[has_up] = pair_at[j_up[has_up]]
+    use_dn = ~has_up & (j_up >= 1)
+    out[use_dn] = pair_at[j_up[use_dn] - 1]
+    return np.where(v < 0, 2 - out, out)
+
+
+def _weave_roots_two_pairs(coef: StabilityCoefficients, v: np.ndarray) -> np.ndarray:
+    """For speeds with two complex pairs: the weave's upper root at the nearest grid node.
+
+    The weave is the pair that stays complex where the interval of two pairs (of ``|v|``,
+    on the grid ``_SCAN``) meets one of two real roots and a pair: its upper end if that
+    is such a meeting, else its lower end. Inside the interval the two pairs are followed
+    from node to node (each node's two upper roots matched to the previous node's, so a
+    crossing of their imaginary parts does not swap the names). NaN where the interval
+    has no such end.
+    """
+    grid = _SCAN
+    roots = quartic_roots(coef.quartic(grid))
+    zero = np.all(roots.imag != 0.0, axis=-1)
+    up = roots[:, [0, 2]]  # the two upper roots (Im > 0), ordered by Im
+    same = np.abs(up[1:, 0] - up[:-1, 0]) + np.abs(up[1:, 1] - up[:-1, 1])
+    cross = np.abs(up[1:, 0] - up[:-1, 1]) + np.abs(up[1:, 1] - up[:-1, 0])
+    swap = np.concatenate([[0], np.cumsum(cross < same)])  # parity of swaps from node 0
+    # Interval id of each node: consecutive two-pair nodes share one.
+    start = zero & ~np.concatenate([[False], zero[:-1]])
+    ident = np.cumsum(start) * zero
+    n_int = int(ident.max())
+    ref = np.full(n_int + 1, np.nan + 0j)  # weave root at each interval's reference node
+    ref_node = np.zeros(n_int + 1, dtype=int)
+    for j in range(1, n_int + 1):
+        nodes = np.flatnonzero(ident == j)
+        for end, out_node in ((nodes[-1], nodes[-1] + 1), (nodes[0], nodes[0] - 1)):
+            if 0 <= out_node < grid.size and np.sum(roots[out_node].imag == 0.0) == 2:
+                w = roots[out_node, 0]  # the complex pair there is the weave
+                pick = int(np.argmin(np.abs(up[end] - w)))
+                ref[j], ref_node[j] = up[end, pick], end
+                break
+    u = np.minimum(np.abs(v), grid[-1])
+    k = np.clip(np.rint(u / (grid[1] - grid[0])).astype(int), 0, grid.size - 1)
+    j = ident[k]
+    out = np.full(v.shape, np.nan + 0j)
+    ok = (j > 0) & ~np.isnan(ref[j].real)
+    if np.any(ok):
+        jr, kr = j[ok], k[ok]
+        pick_ref = np.argmin(np.abs(up[ref_node[jr]] - ref[jr][:, None]), axis=-1)
+        pick = (pick_ref + swap[kr] - swap[ref_node[jr]]) % 2
+        w = up[kr, pick]
+        out[ok] = np.where(v[ok] < 0, -np.conj(w), w)
+    return out
+
+
+def _relabel(
+    coef: StabilityCoefficients, v: np.ndarray, roots: np.ndarray, memo: dict
+) -> np.ndarray:
+    """Names at speeds where the structure of the roots alone does not give them.
+
+    Four real roots: the weave branches first (:func:`_weave_pairs`). Two complex pairs:
+    the weave is the pair followed continuously from where it is the only pair
+    (:func:`_weave_roots_two_pairs`).
+    """
+    out = roots
+    # In the structural order four real roots have a real column 0, two pairs a complex
+    # column 2 (one column each is enough, and cheap on long sweeps).
+    four = roots[..., 0].imag == 0.0
+    if np.any(four):
+        pair = _weave_pairs(coef, v[four], memo)
+        if np.any(pair):
+            r = np.sort(roots[four].real, axis=-1)[..., ::-1]
+            idx = np.arange(4)
+            # the pair first, the rest after, each in descending order
+            order = np.where((idx == pair[:, None]) | (idx == pair[:, None] + 1), idx - 10, idx)
+            out = out.copy()
+            out[four] = np.take_along_axis(r, np.argsort(order, axis=-1, kind="stable"), -1)
+    two = roots[..., 2].imag != 0.0
+    if np.any(two):
+        w = _weave_roots_two_pairs(coef, v[two])
+        rows = roots[two]
+        upper = rows[:, [0, 2]]
+        pick = np.argmin(np.abs(upper - w[:, None]), axis=-1)
+        swap = ~np.isnan(w.real) & (pick == 1)
+        if np.any(swap):
+            out = out.copy()
+            idx = np.flatnonzero(two)[swap]
+            out[idx] = rows[swap][:, [2, 3, 0, 1]]
     return out
 
 
@@ -294,9 +446,10 @@ def eigenvalues(p: Params | StabilityCoefficients, speeds: float | np.ndarray) -
     """
     coef = p if isinstance(p, StabilityCoefficients) else coefficients(p)
     v = np.atleast_1d(np.asarray(speeds, dtype=float))
+    memo: dict = {}
     if v.size > SWEEP_THRESHOLD and v.ndim == 1:
-        return _sweep_roots(coef, v)
-    return quartic_roots(coef.quartic(v))
+        return _relabel(coef, v, _sweep_roots(coef, v, memo), memo)
+    return _relabel(coef, v, quartic_roots(coef.quartic(v)), memo)
 
 
 def eigenvectors(m: CanonicalMatrices, speeds: np.ndarray, lam: np.ndarray) -> np.ndarray:

@@ -67,7 +67,7 @@ BUILTIN: dict[str, str] = {
 
 #: Largest accepted violation of the rigid-body triangle inequality of the rear and
 #: front frames, as a fraction of the largest principal moment. Measured bicycles
-#: (BicycleParameters 1.5's Browser, Crescendo and others) break it by up to 2.4 % through
+#: (BicycleParameters 1.5.2's Browser 2.28 %, Yellow 1.56 %, Yellowrev 2.34 %) break it through
 #: measurement error; they are accepted with an :class:`InertiaWarning`. Larger
 #: violations are rejected: no rigid body has such an inertia.
 TRIANGLE_TOLERANCE = 0.05

@@ -35,7 +35,7 @@ from linear.parameters import ParameterSet
 from models.profiles import Profile
 
 from .rollout import Simulator
-from .theory import _order, linear_eigenvalues
+from .theory import _order
 
 __all__ = ["Linearisation", "linearise", "critical_speeds", "CriticalSpeeds"]
 
@@ -134,14 +134,18 @@ def linearise(
 
 @dataclass(frozen=True)
 class CriticalSpeeds:
-    """Stability boundaries of the MuJoCo model and of the linear theory (m/s)."""
+    """Stability boundaries of the MuJoCo model and of the linear theory (m/s).
 
-    weave: float
-    capsize: float
-    weave_theory: float
-    capsize_theory: float
+    A field is ``None`` where the theory has no such crossing (e.g. no capsize speed for
+    a bicycle that is stable at all high speeds).
+    """
 
-    def as_dict(self) -> dict[str, float]:
+    weave: float | None
+    capsize: float | None
+    weave_theory: float | None
+    capsize_theory: float | None
+
+    def as_dict(self) -> dict[str, float | None]:
         """Plain dict."""
         return {
             "weave": self.weave,
@@ -149,12 +153,6 @@ class CriticalSpeeds:
             "weave_theory": self.weave_theory,
             "capsize_theory": self.capsize_theory,
         }
-
-
-def _theory_root(p: ParameterSet, col: int, lo: float, hi: float) -> float:
-    return brentq(
-        lambda v: float(linear_eigenvalues(p, v)[0, col].real), lo, hi, xtol=1e-13, rtol=1e-14
-    )
 
 
 def critical_speeds(
@@ -165,6 +163,11 @@ def critical_speeds(
     xtol: float = 1e-6,
 ) -> CriticalSpeeds:
     """Weave and capsize speeds of the MuJoCo model by root-finding on its linearisation.
+
+    Each crossing that the linear theory has (:func:`linear.stability.summary`: the first
+    weave and capsize speeds) is searched for in the MuJoCo model's linearisation within
+    ``bracket_width`` of the theory's speed; a crossing the theory does not have is
+    ``None`` for both.
 
     Parameters
     ----------
@@ -182,24 +185,24 @@ def critical_speeds(
     Raises
     ------
     ValueError
-        If the theory or the model has no sign change in the searched range.
+        If the theory has neither crossing, or the model has no sign change within the
+        bracket of a crossing the theory has.
     """
-    vs = np.linspace(0.5, 12.0, 231)
-    lam = linear_eigenvalues(p, vs)
-    weave_re, caps = lam[:, 0].real, lam[:, 2].real
-    iw = np.flatnonzero((weave_re[:-1] > 0) & (weave_re[1:] <= 0) & (np.abs(lam[:-1, 0].imag) > 0))
-    ic = np.flatnonzero((caps[:-1] < 0) & (caps[1:] >= 0))
-    if iw.size == 0 or ic.size == 0:
-        raise ValueError(f"bike: '{p.name}' has no weave or capsize speed in 0.5-12 m/s")
-    vw = _theory_root(p, 0, vs[iw[0]], vs[iw[0] + 1])
-    vc = _theory_root(p, 2, vs[ic[0]], vs[ic[0] + 1])
+    from linear.stability import summary
+
+    th = summary(p)
+    vw, vc = th.weave_speed, th.capsize_speed
+    if vw is None and vc is None:
+        raise ValueError(f"bike: '{p.name}' has neither a weave nor a capsize speed")
     sim = Simulator(p, profile)
 
     def mode(v: float, col: int) -> float:
         return float(linearise(sim, v).eigenvalues[col].real)
 
-    def root(v0: float, col: int) -> float:
-        lo, hi = v0 - bracket_width, v0 + bracket_width
+    def root(v0: float | None, col: int) -> float | None:
+        if v0 is None:
+            return None
+        lo, hi = max(v0 - bracket_width, 0.5 * v0), v0 + bracket_width
         try:
             return brentq(lambda v: mode(v, col), lo, hi, xtol=xtol)
         except ValueError:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import shutil
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -237,3 +238,28 @@ def test_accurate_profile_meets_the_must_show_numbers(tmp_path):
         assert w.methods_agree, s.speed
     compared = {(s.speed, m.name) for s in comp.speeds for m in s.modes if m.error is not None}
     assert {(5.0, "capsize"), (6.0, "capsize"), (7.0, "capsize"), (5.0, "castor")} <= compared
+
+
+def test_report_of_a_bicycle_without_capsize_speed(tmp_path):
+    # docs/design/benchmark_widened.toml: stable from its weave speed to all higher speeds.
+    p = load(Path(__file__).resolve().parents[1] / "docs" / "design" / "benchmark_widened.toml")
+    comp = run_comparison(
+        p,
+        np.array([5.0]),
+        tmp_path,
+        profile="fast",
+        tolerance=FAST_TOL,
+        rtol=FAST_RTOL,
+        duration=3.0,
+        jobs=1,
+        progress=False,
+    )
+    data = write_report(comp, tmp_path)
+    ms = data["mujoco"]
+    assert ms["capsize"] is None and ms["stable_range"][1] is None
+    assert abs(ms["weave"] - comp.theory.weave_speed) < 5e-3
+    md = (tmp_path / "report.md").read_text()
+    summary_rows = [ln for ln in md.splitlines() if ln.startswith(("| linear theory", "| MuJoCo"))]
+    assert len(summary_rows) == 2
+    for row in summary_rows:
+        assert "None" not in row and "∞" in row and "| none |" in row, row

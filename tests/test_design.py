@@ -171,7 +171,7 @@ def pass_through_usage(argv):
     parser.parse_args(argv)
 
 
-def test_cli_errors_name_the_option(tmp_path):
+def test_cli_errors_name_the_option(tmp_path, capsys):
     with pytest.raises(ValueError, match=r"^parameter 'frame.wheelbase'"):
         doc = tmp_path / "bad.toml"
         doc.write_text(
@@ -182,8 +182,10 @@ def test_cli_errors_name_the_option(tmp_path):
         run(["design", "params", "--design", str(doc), "--out", str(tmp_path / "o.toml")])
     with pytest.raises(ValueError, match=r"^out:"):
         run(["design", "coefficients", "--bike", "benchmark", "--out", str(tmp_path / "no/x")])
+    capsys.readouterr()
     with pytest.raises(ValueError, match=r"^plot:"):
         run(["design", "sensitivity", "--bike", "benchmark", "--plot", "x.jpg"])
+    assert capsys.readouterr().out == ""  # refused before any table is printed
 
 
 @pytest.mark.parametrize(

@@ -98,6 +98,29 @@ def test_modes_continuous_through_bifurcation_and_zero_crossings():
     assert np.all(cap[v < 6.0242] < 0) and np.all(cap[v > 6.0243] > 0)
 
 
+def test_weave_is_the_merging_pair_when_it_is_not_the_two_largest():
+    # A benchmark variant (parameters rounded from a 12 % random change) whose two
+    # *smallest* real roots join into the weave at 0.656 m/s: the weave columns must hold
+    # them below that speed, so every column is continuous through the bifurcation.
+    p = load("benchmark").replace(
+        mB=85.14, xB=0.28, mH=3.787, xH=0.765, IBxx=9.258, IHxx=0.057, IFyy=0.26,
+        IRyy=0.116, mF=2.794, mR=1.51, w=1.161, c=0.073, **{"lambda": 0.288},
+    )  # fmt: skip
+    v = np.linspace(0.3, 0.8, 5001)
+    lam = eigenvalues(p, v)
+    below = v < 0.65
+    assert np.all(lam[below].imag == 0) and np.all(lam[v > 0.66, 0].imag > 0)
+    assert np.all(lam[below, 0].real < 0) and np.all(lam[below, 2].real > 0)
+    assert np.abs(np.diff(lam, axis=0)).max() < 20 * np.sqrt(v[1] - v[0])
+    # The names at a speed do not depend on the other speeds asked for.
+    for x in (0.4, 0.6, 0.7, 5.0):
+        k = int(np.argmin(np.abs(v - x))) if x < 1 else None
+        one = eigenvalues(p, x)[0]
+        assert np.abs(one - eigenvalues(p, np.array([x, 12.0]))[0]).max() == 0.0
+        if k is not None:
+            assert np.abs(one - eigenvalues(p, v[k])[0]).max() < 1e-2
+
+
 def test_random_bicycles_match_numpy():
     rng = np.random.default_rng(7)
     base = load("benchmark").values

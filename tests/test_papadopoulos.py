@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from scipy.optimize import brentq
 
 from linear import papadopoulos as pap
 from linear.canonical import CanonicalMatrices, canonical
@@ -59,10 +60,16 @@ def test_closed_form_coefficients_match_numeric_ones():
         for k in COEFS:
             scale = np.abs(num[k]) + 1e-9 * np.max(np.abs(list(map(np.max, num.values()))))
             assert _rel(num[k], closed[k], scale) < 1e-11, k
-    # benchmark numbers (Meijaard 2007 eq. A23-A28 matrices): e.g. a0 = det M
+
+
+def test_benchmark_a0_e0_from_the_published_matrices(meijaard2007):
+    # a0 = det M and e0 = det(g K0), from the canonical matrices printed in Meijaard et
+    # al. 2007, section 3 (to 14 digits there).
+    ref = meijaard2007["canonical"]
+    g = meijaard2007["parameters"]["g"]
     c = pap.coefficients(pap.from_parameter_set(load("benchmark")))
-    assert c.a0 == pytest.approx(18.691074743878833, rel=1e-13)
-    assert c.e0 == pytest.approx(5607.603737840251, rel=1e-13)
+    assert c.a0 == pytest.approx(np.linalg.det(np.array(ref["M"])), rel=1e-12)
+    assert c.e0 == pytest.approx(np.linalg.det(g * np.array(ref["K0"])), rel=1e-12)
 
 
 def test_appendix_a_rows_follow_from_equations_2a_2b_3():
@@ -258,7 +265,22 @@ def test_skate_bicycle_is_stable_up_to_infinite_speed():
     assert c.d3 == 0.0 and c.e2 == 0.0
     r = stable_ranges(c)
     assert np.isfinite(r.low[0]) and np.isinf(r.high[0])
-    assert float(r.low[0]) == pytest.approx(0.5153861550602611, rel=1e-9)
+    # The onset found independently of the Routh-Hurwitz polynomials: LAPACK eigenvalues
+    # of the first-order system built from Appendix A's matrices, bisected on max Re.
+    mats = pap.to_canonical(q)
+
+    def max_re(v: float) -> float:
+        k = mats.g * mats.K0 + v**2 * mats.K2
+        minv = np.linalg.inv(mats.M)
+        a = np.block([[np.zeros((2, 2)), np.eye(2)], [-minv @ k, -v * minv @ mats.C1]])
+        return float(np.max(np.linalg.eigvals(a).real))
+
+    grid = np.linspace(0.05, 5.0, 100)
+    signs = np.array([max_re(v) for v in grid]) < 0
+    first = int(np.argmax(signs))
+    assert signs[first] and np.all(signs[first:]) and not signs[0]
+    onset = brentq(max_re, grid[first - 1], grid[first], xtol=1e-14)
+    assert float(r.low[0]) == pytest.approx(onset, rel=1e-9)
     lam = eigenvalues(c, np.array([float(r.low[0]) * 1.5, 20.0, 200.0]))
     assert np.all(lam.real < 0)
 

@@ -233,6 +233,19 @@ def test_missing_osmesa_is_a_clear_error():
     res = _run(code, "osmesa")
     assert res.returncode == 0, res.stderr
     assert R.INSTALL_HINT in res.stdout
+    assert res.stderr == ""  # the half-made OSMesa context is collected quietly
+
+
+@pytest.mark.skipif(ctypes.util.find_library("OSMesa") is not None, reason="OSMesa installed")
+def test_missing_osmesa_cli_exits_2_with_one_line(tmp_path):
+    code = (
+        "import sys\nfrom whipple.render_cli import main\n"
+        f"sys.exit(main(['--bike', 'benchmark', '--speeds', '1', '--out', {str(tmp_path)!r}]))\n"
+    )
+    res = _run(code, "osmesa")
+    assert res.returncode == 2
+    err = res.stderr.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("whipple: render: no usable OpenGL"), err
 
 
 def test_overlay_geoms_do_not_inherit_scene_memory(bench, model, renderer):

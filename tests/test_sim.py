@@ -8,6 +8,7 @@ Reference eigenvalues come from the canonical matrices (``linear.canonical``) vi
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -30,6 +31,8 @@ TABLE2_V5 = {
     "capsize": -0.32286642900409,
     "castor": -14.0783896927982,
 }
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 @pytest.fixture(scope="module")
@@ -291,3 +294,21 @@ def test_weave_from_rollouts_accurate(bench, speed: float) -> None:
     fit = fit_weave(r.t, r["steer"], ref0[0], t_start=1.0, slow_guess=ref0[1].real)
     err = fit.eigenvalue - ref[0]
     assert abs(err.real) < 2e-3 and abs(err.imag) < 2e-3, err
+
+
+def test_critical_speeds_without_capsize() -> None:
+    """A bicycle stable at all high speeds has a weave speed and no capsize speed.
+
+    docs/design/benchmark_widened.toml is the optimised benchmark (stable from about
+    2.01 m/s upwards, linear.stability); the MuJoCo weave speed is searched near the
+    theory's and the missing capsize speed is None, not an error.
+    """
+    from linear.stability import summary
+
+    p = load(ROOT / "docs" / "design" / "benchmark_widened.toml")
+    th = summary(p)
+    assert th.capsize_speed is None and th.stable_range[1] is None
+    cs = critical_speeds(p, "fast")
+    assert cs.capsize is None and cs.capsize_theory is None
+    assert cs.weave_theory == pytest.approx(th.weave_speed, abs=1e-12)
+    assert abs(cs.weave - th.weave_speed) < 5e-3

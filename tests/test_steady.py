@@ -24,7 +24,7 @@ def bench():
     return load("benchmark")
 
 
-def test_steady_turn_torque_is_det_k_over_k_chichi(bench):
+def test_steady_turn_torque_is_det_k_over_k_chichi(bench, meijaard2007):
     # Section V: M_psi_bal = det K / K_chichi psi and det K = E; negative (the rider
     # restrains the handlebar) inside the stable range, positive above capsize.
     v = np.array([3.0, 5.0, 7.0])
@@ -35,10 +35,16 @@ def test_steady_turn_torque_is_det_k_over_k_chichi(bench):
     assert np.allclose(s["detK"], e, rtol=1e-12)
     assert np.allclose(s["torque_per_steer"], e / (-q["g"] * q["m_t"] * q["h_t"]), rtol=1e-12)
     assert s["torque_per_steer"][1] < 0 < s["torque_per_steer"][2]
-    # Benchmark at 5 m/s: -1.6287... N m per rad of left steer.
+    # Benchmark at 5 m/s from the published numbers alone: det(g K0 + v^2 K2) of Meijaard
+    # et al. 2007 section 3 over -g m_t h_t from Table 1 (total mass and its height).
+    ref = meijaard2007["canonical"]
+    t1 = meijaard2007["parameters"]
+    k = t1["g"] * np.array(ref["K0"]) + 25.0 * np.array(ref["K2"])
+    m_t = t1["mR"] + t1["mB"] + t1["mH"] + t1["mF"]
+    h_t = t1["mR"] * t1["rR"] - t1["mB"] * t1["zB"] - t1["mH"] * t1["zH"] + t1["mF"] * t1["rF"]
+    h_t /= m_t
     assert s["torque_per_steer"][1] == pytest.approx(
-        (5607.603737840251 - 154.51463186119759 * 25) / (-9.81 * 94 * 0.8611702127659573),
-        rel=1e-12,
+        np.linalg.det(k) / (-t1["g"] * m_t * h_t), rel=1e-12
     )
 
 

@@ -146,6 +146,8 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
     from linear.sensitivity import sensitivity, to_csv
 
     p = _load_bike(args.bike)
+    if args.plot and not args.plot.lower().endswith(".png"):
+        raise ValueError(f"plot: must be a .png file, got {args.plot!r}")
     ends, rows = sensitivity(p)
     if not math.isfinite(ends.low):
         raise ValueError(f"bike: {p.name} is nowhere self-stable; no range to differentiate")
@@ -167,8 +169,6 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
         _write(args.out, to_csv(rows))
         print(args.out)
     if args.plot:
-        if not args.plot.lower().endswith(".png"):
-            raise ValueError(f"plot: must be a .png file, got {args.plot!r}")
         import matplotlib
 
         matplotlib.use("Agg")
