@@ -19,7 +19,7 @@ them. Log times are simulated time in nanoseconds from the start.
 
 Crash safety
     The writer closes the current chunk and flushes the file after every block of
-    ``block_duration`` simulated seconds (0.25 s by default), so a process killed with
+    ``block_duration`` simulated seconds (0.5 s by default), so a process killed with
     SIGKILL leaves every completed block on disk; only the summary section at the end and
     the block in progress are missing. :func:`read_log` reads such a file record by
     record and reports ``complete = False``; :func:`recover` (``python -m sim.mcaplog
@@ -37,11 +37,11 @@ from pathlib import Path
 import numpy as np
 from mcap.reader import StreamReader
 from mcap.records import Channel, Message, Metadata
-from mcap.writer import CompressionType, Writer
 
 from linear.parameters import ParameterSet
 from models.profiles import Profile
 
+from .mcapstream import BlockWriter
 from .rollout import TRACE_UNITS, Rollout, Simulator
 from .state import Perturbation
 from .theory import MODE_NAMES, linear_eigenvalues
@@ -111,14 +111,6 @@ _EIGEN_SCHEMA = {
 _STATE_TEMPLATE = "{" + ", ".join(f'"{k}": %.17g' for k in STATE_FIELDS) + "}"
 
 
-def _compression() -> CompressionType:
-    try:
-        import zstandard  # noqa: F401
-    except ImportError:  # pragma: no cover - depends on the environment
-        return CompressionType.NONE
-    return CompressionType.ZSTD
-
-
 class LogWriter:
     """Streaming MCAP writer for one rollout.
 
@@ -136,8 +128,7 @@ class LogWriter:
     def __init__(self, path: str | Path, metadata: dict):
         self.path = Path(path)
         self._file = open(self.path, "wb")  # closed in close()
-        self._writer = Writer(self._file, chunk_size=1 << 16, compression=_compression())
-        self._writer.start(profile="", library="whipple-rig")
+        self._writer = BlockWriter(self._file, library="whipple-rig")
         self._writer.add_metadata("run", _stringify(metadata))
         sid = self._writer.register_schema(
             "whipple.SimState", "jsonschema", json.dumps(_STATE_SCHEMA).encode()
@@ -148,7 +139,7 @@ class LogWriter:
         self._state = self._writer.register_channel(STATE_TOPIC, "json", sid)
         self._eigen = self._writer.register_channel(EIGEN_TOPIC, "json", eid)
         self._seq = 0
-        self._writer.flush()
+        self._file.flush()
 
     def write_eigenvalues(self, speed: float, eigenvalues: np.ndarray) -> None:
         """Write the linear prediction (eigenvalues in 1/s, order MODE_NAMES) at ``t = 0``."""
@@ -163,22 +154,17 @@ class LogWriter:
             "capsize": float(lam[2].real),
             "castor": float(lam[3].real),
         }
-        self._writer.add_message(self._eigen, 0, json.dumps(msg).encode(), 0)
-        self._writer.flush()
+        self._writer.write_block(self._eigen, np.zeros(1, np.int64), [json.dumps(msg).encode()])
 
     def write_block(self, traces: dict[str, np.ndarray]) -> None:
-        """Write one message per record of a block of traces, then end the chunk and flush."""
+        """Write one message per record of a block of traces as one chunk, and flush."""
         cols = [np.asarray(traces[k], dtype=float).tolist() for k in STATE_FIELDS]
-        stamps = np.rint(np.asarray(traces["t"], dtype=float) * 1e9).astype(np.int64).tolist()
-        add = self._writer.add_message
-        ch = self._state
+        stamps = np.rint(np.asarray(traces["t"], dtype=float) * 1e9).astype(np.int64)
         template = _STATE_TEMPLATE
-        seq = self._seq
         # valid JSON for finite values (rollouts stop on non-finite states)
-        for i, (ns, row) in enumerate(zip(stamps, zip(*cols, strict=True), strict=True), seq):
-            add(ch, ns, (template % row).encode(), ns, i)
-        self._seq = seq + len(stamps)
-        self._writer.flush()
+        payloads = [(template % row).encode() for row in zip(*cols, strict=True)]
+        self._writer.write_block(self._state, stamps, payloads, self._seq)
+        self._seq += len(payloads)
 
     def close(self, result: dict | None = None) -> None:
         """Write the ``result`` metadata and the summary, and close the file."""
@@ -200,7 +186,7 @@ def record(
     perturbation: Perturbation | None = None,
     *,
     profile: str | Profile = "fast",
-    block_duration: float = 0.25,
+    block_duration: float = 0.5,
     on_block: Callable[[dict[str, np.ndarray]], None] | None = None,
     **run_kwargs,
 ) -> Rollout:

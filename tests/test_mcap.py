@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import signal
 import subprocess
@@ -53,6 +54,49 @@ def test_round_trip(tmp_path: Path) -> None:
             assert json.loads(schema.data)["type"] == "object"
         n = sum(1 for _ in reader.iter_messages(topics=[STATE_TOPIC]))
         assert n == len(r.t)
+
+
+def test_file_structure_checked_by_the_mcap_readers(tmp_path: Path) -> None:
+    """The block writer's files pass the ``mcap`` package's indexed and streaming readers.
+
+    CRCs of every chunk are validated; statistics, chunk indexes, message indexes and
+    summary offsets must agree with the messages actually in the file.
+    """
+    from mcap.reader import SeekingReader, StreamReader
+    from mcap.records import Chunk, Footer, MessageIndex
+
+    path = tmp_path / "run.mcap"
+    r = record(path, load("benchmark"), 5.0, 1.0, Perturbation.kick(0.3), profile="fast")
+    n = len(r.t)
+    with open(path, "rb") as f:
+        reader = SeekingReader(f, validate_crcs=True)
+        summary = reader.get_summary()
+        stats = summary.statistics
+        assert stats.message_count == n + 1  # + the eigenvalue message
+        ids = {c.topic: c.id for c in summary.channels.values()}
+        assert stats.channel_message_counts == {ids[STATE_TOPIC]: n, ids[EIGEN_TOPIC]: 1}
+        # one chunk for the eigenvalues, one per 0.5 s block (100 records, the first 101)
+        assert stats.chunk_count == len(summary.chunk_indexes) == 1 + math.ceil((n - 1) / 100)
+        assert stats.metadata_count == 2 and stats.message_end_time == round(r.t[-1] * 1e9)
+        msgs = list(reader.iter_messages(topics=[STATE_TOPIC], log_time_order=True))
+        assert [m.sequence for _, _, m in msgs] == list(range(n))
+        assert [m.log_time for _, _, m in msgs] == [round(t * 1e9) for t in r.t]
+        assert json.loads(msgs[-1][2].data)["roll"] == r["roll"][-1]
+        # A time window is served through the chunk and message indexes.
+        window = list(reader.iter_messages(starting_at=200_000_000, ending_before=300_000_000))
+        stamps = [round(t * 1e9) for t in r.t]
+        assert [m.log_time for _, _, m in window] == [
+            t for t in stamps if 200_000_000 <= t < 300_000_000
+        ]
+        assert len(window) == 20
+        assert {m.name for m in reader.iter_metadata()} == {"run", "result"}
+        f.seek(0)
+        records = list(StreamReader(f, skip_magic=False, emit_chunks=True).records)
+    assert isinstance(records[-1], Footer)
+    chunks = [x for x in records if isinstance(x, Chunk)]
+    indexes = [x for x in records if isinstance(x, MessageIndex)]
+    assert len(chunks) == len(indexes) == stats.chunk_count
+    assert sum(len(i.records) for i in indexes) == n + 1
 
 
 _CHILD = """

@@ -19,8 +19,8 @@ jobs:
       - uses: actions/setup-python@v5
         with:
           python-version: "3.11"
-      - name: Tests (make test installs everything itself)
-        run: sudo make test
+      - name: Tests (make test installs everything itself; system-deps uses sudo for apt)
+        run: make test
 
   compare:
     runs-on: ubuntu-latest
@@ -35,7 +35,7 @@ jobs:
         with:
           python-version: "3.11"
       - name: Set up
-        run: sudo make setup
+        run: make setup
       - name: Compare MuJoCo with linear theory
         run: |
           .venv/bin/whipple compare --bike ${{ matrix.bike }} --speeds 3,4,5,6,7 \
