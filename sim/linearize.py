@@ -25,6 +25,7 @@ eigenvalue crosses zero) of the MuJoCo model follow by Brent's method on these.
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 import mujoco
@@ -35,7 +36,7 @@ from linear.parameters import ParameterSet
 from models.profiles import Profile
 
 from .rollout import Simulator
-from .theory import _order
+from .theory import _order, linear_eigenvalues
 
 __all__ = ["Linearisation", "linearise", "critical_speeds", "CriticalSpeeds"]
 
@@ -118,6 +119,14 @@ def linearise(
     lam = lam[np.argsort(np.abs(lam))]
     phys, stiff = lam[:4], lam[4:]
     phys = phys[_order(phys)]
+    n_real = int(np.sum(np.abs(phys.imag) <= 1e-9 * np.maximum(1.0, np.abs(phys))))
+    if n_real in (0, 4):
+        # Four real roots or two pairs: which of them is the weave is not structural;
+        # take the order of the theory's names (linear.eigen) by nearest match.
+        ref = linear_eigenvalues(sim.params, speed)[0]
+        perms = np.array(list(itertools.permutations(range(4))))
+        cost = np.abs(phys[perms] - ref).sum(axis=1)
+        phys = phys[perms[int(np.argmin(cost))]]
     speed_now = float(
         sim.geometry.r_rear
         * (d.qvel[va["rear_wheel"]] + d.qvel[free + 4])  # spin + pitch rate about the axle

@@ -4,7 +4,9 @@ Columns are ordered as ``MODE_NAMES = ("weave", "weave", "capsize", "castor")``
 (:mod:`linear.eigen`). :func:`_order` puts an arbitrary numerical spectrum (MuJoCo's
 linearisation) into the same order: the oscillatory pair first (``Im >= 0`` first),
 then the real eigenvalues, largest first; where all four are real, by real part, largest
-first (the two unstable ones become the "weave" pair, as in Meijaard et al. 2007, Fig. 3).
+first. Where all four are real or form two pairs, :func:`sim.linearize.linearise` then
+takes the theory's columns by nearest match, since which ones are the weave is not
+structural there (:mod:`linear.eigen`).
 """
 
 from __future__ import annotations

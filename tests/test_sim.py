@@ -23,6 +23,7 @@ from sim.richardson import extrapolated_rollout, lagrange_weights
 from sim.rollout import SimulationError, Simulator
 from sim.state import Perturbation
 from sim.sweep import EigenmodeStart, sweep
+from sim.theory import linear_eigenvalues
 
 WEAVE_SPEED = 4.29238253634111  # Meijaard et al. 2007, Table 2 / section 6
 CAPSIZE_SPEED = 6.02426201538837
@@ -312,3 +313,19 @@ def test_critical_speeds_without_capsize() -> None:
     assert cs.capsize is None and cs.capsize_theory is None
     assert cs.weave_theory == pytest.approx(th.weave_speed, abs=1e-12)
     assert abs(cs.weave - th.weave_speed) < 5e-3
+
+
+def test_linearisation_names_follow_theory_with_four_real_roots() -> None:
+    # The benchmark variant of tests/test_eigen.py whose two smallest real roots form the
+    # weave: below its bifurcation (0.656 m/s) MuJoCo's four real eigenvalues must come
+    # out in the theory's columns, not by size.
+    p = load("benchmark").replace(
+        mB=85.14, xB=0.28, mH=3.787, xH=0.765, IBxx=9.258, IHxx=0.057, IFyy=0.26,
+        IRyy=0.116, mF=2.794, mR=1.51, w=1.161, c=0.073, **{"lambda": 0.288},
+    )  # fmt: skip
+    lin = linearise(Simulator(p, "fast"), 0.5)
+    ref = linear_eigenvalues(p, lin.speed)[0]
+    # Theory (linear.eigen): weave = the two smallest roots -2.77, -2.98 at 0.5 m/s.
+    assert np.all(ref.imag == 0) and ref[0].real < 0 and ref[1].real < 0
+    assert np.all(lin.eigenvalues.imag == 0)
+    assert np.abs(lin.eigenvalues - ref).max() < 1e-3
