@@ -24,20 +24,25 @@ FAST_TOL = 5e-3
 FAST_RTOL = 1e-3
 
 
-@pytest.fixture(scope="module")
-def fast_run(tmp_path_factory):
-    out = tmp_path_factory.mktemp("cmp")
-    comp = run_comparison(
-        load("benchmark"),
-        np.array([5.0, 6.0]),
+def _fast(p, speeds, out, duration):
+    """A fast-profile comparison gated at FAST_TOL + FAST_RTOL |lambda|, one process."""
+    return run_comparison(
+        p,
+        speeds,
         out,
         profile="fast",
         tolerance=FAST_TOL,
         rtol=FAST_RTOL,
-        duration=5.0,
+        duration=duration,
         jobs=1,
         progress=False,
     )
+
+
+@pytest.fixture(scope="module")
+def fast_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("cmp")
+    comp = _fast(load("benchmark"), np.array([5.0, 6.0]), out, 5.0)
     return out, comp
 
 
@@ -83,17 +88,7 @@ def test_rerun_resumes_without_recomputing(fast_run):
     # An interrupted earlier run of another speed left a partial log behind.
     partial = log_path(out, 4.5).with_suffix(".mcap.partial")
     partial.write_bytes(b"\x89MCAP0\r\n garbage of a killed writer")
-    comp = run_comparison(
-        load("benchmark"),
-        np.array([5.0, 6.0, 4.5]),
-        out,
-        profile="fast",
-        tolerance=FAST_TOL,
-        rtol=FAST_RTOL,
-        duration=5.0,
-        jobs=1,
-        progress=False,
-    )
+    comp = _fast(load("benchmark"), np.array([5.0, 6.0, 4.5]), out, 5.0)
     assert [s.reused for s in comp.speeds] == [True, True, False]
     for v in (5.0, 6.0):
         assert log_path(out, v).read_bytes() == before[v]  # untouched, fit already stored
@@ -102,28 +97,8 @@ def test_rerun_resumes_without_recomputing(fast_run):
 
 def test_changed_request_is_not_reused(tmp_path):
     p = load("benchmark")
-    run_comparison(
-        p,
-        np.array([6.0]),
-        tmp_path,
-        profile="fast",
-        duration=2.0,
-        jobs=1,
-        progress=False,
-        tolerance=FAST_TOL,
-        rtol=FAST_RTOL,
-    )
-    comp = run_comparison(
-        p,
-        np.array([6.0]),
-        tmp_path,
-        profile="fast",
-        duration=2.5,
-        jobs=1,
-        progress=False,
-        tolerance=FAST_TOL,
-        rtol=FAST_RTOL,
-    )
+    _fast(p, np.array([6.0]), tmp_path, 2.0)
+    comp = _fast(p, np.array([6.0]), tmp_path, 2.5)
     assert not comp.speeds[0].reused
     assert read_log(log_path(tmp_path, 6.0)).metadata["run"]["duration"] == 2.5
 
@@ -243,17 +218,7 @@ def test_accurate_profile_meets_the_must_show_numbers(tmp_path):
 def test_report_of_a_bicycle_without_capsize_speed(tmp_path):
     # docs/design/benchmark_widened.toml: stable from its weave speed to all higher speeds.
     p = load(Path(__file__).resolve().parents[1] / "docs" / "design" / "benchmark_widened.toml")
-    comp = run_comparison(
-        p,
-        np.array([5.0]),
-        tmp_path,
-        profile="fast",
-        tolerance=FAST_TOL,
-        rtol=FAST_RTOL,
-        duration=3.0,
-        jobs=1,
-        progress=False,
-    )
+    comp = _fast(p, np.array([5.0]), tmp_path, 3.0)
     data = write_report(comp, tmp_path)
     ms = data["mujoco"]
     assert ms["capsize"] is None and ms["stable_range"][1] is None

@@ -212,14 +212,19 @@ def test_no_gl_is_a_clear_error():
     assert R.INSTALL_HINT in line and "\n" not in line
 
 
-def test_no_gl_cli_exits_2_with_one_line(tmp_path):
+def _render_cli_stderr(tmp_path, gl: str) -> list[str]:
+    """Run ``whipple render`` with ``MUJOCO_GL=gl`` in a subprocess; expect exit 2."""
     code = (
         "import sys\nfrom whipple.render_cli import main\n"
         f"sys.exit(main(['--bike', 'benchmark', '--speeds', '1', '--out', {str(tmp_path)!r}]))\n"
     )
-    res = _run(code, "invalid")
+    res = _run(code, gl)
     assert res.returncode == 2
-    err = res.stderr.strip().splitlines()
+    return res.stderr.strip().splitlines()
+
+
+def test_no_gl_cli_exits_2_with_one_line(tmp_path):
+    err = _render_cli_stderr(tmp_path, "invalid")
     assert len(err) == 1 and err[0].startswith("whipple: render: no usable OpenGL")
     assert R.INSTALL_HINT in err[0]
 
@@ -238,13 +243,7 @@ def test_missing_osmesa_is_a_clear_error():
 
 @pytest.mark.skipif(ctypes.util.find_library("OSMesa") is not None, reason="OSMesa installed")
 def test_missing_osmesa_cli_exits_2_with_one_line(tmp_path):
-    code = (
-        "import sys\nfrom whipple.render_cli import main\n"
-        f"sys.exit(main(['--bike', 'benchmark', '--speeds', '1', '--out', {str(tmp_path)!r}]))\n"
-    )
-    res = _run(code, "osmesa")
-    assert res.returncode == 2
-    err = res.stderr.strip().splitlines()
+    err = _render_cli_stderr(tmp_path, "osmesa")
     assert len(err) == 1 and err[0].startswith("whipple: render: no usable OpenGL"), err
 
 
