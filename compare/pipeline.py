@@ -223,9 +223,19 @@ def _judge(modes: list[ModeResult], refused: str | None, tol: float, rtol: float
     return all(within(m, tol, rtol) for m in modes if m.error is not None)
 
 
-def _critical(p: ParameterSet, profile: str, out: Path, mjcf: str | None) -> dict:
+#: Version of the cached critical-speed computation; raise it when the method changes.
+_CRITICAL_VERSION = 2
+
+
+def _critical(p: ParameterSet, profile: str, out: Path, mjcf: str | None, digest: str) -> dict:
     cache = out / "critical_speeds.json"
-    key = {"profile": profile, "parameters": p.values, "mjcf": mjcf is not None}
+    key = {
+        "profile": profile,
+        "parameters": p.values,
+        "mjcf": mjcf is not None,
+        "mjcf_sha256": digest,
+        "version": _CRITICAL_VERSION,
+    }
     if cache.is_file():
         try:
             stored = json.loads(cache.read_text())
@@ -407,7 +417,7 @@ def run_comparison(
         tolerance=tolerance,
         speeds=results,
         theory=summary(p),
-        mujoco_speeds=_critical(p, profile, out, mjcf),
+        mujoco_speeds=_critical(p, profile, out, mjcf, digest),
         wall_time=time.perf_counter() - t_start,
         settings=settings,
         rtol=rtol,

@@ -25,28 +25,46 @@ def _speed(v: float | None, theory: float | None = None) -> str:
     return f"{v:.6f}" + (f" ({v - theory:+.1e})" if theory is not None else "")
 
 
+def _mujoco_range_text(ms: dict, th) -> str:
+    r = _mujoco_range(ms, th)
+    if r is None:
+        return "nowhere stable" if not th.stable_range else "not derived (see the theory's limits)"
+    return _range(r)
+
+
 def _range(r) -> str:
     if not r:
         return "nowhere stable"
     return f"{r[0]:.6f} – {'∞' if r[1] is None else f'{r[1]:.6f}'}"
 
 
-def _mujoco_range(ms: dict) -> list | None:
-    """The MuJoCo model's stable range between its own weave and capsize speeds (m/s).
+def _mujoco_range(ms: dict, th) -> list | None:
+    """The MuJoCo model's stable range (m/s), where its own crossings give it.
 
-    Stable above the weave speed and below the capsize speed, as for the bicycles whose
-    theoretical range those two crossings bound; ``None`` without a weave speed.
+    The theory's lowest stable range ``th.stable_range`` with the ends that its limiting
+    tests tie to a crossing the MuJoCo model was searched for replaced by the model's:
+    a low end set by ``RH`` (the weave speed) and a high end set by ``E`` (the capsize
+    speed), or no high end. ``None`` when the theory is nowhere stable or an end is set
+    by another test (the model's value for it is not computed).
     """
-    if ms.get("weave") is None:
+    rng = th.stable_range
+    if not rng or not th.limiting_tests:
         return None
-    return [ms["weave"], ms.get("capsize")]
+    lo_test, hi_test = th.limiting_tests[0]
+    if lo_test != "RH" or ms.get("weave") is None or th.weave_speed != rng[0]:
+        return None
+    if rng[1] is None:
+        return [ms["weave"], None]
+    if hi_test != "E" or ms.get("capsize") is None or th.capsize_speed != rng[1]:
+        return None
+    return [ms["weave"], ms["capsize"]] if ms["capsize"] > ms["weave"] else None
 
 
 def report_dict(c: Comparison) -> dict:
     """The machine-readable report (``report.json``)."""
     th = c.theory
     ms = c.mujoco_speeds or {}
-    sim_range = _mujoco_range(ms)
+    sim_range = _mujoco_range(ms, th)
     return {
         "bike": c.bike.name,
         "source": c.bike.source,
@@ -120,7 +138,7 @@ def _markdown(c: Comparison, plots: list[str]) -> str:
         lines.append(
             "| MuJoCo (finite-difference linearisation) | "
             f"{_speed(ms.get('weave'), th.weave_speed)} | "
-            f"{_speed(ms.get('capsize'), th.capsize_speed)} | {_range(_mujoco_range(ms))} |"
+            f"{_speed(ms.get('capsize'), th.capsize_speed)} | {_mujoco_range_text(ms, th)} |"
         )
     else:
         lines.append(f"| MuJoCo | {ms.get('error', 'not computed')} | | |")

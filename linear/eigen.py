@@ -318,6 +318,7 @@ def _four_real_ends(coef: StabilityCoefficients, memo: dict) -> tuple[np.ndarray
         r = np.sort(quartic_roots(coef.quartic(inside)).real, axis=-1)[..., ::-1]
         pair_at = np.argmin(-np.diff(r, axis=-1), axis=-1)  # smallest gap: merging pair
     memo["four"] = change, pair_at
+    memo["four_starts"] = ~four[change]  # the change opens a four-real interval
     return change, pair_at
 
 
@@ -341,6 +342,10 @@ def _weave_pairs(coef: StabilityCoefficients, v: np.ndarray, memo: dict) -> np.n
     u = np.minimum(np.abs(v), grid[-1])
     k = np.clip(np.searchsorted(grid, u, side="right") - 1, 0, grid.size - 2)
     j_up = np.searchsorted(change, k)  # first end at or above the speed's grid cell
+    # A four-real speed in the cell where its interval opens lies above that opening:
+    # its interval's upper end is the next change.
+    jc = np.minimum(j_up, change.size - 1)
+    j_up = j_up + ((j_up < change.size) & (change[jc] == k) & memo["four_starts"][jc])
     has_up = j_up < change.size
     out[has_up] = pair_at[j_up[has_up]]
     use_dn = ~has_up & (j_up >= 1)
@@ -380,7 +385,12 @@ def _weave_roots_two_pairs(coef: StabilityCoefficients, v: np.ndarray) -> np.nda
                 ref[j], ref_node[j] = up[end, pick], end
                 break
     u = np.minimum(np.abs(v), grid[-1])
-    k = np.clip(np.rint(u / (grid[1] - grid[0])).astype(int), 0, grid.size - 1)
+    h = grid[1] - grid[0]
+    with np.errstate(invalid="ignore"):
+        k = np.clip(np.rint(u / h).astype(int), 0, grid.size - 1)
+        lower = np.clip(np.floor(u / h).astype(int), 0, grid.size - 1)
+    other = np.where(k == lower, np.minimum(lower + 1, grid.size - 1), lower)
+    k = np.where(ident[k] > 0, k, other)  # the node of the speed's cell inside an interval
     j = ident[k]
     out = np.full(v.shape, np.nan + 0j)
     ok = (j > 0) & ~np.isnan(ref[j].real)

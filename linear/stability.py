@@ -22,7 +22,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from .canonical import Params
-from .eigen import _discriminant, structure
+from .eigen import _discriminant, quartic_roots, structure
 from .polynomial import StabilityCoefficients, coefficients
 
 __all__ = ["TESTS", "StabilityRanges", "StabilitySummary", "stable_ranges", "summary"]
@@ -184,6 +184,14 @@ def _crossing_speeds(u_roots: np.ndarray) -> list[float]:
     return sorted(float(np.sqrt(u)) for u in np.atleast_1d(u_roots) if np.isfinite(u) and u > 0)
 
 
+def _is_hopf(c: StabilityCoefficients, v: float) -> bool:
+    """Whether a complex pair lies on the imaginary axis at speed ``v`` (where ``R = 0``)."""
+    roots = quartic_roots(c.quartic(np.array([v])))[0]
+    pair = roots[roots.imag != 0.0]
+    scale = max(1.0, float(np.abs(roots).max()))
+    return bool(pair.size) and float(np.abs(pair.real).min()) <= 1e-6 * scale
+
+
 def _bifurcation_speeds(c: StabilityCoefficients, vmax: float) -> list[float]:
     """Speeds where two real eigenvalues meet (the discriminant changes sign)."""
     grid = np.linspace(0.0, vmax, 2001)[1:]
@@ -223,7 +231,8 @@ class StabilitySummary:
     coefficients : dict of str to float
         ``a0, b1, c0, c2, d1, d3, e0, e2``.
     weave_stabilising : list of float
-        Those of ``weave_speeds`` where ``R`` turns positive with rising speed.
+        Those of ``weave_speeds`` where ``R`` turns positive with rising speed and a
+        complex pair crosses the imaginary axis (not two real roots ``s``, ``-s``).
     capsize_destabilising : list of float
         Those of ``capsize_speeds`` where ``E`` turns negative with rising speed.
     """
@@ -300,7 +309,9 @@ def summary(p: Params) -> StabilitySummary:
     # becomes stable); the capsize speed is where E turns negative (a real root
     # becomes positive). Other zero crossings stay in the lists.
     slope_r = [float(r1 + 2 * r2 * v * v) for v in weave]
-    weave_up = [v for v, d in zip(weave, slope_r, strict=True) if d > 0]
+    # R also vanishes where two *real* roots sum to zero (s and -s): no oscillation
+    # crosses the imaginary axis there, so it is no weave speed.
+    weave_up = [v for v, d in zip(weave, slope_r, strict=True) if d > 0 and _is_hopf(c, v)]
     capsize_down = [v for v in capsize if float(c.e2) < 0]
     ends = [x for r in ranges for x in r if x is not None] + weave + capsize
     vmax = 10.0 * max([1.0, *ends])

@@ -35,7 +35,7 @@ from scipy.optimize import brentq
 from linear.parameters import ParameterSet
 from models.profiles import Profile
 
-from .rollout import Simulator
+from .rollout import Simulator, _collecting
 from .theory import _order, linear_eigenvalues
 
 __all__ = ["Linearisation", "linearise", "critical_speeds", "CriticalSpeeds"]
@@ -70,6 +70,7 @@ class Linearisation:
     dt: float
 
 
+@_collecting
 def linearise(
     sim: Simulator, speed: float, *, settle: float = 0.02, eps: float = 1e-6
 ) -> Linearisation:

@@ -17,6 +17,8 @@ single-threaded and deterministic; nothing here draws random numbers).
 
 from __future__ import annotations
 
+import contextlib
+import functools
 import hashlib
 import math
 import time
@@ -74,8 +76,9 @@ class SimulationError(RuntimeError):
     """MuJoCo reported a warning or the state became non-finite: the result would be wrong."""
 
 
-#: The first MuJoCo warning text since the last reset (MuJoCo would print it to stderr;
-#: here every warning stops the run with a SimulationError that quotes it instead).
+#: The first MuJoCo warning text since the last reset, collected while a simulator runs
+#: (MuJoCo would print it to stderr; here every warning stops the run with a
+#: SimulationError that quotes it instead).
 _warning_text: list[str] = []
 
 
@@ -84,7 +87,28 @@ def _on_mujoco_warning(text: str) -> None:
         _warning_text.append(" ".join(str(text).split()))
 
 
-mujoco.set_mju_user_warning(_on_mujoco_warning)
+@contextlib.contextmanager
+def collecting_warnings():
+    """Within the block, MuJoCo's warning texts are kept for :class:`SimulationError`.
+
+    The process's previous warning handler (MuJoCo's default prints to stderr) is
+    restored on exit, so other users of MuJoCo in the process are unaffected.
+    """
+    previous = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(_on_mujoco_warning)
+    try:
+        yield
+    finally:
+        mujoco.set_mju_user_warning(previous)
+
+
+def _collecting(fn):
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):
+        with collecting_warnings():
+            return fn(*args, **kwargs)
+
+    return wrapper
 
 
 @dataclass
@@ -220,6 +244,7 @@ class Simulator:
         m = self.model
         return initial_state(self.geometry, m.nq, m.nv, speed, perturbation)
 
+    @_collecting
     def reset(self, qpos: np.ndarray, qvel: np.ndarray) -> None:
         """Reset the data to a state at ``t = 0`` (clears warm start and warnings)."""
         mujoco.mj_resetData(self.model, self.data)
@@ -290,6 +315,7 @@ class Simulator:
         _check_positive("block_duration", block_duration)
         return n_rec, n_ctl
 
+    @_collecting
     def run(
         self,
         speed: float,

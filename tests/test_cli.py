@@ -131,3 +131,21 @@ def test_console_script_installed():
         check=True,
     )
     assert json.loads(proc.stdout)["stable_range"][0] == pytest.approx(4.2923825363, abs=1e-9)
+
+
+def test_failure_while_running_exits_3_with_one_line_and_keeps_the_log(capfd, tmp_path):
+    # A roll-rate kick of 1e6 rad/s blows the simulation up at once: MuJoCo's warnings
+    # become one SimulationError line (not MuJoCo's own printout), status 3, and the
+    # log written so far stays readable.
+    from sim.mcaplog import read_log
+
+    out = tmp_path / "k.mcap"
+    code, _, err = run(  # capfd: also what MuJoCo's C code would print
+        capfd, "simulate", "--bike", "benchmark", "--speed", "5", "--duration", "1",
+        "--kick", "1e6", "--out", str(out),
+    )  # fmt: skip
+    assert code == 3
+    assert err.startswith("whipple: SimulationError: MuJoCo warning") and err.count("\n") == 1
+    assert "WHIPPLE_DEBUG=1" in err
+    log = read_log(out)
+    assert log.metadata["result"]["status"] == "error" and log.eigenvalues is not None

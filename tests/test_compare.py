@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import shutil
 from pathlib import Path
@@ -228,3 +229,19 @@ def test_report_of_a_bicycle_without_capsize_speed(tmp_path):
     assert len(summary_rows) == 2
     for row in summary_rows:
         assert "None" not in row and "∞" in row and "| none |" in row, row
+
+
+def test_mujoco_stable_range_only_where_its_crossings_set_the_ends():
+    from compare.report import _mujoco_range
+    from linear.stability import summary
+
+    bench = summary(load("benchmark"))  # RH at the low end, E at the high end
+    ms = {"weave": 4.2925, "capsize": 6.0242}
+    assert _mujoco_range(ms, bench) == [4.2925, 6.0242]
+    assert _mujoco_range({"weave": 4.2925, "capsize": None}, bench) is None
+    assert _mujoco_range({"weave": 6.1, "capsize": 6.0}, bench) is None  # reversed
+    nowhere = dataclasses.replace(bench, stable_ranges=[], limiting_tests=[])
+    assert _mujoco_range(ms, nowhere) is None
+    root = Path(__file__).resolve().parents[1]
+    widened = summary(load(root / "docs" / "design" / "benchmark_widened.toml"))
+    assert _mujoco_range({"weave": 2.0, "capsize": None}, widened) == [2.0, None]

@@ -166,3 +166,41 @@ def test_mode_shapes_at_5ms():
     cap, cas = e.vectors[0, :2, 2], e.vectors[0, :2, 3]
     assert abs(cap[0]) > 2 * abs(cap[1]) and (cap[1] / cap[0]).real > 0
     assert abs(cas[1]) > 2 * abs(cas[0])
+
+
+def _variant(name: str):
+    """A random benchmark variant of tests/data (measured-like inertias: warnings off)."""
+    import warnings
+    from pathlib import Path
+
+    from linear.parameters import InertiaWarning
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", InertiaWarning)
+        return load(Path(__file__).parent / "data" / f"{name}.toml")
+
+
+def _relabels(lam: np.ndarray) -> np.ndarray:
+    """Steps where the columns are not the nearest continuation of the previous speed's."""
+    import itertools
+
+    perms = np.array(list(itertools.permutations(range(4))))
+    a, b = lam[:-1], lam[1:]
+    same = np.abs(b - a).sum(axis=1)
+    best = np.min(np.abs(b[:, perms] - a[:, None, :]).sum(axis=2), axis=1)
+    return np.flatnonzero(same > 10 * best + 1e-9)
+
+
+@pytest.mark.parametrize(
+    ("name", "lo", "hi"), [("variant_cell", 1.70, 1.80), ("variant_two_pairs", 2.40, 2.47)]
+)
+def test_names_change_only_where_the_structure_changes(name, lo, hi):
+    # Each variant's four-real or two-pair interval opens inside a 0.01 m/s cell of the
+    # scan grid; inside the interval the names must not swap (they did at the grid
+    # node, or half a step into it).
+    p = _variant(name)
+    v = np.linspace(lo, hi, 2001)
+    lam = eigenvalues(p, v)
+    changes = set(np.flatnonzero(np.diff(E.structure(coefficients(p).quartic(v)))).tolist())
+    assert changes  # the interval does open in this window
+    assert set(_relabels(lam).tolist()) <= changes

@@ -329,3 +329,24 @@ def test_linearisation_names_follow_theory_with_four_real_roots() -> None:
     assert np.all(ref.imag == 0) and ref[0].real < 0 and ref[1].real < 0
     assert np.all(lin.eigenvalues.imag == 0)
     assert np.abs(lin.eigenvalues - ref).max() < 1e-3
+
+
+def test_critical_speeds_skip_a_hurwitz_zero_of_two_real_roots() -> None:
+    # tests/data/variant_real_r0.toml has R = 0 only where two real roots are s, -s: no
+    # weave speed; its capsize speed (E = 0) is still found in the MuJoCo model.
+    import warnings
+
+    from linear.parameters import InertiaWarning
+    from models.inertia import InertiaAdjustedWarning
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", InertiaWarning)
+        warnings.simplefilter("ignore", InertiaAdjustedWarning)
+        p = load(ROOT / "tests" / "data" / "variant_real_r0.toml")
+        cs = critical_speeds(p, "fast")
+    assert cs.weave is None and cs.weave_theory is None
+    from linear.polynomial import coefficients
+
+    c = coefficients(p)
+    assert cs.capsize_theory == pytest.approx(np.sqrt(-c.e0 / c.e2), rel=1e-12)  # E = 0
+    assert abs(cs.capsize - cs.capsize_theory) < 5e-3

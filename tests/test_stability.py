@@ -110,3 +110,25 @@ def test_limiting_test_names_and_json_contract():
     assert set(d) >= {"stable_range", "weave_speed", "capsize_speed"}
     assert d["limiting_tests"] == [["RH", "E"]]
     assert TESTS == ("B", "C", "D", "E", "RH")
+
+
+def test_r_zero_with_two_real_roots_is_no_weave_speed():
+    # tests/data/variant_real_r0.toml: R = 0 at 1.83 and 2.63 m/s where two real roots
+    # are s and -s (their sum vanishes, no oscillation crosses the imaginary axis): both
+    # stay in weave_speeds, neither is the weave speed; the bicycle is nowhere stable.
+    import warnings
+    from pathlib import Path
+
+    from linear.eigen import eigenvalues
+    from linear.parameters import InertiaWarning
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", InertiaWarning)
+        p = load(Path(__file__).parent / "data" / "variant_real_r0.toml")
+    s = summary(p)
+    assert len(s.weave_speeds) == 2 and s.weave_speed is None and s.stable_ranges == []
+    for v in s.weave_speeds:
+        lam = eigenvalues(p, v)[0]
+        assert np.all(lam.imag == 0)
+        i, j = np.triu_indices(4, 1)
+        assert np.min(np.abs(lam[i] + lam[j])) < 1e-9  # a pair s, -s

@@ -7,8 +7,10 @@ Subcommands::
     whipple plot eig --bike NAME|FILE --out FILE.png [--speeds SPEC]
     whipple simulate ...   (see ``whipple simulate --help``)
 
-Bad input exits with status 2 and one line on standard error that names the parameter
-or option and the problem.
+Exit status: 0 success; 1 a check failed (``compare``: an eigenvalue outside the
+tolerance); 2 bad input, with one line on standard error that names the parameter or
+option and the problem; 3 a failure while running (e.g. an unstable simulation), one
+line; 130 interrupted.
 """
 
 from __future__ import annotations
@@ -26,6 +28,9 @@ from whipple.figures import save_figure
 
 __all__ = ["main", "parse_speeds", "build_parser"]
 
+#: Exit status for a failure while running, distinct from a failed check (1) and bad
+#: input (2).
+EXIT_FAILURE = 3
 _MAX_SPEEDS = 1_000_000
 #: Largest |speed| (m/s) the commands accept; beyond it the quartic's coefficients (v^4)
 #: leave the range where the eigenvalues are accurate.
@@ -239,8 +244,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         if os.environ.get("WHIPPLE_DEBUG"):
             raise
         first = (str(exc).strip().splitlines() or [""])[0]
-        print(f"whipple: {type(exc).__name__}: {first}", file=sys.stderr)
-        return 1
+        print(
+            f"whipple: {type(exc).__name__}: {first} (WHIPPLE_DEBUG=1 shows the traceback)",
+            file=sys.stderr,
+        )
+        return EXIT_FAILURE
 
 
 if __name__ == "__main__":  # pragma: no cover

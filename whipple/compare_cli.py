@@ -1,7 +1,7 @@
 """``whipple compare``: MuJoCo rollouts against linear theory, as a report CI can gate on.
 
 Exit status: 0 when every compared eigenvalue is within the tolerance, 1 when any is not
-(or a fit that must exist was refused), 2 for bad input.
+(or a fit that must exist was refused), 2 for bad input, 3 for a failure while running.
 """
 
 from __future__ import annotations
