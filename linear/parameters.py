@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 import re
+import sys
 import tomllib
 import warnings
 from collections.abc import Mapping
@@ -176,21 +177,31 @@ def _check_body(values: Mapping[str, float], body: str) -> None:
     p1, p3 = _principal_xz(ixx, izz, ixz)
     moments = sorted((p1, iyy, p3))
     excess = (moments[2] - moments[0] - moments[1]) / moments[2]
+    culprit = f"I{body}yy" if iyy == moments[2] else f"I{body}xx"  # the largest moment's
     if excess > TRIANGLE_TOLERANCE:
         raise _fail(
-            f"I{body}yy" if iyy == moments[2] else f"I{body}xx",
+            culprit,
             f"inertia of body {body} breaks the triangle inequality by {100 * excess:.1f} % "
             f"of its largest principal moment (tolerance {100 * TRIANGLE_TOLERANCE:.0f} %): "
             f"principal moments {moments[0]:.6g}, {moments[1]:.6g}, {moments[2]:.6g} kg m^2",
         )
     if excess > 0.0:
         warnings.warn(
-            f"parameter 'I{body}yy': inertia of body {body} breaks the triangle inequality "
+            f"parameter '{culprit}': inertia of body {body} breaks the triangle inequality "
             f"by {100 * excess:.2f} % of its largest principal moment (accepted, within "
             f"{100 * TRIANGLE_TOLERANCE:.0f} %)",
             InertiaWarning,
-            stacklevel=4,
+            stacklevel=_caller_level(),
         )
+
+
+def _caller_level() -> int:
+    """``stacklevel`` that points a warning at the first caller outside :mod:`linear`."""
+    level, frame = 2, sys._getframe(2)
+    while frame is not None and frame.f_globals.get("__name__", "").startswith("linear."):
+        level += 1
+        frame = frame.f_back
+    return level
 
 
 def validate(values: Mapping[str, object]) -> dict[str, float]:

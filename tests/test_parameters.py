@@ -138,8 +138,17 @@ def _break_triangle(excess: float) -> dict:
 
 
 def test_triangle_violation_within_tolerance_warns():
-    with pytest.warns(InertiaWarning, match=r"parameter 'IByy'.*1\.00 %"):
+    with pytest.warns(InertiaWarning, match=r"parameter 'IByy'.*1\.00 %") as rec:
         from_mapping(_break_triangle(0.01))
+    assert rec[0].filename == __file__  # points at the caller, not into linear/
+
+
+def test_triangle_violation_names_the_largest_moment():
+    # Rear frame principal moments 10 and 2 in the xz plane; IByy = 7.9 leaves the
+    # largest (10, in the xz plane) 1 % above the sum of the others: named IBxx.
+    values = {**load("benchmark").values, "IByy": 7.9}
+    with pytest.warns(InertiaWarning, match=r"parameter 'IBxx'"):
+        from_mapping(values)
 
 
 def test_triangle_violation_beyond_tolerance_rejected():
