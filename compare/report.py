@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -38,6 +39,11 @@ def _range(r) -> str:
     return f"{r[0]:.6f} – {'∞' if r[1] is None else f'{r[1]:.6f}'}"
 
 
+def _same(a: float | None, b: float) -> bool:
+    """The same root of a stability test (m/s), to rounding."""
+    return a is not None and math.isclose(a, b, rel_tol=1e-12)
+
+
 def _mujoco_range(ms: dict, th) -> list | None:
     """The MuJoCo model's stable range (m/s), where its own crossings give it.
 
@@ -51,11 +57,11 @@ def _mujoco_range(ms: dict, th) -> list | None:
     if not rng or not th.limiting_tests:
         return None
     lo_test, hi_test = th.limiting_tests[0]
-    if lo_test != "RH" or ms.get("weave") is None or th.weave_speed != rng[0]:
+    if lo_test != "RH" or ms.get("weave") is None or not _same(th.weave_speed, rng[0]):
         return None
     if rng[1] is None:
         return [ms["weave"], None]
-    if hi_test != "E" or ms.get("capsize") is None or th.capsize_speed != rng[1]:
+    if hi_test != "E" or ms.get("capsize") is None or not _same(th.capsize_speed, rng[1]):
         return None
     return [ms["weave"], ms["capsize"]] if ms["capsize"] > ms["weave"] else None
 

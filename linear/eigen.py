@@ -295,10 +295,14 @@ def _sweep_roots(coef: StabilityCoefficients, v: np.ndarray, memo: dict) -> np.n
 _SCAN = np.linspace(0.0, 30.0, 3001)
 
 
-def _four_real_ends(coef: StabilityCoefficients, memo: dict) -> tuple[np.ndarray, np.ndarray]:
-    """Grid cells of ``_SCAN`` where four real roots begin or end, and the merging pair.
+def _four_real_ends(
+    coef: StabilityCoefficients, memo: dict
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Where on ``_SCAN`` four real roots begin or end.
 
-    Kept in ``memo`` (one bicycle): a sweep asks for it twice.
+    Returns the grid cells of the changes (between ``grid[k]`` and ``grid[k+1]``), the
+    merging pair at each, and whether each change opens a four-real interval. Kept in
+    ``memo`` (one bicycle): a sweep asks for it twice.
     """
     if "four" in memo:
         return memo["four"]
@@ -317,9 +321,8 @@ def _four_real_ends(coef: StabilityCoefficients, memo: dict) -> tuple[np.ndarray
         inside = np.where(lo_four, lo, hi)  # the four-real side of each end
         r = np.sort(quartic_roots(coef.quartic(inside)).real, axis=-1)[..., ::-1]
         pair_at = np.argmin(-np.diff(r, axis=-1), axis=-1)  # smallest gap: merging pair
-    memo["four"] = change, pair_at
-    memo["four_starts"] = ~four[change]  # the change opens a four-real interval
-    return change, pair_at
+    memo["four"] = change, pair_at, ~four[change]
+    return memo["four"]
 
 
 def _weave_pairs(coef: StabilityCoefficients, v: np.ndarray, memo: dict) -> np.ndarray:
@@ -335,7 +338,7 @@ def _weave_pairs(coef: StabilityCoefficients, v: np.ndarray, memo: dict) -> np.n
     ``D`` are odd in ``v``), so the index becomes ``2 - i``.
     """
     grid = _SCAN
-    change, pair_at = _four_real_ends(coef, memo)
+    change, pair_at, opens = _four_real_ends(coef, memo)
     out = np.zeros(v.shape, dtype=int)
     if change.size == 0:
         return out
@@ -345,7 +348,7 @@ def _weave_pairs(coef: StabilityCoefficients, v: np.ndarray, memo: dict) -> np.n
     # A four-real speed in the cell where its interval opens lies above that opening:
     # its interval's upper end is the next change.
     jc = np.minimum(j_up, change.size - 1)
-    j_up = j_up + ((j_up < change.size) & (change[jc] == k) & memo["four_starts"][jc])
+    j_up = j_up + ((j_up < change.size) & (change[jc] == k) & opens[jc])
     has_up = j_up < change.size
     out[has_up] = pair_at[j_up[has_up]]
     use_dn = ~has_up & (j_up >= 1)
@@ -353,16 +356,15 @@ def _weave_pairs(coef: StabilityCoefficients, v: np.ndarray, memo: dict) -> np.n
     return np.where(v < 0, 2 - out, out)
 
 
-def _weave_roots_two_pairs(coef: StabilityCoefficients, v: np.ndarray) -> np.ndarray:
-    """For speeds with two complex pairs: the weave's upper root at the nearest grid node.
+def _two_pair_scan(coef: StabilityCoefficients, memo: dict):
+    """The two-pair intervals on ``_SCAN``, followed from node to node (see below).
 
-    The weave is the pair that stays complex where the interval of two pairs (of ``|v|``,
-    on the grid ``_SCAN``) meets one of two real roots and a pair: its upper end if that
-    is such a meeting, else its lower end. Inside the interval the two pairs are followed
-    from node to node (each node's two upper roots matched to the previous node's, so a
-    crossing of their imaginary parts does not swap the names). NaN where the interval
-    has no such end.
+    Returns the two upper roots per node, the parity of their swaps from node 0, the
+    interval id per node (0 outside), and per interval its reference node and the
+    weave's upper root there (NaN without an end that names it). Kept in ``memo``.
     """
+    if "two" in memo:
+        return memo["two"]
     grid = _SCAN
     roots = quartic_roots(coef.quartic(grid))
     zero = np.all(roots.imag != 0.0, axis=-1)
@@ -384,6 +386,22 @@ def _weave_roots_two_pairs(coef: StabilityCoefficients, v: np.ndarray) -> np.nda
                 pick = int(np.argmin(np.abs(up[end] - w)))
                 ref[j], ref_node[j] = up[end, pick], end
                 break
+    memo["two"] = up, swap, ident, ref, ref_node
+    return memo["two"]
+
+
+def _weave_roots_two_pairs(coef: StabilityCoefficients, v: np.ndarray, memo: dict) -> np.ndarray:
+    """For speeds with two complex pairs: the weave's upper root at the nearest grid node.
+
+    The weave is the pair that stays complex where the interval of two pairs (of ``|v|``,
+    on the grid ``_SCAN``) meets one of two real roots and a pair: its upper end if that
+    is such a meeting, else its lower end. Inside the interval the two pairs are followed
+    from node to node (each node's two upper roots matched to the previous node's, so a
+    crossing of their imaginary parts does not swap the names). NaN where the interval
+    has no such end.
+    """
+    grid = _SCAN
+    up, swap, ident, ref, ref_node = _two_pair_scan(coef, memo)
     u = np.minimum(np.abs(v), grid[-1])
     h = grid[1] - grid[0]
     with np.errstate(invalid="ignore"):
@@ -427,7 +445,7 @@ def _relabel(
             out[four] = np.take_along_axis(r, np.argsort(order, axis=-1, kind="stable"), -1)
     two = roots[..., 2].imag != 0.0
     if np.any(two):
-        w = _weave_roots_two_pairs(coef, v[two])
+        w = _weave_roots_two_pairs(coef, v[two], memo)
         rows = roots[two]
         upper = rows[:, [0, 2]]
         pick = np.argmin(np.abs(upper - w[:, None]), axis=-1)
