@@ -20,10 +20,10 @@ import sys
 import numpy as np
 from timing import best_of
 
-from linear import papadopoulos as pap
-from linear.parameters import load
-from linear.polynomial import coefficients
-from linear.stability import stable_ranges
+from whipple.linear import papadopoulos as pap
+from whipple.linear.parameters import load
+from whipple.linear.polynomial import coefficients
+from whipple.linear.stability import stable_ranges
 
 
 def random_designs(n: int, seed: int = 0) -> dict[str, np.ndarray]:

@@ -19,10 +19,10 @@ import numpy as np
 from scipy.optimize import brentq
 from timing import best_of
 
-from linear.eigen import eigenvalues
-from linear.parameters import load
-from linear.stability import stable_ranges
-from linear.statespace import state_matrices
+from whipple.linear.eigen import eigenvalues
+from whipple.linear.parameters import load
+from whipple.linear.stability import stable_ranges
+from whipple.linear.statespace import state_matrices
 
 
 def _bp_model():

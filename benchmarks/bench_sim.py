@@ -24,15 +24,15 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from linear.parameters import load
-from models.profiles import PROFILES
-from sim.fit import fit_weave
-from sim.linearize import critical_speeds, linearise
-from sim.mcaplog import record
-from sim.richardson import extrapolated_rollout
-from sim.rollout import Simulator
-from sim.state import Perturbation
-from sim.theory import linear_eigenvalues
+from whipple.compare.fit import fit_weave
+from whipple.linear.parameters import load
+from whipple.models.profiles import PROFILES
+from whipple.sim.linearize import critical_speeds, linearise
+from whipple.sim.mcaplog import record
+from whipple.sim.richardson import extrapolated_rollout
+from whipple.sim.rollout import Simulator
+from whipple.sim.state import Perturbation
+from whipple.sim.theory import linear_eigenvalues
 
 WEAVE_SPEED = 4.29238253634111
 CAPSIZE_SPEED = 6.02426201538837

@@ -1,0 +1,1 @@
+"""Comparison of simulated rollouts with linear theory: modal fits, reports, convergence."""

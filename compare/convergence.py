@@ -19,8 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from linear.eigen import eigenvalues
-from linear.parameters import ParameterSet
+from whipple.linear.eigen import eigenvalues
+from whipple.linear.parameters import ParameterSet
 
 from .modal import FitSettings, fit_traces
 
@@ -88,8 +88,8 @@ class ConvergenceStudy:
 
 def _run(args) -> tuple[float, complex]:
     p, speed, duration, kick, profile, lam = args
-    from sim.rollout import Simulator
-    from sim.state import Perturbation
+    from whipple.sim.rollout import Simulator
+    from whipple.sim.state import Perturbation
 
     r = Simulator(p, profile).run(speed, duration, Perturbation.kick(kick), record_rate=500.0)
     settings = FitSettings(amplitude_limit=1.0)
@@ -139,7 +139,7 @@ def convergence_study(
     -------
     ConvergenceStudy
     """
-    from models.profiles import get_profile
+    from whipple.models.profiles import get_profile
 
     lam = eigenvalues(p, speed)[0]
     acc = get_profile("accurate")
@@ -150,7 +150,7 @@ def convergence_study(
     if workers == 1:
         out = [_run(t) for t in tasks]
     else:
-        from sim.sweep import worker_pool
+        from whipple.sim.sweep import worker_pool
 
         with worker_pool(workers) as ex:
             out = list(ex.map(_run, tasks))

@@ -7,6 +7,8 @@ multichannel signal ``y_c(t) = sum_k Re(a_ck exp(s_k t))``:
   complex amplitudes of every channel follow by linear least squares, leaving only the
   eigenvalues as unknowns (Golub & Pereyra). Uncertainty from the Gauss-Newton
   covariance ``sigma^2 (J^T J)^-1`` of the projected residual.
+* :func:`fit_weave` — the one-channel special case of :func:`fit_varpro` for tests and
+  quick checks: the weave pair, optionally a slow real mode and an offset.
 * :func:`fit_pencil` — multichannel matrix pencil (Hua & Sarkar): the eigenvalues of the
   pencil of shifted block-Hankel matrices, truncated to the model order by SVD.
   Uncertainty from the spread of re-estimates on other decimation phases and on
@@ -23,7 +25,15 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import least_squares
 
-__all__ = ["ModalFit", "FitRefused", "fit_varpro", "fit_pencil", "model_signal"]
+__all__ = [
+    "ModalFit",
+    "FitRefused",
+    "fit_varpro",
+    "fit_pencil",
+    "model_signal",
+    "WeaveFit",
+    "fit_weave",
+]
 
 
 class FitRefused(ValueError):
@@ -113,6 +123,8 @@ def fit_varpro(
     y: np.ndarray,
     guess: np.ndarray,
     weights: np.ndarray | None = None,
+    *,
+    offset: bool = False,
 ) -> ModalFit:
     """Variable-projection least-squares fit of damped modes to several channels.
 
@@ -127,6 +139,9 @@ def fit_varpro(
         entries for real modes. The structure (which are complex) is kept.
     weights : ndarray, shape (channels,), optional
         Channel weights; default ``1 / rms`` of each channel so both count equally.
+    offset : bool
+        Also fit a constant offset per channel (linear, not iterated); reported in
+        ``extra["offset"]`` (channel units) and left out of ``amplitudes``.
 
     Returns
     -------
@@ -151,9 +166,13 @@ def fit_varpro(
     reals = guess[guess.imag == 0].real
     x0 = np.concatenate([np.column_stack([pairs.real, pairs.imag]).ravel(), reals])
 
+    def full_basis(s: np.ndarray) -> np.ndarray:
+        basis = _basis(tt, s)
+        return np.column_stack([basis, np.ones_like(tt)]) if offset else basis
+
     def residual(x: np.ndarray) -> np.ndarray:
         s = _unpack(x, pairs.size, reals.size)
-        basis = _basis(tt, s)
+        basis = full_basis(s)
         if not np.all(np.isfinite(basis)):
             return np.full(yw.size, 1e150)
         coef, *_ = np.linalg.lstsq(basis, yw.T, rcond=None)
@@ -184,9 +203,9 @@ def fit_varpro(
     if not np.all(np.isfinite(sol.fun)):
         raise FitRefused("fit: least squares left a non-finite residual")
     s = _unpack(sol.x, pairs.size, reals.size)
-    basis = _basis(tt, s)
+    basis = full_basis(s)
     coef, *_ = np.linalg.lstsq(basis, y.T, rcond=None)
-    amps = _amplitudes(coef, s)
+    amps = _amplitudes(coef[: basis.shape[1] - offset], s)
     dof = max(sol.fun.size - sol.x.size - basis.shape[1] * y.shape[0], 1)
     s2 = float(sol.fun @ sol.fun) / dof
     jtj = sol.jac.T @ sol.jac
@@ -205,7 +224,11 @@ def fit_varpro(
         amplitudes=amps,
         t0=float(t0),
         rms_residual=float(np.sqrt(np.mean(resid**2))),
-        extra={"nfev": int(sol.nfev), "status": int(sol.status)},
+        extra={
+            "nfev": int(sol.nfev),
+            "status": int(sol.status),
+            **({"offset": coef[-1].copy()} if offset else {}),
+        },
     )
 
 
@@ -304,4 +327,91 @@ def fit_pencil(t: np.ndarray, y: np.ndarray, order: int, decimate_to: int = 600)
         t0=float(t[0]),
         rms_residual=float(np.sqrt(np.mean(resid**2))),
         extra={"singular_values": sv.tolist(), "decimation": step},
+    )
+
+
+@dataclass(frozen=True)
+class WeaveFit:
+    """Result of :func:`fit_weave`.
+
+    Attributes
+    ----------
+    eigenvalue : complex
+        Weave eigenvalue ``sigma + i omega`` (1/s), ``omega > 0``.
+    slow_rate : float
+        Rate ``mu`` of the slow exponential (1/s), or nan if not fitted.
+    amplitude : float
+        Weave amplitude at ``t_start`` (trace unit).
+    rms : float
+        Root-mean-square residual (trace unit).
+    t_start, t_end : float
+        Fit window (s).
+    """
+
+    eigenvalue: complex
+    slow_rate: float
+    amplitude: float
+    rms: float
+    t_start: float
+    t_end: float
+
+
+def fit_weave(
+    t: np.ndarray,
+    y: np.ndarray,
+    guess: complex,
+    *,
+    t_start: float = 1.0,
+    t_end: float | None = None,
+    slow_guess: float | None = None,
+    offset: bool = True,
+) -> WeaveFit:
+    """Fit the weave eigenvalue to one trace (e.g. steer angle) by :func:`fit_varpro`.
+
+    The model after the transient is ``exp(sigma s) (a cos(omega s) + b sin(omega s))
+    + c exp(mu s) + e`` with ``s = t - t_start``.
+
+    Parameters
+    ----------
+    t : ndarray
+        Times (s).
+    y : ndarray
+        Trace (any unit), same shape as ``t``.
+    guess : complex
+        Starting weave eigenvalue (1/s), e.g. the linear prediction.
+    t_start, t_end : float
+        Fit window (s); ``t_end`` defaults to the end of the trace. Start after the castor
+        transient has died out.
+    slow_guess : float, optional
+        Starting capsize rate (1/s); ``None`` fits no slow exponential.
+    offset : bool
+        Fit a constant offset ``e`` too.
+
+    Returns
+    -------
+    WeaveFit
+
+    Raises
+    ------
+    FitRefused
+        Fewer than 10 samples in the window, non-finite data, or a singular fit.
+    """
+    t = np.asarray(t, dtype=float)
+    y = np.asarray(y, dtype=float)
+    t_end = float(t[-1]) if t_end is None else float(t_end)
+    sel = (t >= t_start) & (t <= t_end)
+    if sel.sum() < 10:
+        raise FitRefused("t_start: fewer than 10 samples in the fit window")
+    guess = complex(guess)
+    modes = [complex(guess.real, abs(guess.imag))]
+    if slow_guess is not None:
+        modes.append(complex(float(slow_guess), 0.0))
+    fit = fit_varpro(t[sel], y[sel][None, :], np.array(modes), offset=offset)
+    return WeaveFit(
+        eigenvalue=complex(fit.eigenvalues[0]),
+        slow_rate=float(fit.eigenvalues[1].real) if slow_guess is not None else float("nan"),
+        amplitude=float(abs(fit.amplitudes[0, 0])),
+        rms=fit.rms_residual,
+        t_start=float(t[sel][0]),
+        t_end=t_end,
     )

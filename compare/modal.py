@@ -30,7 +30,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from linear.eigen import MODE_NAMES
+from whipple.linear.eigen import MODE_NAMES
 
 from .fit import FitRefused, ModalFit, fit_pencil, fit_varpro
 

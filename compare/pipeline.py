@@ -31,10 +31,10 @@ from pathlib import Path
 import numpy as np
 from scipy.linalg import expm
 
-from linear.eigen import eigenvalues
-from linear.parameters import ParameterSet
-from linear.stability import StabilitySummary, summary
-from linear.statespace import state_matrices
+from whipple.linear.eigen import eigenvalues
+from whipple.linear.parameters import ParameterSet
+from whipple.linear.stability import StabilitySummary, summary
+from whipple.linear.statespace import state_matrices
 
 from .mcapfit import add_fit, read_fit
 from .modal import FitSettings, ModeResult, fit_traces
@@ -180,9 +180,9 @@ class Comparison:
 def _run_one(args) -> tuple[float, str]:
     """Worker: simulate one speed into ``path.partial`` and rename it when complete."""
     p, speed, duration, kick, profile, path, mjcf = args
-    from sim.mcaplog import record
-    from sim.rollout import Simulator
-    from sim.state import Perturbation
+    from whipple.sim.mcaplog import record
+    from whipple.sim.rollout import Simulator
+    from whipple.sim.state import Perturbation
 
     partial = Path(str(path) + ".partial")
     partial.parent.mkdir(parents=True, exist_ok=True)
@@ -244,7 +244,7 @@ def _critical(p: ParameterSet, profile: str, out: Path, mjcf: str | None, digest
         except (OSError, ValueError):
             pass
     try:
-        from sim.linearize import critical_speeds
+        from whipple.sim.linearize import critical_speeds
 
         value = (
             critical_speeds(p, profile).as_dict()
@@ -302,8 +302,8 @@ def run_comparison(
     -------
     Comparison
     """
-    from sim.mcaplog import read_log
-    from sim.sweep import ProgressBar
+    from whipple.sim.mcaplog import read_log
+    from whipple.sim.sweep import ProgressBar
 
     settings = settings or FitSettings()
     t_start = time.perf_counter()
@@ -328,8 +328,8 @@ def run_comparison(
     if len(set(names)) < len(names):
         dup = next(float(v) for v, n in zip(speeds, names, strict=True) if names.count(n) > 1)
         raise ValueError(f"speeds: {dup:.10g} m/s is given twice (speeds must differ in 10 digits)")
-    from models.mjcf import build_mjcf
-    from sim.rollout import mjcf_digest
+    from whipple.models.mjcf import build_mjcf
+    from whipple.sim.rollout import mjcf_digest
 
     digest = mjcf_digest(mjcf if mjcf is not None else build_mjcf(p, profile, warn=False))
     out = Path(out)
@@ -361,7 +361,7 @@ def run_comparison(
                 if bar:
                     bar.update()
         else:
-            from sim.sweep import worker_pool
+            from whipple.sim.sweep import worker_pool
 
             with worker_pool(workers) as ex:
                 for fut in as_completed([ex.submit(_run_one, task) for task in todo]):

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from linear.eigen import eigenvalues
+from whipple.linear.eigen import eigenvalues
 
 from .pipeline import Comparison, within
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from linear.plotting import MODE_COLOURS, plot_eigenvalues
+from whipple.linear.plotting import MODE_COLOURS, plot_eigenvalues
 
 __all__ = ["plot_fitted_over_theory", "plot_trace_fit", "plot_errors", "plot_convergence"]
 

@@ -1,0 +1,1 @@
+"""Linear theory of the Whipple-Carvallo bicycle (Meijaard et al. 2007; Papadopoulos 1987)."""

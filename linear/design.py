@@ -323,7 +323,11 @@ def load_design(spec: str | Path) -> dict:
     """
     key = str(spec)
     if key == "typical":
-        text = resources.files("linear").joinpath("data", "typical_design.toml").read_text("utf-8")
+        text = (
+            resources.files("whipple.linear")
+            .joinpath("data", "typical_design.toml")
+            .read_text("utf-8")
+        )
     else:
         try:
             text = Path(key).read_text("utf-8")

@@ -196,9 +196,9 @@ def _check_body(values: Mapping[str, float], body: str) -> None:
 
 
 def _caller_level() -> int:
-    """``stacklevel`` that points a warning at the first caller outside :mod:`linear`."""
+    """``stacklevel`` that points a warning at the first caller outside :mod:`whipple.linear`."""
     level, frame = 2, sys._getframe(2)
-    while frame is not None and frame.f_globals.get("__name__", "").startswith("linear."):
+    while frame is not None and frame.f_globals.get("__name__", "").startswith("whipple.linear."):
         level += 1
         frame = frame.f_back
     return level
@@ -378,7 +378,7 @@ def load(spec: str | Path) -> ParameterSet:
     """
     key = str(spec)
     if key in BUILTIN:
-        text = resources.files("linear").joinpath("data", BUILTIN[key]).read_text("utf-8")
+        text = resources.files("whipple.linear").joinpath("data", BUILTIN[key]).read_text("utf-8")
         return _from_toml_text(text, f"built-in '{key}'", key)
     path = Path(key)
     if not path.is_file():

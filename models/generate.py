@@ -2,8 +2,8 @@
 
 Usage::
 
-    python -m models.generate          # rewrite models/benchmark.xml, models/assignment.xml
-    python -m models.generate --check  # exit 1 if a file is out of date
+    python -m whipple.models.generate          # rewrite models/benchmark.xml, models/assignment.xml
+    python -m whipple.models.generate --check  # exit 1 if a file is out of date
 
 The files use the ``accurate`` profile and are meant for MuJoCo's viewer
 (``python -m mujoco.viewer --mjcf models/benchmark.xml``); the ``rolling`` keyframe starts
@@ -17,7 +17,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from linear.parameters import load
+from whipple.linear.parameters import load
 
 from .mjcf import build_mjcf
 
@@ -37,7 +37,7 @@ def expected() -> dict[Path, str]:
 
 def main(argv: list[str] | None = None) -> int:
     """Write (or with ``--check`` compare) the generated files; return the exit status."""
-    ap = argparse.ArgumentParser(prog="python -m models.generate", description=__doc__)
+    ap = argparse.ArgumentParser(prog="python -m whipple.models.generate", description=__doc__)
     ap.add_argument("--check", action="store_true", help="only check that files are current")
     args = ap.parse_args(argv)
     stale = []
@@ -51,7 +51,10 @@ def main(argv: list[str] | None = None) -> int:
             path.write_text(text, "utf-8")
             print(f"wrote {path}")
     if stale:
-        print(f"out of date: {', '.join(stale)} (run python -m models.generate)", file=sys.stderr)
+        print(
+            f"out of date: {', '.join(stale)} (run python -m whipple.models.generate)",
+            file=sys.stderr,
+        )
         return 1
     return 0
 

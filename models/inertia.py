@@ -17,7 +17,7 @@ import math
 import warnings
 from dataclasses import dataclass
 
-from linear.parameters import ParameterSet
+from whipple.linear.parameters import ParameterSet
 
 __all__ = ["InertiaAdjustment", "InertiaAdjustedWarning", "adjust_inertias", "MARGIN"]
 

@@ -1,7 +1,8 @@
 """Rollouts of the MuJoCo Whipple bicycle, its linearisation, and MCAP logs.
 
-See ``docs/sim.md``. Main entry points: :class:`sim.rollout.Simulator`,
-:class:`sim.state.Perturbation`, :func:`sim.linearize.linearise`,
-:func:`sim.linearize.critical_speeds`, :func:`sim.richardson.extrapolated_rollout`,
-:func:`sim.sweep.sweep`, :func:`sim.mcaplog.record`, :func:`sim.mcaplog.read_log`.
+See ``docs/sim.md``. Main entry points: :class:`whipple.sim.rollout.Simulator`,
+:class:`whipple.sim.state.Perturbation`, :func:`whipple.sim.linearize.linearise`,
+:func:`whipple.sim.linearize.critical_speeds`,
+:func:`whipple.sim.richardson.extrapolated_rollout`, :func:`whipple.sim.sweep.sweep`,
+:func:`whipple.sim.mcaplog.record`, :func:`whipple.sim.mcaplog.read_log`.
 """

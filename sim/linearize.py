@@ -32,8 +32,8 @@ import mujoco
 import numpy as np
 from scipy.optimize import brentq
 
-from linear.parameters import ParameterSet
-from models.profiles import Profile
+from whipple.linear.parameters import ParameterSet
+from whipple.models.profiles import Profile
 
 from .rollout import Simulator, _collecting
 from .theory import _order, linear_eigenvalues
@@ -198,7 +198,7 @@ def critical_speeds(
         If the theory has neither crossing, or the model has no sign change within the
         bracket of a crossing the theory has.
     """
-    from linear.stability import summary
+    from whipple.linear.stability import summary
 
     th = summary(p)
     vw, vc = th.weave_speed, th.capsize_speed

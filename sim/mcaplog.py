@@ -22,7 +22,7 @@ Crash safety
     ``block_duration`` simulated seconds (0.5 s by default), so a process killed with
     SIGKILL leaves every completed block on disk; only the summary section at the end and
     the block in progress are missing. :func:`read_log` reads such a file record by
-    record and reports ``complete = False``; :func:`recover` (``python -m sim.mcaplog
+    record and reports ``complete = False``; :func:`recover` (``python -m whipple.sim.mcaplog
     recover killed.mcap fixed.mcap``) rewrites it as a complete, indexed file for viewers.
 """
 
@@ -38,8 +38,8 @@ import numpy as np
 from mcap.reader import StreamReader
 from mcap.records import Channel, Message, Metadata
 
-from linear.parameters import ParameterSet
-from models.profiles import Profile
+from whipple.linear.parameters import ParameterSet
+from whipple.models.profiles import Profile
 
 from .mcapstream import BlockWriter
 from .rollout import TRACE_UNITS, Rollout, Simulator
@@ -383,7 +383,7 @@ def _main(argv: list[str] | None = None) -> int:
     import argparse
 
     ap = argparse.ArgumentParser(
-        prog="python -m sim.mcaplog", description="Inspect or recover a rollout log."
+        prog="python -m whipple.sim.mcaplog", description="Inspect or recover a rollout log."
     )
     sub = ap.add_subparsers(dest="cmd", required=True)
     info = sub.add_parser("info", help="print what a log holds")

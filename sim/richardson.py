@@ -18,8 +18,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from linear.parameters import ParameterSet
-from models.profiles import Profile, get_profile
+from whipple.linear.parameters import ParameterSet
+from whipple.models.profiles import Profile, get_profile
 
 from .rollout import Rollout, Simulator
 from .state import Perturbation

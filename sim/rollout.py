@@ -28,9 +28,9 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from linear.parameters import ParameterSet
-from models.mjcf import BuiltModel, build, build_from_xml
-from models.profiles import Profile
+from whipple.linear.parameters import ParameterSet
+from whipple.models.mjcf import BuiltModel, build, build_from_xml
+from whipple.models.profiles import Profile
 
 from .kinematics import Geometry, observe
 from .state import Perturbation, initial_state

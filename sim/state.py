@@ -17,7 +17,7 @@ import mujoco
 import numpy as np
 from scipy.optimize import brentq, newton
 
-from linear.parameters import ParameterSet
+from whipple.linear.parameters import ParameterSet
 
 from .kinematics import Geometry, contact_points, contact_velocities, observe
 from .theory import MODE_NAMES, linear_modes

@@ -18,8 +18,8 @@ from dataclasses import dataclass
 from multiprocessing import get_context
 from typing import TextIO
 
-from linear.parameters import ParameterSet
-from models.profiles import Profile
+from whipple.linear.parameters import ParameterSet
+from whipple.models.profiles import Profile
 
 from .richardson import extrapolated_rollout
 from .rollout import Rollout, Simulator

@@ -13,9 +13,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from linear.eigen import MODE_NAMES, eigen, eigenvalues
-from linear.parameters import ParameterSet
-from linear.statespace import state_matrices
+from whipple.linear.eigen import MODE_NAMES, eigen, eigenvalues
+from whipple.linear.parameters import ParameterSet
+from whipple.linear.statespace import state_matrices
 
 __all__ = ["MODE_NAMES", "state_matrix", "linear_modes", "linear_eigenvalues"]
 

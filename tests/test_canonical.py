@@ -7,8 +7,8 @@ from decimal import Decimal
 import numpy as np
 import pytest
 
-from linear.canonical import canonical, kinematic_coefficients
-from linear.parameters import load
+from whipple.linear.canonical import canonical, kinematic_coefficients
+from whipple.linear.parameters import load
 
 
 @pytest.mark.parametrize("name", ["M", "C1", "K0", "K2"])

@@ -30,7 +30,7 @@ def test_stability_json_benchmark(capsys, meijaard2007):
 
 
 def test_stability_json_nowhere_stable(capsys, tmp_path):
-    from linear.parameters import load
+    from whipple.linear.parameters import load
 
     f = tmp_path / "neg.toml"
     lines = ["[parameters]"] + [f"{k} = {v!r}" for k, v in load("benchmark").values.items()]
@@ -137,7 +137,7 @@ def test_failure_while_running_exits_3_with_one_line_and_keeps_the_log(capfd, tm
     # A roll-rate kick of 1e6 rad/s blows the simulation up at once: MuJoCo's warnings
     # become one SimulationError line (not MuJoCo's own printout), status 3, and the
     # log written so far stays readable.
-    from sim.mcaplog import read_log
+    from whipple.sim.mcaplog import read_log
 
     out = tmp_path / "k.mcap"
     code, _, err = run(  # capfd: also what MuJoCo's C code would print

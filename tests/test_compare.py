@@ -10,13 +10,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from compare.mcapfit import FIT_TOPIC, read_fit
-from compare.pipeline import DEFAULT_TOLERANCE, log_path, run_comparison
-from compare.report import write_report
-from linear.parameters import load
-from models.mjcf import build_mjcf
-from sim.mcaplog import read_log
 from whipple.cli import main
+from whipple.compare.mcapfit import FIT_TOPIC, read_fit
+from whipple.compare.pipeline import DEFAULT_TOLERANCE, log_path, run_comparison
+from whipple.compare.report import write_report
+from whipple.linear.parameters import load
+from whipple.models.mjcf import build_mjcf
+from whipple.sim.mcaplog import read_log
 
 # The fast profile's soft contact errs by up to ~2.5e-3 1/s on the weave at 5-6 m/s
 # (docs/sim.md) and by ~7e-4 |lambda| on the castor, so the fast tests gate at
@@ -232,8 +232,8 @@ def test_report_of_a_bicycle_without_capsize_speed(tmp_path):
 
 
 def test_mujoco_stable_range_only_where_its_crossings_set_the_ends():
-    from compare.report import _mujoco_range
-    from linear.stability import summary
+    from whipple.compare.report import _mujoco_range
+    from whipple.linear.stability import summary
 
     bench = summary(load("benchmark"))  # RH at the low end, E at the high end
     ms = {"weave": 4.2925, "capsize": 6.0242}

@@ -10,18 +10,18 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from linear import papadopoulos as pap
-from linear.design import (
+from whipple.cli import _Parser
+from whipple.cli.design import add_design_parser
+from whipple.linear import papadopoulos as pap
+from whipple.linear.design import (
     Body,
     combine,
     design_to_parameters,
     typical_design,
     wheel_inertia,
 )
-from linear.parameters import InertiaWarning, ParameterError, load
-from linear.sensitivity import range_ends
-from whipple.cli import _Parser
-from whipple.design_cli import add_design_parser
+from whipple.linear.parameters import InertiaWarning, ParameterError, load
+from whipple.linear.sensitivity import range_ends
 
 DOCS = Path(__file__).resolve().parents[1] / "docs" / "design"
 

@@ -2,7 +2,7 @@
 
 Everything uses the ``fast`` profile (weave eigenvalue within about 2e-3 1/s of the
 theory, ``docs/sim.md``); the sweeps over all documented speeds are ``slow``. The numbers
-of ``docs/design.md`` come from ``python -m compare.design_check`` (accurate profile).
+of ``docs/design.md`` come from ``whipple design mujoco-check`` (accurate profile).
 """
 
 from __future__ import annotations
@@ -12,18 +12,17 @@ import warnings
 import numpy as np
 import pytest
 
-from compare.design_check import (
-    CHECK_SETTINGS,
+from whipple.compare.design_check import (
     DESIGNS,
     SPECIAL_SPEEDS,
     WIDENED_SPEEDS,
     check_design,
-    fit_growth,
     load_design,
-    steer_torque_check,
 )
-from linear.parameters import InertiaWarning
-from linear.stability import summary
+from whipple.compare.growth import CHECK_SETTINGS, fit_growth
+from whipple.compare.steer_torque import steer_torque_check
+from whipple.linear.parameters import InertiaWarning
+from whipple.linear.stability import summary
 
 #: Speed (m/s) inside the widened design's linear stable range (2.0145 m/s to infinity)
 #: and below the benchmark's (4.2924-6.0243 m/s).

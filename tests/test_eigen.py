@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from linear import eigen as E
-from linear.eigen import MODE_NAMES, eigen, eigenvalues, quartic_roots
-from linear.parameters import load
-from linear.polynomial import coefficients
-from linear.statespace import state_matrices
+from whipple.linear import eigen as E
+from whipple.linear.eigen import MODE_NAMES, eigen, eigenvalues, quartic_roots
+from whipple.linear.parameters import load
+from whipple.linear.polynomial import coefficients
+from whipple.linear.statespace import state_matrices
 
 
 def _numpy_eigvals(p, v):
@@ -173,7 +173,7 @@ def _variant(name: str):
     import warnings
     from pathlib import Path
 
-    from linear.parameters import InertiaWarning
+    from whipple.linear.parameters import InertiaWarning
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", InertiaWarning)

@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 
-from compare.fit import FitRefused, fit_pencil, fit_varpro, model_signal
-from compare.modal import FitSettings, fit_traces
-from linear.eigen import eigenvalues
-from linear.parameters import load
-from linear.statespace import state_matrices
+from whipple.compare.fit import FitRefused, fit_pencil, fit_varpro, model_signal
+from whipple.compare.modal import FitSettings, fit_traces
+from whipple.linear.eigen import eigenvalues
+from whipple.linear.parameters import load
+from whipple.linear.statespace import state_matrices
 
 
 def linear_rollout(v: float, duration: float = 8.0, dt: float = 2e-3, kick: float = 0.01):

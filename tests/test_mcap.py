@@ -16,11 +16,11 @@ import numpy as np
 import pytest
 from mcap.reader import make_reader
 
-from linear.parameters import load
-from sim.cli import add_simulate_parser, run_simulate
-from sim.mcaplog import EIGEN_TOPIC, STATE_FIELDS, STATE_TOPIC, read_log, record, recover
-from sim.state import Perturbation
-from sim.theory import linear_eigenvalues
+from whipple.cli.simulate import add_simulate_parser, run_simulate
+from whipple.linear.parameters import load
+from whipple.sim.mcaplog import EIGEN_TOPIC, STATE_FIELDS, STATE_TOPIC, read_log, record, recover
+from whipple.sim.state import Perturbation
+from whipple.sim.theory import linear_eigenvalues
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -101,9 +101,9 @@ def test_file_structure_checked_by_the_mcap_readers(tmp_path: Path) -> None:
 
 _CHILD = """
 import sys
-from linear.parameters import load
-from sim.mcaplog import record
-from sim.state import Perturbation
+from whipple.linear.parameters import load
+from whipple.sim.mcaplog import record
+from whipple.sim.state import Perturbation
 def tell(block):
     print(f"{block['t'][-1]:.6f}", flush=True)
 record(sys.argv[1], load("benchmark"), 5.0, 1000.0, Perturbation.kick(0.3),
@@ -154,8 +154,8 @@ def test_killed_writer_leaves_readable_file(tmp_path: Path) -> None:
 
 
 def test_adjusted_inertia_recorded(tmp_path: Path) -> None:
-    from linear.parameters import InertiaWarning
-    from models.inertia import InertiaAdjustedWarning
+    from whipple.linear.parameters import InertiaWarning
+    from whipple.models.inertia import InertiaAdjustedWarning
 
     with pytest.warns(InertiaWarning):
         p = load("benchmark").replace(IByy=12.2)

@@ -8,13 +8,13 @@ import mujoco
 import numpy as np
 import pytest
 
-from linear.conventions import MEIJAARD_TO_MUJOCO
-from linear.parameters import InertiaWarning, load
-from models.generate import expected
-from models.inertia import InertiaAdjustedWarning
-from models.mjcf import build, build_mjcf, build_model
-from models.profiles import PROFILES, get_profile
-from sim.kinematics import quat_to_mat
+from whipple.linear.conventions import MEIJAARD_TO_MUJOCO
+from whipple.linear.parameters import InertiaWarning, load
+from whipple.models.generate import expected
+from whipple.models.inertia import InertiaAdjustedWarning
+from whipple.models.mjcf import build, build_mjcf, build_model
+from whipple.models.profiles import PROFILES, get_profile
+from whipple.sim.kinematics import quat_to_mat
 
 
 def _body(m: mujoco.MjModel, name: str) -> int:
@@ -103,8 +103,10 @@ def test_upright_contacts() -> None:
 
 def test_generated_files_up_to_date() -> None:
     for path, text in expected().items():
-        assert path.exists(), f"{path.name} missing: run python -m models.generate"
-        assert path.read_text("utf-8") == text, f"{path.name} stale: run python -m models.generate"
+        assert path.exists(), f"{path.name} missing: run python -m whipple.models.generate"
+        assert path.read_text("utf-8") == text, (
+            f"{path.name} stale: run python -m whipple.models.generate"
+        )
         mujoco.MjModel.from_xml_path(str(path))
 
 

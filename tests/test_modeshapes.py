@@ -8,7 +8,10 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 
-from compare.modeshapes import (
+from whipple.linear.canonical import canonical, kinematic_coefficients
+from whipple.linear.parameters import load
+from whipple.linear.statespace import eigenmotion_matrix
+from whipple.pictures.modeshapes import (
     DISPLAY_MODES,
     complete_eigenmotion,
     front_contact,
@@ -19,9 +22,6 @@ from compare.modeshapes import (
     phase_poses,
     shape_curves,
 )
-from linear.canonical import canonical, kinematic_coefficients
-from linear.parameters import load
-from linear.statespace import eigenmotion_matrix
 
 SPEEDS = [0.0, 1.0, 2.0, 4.0, 5.0, 6.0, 7.0, 10.0]
 

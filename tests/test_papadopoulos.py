@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from linear import papadopoulos as pap
-from linear.canonical import CanonicalMatrices, canonical
-from linear.eigen import eigenvalues
-from linear.parameters import ParameterError, load
-from linear.polynomial import coefficients
-from linear.stability import stable_ranges, summary
+from whipple.linear import papadopoulos as pap
+from whipple.linear.canonical import CanonicalMatrices, canonical
+from whipple.linear.eigen import eigenvalues
+from whipple.linear.parameters import ParameterError, load
+from whipple.linear.polynomial import coefficients
+from whipple.linear.stability import stable_ranges, summary
 
 COEFS = ("a0", "b1", "c0", "c2", "d1", "d3", "e0", "e2")
 LENGTHS = ("w", "c", "rR", "rF", "xB", "zB", "xH", "zH")

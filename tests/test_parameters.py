@@ -9,7 +9,8 @@ import warnings
 
 import pytest
 
-from linear.parameters import (
+from tests.conftest import REFERENCE, SHARED_REFERENCE
+from whipple.linear.parameters import (
     PARAMETER_NAMES,
     TRIANGLE_TOLERANCE,
     InertiaWarning,
@@ -17,7 +18,6 @@ from linear.parameters import (
     from_mapping,
     load,
 )
-from tests.conftest import REFERENCE, SHARED_REFERENCE
 
 
 def test_reference_copies_match_shared():
@@ -120,7 +120,7 @@ def test_missing_parameter():
 
 
 def test_all_names_required_and_units_known():
-    from linear.parameters import UNITS
+    from whipple.linear.parameters import UNITS
 
     assert len(PARAMETER_NAMES) == 26
     assert set(UNITS) == set(PARAMETER_NAMES)

@@ -17,9 +17,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from compare import render as R
-from compare.modeshapes import complete_eigenmotion, mode_shape
-from linear.parameters import load
+from whipple.linear.parameters import load
+from whipple.pictures import render as R
+from whipple.pictures.modeshapes import complete_eigenmotion, mode_shape
 
 SPEEDS = [0.0, 1.0, 2.0, 4.0, 5.0, 6.0, 7.0, 10.0]
 ROOT = Path(__file__).resolve().parents[1]
@@ -54,7 +54,7 @@ def _motion(bench, v, mode, fps=25.0):
 
 @pytest.mark.parametrize(("v", "mode"), [(4.0, "weave"), (6.0, "capsize"), (2.0, "castor")])
 def test_qpos_reproduces_the_linear_motion(bench, model, v, mode):
-    from sim.kinematics import Geometry, contact_points, observe
+    from whipple.sim.kinematics import Geometry, contact_points, observe
 
     m = _motion(bench, v, mode)
     q = R.eigenmotion_qpos(model, m)
@@ -148,7 +148,7 @@ def test_movie_frame_count_and_size(bench, renderer, tmp_path):
 
 
 def test_render_command(tmp_path, renderer):
-    from whipple.render_cli import main
+    from whipple.cli.render import main
 
     out = tmp_path / "out"
     args = ["--bike", "benchmark", "--speeds", "2,10", "--out", str(out), "--mode", "castor"]
@@ -176,7 +176,7 @@ def test_render_command(tmp_path, renderer):
 def test_render_parser_registers_on_whipple(capsys):
     import argparse
 
-    from whipple.render_cli import add_render_parser, main
+    from whipple.cli.render import add_render_parser, main
 
     parser = argparse.ArgumentParser()
     sub = parser.add_subparsers(dest="command")
@@ -201,7 +201,7 @@ def _run(code: str, gl: str) -> subprocess.CompletedProcess:
 
 def test_no_gl_is_a_clear_error():
     code = (
-        "from compare.render import check_gl, RenderUnavailableError\n"
+        "from pictures.render import check_gl, RenderUnavailableError\n"
         "try:\n    check_gl()\nexcept RenderUnavailableError as e:\n    print(e)\n"
         "else:\n    print('rendered')\n"
     )
@@ -215,7 +215,7 @@ def test_no_gl_is_a_clear_error():
 def _render_cli_stderr(tmp_path, gl: str) -> list[str]:
     """Run ``whipple render`` with ``MUJOCO_GL=gl`` in a subprocess; expect exit 2."""
     code = (
-        "import sys\nfrom whipple.render_cli import main\n"
+        "import sys\nfrom whipple.cli.render import main\n"
         f"sys.exit(main(['--bike', 'benchmark', '--speeds', '1', '--out', {str(tmp_path)!r}]))\n"
     )
     res = _run(code, gl)
@@ -232,7 +232,7 @@ def test_no_gl_cli_exits_2_with_one_line(tmp_path):
 @pytest.mark.skipif(ctypes.util.find_library("OSMesa") is not None, reason="OSMesa installed")
 def test_missing_osmesa_is_a_clear_error():
     code = (
-        "from compare.render import check_gl, RenderUnavailableError\n"
+        "from pictures.render import check_gl, RenderUnavailableError\n"
         "try:\n    check_gl()\nexcept RenderUnavailableError as e:\n    print(e)\n"
     )
     res = _run(code, "osmesa")

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from linear.optimise import DEFAULT_BOUNDS, optimise, search_self_stable
-from linear.parameters import PARAMETER_NAMES, load
-from linear.sensitivity import range_ends, sensitivity
+from whipple.linear.optimise import DEFAULT_BOUNDS, optimise, search_self_stable
+from whipple.linear.parameters import PARAMETER_NAMES, load
+from whipple.linear.sensitivity import range_ends, sensitivity
 
 LENGTHS = ("w", "c", "rR", "rF", "xB", "zB", "xH", "zH")
 MASSES = ("mR", "mB", "mH", "mF")

@@ -14,16 +14,16 @@ import mujoco
 import numpy as np
 import pytest
 
-from linear.canonical import canonical
-from linear.parameters import load
-from sim.fit import fit_weave
-from sim.kinematics import observe
-from sim.linearize import critical_speeds, linearise
-from sim.richardson import extrapolated_rollout, lagrange_weights
-from sim.rollout import SimulationError, Simulator
-from sim.state import Perturbation
-from sim.sweep import EigenmodeStart, sweep
-from sim.theory import linear_eigenvalues
+from whipple.compare.fit import fit_weave
+from whipple.linear.canonical import canonical
+from whipple.linear.parameters import load
+from whipple.sim.kinematics import observe
+from whipple.sim.linearize import critical_speeds, linearise
+from whipple.sim.richardson import extrapolated_rollout, lagrange_weights
+from whipple.sim.rollout import SimulationError, Simulator
+from whipple.sim.state import Perturbation
+from whipple.sim.sweep import EigenmodeStart, sweep
+from whipple.sim.theory import linear_eigenvalues
 
 WEAVE_SPEED = 4.29238253634111  # Meijaard et al. 2007, Table 2 / section 6
 CAPSIZE_SPEED = 6.02426201538837
@@ -304,7 +304,7 @@ def test_critical_speeds_without_capsize() -> None:
     2.01 m/s upwards, linear.stability); the MuJoCo weave speed is searched near the
     theory's and the missing capsize speed is None, not an error.
     """
-    from linear.stability import summary
+    from whipple.linear.stability import summary
 
     p = load(ROOT / "docs" / "design" / "benchmark_widened.toml")
     th = summary(p)
@@ -336,8 +336,8 @@ def test_critical_speeds_skip_a_hurwitz_zero_of_two_real_roots() -> None:
     # weave speed; its capsize speed (E = 0) is still found in the MuJoCo model.
     import warnings
 
-    from linear.parameters import InertiaWarning
-    from models.inertia import InertiaAdjustedWarning
+    from whipple.linear.parameters import InertiaWarning
+    from whipple.models.inertia import InertiaAdjustedWarning
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", InertiaWarning)
@@ -345,7 +345,7 @@ def test_critical_speeds_skip_a_hurwitz_zero_of_two_real_roots() -> None:
         p = load(ROOT / "tests" / "data" / "variant_real_r0.toml")
         cs = critical_speeds(p, "fast")
     assert cs.weave is None and cs.weave_theory is None
-    from linear.polynomial import coefficients
+    from whipple.linear.polynomial import coefficients
 
     c = coefficients(p)
     assert cs.capsize_theory == pytest.approx(np.sqrt(-c.e0 / c.e2), rel=1e-12)  # E = 0

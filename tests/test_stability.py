@@ -7,10 +7,10 @@ import dataclasses
 import numpy as np
 import pytest
 
-from linear.eigen import eigenvalues, quartic_roots
-from linear.parameters import load
-from linear.polynomial import coefficients
-from linear.stability import TESTS, stable_ranges, summary
+from whipple.linear.eigen import eigenvalues, quartic_roots
+from whipple.linear.parameters import load
+from whipple.linear.polynomial import coefficients
+from whipple.linear.stability import TESTS, stable_ranges, summary
 
 
 def test_benchmark_critical_speeds(meijaard2007):
@@ -35,7 +35,7 @@ def test_weave_frequency_at_weave_speed(meijaard2007):
 
 def test_coefficients_are_those_of_the_determinant():
     # det(M s^2 + v C1 s + g K0 + v^2 K2) expanded numerically at random (s, v).
-    from linear.canonical import canonical
+    from whipple.linear.canonical import canonical
 
     p = load("benchmark")
     m = canonical(p)
@@ -94,7 +94,7 @@ def test_range_without_upper_end():
     r = stable_ranges(c2)
     assert np.isinf(r.high[0]) and r.high_test[0] == -1 and TESTS[r.low_test[0]] == "RH"
     lo = r.low[0]
-    from linear.stability import _tests_at
+    from whipple.linear.stability import _tests_at
 
     assert np.all(_tests_at(c2, np.array([lo * lo * 1.01, 1e4, 1e8])) > 0)
     assert np.all(_tests_at(c2, np.array([lo * lo * 0.99]))[4] < 0)
@@ -119,8 +119,8 @@ def test_r_zero_with_two_real_roots_is_no_weave_speed():
     import warnings
     from pathlib import Path
 
-    from linear.eigen import eigenvalues
-    from linear.parameters import InertiaWarning
+    from whipple.linear.eigen import eigenvalues
+    from whipple.linear.parameters import InertiaWarning
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", InertiaWarning)

@@ -5,17 +5,17 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from linear.canonical import kinematic_coefficients
-from linear.conventions import (
+from whipple.linear.canonical import kinematic_coefficients
+from whipple.linear.conventions import (
     EIGENMOTION_STATE_NAMES,
     STATE_NAMES,
     inertia_to_mujoco,
     steer_axis_mujoco,
     vector_to_mujoco,
 )
-from linear.eigen import eigen, eigenvalues
-from linear.parameters import load
-from linear.statespace import eigenmotion, eigenmotion_matrix, state_matrices
+from whipple.linear.eigen import eigen, eigenvalues
+from whipple.linear.parameters import load
+from whipple.linear.statespace import eigenmotion, eigenmotion_matrix, state_matrices
 
 
 def test_state_names():
@@ -25,7 +25,7 @@ def test_state_names():
 
 @pytest.mark.parametrize("v", [0.0, 3.0, 5.0, 8.0])
 def test_state_matrix_reproduces_second_order_equations(v):
-    from linear.canonical import canonical
+    from whipple.linear.canonical import canonical
 
     p = load("benchmark")
     m = canonical(p)

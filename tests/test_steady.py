@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from linear import papadopoulos as pap
-from linear.parameters import load
-from linear.polynomial import coefficients
-from linear.statespace import state_matrices
-from linear.steady import (
+from whipple.linear import papadopoulos as pap
+from whipple.linear.parameters import load
+from whipple.linear.polynomial import coefficients
+from whipple.linear.statespace import state_matrices
+from whipple.linear.steady import (
     contact_forces,
     steady_response,
     steady_turn_torque,
@@ -78,7 +78,7 @@ def test_lean_moment_response_of_standard_bicycle(bench):
 def test_tricycle_is_the_steer_equation_with_chi_zero(bench):
     # Section IV / Appendix B: with chi = 0 the steer equation alone; its roots are those
     # of M_dd s^2 + v C1_dd s + g K0_dd + v^2 K2_dd of Meijaard's canonical form.
-    from linear.canonical import canonical
+    from whipple.linear.canonical import canonical
 
     v = np.array([0.5, 2.0, 6.0])
     tri = tricycle(bench, v)

@@ -1,8 +1,8 @@
 """Mode shapes and complete eigenmotions of the linear bicycle (assignment tasks d and e).
 
 Everything here is plain NumPy on top of :func:`linear.eigen.eigen` and
-:func:`linear.statespace.eigenmotion`; drawing is in :mod:`compare.pictures` and
-rendering in :mod:`compare.render`.
+:func:`linear.statespace.eigenmotion`; drawing is in :mod:`pictures.draw` and
+rendering in :mod:`pictures.render`.
 
 Normalisation of a mode shape
     The eigenvector ``q0 = [phi0, delta0]`` is the one of :mod:`linear.eigen`: unit
@@ -33,10 +33,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from linear.canonical import Params
-from linear.eigen import MODE_NAMES, eigen
-from linear.parameters import ParameterSet
-from linear.statespace import eigenmotion
+from whipple.linear.canonical import Params
+from whipple.linear.eigen import MODE_NAMES, eigen
+from whipple.linear.parameters import ParameterSet
+from whipple.linear.statespace import eigenmotion
 
 __all__ = [
     "DISPLAY_MODES",

@@ -24,7 +24,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from whipple.figures import save_figure
+from whipple.cli.figures import save_figure
 
 __all__ = ["main", "parse_speeds", "build_parser"]
 
@@ -87,7 +87,7 @@ def parse_speeds(spec: str) -> np.ndarray:
 
 
 def _load(spec: str):
-    from linear.parameters import load
+    from whipple.linear.parameters import load
 
     return load(spec)
 
@@ -97,7 +97,7 @@ def _fmt(x: float | None) -> str:
 
 
 def _cmd_stability(args: argparse.Namespace) -> int:
-    from linear.stability import summary
+    from whipple.linear.stability import summary
 
     p = _load(args.bike)
     s = summary(p)
@@ -120,7 +120,7 @@ def _cmd_stability(args: argparse.Namespace) -> int:
 
 
 def _cmd_eig(args: argparse.Namespace) -> int:
-    from linear.eigen import MODE_NAMES, eigenvalues
+    from whipple.linear.eigen import MODE_NAMES, eigenvalues
 
     p = _load(args.bike)
     speeds = parse_speeds(args.speeds)
@@ -152,9 +152,9 @@ def _cmd_plot_eig(args: argparse.Namespace) -> int:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from linear.eigen import eigenvalues
-    from linear.plotting import plot_eigenvalues
-    from linear.stability import summary
+    from whipple.linear.eigen import eigenvalues
+    from whipple.linear.plotting import plot_eigenvalues
+    from whipple.linear.stability import summary
 
     p = _load(args.bike)
     speeds = parse_speeds(args.speeds)
@@ -203,16 +203,16 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--speeds", default="0:10:1001", help="speeds (default 0:10:1001)")
     q.set_defaults(func=_cmd_plot_eig)
 
-    from whipple.design_cli import add_design_parser
+    from whipple.cli.design import add_design_parser
 
     add_design_parser(sub)
     # The MuJoCo layers: importing mujoco can fail (not installed, or a MUJOCO_GL it
     # cannot load); the linear commands must keep working, and the MuJoCo commands say
     # why they are missing.
     for module, adder in (
-        ("sim.cli", "add_simulate_parser"),
-        ("whipple.render_cli", "add_render_parser"),
-        ("whipple.compare_cli", "add_compare_parser"),
+        ("whipple.cli.simulate", "add_simulate_parser"),
+        ("whipple.cli.render", "add_render_parser"),
+        ("whipple.cli.compare", "add_compare_parser"),
     ):
         try:
             getattr(importlib.import_module(module), adder)(sub)

@@ -11,12 +11,11 @@ import argparse
 import math
 from pathlib import Path
 
-from linear.parameters import load
-from models.profiles import PROFILES
-
-from .mcaplog import record
-from .rollout import DEFAULT_FALL_ANGLE
-from .state import Perturbation
+from whipple.linear.parameters import load
+from whipple.models.profiles import PROFILES
+from whipple.sim.mcaplog import record
+from whipple.sim.rollout import DEFAULT_FALL_ANGLE
+from whipple.sim.state import Perturbation
 
 __all__ = ["add_simulate_parser", "run_simulate", "TorquePulse"]
 

@@ -38,7 +38,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import numpy as np
 
-from whipple.figures import save_figure
+from whipple.cli.figures import save_figure
 
 __all__ = [
     "add_render_parser",
@@ -91,8 +91,8 @@ def figure_modeshapes(p, speed: float, modes: Sequence[str] = MODES, n_poses: in
     -------
     matplotlib.figure.Figure
     """
-    from compare import pictures
-    from compare.modeshapes import mode_shape, phase_poses
+    from whipple.pictures import draw as pictures
+    from whipple.pictures.modeshapes import mode_shape, phase_poses
 
     fig = _figure((12.5, 3.0 * len(modes)))
     axes = fig.subplots(len(modes), 4, squeeze=False, width_ratios=[1, 1.3, 1.0, 1.6])
@@ -131,8 +131,8 @@ def figure_shape_curves(p, speeds: np.ndarray, marks: Sequence[float] = ()):
     -------
     matplotlib.figure.Figure
     """
-    from compare import pictures
-    from compare.modeshapes import shape_curves
+    from whipple.pictures import draw as pictures
+    from whipple.pictures.modeshapes import shape_curves
 
     curves = shape_curves(p, speeds)
     fig = _figure((11, 4))
@@ -159,7 +159,7 @@ def figure_stills(p, speed: float, rows: list[dict]):
     -------
     matplotlib.figure.Figure
     """
-    from compare import pictures
+    from whipple.pictures import draw as pictures
 
     k = max(len(r["index"]) for r in rows)
     h, w = rows[0]["frames"].shape[1:3]
@@ -192,7 +192,7 @@ def figure_contact_sheet(p, cells: dict[tuple[float, str], np.ndarray], speeds, 
     -------
     matplotlib.figure.Figure
     """
-    from compare import pictures
+    from whipple.pictures import draw as pictures
 
     h, w = next(iter(cells.values())).shape[:2]
     cell = 2.6
@@ -245,8 +245,8 @@ def render_outputs(
         ``files`` (list of Path), ``frames`` rendered, ``render_s`` seconds spent in
         rendering, ``encoder`` of the movies (or None).
     """
-    from compare import render as R
-    from compare.modeshapes import complete_eigenmotion, mode_shape
+    from whipple.pictures import render as R
+    from whipple.pictures.modeshapes import complete_eigenmotion, mode_shape
 
     outdir = Path(out)
     try:
@@ -265,7 +265,7 @@ def render_outputs(
     model = R.build_render_model(p)
     nframes, render_s, encoder = 0, 0.0, None
     thumbs: dict[tuple[float, str], np.ndarray] = {}
-    from sim.kinematics import Geometry, contact_points
+    from whipple.sim.kinematics import Geometry, contact_points
 
     geom = Geometry.from_model(model)
     with R.OffscreenRenderer(model, *size) as renderer:
@@ -314,9 +314,9 @@ def render_outputs(
 
 
 def _cmd_render(args: argparse.Namespace) -> int:
-    from compare.render import RenderUnavailableError
-    from linear.parameters import load
     from whipple.cli import parse_speeds
+    from whipple.linear.parameters import load
+    from whipple.pictures.render import RenderUnavailableError
 
     p = load(args.bike)
     speeds = parse_speeds(args.speeds)
@@ -392,7 +392,7 @@ def add_render_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run ``render`` on its own (``python -m whipple.render_cli --bike ...``)."""
+    """Run ``render`` on its own (``python -m whipple.cli.render --bike ...``)."""
     from whipple import cli
 
     parser = cli._Parser(prog="whipple")

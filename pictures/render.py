@@ -1,12 +1,12 @@
 """Offscreen MuJoCo rendering of the complete eigenmotions (assignment task e).
 
 The MuJoCo model of :mod:`models.mjcf` is placed *kinematically* on the linear
-eigenmotion of :mod:`compare.modeshapes` (no simulation): rear contact point at
+eigenmotion of :mod:`pictures.modeshapes` (no simulation): rear contact point at
 ``(x, y)``, rear frame yaw ``psi`` and lean ``phi``, steer ``delta``, wheels rolled by the
 distance travelled, and the rear-frame pitch that puts the front tyre on the ground
 (solved with :func:`sim.kinematics.contact_points`; it is of second order, below 1e-3 rad
 in these clips). Over it the renderer draws the linear prediction in translucent green:
-a stick bicycle placed by small-angle geometry (:func:`compare.modeshapes.ghost_polylines`)
+a stick bicycle placed by small-angle geometry (:func:`pictures.modeshapes.ghost_polylines`)
 and the first-order paths of the rear and front contact points; the red dots are the
 contact points of the MuJoCo model, from its exact kinematics.
 
@@ -39,8 +39,8 @@ import itertools
 
 import numpy as np
 
-from linear.conventions import vector_to_mujoco
-from linear.parameters import ParameterSet
+from whipple.linear.conventions import vector_to_mujoco
+from whipple.linear.parameters import ParameterSet
 
 from .modeshapes import Eigenmotion, front_contact, ghost_polylines
 
@@ -408,7 +408,7 @@ def build_render_model(p: ParameterSet):
         If MuJoCo cannot be imported because of the OpenGL setting.
     """
     _mujoco()
-    from models.mjcf import build_model
+    from whipple.models.mjcf import build_model
 
     model = build_model(p, "fast")
     # Brighter headlight than the model's default, for software-rendered stills.
@@ -468,7 +468,7 @@ def eigenmotion_qpos(model, motion: Eigenmotion, pitch: bool = True) -> np.ndarr
         ``qpos`` per sample: rear contact at ``(x, -y, 0)`` in MuJoCo axes, orientation
         ``Rz(-psi) Rx(phi) Ry(pitch)``, steer ``delta``, wheel angles ``x / r``.
     """
-    from sim.kinematics import Geometry, contact_points
+    from whipple.sim.kinematics import Geometry, contact_points
 
     g = Geometry.from_model(model)
     n = len(motion)
@@ -548,7 +548,7 @@ def overlay_primitives(
         (light) contact paths of the whole clip. Red: the MuJoCo model's rear and front
         contact points at the samples up to ``t_k``.
     """
-    from sim.kinematics import Geometry, contact_points
+    from whipple.sim.kinematics import Geometry, contact_points
 
     prims: list[Primitive] = []
     lift = np.array([0.0, 0.0, 0.004])
@@ -597,7 +597,7 @@ def render_eigenmotion(
     p : ParameterSet
         The bicycle.
     motion : Eigenmotion
-        From :func:`compare.modeshapes.complete_eigenmotion`.
+        From :func:`pictures.modeshapes.complete_eigenmotion`.
     frames : sequence of int, optional
         Sample indices to render; default all.
     size : (int, int)
@@ -654,7 +654,7 @@ def pitch_of(qpos: np.ndarray) -> np.ndarray:
     From the third row ``(-cos(roll) sin(pitch), sin(roll), cos(roll) cos(pitch))`` of
     ``Rz Rx Ry``. Assumes the free joint's quaternion at ``qpos[:, 3:7]``.
     """
-    from sim.kinematics import quat_to_mat
+    from whipple.sim.kinematics import quat_to_mat
 
     rot = quat_to_mat(np.atleast_2d(qpos)[:, 3:7])
     return np.arctan2(-rot[:, 2, 0], rot[:, 2, 2])

@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from whipple.figures import save_figure
+from whipple.cli.figures import save_figure
 
 __all__ = ["add_design_parser", "coefficient_report"]
 
@@ -47,7 +47,7 @@ def _is_p17(spec: str) -> bool:
 
 
 def _load_bike(spec: str):
-    from linear.parameters import load
+    from whipple.linear.parameters import load
 
     return load(spec)
 
@@ -73,8 +73,8 @@ def coefficient_report(spec: str) -> dict:
         ``stable_ranges`` ([low, high] m/s, ``null`` for no upper end) and
         ``limiting_tests``.
     """
-    from linear import papadopoulos as pap
-    from linear.stability import TESTS, stable_ranges
+    from whipple.linear import papadopoulos as pap
+    from whipple.linear.stability import TESTS, stable_ranges
 
     if _is_p17(spec):
         q = pap.load(spec)
@@ -106,9 +106,9 @@ def coefficient_report(spec: str) -> dict:
 
 
 def _cmd_params(args: argparse.Namespace) -> int:
-    from linear import papadopoulos as pap
-    from linear.design import design_from_file, parameters_to_toml
-    from linear.parameters import InertiaWarning
+    from whipple.linear import papadopoulos as pap
+    from whipple.linear.design import design_from_file, parameters_to_toml
+    from whipple.linear.parameters import InertiaWarning
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", InertiaWarning)
@@ -143,7 +143,7 @@ def _cmd_coefficients(args: argparse.Namespace) -> int:
 
 
 def _cmd_sensitivity(args: argparse.Namespace) -> int:
-    from linear.sensitivity import sensitivity, to_csv
+    from whipple.linear.sensitivity import sensitivity, to_csv
 
     p = _load_bike(args.bike)
     if args.plot and not args.plot.lower().endswith(".png"):
@@ -174,7 +174,7 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
 
-        from linear.design_plotting import plot_sensitivity
+        from whipple.linear.design_plotting import plot_sensitivity
 
         fig, ax = plt.subplots(figsize=(7, 7), dpi=110)
         plot_sensitivity(ax, rows, title=f"Sensitivity of the stable range: {p.name}")
@@ -185,8 +185,8 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
 
 
 def _cmd_optimise(args: argparse.Namespace) -> int:
-    from linear.design import parameters_to_toml
-    from linear.optimise import optimise
+    from whipple.linear.design import parameters_to_toml
+    from whipple.linear.optimise import optimise
 
     p = _load_bike(args.bike)
     res = optimise(p, objective=args.objective, steps=args.steps)
@@ -257,4 +257,9 @@ def add_design_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--objective", default="widen", choices=("widen", "lower-weave"))
     p.add_argument("--steps", type=_positive_int, default=30, help="max iterations (30)")
     p.set_defaults(func=_cmd_optimise)
+
+    p = sub.add_parser("mujoco-check", help="MuJoCo checks of the designs of docs/design.md")
+    from whipple.cli.design_check import add_arguments
+
+    add_arguments(p)
     return design

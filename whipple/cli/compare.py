@@ -15,8 +15,8 @@ __all__ = ["add_compare_parser", "run_compare"]
 
 def add_compare_parser(subparsers) -> argparse.ArgumentParser:
     """Register the ``compare`` subcommand."""
-    from compare.modal import FitSettings
-    from compare.pipeline import DEFAULT_RTOL, DEFAULT_TOLERANCE
+    from whipple.compare.modal import FitSettings
+    from whipple.compare.pipeline import DEFAULT_RTOL, DEFAULT_TOLERANCE
 
     p = subparsers.add_parser(
         "compare", help="fit eigenvalues from MuJoCo rollouts and compare with linear theory"
@@ -64,12 +64,12 @@ def add_compare_parser(subparsers) -> argparse.ArgumentParser:
 
 def run_compare(args: argparse.Namespace) -> int:
     """Run the comparison and write the report; return the exit status."""
-    from compare.modal import FitSettings
-    from compare.pipeline import run_comparison
-    from compare.report import write_report
-    from linear.parameters import load
-    from models.profiles import get_profile
     from whipple.cli import parse_speeds
+    from whipple.compare.modal import FitSettings
+    from whipple.compare.pipeline import run_comparison
+    from whipple.compare.report import write_report
+    from whipple.linear.parameters import load
+    from whipple.models.profiles import get_profile
 
     p = load(args.bike)
     speeds = parse_speeds(args.speeds)
@@ -102,7 +102,7 @@ def run_compare(args: argparse.Namespace) -> int:
     )
     study = None
     if args.convergence is not None:
-        from compare.convergence import convergence_study
+        from whipple.compare.convergence import convergence_study
 
         study = convergence_study(p, args.convergence, jobs=args.jobs)
     write_report(comp, args.out, study)

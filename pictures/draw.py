@@ -19,9 +19,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from linear.canonical import Params
-from linear.parameters import ParameterSet
-from linear.plotting import MODE_COLOURS
+from whipple.linear.canonical import Params
+from whipple.linear.parameters import ParameterSet
+from whipple.linear.plotting import MODE_COLOURS
 
 from .modeshapes import DISPLAY_MODES, Eigenmotion, ModeShape, front_contact
 
@@ -137,7 +137,7 @@ def draw_top_view(ax, p: Params, delta: np.ndarray, colours: Sequence | None = N
 def draw_phasors(ax, shape: ModeShape):
     """Lean and steer components of the eigenvector as arrows in the complex plane.
 
-    The vector is normalised as in :mod:`compare.modeshapes` (unit norm, ``phi0`` real);
+    The vector is normalised as in :mod:`pictures.modeshapes` (unit norm, ``phi0`` real);
     the angle between the arrows is the phase of the steer relative to the lean.
 
     Returns
@@ -184,7 +184,7 @@ def draw_pose_traces(ax, shape: ModeShape, poses: dict[str, np.ndarray], n: int 
     ax : matplotlib.axes.Axes
     shape : ModeShape
     poses : dict
-        From :func:`compare.modeshapes.phase_poses` (its markers are drawn).
+        From :func:`pictures.modeshapes.phase_poses` (its markers are drawn).
     n : int
         Samples of the curves.
 
@@ -228,7 +228,7 @@ def draw_shape_ratio(ax, curves: dict, marks: Sequence[float] = ()):
     ----------
     ax : matplotlib.axes.Axes
     curves : dict
-        From :func:`compare.modeshapes.shape_curves`.
+        From :func:`pictures.modeshapes.shape_curves`.
     marks : sequence of float
         Speeds (m/s) to mark with vertical lines.
 

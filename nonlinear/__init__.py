@@ -1,0 +1,1 @@
+"""The exact nonlinear Whipple bicycle (knife-edge wheels rolling without slip)."""

@@ -1,0 +1,95 @@
+"""``whipple design mujoco-check``: the MuJoCo checks of ``docs/design.md``.
+
+Writes ``mujoco_check.json`` and the figures ``mujoco_widened.png``, ``mujoco_special.png``
+and ``mujoco_steer_torque.png`` (default folder ``docs/design``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from collections.abc import Sequence
+from dataclasses import asdict
+from pathlib import Path
+
+from whipple.compare.design_check import CHECK_SETTINGS, DESIGN_DIR, markdown_table, run_all
+from whipple.compare.design_plots import (
+    plot_max_re,
+    plot_steer_torque,
+    plot_steer_torque_difference,
+)
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Options of ``whipple design mujoco-check``."""
+    p.add_argument("--profile", default="accurate", help="simulation profile (default: accurate)")
+    p.add_argument(
+        "--out", type=Path, default=DESIGN_DIR, help=f"output folder (default: {DESIGN_DIR})"
+    )
+    p.set_defaults(func=run)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Parse the options and run (``python -m whipple.cli.design_check``)."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    add_arguments(ap)
+    return run(ap.parse_args(argv))
+
+
+def run(args: argparse.Namespace) -> int:
+    """Write ``mujoco_check.json`` and the figures into ``args.out``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    t0 = time.perf_counter()
+    res = run_all(args.profile)
+    checks, st = res["checks"], res["steer_torque"]
+    args.out.mkdir(parents=True, exist_ok=True)
+    fig, ax = plt.subplots(figsize=(8, 5))
+    plot_max_re([checks["benchmark"], checks["benchmark_widened"]], ax=ax)
+    ax.set_yscale("symlog", linthresh=0.1)
+    ax.set_xlim(0.5, 10.0)
+    fig.tight_layout()
+    fig.savefig(args.out / "mujoco_widened.png", dpi=120)
+    fig, ax = plt.subplots(figsize=(8, 5))
+    plot_max_re(
+        [checks["gyro_free_stable"], checks["negative_trail_stable"]],
+        ax=ax,
+        title="special designs: max Re, theory (lines) and MuJoCo (markers)",
+    )
+    ax.set_yscale("symlog", linthresh=0.1)
+    fig.tight_layout()
+    fig.savefig(args.out / "mujoco_special.png", dpi=120)
+    fig, (ax, ax_d) = plt.subplots(
+        2, 1, figsize=(8, 6.5), sharex=True, gridspec_kw={"height_ratios": [2.2, 1]}
+    )
+    plot_steer_torque(st, ax=ax)
+    plot_steer_torque_difference(st, ax=ax_d)
+    ax.set_xlabel("")
+    fig.tight_layout()
+    fig.savefig(args.out / "mujoco_steer_torque.png", dpi=120)
+    plt.close("all")
+    record = {
+        "generated_by": "whipple design mujoco-check",
+        "profile": args.profile,
+        "settings": asdict(CHECK_SETTINGS),
+        "wall_time": time.perf_counter() - t0,
+        "designs": {k: c.as_dict() for k, c in checks.items()},
+        "steer_torque": st.as_dict(),
+    }
+    (args.out / "mujoco_check.json").write_text(json.dumps(record, indent=1, allow_nan=False))
+    for name, c in checks.items():
+        print(f"\n{name} {c.stable_ranges}\n{markdown_table(c)}")
+    for ch in ("roll", "steer"):
+        print(
+            f"{ch}: peak {st.peak(ch):.4g} rad, max diff {st.relative_difference(ch):.3%}, "
+            f"zoh {st.relative_difference(ch, 'zoh'):.2e}"
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
