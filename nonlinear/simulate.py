@@ -1,0 +1,363 @@
+"""Rollouts of the exact nonlinear Whipple bicycle (SciPy ``solve_ivp``).
+
+Integrator
+    DOP853 (Dormand-Prince 8(5,3)): the equations are not stiff (the fastest linear
+    eigenvalue of the benchmark at 0-10 m/s is the castor mode, |s| < 20 1/s, and the
+    exact model adds only the wheel spins, which are cyclic and enter no equation), so an
+    explicit high-order method is the cheapest way to the accuracy asked for. The default
+    tolerances ``rtol = atol = 1e-10`` keep the relative energy error of a 10 s rollout
+    of the benchmark below 1e-10 and the front-contact height below 1e-12 m (see
+    ``tests/test_nonlinear.py``); ``atol`` applies to every state entry (m, rad, rad/s),
+    all of order 0.1-100 here.
+
+Recorded traces
+    The names, units and signs of the MuJoCo engine's :data:`whipple.sim.rollout.TRACE_NAMES`
+    (Meijaard axes; ``speed`` the forward speed of the rear contact point, ``x``, ``y`` the
+    rear contact point, ``energy`` kinetic plus gravitational with zero at ground level),
+    the slip speeds being the material contact-point speeds of this model (zero to
+    rounding), and in addition ``pitch_rate``, ``rear_wheel``, ``front_wheel`` (rad),
+    ``rear_wheel_rate``, ``front_wheel_rate`` (rad/s, relative to their frames),
+    ``lean_torque`` (N m), ``front_x``, ``front_y`` (m, front contact point) and
+    ``constraint`` (m, the front contact height, zero to rounding).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from whipple.linear.parameters import ParameterSet
+
+from .model import COORDINATE_NAMES, ROLL, STATE_NAMES, Whipple
+
+__all__ = [
+    "DEFAULT_FALL_ANGLE",
+    "DEFAULT_RTOL",
+    "DEFAULT_ATOL",
+    "TRACE_UNITS",
+    "TRACE_NAMES",
+    "EXTRA_TRACE_UNITS",
+    "SolverError",
+    "ExactRollout",
+    "simulate",
+    "traces",
+]
+
+#: Lean (rad) beyond which the bicycle counts as fallen: the MuJoCo engine's
+#: ``whipple.sim.rollout.DEFAULT_FALL_ANGLE`` (60 degrees).
+DEFAULT_FALL_ANGLE = math.radians(60.0)
+#: Default relative and absolute tolerances of ``solve_ivp`` (see the module docstring).
+DEFAULT_RTOL = 1e-10
+DEFAULT_ATOL = 1e-10
+
+#: Traces shared with the MuJoCo engine (``whipple.sim.rollout.TRACE_UNITS``).
+TRACE_UNITS: dict[str, str] = {
+    "t": "s",
+    "roll": "rad",
+    "steer": "rad",
+    "roll_rate": "rad/s",
+    "steer_rate": "rad/s",
+    "yaw": "rad",
+    "yaw_rate": "rad/s",
+    "pitch": "rad",
+    "speed": "m/s",
+    "x": "m",
+    "y": "m",
+    "energy": "J",
+    "slip_rear": "m/s",
+    "slip_front": "m/s",
+    "slip": "m/s",
+    "steer_torque": "N m",
+}
+TRACE_NAMES: tuple[str, ...] = tuple(TRACE_UNITS)
+#: Traces only the exact model records.
+EXTRA_TRACE_UNITS: dict[str, str] = {
+    "pitch_rate": "rad/s",
+    "rear_wheel": "rad",
+    "front_wheel": "rad",
+    "rear_wheel_rate": "rad/s",
+    "front_wheel_rate": "rad/s",
+    "lean_torque": "N m",
+    "front_x": "m",
+    "front_y": "m",
+    "constraint": "m",
+}
+
+Torque = Callable[[float], float] | float | None
+
+
+class SolverError(RuntimeError):
+    """The integrator failed (step size underflow, non-finite state)."""
+
+
+@dataclass
+class ExactRollout:
+    """Result of one exact rollout.
+
+    Attributes
+    ----------
+    traces : dict of str to ndarray
+        :data:`TRACE_NAMES` and :data:`EXTRA_TRACE_UNITS`, one value per record.
+    states : ndarray, shape (n_records, 11)
+        The state at each record (:data:`whipple.nonlinear.model.STATE_NAMES`).
+    status : str
+        ``"completed"`` or ``"fallen"``.
+    fall_time : float or None
+        Time (s) at which ``|roll|`` reached the fall angle (located by the event
+        function to the integrator's accuracy); the last record is at that time.
+    speed : float
+        Initial forward speed of the rear contact (m/s).
+    duration : float
+        Requested duration (s).
+    rtol, atol : float
+        Integrator tolerances.
+    nfev : int
+        Evaluations of the state derivative.
+    cpu_time : float
+        Process CPU time of the integration (s), without the trace computation.
+    """
+
+    traces: dict[str, np.ndarray]
+    states: np.ndarray
+    status: str
+    fall_time: float | None
+    speed: float
+    duration: float
+    rtol: float
+    atol: float
+    nfev: int
+    cpu_time: float
+    metadata: dict = field(default_factory=dict)
+
+    @property
+    def fallen(self) -> bool:
+        """True if the bicycle fell over before ``duration``."""
+        return self.status == "fallen"
+
+    @property
+    def t(self) -> np.ndarray:
+        """Record times (s)."""
+        return self.traces["t"]
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.traces[name]
+
+
+def _as_function(torque: Torque, name: str) -> Callable[[float], float] | None:
+    if torque is None:
+        return None
+    if callable(torque):
+        return torque
+    value = float(torque)
+    if not math.isfinite(value):
+        raise ValueError(f"{name}: must be finite, got {torque!r}")
+    return lambda _t: value
+
+
+def traces(
+    model: Whipple,
+    t: np.ndarray,
+    states: np.ndarray,
+    lean_torque: np.ndarray | None = None,
+    steer_torque: np.ndarray | None = None,
+) -> dict[str, np.ndarray]:
+    """Recorded quantities of a batch of states (vectorised).
+
+    Parameters
+    ----------
+    model : Whipple
+    t : ndarray, shape (n,)
+        Times (s).
+    states : ndarray, shape (n, 11)
+        States.
+    lean_torque, steer_torque : ndarray, shape (n,), optional
+        Applied torques (N m); zero when omitted.
+
+    Returns
+    -------
+    dict of str to ndarray, shape (n,)
+        :data:`TRACE_NAMES` and :data:`EXTRA_TRACE_UNITS` (see the module docstring).
+    """
+    s = np.asarray(states, dtype=float)
+    y = tuple(s[:, i] for i in range(s.shape[1]))
+    zero = np.zeros(s.shape[0])
+    lt = zero if lean_torque is None else np.asarray(lean_torque, dtype=float)
+    st = zero if steer_torque is None else np.asarray(steer_torque, dtype=float)
+    qd = model.rates(y)
+    pts = model.points(y)
+    vf = model.front_contact_velocity(y)
+    slip_front = np.hypot(vf[0], vf[1])
+    slip_rear = np.zeros_like(slip_front)  # the rear contact rates are solved exactly
+    out = {
+        "t": np.asarray(t, dtype=float),
+        "roll": s[:, 3].copy(),
+        "steer": s[:, 5].copy(),
+        "roll_rate": s[:, 8].copy(),
+        "steer_rate": s[:, 9].copy(),
+        "yaw": s[:, 2].copy(),
+        "yaw_rate": np.asarray(qd[2], dtype=float),
+        "pitch": s[:, 4].copy(),
+        "speed": -model.rR * (qd[4] + qd[6]),
+        "x": s[:, 0].copy(),
+        "y": s[:, 1].copy(),
+        "energy": np.asarray(model.energy(y), dtype=float),
+        "slip_rear": slip_rear,
+        "slip_front": slip_front,
+        "slip": np.maximum(slip_rear, slip_front),
+        "steer_torque": st + zero,
+        "pitch_rate": np.asarray(qd[4], dtype=float),
+        "rear_wheel": s[:, 6].copy(),
+        "front_wheel": s[:, 7].copy(),
+        "rear_wheel_rate": s[:, 10].copy(),
+        "front_wheel_rate": np.asarray(qd[7], dtype=float),
+        "lean_torque": lt + zero,
+        "front_x": np.asarray(pts["front_contact"][0], dtype=float),
+        "front_y": np.asarray(pts["front_contact"][1], dtype=float),
+        "constraint": np.asarray(pts["front_contact"][2], dtype=float),
+    }
+    return out
+
+
+def simulate(
+    p: ParameterSet | Whipple,
+    speed: float,
+    duration: float,
+    *,
+    roll: float = 0.0,
+    steer: float = 0.0,
+    roll_rate: float = 0.0,
+    steer_rate: float = 0.0,
+    state: np.ndarray | None = None,
+    lean_torque: Torque = None,
+    steer_torque: Torque = None,
+    fall_angle: float = DEFAULT_FALL_ANGLE,
+    record_rate: float = 200.0,
+    rtol: float = DEFAULT_RTOL,
+    atol: float = DEFAULT_ATOL,
+    method: str = "DOP853",
+) -> ExactRollout:
+    """Integrate the exact model from a constraint-consistent start and record.
+
+    Parameters
+    ----------
+    p : ParameterSet or Whipple
+        The bicycle.
+    speed : float
+        Initial forward speed of the rear contact point (m/s).
+    duration : float
+        Simulated time (s), positive.
+    roll, steer, roll_rate, steer_rate : float
+        Initial roll and steer (rad) and their rates (rad/s); the pitch is solved from
+        the front contact and the rear-wheel rate set to give ``speed``.
+    state : ndarray, shape (11,), optional
+        Start from this state instead (its pitch must satisfy the constraint; ``speed``
+        and the angles above are then ignored except for the record).
+    lean_torque, steer_torque : callable or float, optional
+        ``T(t)`` (N m) as functions of time (s), or constants: the lean torque on the
+        rear frame about its roll axis and the steer torque between the frames, both
+        positive to the right.
+    fall_angle : float
+        The run stops when ``|roll|`` reaches this lean (rad).
+    record_rate : float
+        Records per second (Hz); records at ``k / record_rate`` plus the end.
+    rtol, atol : float
+        Tolerances of ``solve_ivp``.
+    method : str
+        ``solve_ivp`` method (``"DOP853"``, ``"Radau"``, ...).
+
+    Returns
+    -------
+    ExactRollout
+
+    Raises
+    ------
+    ValueError
+        A bad argument (the message names it) or a state the constraints cannot
+        satisfy (:class:`~whipple.nonlinear.model.ConstraintError`).
+    SolverError
+        The integrator failed.
+    """
+    model = p if isinstance(p, Whipple) else Whipple(p)
+    for name, value in (("duration", duration), ("record_rate", record_rate),
+                        ("fall_angle", fall_angle), ("rtol", rtol), ("atol", atol)):  # fmt: skip
+        if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+            raise ValueError(f"{name}: must be a positive finite number, got {value!r}")
+    if not math.isfinite(float(speed)):
+        raise ValueError(f"speed: must be finite, got {speed!r}")
+    lt = _as_function(lean_torque, "lean_torque")
+    st = _as_function(steer_torque, "steer_torque")
+    if state is None:
+        y0 = model.initial_state(roll, steer, roll_rate, steer_rate, speed)
+    else:
+        y0 = np.asarray(state, dtype=float)
+        if y0.shape != (len(STATE_NAMES),) or not np.all(np.isfinite(y0)):
+            raise ValueError(f"state: must be {len(STATE_NAMES)} finite numbers")
+        res = model.holonomic(y0[3], y0[4], y0[5])
+        if abs(res) > 1e-9:
+            raise ValueError(
+                f"state: the front wheel is {res:.3g} m from the ground (pitch inconsistent)"
+            )
+    if abs(y0[ROLL]) >= fall_angle:
+        raise ValueError(f"roll: initial |roll| {abs(y0[ROLL]):.6g} rad is past fall_angle")
+
+    deriv = model.derivative
+    if lt is None and st is None:
+
+        def fun(_t: float, y: np.ndarray) -> list[float]:
+            return deriv(y.tolist())
+    else:
+        lt_ = lt or (lambda _t: 0.0)
+        st_ = st or (lambda _t: 0.0)
+
+        def fun(t: float, y: np.ndarray) -> list[float]:
+            return deriv(y.tolist(), float(lt_(t)), float(st_(t)))
+
+    def fall(_t: float, y: np.ndarray) -> float:
+        return fall_angle - abs(y[ROLL])
+
+    fall.terminal = True  # type: ignore[attr-defined]
+    n = math.floor(duration * record_rate + 1e-9)
+    t_eval = np.arange(n + 1) / record_rate
+    if t_eval[-1] < duration - 1e-12:
+        t_eval = np.append(t_eval, duration)
+    cpu0 = time.process_time()
+    try:
+        sol = solve_ivp(fun, (0.0, duration), y0, method=method, t_eval=t_eval,
+                        events=fall, rtol=rtol, atol=atol)  # fmt: skip
+    except (ZeroDivisionError, OverflowError, ValueError) as exc:
+        raise SolverError(f"solver: the integration failed ({exc})") from None
+    cpu = time.process_time() - cpu0
+    if sol.status == -1:
+        raise SolverError(f"solver: {sol.message}")
+    t = sol.t
+    states = sol.y.T
+    fall_time = None
+    status = "completed"
+    if sol.status == 1 and len(sol.t_events[0]):
+        fall_time = float(sol.t_events[0][0])
+        status = "fallen"
+        t = np.append(t, fall_time)
+        states = np.vstack([states, sol.y_events[0][0]])
+    if not np.all(np.isfinite(states)):
+        raise SolverError("solver: the state became non-finite")
+    ltv = None if lt is None else np.array([float(lt(x)) for x in t])
+    stv = None if st is None else np.array([float(st(x)) for x in t])
+    tr = traces(model, t, states, ltv, stv)
+    return ExactRollout(
+        traces=tr,
+        states=states,
+        status=status,
+        fall_time=fall_time,
+        speed=float(speed),
+        duration=float(duration),
+        rtol=float(rtol),
+        atol=float(atol),
+        nfev=int(sol.nfev),
+        cpu_time=cpu,
+        metadata={"engine": "exact", "method": method, "coordinates": list(COORDINATE_NAMES)},
+    )
