@@ -39,37 +39,79 @@ def plot_fitted_over_theory(ax, comparison, speeds: np.ndarray, lam: np.ndarray)
                 ax.plot(s.speed, abs(m.varpro.imag), "s", mfc="none", mec=c, ms=7, mew=1.5)
     ax.plot([], [], "ko", mfc="none", label="fit Re")
     ax.plot([], [], "ks", mfc="none", label="fit |Im|")
-    ax.legend(fontsize=8, loc="lower left")
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
     return ax
+
+
+def _window_ylim(values: list[np.ndarray], margin: float = 0.08) -> tuple[float, float]:
+    v = np.concatenate([np.asarray(x, dtype=float).ravel() for x in values])
+    v = v[np.isfinite(v)]
+    if not v.size:
+        return -1.0, 1.0
+    lo, hi = float(v.min()), float(v.max())
+    span = hi - lo if hi > lo else max(abs(hi), 1e-12)
+    return lo - margin * span, hi + margin * span
 
 
 def plot_trace_fit(ax_trace, ax_resid, result):
     """One rollout's roll and steer with the fitted curve (top) and the residual (bottom).
 
+    The fit window is shaded and named in the legend (``fit window t0-t1 s``); both
+    panels are scaled to what lies inside it (the run, the fit and the residual there),
+    so a rollout that falls over after the window does not flatten the fitted part. A
+    run that leaves the scale outside the window says so in the legend.
+
     Parameters
     ----------
     ax_trace, ax_resid : matplotlib.axes.Axes
     result : compare.pipeline.SpeedResult
+        Uses ``traces`` (``t``, ``roll``, ``steer``), ``fit_curves`` (``t``, ``y``),
+        ``window``, ``speed`` and ``refused``.
+
+    Returns
+    -------
+    (matplotlib.axes.Axes, matplotlib.axes.Axes)
     """
     tr = result.traces
-    ax_trace.plot(tr["t"], tr["roll"], color="k", lw=1.0, label="roll (MuJoCo)")
-    ax_trace.plot(tr["t"], tr["steer"], color="tab:orange", lw=1.0, label="steer (MuJoCo)")
-    if result.fit_curves:
-        t, y = result.fit_curves["t"], result.fit_curves["y"]
-        ax_trace.plot(t, y[0], "--", color="tab:blue", lw=1.2, label="fit")
-        ax_trace.plot(t, y[1], "--", color="tab:blue", lw=1.2)
-        sel = np.searchsorted(tr["t"], t)
-        ax_resid.plot(t, tr["roll"][sel] - y[0], color="k", lw=0.8, label="roll")
-        ax_resid.plot(t, tr["steer"][sel] - y[1], color="tab:orange", lw=0.8, label="steer")
+    t = np.asarray(tr["t"], dtype=float)
+    ax_trace.plot(t, tr["roll"], color="k", lw=1.0, label="roll (MuJoCo)")
+    ax_trace.plot(t, tr["steer"], color="tab:orange", lw=1.0, label="steer (MuJoCo)")
+    window = getattr(result, "window", None)
+    if window is not None:
+        lab = f"fit window {window[0]:.2f}-{window[1]:.2f} s"
         for ax in (ax_trace, ax_resid):
-            ax.axvspan(*result.window, color="0.92", zorder=0)
+            ax.axvspan(*window, color="0.9", zorder=0, label=lab)
+            lab = None
+        inside = (t >= window[0]) & (t <= window[1])
+    else:
+        inside = np.ones(t.shape, dtype=bool)
+    shown = [np.asarray(tr["roll"])[inside], np.asarray(tr["steer"])[inside]]
+    if result.fit_curves:
+        tf, y = result.fit_curves["t"], result.fit_curves["y"]
+        ax_trace.plot(tf, y[0], "--", color="tab:blue", lw=1.2, label="fit")
+        ax_trace.plot(tf, y[1], "--", color="tab:blue", lw=1.2)
+        sel = np.clip(np.searchsorted(t, tf), 0, t.size - 1)
+        r0, r1 = np.asarray(tr["roll"])[sel] - y[0], np.asarray(tr["steer"])[sel] - y[1]
+        ax_resid.plot(tf, r0, color="k", lw=0.8, label="roll")
+        ax_resid.plot(tf, r1, color="tab:orange", lw=0.8, label="steer")
+        shown += [y[0], y[1]]
+        ax_resid.set_ylim(*_window_ylim([r0, r1]))
+    lo, hi = _window_ylim(shown)
+    ax_trace.set_ylim(lo, hi)
+    every = np.concatenate([np.asarray(tr["roll"]), np.asarray(tr["steer"])])
+    if every.size and (every.min() < lo or every.max() > hi):
+        ax_trace.plot(
+            [], [], " ", label=f"(off scale outside: to {every[np.argmax(np.abs(every))]:.2g})"
+        )
+    ax_trace.set_xlim(float(t.min()), float(t.max()))
     ax_trace.set_title(
         f"v = {result.speed:g} m/s"
         + ("" if result.refused is None else f" (refused: {result.refused})"),
         fontsize=9,
     )
     ax_trace.set_ylabel("angle (rad)")
-    ax_trace.legend(fontsize=7, loc="upper right")
+    ax_trace.legend(fontsize=6.5, loc="upper left", framealpha=0.85)
+    ax_trace.ticklabel_format(axis="y", style="sci", scilimits=(-2, 2))
     ax_resid.set_ylabel("residual (rad)")
     ax_resid.set_xlabel("time (s)")
     ax_resid.ticklabel_format(axis="y", style="sci", scilimits=(-2, 2))

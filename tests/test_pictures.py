@@ -1,0 +1,220 @@
+"""Figures of the linear theory and the geometry drawing, checked against numbers.
+
+Matplotlib Agg only; every figure is drawn on a small ``Figure`` and inspected through
+its artists (``gid``), not by pixels.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from types import SimpleNamespace
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import numpy as np
+import pytest
+from matplotlib.figure import Figure
+
+from whipple.linear.eigen import eigenvalues
+from whipple.linear.parameters import load
+from whipple.linear.plotting import (
+    data_ylim,
+    plot_eigenvalue_figure,
+    plot_eigenvalues,
+    plot_locus,
+    real_root_breaks,
+)
+from whipple.linear.stability import summary
+from whipple.pictures.geometry import body_ellipses, inertia_ellipse, plot_geometry
+
+REF = json.loads((Path(__file__).parent / "reference" / "benchmark_meijaard2007.json").read_text())
+V_B = REF["speeds"]["bifurcation"]
+
+
+@pytest.fixture(scope="module")
+def bench():
+    return load("benchmark")
+
+
+def _by_gid(ax, gid):
+    arts = [a for a in (*ax.lines, *ax.patches, *ax.collections) if a.get_gid() == gid]
+    assert arts, gid
+    return arts
+
+
+# --- eigenvalue plot -----------------------------------------------------------------------
+
+
+def test_real_root_break_is_the_bifurcation(bench):
+    b = real_root_breaks(bench, 0.0, 10.0)
+    assert b.shape == (1,)
+    assert b[0] == pytest.approx(V_B, abs=1e-9)
+    assert real_root_breaks(bench, 1.0, 10.0).size == 0
+
+
+def test_eigenvalue_plot_breaks_and_limits(bench):
+    v = np.linspace(0.0, 10.0, 1001)
+    ax = plot_eigenvalue_figure(bench, v)
+    lam = eigenvalues(bench, v)
+    # The break: an open marker at the double root, at the bifurcation speed.
+    (mark,) = _by_gid(ax, "break")
+    (xb,), (yb,) = mark.get_data()
+    assert xb == pytest.approx(V_B, abs=1e-9)
+    assert yb == pytest.approx(eigenvalues(bench, V_B + 1e-7)[0, 0].real, abs=2e-3)
+    # The weave columns are gapped around it, the others (always real) are not.
+    re0 = _by_gid(ax, "re_0")[0].get_ydata()
+    gap = np.abs(v - V_B)
+    assert np.all(np.isnan(re0[gap < 0.07])) and np.all(np.isfinite(re0[gap > 0.09]))
+    assert np.all(np.isfinite(_by_gid(ax, "re_2")[0].get_ydata()))
+    # No vertical line at the break (a vertical line would look like a jump).
+    for line in ax.lines:
+        x = np.asarray(line.get_xdata(), dtype=float)
+        if x.size == 2 and x[0] == x[1]:
+            assert abs(x[0] - V_B) > 1e-3 or line.get_transform() != ax.transData
+    # The weave |Im| is drawn only where it is not zero.
+    im0 = _by_gid(ax, "im_0")[0].get_ydata()
+    assert np.all(np.isnan(im0[v < V_B]))
+    # Limits from the data: weave and capsize whole, castor leaves and the legend says so.
+    lo, hi = ax.get_ylim()
+    assert lo < lam[:, 2].real.min() and hi > np.abs(lam[:, 0].imag).max()
+    assert hi < 13.0 and lo > -8.0
+    texts = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert any(t.startswith("castor (Re) leaves the plot: -24.6") for t in texts)
+    ax2 = plot_eigenvalue_figure(bench, v, ylim=(-10.0, 10.0))
+    assert ax2.get_ylim() == (-10.0, 10.0)
+
+
+def test_labels_are_crossed_by_no_curve(bench):
+    v = np.linspace(0.0, 10.0, 501)
+    ax = plot_eigenvalue_figure(bench, v)
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    canvas = FigureCanvasAgg(ax.figure)
+    canvas.draw()
+    r = canvas.get_renderer()
+    labels = [t for t in ax.texts if t.get_gid() == "speed_label"]
+    assert sorted(t.get_text().split("= ")[1] for t in labels) == ["0.6843", "4.2924", "6.0243"]
+    boxes = [t.get_window_extent(r) for t in labels] + [ax.get_legend().get_window_extent(r)]
+    frame = ax.get_window_extent(r)
+    for line in ax.lines:
+        if line.get_transform() != ax.transData:
+            continue
+        xy = line.get_transform().transform(np.column_stack(line.get_data()).astype(float))
+        xy = xy[np.all(np.isfinite(xy), axis=1)]
+        # only what is drawn: inside the axes
+        xy = xy[(xy[:, 1] >= frame.y0) & (xy[:, 1] <= frame.y1)]
+        for b in boxes:
+            inside = (xy[:, 0] > b.x0) & (xy[:, 0] < b.x1) & (xy[:, 1] > b.y0) & (xy[:, 1] < b.y1)
+            assert not np.any(inside), line.get_gid()
+
+
+def test_breaks_found_without_a_summary(bench):
+    v = np.linspace(0.0, 3.0, 301)
+    ax = Figure().add_subplot()
+    plot_eigenvalues(ax, v, eigenvalues(bench, v))
+    (mark,) = _by_gid(ax, "break")
+    assert mark.get_xdata()[0] == pytest.approx(V_B, abs=0.006)  # between samples
+
+
+def test_data_ylim_holds_a_tame_castor():
+    v = np.linspace(0, 1, 5)
+    lam = np.tile(np.array([1.0 + 2j, 1.0 - 2j, -1.0, -2.5]), (5, 1))
+    lo, hi = data_ylim(v, lam)
+    assert lo < -2.5 and hi > 2.0
+
+
+def test_locus_points_are_the_eigenvalues(bench):
+    v = np.linspace(0.0, 10.0, 51)
+    ax = plot_locus(bench, v)
+    lam = eigenvalues(bench, v)
+    for name, cols in (("weave", [0, 1]), ("capsize", [2]), ("castor", [3])):
+        (sc,) = _by_gid(ax, f"locus_{name}")
+        z = lam[:, cols].T.ravel()
+        np.testing.assert_allclose(sc.get_offsets(), np.column_stack([z.real, z.imag]))
+        np.testing.assert_allclose(sc.get_array(), np.tile(v, len(cols)))
+    (b,) = _by_gid(ax, "locus_break")
+    assert b.get_ydata()[0] == pytest.approx(0.0, abs=1e-3)
+    st = summary(bench)
+    assert st.weave_speed is not None
+    assert ax.get_aspect() == 1.0
+
+
+# --- geometry --------------------------------------------------------------------------------
+
+
+def test_geometry_drawing_has_the_parameters(bench):
+    q = bench.values
+    ax = plot_geometry(bench)
+    (trail,) = _by_gid(ax, "trail")
+    x, y = trail.get_data()
+    assert x[1] - x[0] == pytest.approx(q["c"], abs=1e-12)
+    assert x[0] == pytest.approx(q["w"]) and list(y) == [0.0, 0.0]
+    (axis,) = _by_gid(ax, "steer_axis")
+    x, y = (np.asarray(u, float) for u in axis.get_data())
+    tilt = math.atan2(-(x[1] - x[0]), y[1] - y[0])  # from the vertical, leaning back
+    assert tilt == pytest.approx(q["lambda"], abs=1e-12)
+    # the axis meets the ground at w + c
+    assert x[0] + (x[1] - x[0]) * (0 - y[0]) / (y[1] - y[0]) == pytest.approx(q["w"] + q["c"])
+    for gid, r, cx in (("rear_wheel", q["rR"], 0.0), ("front_wheel", q["rF"], q["w"])):
+        (c,) = _by_gid(ax, gid)
+        assert c.get_radius() == pytest.approx(r) and c.center == pytest.approx((cx, r))
+    for body, cx, cz in (("B", q["xB"], -q["zB"]), ("H", q["xH"], -q["zH"])):
+        (e,) = _by_gid(ax, f"ellipse_{body}")
+        assert e.center == pytest.approx((cx, cz))
+
+
+def test_inertia_ellipse_is_the_equivalent_uniform_ellipsoid(bench):
+    q = bench.values
+    m, ixx, iyy, izz, ixz = q["mB"], q["IBxx"], q["IByy"], q["IBzz"], q["IBxz"]
+    (a1, a2), ang = inertia_ellipse(m, ixx, iyy, izz, ixz)
+    # The uniform ellipsoid with semi-axes a1, a2 (in the plane) and a3 (along y) has the
+    # moments m (a2^2 + a3^2) / 5 about its first axis, m (a1^2 + a3^2) / 5 about the
+    # second and m (a1^2 + a2^2) / 5 about y: those of the body.
+    a3sq = (5.0 / (2 * m)) * (ixx + izz - iyy)
+    assert a3sq > 0
+    assert m * (a1**2 + a2**2) / 5 == pytest.approx(iyy)
+    tensor = np.array([[ixx, ixz], [ixz, izz]])
+    e1 = np.array([math.cos(ang), -math.sin(ang)])  # back to (x, z down)
+    e2 = np.array([e1[1], -e1[0]])
+    assert e1 @ tensor @ e1 == pytest.approx(m * (a2**2 + a3sq) / 5)
+    assert e2 @ tensor @ e2 == pytest.approx(m * (a1**2 + a3sq) / 5)
+    assert abs(e1 @ tensor @ e2) < 1e-12
+    # A wheel: a circle of radius sqrt(5 Iyy / (2 m)).
+    wheel = next(b for b in body_ellipses(bench) if b.body == "R")
+    r = math.sqrt(5 * q["IRyy"] / (2 * q["mR"]))
+    assert wheel.semi_axes == pytest.approx((r, r))
+    # No ellipsoid for a tensor that breaks the triangle inequality.
+    assert inertia_ellipse(1.0, 1.0, 0.1, 5.0, 0.0)[0] is None
+
+
+# --- traces ----------------------------------------------------------------------------------
+
+
+def test_trace_panels_scaled_by_the_fit_window():
+    from whipple.compare.report_plots import plot_trace_fit
+
+    t = np.linspace(0.0, 8.0, 801)
+    roll = 1e-3 * np.sin(3 * t) * np.exp(0.1 * t)
+    roll[t > 5.5] = -0.5 * (t[t > 5.5] - 5.5)  # falls over after the window
+    steer = 0.5 * roll
+    inside = t <= 5.5
+    res = SimpleNamespace(
+        speed=3.0,
+        refused=None,
+        window=(0.0, 5.5),
+        traces={"t": t, "roll": roll, "steer": steer},
+        fit_curves={"t": t[inside], "y": np.stack([roll[inside], steer[inside]]) * 1.001},
+    )
+    fig = Figure()
+    a, b = fig.subplots(2, 1)
+    plot_trace_fit(a, b, res)
+    lo, hi = a.get_ylim()
+    big = np.abs(roll[inside]).max()
+    assert hi < 1.3 * big and lo > -1.3 * big
+    texts = [x.get_text() for x in a.get_legend().get_texts()]
+    assert "fit window 0.00-5.50 s" in texts
+    assert any(x.startswith("(off scale outside") for x in texts)
