@@ -32,7 +32,8 @@ from whipple.linear.parameters import ParameterSet
 from whipple.models.mjcf import BuiltModel, build, build_from_xml
 from whipple.models.profiles import Profile
 
-from .kinematics import Geometry, observe
+from .inputs import describe_input, sample_input
+from .kinematics import Geometry, contact_points, observe
 from .state import Perturbation, initial_state
 
 __all__ = [
@@ -43,6 +44,11 @@ __all__ = [
     "TRACE_NAMES",
     "TRACE_UNITS",
     "DEFAULT_FALL_ANGLE",
+    "SLIP_LIMIT",
+    "ENERGY_LIMIT",
+    "CONTACT_LIMIT",
+    "MEASURED_MUJOCO_VERSIONS",
+    "record_bytes",
 ]
 
 #: Lean (rad) beyond which a bicycle counts as fallen.
@@ -123,9 +129,10 @@ class Rollout:
     qpos, qvel : ndarray, shape (n_records, nq) and (n_records, nv)
         Raw MuJoCo state at each record.
     status : str
-        ``"completed"`` or ``"fallen"``.
+        ``"completed"``, ``"fallen"`` or ``"suspect"`` (a physical check failed: see
+        ``warnings``).
     fall_time : float or None
-        Time (s) of the first record with ``|roll| > fall_angle``.
+        Time (s) of the first step with ``|roll| > fall_angle`` (the last record).
     speed : float
         Initial rolling speed (m/s).
     duration : float
@@ -135,12 +142,14 @@ class Rollout:
     record_rate : float
         Records per second (Hz).
     n_steps : int
-        MuJoCo steps taken (falls are detected once per check block, so this may exceed
-        the steps up to the last record).
+        MuJoCo steps taken (up to the last record).
     wall_time : float
         Wall-clock time of the stepping loop (s).
     metadata : dict
-        Parameters, profile, inertia adjustments, versions (see :func:`run_metadata`).
+        Parameters, profile, inertia adjustments, versions (see :func:`run_metadata`),
+        the input and its applied impulse, the physical checks.
+    warnings : list of str
+        Physical checks beyond their limits (:data:`SLIP_LIMIT` and the others).
     """
 
     traces: dict[str, np.ndarray]
@@ -156,6 +165,7 @@ class Rollout:
     n_steps: int
     wall_time: float
     metadata: dict = field(default_factory=dict)
+    warnings: list[str] = field(default_factory=list)
 
     @property
     def fallen(self) -> bool:
@@ -173,6 +183,31 @@ class Rollout:
 
 #: Largest memory (bytes) that the records of one rollout may take.
 _MAX_TRACE_BYTES = 4 * 2**30
+
+#: Steps per ``mj_step`` call at most: bounds how long Ctrl-C or SIGTERM waits (about
+#: 5 ms of CPU) and the per-step buffer of the physics-rate checks.
+_CHUNK_STEPS = 1000
+
+#: A "fall" within this many steps of the start is a breakdown of the integration (a
+#: lean of 60 degrees takes a physical bicycle tenths of a second), not a result.
+_BREAKDOWN_STEPS = 10
+
+#: Physical limits of a trustworthy run (docs/sim.md, "Checks"): largest tyre slip speed
+#: as a fraction of ``max(speed, 1 m/s)``, largest change of the mechanical energy as a
+#: fraction of the start energy (plus 1e-6 J), largest height of a contact point above or
+#: below the ground (m). A run beyond any of them gets ``status == "suspect"``.
+SLIP_LIMIT = 1e-2
+ENERGY_LIMIT = 1e-3
+CONTACT_LIMIT = 1e-4
+
+#: Fixed memory of a run besides its records (bytes): per-block observables and the
+#: step buffer, measured with some margin (tests/test_faults.py checks it).
+_FIXED_BYTES = 64 * 2**20
+
+
+def record_bytes(nq: int, nv: int) -> int:
+    """Memory (bytes) one record of a rollout holds: ``qpos``, ``qvel``, step and traces."""
+    return (nq + nv + 1 + len(TRACE_NAMES)) * 8
 
 
 def mjcf_digest(xml: str) -> str:
@@ -193,8 +228,24 @@ def run_metadata(built: BuiltModel, p: ParameterSet) -> dict:
         "inertia_adjustments": [a.as_dict() for a in built.adjustments],
         "profile": built.profile.as_dict(),
         "mujoco_version": mujoco.__version__,
+        "mujoco_measured_versions": list(MEASURED_MUJOCO_VERSIONS),
         "git_revision": git_revision(),
     }
+
+
+#: MuJoCo versions for which the profiles' measured errors (docs/sim.md) were measured.
+MEASURED_MUJOCO_VERSIONS = ("4.0.1", "4.1.0")
+
+
+@dataclass(frozen=True)
+class Plan:
+    """Steps and records of a run, from :meth:`Simulator.plan`."""
+
+    n_steps: int
+    n_rec: int
+    n_ctl: int
+    n_records: int
+    bytes: int
 
 
 class Simulator:
@@ -231,18 +282,71 @@ class Simulator:
         self._steer_act = mujoco.mj_name2id(
             self.model, mujoco.mjtObj.mjOBJ_ACTUATOR, "steer_torque"
         )
+        self._spec = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
+        self._nstate = mujoco.mj_stateSize(self.model, self._spec)
+        self._rollout = None
+        self._depth: float | None = None
 
     @property
     def profile(self) -> Profile:
         """The numerical settings of the model."""
         return self.built.profile
 
+    @property
+    def contact_depth(self) -> float:
+        """Penetration (m) of the tyres at rest on the soft contact: the start's offset.
+
+        MuJoCo (4.1) leaves a contact at exactly zero distance out of the constraints of
+        the first step ("in gap"), so a start that touches the ground exactly would fall
+        freely for one step. Starts are lowered by this depth, where the contact force of
+        the standing bicycle balances its weight (found by the secant method on the
+        vertical acceleration), so both contacts are active from the first step and
+        there is no start transient.
+        """
+        if self._depth is None:
+            self._depth = self._equilibrium_depth()
+        return self._depth
+
+    @_collecting
+    def _equilibrium_depth(self) -> float:
+        m, d = self.model, self.data
+        q0, _ = initial_state(self.geometry, m.nq, m.nv, 0.0, None)
+        z = self.geometry.qadr["rear_frame"] + 2
+        vz = self.geometry.vadr["rear_frame"] + 2
+
+        def acc(depth: float) -> float:
+            mujoco.mj_resetData(m, d)
+            d.qpos[:] = q0
+            d.qpos[z] -= depth
+            mujoco.mj_forward(m, d)
+            return float(d.qacc[vz])
+
+        x0, x1 = 0.5e-9, 4e-9
+        f0, f1 = acc(x0), acc(x1)
+        for _ in range(8):
+            if f1 == f0:
+                break
+            x0, x1, f0 = x1, x1 - f1 * (x1 - x0) / (f1 - f0), f1
+            f1 = acc(x1)
+            if abs(x1 - x0) < 1e-15:
+                break
+        _warning_text.clear()
+        mujoco.mj_resetData(m, d)
+        if not (math.isfinite(x1) and 0.0 < x1 < CONTACT_LIMIT):
+            x1 = 0.0
+        return float(x1)
+
     def initial_state(
         self, speed: float, perturbation: Perturbation | None = None
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Contact-consistent start (see :func:`sim.state.initial_state`)."""
+        """Contact-consistent start (see :func:`sim.state.initial_state`).
+
+        Lowered by :attr:`contact_depth` so that both contacts act from the first step.
+        """
         m = self.model
-        return initial_state(self.geometry, m.nq, m.nv, speed, perturbation)
+        qpos, qvel = initial_state(self.geometry, m.nq, m.nv, speed, perturbation)
+        qpos[self.geometry.qadr["rear_frame"] + 2] -= self.contact_depth
+        return qpos, qvel
 
     @_collecting
     def reset(self, qpos: np.ndarray, qvel: np.ndarray) -> None:
@@ -274,14 +378,16 @@ class Simulator:
         control_rate: float | None = None,
         fall_angle: float = DEFAULT_FALL_ANGLE,
         block_duration: float = 0.1,
+        perturbation: Perturbation | None = None,
         **_ignored,
-    ) -> tuple[int, int]:
+    ) -> Plan:
         """Check the arguments of :meth:`run` (same names) before anything is written.
 
         Returns
         -------
-        (int, int)
-            Steps per record and per control update (0 without ``steer_torque``).
+        Plan
+            Steps of the run, steps per record and per control update (1: every step;
+            0 without ``steer_torque``), number of records and the memory they take.
 
         Raises
         ------
@@ -295,13 +401,25 @@ class Simulator:
         _check_positive("record_rate", record_rate)
         if not 0.0 < fall_angle < math.pi / 2:
             raise ValueError(f"fall_angle: must lie in (0, pi/2) rad, got {fall_angle!r}")
+        if perturbation is not None and abs(perturbation.roll) >= fall_angle:
+            raise ValueError(
+                f"roll: the start lean {perturbation.roll!r} rad is not below the fall "
+                f"angle {fall_angle!r} rad"
+            )
         if record_rate * dt > 1.0 + 1e-9:
             raise ValueError(
                 f"record_rate: at most one record per time step ({1.0 / dt:g} Hz for profile "
                 f"{self.profile.name!r}), got {record_rate:g} Hz"
             )
+        n_steps = round(duration / dt)
+        if n_steps < 1 or abs(n_steps * dt - duration) > 1e-6 * dt + 1e-12 * duration:
+            raise ValueError(
+                f"duration: {duration!r} s is not a whole number of time steps "
+                f"(dt = {dt:g} s for profile {self.profile.name!r})"
+            )
         n_rec = max(1, round(1.0 / (record_rate * dt)))
-        size = (duration / (n_rec * dt) + 1) * (m.nq + m.nv + 1) * 8
+        n_records = n_steps // n_rec + 1 + (n_steps % n_rec != 0)
+        size = n_records * record_bytes(m.nq, m.nv)
         if size > _MAX_TRACE_BYTES:
             raise ValueError(
                 f"duration: {duration:g} s at {1.0 / (n_rec * dt):g} Hz would hold "
@@ -310,10 +428,27 @@ class Simulator:
             )
         n_ctl = 0
         if steer_torque is not None:
-            _check_positive("control_rate", control_rate or record_rate)
-            n_ctl = max(1, round(1.0 / ((control_rate or record_rate) * dt)))
+            if not callable(steer_torque):
+                raise ValueError("steer_torque: must be a function of time (s)")
+            if control_rate is None:
+                n_ctl = 1
+            else:
+                _check_positive("control_rate", control_rate)
+                n_ctl = max(1, round(1.0 / (control_rate * dt)))
+            short = getattr(steer_torque, "duration", None)
+            if isinstance(short, float) and short < dt * n_ctl:
+                raise ValueError(
+                    f"steer_torque: a pulse of {short:g} s is shorter than one control "
+                    f"interval ({dt * n_ctl:g} s) and would not be applied"
+                )
         _check_positive("block_duration", block_duration)
-        return n_rec, n_ctl
+        return Plan(n_steps, n_rec, n_ctl, n_records, size)
+
+    def _controls(self, fn, n_ctl: int, steps: np.ndarray) -> np.ndarray:
+        """Steer torque (N m) applied during each of ``steps`` (zero-order hold)."""
+        dt = self.model.opt.timestep
+        held = (steps // n_ctl) * n_ctl
+        return sample_input(fn, held * dt)
 
     @_collecting
     def run(
@@ -337,27 +472,30 @@ class Simulator:
         speed : float
             Initial rolling speed of the rear wheel (m/s), positive.
         duration : float
-            Simulated time (s).
+            Simulated time (s), a whole number of time steps; the run ends exactly there
+            (the last record is at ``duration`` even when the record interval does not
+            divide it).
         perturbation : Perturbation, optional
             Start deviation; ``None`` is exactly upright.
         record_rate : float
             Records per second (Hz); the record interval is rounded to whole steps.
         steer_torque : callable, optional
-            ``T(t)`` steer torque (N m) as a function of time (s), held constant over each
-            control interval (zero-order hold).
+            ``T(t)`` steer torque (N m) as a function of time (s), evaluated at every
+            step (:mod:`sim.inputs`), or held over each control interval with
+            ``control_rate``.
         control_rate : float, optional
-            Control updates per second (Hz) for ``steer_torque``; default ``record_rate``.
+            Control updates per second (Hz) for ``steer_torque``; default every step.
         fall_angle : float
-            Lean (rad) beyond which the bicycle counts as fallen and the run stops.
+            Lean (rad) beyond which the bicycle counts as fallen and the run stops;
+            checked at every step, whatever the record rate.
         state : (qpos, qvel), optional
             Start from this raw MuJoCo state instead of :meth:`initial_state`.
         on_block : callable, optional
             Called with the traces of each block of ``block_duration`` simulated seconds
-            as they are produced (streaming, e.g. to an MCAP file). Blocks hold ``t``,
-            ``steer_torque`` and :data:`sim.kinematics.LITE_FIELDS` (no energy or slip,
-            which cost three times as much); the returned rollout has all traces.
+            as they are produced (streaming, e.g. to an MCAP file); blocks hold every
+            trace of :data:`TRACE_NAMES`.
         block_duration : float
-            Simulated seconds per block for ``on_block`` (s).
+            Simulated seconds per block (s).
 
         Returns
         -------
@@ -368,11 +506,13 @@ class Simulator:
         ValueError
             For bad arguments (message names the argument).
         SimulationError
-            On any MuJoCo warning or a non-finite state.
+            On any MuJoCo warning, a non-finite state, or a "fall" that comes with a
+            broken physics check (the integration broke down).
         """
         m, d = self.model, self.data
         dt = m.opt.timestep
-        n_rec, n_ctl = self.plan(
+        perturbation = perturbation or Perturbation()
+        plan = self.plan(
             speed,
             duration,
             record_rate=record_rate,
@@ -380,67 +520,127 @@ class Simulator:
             control_rate=control_rate,
             fall_angle=fall_angle,
             block_duration=block_duration,
+            perturbation=perturbation if state is None else None,
         )
-        n_records = round(duration / dt) // n_rec + 1
-        perturbation = perturbation or Perturbation()
+        n_total, n_rec, n_ctl = plan.n_steps, plan.n_rec, plan.n_ctl
         qpos0, qvel0 = state if state is not None else self.initial_state(speed, perturbation)
         self.reset(qpos0, qvel0)
+        rec_steps = np.arange(0, n_total + 1, n_rec, dtype=np.int64)
+        if rec_steps[-1] != n_total:
+            rec_steps = np.append(rec_steps, n_total)
+        n_records = rec_steps.size
         qpos = np.empty((n_records, m.nq))
         qvel = np.empty((n_records, m.nv))
-        torque = np.zeros(n_records)
+        traces = {name: np.empty(n_records) for name in TRACE_NAMES}
         qpos[0], qvel[0] = d.qpos, d.qvel
-        ctrl, act = d.ctrl, self._steer_act
-        if n_ctl:
-            ctrl[act] = torque[0] = float(steer_torque(0.0))
-        times = np.arange(n_records) * (n_rec * dt)
+        act = self._steer_act
+        if self._rollout is None:
+            from mujoco.rollout import Rollout as _MjRollout
+
+            self._rollout = _MjRollout(nthread=0)
+        chunk = min(_CHUNK_STEPS, n_total)
+        buf = np.empty((1, chunk, self._nstate))
+        ctl_buf = np.zeros((1, chunk, m.nu))
+        state0 = np.empty((1, self._nstate))
+        warm = np.empty((1, m.nv))
+        q_off = 1 + self.geometry.qadr["rear_frame"] + 3  # quaternion in the state vector
+        sin_fall = math.sin(fall_angle)
         rec_per_block = max(1, round(block_duration / (n_rec * dt)))
-        streamed = False
-        yaw_ref: float | None = None
         status, fall_time = "completed", None
-        last = n_records - 1
-        k = 0  # last record filled
-        checked = 0  # records 0..checked have been checked
+        checks = _Checks(speed)
+        yaw_ref: float | None = None
+        impulse = 0.0
+        k = 0  # records filled: 0..k
+        done = 0  # records 0..done-1 have traces
         step = 0
+        fell = False
         t0 = time.perf_counter()
-        while k < last:
+        while step < n_total:
+            c = min(chunk, n_total - step)
+            steps = np.arange(step, step + c)
+            control = None
             if n_ctl:
-                end = step + n_rec
-                while step < end:
-                    if step % n_ctl == 0:
-                        ctrl[act] = float(steer_torque(step * dt))
-                    n = min(end - step, n_ctl - step % n_ctl)
-                    mujoco.mj_step(m, d, n)
-                    step += n
-                torque[k + 1] = ctrl[act]
-            else:
-                mujoco.mj_step(m, d, n_rec)
-                step += n_rec
-            k += 1
-            qpos[k] = d.qpos
-            qvel[k] = d.qvel
-            if k - checked >= rec_per_block or k == last:
-                fell = self._check_block(qpos, checked + 1, k + 1, fall_angle)
-                if fell is not None:
-                    k = fell
-                    status, fall_time = "fallen", float(times[fell])
-                if on_block is not None:
-                    start = checked + 1 if streamed else 0
-                    block = self._traces(
-                        qpos, qvel, times, torque, start, k + 1, yaw_ref, full=False
+                u = self._controls(steer_torque, n_ctl, steps)
+                impulse += float(u.sum()) * dt
+                ctl_buf[0, :c, :] = 0.0
+                ctl_buf[0, :c, act] = u
+                control = ctl_buf[:, :c]
+            mujoco.mj_getState(m, d, state0[0], self._spec)
+            warm[0] = d.qacc_warmstart
+            out = buf[:, :c]
+            self._rollout.rollout(
+                [m],
+                [d],
+                state0,
+                control,
+                control_spec=int(mujoco.mjtState.mjSTATE_CTRL),
+                skip_checks=True,
+                nstep=c,
+                initial_warmstart=warm,
+                state=out,
+            )
+            self._check()
+            states = out[0]
+            if not np.isfinite(states).all():
+                bad = int(np.flatnonzero(~np.isfinite(states).all(axis=1))[0])
+                raise SimulationError(f"non-finite state at t = {(step + bad + 1) * dt:.6f} s")
+            quat = states[:, q_off : q_off + 4]
+            sin_roll = 2.0 * (quat[:, 2] * quat[:, 3] + quat[:, 0] * quat[:, 1])
+            over = np.flatnonzero(np.abs(sin_roll) > sin_fall)
+            end = step + c
+            if over.size:  # the first step beyond the fall angle ends the run
+                end = step + int(over[0]) + 1
+                fell = True
+            # records in (step, end]
+            lo, hi = np.searchsorted(rec_steps, [step + 1, end + 1])
+            for j in range(lo, hi):
+                row = states[rec_steps[j] - step - 1]
+                k = j
+                qpos[k] = row[1 : 1 + m.nq]
+                qvel[k] = row[1 + m.nq : 1 + m.nq + m.nv]
+            if fell and (hi == lo or rec_steps[hi - 1] != end):
+                k += 1
+                rec_steps[k] = end
+                row = states[end - step - 1]
+                qpos[k] = row[1 : 1 + m.nq]
+                qvel[k] = row[1 + m.nq : 1 + m.nq + m.nv]
+            step = end
+            if fell:
+                status, fall_time = "fallen", end * dt
+            if fell or k + 1 - done >= rec_per_block or step >= n_total:
+                yaw_ref = self._fill(
+                    traces, qpos, qvel, rec_steps, done, k + 1, yaw_ref, steer_torque, n_ctl
+                )
+                block = {name: arr[done : k + 1] for name, arr in traces.items()}
+                checks.update(block, self.geometry, qpos[done : k + 1])
+                if fell and end <= _BREAKDOWN_STEPS:
+                    raise SimulationError(
+                        f"integration broke down: |roll| passed the fall angle after {end} "
+                        f"step{'s' if end > 1 else ''} (t = {fall_time:.6f} s), faster than "
+                        "any fall; the model or the profile is wrong for this bicycle"
                     )
-                    yaw_ref = float(block["yaw"][-1])
-                    streamed = True
+                if on_block is not None:
                     on_block(block)
-                checked = k
-                if fell is not None:
-                    break
+                done = k + 1
+            if fell:
+                break
         wall = time.perf_counter() - t0
         n = k + 1
-        traces = self._traces(qpos, qvel, times, torque, 0, n)
+        # A fall (lift-off, sliding) leaves the limits behind by nature: the checks judge
+        # runs that stay upright.
+        warnings = list(checks.failed) if status == "completed" else []
+        if warnings:
+            status = "suspect"
+        meta = run_metadata(self.built, self.params)
+        meta["steer_torque"] = describe_input(steer_torque)
+        if steer_torque is not None:
+            meta["control_rate"] = 1.0 / (n_ctl * dt)
+            meta["steer_impulse_applied"] = impulse
+        meta["checks"] = checks.as_dict()
         return Rollout(
-            traces=traces,
-            qpos=qpos[:n].copy(),
-            qvel=qvel[:n].copy(),
+            traces={name: arr[:n] for name, arr in traces.items()},
+            qpos=qpos[:n],
+            qvel=qvel[:n],
             status=status,
             fall_time=fall_time,
             speed=float(speed),
@@ -450,41 +650,85 @@ class Simulator:
             record_rate=1.0 / (n_rec * dt),
             n_steps=step,
             wall_time=wall,
-            metadata=run_metadata(self.built, self.params),
+            metadata=meta,
+            warnings=warnings,
         )
 
-    def _check_block(self, qpos: np.ndarray, a: int, b: int, fall_angle: float) -> int | None:
-        """Raise on MuJoCo warnings or non-finite records ``a:b``; return the first fallen one."""
-        self._check()
-        block = qpos[a:b]
-        if not np.isfinite(block).all():
-            raise SimulationError(f"non-finite state in records {a} to {b - 1}")
-        f = self.geometry.qadr["rear_frame"] + 3
-        w, x, y, z = block[:, f], block[:, f + 1], block[:, f + 2], block[:, f + 3]
-        fallen = np.flatnonzero(np.abs(2.0 * (y * z + w * x)) > math.sin(fall_angle))
-        return int(a + fallen[0]) if fallen.size else None
-
-    def _traces(
-        self,
-        qpos,
-        qvel,
-        times,
-        torque,
-        a: int,
-        b: int,
-        yaw_ref: float | None = None,
-        *,
-        full: bool = True,
-    ) -> dict[str, np.ndarray]:
-        """Observables of records ``a:b``; yaw unwrapped continuing from ``yaw_ref`` (rad)."""
-        obs = observe(self.geometry, qpos[a:b], qvel[a:b], full=full)
+    def _fill(
+        self, traces, qpos, qvel, rec_steps, a: int, b: int, yaw_ref, steer_torque, n_ctl
+    ) -> float:
+        """Observables of records ``a:b`` into ``traces``; return the last yaw (rad)."""
+        dt = self.model.opt.timestep
+        obs = observe(self.geometry, qpos[a:b], qvel[a:b], full=True)
         yaw = obs["yaw"]
         ref = yaw[0] if yaw_ref is None else yaw_ref
         obs["yaw"] = np.unwrap(np.concatenate([[ref], yaw]))[1:]
-        out = {"t": times[a:b].copy()}
-        out.update(obs)
-        out["steer_torque"] = torque[a:b].copy()
-        return out
+        traces["t"][a:b] = rec_steps[a:b] * dt
+        for name, val in obs.items():
+            traces[name][a:b] = val
+        if n_ctl:
+            traces["steer_torque"][a:b] = self._controls(steer_torque, n_ctl, rec_steps[a:b])
+        else:
+            traces["steer_torque"][a:b] = 0.0
+        return float(traces["yaw"][b - 1])
+
+
+class _Checks:
+    """Running physical checks of a run against :data:`SLIP_LIMIT` and the others."""
+
+    def __init__(self, speed: float):
+        self.slip_scale = max(float(speed), 1.0)
+        self.energy0: float | None = None
+        self.max_slip = 0.0
+        self.max_energy_change = 0.0
+        self.max_contact = 0.0
+        self.failed: list[str] = []
+
+    def update(self, block: dict[str, np.ndarray], g: Geometry, qpos: np.ndarray) -> None:
+        if not block["t"].size:
+            return
+        if self.energy0 is None:
+            self.energy0 = float(block["energy"][0])
+        rear, front = contact_points(g, qpos)
+        self.max_slip = max(self.max_slip, float(block["slip"].max()))
+        de = np.abs(block["energy"] - self.energy0)
+        self.max_energy_change = max(self.max_energy_change, float(de.max()))
+        self.max_contact = max(
+            self.max_contact, float(np.abs(rear[:, 2]).max()), float(np.abs(front[:, 2]).max())
+        )
+        t = block["t"]
+        kinds = {f.split(" ")[0] for f in self.failed}
+        if "slip" not in kinds and self.max_slip > SLIP_LIMIT * self.slip_scale:
+            i = int(np.argmax(block["slip"] > SLIP_LIMIT * self.slip_scale))
+            self.failed.append(
+                f"slip speed {self.max_slip:.3g} m/s above the limit "
+                f"{SLIP_LIMIT * self.slip_scale:.3g} m/s (from t = {t[i]:.4f} s)"
+            )
+        limit = ENERGY_LIMIT * abs(self.energy0) + 1e-6
+        if "energy" not in kinds and self.max_energy_change > limit:
+            i = int(np.argmax(de > limit))
+            self.failed.append(
+                f"energy change {self.max_energy_change:.3g} J above the limit {limit:.3g} J "
+                f"(from t = {t[i]:.4f} s)"
+            )
+        if "contact" not in kinds and self.max_contact > CONTACT_LIMIT:
+            self.failed.append(
+                f"contact violation {self.max_contact:.3g} m above the limit "
+                f"{CONTACT_LIMIT:g} m (by t = {t[-1]:.4f} s)"
+            )
+
+    def as_dict(self) -> dict:
+        return {
+            "max_slip": self.max_slip,
+            "max_energy_change": self.max_energy_change,
+            "max_contact_violation": self.max_contact,
+            "limits": {
+                "slip": SLIP_LIMIT * self.slip_scale,
+                "energy": ENERGY_LIMIT * abs(self.energy0 or 0.0) + 1e-6,
+                "contact": CONTACT_LIMIT,
+            },
+            "failed": list(self.failed),
+        }
 
 
 def _check_positive(name: str, value: float) -> None:

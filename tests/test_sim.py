@@ -144,7 +144,8 @@ def test_warnings_are_errors(fast) -> None:
     with pytest.raises(SimulationError, match="mjWARN_BAD"):
         fast.run(5.0, 0.1, state=(qpos, qvel))
     # Auto-reset is disabled: the bad state is still there, not silently replaced.
-    assert not np.isfinite(fast.data.qacc).all() or not np.isfinite(fast.data.qpos).all()
+    bad = fast.data.qpos, fast.data.qacc
+    assert any(not np.isfinite(x).all() or np.abs(x).max() > 1e6 for x in bad)
 
 
 @pytest.mark.parametrize(
