@@ -319,7 +319,8 @@ def load_design(spec: str | Path) -> dict:
     Raises
     ------
     ParameterError
-        ``design: ...`` when the file cannot be read or parsed.
+        ``design: ...`` when the file cannot be read or parsed, or is a file of another
+        kind (a benchmark parameter file, a 17-parameter file), named in the message.
     """
     key = str(spec)
     if key == "typical":
@@ -334,9 +335,13 @@ def load_design(spec: str | Path) -> dict:
         except (OSError, UnicodeDecodeError) as exc:
             raise ParameterError(f"design: cannot read {key} ({exc})") from None
     try:
-        return tomllib.loads(text)
+        doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ParameterError(f"design: {key} is not valid TOML ({exc})") from None
+    from .parameters import check_file_kind
+
+    check_file_kind(doc, key, "design", "design")
+    return doc
 
 
 def _table(doc: Mapping, key: str) -> Mapping:

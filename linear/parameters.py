@@ -13,17 +13,28 @@ Sources a parameter set can come from:
   for lambda); the uncertainties are kept in :attr:`ParameterSet.uncertainties`.
 
 Every problem raises :class:`ParameterError` (a ``ValueError``) whose message starts
-with ``parameter 'NAME':`` (or ``bike:`` for problems with the source itself).
+with ``parameter 'NAME':`` (``parameters:`` when several keys are missing or unknown,
+all named in one line; ``bike:`` for problems with the source itself: no such file, a
+directory, or a file of another kind, which the message names with the command that
+takes it). :func:`to_toml` writes a complete, commented parameter file
+(``whipple params --template``: ``linear/data/template.toml``).
+
+Provenance: a set loaded from a file remembers the file (:attr:`ParameterSet.file`);
+:attr:`ParameterSet.digest` is a short SHA-256 of the 26 values. A file that keeps a
+built-in's ``name`` but changes its values is named ``"NAME (modified)"`` and gets its
+source from the file, not the built-in's citation.
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
 import re
 import sys
 import tomllib
 import warnings
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -41,6 +52,9 @@ __all__ = [
     "load",
     "from_mapping",
     "validate",
+    "file_kind",
+    "to_toml",
+    "template_text",
 ]
 
 #: The 26 keys of a parameter set, in the order of Meijaard 2007, Table 1.
@@ -113,6 +127,8 @@ class ParameterSet:
     uncertainties : dict of str to float
         One-standard-deviation uncertainty of each parameter where the source gives
         one (BicycleParameters files), in the parameter's unit; else empty.
+    file : str
+        The file the set was loaded from, ``""`` for a built-in or a mapping.
     """
 
     values: dict[str, float]
@@ -120,9 +136,29 @@ class ParameterSet:
     source: str = ""
     doi: str = ""
     uncertainties: dict[str, float] = field(default_factory=dict)
+    file: str = ""
 
     def __getitem__(self, key: str) -> float:
         return self.values[key]
+
+    @property
+    def digest(self) -> str:
+        """Short SHA-256 of the 26 values: 12 hex digits, the same for equal values.
+
+        The hash is over the JSON list of the values (shortest round-trip ``repr``) in
+        the order of :data:`PARAMETER_NAMES`; names, sources and files do not enter.
+        """
+        text = json.dumps([float(self.values[k]) for k in PARAMETER_NAMES])
+        return hashlib.sha256(text.encode()).hexdigest()[:12]
+
+    def provenance(self) -> dict[str, str | None]:
+        """``{"name", "file", "digest"}`` for outputs; ``file`` is ``None`` for a built-in."""
+        return {"name": self.name, "file": self.file or None, "digest": self.digest}
+
+    def label(self) -> str:
+        """One line naming the bicycle, its file and digest, e.g. for text outputs."""
+        where = f"file {self.file}" if self.file else "built-in"
+        return f"{self.name} ({where}, values sha256 {self.digest})"
 
     def as_dict(self) -> dict[str, float]:
         """Return a copy of the 26 parameter values, keyed by symbol."""
@@ -204,6 +240,30 @@ def _caller_level() -> int:
     return level
 
 
+_EXPECTED = "expected the symbols of Meijaard 2007 Table 1"
+
+
+def _check_keys(raw: Mapping[str, object]) -> None:
+    """Every missing and unknown key at once, in one line."""
+    unknown = [k for k in raw if k not in PARAMETER_NAMES]
+    missing = [k for k in PARAMETER_NAMES if k not in raw]
+    if not unknown and not missing:
+        return
+    if len(unknown) + len(missing) == 1:
+        if unknown:
+            raise _fail(unknown[0], f"unknown parameter ({_EXPECTED})")
+        raise _fail(missing[0], "missing")
+    parts = []
+    if missing:
+        parts.append(f"missing {', '.join(repr(k) for k in missing)}")
+    if unknown:
+        parts.append(f"unknown {', '.join(repr(k) for k in unknown)}")
+    raise ParameterError(
+        f"parameters: {'; '.join(parts)} ({_EXPECTED}; "
+        "'whipple params --template' writes a complete file)"
+    )
+
+
 def validate(values: Mapping[str, object]) -> dict[str, float]:
     """Check a raw mapping of parameters and return it as floats.
 
@@ -232,12 +292,7 @@ def validate(values: Mapping[str, object]) -> dict[str, float]:
         For a frame inertia that breaks the triangle inequality within the tolerance.
     """
     raw = {_BP_ALIASES.get(k, k): v for k, v in values.items()}
-    for key in raw:
-        if key not in PARAMETER_NAMES:
-            raise _fail(key, "unknown parameter (expected the symbols of Meijaard 2007 Table 1)")
-    for key in PARAMETER_NAMES:
-        if key not in raw:
-            raise _fail(key, "missing")
+    _check_keys(raw)
     out = {key: _as_float(key, raw[key]) for key in PARAMETER_NAMES}
     for key in (*_MASSES, *_POSITIVE_LENGTHS):
         if out[key] <= 0.0:
@@ -294,11 +349,81 @@ def from_mapping(
     )
 
 
+#: Kinds of input file, what each holds, and the command that takes it.
+FILE_KINDS: dict[str, tuple[str, str]] = {
+    "parameters": (
+        "a benchmark parameter file",
+        "--bike takes it (whipple stability --bike FILE)",
+    ),
+    "papadopoulos17": (
+        "a 17-parameter (Papadopoulos) file",
+        "only 'whipple design coefficients --bike FILE' takes it",
+    ),
+    "design": (
+        "an F1 physical design",
+        "'whipple design params --design FILE --out F2.toml' makes a parameter file of it",
+    ),
+}
+_DESIGN_TABLES = {"frame", "fork", "wheels", "rider", "extra"}
+
+
+def file_kind(doc: Mapping[str, object]) -> str:
+    """What a parsed TOML document is: ``parameters``, ``papadopoulos17``, ``design``
+    or ``unknown`` (see :data:`FILE_KINDS`)."""
+    if isinstance(doc.get("parameters"), dict):
+        return "parameters"
+    if isinstance(doc.get("papadopoulos"), dict):
+        return "papadopoulos17"
+    if _DESIGN_TABLES & set(doc):
+        return "design"
+    return "unknown"
+
+
+def check_file_kind(doc: Mapping[str, object], origin: str, want: str, option: str) -> None:
+    """Refuse a TOML document of another kind than ``want``, saying what it is.
+
+    Raises
+    ------
+    ParameterError
+        ``"<option>: ORIGIN is <kind>, not <wanted kind>; <the command that takes it>"``.
+    """
+    kind = file_kind(doc)
+    if kind == want or kind == "unknown":
+        return
+    what, command = FILE_KINDS[kind]
+    raise ParameterError(f"{option}: {origin} is {what}, not {FILE_KINDS[want][0]}; {command}")
+
+
+def _builtin_values(name: str) -> dict[str, float] | None:
+    if name not in BUILTIN:
+        return None
+    return _load_builtin(name).values
+
+
+def _with_provenance(p: ParameterSet, origin: str) -> ParameterSet:
+    """Mark a file's set with its file; a built-in's name on other values is marked."""
+    source, name, doi = p.source, p.name, p.doi
+    builtin = _builtin_values(p.name)
+    if builtin is not None and builtin != p.values:
+        name = f"{p.name} (modified)"
+        source = f"{origin} (values differ from the built-in '{p.name}')"
+        doi = ""
+    return ParameterSet(
+        values=p.values,
+        name=name,
+        source=source,
+        doi=doi,
+        uncertainties=p.uncertainties,
+        file=origin,
+    )
+
+
 def _from_toml_text(text: str, origin: str, default_name: str) -> ParameterSet:
     try:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ParameterError(f"bike: {origin} is not valid TOML ({exc})") from None
+    check_file_kind(doc, origin, "parameters", "bike")
     table = doc.get("parameters")
     if not isinstance(table, dict):
         raise ParameterError(f"bike: {origin} has no [parameters] table")
@@ -357,6 +482,11 @@ def _from_bp_text(text: str, origin: str, default_name: str) -> ParameterSet:
     )
 
 
+def _load_builtin(key: str) -> ParameterSet:
+    text = resources.files("whipple.linear").joinpath("data", BUILTIN[key]).read_text("utf-8")
+    return _from_toml_text(text, f"built-in '{key}'", key)
+
+
 def load(spec: str | Path) -> ParameterSet:
     """Load a parameter set by built-in name or from a file.
 
@@ -373,14 +503,19 @@ def load(spec: str | Path) -> ParameterSet:
     Raises
     ------
     ParameterError
-        If nothing of that name exists, the file cannot be read or parsed, or the
+        If nothing of that name exists, it is a directory or a file of another kind
+        (a 17-parameter file, an F1 design), the file cannot be read or parsed, or the
         parameters are invalid.
     """
     key = str(spec)
     if key in BUILTIN:
-        text = resources.files("whipple.linear").joinpath("data", BUILTIN[key]).read_text("utf-8")
-        return _from_toml_text(text, f"built-in '{key}'", key)
+        return _load_builtin(key)
     path = Path(key)
+    if path.is_dir():
+        raise ParameterError(
+            f"bike: {key} is a directory; give a parameter file (.toml or BicycleParameters "
+            f".txt) or a built-in name ({', '.join(BUILTIN)})"
+        )
     if not path.is_file():
         raise ParameterError(
             f"bike: no built-in bicycle or file named '{key}' (built-ins: {', '.join(BUILTIN)})"
@@ -390,7 +525,94 @@ def load(spec: str | Path) -> ParameterSet:
     except (OSError, UnicodeDecodeError) as exc:
         raise ParameterError(f"bike: cannot read {key} ({exc})") from None
     if path.suffix.lower() == ".toml":
-        return _from_toml_text(text, key, path.stem)
+        return _with_provenance(_from_toml_text(text, key, path.stem), key)
     if path.suffix.lower() == ".txt":
-        return _from_bp_text(text, key, path.stem)
+        return _with_provenance(_from_bp_text(text, key, path.stem), key)
     raise ParameterError(f"bike: {key} must be a .toml file or a BicycleParameters .txt file")
+
+
+def _toml_str(text: str) -> str:
+    return json.dumps(text, ensure_ascii=False)
+
+
+#: What each parameter is (Meijaard 2007, Table 1), for :func:`to_toml`.
+DESCRIPTIONS: dict[str, str] = {
+    "w": "wheelbase",
+    "c": "trail (negative: the front contact ahead of the steer axis)",
+    "lambda": "steer-axis tilt from vertical (pi/2 - head angle)",
+    "g": "gravitational acceleration",
+    "rR": "rear wheel radius",
+    "mR": "rear wheel mass",
+    "IRxx": "rear wheel diametral moment of inertia (= IRzz)",
+    "IRyy": "rear wheel spin moment of inertia (<= 2 IRxx)",
+    "xB": "rear frame (with rider) mass centre, ahead of the rear contact",
+    "zB": "rear frame mass centre, z down: negative above the ground",
+    "mB": "rear frame (with rider) mass",
+    "IBxx": "rear frame inertia about its mass centre",
+    "IByy": "",
+    "IBzz": "",
+    "IBxz": "",
+    "xH": "front frame (fork, handlebar) mass centre, ahead of rear contact",
+    "zH": "front frame mass centre, z down",
+    "mH": "front frame mass",
+    "IHxx": "front frame inertia about its mass centre",
+    "IHyy": "",
+    "IHzz": "",
+    "IHxz": "",
+    "rF": "front wheel radius",
+    "mF": "front wheel mass",
+    "IFxx": "front wheel diametral moment of inertia (= IFzz)",
+    "IFyy": "front wheel spin moment of inertia (<= 2 IFxx)",
+}
+
+
+def to_toml(p: ParameterSet, header: Sequence[str] = ()) -> str:
+    """A complete, commented parameter file of ``p``, readable by :func:`load`.
+
+    Parameters
+    ----------
+    p : ParameterSet
+    header : sequence of str
+        Comment lines written first (without ``#``).
+
+    Returns
+    -------
+    str
+        TOML text: ``name``, ``source``, ``doi`` and the 26 parameters of ``[parameters]``,
+        each with its unit and meaning as a comment.
+    """
+    lines = [f"# {h}".rstrip() for h in header]
+    lines += [
+        "# Axes of Meijaard et al. 2007: origin at the rear contact point, x forward, y right,",
+        "# z down; SI units; angles in radians. Validation: positive masses, radii, wheelbase",
+        "# and g; lambda in (-pi/2, pi/2); positive-definite inertias (Ixx Izz > Ixz^2).",
+        f"name = {_toml_str(p.name)}",
+        f"source = {_toml_str(p.source)}",
+        f"doi = {_toml_str(p.doi)}",
+        "",
+        "[parameters]",
+    ]
+    width = max(len(f"{k} = {p.values[k]!r}") for k in PARAMETER_NAMES)
+    for key in PARAMETER_NAMES:
+        assign = f"{key} = {float(p.values[key])!r}"
+        note = DESCRIPTIONS.get(key, "")
+        lines.append(f"{assign:<{width}}  # {UNITS[key]}" + (f"; {note}" if note else ""))
+    return "\n".join(lines) + "\n"
+
+
+def template_text() -> str:
+    """The parameter-file template (``whipple params --template``): the benchmark's values.
+
+    The same text as ``linear/data/template.toml``; it loads back to the benchmark
+    bicycle's values under the name ``my bicycle``.
+    """
+    bench = _load_builtin("benchmark")
+    mine = ParameterSet(values=bench.values, name="my bicycle", source="", doi="")
+    return to_toml(
+        mine,
+        header=(
+            "Parameter file of the whipple-rig (whipple params --template): the benchmark",
+            "bicycle of Meijaard et al. 2007, Table 1. Change the values, name and source;",
+            "use it as: whipple stability --bike THIS_FILE.toml",
+        ),
+    )

@@ -83,10 +83,10 @@ _SIM = ["simulate", "--bike", "benchmark", "--speed", "5", "--out", "x.mcap"]
         (["eig", "--bike", "benchmark", "--speeds", "0:1:0"], "whipple: speeds: count must"),
         (["eig", "--bike", "benchmark"], "whipple: the following arguments are required: --speeds"),
         (["stability"], "whipple: the following arguments are required: --bike"),
-        (["plot", "eig", "--bike", "benchmark", "--out", "x.jpg"], "whipple: out: must be a .png"),
+        (["plot", "eig", "--bike", "benchmark", "--out", "x.jpg"], "whipple: --out: must end in"),
         (
             ["plot", "eig", "--bike", "benchmark", "--out", "/no/such/dir/x.png"],
-            "whipple: out: cannot write",
+            "whipple: --out: directory '/no/such/dir' does not exist",
         ),
         (["frobnicate"], "whipple: argument command: invalid choice"),
         (["eig", "--bike", "benchmark", "--speeds", "1e300"], "whipple: speeds: |v| must be at"),

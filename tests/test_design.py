@@ -180,10 +180,10 @@ def test_cli_errors_name_the_option(tmp_path, capsys):
             .replace("wheelbase = 1.05", "wheelbase = 0.5")
         )
         run(["design", "params", "--design", str(doc), "--out", str(tmp_path / "o.toml")])
-    with pytest.raises(ValueError, match=r"^out:"):
+    with pytest.raises(ValueError, match=r"^--out:"):
         run(["design", "coefficients", "--bike", "benchmark", "--out", str(tmp_path / "no/x")])
     capsys.readouterr()
-    with pytest.raises(ValueError, match=r"^plot:"):
+    with pytest.raises(ValueError, match=r"^--plot:"):
         run(["design", "sensitivity", "--bike", "benchmark", "--plot", "x.jpg"])
     assert capsys.readouterr().out == ""  # refused before any table is printed
 

@@ -168,7 +168,7 @@ def test_benchmark_has_no_warning():
         ("[parameters\n", "bike: {f} is not valid TOML"),
         ("name = 'x'\n", "bike: {f} has no [parameters] table"),
         ("colour = 'red'\n[parameters]\nw = 1.0\n", "bike: {f} has unknown top-level key 'colour'"),
-        ("[parameters]\nw = 1.0\n", "parameter 'c': missing"),
+        ("[parameters]\nw = 1.0\n", "parameters: missing 'c', 'lambda', 'g'"),
     ],
 )
 def test_bad_toml_files(tmp_path, text, message):

@@ -1,16 +1,20 @@
 """The ``whipple`` command.
 
-Subcommands::
+Subcommands (each with ``--help``, which shows defaults and units)::
 
     whipple stability --bike NAME|FILE [--json]
-    whipple eig --bike NAME|FILE --speeds SPEC [--json]
-    whipple plot eig --bike NAME|FILE --out FILE.png [--speeds SPEC]
-    whipple simulate ...   (see ``whipple simulate --help``)
+    whipple eig       --bike NAME|FILE --speeds SPEC [--json | --csv]
+    whipple matrices  --bike NAME|FILE [--speed V] [--json]
+    whipple params    --template | --bike NAME|FILE  [--out FILE.toml]
+    whipple plot eig  --bike NAME|FILE --out FILE.png|.svg|.pdf [--speeds SPEC]
+    whipple simulate | compare | render | design | log ...
 
 Exit status: 0 success; 1 a check failed (``compare``: an eigenvalue outside the
 tolerance); 2 bad input, with one line on standard error that names the parameter or
-option and the problem; 3 a failure while running (e.g. an unstable simulation), one
-line; 130 interrupted.
+option and the problem (also an ``--out`` that cannot be written, checked before any
+work); 3 a failure while running (e.g. an unstable simulation), one line; 130
+interrupted. Output cut short by its reader (``whipple eig ... | head -1``) is not an
+error. Python warnings are shown as one line each, ``whipple: warning: ...``.
 """
 
 from __future__ import annotations
@@ -20,70 +24,37 @@ import importlib
 import json
 import os
 import sys
+import warnings
 from collections.abc import Sequence
 
 import numpy as np
 
+from whipple.cli.common import (
+    EXIT_BAD_INPUT,
+    EXIT_FAILURE,
+    EXIT_INTERRUPTED,
+    Parser,
+    UsageError,
+    check_figure_out,
+    check_out,
+    parse_speeds,
+    reset_warnings,
+    show_warning,
+    speed_value,
+    write_text,
+)
 from whipple.cli.figures import save_figure
 
-__all__ = ["main", "parse_speeds", "build_parser"]
+__all__ = ["main", "parse_speeds", "build_parser", "EXIT_FAILURE"]
 
-#: Exit status for a failure while running, distinct from a failed check (1) and bad
-#: input (2).
-EXIT_FAILURE = 3
-_MAX_SPEEDS = 1_000_000
-#: Largest |speed| (m/s) the commands accept; beyond it the quartic's coefficients (v^4)
-#: leave the range where the eigenvalues are accurate.
-_MAX_SPEED = 1e6
+# Old names, kept for the modules and tests that import them from here.
+_Parser = Parser
+_UsageError = UsageError
 # Subcommand modules that could not be imported, and why (shown on invalid choice).
 _MISSING: dict[str, str] = {}
-
-
-class _Parser(argparse.ArgumentParser):
-    """Argument parser whose errors are one line and exit status 2."""
-
-    def error(self, message: str) -> None:  # type: ignore[override]
-        raise _UsageError(message)
-
-
-class _UsageError(Exception):
-    pass
-
-
-def parse_speeds(spec: str) -> np.ndarray:
-    """Parse a speed list: ``"1,2.5,4"`` or ``"start:stop:count"`` (m/s).
-
-    Raises
-    ------
-    ValueError
-        ``speeds: ...`` naming the problem.
-    """
-    text = spec.strip()
-    try:
-        if ":" in text:
-            parts = text.split(":")
-            if len(parts) != 3:
-                raise ValueError
-            start, stop = float(parts[0]), float(parts[1])
-            count = int(parts[2])
-            if count < 1 or count > _MAX_SPEEDS:
-                raise ValueError(f"speeds: count must be between 1 and {_MAX_SPEEDS}, got {count}")
-            values = np.linspace(start, stop, count)
-        else:
-            values = np.array([float(x) for x in text.split(",")])
-    except ValueError as exc:
-        if str(exc).startswith("speeds:"):
-            raise
-        raise ValueError(
-            f"speeds: expected a comma list like 1,2,3 or start:stop:count, got {spec!r}"
-        ) from None
-    if values.size == 0 or not np.all(np.isfinite(values)):
-        raise ValueError(f"speeds: all speeds must be finite numbers, got {spec!r}")
-    if np.max(np.abs(values)) > _MAX_SPEED:
-        raise ValueError(
-            f"speeds: |v| must be at most {_MAX_SPEED:g} m/s, got {np.max(np.abs(values)):g}"
-        )
-    return values
+_BIKE_HELP = (
+    "built-in name (benchmark, assignment) or a parameter file (.toml, BicycleParameters .txt)"
+)
 
 
 def _load(spec: str):
@@ -96,16 +67,31 @@ def _fmt(x: float | None) -> str:
     return "none" if x is None else f"{x:.6f} m/s"
 
 
+def _finite_or_none(x):
+    if isinstance(x, list):
+        return [_finite_or_none(y) for y in x]
+    return x if np.isfinite(x) else None
+
+
+def _pairs(z: np.ndarray) -> list:
+    """Complex array -> nested lists ending in ``[re, im]`` (non-finite -> ``null``)."""
+    return _finite_or_none(np.stack([z.real, z.imag], axis=-1).tolist())
+
+
+def _json(obj: dict) -> None:
+    print(json.dumps(obj, allow_nan=False))
+
+
 def _cmd_stability(args: argparse.Namespace) -> int:
     from whipple.linear.stability import summary
 
     p = _load(args.bike)
     s = summary(p)
     if args.json:
-        out = {"bike": p.name, "source": p.source, **s.as_dict()}
-        print(json.dumps(out, allow_nan=False))
+        _json({"bike": p.provenance(), "source": p.source, **s.as_dict()})
         return 0
-    print(f"bicycle: {p.name}  ({p.source})")
+    print(f"bicycle: {p.label()}")
+    print(f"source: {p.source}")
     if not s.stable_ranges:
         print("self-stable range: none (not self-stable at any forward speed)")
     for (lo, hi), (lt, ht) in zip(s.stable_ranges, s.limiting_tests, strict=True):
@@ -119,22 +105,46 @@ def _cmd_stability(args: argparse.Namespace) -> int:
     return 0
 
 
-def _cmd_eig(args: argparse.Namespace) -> int:
-    from whipple.linear.eigen import MODE_NAMES, eigenvalues
+def _column_names() -> list[str]:
+    """CSV columns of ``eig --csv``: ``speed`` and ``MODE_re``, ``MODE_im`` per column."""
+    from whipple.linear.eigen import MODE_NAMES
 
-    p = _load(args.bike)
-    speeds = parse_speeds(args.speeds)
-    lam = eigenvalues(p, speeds)
-    if args.json:
-        out = {
-            "bike": p.name,
-            "modes": list(MODE_NAMES),
-            "speeds": speeds.tolist(),
-            "eigenvalues": np.stack([lam.real, lam.imag], axis=-1).tolist(),
-        }
-        print(json.dumps(out, allow_nan=False))
-        return 0
-    print(f"bicycle: {p.name}; eigenvalues in 1/s")
+    names, seen = ["speed"], {}
+    for mode in MODE_NAMES:
+        seen[mode] = seen.get(mode, 0) + 1
+        tag = f"{mode}_{seen[mode]}" if MODE_NAMES.count(mode) > 1 else mode
+        names += [f"{tag}_re", f"{tag}_im"]
+    return names
+
+
+def _eig_csv(speeds: np.ndarray, lam: np.ndarray) -> str:
+    rows = [",".join(_column_names())]
+    for v, row in zip(speeds, lam, strict=True):
+        cells = [repr(float(v))]
+        for z in row:
+            cells += [repr(float(z.real)), repr(float(z.imag))]
+        rows.append(",".join(cells))
+    return "\n".join(rows) + "\n"
+
+
+def _eig_json(p, speeds: np.ndarray) -> dict:
+    from whipple.linear.conventions import STATE_NAMES
+    from whipple.linear.eigen import MODE_NAMES, eigen
+
+    e = eigen(p, speeds)
+    return {
+        "bike": p.provenance(),
+        "modes": list(MODE_NAMES),
+        "state": list(STATE_NAMES),
+        "speeds": speeds.tolist(),
+        "eigenvalues": _pairs(e.values),
+        # (speed, mode, state, [re, im]): vectors[i, :, k] is the eigenvector of mode k.
+        "eigenvectors": _pairs(np.swapaxes(e.vectors, -1, -2)),
+    }
+
+
+def _eig_text(p, speeds: np.ndarray, lam: np.ndarray) -> None:
+    print(f"bicycle: {p.label()}; eigenvalues in 1/s")
     print(f"{'v (m/s)':>9}  {'weave':>26}  {'capsize':>12}  {'castor':>12}")
     for v, row in zip(speeds, lam, strict=True):
         weave = f"{row[0].real:.6f} {'+-' if row[0].imag else '  '} {abs(row[0].imag):.6f}j"
@@ -143,10 +153,87 @@ def _cmd_eig(args: argparse.Namespace) -> int:
         cap = f"{row[2].real:12.6f}" if row[2].imag == 0 else f"{row[2]:.4f}"
         cas = f"{row[3].real:12.6f}" if row[3].imag == 0 else f"{row[3]:.4f}"
         print(f"{v:9.4f}  {weave:>26}  {cap:>12}  {cas:>12}")
+
+
+def _cmd_eig(args: argparse.Namespace) -> int:
+    from whipple.linear.eigen import eigenvalues
+
+    if args.json and args.csv:
+        raise ValueError("--csv: cannot be combined with --json")
+    p = _load(args.bike)
+    speeds = parse_speeds(args.speeds)
+    if args.json:
+        _json(_eig_json(p, speeds))
+        return 0
+    lam = eigenvalues(p, speeds)
+    if args.csv:
+        sys.stdout.write(_eig_csv(speeds, lam))
+        return 0
+    _eig_text(p, speeds, lam)
+    return 0
+
+
+def _matrix_text(name: str, unit: str, a: np.ndarray) -> list[str]:
+    lines = [f"{name} ({unit}):"]
+    lines += ["  " + " ".join(f"{x:>16.10g}" for x in row) for row in np.asarray(a)]
+    return lines
+
+
+def _cmd_matrices(args: argparse.Namespace) -> int:
+    from whipple.linear.canonical import canonical
+    from whipple.linear.conventions import STATE_NAMES
+    from whipple.linear.statespace import state_matrices
+
+    p = _load(args.bike)
+    m = canonical(p)
+    a, b = state_matrices(m, 0.0 if args.speed is None else args.speed)
+    blocks = {
+        "M": ("kg m^2", m.M),
+        "C1": ("kg m^2, times v in m/s", m.C1),
+        "K0": ("kg m, times g in m/s^2", m.K0),
+        "K2": ("kg, times v^2", m.K2),
+    }
+    if args.speed is not None:
+        blocks["A"] = (f"1/s and 1/s^2, at v = {args.speed:g} m/s", a)
+    blocks["B"] = ("1/(kg m^2), inputs [T_phi, T_delta] in N m", b)
+    if args.json:
+        out = {"bike": p.provenance(), "g": float(m.g), "speed": args.speed}
+        out["state"], out["inputs"] = list(STATE_NAMES), ["T_phi", "T_delta"]
+        out["units"] = {k: unit for k, (unit, _) in blocks.items()}
+        out.update({k: np.asarray(v).tolist() for k, (_, v) in blocks.items()})
+        _json(out)
+        return 0
+    print(f"bicycle: {p.label()}")
+    print(f"M q'' + v C1 q' + (g K0 + v^2 K2) q = f, q = [phi, delta] (rad), g = {m.g:g} m/s^2")
+    print(f"x' = A x + B f, x = [{', '.join(STATE_NAMES)}]")
+    for name, (unit, mat) in blocks.items():
+        print("\n".join(_matrix_text(name, unit, mat)))
+    return 0
+
+
+def _cmd_params(args: argparse.Namespace) -> int:
+    from whipple.linear.parameters import template_text, to_toml
+
+    if args.template == (args.bike is not None):
+        raise ValueError("params: give either --template or --bike")
+    out = check_out(args.out, suffixes=(".toml",), stream_ok=True)
+    if args.template:
+        text = template_text()
+    else:
+        p = _load(args.bike)
+        text = to_toml(p, header=(f"Parameters of {p.label()}; written by whipple params.",))
+    where = write_text(out, text)
+    if out is not None:
+        print(where)
     return 0
 
 
 def _cmd_plot_eig(args: argparse.Namespace) -> int:
+    out = check_figure_out(args.out)
+    p = _load(args.bike)
+    speeds = parse_speeds(args.speeds)
+    if np.unique(speeds).size < 2:
+        raise ValueError(f"speeds: a plot needs at least two different speeds, got {args.speeds!r}")
     import matplotlib
 
     matplotlib.use("Agg")
@@ -156,54 +243,71 @@ def _cmd_plot_eig(args: argparse.Namespace) -> int:
     from whipple.linear.plotting import plot_eigenvalues
     from whipple.linear.stability import summary
 
-    p = _load(args.bike)
-    speeds = parse_speeds(args.speeds)
-    if np.unique(speeds).size < 2:
-        raise ValueError(f"speeds: a plot needs at least two different speeds, got {args.speeds!r}")
-    if not args.out.lower().endswith(".png"):
-        raise ValueError(f"out: must be a .png file, got {args.out!r}")
     fig, ax = plt.subplots(figsize=(8, 5), dpi=120)
     plot_eigenvalues(
         ax, speeds, eigenvalues(p, speeds), summary(p), title=f"Eigenvalues of the {p.name} bicycle"
     )
     fig.tight_layout()
-    save_figure(fig, args.out, "out")
-    print(args.out)
+    save_figure(fig, out, "--out")
+    print(out)
     return 0
+
+
+def _bike(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--bike", required=True, help=_BIKE_HELP)
+
+
+def _add_linear_parsers(sub) -> None:
+    p = sub.add_parser("stability", help="self-stable speed range and critical speeds")
+    _bike(p)
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=_cmd_stability)
+
+    p = sub.add_parser("eig", help="eigenvalues (1/s) at given speeds")
+    _bike(p)
+    p.add_argument(
+        "--speeds", required=True, help="comma list or start:stop:count (m/s, >= 0), e.g. 0:10:101"
+    )
+    p.add_argument(
+        "--json", action="store_true", help="one JSON object, with eigenvalues and eigenvectors"
+    )
+    p.add_argument(
+        "--csv", action="store_true", help="CSV: speed, then re and im (1/s) of each mode"
+    )
+    p.set_defaults(func=_cmd_eig)
+
+    p = sub.add_parser("matrices", help="canonical matrices M, C1, K0, K2 and state space A, B")
+    _bike(p)
+    p.add_argument("--speed", type=speed_value, help="speed (m/s) of the state matrix A")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=_cmd_matrices)
+
+    p = sub.add_parser("params", help="write a complete, commented parameter file")
+    p.add_argument("--template", action="store_true", help="the template (the benchmark's values)")
+    p.add_argument("--bike", help=f"write this bicycle's file instead: {_BIKE_HELP}")
+    p.add_argument("--out", default="-", help="output .toml file, or - for standard output")
+    p.set_defaults(func=_cmd_params)
+
+    p = sub.add_parser("plot", help="figures")
+    psub = p.add_subparsers(dest="figure", required=True, parser_class=Parser)
+    q = psub.add_parser("eig", help="eigenvalues against speed (assignment figure b)")
+    _bike(q)
+    q.add_argument("--out", required=True, help="output figure: .png, .svg or .pdf")
+    q.add_argument("--speeds", default="0:10:1001", help="speeds (m/s, >= 0)")
+    q.set_defaults(func=_cmd_plot_eig)
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``whipple`` command."""
-    parser = _Parser(prog="whipple", description="Whipple bicycle validation rig")
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    from whipple import __version__
 
-    def bike(p: argparse.ArgumentParser) -> None:
-        p.add_argument(
-            "--bike",
-            required=True,
-            help="built-in name (benchmark, assignment) or a .toml / .txt file",
-        )
-
-    p = sub.add_parser("stability", help="self-stable speed range and critical speeds")
-    bike(p)
-    p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.set_defaults(func=_cmd_stability)
-
-    p = sub.add_parser("eig", help="eigenvalues at given speeds")
-    bike(p)
-    p.add_argument("--speeds", required=True, help="comma list or start:stop:count (m/s)")
-    p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.set_defaults(func=_cmd_eig)
-
-    p = sub.add_parser("plot", help="figures")
-    psub = p.add_subparsers(dest="figure", required=True, parser_class=_Parser)
-    q = psub.add_parser("eig", help="eigenvalues against speed (assignment figure b)")
-    bike(q)
-    q.add_argument("--out", required=True, help="output PNG file")
-    q.add_argument("--speeds", default="0:10:1001", help="speeds (default 0:10:1001)")
-    q.set_defaults(func=_cmd_plot_eig)
+    parser = Parser(prog="whipple", description="Whipple bicycle validation rig")
+    parser.add_argument("--version", action="version", version=f"whipple {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
+    _add_linear_parsers(sub)
 
     from whipple.cli.design import add_design_parser
+    from whipple.cli.log import add_log_parser
 
     add_design_parser(sub)
     # The MuJoCo layers: importing mujoco can fail (not installed, or a MUJOCO_GL it
@@ -218,28 +322,57 @@ def build_parser() -> argparse.ArgumentParser:
             getattr(importlib.import_module(module), adder)(sub)
         except Exception as exc:
             _MISSING[module] = f"{type(exc).__name__}: {exc}".splitlines()[0]
+    add_log_parser(sub)
     return parser
+
+
+def _quiet_stdout() -> None:
+    """After a closed pipe: send what is left of standard output to /dev/null."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):  # not a real file (captured in tests)
+        pass
+
+
+def _run(args: argparse.Namespace) -> int:
+    with warnings.catch_warnings():
+        if not sys.warnoptions:  # -W / PYTHONWARNINGS given: the user's choice stands
+            # whipple's own (InertiaWarning, InertiaAdjustedWarning, ...) are UserWarnings;
+            # show_warning shows each once. Other categories keep the filters in force.
+            warnings.filterwarnings("always", category=UserWarning)
+        warnings.showwarning = show_warning
+        reset_warnings()
+        code = int(args.func(args) or 0)
+        sys.stdout.flush()  # a closed pipe shows here, not at exit
+    return code
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command; return the exit status."""
     parser = build_parser()
     try:
-        args = parser.parse_args(argv)
-        return int(args.func(args) or 0)
-    except _UsageError as exc:
+        try:
+            args = parser.parse_args(argv)
+        except SystemExit as exc:  # --help, --version
+            return exc.code if isinstance(exc.code, int) else 0
+        return _run(args)
+    except BrokenPipeError:  # the reader went away (| head): not an error
+        _quiet_stdout()
+        return 0
+    except UsageError as exc:
         why = "; ".join(f"{m} unavailable ({e})" for m, e in _MISSING.items())
         print(
             f"whipple: {exc}" + (f" [{why}]" if why and "invalid choice" in str(exc) else ""),
             file=sys.stderr,
         )
-        return 2
+        return EXIT_BAD_INPUT
     except ValueError as exc:  # ParameterError and option errors
         print(f"whipple: {exc}", file=sys.stderr)
-        return 2
+        return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("whipple: interrupted", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
     except Exception as exc:  # a failure while running (e.g. an unstable simulation)
         if os.environ.get("WHIPPLE_DEBUG"):
             raise

@@ -3,14 +3,17 @@
 Subcommands (wire them in with :func:`add_design_parser`)::
 
     whipple design params --design F1.toml|typical --out F2.toml [--out17 F2_p17.toml]
-    whipple design coefficients --bike NAME|FILE --out FCO.json
-    whipple design sensitivity --bike NAME|FILE [--out table.csv] [--plot bars.png]
-    whipple design optimise --bike NAME|FILE --out best.toml
+    whipple design coefficients --bike NAME|FILE --out FCO.json|-
+    whipple design sensitivity --bike NAME|FILE [--out table.csv|-] [--plot bars.png|.svg|.pdf]
+    whipple design optimise --bike NAME|FILE --out best.toml|-
                             [--objective widen|lower-weave] [--steps N]
 
 ``--bike`` takes what :func:`linear.parameters.load` takes, or a 17-parameter TOML file
 with a ``[papadopoulos]`` table (``coefficients`` only: the others need the 25
-benchmark parameters). Bad input raises ``ValueError`` naming the option or parameter.
+benchmark parameters). Bad input raises ``ValueError`` naming the option or parameter;
+every output path is checked before any work (:func:`whipple.cli.common.check_out`);
+``-`` writes a one-stream output (JSON, CSV, TOML) to standard output, and the lines
+that would go there otherwise go to standard error.
 """
 
 from __future__ import annotations
@@ -18,22 +21,22 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import sys
 import tomllib
 import warnings
 from pathlib import Path
 
 import numpy as np
 
+from whipple.cli.common import check_figure_out, check_out, warn_line, write_text
 from whipple.cli.figures import save_figure
 
 __all__ = ["add_design_parser", "coefficient_report"]
 
 
-def _write(path: str, text: str, option: str = "out") -> None:
-    try:
-        Path(path).write_text(text, "utf-8")
-    except OSError as exc:
-        raise ValueError(f"{option}: cannot write {path!r} ({exc.strerror or exc})") from None
+def _info_stream(out: Path | None):
+    """Where the readable lines go: standard error when the output itself is on stdout."""
+    return sys.stderr if out is None else sys.stdout
 
 
 def _is_p17(spec: str) -> bool:
@@ -110,6 +113,12 @@ def _cmd_params(args: argparse.Namespace) -> int:
     from whipple.linear.design import design_from_file, parameters_to_toml
     from whipple.linear.parameters import InertiaWarning
 
+    out = check_out(args.out, suffixes=(".toml",))
+    out17 = check_out(
+        args.out17 or str(out.with_name(out.stem + "_p17.toml")),
+        suffixes=(".toml",),
+        option="--out17",
+    )
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", InertiaWarning)
         p = design_from_file(args.design)
@@ -118,44 +127,51 @@ def _cmd_params(args: argparse.Namespace) -> int:
     notes += [f"warning: {w.message}" for w in caught]
     notes += ["17-parameter form (Papadopoulos 1987; SI):"]
     notes += [f"  {k} = {q.values[k]!r}" for k in pap.NAMES]
-    _write(args.out, parameters_to_toml(p, notes))
-    out17 = args.out17 or str(Path(args.out).with_name(Path(args.out).stem + "_p17.toml"))
-    _write(out17, pap.to_toml(q), "out17")
+    write_text(out, parameters_to_toml(p, notes))
+    write_text(out17, pap.to_toml(q), "--out17")
     for w in caught:
-        print(f"warning: {w.message}")
-    print(args.out)
+        warn_line(w.message)
+    print(out)
     print(out17)
     return 0
 
 
 def _cmd_coefficients(args: argparse.Namespace) -> int:
+    out = check_out(args.out, suffixes=(".json",), stream_ok=True)
     report = coefficient_report(args.bike)
-    _write(args.out, json.dumps(report, indent=2) + "\n")
+    write_text(out, json.dumps(report, indent=2) + "\n")
+    info = _info_stream(out)
     rngs = report["stable_ranges"]
-    print(f"bicycle: {report['bike']} ({report['level']})")
+    print(f"bicycle: {report['bike']} ({report['level']})", file=info)
     for (lo, hi), (lt, ht) in zip(rngs, report["limiting_tests"], strict=True):
         top = "no upper end" if hi is None else f"{hi:.6f} m/s ({ht} = 0)"
-        print(f"stable range: {lo:.6f} m/s ({lt} = 0) to {top}")
+        print(f"stable range: {lo:.6f} m/s ({lt} = 0) to {top}", file=info)
     if not rngs:
-        print("stable range: none")
-    print(args.out)
+        print("stable range: none", file=info)
+    if out is not None:
+        print(out)
     return 0
 
 
 def _cmd_sensitivity(args: argparse.Namespace) -> int:
     from whipple.linear.sensitivity import sensitivity, to_csv
 
+    out = check_out(args.out, suffixes=(".csv",), stream_ok=True) if args.out else False
+    plot = check_figure_out(args.plot, "--plot") if args.plot else None
     p = _load_bike(args.bike)
-    if args.plot and not args.plot.lower().endswith(".png"):
-        raise ValueError(f"plot: must be a .png file, got {args.plot!r}")
     ends, rows = sensitivity(p)
     if not math.isfinite(ends.low):
         raise ValueError(f"bike: {p.name} is nowhere self-stable; no range to differentiate")
+    info = sys.stderr if out is None else sys.stdout
     print(
-        f"bicycle: {p.name}; stable {ends.low:.6f} ({ends.low_test}) to "
-        f"{ends.high:.6f} m/s ({ends.high_test})"
+        f"bicycle: {p.label()}; stable {ends.low:.6f} ({ends.low_test}) to "
+        f"{ends.high:.6f} m/s ({ends.high_test})",
+        file=info,
     )
-    print(f"{'param':>7} {'unit':>7} {'value':>10} {'dlow/dp':>12} {'dhigh/dp':>12} {'fd ok':>6}")
+    print(
+        f"{'param':>7} {'unit':>7} {'value':>10} {'dlow/dp':>12} {'dhigh/dp':>12} {'fd ok':>6}",
+        file=info,
+    )
     for r in rows:
         ok = all(
             (not math.isfinite(a)) or abs(a - b) <= 1e-4 * max(abs(a), 1e-3)
@@ -163,12 +179,14 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
         )
         print(
             f"{r.name:>7} {r.unit:>7} {r.value:10.4g} {r.d_low:12.5g} {r.d_high:12.5g} "
-            f"{'yes' if ok else 'NO':>6}"
+            f"{'yes' if ok else 'NO':>6}",
+            file=info,
         )
-    if args.out:
-        _write(args.out, to_csv(rows))
-        print(args.out)
-    if args.plot:
+    if out is not False:
+        where = write_text(out, to_csv(rows))
+        if out is not None:
+            print(where, file=info)
+    if plot is not None:
         import matplotlib
 
         matplotlib.use("Agg")
@@ -179,8 +197,8 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
         fig, ax = plt.subplots(figsize=(7, 7), dpi=110)
         plot_sensitivity(ax, rows, title=f"Sensitivity of the stable range: {p.name}")
         fig.tight_layout()
-        save_figure(fig, args.plot, "plot")
-        print(args.plot)
+        save_figure(fig, plot, "--plot")
+        print(plot, file=info)
     return 0
 
 
@@ -188,6 +206,7 @@ def _cmd_optimise(args: argparse.Namespace) -> int:
     from whipple.linear.design import parameters_to_toml
     from whipple.linear.optimise import optimise
 
+    out = check_out(args.out, suffixes=(".toml",), stream_ok=True)
     p = _load_bike(args.bike)
     res = optimise(p, objective=args.objective, steps=args.steps)
     log = [
@@ -201,10 +220,12 @@ def _cmd_optimise(args: argparse.Namespace) -> int:
             f"{s.iteration:4d}  {s.low:.6f} {s.low_test}  {s.high:.6f} {s.high_test}  "
             f"{s.objective:.6f}  {vals}"
         )
-    _write(args.out, parameters_to_toml(res.best, log))
+    write_text(out, parameters_to_toml(res.best, log))
+    info = _info_stream(out)
     for line in log[2:]:
-        print(line)
-    print(args.out)
+        print(line, file=info)
+    if out is not None:
+        print(out)
     return 0
 
 
@@ -236,26 +257,33 @@ def add_design_parser(subparsers) -> argparse.ArgumentParser:
 
     p = sub.add_parser("params", help="F1 physical design -> F2 benchmark + 17-parameter files")
     p.add_argument("--design", required=True, help="F1 TOML file, or 'typical'")
-    p.add_argument("--out", required=True, help="F2 TOML (readable by --bike)")
-    p.add_argument("--out17", help="17-parameter TOML (default: OUT stem + _p17.toml)")
+    p.add_argument("--out", required=True, help="F2 parameter file .toml (readable by --bike)")
+    p.add_argument("--out17", help="17-parameter .toml file (default: OUT stem + _p17.toml)")
     p.set_defaults(func=_cmd_params)
 
     p = sub.add_parser("coefficients", help="F_CO: coefficients, RH polynomial, stable range")
     p.add_argument("--bike", required=True, help="built-in, benchmark TOML/txt or 17-param TOML")
-    p.add_argument("--out", required=True, help="output JSON file")
+    p.add_argument("--out", required=True, help="output .json file, or - for standard output")
     p.set_defaults(func=_cmd_coefficients)
 
     p = sub.add_parser("sensitivity", help="d(stable-range ends)/d(parameter) table")
     p.add_argument("--bike", required=True, help="built-in name or benchmark-parameter file")
-    p.add_argument("--out", help="CSV table")
-    p.add_argument("--plot", help="PNG bar chart")
+    p.add_argument("--out", help="CSV table (.csv), or - for standard output")
+    p.add_argument("--plot", help="bar chart: .png, .svg or .pdf")
     p.set_defaults(func=_cmd_sensitivity)
 
     p = sub.add_parser("optimise", help="iterate to a more stable design")
     p.add_argument("--bike", required=True, help="built-in name or benchmark-parameter file")
-    p.add_argument("--out", required=True, help="TOML of the best design, steps as comments")
-    p.add_argument("--objective", default="widen", choices=("widen", "lower-weave"))
-    p.add_argument("--steps", type=_positive_int, default=30, help="max iterations (30)")
+    p.add_argument(
+        "--out", required=True, help="best design .toml (steps as comments), or - for stdout"
+    )
+    p.add_argument(
+        "--objective",
+        default="widen",
+        choices=("widen", "lower-weave"),
+        help="widen the stable range, or lower the weave speed",
+    )
+    p.add_argument("--steps", type=_positive_int, default=30, help="most iterations")
     p.set_defaults(func=_cmd_optimise)
 
     p = sub.add_parser("mujoco-check", help="MuJoCo checks of the designs of docs/design.md")

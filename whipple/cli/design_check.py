@@ -44,6 +44,9 @@ def run(args: argparse.Namespace) -> int:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from whipple.cli.common import check_out
+
+    check_out(args.out, kind="dir")
     t0 = time.perf_counter()
     res = run_all(args.profile)
     checks, st = res["checks"], res["steer_torque"]

@@ -4,19 +4,21 @@ from __future__ import annotations
 
 from pathlib import Path
 
-__all__ = ["save_figure"]
+from whipple.cli.common import FIGURE_SUFFIXES
+
+__all__ = ["save_figure", "FIGURE_SUFFIXES"]
 
 
-def save_figure(fig, path: str | Path, name: str, *, close: bool = True) -> Path:
-    """Save a matplotlib figure; a file that cannot be written is a ``ValueError``.
+def save_figure(fig, path: str | Path, name: str = "--out", *, close: bool = True) -> Path:
+    """Save a matplotlib figure as PNG, SVG or PDF, picked by the file's suffix.
 
     Parameters
     ----------
     fig : matplotlib.figure.Figure
     path : str or Path
-        Output file (its suffix picks the format).
+        Output file: ``.png``, ``.svg`` or ``.pdf`` (:data:`FIGURE_SUFFIXES`).
     name : str
-        The command-line parameter that named the file, for the error message.
+        The command-line option that named the file, for the error message.
     close : bool
         Close the figure afterwards, also on error.
 
@@ -28,13 +30,23 @@ def save_figure(fig, path: str | Path, name: str, *, close: bool = True) -> Path
     Raises
     ------
     ValueError
+        ``"<name>: must end in .png, .svg or .pdf, got ..."`` for another suffix;
         ``"<name>: cannot write '<path>' (<reason>)"`` when the file cannot be written.
     """
     path = Path(path)
     try:
-        fig.savefig(path)
-    except OSError as exc:
-        raise ValueError(f"{name}: cannot write {str(path)!r} ({exc.strerror or exc})") from None
+        suffix = path.suffix.lower()
+        if suffix not in FIGURE_SUFFIXES:
+            raise ValueError(
+                f"{name}: must end in {', '.join(FIGURE_SUFFIXES[:-1])} or "
+                f"{FIGURE_SUFFIXES[-1]}, got {str(path)!r}"
+            )
+        try:
+            fig.savefig(path, format=suffix[1:])
+        except OSError as exc:
+            raise ValueError(
+                f"{name}: cannot write {str(path)!r} ({exc.strerror or exc})"
+            ) from None
     finally:
         if close:
             import matplotlib.pyplot as plt

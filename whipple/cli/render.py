@@ -4,7 +4,7 @@ Usage::
 
     whipple render --bike NAME|FILE --speeds SPEC --out DIR
                    [--mode weave|capsize|castor] [--movie] [--movie-format gif|mp4]
-                   [--size WxH] [--stills N]
+                   [--format png|svg|pdf] [--size WxH] [--stills N] [--quiet]
 
 Writes into ``DIR``:
 
@@ -19,6 +19,10 @@ Writes into ``DIR``:
 * ``contact_sheet.png``: one still per speed and mode;
 * with ``--movie``, ``eigenmotion_vSS.SS_MODE.gif`` (Pillow) or ``.mp4`` (needs an
   ``ffmpeg`` executable) per speed and mode, in real time at 25 frames per second.
+
+The figures are PNG, or SVG or PDF with ``--format``. ``DIR`` is checked before any
+work (its parent must exist; it is created). Progress goes to standard error, one line
+per finished mode when standard error is not a terminal (``--quiet``: none).
 
 Rendering is offscreen (``MUJOCO_GL=egl`` unless set; Mesa's software renderer without a
 GPU). Without usable OpenGL the command prints one line saying what to install and exits
@@ -38,7 +42,8 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import numpy as np
 
-from whipple.cli.figures import save_figure
+from whipple.cli.common import Progress, check_out, parse_speeds
+from whipple.cli.figures import FIGURE_SUFFIXES, save_figure
 
 __all__ = [
     "add_render_parser",
@@ -206,7 +211,7 @@ def figure_contact_sheet(p, cells: dict[tuple[float, str], np.ndarray], speeds, 
 
 
 def _save(fig, path: Path, written: list[Path]) -> None:
-    written.append(save_figure(fig, path, "out", close=False))
+    written.append(save_figure(fig, path, "--out", close=False))
 
 
 def render_outputs(
@@ -219,6 +224,8 @@ def render_outputs(
     size: tuple[int, int] = (640, 480),
     stills: int = 4,
     log=None,
+    fmt: str = "png",
+    progress: bool = False,
 ) -> dict:
     """Write every picture of ``whipple render`` (see the module docstring).
 
@@ -238,6 +245,11 @@ def render_outputs(
         Stills per mode in each eigenmotion PNG.
     log : callable, optional
         Called with one line per file written.
+    fmt : {'png', 'svg', 'pdf'}
+        Format of the figures.
+    progress : bool
+        Show progress on standard error (:class:`whipple.cli.common.Progress`), one
+        step per speed and mode.
 
     Returns
     -------
@@ -248,11 +260,13 @@ def render_outputs(
     from whipple.pictures import render as R
     from whipple.pictures.modeshapes import complete_eigenmotion, mode_shape
 
-    outdir = Path(out)
+    if f".{fmt}" not in FIGURE_SUFFIXES:
+        raise ValueError(f"--format: must be png, svg or pdf, got {fmt!r}")
+    outdir = check_out(out, kind="dir")
     try:
-        outdir.mkdir(parents=True, exist_ok=True)
+        outdir.mkdir(exist_ok=True)
     except OSError as exc:
-        raise ValueError(f"out: cannot create {str(out)!r} ({exc.strerror or exc})") from None
+        raise ValueError(f"--out: cannot create {str(out)!r} ({exc.strerror or exc})") from None
     if movie:
         enc = R.movie_encoders()
         if movie_format not in enc:
@@ -268,10 +282,13 @@ def render_outputs(
     from whipple.sim.kinematics import Geometry, contact_points
 
     geom = Geometry.from_model(model)
-    with R.OffscreenRenderer(model, *size) as renderer:
+    with (
+        R.OffscreenRenderer(model, *size) as renderer,
+        Progress(len(speeds) * len(modes), "render", enabled=progress) as bar,
+    ):
         for v in speeds:
             fig = figure_modeshapes(p, v, modes)
-            _save(fig, outdir / f"modeshape_{_tag(v)}.png", written)
+            _save(fig, outdir / f"modeshape_{_tag(v)}.{fmt}", written)
             log(str(written[-1]))
             rows = []
             for mode in modes:
@@ -302,22 +319,24 @@ def render_outputs(
                     encoder = R.write_movie(path, clip, fps=25.0)
                     written.append(path)
                     log(str(path))
+                bar.update()
             name = f"eigenmotion_{_tag(v)}" + (f"_{modes[0]}" if len(modes) == 1 else "")
-            _save(figure_stills(p, v, rows), outdir / f"{name}.png", written)
+            _save(figure_stills(p, v, rows), outdir / f"{name}.{fmt}", written)
             log(str(written[-1]))
     grid = np.linspace(min(0.0, *speeds), max(10.0, *speeds), 401)
-    _save(figure_shape_curves(p, grid, speeds), outdir / "modeshapes_vs_speed.png", written)
+    _save(figure_shape_curves(p, grid, speeds), outdir / f"modeshapes_vs_speed.{fmt}", written)
     log(str(written[-1]))
-    _save(figure_contact_sheet(p, thumbs, speeds, modes), outdir / "contact_sheet.png", written)
+    sheet = figure_contact_sheet(p, thumbs, speeds, modes)
+    _save(sheet, outdir / f"contact_sheet.{fmt}", written)
     log(str(written[-1]))
     return {"files": written, "frames": nframes, "render_s": render_s, "encoder": encoder}
 
 
 def _cmd_render(args: argparse.Namespace) -> int:
-    from whipple.cli import parse_speeds
     from whipple.linear.parameters import load
     from whipple.pictures.render import RenderUnavailableError
 
+    check_out(args.out, kind="dir")
     p = load(args.bike)
     speeds = parse_speeds(args.speeds)
     if speeds.size > 50:
@@ -337,6 +356,8 @@ def _cmd_render(args: argparse.Namespace) -> int:
             size=size,
             stills=args.stills,
             log=print,
+            fmt=args.format,
+            progress=not args.quiet,
         )
     except RenderUnavailableError as exc:
         raise ValueError(str(exc)) from None
@@ -376,8 +397,8 @@ def add_render_parser(subparsers) -> argparse.ArgumentParser:
         required=True,
         help="comma list or start:stop:count (m/s), e.g. 0,1,2,4,5,6,7,10",
     )
-    p.add_argument("--out", required=True, help="output folder (created)")
-    p.add_argument("--mode", choices=MODES, help="only this mode (default all three)")
+    p.add_argument("--out", required=True, help="output folder (created; its parent must exist)")
+    p.add_argument("--mode", choices=MODES, help="only this mode (default: all three)")
     p.add_argument("--movie", action="store_true", help="also write one movie per speed and mode")
     p.add_argument(
         "--movie-format",
@@ -385,8 +406,12 @@ def add_render_parser(subparsers) -> argparse.ArgumentParser:
         default="gif",
         help="gif (Pillow, default) or mp4 (needs ffmpeg on PATH)",
     )
-    p.add_argument("--size", default="640x480", help="frame size WxH in pixels (default 640x480)")
-    p.add_argument("--stills", type=int, default=4, help="stills per mode (default 4)")
+    p.add_argument(
+        "--format", choices=("png", "svg", "pdf"), default="png", help="format of the figures"
+    )
+    p.add_argument("--size", default="640x480", help="frame size WxH in pixels")
+    p.add_argument("--stills", type=int, default=4, help="stills per mode, 1..12")
+    p.add_argument("--quiet", action="store_true", help="no progress on standard error")
     p.set_defaults(func=_cmd_render)
     return p
 
@@ -395,8 +420,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run ``render`` on its own (``python -m whipple.cli.render --bike ...``)."""
     from whipple import cli
 
-    parser = cli._Parser(prog="whipple")
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=cli._Parser)
+    parser = cli.Parser(prog="whipple")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=cli.Parser)
     add_render_parser(sub)
     argv = list(sys.argv[1:] if argv is None else argv)
     if not argv or argv[0] != "render":
@@ -404,7 +429,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         args = parser.parse_args(argv)
         return int(args.func(args) or 0)
-    except (cli._UsageError, ValueError) as exc:
+    except (cli.UsageError, ValueError) as exc:
         print(f"whipple: {exc}", file=sys.stderr)
         return 2
 

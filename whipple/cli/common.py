@@ -1,0 +1,468 @@
+"""Conventions shared by every ``whipple`` subcommand.
+
+* :class:`Parser`: argument errors are one line and exit status 2; ``--help`` shows each
+  option's default (:class:`HelpFormatter`).
+* :func:`check_out`: an ``--out`` that cannot be written (a directory where a file is
+  wanted, a file where a directory is wanted, a missing parent, a read-only or virtual
+  file system such as ``/proc``, a wrong suffix) is refused before any work is done, with
+  one line naming the option; ``-`` means standard output where the output is one text
+  stream (JSON, CSV, TOML) and is refused otherwise.
+* :func:`write_text`: write such an output to its file or to standard output.
+* :func:`parse_speeds`: speed lists; negative speeds are refused (the commands name the
+  modes of forward running only).
+* :func:`show_warning`: Python warnings reach the command-line user as one line each,
+  ``whipple: warning: ...``, without source paths (installed by :func:`whipple.cli.main`
+  only; the library keeps Python warnings).
+* :class:`Progress`: progress on standard error, ``\\r`` redraws only on a terminal,
+  plain rate-limited lines otherwise (CI logs).
+
+Every refusal is a ``ValueError`` whose message starts with the option (``--out: ...``,
+``speeds: ...``); :func:`whipple.cli.main` prints it as ``whipple: MESSAGE`` and exits 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+import tempfile
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TextIO
+
+import numpy as np
+
+__all__ = [
+    "EXIT_CHECK_FAILED",
+    "EXIT_BAD_INPUT",
+    "EXIT_FAILURE",
+    "EXIT_INTERRUPTED",
+    "FIGURE_SUFFIXES",
+    "HelpFormatter",
+    "Parser",
+    "UsageError",
+    "Progress",
+    "check_out",
+    "check_figure_out",
+    "write_text",
+    "parse_speeds",
+    "check_speeds",
+    "show_warning",
+    "reset_warnings",
+    "warn_line",
+]
+
+#: Exit status: a check failed (``compare``: an eigenvalue outside the tolerance).
+EXIT_CHECK_FAILED = 1
+#: Exit status: bad input (one line on standard error naming the option or parameter).
+EXIT_BAD_INPUT = 2
+#: Exit status: a failure while running (e.g. a simulation that blew up).
+EXIT_FAILURE = 3
+#: Exit status: interrupted (Ctrl-C).
+EXIT_INTERRUPTED = 130
+#: Figure formats every plot option accepts (matplotlib picks the format by suffix).
+FIGURE_SUFFIXES: tuple[str, ...] = (".png", ".svg", ".pdf")
+#: Largest number of speeds in one list.
+MAX_SPEEDS = 1_000_000
+#: Largest speed (m/s) the commands accept; beyond it the quartic's coefficients (v^4)
+#: leave the range where the eigenvalues are accurate.
+MAX_SPEED = 1e6
+STDOUT = "-"
+
+
+class UsageError(Exception):
+    """A command-line usage error (argparse's message, exit status 2)."""
+
+
+class HelpFormatter(argparse.HelpFormatter):
+    """Help that appends ``(default: X)`` to every option with a default.
+
+    Options whose help already names the default, flags (``store_true``) and options
+    without a default (``None``) are left as they are.
+    """
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        default = action.default
+        if (
+            "default" in text.lower()
+            or default is None
+            or default is argparse.SUPPRESS
+            or isinstance(default, bool)
+            or not action.option_strings
+        ):
+            return text
+        return f"{text} (default: %(default)s)"
+
+
+class Parser(argparse.ArgumentParser):
+    """Argument parser whose errors are one line and exit status 2.
+
+    Its help shows defaults (:class:`HelpFormatter`); sub-parsers made with
+    ``add_subparsers(parser_class=Parser)`` inherit both.
+    """
+
+    def __init__(self, *args, **kwargs) -> None:
+        kwargs.setdefault("formatter_class", HelpFormatter)
+        super().__init__(*args, **kwargs)
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        raise UsageError(message)
+
+
+# --------------------------------------------------------------------------- outputs
+
+
+def _reason(exc: OSError) -> str:
+    return exc.strerror or str(exc)
+
+
+def _probe_dir(folder: Path, option: str, shown: str) -> None:
+    """Create and remove a scratch file in ``folder``: the honest writability test.
+
+    ``os.access`` says yes to root everywhere and knows nothing of ``/proc``.
+    """
+    try:
+        fd, name = tempfile.mkstemp(prefix=".whipple-probe-", dir=folder)
+    except OSError as exc:
+        raise ValueError(f"{option}: cannot write into {shown!r} ({_reason(exc)})") from None
+    os.close(fd)
+    os.unlink(name)
+
+
+def _check_parent(path: Path, option: str, text: str) -> None:
+    parent = path.parent
+    if not parent.exists():
+        raise ValueError(f"{option}: directory {str(parent)!r} does not exist (for {text!r})")
+    if not parent.is_dir():
+        raise ValueError(f"{option}: {str(parent)!r} is not a directory (for {text!r})")
+    _probe_dir(parent, option, str(parent))
+
+
+def check_out(
+    path: str | os.PathLike,
+    *,
+    kind: str = "file",
+    suffixes: Sequence[str] = (),
+    stream_ok: bool = False,
+    option: str = "--out",
+) -> Path | None:
+    """Check an output path before any work is done.
+
+    Parameters
+    ----------
+    path : str or path-like
+        What the user gave; ``-`` is standard output.
+    kind : {'file', 'dir'}
+        A file to write, or a directory to create or fill (its parent must exist).
+    suffixes : sequence of str
+        Accepted file suffixes (lower case, with the dot), e.g. ``(".png", ".svg")``;
+        empty accepts any.
+    stream_ok : bool
+        Whether ``-`` (standard output) is accepted: outputs that are one text stream.
+    option : str
+        The option, for the message (``--out``, ``--plot``, ...).
+
+    Returns
+    -------
+    Path or None
+        The path, or ``None`` for standard output.
+
+    Raises
+    ------
+    ValueError
+        One line starting ``"<option>: "``: standard output where it is not accepted, a
+        wrong suffix, a directory where a file is wanted (or the reverse), a missing or
+        unwritable parent, or a file that cannot be opened for writing.
+    """
+    text = os.fspath(path)
+    if text == STDOUT:
+        if stream_ok:
+            return None
+        what = "a directory" if kind == "dir" else "a file"
+        raise ValueError(f"{option}: '-' (standard output) is not possible here; give {what}")
+    if not text:
+        raise ValueError(f"{option}: empty path")
+    p = Path(text)
+    if kind == "dir":
+        _check_dir(p, option, text)
+        return p
+    if kind != "file":
+        raise ValueError(f"kind: must be 'file' or 'dir', got {kind!r}")
+    if suffixes and p.suffix.lower() not in suffixes:
+        raise ValueError(f"{option}: must end in {_or(suffixes)}, got {text!r}")
+    if p.is_dir():
+        raise ValueError(f"{option}: {text!r} is a directory; give a file name")
+    if p.exists():
+        try:
+            with open(p, "ab"):
+                pass
+        except OSError as exc:
+            raise ValueError(f"{option}: cannot write {text!r} ({_reason(exc)})") from None
+        return p
+    _check_parent(p, option, text)
+    return p
+
+
+def _check_dir(p: Path, option: str, text: str) -> None:
+    if p.exists():
+        if not p.is_dir():
+            raise ValueError(f"{option}: {text!r} exists and is not a directory")
+        _probe_dir(p, option, text)
+        return
+    _check_parent(p, option, text)
+
+
+def _or(items: Sequence[str]) -> str:
+    items = list(items)
+    return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " or " + items[-1]
+
+
+def check_figure_out(path: str | os.PathLike, option: str = "--out") -> Path:
+    """:func:`check_out` for a figure: a ``.png``, ``.svg`` or ``.pdf`` file."""
+    out = check_out(path, suffixes=FIGURE_SUFFIXES, option=option)
+    assert out is not None
+    return out
+
+
+def write_text(path: Path | None, text: str, option: str = "--out") -> str:
+    """Write a text output to its file, or to standard output for ``None``.
+
+    Parameters
+    ----------
+    path : Path or None
+        From :func:`check_out`; ``None`` is standard output.
+    text : str
+    option : str
+        For the message.
+
+    Returns
+    -------
+    str
+        What was written to: the path, or ``"-"``.
+
+    Raises
+    ------
+    ValueError
+        ``"<option>: cannot write ..."`` when the file cannot be written after all.
+    """
+    if path is None:
+        sys.stdout.write(text)
+        return STDOUT
+    try:
+        Path(path).write_text(text, "utf-8")
+    except OSError as exc:
+        raise ValueError(f"{option}: cannot write {str(path)!r} ({_reason(exc)})") from None
+    return str(path)
+
+
+# ---------------------------------------------------------------------------- speeds
+
+
+def check_speeds(values: np.ndarray, spec: str, *, allow_negative: bool = False) -> np.ndarray:
+    """Check parsed speeds: finite, ``|v| <= MAX_SPEED`` and, unless allowed, ``v >= 0``.
+
+    Raises
+    ------
+    ValueError
+        ``speeds: ...`` naming the problem.
+    """
+    if values.size == 0 or not np.all(np.isfinite(values)):
+        raise ValueError(f"speeds: all speeds must be finite numbers, got {spec!r}")
+    if np.max(np.abs(values)) > MAX_SPEED:
+        raise ValueError(
+            f"speeds: |v| must be at most {MAX_SPEED:g} m/s, got {np.max(np.abs(values)):g}"
+        )
+    if not allow_negative and np.min(values) < 0.0:
+        raise ValueError(
+            f"speeds: must be >= 0 m/s (the modes are those of forward running; backward "
+            f"running is not modelled), got {np.min(values):g}"
+        )
+    return values
+
+
+def parse_speeds(spec: str, *, allow_negative: bool = False) -> np.ndarray:
+    """Parse a speed list: ``"1,2.5,4"`` or ``"start:stop:count"`` (m/s).
+
+    Parameters
+    ----------
+    spec : str
+    allow_negative : bool
+        Accept ``v < 0`` (refused by default: the mode names are those of forward
+        running).
+
+    Returns
+    -------
+    ndarray
+        Speeds (m/s).
+
+    Raises
+    ------
+    ValueError
+        ``speeds: ...`` naming the problem.
+    """
+    text = spec.strip()
+    try:
+        if ":" in text:
+            parts = text.split(":")
+            if len(parts) != 3:
+                raise ValueError
+            start, stop = float(parts[0]), float(parts[1])
+            count = int(parts[2])
+            if count < 1 or count > MAX_SPEEDS:
+                raise ValueError(f"speeds: count must be between 1 and {MAX_SPEEDS}, got {count}")
+            values = np.linspace(start, stop, count)
+        else:
+            values = np.array([float(x) for x in text.split(",")])
+    except ValueError as exc:
+        if str(exc).startswith("speeds:"):
+            raise
+        raise ValueError(
+            f"speeds: expected a comma list like 1,2,3 or start:stop:count, got {spec!r}"
+        ) from None
+    return check_speeds(values, spec, allow_negative=allow_negative)
+
+
+def speed_value(text: str) -> float:
+    """``argparse`` type of one speed (m/s): finite, ``0 <= v <= MAX_SPEED``."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a speed in m/s, got {text!r}") from None
+    if not (math.isfinite(v) and 0.0 <= v <= MAX_SPEED):
+        raise argparse.ArgumentTypeError(f"must be a speed in [0, {MAX_SPEED:g}] m/s, got {text!r}")
+    return v
+
+
+# -------------------------------------------------------------------------- warnings
+
+
+def warn_line(message: object, stream: TextIO | None = None) -> None:
+    """Print ``whipple: warning: MESSAGE`` (first line only) on standard error."""
+    first = (str(message).strip().splitlines() or [""])[0]
+    print(f"whipple: warning: {first}", file=stream if stream is not None else sys.stderr)
+
+
+#: Warnings shown by :func:`show_warning` so far (each is shown once per command).
+_SHOWN: set[str] = set()
+
+
+def show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    """``warnings.showwarning`` of the command line: one line, no source path.
+
+    Each distinct warning is shown once per command (:func:`reset_warnings` forgets
+    them). The category is named only for warnings that are not whipple's own
+    (``InertiaWarning`` and ``InertiaAdjustedWarning`` name their parameter already).
+    """
+    mod = getattr(category, "__module__", "")
+    text = ("" if mod.startswith("whipple.") else f"{category.__name__}: ") + str(message)
+    if text in _SHOWN:
+        return
+    _SHOWN.add(text)
+    warn_line(text, file)
+
+
+def reset_warnings() -> None:
+    """Forget the warnings shown (a new command starts)."""
+    _SHOWN.clear()
+
+
+# -------------------------------------------------------------------------- progress
+
+
+class Progress:
+    """Progress of a long run on standard error.
+
+    On a terminal the line is redrawn in place (``\\r``) at most ``1/min_interval`` times
+    a second; elsewhere (CI logs, files) plain lines are written, at most one every
+    ``line_interval`` seconds, plus the last. Same interface as
+    :class:`whipple.sim.sweep.ProgressBar` (``Progress(total, label)``, ``update(n)``).
+
+    Parameters
+    ----------
+    total : int
+        Number of items.
+    label : str
+        What is counted, e.g. ``"render"``.
+    stream : file, optional
+        Default standard error.
+    width : int
+        Bar width (characters) on a terminal.
+    enabled : bool
+        ``False`` writes nothing.
+    line_interval : float
+        Seconds between plain lines.
+    """
+
+    def __init__(
+        self,
+        total: int,
+        label: str = "",
+        stream: TextIO | None = None,
+        width: int = 30,
+        *,
+        enabled: bool = True,
+        line_interval: float = 5.0,
+        min_interval: float = 0.1,
+    ) -> None:
+        self.total, self.label, self.width = max(int(total), 0), label, width
+        self.stream = stream if stream is not None else sys.stderr
+        self.enabled = enabled
+        self.done = 0
+        self.t0 = time.perf_counter()
+        self._last = -math.inf
+        self._interval = min_interval if self._tty() else line_interval
+        self._closed = False
+        self._draw(force=True)
+
+    def _tty(self) -> bool:
+        try:
+            return bool(self.stream.isatty())
+        except (AttributeError, ValueError):
+            return False
+
+    def update(self, n: int = 1) -> None:
+        """Advance by ``n`` items; the last one ends the line."""
+        self.done = min(self.done + n, self.total) if self.total else self.done + n
+        self._draw(force=self.done >= self.total)
+
+    def close(self) -> None:
+        """End the progress line (also when stopped early)."""
+        if not self._closed and self.enabled and self._tty():
+            self.stream.write("\n")
+            self.stream.flush()
+        self._closed = True
+
+    def __enter__(self) -> Progress:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def _text(self) -> str:
+        el = time.perf_counter() - self.t0
+        return f"{self.label} {self.done}/{self.total} {el:.1f} s"
+
+    def _draw(self, force: bool = False) -> None:
+        if not self.enabled or self._closed:
+            return
+        now = time.perf_counter()
+        if not force and now - self._last < self._interval:
+            return
+        self._last = now
+        finished = self.total and self.done >= self.total
+        if self._tty():
+            filled = int(self.width * self.done / max(self.total, 1))
+            bar = "#" * filled + "." * (self.width - filled)
+            el = now - self.t0
+            self.stream.write(f"\r{self.label} [{bar}] {self.done}/{self.total} {el:6.1f} s")
+            if finished:
+                self.stream.write("\n")
+                self._closed = True
+        else:
+            self.stream.write(self._text() + "\n")
+            if finished:
+                self._closed = True
+        self.stream.flush()

@@ -1,0 +1,94 @@
+"""``whipple log info FILE`` and ``whipple log recover IN OUT``: rollout logs (MCAP).
+
+``info`` prints what a log written by ``whipple simulate`` or ``whipple compare`` holds
+(bicycle, profile, speed, versions, records, result; ``INCOMPLETE`` for a log whose
+writer was killed). ``recover`` rewrites such a log as a complete, indexed MCAP file for
+viewers that need the index (Foxglove). Wraps :func:`whipple.sim.mcaplog.read_log` and
+:func:`whipple.sim.mcaplog.recover`.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from whipple.cli.common import check_out
+
+__all__ = ["add_log_parser", "run_info", "run_recover"]
+
+
+def _existing(path: str, option: str) -> Path:
+    p = Path(path)
+    if p.is_dir():
+        raise ValueError(f"{option}: {path!r} is a directory; give an .mcap file")
+    if not p.is_file():
+        raise ValueError(f"{option}: no such file {path!r}")
+    return p
+
+
+def _read(path: Path, option: str):
+    from whipple.sim.mcaplog import read_log
+
+    try:
+        return read_log(path)
+    except OSError as exc:
+        raise ValueError(f"{option}: cannot read {str(path)!r} ({exc.strerror or exc})") from None
+
+
+def run_info(args: argparse.Namespace) -> int:
+    """Print what a log holds."""
+    path = _existing(args.file, "file")
+    log = _read(path, "file")
+    if not log.metadata and not log.t.size:
+        raise ValueError(f"file: {args.file!r} holds no rollout log records (not an MCAP log?)")
+    run = log.metadata.get("run", {})
+    t_end = f"{log.t[-1]:g}" if log.t.size else "-"
+    print(f"{args.file}: {'complete' if log.complete else 'INCOMPLETE (writer killed?)'}")
+    print(
+        f"  bike {run.get('bike')}, profile {run.get('profile', {}).get('name')}, "
+        f"speed {run.get('speed')} m/s, MuJoCo {run.get('mujoco_version')}, "
+        f"git {run.get('git_revision')}"
+    )
+    print(f"  {log.t.size} records, t = 0 to {t_end} s; result {log.metadata.get('result')}")
+    return 0
+
+
+def run_recover(args: argparse.Namespace) -> int:
+    """Rewrite a (killed) log as a complete, indexed file."""
+    from whipple.sim.mcaplog import recover
+
+    src = _existing(args.src, "IN")
+    dst = check_out(args.dst, suffixes=(".mcap",), option="OUT")
+    if dst is not None and dst.resolve() == src.resolve():
+        raise ValueError("OUT: must differ from IN")
+    log = recover(src, dst)
+    t_end = f"{log.t[-1]:g}" if log.t.size else "0"
+    print(f"recovered {log.t.size} records (t = 0 to {t_end} s) -> {dst}")
+    return 0
+
+
+def add_log_parser(subparsers) -> argparse.ArgumentParser:
+    """Register ``whipple log info|recover``.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        From ``parser.add_subparsers(...)``; its ``parser_class`` is reused.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The ``log`` parser.
+    """
+    p = subparsers.add_parser(
+        "log", help="inspect or recover a rollout log (.mcap)", description=__doc__.split("\n")[0]
+    )
+    sub = p.add_subparsers(dest="log_command", required=True, parser_class=type(p))
+    q = sub.add_parser("info", help="print what a log holds")
+    q.add_argument("file", metavar="FILE", help="log written by simulate or compare (.mcap)")
+    q.set_defaults(func=run_info)
+    q = sub.add_parser("recover", help="rewrite a killed log as a complete, indexed file")
+    q.add_argument("src", metavar="IN", help="log, complete or cut short (.mcap)")
+    q.add_argument("dst", metavar="OUT", help="new file (.mcap)")
+    q.set_defaults(func=run_recover)
+    return p
