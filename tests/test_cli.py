@@ -149,3 +149,444 @@ def test_failure_while_running_exits_3_with_one_line_and_keeps_the_log(capfd, tm
     assert "WHIPPLE_DEBUG=1" in err
     log = read_log(out)
     assert log.metadata["result"]["status"] == "error" and log.eigenvalues is not None
+
+
+# --- issue 9: command-line conventions -------------------------------------------------------
+
+WHIPPLE = str(Path(sys.executable).with_name("whipple"))
+BENCH = Path(__file__).parents[1] / "linear" / "data" / "benchmark.toml"
+
+
+def _sub(*argv, cwd=None, **kw) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [WHIPPLE, *argv], capture_output=True, text=True, cwd=cwd, timeout=120, **kw
+    )
+
+
+def _bike_file(tmp_path, name="b.toml", **changes) -> Path:
+    text = BENCH.read_text()
+    for key, value in changes.items():
+        text = "\n".join(
+            f"{key} = {value!r}" if line.split("=")[0].strip() == key else line
+            for line in text.splitlines()
+        )
+    f = tmp_path / name
+    f.write_text(text + "\n")
+    return f
+
+
+def test_version(capsys):
+    import whipple
+
+    assert main(["--version"]) == 0
+    assert capsys.readouterr().out.strip() == f"whipple {whipple.__version__}"
+
+
+def _parsers(parser):
+    """Every parser under ``parser`` (sub-commands included), with its path."""
+    import argparse
+
+    todo = [("whipple", parser)]
+    while todo:
+        name, p = todo.pop()
+        yield name, p
+        for action in p._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                todo += [(f"{name} {k}", v) for k, v in action.choices.items()]
+
+
+def test_every_help_shows_defaults():
+    from whipple.cli import build_parser
+
+    for name, p in _parsers(build_parser()):
+        text = " ".join(p.format_help().split())
+        for action in p._actions:
+            default = action.default
+            if not action.option_strings or default is None or isinstance(default, bool):
+                continue
+            if action.help == "==SUPPRESS==" or default == "==SUPPRESS==":
+                continue
+            assert (
+                "default" in (action.help or "").lower()
+                or (
+                    f"(default: {default:g}"
+                    if isinstance(default, float)
+                    else f"(default: {default}"
+                )
+                in text
+            ), (name, action.option_strings)
+
+
+# Commands of this layer whose numeric options must name their unit in --help.
+_UNITS = ("m/s", "(s)", "rad", "Hz", "N m", "pixels", "1/s")
+
+
+def test_numeric_options_name_their_units():
+    from whipple.cli import build_parser
+
+    for name, p in _parsers(build_parser()):
+        if name.split()[1:2] in (["simulate"], ["compare"]):
+            continue  # the simulation layer's own options (checked there)
+        for action in p._actions:
+            if action.type in (float,) or "speed" in action.dest:
+                assert any(u in (action.help or "") for u in _UNITS), (name, action.dest)
+
+
+def test_pipe_to_head_exits_0_quietly():
+    proc = subprocess.run(
+        f"'{WHIPPLE}' eig --bike benchmark --speeds 0:10:200001 | head -1; "
+        'echo "status=${PIPESTATUS[0]}"',
+        shell=True,
+        executable="/bin/bash",
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    lines = proc.stdout.splitlines()
+    assert lines[0].startswith("bicycle: benchmark") and lines[-1] == "status=0", proc.stdout
+    assert proc.stderr == ""
+
+
+def _out_cases(tmp_path: Path):
+    afile = tmp_path / "afile"
+    afile.write_text("x")
+    adir = tmp_path / "adir"
+    adir.mkdir()
+    sim = ["simulate", "--speed", "5", "--duration", "0.1", "--out"]
+    cases = {
+        "plot eig": (["plot", "eig", "--bike", "benchmark", "--out"], "file", ".png"),
+        "params": (["params", "--template", "--out"], "file", ".toml"),
+        "design params": (["design", "params", "--design", "typical", "--out"], "file", ".toml"),
+        "design coefficients": (
+            ["design", "coefficients", "--bike", "benchmark", "--out"],
+            "file",
+            ".json",
+        ),
+        "design sensitivity": (
+            ["design", "sensitivity", "--bike", "benchmark", "--out"],
+            "file",
+            ".csv",
+        ),
+        "design optimise": (
+            ["design", "optimise", "--bike", "benchmark", "--out"],
+            "file",
+            ".toml",
+        ),
+        "render": (["render", "--bike", "benchmark", "--speeds", "5", "--out"], "dir", ""),
+        "simulate": (sim, "file", ".mcap"),
+        "compare": (["compare", "--bike", "benchmark", "--speeds", "5", "--out"], "dir", ""),
+    }
+    return afile, adir, cases
+
+
+_WIRED_ELSEWHERE = {"simulate", "compare"}  # the simulation layer calls check_out itself
+
+
+@pytest.mark.parametrize(
+    "command",
+    [
+        "plot eig",
+        "params",
+        "design params",
+        "design coefficients",
+        "design sensitivity",
+        "design optimise",
+        "render",
+        pytest.param("simulate", marks=pytest.mark.xfail(reason="check_out not wired yet")),
+        pytest.param("compare", marks=pytest.mark.xfail(reason="check_out not wired yet")),
+    ],
+)
+def test_unwritable_out_is_bad_input_naming_out(capsys, tmp_path, monkeypatch, command):
+    monkeypatch.chdir(tmp_path)
+    afile, adir, cases = _out_cases(tmp_path)
+    argv, kind, suffix = cases[command]
+    bad = [
+        f"/proc/x{suffix}",  # a virtual file system
+        str(tmp_path / "missing" / f"x{suffix}"),  # a missing parent
+        str(afile / f"x{suffix}"),  # a file where a directory is wanted
+        str(afile) if kind == "dir" else str(adir / "x") if suffix else str(adir),
+    ]
+    if kind == "file":
+        bad.append(str(adir))  # a directory where a file is wanted
+    before = sorted(tmp_path.rglob("*"))
+    for out in bad:
+        code, stdout, err = run(capsys, *argv, out)
+        assert code == 2, (out, err)
+        assert err.startswith("whipple: --out: ") and err.count("\n") == 1, err
+        assert stdout == ""
+    assert sorted(tmp_path.rglob("*")) == before  # refused before any work
+
+
+def test_out_dash_is_stdout_for_one_stream_and_refused_otherwise(capsys, tmp_path):
+    code, out, err = run(capsys, "design", "coefficients", "--bike", "benchmark", "--out", "-")
+    assert code == 0 and json.loads(out)["level"] == "benchmark"
+    assert "stable range" in err  # the readable lines move to stderr
+    code, out, _ = run(capsys, "design", "sensitivity", "--bike", "benchmark", "--out", "-")
+    assert code == 0 and out.startswith("parameter,unit") and len(out.splitlines()) == 27
+    code, out, _ = run(capsys, "params", "--template", "--out", "-")
+    assert code == 0 and out.startswith("# Parameter file")
+    for argv in (
+        ["plot", "eig", "--bike", "benchmark"],
+        ["design", "params", "--design", "typical"],
+        ["render", "--bike", "benchmark", "--speeds", "5"],
+    ):
+        code, out, err = run(capsys, *argv, "--out", "-")
+        assert code == 2 and out == "" and err.startswith("whipple: --out: '-' (standard output)")
+
+
+def test_warnings_are_one_line_each_without_source_paths(tmp_path):
+    from whipple.linear.parameters import InertiaWarning, load
+
+    f = _bike_file(tmp_path, IByy=12.2)  # breaks the triangle inequality by 1.6 %
+    proc = _sub("stability", "--bike", str(f), "--json")
+    assert proc.returncode == 0 and json.loads(proc.stdout)
+    err = proc.stderr.splitlines()
+    assert err == [
+        "whipple: warning: parameter 'IByy': inertia of body B breaks the triangle inequality "
+        "by 1.64 % of its largest principal moment (accepted, within 5 %)"
+    ]
+    with pytest.warns(InertiaWarning):  # the library keeps Python warnings
+        load(f)
+
+
+def test_warnings_in_process_do_not_leak(capsys, tmp_path):
+    import warnings
+
+    f = _bike_file(tmp_path, IByy=12.2)
+    shown = warnings.showwarning
+    code, _, err = run(capsys, "eig", "--bike", str(f), "--speeds", "5")
+    assert code == 0 and err.startswith("whipple: warning: parameter 'IByy'")
+    assert warnings.showwarning is shown
+
+
+def test_all_missing_and_unknown_keys_in_one_line(capsys, tmp_path):
+    f = tmp_path / "m.toml"
+    f.write_text("[parameters]\nw = 1.02\nfoo = 2\nbar = 3\n")
+    code, _, err = run(capsys, "stability", "--bike", str(f))
+    assert code == 2 and err.count("\n") == 1
+    assert err.startswith("whipple: parameters: missing 'c', 'lambda', 'g', 'rR'")
+    assert "'IFyy'; unknown 'foo', 'bar'" in err
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["stability", "--bike", "{tmp}"], "whipple: bike: {tmp} is a directory"),
+        (
+            ["stability", "--bike", "{typical}"],
+            "whipple: bike: {typical} is an F1 physical design, not a benchmark parameter "
+            "file; 'whipple design params --design FILE",
+        ),
+        (
+            ["eig", "--bike", "{p17}", "--speeds", "5"],
+            "whipple: bike: {p17} is a 17-parameter (Papadopoulos) file, not a benchmark "
+            "parameter file; only 'whipple design coefficients --bike FILE' takes it",
+        ),
+        (
+            ["design", "params", "--design", "{bench}", "--out", "o.toml"],
+            "whipple: design: {bench} is a benchmark parameter file, not an F1 physical "
+            "design; --bike takes it",
+        ),
+        (
+            ["design", "params", "--design", "{p17}", "--out", "o.toml"],
+            "whipple: design: {p17} is a 17-parameter (Papadopoulos) file, not an F1",
+        ),
+    ],
+)
+def test_wrong_kind_of_file_says_what_it_is(capsys, tmp_path, monkeypatch, argv, message):
+    from whipple.linear import papadopoulos as pap
+    from whipple.linear.parameters import load
+
+    p17 = tmp_path / "q.toml"
+    p17.write_text(pap.to_toml(pap.from_parameter_set(load("benchmark"))))
+    names = {
+        "tmp": str(tmp_path),
+        "typical": str(Path(__file__).parents[1] / "linear/data/typical_design.toml"),
+        "p17": str(p17),
+        "bench": str(BENCH),
+    }
+    monkeypatch.chdir(tmp_path)
+    code, out, err = run(capsys, *(a.format(**names) for a in argv))
+    assert code == 2 and out == "" and err.count("\n") == 1
+    assert err.startswith(message.format(**names)), err
+
+
+def test_template_is_complete_commented_and_loads_back(capsys, tmp_path):
+    from whipple.linear.parameters import PARAMETER_NAMES, load, template_text
+
+    data = Path(__file__).parents[1] / "linear" / "data" / "template.toml"
+    assert data.read_text() == template_text()  # the shipped copy is current
+    out = tmp_path / "mine.toml"
+    code, stdout, _ = run(capsys, "params", "--template", "--out", str(out))
+    assert code == 0 and stdout.strip() == str(out)
+    text = out.read_text()
+    assert all(f"\n{k} = " in text for k in PARAMETER_NAMES)
+    table = text.split("[parameters]\n")[1].splitlines()
+    assert len(table) == len(PARAMETER_NAMES) and all("  # " in line for line in table)
+    p = load(out)
+    assert p.values == load("benchmark").values and p.name == "my bicycle"
+    code, stdout, _ = run(capsys, "params", "--bike", "assignment")
+    assert code == 0
+    f = tmp_path / "a.toml"
+    f.write_text(stdout)
+    assert load(f).values == load("assignment").values
+    code, _, err = run(capsys, "params")
+    assert code == 2 and err == "whipple: params: give either --template or --bike\n"
+
+
+def test_modified_builtin_gets_provenance_from_its_file(capsys, tmp_path):
+    from whipple.linear.parameters import load
+
+    f = _bike_file(tmp_path, "mine.toml", mB=90.0)  # keeps name = "benchmark"
+    p = load(f)
+    assert p.name == "benchmark (modified)" and p.doi == ""
+    assert p.source == f"{f} (values differ from the built-in 'benchmark')"
+    assert p.digest != load("benchmark").digest and len(p.digest) == 12
+    assert load(_bike_file(tmp_path, "same.toml")).digest == load("benchmark").digest
+    _, out, _ = run(capsys, "stability", "--bike", str(f), "--json")
+    d = json.loads(out)
+    assert d["bike"] == {"name": "benchmark (modified)", "file": str(f), "digest": p.digest}
+    assert "Meijaard" not in d["source"]
+    _, out, _ = run(capsys, "stability", "--bike", str(f))
+    assert (
+        out.splitlines()[0] == f"bicycle: benchmark (modified) (file {f}, values sha256 {p.digest})"
+    )
+    _, out, _ = run(capsys, "stability", "--bike", "benchmark", "--json")
+    bench = {"name": "benchmark", "file": None, "digest": load("benchmark").digest}
+    assert json.loads(out)["bike"] == bench
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["eig", "--bike", "benchmark", "--speeds", "-5,5"],
+        ["eig", "--bike", "benchmark", "--speeds", "-10:10:21", "--json"],
+        ["plot", "eig", "--bike", "benchmark", "--speeds", "-10:0:11", "--out", "x.png"],
+        ["matrices", "--bike", "benchmark", "--speed", "-5"],
+    ],
+)
+def test_negative_speeds_refused(capsys, tmp_path, monkeypatch, argv):
+    monkeypatch.chdir(tmp_path)
+    code, out, err = run(capsys, *argv)
+    assert code == 2 and out == "" and err.count("\n") == 1
+    assert "must be >= 0" in err or "must be a speed in [0," in err, err
+    assert not any(tmp_path.iterdir())
+
+
+def test_matrices_json_and_text(capsys, meijaard2007):
+    from whipple.linear.canonical import canonical
+    from whipple.linear.parameters import load
+    from whipple.linear.statespace import state_matrices
+
+    code, out, _ = run(capsys, "matrices", "--bike", "benchmark", "--speed", "5", "--json")
+    assert code == 0
+    d = json.loads(out)
+    m = canonical(load("benchmark"))
+    for key in ("M", "C1", "K0", "K2"):
+        np.testing.assert_array_equal(d[key], getattr(m, key))
+    a, b = state_matrices(m, 5.0)
+    np.testing.assert_array_equal(d["A"], a)
+    np.testing.assert_array_equal(d["B"], b)
+    assert d["speed"] == 5.0 and d["state"] == ["phi", "delta", "phi_dot", "delta_dot"]
+    code, out, _ = run(capsys, "matrices", "--bike", "benchmark")
+    assert code == 0 and "M (kg m^2):" in out and "K2 (kg" in out and "\nA (" not in out
+
+
+def test_eig_json_eigenvectors(capsys):
+    from whipple.linear.parameters import load
+    from whipple.linear.statespace import state_matrices
+
+    _, out, _ = run(capsys, "eig", "--bike", "benchmark", "--speeds", "0:10:6", "--json")
+    d = json.loads(out)
+    vec = np.array(d["eigenvectors"])  # (speed, mode, state, [re, im])
+    assert vec.shape == (6, 4, 4, 2) and d["state"] == ["phi", "delta", "phi_dot", "delta_dot"]
+    lam = np.array(d["eigenvalues"])
+    a, _ = state_matrices(load("benchmark"), np.array(d["speeds"]))
+    for i in range(6):
+        for k in range(4):
+            x = vec[i, k, :, 0] + 1j * vec[i, k, :, 1]
+            s = lam[i, k, 0] + 1j * lam[i, k, 1]
+            np.testing.assert_allclose(a[i] @ x, s * x, atol=1e-9)
+
+
+def test_eig_csv(capsys):
+    code, out, _ = run(capsys, "eig", "--bike", "benchmark", "--speeds", "0:10:11", "--csv")
+    lines = out.splitlines()
+    assert code == 0 and len(lines) == 12
+    assert lines[0] == (
+        "speed,weave_1_re,weave_1_im,weave_2_re,weave_2_im,capsize_re,capsize_im,castor_re,castor_im"
+    )
+    row = [float(x) for x in lines[6].split(",")]
+    assert row[0] == 5.0 and row[1:3] == pytest.approx([-0.775341882, 4.464867714], abs=1e-9)
+    code, _, err = run(capsys, "eig", "--bike", "benchmark", "--speeds", "5", "--csv", "--json")
+    assert code == 2 and err.startswith("whipple: --csv: cannot be combined with --json")
+
+
+@pytest.mark.parametrize(
+    ("suffix", "magic"), [(".svg", b"<?xml"), (".pdf", b"%PDF"), (".PNG", b"\x89PNG")]
+)
+def test_plot_formats(capsys, tmp_path, suffix, magic):
+    out = tmp_path / f"eig{suffix}"
+    code, _, _ = run(
+        capsys, "plot", "eig", "--bike", "benchmark", "--speeds", "0:10:51", "--out", str(out)
+    )
+    assert code == 0 and out.read_bytes().startswith(magic)
+
+
+def test_sensitivity_plot_svg(capsys, tmp_path):
+    out = tmp_path / "s.svg"
+    code, _, _ = run(capsys, "design", "sensitivity", "--bike", "benchmark", "--plot", str(out))
+    assert code == 0 and out.read_bytes().startswith(b"<?xml")
+
+
+def test_log_info_and_recover(capsys, tmp_path):
+    log = tmp_path / "r.mcap"
+    code, _, _ = run(capsys, "simulate", "--speed", "5", "--duration", "1.6", "--out", str(log))
+    assert code == 0
+    code, out, _ = run(capsys, "log", "info", str(log))
+    assert code == 0 and out.startswith(f"{log}: complete") and "bike benchmark" in out
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(log.read_bytes()[: 3 * log.stat().st_size // 4])  # a killed writer's file
+    code, out, _ = run(capsys, "log", "info", str(cut))
+    assert code == 0 and "INCOMPLETE" in out
+    fixed = tmp_path / "fixed.mcap"
+    code, out, _ = run(capsys, "log", "recover", str(cut), str(fixed))
+    assert code == 0 and out.startswith("recovered ") and not out.startswith("recovered 0 ")
+    code, out, _ = run(capsys, "log", "info", str(fixed))
+    assert code == 0 and "INCOMPLETE" not in out
+    code, _, err = run(capsys, "log", "recover", str(cut), str(tmp_path / "no" / "x.mcap"))
+    assert code == 2 and err.startswith("whipple: OUT: directory")
+    code, _, err = run(capsys, "log", "info", str(tmp_path / "none.mcap"))
+    assert code == 2 and err.startswith("whipple: FILE: no such file")
+
+
+class _Stream:
+    def __init__(self, tty: bool):
+        self.tty, self.text = tty, ""
+
+    def isatty(self) -> bool:
+        return self.tty
+
+    def write(self, s: str) -> None:
+        self.text += s
+
+    def flush(self) -> None:
+        pass
+
+
+def test_progress_redraws_only_on_a_terminal():
+    from whipple.cli.common import Progress
+
+    tty, plain = _Stream(True), _Stream(False)
+    for stream in (tty, plain):
+        with Progress(50, "work", stream=stream, line_interval=3600.0) as bar:
+            for _ in range(50):
+                bar.update()
+    assert tty.text.startswith("\rwork [") and tty.text.endswith(
+        "50/50" + tty.text.split("50/50")[-1]
+    )
+    assert tty.text.count("\n") == 1
+    assert "\r" not in plain.text
+    lines = plain.text.splitlines()
+    assert lines[0].startswith("work 0/50") and lines[-1].startswith("work 50/50")
+    assert len(lines) == 2  # rate-limited: the start and the end

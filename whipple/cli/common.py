@@ -25,6 +25,7 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import re
 import sys
 import tempfile
 import time
@@ -94,7 +95,8 @@ class HelpFormatter(argparse.HelpFormatter):
             or not action.option_strings
         ):
             return text
-        return f"{text} (default: %(default)s)"
+        shown = f"{default:g}" if isinstance(default, float) else str(default)
+        return f"{text} (default: {shown.replace('%', '%%')})"
 
 
 class Parser(argparse.ArgumentParser):
@@ -107,6 +109,9 @@ class Parser(argparse.ArgumentParser):
     def __init__(self, *args, **kwargs) -> None:
         kwargs.setdefault("formatter_class", HelpFormatter)
         super().__init__(*args, **kwargs)
+        # Values such as "-5,5" or "-1:1:3" are values, not options (argparse knows only
+        # plain negative numbers); refused or accepted by the option itself.
+        self._negative_number_matcher = re.compile(r"^-\.?\d")
 
     def error(self, message: str) -> None:  # type: ignore[override]
         raise UsageError(message)

@@ -3,7 +3,7 @@
 ``info`` prints what a log written by ``whipple simulate`` or ``whipple compare`` holds
 (bicycle, profile, speed, versions, records, result; ``INCOMPLETE`` for a log whose
 writer was killed). ``recover`` rewrites such a log as a complete, indexed MCAP file for
-viewers that need the index (Foxglove). Wraps :func:`whipple.sim.mcaplog.read_log` and
+viewers that need the index (Foxglove). Wraps :func:`whipple.sim.mcaplog.describe_log` and
 :func:`whipple.sim.mcaplog.recover`.
 """
 
@@ -26,30 +26,16 @@ def _existing(path: str, option: str) -> Path:
     return p
 
 
-def _read(path: Path, option: str):
-    from whipple.sim.mcaplog import read_log
-
-    try:
-        return read_log(path)
-    except OSError as exc:
-        raise ValueError(f"{option}: cannot read {str(path)!r} ({exc.strerror or exc})") from None
-
-
 def run_info(args: argparse.Namespace) -> int:
-    """Print what a log holds."""
-    path = _existing(args.file, "file")
-    log = _read(path, "file")
-    if not log.metadata and not log.t.size:
-        raise ValueError(f"file: {args.file!r} holds no rollout log records (not an MCAP log?)")
-    run = log.metadata.get("run", {})
-    t_end = f"{log.t[-1]:g}" if log.t.size else "-"
-    print(f"{args.file}: {'complete' if log.complete else 'INCOMPLETE (writer killed?)'}")
-    print(
-        f"  bike {run.get('bike')}, profile {run.get('profile', {}).get('name')}, "
-        f"speed {run.get('speed')} m/s, MuJoCo {run.get('mujoco_version')}, "
-        f"git {run.get('git_revision')}"
-    )
-    print(f"  {log.t.size} records, t = 0 to {t_end} s; result {log.metadata.get('result')}")
+    """Print what a log holds (:func:`whipple.sim.mcaplog.describe_log`)."""
+    from whipple.sim.mcaplog import describe_log
+
+    path = _existing(args.file, "FILE")
+    try:
+        lines = describe_log(path)
+    except OSError as exc:
+        raise ValueError(f"FILE: cannot read {args.file!r} ({exc.strerror or exc})") from None
+    print("\n".join(lines))
     return 0
 
 
