@@ -118,6 +118,7 @@ def convergence_study(
     timesteps: tuple[float, ...] = DEFAULT_TIMESTEPS,
     duration: float = 5.0,
     jobs: int | None = None,
+    progress: bool = False,
 ) -> ConvergenceStudy:
     """Fitted-weave error against kick size and against the contact time constant.
 
@@ -134,6 +135,9 @@ def convergence_study(
         Simulated seconds per run.
     jobs : int, optional
         Worker processes (default: CPUs available).
+    progress : bool
+        Progress on stderr (:class:`sim.sweep.ProgressBar`: redrawn on a terminal,
+        plain lines otherwise).
 
     Returns
     -------
@@ -146,14 +150,22 @@ def convergence_study(
     tasks = [(p, speed, duration, k, acc, lam) for k in kicks]
     profiles = [acc.with_(timestep=dt, timeconst_friction=2 * dt) for dt in timesteps]
     tasks += [(p, speed, duration, min(kicks), prof, lam) for prof in profiles]
-    workers = max(1, min(jobs or len(os.sched_getaffinity(0)), len(tasks)))
-    if workers == 1:
-        out = [_run(t) for t in tasks]
-    else:
-        from whipple.sim.sweep import worker_pool
+    from whipple.sim.sweep import ProgressBar, worker_pool
 
+    workers = max(1, min(jobs or len(os.sched_getaffinity(0)), len(tasks)))
+    bar = ProgressBar(len(tasks), "convergence") if progress else None
+    out = []
+    if workers == 1:
+        for t in tasks:
+            out.append(_run(t))
+            if bar:
+                bar.update()
+    else:
         with worker_pool(workers) as ex:
-            out = list(ex.map(_run, tasks))
+            for o in ex.map(_run, tasks):
+                out.append(o)
+                if bar:
+                    bar.update()
     n = len(kicks)
     peaks = np.array([o[0] for o in out[:n]])
     amp_err = np.array([o[1] for o in out[:n]])

@@ -1,14 +1,17 @@
 """The ``/compare/fit`` topic: the modal fit stored in a rollout's MCAP log.
 
 A rollout log (:mod:`sim.mcaplog`) is written while the bicycle is simulated; the fit is
-known only afterwards. :func:`add_fit` rewrites the log with every record it holds plus
-one ``/compare/fit`` message, into a temporary file that then replaces the original
-atomically (``os.replace``), so an interruption leaves either the old or the new file,
-never a broken one.
+known only afterwards. :func:`add_fit` verifies the log (every CRC,
+:func:`sim.mcaplog.verify_log`; an altered file raises and is never re-sealed with fresh
+CRCs), then rewrites it with every record it holds plus one ``/compare/fit`` message
+(with data-section, chunk and summary CRCs), into a temporary file that then replaces
+the original atomically (``os.replace``), so an interruption leaves either the old or
+the new file, never a broken one.
 """
 
 from __future__ import annotations
 
+import io
 import json
 import os
 from pathlib import Path
@@ -73,12 +76,23 @@ def add_fit(path: str | Path, fit: dict) -> None:
     fit : dict
         Follows :data:`FIT_SCHEMA`.
     """
+    from whipple.sim.mcaplog import verify_log
+
     path = Path(path)
     tmp = path.with_suffix(path.suffix + ".tmp")
-    with open(path, "rb") as src, open(tmp, "wb") as dst:
+    data = verify_log(path)  # never rewrite (and so re-seal) a log that was altered
+    try:
+        _rewrite(io.BytesIO(data), tmp, fit)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def _rewrite(src, tmp: Path, fit: dict) -> None:
+    with open(tmp, "wb") as dst:
         reader = make_reader(src)
         header = reader.get_header()
-        writer = Writer(dst)
+        writer = Writer(dst, enable_data_crcs=True)
         writer.start(profile=header.profile, library=header.library)
         schema_ids: dict[int, int] = {}
         channel_ids: dict[int, int] = {}
@@ -113,7 +127,6 @@ def add_fit(path: str | Path, fit: dict) -> None:
         cid = writer.register_channel(FIT_TOPIC, "json", sid)
         writer.add_message(cid, last_time, json.dumps(fit).encode(), last_time)
         writer.finish()
-    os.replace(tmp, path)
 
 
 def read_fit(path: str | Path) -> dict | None:

@@ -11,7 +11,13 @@ Layout of the output directory::
 Resuming: a complete log whose run metadata matches the requested bicycle, profile,
 duration, perturbation and model (SHA-256 of the MJCF text) is reused as it is (and its
 stored fit, if any); a ``*.partial`` file (interrupted run) is discarded and the speed
-simulated again.
+simulated again. Every log is verified (:func:`sim.mcaplog.verify_log`: all CRCs)
+whenever it is read for reuse or fitting: one that fails is simulated again, and a log
+is never rewritten (the fit added) unless it was verified.
+
+A new run first removes the previous report (``report.md``, ``report.json``, plots), so
+that no old verdict survives a run that fails; :mod:`compare.report` writes each file
+under a temporary name and renames it.
 
 Perturbation: a roll-rate kick sized per speed from the linear prediction so that the
 predicted motion stays below a fifth of the fit's amplitude limit over the run (at most
@@ -187,9 +193,30 @@ def _run_one(args) -> tuple[float, str]:
     partial = Path(str(path) + ".partial")
     partial.parent.mkdir(parents=True, exist_ok=True)
     sim = Simulator(p, profile, mjcf=mjcf)
-    record(partial, sim, speed, duration, Perturbation.kick(kick), record_rate=500.0)
+    try:
+        record(partial, sim, speed, duration, Perturbation.kick(kick), record_rate=500.0)
+    except BaseException:
+        partial.unlink(missing_ok=True)
+        raise
     os.replace(partial, path)
     return speed, str(path)
+
+
+#: Files of a report, removed when a new run starts (a failed run leaves no verdict).
+REPORT_FILES = (
+    "report.md",
+    "report.json",
+    "eigenvalues.png",
+    "errors.png",
+    "traces.png",
+    "convergence.png",
+)
+
+
+def clear_report(out: Path) -> None:
+    """Remove the report files of an earlier run from ``out``."""
+    for name in REPORT_FILES:
+        (Path(out) / name).unlink(missing_ok=True)
 
 
 def _matches(
@@ -334,20 +361,22 @@ def run_comparison(
     digest = mjcf_digest(mjcf if mjcf is not None else build_mjcf(p, profile, warn=False))
     out = Path(out)
     (out / "rollouts").mkdir(parents=True, exist_ok=True)
+    clear_report(out)
     kicks = {float(v): kick_for(p, float(v), duration, settings.amplitude_limit) for v in speeds}
 
-    todo, reused = [], set()
+    todo, reused, logs = [], set(), {}
     for v in speeds:
         path = log_path(out, float(v))
         partial = Path(str(path) + ".partial")
         if partial.exists():
             partial.unlink()
         if path.exists():
-            log = read_log(path)
+            log = read_log(path)  # verifies every CRC: a corrupted log is redone
             if log.complete and _matches(
                 log.metadata, p, profile, duration, kicks[float(v)], digest
             ):
                 reused.add(float(v))
+                logs[float(v)] = log
                 continue
             path.unlink()
         todo.append((p, float(v), duration, kicks[float(v)], profile, path, mjcf))
@@ -373,16 +402,21 @@ def run_comparison(
     for v in speeds:
         v = float(v)
         path = log_path(out, v)
-        log = read_log(path)
+        log = logs.get(v) or read_log(path)
+        if not log.verified:
+            raise RuntimeError(f"{path}: the log just written fails its check: {log.problem}")
         lam = eigenvalues(p, v)[0]
         tr = log.traces
         fit = fit_traces(tr["t"], tr["roll"], tr["steer"], lam, settings)
+        res = log.metadata.get("result", {})
+        if res.get("status") not in ("completed", "fallen"):
+            why = "; ".join(res.get("warnings") or []) or "no result"
+            fit.refused = fit.refused or f"rollout {res.get('status')}: {why}"
         stored = read_fit(path) if v in reused else None
         passed = _judge(fit.modes, fit.refused, tolerance, rtol)
         record = _fit_record(v, fit, tolerance, rtol, passed)
         if stored != record:
-            add_fit(path, record)
-        res = log.metadata.get("result", {})
+            add_fit(path, record)  # verifies the file again before rewriting it
         curves = {}
         if "varpro" in fit.fits and fit.window is not None:
             from .fit import model_signal

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from pathlib import Path
 
 import numpy as np
@@ -234,13 +235,13 @@ def write_report(c: Comparison, out: str | Path, convergence=None) -> dict:
     fig, ax = plt.subplots(figsize=(8, 5), dpi=110)
     plot_fitted_over_theory(ax, c, dense, eigenvalues(c.bike, dense))
     fig.tight_layout()
-    fig.savefig(out / "eigenvalues.png")
+    _save_figure(fig, out / "eigenvalues.png")
     plt.close(fig)
 
     fig, ax = plt.subplots(figsize=(6, 4), dpi=110)
     plot_errors(ax, c)
     fig.tight_layout()
-    fig.savefig(out / "errors.png")
+    _save_figure(fig, out / "errors.png")
     plt.close(fig)
 
     n = len(c.speeds)
@@ -256,7 +257,7 @@ def write_report(c: Comparison, out: str | Path, convergence=None) -> dict:
     for j, s in enumerate(c.speeds):
         plot_trace_fit(axes[0, j], axes[1, j], s)
     fig.tight_layout()
-    fig.savefig(out / "traces.png")
+    _save_figure(fig, out / "traces.png")
     plt.close(fig)
 
     plots = ["eigenvalues.png", "errors.png", "traces.png"]
@@ -266,13 +267,45 @@ def write_report(c: Comparison, out: str | Path, convergence=None) -> dict:
         fig, axes = plt.subplots(1, 2, figsize=(11, 4), dpi=110)
         plot_convergence(axes[0], axes[1], convergence)
         fig.tight_layout()
-        fig.savefig(out / "convergence.png")
+        _save_figure(fig, out / "convergence.png")
         plt.close(fig)
         data["convergence"] = convergence.as_dict()
         md += _convergence_markdown(convergence)
-    (out / "report.json").write_text(json.dumps(data, indent=1))
-    (out / "report.md").write_text(md)
+    # The verdict files last, each complete under its final name or not there at all.
+    atomic_write_text(out / "report.json", json.dumps(data, indent=1))
+    atomic_write_text(out / "report.md", md)
     return data
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    """Write ``text`` to a temporary file beside ``path``, then rename it over ``path``.
+
+    A failure (a full disk) leaves no partial file; the error names ``path``.
+    """
+    _atomic(path, lambda f: f.write(text.encode("utf-8")))
+
+
+def _save_figure(fig, path: Path) -> None:
+    _atomic(path, lambda f: fig.savefig(f, format="png"))
+
+
+def _atomic(path: Path, write) -> None:
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.tmp")
+    try:
+        with open(tmp, "wb") as f:
+            write(f)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        if exc.filename is None:
+            raise type(exc)(exc.errno, exc.strerror or str(exc), str(path)) from None
+        raise
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
 
 
 def _convergence_markdown(s) -> str:

@@ -28,8 +28,12 @@ Crash safety
 
 from __future__ import annotations
 
+import io
 import json
 import math
+import os
+import struct
+import zlib
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -41,7 +45,8 @@ from mcap.records import Channel, Message, Metadata
 from whipple.linear.parameters import ParameterSet
 from whipple.models.profiles import Profile
 
-from .mcapstream import BlockWriter
+from .inputs import describe_input
+from .mcapstream import MAGIC, BlockWriter
 from .rollout import TRACE_UNITS, Rollout, Simulator
 from .state import Perturbation
 from .theory import MODE_NAMES, linear_eigenvalues
@@ -55,7 +60,21 @@ __all__ = [
     "record",
     "read_log",
     "recover",
+    "verify_log",
+    "describe_log",
+    "LogIntegrityError",
+    "FINISHED_STATUSES",
 ]
+
+#: ``result.status`` values of a run that ran to its end (``suspect``: it did, but a
+#: physical check failed). Others (``error``, ``interrupted``, ``terminated``,
+#: ``recovered``) mark a run that stopped early.
+FINISHED_STATUSES = ("completed", "fallen", "suspect")
+
+
+class LogIntegrityError(ValueError):
+    """A log's bytes are not what its writer wrote (bad CRC, magic, footer or record)."""
+
 
 STATE_TOPIC = "/sim/state"
 EIGEN_TOPIC = "/linear/eigenvalues"
@@ -127,7 +146,11 @@ class LogWriter:
 
     def __init__(self, path: str | Path, metadata: dict):
         self.path = Path(path)
-        self._file = open(self.path, "wb")  # closed in close()
+        try:
+            raw = open(self.path, "wb")  # closed in close()
+        except OSError as exc:
+            raise _named(exc, self.path) from None
+        self._file = _NamedFile(raw, self.path)
         self._writer = BlockWriter(self._file, library="whipple-rig")
         self._writer.add_metadata("run", _stringify(metadata))
         sid = self._writer.register_schema(
@@ -168,10 +191,47 @@ class LogWriter:
 
     def close(self, result: dict | None = None) -> None:
         """Write the ``result`` metadata and the summary, and close the file."""
-        if result is not None:
-            self._writer.add_metadata("result", _stringify(result))
-        self._writer.finish()
-        self._file.close()
+        try:
+            if result is not None:
+                self._writer.add_metadata("result", _stringify(result))
+            self._writer.finish()
+        finally:
+            self._file.close()
+
+
+def _named(exc: OSError, path: Path) -> OSError:
+    """The same OSError with the file named (a full disk says which file)."""
+    if exc.filename is not None:
+        return exc
+    return type(exc)(exc.errno, exc.strerror or str(exc), str(path))
+
+
+class _NamedFile:
+    """A binary file whose write errors name the file."""
+
+    def __init__(self, f, path: Path):
+        self._f, self._path = f, path
+
+    def write(self, data: bytes) -> int:
+        try:
+            return self._f.write(data)
+        except OSError as exc:
+            raise _named(exc, self._path) from None
+
+    def flush(self) -> None:
+        try:
+            self._f.flush()
+        except OSError as exc:
+            raise _named(exc, self._path) from None
+
+    def tell(self) -> int:
+        return self._f.tell()
+
+    def close(self) -> None:
+        try:
+            self._f.close()
+        except OSError as exc:
+            raise _named(exc, self._path) from None
 
 
 def _stringify(meta: dict) -> dict[str, str]:
@@ -219,7 +279,7 @@ def record(
     else:
         sim = Simulator(p, profile)
     pert = perturbation or Perturbation()
-    sim.plan(speed, duration, block_duration=block_duration, **run_kwargs)  # before the file
+    sim.plan(speed, duration, block_duration=block_duration, perturbation=pert, **run_kwargs)
     from .rollout import run_metadata
 
     meta = run_metadata(sim.built, p)
@@ -228,6 +288,9 @@ def record(
             "speed": float(speed),
             "duration": float(duration),
             "perturbation": pert.as_dict(),
+            "record_rate": float(run_kwargs.get("record_rate", 200.0)),
+            "steer_torque": describe_input(run_kwargs.get("steer_torque")),
+            "control_rate": run_kwargs.get("control_rate") or "every step",
             "rig": "whipple-rig",
         }
     )
@@ -243,12 +306,26 @@ def record(
         result = sim.run(
             speed, duration, pert, on_block=block, block_duration=block_duration, **run_kwargs
         )
-    except BaseException:
-        writer.close({"status": "error"})
+    except BaseException as exc:
+        from .signals import Terminated
+
+        if isinstance(exc, Terminated):
+            status = "terminated"
+        elif isinstance(exc, KeyboardInterrupt):
+            status = "interrupted"
+        else:
+            status = "error"
+        try:
+            writer.close({"status": status, "error": f"{type(exc).__name__}: {exc}"})
+        except OSError:
+            pass  # the original error (e.g. a full disk) is the one to report
         raise
     writer.close(
         {
             "status": result.status,
+            "warnings": result.warnings,
+            "checks": result.metadata.get("checks"),
+            "steer_impulse_applied": result.metadata.get("steer_impulse_applied"),
             "fall_time": result.fall_time,
             "n_records": len(result.t),
             "n_steps": result.n_steps,
@@ -279,8 +356,14 @@ class McapLog:
     metadata : dict of str to dict
         Metadata records by name (``run``, ``result``), JSON values decoded.
     complete : bool
-        False if the file ends early (killed writer): no ``result`` record or a truncated
-        tail.
+        True only for an intact file (every CRC checked: ``verified``) whose run ran to
+        its end (``result.status`` in :data:`FINISHED_STATUSES`). False for a file that
+        ends early (killed writer), a run that stopped (error, Ctrl-C, SIGTERM) and a
+        corrupted file.
+    verified : bool
+        The file passed :func:`verify_log`.
+    problem : str or None
+        Why it did not (``None`` when verified).
     """
 
     traces: dict[str, np.ndarray]
@@ -288,6 +371,15 @@ class McapLog:
     eigen_speed: float | None
     metadata: dict[str, dict] = field(default_factory=dict)
     complete: bool = True
+    verified: bool = False
+    problem: str | None = None
+
+    @property
+    def status(self) -> str:
+        """``result.status``, or ``"incomplete"`` / ``"corrupt"`` when there is none to trust."""
+        if not self.verified and self.problem and "result" in self.metadata:
+            return "corrupt"
+        return str(self.metadata.get("result", {}).get("status", "incomplete"))
 
     @property
     def t(self) -> np.ndarray:
@@ -302,11 +394,70 @@ def _decode(value: str):
         return value
 
 
+_FOOTER = struct.Struct("<BQQQI")  # opcode, length, summary start, offsets start, CRC
+_DATA_END = struct.Struct("<BQI")  # opcode, length, data-section CRC
+
+
+def _integrity(data: bytes) -> str | None:
+    """Why ``data`` is not an intact log written by :class:`LogWriter` (None if it is)."""
+    n = len(data)
+    if n < 2 * len(MAGIC) + _FOOTER.size + _DATA_END.size:
+        return "not an MCAP file (too short)" if n else "empty file"
+    if data[: len(MAGIC)] != MAGIC:
+        return "not an MCAP file (bad leading magic)"
+    if data[-len(MAGIC) :] != MAGIC:
+        return "no footer (the writer did not finish: killed or interrupted?)"
+    at = n - len(MAGIC) - _FOOTER.size
+    op, length, summary_start, _, summary_crc = _FOOTER.unpack_from(data, at)
+    if op != 0x02 or length != 20:
+        return "bad footer record"
+    end = summary_start - _DATA_END.size
+    if not len(MAGIC) <= end < at:
+        return "bad summary offset in the footer"
+    op, length, data_crc = _DATA_END.unpack_from(data, end)
+    if op != 0x0F or length != 4:
+        return "bad DataEnd record"
+    if data_crc == 0 or zlib.crc32(data[:end]) != data_crc:
+        return "data section CRC mismatch (the file was altered after it was written)"
+    if summary_crc == 0 or zlib.crc32(data[summary_start : at + 25]) != summary_crc:
+        return "summary CRC mismatch (the file was altered after it was written)"
+    try:
+        records = list(StreamReader(io.BytesIO(data), validate_crcs=True).records)
+    except Exception as exc:  # the CRCs matched, so this is a foreign or broken writer
+        return f"undecodable record ({type(exc).__name__}: {exc})"
+    if not records or type(records[-1]).__name__ != "Footer":
+        return "records do not end with a footer"
+    return None
+
+
+def verify_log(path: str | Path) -> bytes:
+    """Check every CRC, the magic and the footer of a finished log; return its bytes.
+
+    A log written by :class:`LogWriter` carries CRC-32s over the data section, each
+    chunk and the summary, so any change to any byte after it was written is found.
+
+    Raises
+    ------
+    LogIntegrityError
+        Naming the file and what is wrong (a killed writer's file is reported as having
+        no footer).
+    OSError
+        If the file cannot be read.
+    """
+    data = Path(path).read_bytes()
+    problem = _integrity(data)
+    if problem is not None:
+        raise LogIntegrityError(f"{path}: {problem}")
+    return data
+
+
 def read_log(path: str | Path) -> McapLog:
     """Read a log written by :func:`record`, also one whose writer was killed.
 
-    The file is read record by record from the start (no index needed), so a file cut
-    short by SIGKILL yields every message up to the last complete chunk.
+    The whole file is checked first (:func:`verify_log`; the result is in
+    ``verified``, ``problem`` and ``complete``), then read record by record from the
+    start (no index needed), so a file cut short by SIGKILL yields every message up to
+    the last complete chunk.
 
     Parameters
     ----------
@@ -321,7 +472,9 @@ def read_log(path: str | Path) -> McapLog:
     eigen: dict | None = None
     metadata: dict[str, dict] = {}
     truncated = False
-    with open(path, "rb") as f:
+    data = Path(path).read_bytes()
+    problem = _integrity(data)
+    with io.BytesIO(data) as f:
         reader = StreamReader(f, skip_magic=False)
         try:
             for rec in reader.records:
@@ -343,8 +496,10 @@ def read_log(path: str | Path) -> McapLog:
     if eigen is not None:
         lam = np.array(eigen["real"]) + 1j * np.array(eigen["imag"])
         speed = float(eigen["speed"])
-    complete = not truncated and "result" in metadata
-    return McapLog(traces, lam, speed, metadata, complete)
+    verified = problem is None and not truncated
+    status = metadata.get("result", {}).get("status")
+    complete = verified and status in FINISHED_STATUSES
+    return McapLog(traces, lam, speed, metadata, complete, verified, problem)
 
 
 def recover(src: str | Path, dst: str | Path) -> McapLog:
@@ -365,18 +520,67 @@ def recover(src: str | Path, dst: str | Path) -> McapLog:
     -------
     McapLog
         What was read from ``src``.
+
+    Raises
+    ------
+    ValueError
+        If ``src`` is empty, not an MCAP file, or holds no run of this rig (message names
+        the file); nothing is written then.
     """
+    data = Path(src).read_bytes()
+    if not data:
+        raise ValueError(f"{src}: empty file, nothing to recover")
+    if data[: len(MAGIC)] != MAGIC:
+        raise ValueError(f"{src}: not an MCAP file (no MCAP magic at the start)")
     log = read_log(src)
-    writer = LogWriter(dst, log.metadata.get("run", {}))
-    if log.eigenvalues is not None:
-        writer.write_eigenvalues(log.eigen_speed, log.eigenvalues)
-    if log.t.size:
-        writer.write_block(log.traces)
-    result = log.metadata.get(
-        "result", {"status": "recovered", "n_records": int(log.t.size), "source": str(src)}
+    if "run" not in log.metadata:
+        raise ValueError(f"{src}: no run metadata: not a rollout log of whipple-rig")
+    result = dict(
+        log.metadata.get("result")
+        or {"status": "recovered", "n_records": int(log.t.size), "source": str(src)}
     )
-    writer.close(result)
+    if log.problem and "result" in log.metadata:
+        result["recovered_from"] = log.problem
+    dst = Path(dst)
+    tmp = dst.with_name(dst.name + ".tmp")
+    try:
+        writer = LogWriter(tmp, log.metadata.get("run", {}))
+        if log.eigenvalues is not None:
+            writer.write_eigenvalues(log.eigen_speed, log.eigenvalues)
+        if log.t.size:
+            writer.write_block(log.traces)
+        writer.close(result)
+        os.replace(tmp, dst)
+    finally:
+        tmp.unlink(missing_ok=True)
     return log
+
+
+def describe_log(path: str | Path) -> list[str]:
+    """Lines saying what a log holds and whether it is complete, for ``info``."""
+    log = read_log(path)
+    run = log.metadata.get("run", {})
+    result = log.metadata.get("result")
+    t_end = f"{log.t[-1]:g}" if log.t.size else "-"
+    if log.complete:
+        state = f"complete ({log.status})"
+    elif result is not None and log.verified:
+        state = f"INTERRUPTED: the run stopped early (status {result.get('status')!r})"
+    elif log.problem and log.problem.startswith("no footer"):
+        state = "INCOMPLETE: the file ends early (writer killed?)"
+    else:
+        state = f"CORRUPT or unreadable: {log.problem}"
+    lines = [f"{path}: {state}"]
+    if isinstance(run, dict) and run:
+        prof = run.get("profile", {})
+        lines.append(
+            f"  bike {run.get('bike')}, profile "
+            f"{prof.get('name') if isinstance(prof, dict) else prof}, "
+            f"speed {run.get('speed')} m/s, MuJoCo {run.get('mujoco_version')}, "
+            f"git {run.get('git_revision')}"
+        )
+    lines.append(f"  {log.t.size} records, t = 0 to {t_end} s; result {result}")
+    return lines
 
 
 def _main(argv: list[str] | None = None) -> int:
@@ -392,20 +596,16 @@ def _main(argv: list[str] | None = None) -> int:
     rec.add_argument("src")
     rec.add_argument("dst")
     args = ap.parse_args(argv)
-    if args.cmd == "recover":
-        log = recover(args.src, args.dst)
-        print(f"recovered {log.t.size} records (t = 0 to {log.t[-1] if log.t.size else 0:g} s)")
-        return 0
-    log = read_log(args.path)
-    run = log.metadata.get("run", {})
-    t_end = f"{log.t[-1]:g}" if log.t.size else "-"
-    print(f"{args.path}: {'complete' if log.complete else 'INCOMPLETE (writer killed?)'}")
-    print(
-        f"  bike {run.get('bike')}, profile {run.get('profile', {}).get('name')}, "
-        f"speed {run.get('speed')} m/s, MuJoCo {run.get('mujoco_version')}, "
-        f"git {run.get('git_revision')}"
-    )
-    print(f"  {log.t.size} records, t = 0 to {t_end} s; result {log.metadata.get('result')}")
+    try:
+        if args.cmd == "recover":
+            log = recover(args.src, args.dst)
+            t_end = log.t[-1] if log.t.size else 0
+            print(f"recovered {log.t.size} records (t = 0 to {t_end:g} s) -> {args.dst}")
+            return 0
+        print("\n".join(describe_log(args.path)))
+    except (OSError, ValueError) as exc:
+        print(f"python -m whipple.sim.mcaplog: {exc}", file=__import__("sys").stderr)
+        return 2
     return 0
 
 

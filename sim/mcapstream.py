@@ -12,14 +12,17 @@ is the MCAP v0 specification's (https://mcap.dev/spec):
     ..., Metadata, DataEnd, summary (Schema*, Channel*, Statistics, ChunkIndex*,
     MetadataIndex*), SummaryOffset*, Footer, magic
 
-CRCs: each chunk carries the CRC-32 of its uncompressed records; the data-section and
-summary CRCs are 0 ("not computed", as the specification allows). Files are read by
+CRCs: each chunk carries the CRC-32 of its uncompressed records, the ``DataEnd`` record
+the CRC-32 of the whole data section (magic included) and the footer the CRC-32 of the
+summary section and the footer's own leading fields, so every byte of a finished file
+is covered (:func:`sim.mcaplog.verify_log` checks them all). Files are read by
 ``mcap.reader.make_reader`` (indexed) and ``mcap.reader.StreamReader`` (record by
 record, also a file cut short by SIGKILL) and are tested that way.
 """
 
 from __future__ import annotations
 
+import struct
 import zlib
 from collections.abc import Sequence
 from typing import BinaryIO
@@ -32,7 +35,6 @@ from mcap.records import (
     Chunk,
     ChunkIndex,
     DataEnd,
-    Footer,
     Header,
     McapRecord,
     Metadata,
@@ -93,8 +95,13 @@ class BlockWriter:
         self._n_messages = 0
         self._t_start: int | None = None
         self._t_end = 0
-        self._f.write(MAGIC)
+        self._crc = 0  # running CRC-32 of the data section
+        self._out(MAGIC)
         self._write(Header(profile="", library=library))
+
+    def _out(self, data: bytes) -> None:
+        self._crc = zlib.crc32(data, self._crc)
+        self._f.write(data)
 
     def _write(self, record: McapRecord) -> tuple[int, int]:
         """Serialise one record at the end of the file; return its offset and length."""
@@ -102,7 +109,7 @@ class BlockWriter:
         record.write(builder)
         data = builder.end()
         offset = self._f.tell()
-        self._f.write(data)
+        self._out(data)
         return offset, len(data)
 
     def register_schema(self, name: str, encoding: str, data: bytes) -> int:
@@ -188,7 +195,7 @@ class BlockWriter:
         body = entries.tobytes()
         index_offset = self._f.tell()
         # MessageIndex: opcode, length, channel id (u16), entries' byte length (u32), entries.
-        self._f.write(
+        self._out(
             bytes([int(Opcode.MESSAGE_INDEX)])
             + (6 + len(body)).to_bytes(8, "little")
             + channel_id.to_bytes(2, "little")
@@ -216,8 +223,9 @@ class BlockWriter:
 
     def finish(self) -> None:
         """Write the summary section and the footer (the file is then complete)."""
-        self._write(DataEnd(data_section_crc=0))
+        self._write(DataEnd(data_section_crc=self._crc))
         summary_start = self._f.tell()
+        self._crc = 0  # from here: the summary CRC
         offsets: list[SummaryOffset] = []
         groups: list[tuple[int, list[McapRecord]]] = [
             (Opcode.SCHEMA, list(self._schemas)),
@@ -257,8 +265,8 @@ class BlockWriter:
         offsets_start = self._f.tell()
         for offset in offsets:
             self._write(offset)
-        self._write(
-            Footer(summary_start=summary_start, summary_offset_start=offsets_start, summary_crc=0)
-        )
+        head = struct.pack("<BQQQ", int(Opcode.FOOTER), 8 + 8 + 4, summary_start, offsets_start)
+        crc = zlib.crc32(head, self._crc)
+        self._f.write(head + struct.pack("<I", crc))
         self._f.write(MAGIC)
         self._f.flush()

@@ -8,8 +8,10 @@ eigenmode starts).
 
 from __future__ import annotations
 
+import math
 import os
 import sys
+import threading
 import time
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -33,9 +35,56 @@ __all__ = ["EigenmodeStart", "sweep", "ProgressBar", "worker_pool"]
 _BLAS_THREAD_VARS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 
 
+def _die_with_parent(parent: int) -> None:
+    """Worker initializer: end this worker when the parent process ends, however it ends.
+
+    On Linux the kernel sends SIGTERM at the parent's death (``PR_SET_PDEATHSIG``); a
+    daemon thread also polls the parent's pid (other systems, and a parent that died
+    before the call).
+    """
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+            import signal
+
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(1, int(signal.SIGTERM), 0, 0, 0)  # PR_SET_PDEATHSIG = 1
+        except (OSError, AttributeError):  # pragma: no cover - exotic libc
+            pass
+    if os.getppid() != parent:
+        os._exit(1)
+
+    def watch() -> None:
+        while True:
+            time.sleep(0.25)
+            if os.getppid() != parent:
+                os._exit(1)
+
+    threading.Thread(target=watch, name="parent-watch", daemon=True).start()
+
+
+def _stop_workers(ex: ProcessPoolExecutor) -> None:
+    """Cancel queued work and end the worker processes now (interrupted parent)."""
+    procs = list((getattr(ex, "_processes", None) or {}).values())
+    ex.shutdown(wait=False, cancel_futures=True)
+    for proc in procs:
+        if proc.is_alive():
+            proc.terminate()
+    deadline = time.monotonic() + 5.0
+    for proc in procs:
+        proc.join(max(0.0, deadline - time.monotonic()))
+        if proc.is_alive():
+            proc.kill()
+            proc.join(1.0)
+
+
 @contextmanager
 def worker_pool(workers: int) -> Iterator[ProcessPoolExecutor]:
-    """A ``spawn`` process pool whose workers run single-threaded BLAS.
+    """A ``spawn`` process pool whose workers run single-threaded BLAS and die with us.
+
+    Each worker ends when this process ends (:func:`_die_with_parent`), and an exception
+    in the block (Ctrl-C, SIGTERM via :func:`sim.signals.terminate_as_interrupt`, an
+    error) cancels queued work and terminates the workers instead of waiting for them.
 
     Parameters
     ----------
@@ -46,8 +95,18 @@ def worker_pool(workers: int) -> Iterator[ProcessPoolExecutor]:
     for k in _BLAS_THREAD_VARS:
         os.environ.setdefault(k, "1")
     try:
-        with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as ex:
+        ex = ProcessPoolExecutor(
+            max_workers=workers,
+            mp_context=get_context("spawn"),
+            initializer=_die_with_parent,
+            initargs=(os.getpid(),),
+        )
+        try:
             yield ex
+        except BaseException:
+            _stop_workers(ex)
+            raise
+        ex.shutdown(wait=True)
     finally:
         for k, v in saved.items():
             if v is None:
@@ -79,13 +138,29 @@ class EigenmodeStart:
 
 
 class ProgressBar:
-    """A minimal text progress bar on a stream (stderr by default)."""
+    """A minimal text progress bar on a stream (stderr by default).
 
-    def __init__(self, total: int, label: str = "", stream: TextIO | None = None, width: int = 30):
+    On a terminal the bar is redrawn in place (``\\r``); on anything else (a CI log, a
+    pipe, a file) each update is one plain line, at most one every ``interval`` seconds
+    besides the first and the last.
+    """
+
+    def __init__(
+        self,
+        total: int,
+        label: str = "",
+        stream: TextIO | None = None,
+        width: int = 30,
+        interval: float = 5.0,
+    ):
         self.total, self.label, self.width = total, label, width
         self.stream = stream if stream is not None else sys.stderr
+        isatty = getattr(self.stream, "isatty", None)
+        self.tty = bool(isatty()) if callable(isatty) else False
+        self.interval = interval
         self.done = 0
         self.t0 = time.perf_counter()
+        self._last = -math.inf
         self._draw()
 
     def update(self, n: int = 1) -> None:
@@ -94,12 +169,19 @@ class ProgressBar:
         self._draw()
 
     def _draw(self) -> None:
-        filled = int(self.width * self.done / max(self.total, 1))
-        bar = "#" * filled + "." * (self.width - filled)
         el = time.perf_counter() - self.t0
-        self.stream.write(f"\r{self.label} [{bar}] {self.done}/{self.total} {el:6.1f} s")
-        if self.done >= self.total:
-            self.stream.write("\n")
+        finished = self.done >= self.total
+        if self.tty:
+            filled = int(self.width * self.done / max(self.total, 1))
+            bar = "#" * filled + "." * (self.width - filled)
+            self.stream.write(f"\r{self.label} [{bar}] {self.done}/{self.total} {el:6.1f} s")
+            if finished:
+                self.stream.write("\n")
+        else:
+            if not (finished or self.done == 0 or el - self._last >= self.interval):
+                return
+            self._last = el
+            self.stream.write(f"{self.label}: {self.done}/{self.total} done, {el:.1f} s\n")
         self.stream.flush()
 
 

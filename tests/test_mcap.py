@@ -146,7 +146,9 @@ def test_killed_writer_leaves_readable_file(tmp_path: Path) -> None:
     fixed = tmp_path / "fixed.mcap"
     recover(path, fixed)
     again = read_log(fixed)
-    assert again.complete and again.metadata["result"]["status"] == "recovered"
+    # intact and indexed, but the run did not finish: not "complete"
+    assert again.verified and not again.complete
+    assert again.metadata["result"]["status"] == "recovered"
     assert np.array_equal(again.t, t) and np.array_equal(again.traces["roll"], log.traces["roll"])
     with open(fixed, "rb") as f:
         summary = make_reader(f).get_summary()

@@ -87,25 +87,37 @@ def run_compare(args: argparse.Namespace) -> int:
     if args.convergence is not None and not args.convergence > 0:
         raise ValueError(f"convergence: speed must be positive, got {args.convergence!r}")
     settings = FitSettings(amplitude_limit=args.amplitude_limit)
-    comp = run_comparison(
-        p,
-        speeds,
-        args.out,
-        profile=args.profile,
-        tolerance=args.tolerance,
-        rtol=args.rtol,
-        duration=args.duration,
-        settings=settings,
-        jobs=args.jobs,
-        progress=not args.quiet,
-        mjcf=mjcf,
-    )
-    study = None
-    if args.convergence is not None:
-        from whipple.compare.convergence import convergence_study
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"out: {args.out!r} exists and is not a directory")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ValueError(f"out: cannot create {args.out!r} ({exc.strerror})") from None
+    from whipple.sim.outlock import lock_output
+    from whipple.sim.signals import terminate_as_interrupt
 
-        study = convergence_study(p, args.convergence, jobs=args.jobs)
-    write_report(comp, args.out, study)
+    # One writer per output directory; SIGTERM closes logs and stops workers like Ctrl-C.
+    with lock_output(out), terminate_as_interrupt():
+        comp = run_comparison(
+            p,
+            speeds,
+            out,
+            profile=args.profile,
+            tolerance=args.tolerance,
+            rtol=args.rtol,
+            duration=args.duration,
+            settings=settings,
+            jobs=args.jobs,
+            progress=not args.quiet,
+            mjcf=mjcf,
+        )
+        study = None
+        if args.convergence is not None:
+            from whipple.compare.convergence import convergence_study
+
+            study = convergence_study(p, args.convergence, jobs=args.jobs, progress=not args.quiet)
+        write_report(comp, out, study)
     n_ok = sum(s.passed for s in comp.speeds)
     verdict = "PASS" if comp.passed else "FAIL"
     print(

@@ -9,36 +9,18 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
+import sys
 from pathlib import Path
 
 from whipple.linear.parameters import load
 from whipple.models.profiles import PROFILES
+from whipple.sim.inputs import TorquePulse
 from whipple.sim.mcaplog import record
 from whipple.sim.rollout import DEFAULT_FALL_ANGLE
 from whipple.sim.state import Perturbation
 
 __all__ = ["add_simulate_parser", "run_simulate", "TorquePulse"]
-
-
-class TorquePulse:
-    """Rectangular steer-torque pulse ``T(t)`` (picklable).
-
-    Parameters
-    ----------
-    torque : float
-        Torque during the pulse (N m).
-    start, duration : float
-        Start time and length of the pulse (s).
-    """
-
-    def __init__(self, torque: float, start: float, duration: float):
-        self.torque, self.start, self.duration = float(torque), float(start), float(duration)
-
-    def __call__(self, t: float) -> float:
-        return self.torque if self.start <= t < self.start + self.duration else 0.0
-
-    def __repr__(self) -> str:
-        return f"TorquePulse({self.torque}, {self.start}, {self.duration})"
 
 
 def add_simulate_parser(subparsers) -> argparse.ArgumentParser:
@@ -60,7 +42,9 @@ def add_simulate_parser(subparsers) -> argparse.ArgumentParser:
         ),
     )
     ps.add_argument("--bike", default="benchmark", help="built-in name or parameter file")
-    ps.add_argument("--speed", type=float, required=True, help="initial speed (m/s)")
+    ps.add_argument(
+        "--speed", type=float, required=True, help="initial forward speed (m/s), positive"
+    )
     ps.add_argument("--duration", type=float, default=5.0, help="simulated time (s)")
     ps.add_argument("--out", required=True, help="output file (.mcap)")
     ps.add_argument("--profile", default="fast", choices=sorted(PROFILES), help="model profile")
@@ -68,8 +52,9 @@ def add_simulate_parser(subparsers) -> argparse.ArgumentParser:
     ps.add_argument(
         "--fall-angle",
         type=float,
-        default=math.degrees(DEFAULT_FALL_ANGLE),
-        help="lean (deg) at which the bicycle counts as fallen and the run stops",
+        default=DEFAULT_FALL_ANGLE,
+        help="lean (rad, like --roll; default pi/3) at which the bicycle counts as fallen "
+        "and the run stops; checked at every time step",
     )
     g = ps.add_argument_group("perturbation (default: --kick 0.5)")
     g.add_argument("--kick", type=float, help="roll-rate kick from upright (rad/s)")
@@ -127,20 +112,34 @@ def run_simulate(args: argparse.Namespace) -> int:
     Returns
     -------
     int
-        0 on success (also when the bicycle falls: that is a result, reported).
+        0 on success (also when the bicycle falls: that is a result, reported); 1 when
+        the run is ``suspect`` (a physical check beyond its limit: slip, energy change,
+        contact violation; each named on stderr and in the log).
 
     Raises
     ------
     ValueError
-        For bad input; the message names the option or parameter.
+        For bad input; the message names the option or parameter (also when another
+        run is writing the same ``--out``).
+    whipple.sim.rollout.SimulationError
+        When the integration breaks down (a MuJoCo warning, a non-finite state, a
+        "fall" within the first steps): exit status 3.
     """
     p = load(args.bike)
+    if math.isfinite(args.speed) and args.speed <= 0.0:
+        raise ValueError(
+            f"--speed: must be positive, got {args.speed!r} (the rollouts coast forward; "
+            "for backward running mirror the bicycle instead)"
+        )
     for name in ("speed", "duration", "record_rate"):
         val = getattr(args, name)
         if not (math.isfinite(val) and val > 0.0):
             raise ValueError(f"--{name.replace('_', '-')}: must be positive, got {val!r}")
-    if not 0.0 < args.fall_angle < 90.0:
-        raise ValueError(f"--fall-angle: must lie in (0, 90) deg, got {args.fall_angle!r}")
+    if not 0.0 < args.fall_angle < math.pi / 2:
+        raise ValueError(
+            f"--fall-angle: must lie in (0, pi/2) rad, got {args.fall_angle!r} "
+            "(radians, like --roll)"
+        )
     out = Path(args.out)
     if out.suffix != ".mcap":
         raise ValueError(f"--out: must end in .mcap, got {args.out!r}")
@@ -153,22 +152,57 @@ def run_simulate(args: argparse.Namespace) -> int:
         if not all(math.isfinite(x) for x in (amp, start, dur)) or dur <= 0.0:
             raise ValueError("--torque-pulse: need finite TORQUE, START and positive DURATION")
         torque = TorquePulse(amp, start, dur)
-    result = record(
-        out,
-        p,
-        args.speed,
-        args.duration,
-        pert,
-        profile=args.profile,
-        record_rate=args.record_rate,
-        steer_torque=torque,
-        fall_angle=math.radians(args.fall_angle),
-    )
+    from whipple.sim.outlock import lock_output
+    from whipple.sim.rollout import Simulator
+    from whipple.sim.signals import terminate_as_interrupt
+
+    kwargs = {
+        "record_rate": args.record_rate,
+        "steer_torque": torque,
+        "fall_angle": args.fall_angle,
+    }
+    sim = Simulator(p, args.profile)
+    plan = sim.plan(args.speed, args.duration, perturbation=pert, **kwargs)
+    partial = out.with_name(out.name + ".partial")
+    with lock_output(out), terminate_as_interrupt():
+        # The new log is written as NAME.partial and renamed when closed; an older
+        # NAME goes first, so no earlier verdict survives a run that dies.
+        out.unlink(missing_ok=True)
+        bar = None
+        if plan.n_steps >= _PROGRESS_STEPS:
+            from whipple.sim.sweep import ProgressBar
+
+            bar = ProgressBar(max(1, math.ceil(args.duration / _BLOCK)), "simulate")
+        try:
+            result = record(
+                partial,
+                sim,
+                args.speed,
+                args.duration,
+                pert,
+                block_duration=_BLOCK,
+                on_block=(lambda _b: bar.update()) if bar is not None else None,
+                **kwargs,
+            )
+        finally:
+            if partial.exists():
+                os.replace(partial, out)
     t_end = float(result.t[-1])
-    state = f"fell at t = {result.fall_time:.3f} s" if result.fallen else f"completed {t_end:.3f} s"
+    if result.fallen:
+        state = f"fell at t = {result.fall_time:.4f} s"
+    else:
+        state = f"{result.status} {t_end:.4f} s"
     print(
         f"simulate: {p.name} at {args.speed:g} m/s, {pert.label}, profile {args.profile}: "
         f"{state}; final roll {result['roll'][-1]:+.4f} rad, speed {result['speed'][-1]:.4f} "
         f"m/s; {len(result.t)} records in {result.wall_time:.2f} s -> {out}"
     )
-    return 0
+    for warning in result.warnings:
+        print(f"simulate: warning: {warning}", file=sys.stderr)
+    return 1 if result.status == "suspect" else 0
+
+
+#: Simulated seconds per log block (flush) of ``simulate``.
+_BLOCK = 0.5
+#: Runs of at least this many steps (about 5 s of CPU) show progress on stderr.
+_PROGRESS_STEPS = 1_000_000
