@@ -295,6 +295,9 @@ def draw_paths(
 ):
     """Top view of the contact paths: linear theory (lines) and MuJoCo model (markers).
 
+    Equal scales on both axes (``set_aspect("equal")``): the path is drawn as it lies on
+    the road, not stretched sideways.
+
     Parameters
     ----------
     ax : matplotlib.axes.Axes
@@ -323,11 +326,17 @@ def draw_paths(
         )
     if mj_front is not None:
         ax.plot(-mj_front[::step, 1], mj_front[::step, 0], "s", mfc="none", color="tab:red", ms=3)
-    span = max(float(np.ptp(np.concatenate([motion.y, yf]))), 0.2)
-    mid = 0.5 * (float(np.max(np.maximum(motion.y, yf))) + float(np.min(np.minimum(motion.y, yf))))
-    ax.set_xlim(mid - 0.7 * span, mid + 0.7 * span)
-    ax.set_xlabel("y (m)")
-    ax.set_ylabel("x (m)")
+    ys = np.concatenate([motion.y, yf])
+    xs = np.concatenate([motion.x, xf])
+    mid = 0.5 * (float(ys.max()) + float(ys.min()))
+    half = max(0.6 * float(np.ptp(ys)), 0.3)
+    ax.set_xlim(mid - half, mid + half)
+    ax.set_ylim(float(xs.min()) - 0.2, float(xs.max()) + 0.2)
+    # Equal scales: a sideways metre is as long as a forward metre; the box keeps its
+    # size and the lateral range widens to fill it.
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("y, to the right (m)")
+    ax.set_ylabel("x, forward (m)")
     ax.tick_params(labelsize=7)
     ax.legend(fontsize=6, loc="upper left", frameon=False)
     ax.grid(alpha=0.3)

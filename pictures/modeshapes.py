@@ -40,6 +40,7 @@ from whipple.linear.statespace import eigenmotion
 
 __all__ = [
     "DISPLAY_MODES",
+    "MODE_MAX_ANGLE",
     "ModeShape",
     "Eigenmotion",
     "mode_shape",
@@ -54,6 +55,13 @@ __all__ = [
 
 #: Modes drawn, with their column in :data:`linear.eigen.MODE_NAMES`.
 DISPLAY_MODES: dict[str, int] = {"weave": 0, "capsize": 2, "castor": 3}
+
+#: Largest lean and steer (rad) of a complete eigenmotion, per mode: the amplitude ``a``
+#: is chosen so that the motion is seen in a still. The weave swings both (0.2 rad,
+#: 11°); the capsize is nearly pure lean and the castor nearly pure steer, so each may
+#: reach 0.3 rad (17°) in its one large angle. Still small enough for the linear theory:
+#: the placed MuJoCo model's pitch stays below 1e-2 rad.
+MODE_MAX_ANGLE: dict[str, float] = {"weave": 0.2, "capsize": 0.3, "castor": 0.3}
 
 
 def _values(p: Params) -> dict[str, float]:
@@ -338,15 +346,17 @@ def complete_eigenmotion(
     shape: ModeShape,
     duration: float | None = None,
     fps: float = 25.0,
-    max_angle: float = 0.15,
+    max_angle: float | None = None,
     max_yaw: float = 0.3,
     max_lateral: float = 1.5,
 ) -> Eigenmotion:
     """Lean, steer, yaw and rear-contact path of one eigenmode, starting on the x axis.
 
-    The amplitude ``a`` is the largest for which, over the clip, lean and steer stay
-    within ``max_angle``, the yaw within ``max_yaw`` and the lateral excursion within
-    ``max_lateral`` (small enough for the linear theory, large enough to see).
+    The amplitude ``a`` is the factor on the unit eigenvector ``q0`` (``|q0| = 1``, lean
+    ``phi0`` real): the motion is ``Re(a q0 e^{s t})``. It is the largest for which, over
+    the clip, lean and steer stay within ``max_angle``, the yaw within ``max_yaw`` and the
+    lateral excursion within ``max_lateral`` (small enough for the linear theory, large
+    enough to see).
 
     Parameters
     ----------
@@ -358,8 +368,10 @@ def complete_eigenmotion(
         Clip length (s); default :func:`motion_duration`.
     fps : float
         Samples per second (1/s); the clip has ``round(duration * fps) + 1`` samples.
-    max_angle, max_yaw : float
-        Bounds (rad).
+    max_angle : float, optional
+        Bound on lean and steer (rad); default :data:`MODE_MAX_ANGLE` of the mode.
+    max_yaw : float
+        Bound on the yaw (rad).
     max_lateral : float
         Bound on ``|y|`` (m).
 
@@ -369,6 +381,8 @@ def complete_eigenmotion(
     """
     if duration is None:
         duration = motion_duration(shape)
+    if max_angle is None:
+        max_angle = MODE_MAX_ANGLE.get(shape.mode, 0.15)
     if not (duration > 0.0 and fps > 0.0):
         raise ValueError(f"duration: clip length and fps must be positive, got {duration}, {fps}")
     n = round(duration * fps) + 1

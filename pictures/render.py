@@ -57,6 +57,11 @@ __all__ = [
     "follow_lookat",
     "overlay_primitives",
     "render_eigenmotion",
+    "render_mjcf",
+    "mass_centre_path",
+    "strobe_indices",
+    "carried_forward",
+    "STROBE_ALPHA",
     "bicycle_mask",
     "sample_frames",
     "pitch_of",
@@ -74,6 +79,10 @@ _GHOST = (0.1, 0.75, 0.2, 0.45)
 _GHOST_PATH = (0.1, 0.6, 0.15, 0.9)
 _GHOST_FRONT = (0.35, 0.8, 0.45, 0.9)
 _MJ_CONTACT = (0.85, 0.1, 0.1, 1.0)
+_TRAIL = (1.0, 0.55, 0.0, 1.0)
+
+#: Opacities of the strobe poses, most recent first.
+STROBE_ALPHA = (0.42, 0.3, 0.2, 0.12)
 
 
 class RenderUnavailableError(RuntimeError):
@@ -140,13 +149,18 @@ class View:
         Height of the look-at point (m).
     ahead : float
         Look-at point ahead of the rear contact's forward position ``v t`` (m).
+    follow : float
+        How far the look-at point follows the bicycle sideways: 0 keeps it at the middle
+        of the clip's lateral range (the bicycle drifts across the frame), 1 keeps the
+        bicycle centred (the drift is seen only in the ground trail).
     """
 
-    distance: float = 3.0
-    azimuth: float = 30.0
-    elevation: float = -28.0
-    height: float = 0.5
-    ahead: float = 0.5
+    distance: float = 2.6
+    azimuth: float = 22.0
+    elevation: float = -18.0
+    height: float = 0.55
+    ahead: float = 0.45
+    follow: float = 0.6
 
 
 @dataclass(frozen=True)
@@ -224,6 +238,8 @@ class OffscreenRenderer:
         self._cam = mj.MjvCamera()
         self._cam.type = mj.mjtCamera.mjCAMERA_FREE
         self._data = mj.MjData(model)
+        self._ghost_data = mj.MjData(model)
+        self._perturb = mj.MjvPerturb()
         self._rect = mj.MjrRect(0, 0, self.width, self.height)
         self._rgb = np.zeros((self.height, self.width, 3), dtype=np.uint8)
 
@@ -268,6 +284,27 @@ class OffscreenRenderer:
         mj.mjv_updateScene(
             self.model, self._data, self._opt, None, cam, mj.mjtCatBit.mjCAT_ALL, self._scene
         )
+
+    def _add_strobe(self, strobe: Sequence[tuple[np.ndarray, float]]) -> None:
+        """Add the moving bodies at other configurations, faded to the given opacity."""
+        mj = self._mj
+        scn = self._scene
+        d = self._ghost_data
+        for qpos, alpha in strobe:
+            mj.mj_resetData(self.model, d)
+            d.qpos[:] = qpos
+            mj.mj_kinematics(self.model, d)
+            n0 = scn.ngeom
+            mj.mjv_addGeoms(
+                self.model, d, self._opt, self._perturb, mj.mjtCatBit.mjCAT_DYNAMIC, scn
+            )
+            for i in range(n0, scn.ngeom):
+                g = scn.geoms[i]
+                rgba = np.asarray(g.rgba, dtype=np.float32).copy()
+                rgba[3] *= float(alpha)
+                g.rgba[:] = rgba
+                g.transparent = 1
+                g.segid = -1
 
     def _add(self, prims: Sequence[Primitive]) -> None:
         mj = self._mj
@@ -320,6 +357,7 @@ class OffscreenRenderer:
         view: View = View(),
         overlay: Sequence[Primitive] = (),
         text: tuple[str, str] | None = None,
+        strobe: Sequence[tuple[np.ndarray, float]] = (),
     ) -> np.ndarray:
         """One RGB frame.
 
@@ -335,6 +373,9 @@ class OffscreenRenderer:
             Extra geoms (the linear prediction).
         text : (str, str), optional
             Two columns of text for the top-left corner (MuJoCo's overlay font).
+        strobe : sequence of (ndarray (nq,), float)
+            Other configurations of the bicycle drawn into the same frame, each with its
+            opacity (0-1): a strobe of earlier poses.
 
         Returns
         -------
@@ -342,6 +383,7 @@ class OffscreenRenderer:
         """
         mj = self._mj
         self._update(qpos, lookat, view)
+        self._add_strobe(strobe)
         self._add(overlay)
         self._scene.flags[mj.mjtRndFlag.mjRND_SEGMENT] = 0
         self._scene.flags[mj.mjtRndFlag.mjRND_IDCOLOR] = 0
@@ -399,21 +441,179 @@ def check_gl(width: int = 32, height: int = 32) -> str:
     return _backend()
 
 
+#: Colours of the drawn bicycle (visual geoms of the render copy only).
+FRAME_RGBA = "0.86 0.24 0.14 1"
+FORK_RGBA = "0.2 0.42 0.85 1"
+TYRE_RGBA = "0.1 0.1 0.1 1"
+RIM_RGBA = "0.82 0.82 0.85 1"
+SPOKE_RGBA = "0.62 0.62 0.66 1"
+COM_RGBA = "1 0.82 0.1 1"
+
+#: Geoms of the physics model hidden in the render copy (drawn anew as tubes and rings).
+_HIDDEN = (
+    "rear_frame_tube",
+    "seat_tube",
+    "fork",
+    "handlebar",
+    "rear_tyre",
+    "front_tyre",
+    "rear_tyre_visual",
+    "front_tyre_visual",
+    "rear_spoke",
+    "front_spoke",
+)
+
+#: MuJoCo geom group of the added visual geoms (and group 3, hidden by default, of the
+#: physics model's geoms they replace).
+VISUAL_GROUP = 2
+HIDDEN_GROUP = 3
+
+
+def _fromto(a, b) -> str:
+    return " ".join(repr(float(x)) for x in (*a, *b))
+
+
+def _tube(parent, a, b, radius: float, rgba: str, name: str | None = None) -> None:
+    import xml.etree.ElementTree as ET
+
+    attrs = {
+        "type": "capsule",
+        "size": repr(float(radius)),
+        "fromto": _fromto(a, b),
+        "rgba": rgba,
+        "contype": "0",
+        "conaffinity": "0",
+        "group": str(VISUAL_GROUP),
+        "mass": "0",
+    }
+    if name:
+        attrs["name"] = name
+    ET.SubElement(parent, "geom", attrs)
+
+
+def _wheel(body, r: float, n: int = 24, spokes: int = 8) -> None:
+    """Tyre ring, rim ring and spokes in the wheel's x-z plane (hub at the origin)."""
+    ang = 2.0 * np.pi * np.arange(n + 1) / n
+    tyre_r, rim_r = 0.02, 0.007
+    ring = np.stack([np.cos(ang), np.zeros_like(ang), np.sin(ang)], -1)
+    for k in range(n):
+        _tube(body, (r - tyre_r) * ring[k], (r - tyre_r) * ring[k + 1], tyre_r, TYRE_RGBA)
+        rr = r - 2 * tyre_r - rim_r
+        _tube(body, rr * ring[k], rr * ring[k + 1], rim_r, RIM_RGBA)
+    for k in range(spokes):
+        t = 2.0 * np.pi * (k + 0.5) / spokes
+        side = 0.025 if k % 2 else -0.025
+        tip = (r - 2 * 0.02 - 0.007) * np.array([np.cos(t), 0.0, np.sin(t)])
+        _tube(body, (0.0, side, 0.0), tip, 0.0025, SPOKE_RGBA)
+    _tube(body, (0.0, -0.04, 0.0), (0.0, 0.04, 0.0), 0.022, RIM_RGBA)
+
+
+def _vec3(text: str) -> np.ndarray:
+    return np.array([float(x) for x in text.split()])
+
+
+def render_mjcf(p: ParameterSet) -> str:
+    """MJCF of the render copy: the physics model with a drawn frame, fork and wheels.
+
+    The physics model of :func:`models.mjcf.build_mjcf` (profile ``fast``) draws the
+    bicycle as thin lines and flat discs. This copy adds *visual-only* geoms (no contact:
+    ``contype = conaffinity = 0``; no mass: the model's inertias are explicit; group
+    :data:`VISUAL_GROUP`): a diamond frame (chain and seat stays, seat, top, down and head
+    tubes, saddle) on the rear frame, fork blades, crown, stem and handlebar on the front
+    frame, and tyre, rim and spokes on each wheel, placed from the model's own hub
+    positions and steer axis (the frame tubes between them are schematic: a bottom
+    bracket 0.27 m above the ground at 0.4 w and a 73° seat tube); it hides the line
+    geoms they replace (group :data:`HIDDEN_GROUP`, not drawn); and it lights the scene
+    brighter: a light ground and a sky (the headlight is raised in
+    :func:`build_render_model`). Bodies,
+    joints, inertias and the tyre geoms are unchanged, so :mod:`sim.kinematics` reads the
+    same geometry from it.
+    """
+    import xml.etree.ElementTree as ET
+
+    from whipple.models.mjcf import build_mjcf
+
+    q = p.values
+    root = ET.fromstring(build_mjcf(p, "fast", warn=False))
+    geoms = {g.get("name"): g for g in root.iter("geom") if g.get("name")}
+    bodies = {b.get("name"): b for b in root.iter("body")}
+    for name in _HIDDEN:
+        geoms[name].set("group", str(HIDDEN_GROUP))
+    for name in ("rear_frame_com", "front_frame_com"):  # mass centres: yellow, not frame red
+        geoms[name].set("rgba", COM_RGBA)
+    # Steer axis and hubs, as the physics model has them.
+    rear, front = bodies["rear_frame"], bodies["front_frame"]
+    front_pos = _vec3(front.get("pos"))  # front hub in rear-frame coordinates
+    joint = front.find("joint")
+    anchor = _vec3(joint.get("pos"))  # on the steer axis, front-frame coordinates
+    down = _vec3(joint.get("axis"))
+    up = -down / np.linalg.norm(down)
+    rr, rf, w = float(q["rR"]), float(q["rF"]), float(q["w"])
+    # Front frame: fork blades from the hub to the crown, steerer, stem and handlebar.
+    crown = anchor + 0.1 * up
+    top_height = max(2.0 * rf + 0.1, -float(q["zH"]) + 0.1, 0.75)  # above the ground
+    t_top = (top_height - rf - anchor[2]) / up[2]
+    top = anchor + t_top * up
+    side = np.array([0.0, 0.05, 0.0])
+    for sgn in (1.0, -1.0):
+        _tube(front, sgn * side, crown + sgn * side, 0.013, FORK_RGBA)
+    _tube(front, crown + side, crown - side, 0.016, FORK_RGBA)
+    stem = top + np.array([0.07, 0.0, 0.05])
+    _tube(front, top - 0.02 * up, stem, 0.015, FORK_RGBA)
+    bar = np.array([0.0, 0.25, 0.0])
+    _tube(front, stem + bar, stem - bar, 0.013, FORK_RGBA, name="bar")
+    for sgn in (1.0, -1.0):
+        _tube(front, stem + sgn * 0.8 * bar, stem + sgn * bar, 0.018, TYRE_RGBA)
+    # Rear frame (origin at the rear hub): a diamond frame reaching the head tube.
+    head_low, head_top = front_pos + crown + 0.02 * up, front_pos + top - 0.03 * up
+    bracket = np.array([0.4 * w, 0.0, 0.27 - rr])
+    seat_dir = np.array([-np.cos(np.radians(73.0)), 0.0, np.sin(np.radians(73.0))])
+    seat = bracket + seat_dir * (head_top[2] - bracket[2]) / seat_dir[2]
+    frame = 0.02
+    _tube(rear, head_low, front_pos + top, 0.026, FRAME_RGBA, name="head_tube")
+    _tube(rear, seat, head_top, frame, FRAME_RGBA, name="top_tube")
+    _tube(rear, bracket, head_low + 0.03 * up, 0.024, FRAME_RGBA, name="down_tube")
+    _tube(rear, bracket, seat + 0.08 * seat_dir, frame, FRAME_RGBA, name="seat_tube_drawn")
+    for sgn in (1.0, -1.0):
+        _tube(rear, sgn * side, bracket + 0.5 * sgn * side, 0.012, FRAME_RGBA)
+        _tube(rear, sgn * side, seat + 0.5 * sgn * side, 0.012, FRAME_RGBA)
+    saddle = seat + 0.14 * seat_dir
+    _tube(rear, saddle - np.array([0.1, 0, 0]), saddle + np.array([0.1, 0, 0]), 0.03,
+          "0.15 0.15 0.15 1")  # fmt: skip
+    _tube(rear, bracket - side, bracket + side, 0.03, RIM_RGBA)
+    _wheel(bodies["rear_wheel"], rr)
+    _wheel(bodies["front_wheel"], rf)
+    # Brighter scene: light checker ground, a sky gradient.
+    for tex in root.iter("texture"):
+        if tex.get("name") == "grid":
+            tex.set("rgb1", "0.97 0.97 0.95")
+            tex.set("rgb2", "0.84 0.85 0.82")
+    for mat in root.iter("material"):
+        if mat.get("name") == "grid":
+            mat.set("emission", "0.6")
+            mat.set("specular", "0")
+            mat.set("reflectance", "0")
+    asset = root.find("asset")
+    ET.SubElement(asset, "texture", {"name": "sky", "type": "skybox", "builtin": "gradient",
+                                     "rgb1": "0.75 0.86 0.97", "rgb2": "1 1 1",
+                                     "width": "64", "height": "64"})  # fmt: skip
+    return ET.tostring(root, encoding="unicode")
+
+
 def build_render_model(p: ParameterSet):
-    """The MuJoCo model of :func:`models.mjcf.build_model` (profile ``fast``) for drawing.
+    """The render copy of the MuJoCo model (:func:`render_mjcf`), compiled.
 
     Raises
     ------
     RenderUnavailableError
         If MuJoCo cannot be imported because of the OpenGL setting.
     """
-    _mujoco()
-    from whipple.models.mjcf import build_model
-
-    model = build_model(p, "fast")
+    mj = _mujoco()
+    model = mj.MjModel.from_xml_string(render_mjcf(p))
     # Brighter headlight than the model's default, for software-rendered stills.
-    model.vis.headlight.ambient[:] = 0.45
-    model.vis.headlight.diffuse[:] = 0.55
+    model.vis.headlight.ambient[:] = 0.55
+    model.vis.headlight.diffuse[:] = 0.6
+    model.vis.headlight.specular[:] = 0.1
     return model
 
 
@@ -507,14 +707,15 @@ def follow_lookat(motion: Eigenmotion, view: View = View()) -> np.ndarray:
     Returns
     -------
     ndarray, shape (n, 3)
-        ``(v t + ahead, -(min y + max y) / 2, height)``: forward with the bicycle's speed,
-        sideways fixed at the middle of the lateral range of the clip.
+        ``(v t + ahead, -(y_mid + follow (y - y_mid)), height)`` with ``y_mid`` the middle
+        of the clip's lateral range: forward with the bicycle's speed, sideways part of
+        the way after it (:attr:`View.follow`), so that a close camera keeps the whole
+        bicycle in the frame and the drift still shows.
     """
     n = len(motion)
-    y_mid = -0.5 * (float(np.min(motion.y)) + float(np.max(motion.y)))
-    return np.stack(
-        [motion.speed * motion.t + view.ahead, np.full(n, y_mid), np.full(n, view.height)], -1
-    )
+    y_mid = 0.5 * (float(np.min(motion.y)) + float(np.max(motion.y)))
+    y = y_mid + view.follow * (np.asarray(motion.y, dtype=float) - y_mid)
+    return np.stack([motion.speed * motion.t + view.ahead, -y, np.full(n, view.height)], -1)
 
 
 def _polyline(
@@ -529,7 +730,7 @@ def _polyline(
 def overlay_primitives(
     p: ParameterSet, motion: Eigenmotion, qpos: np.ndarray, model, k: int
 ) -> list[Primitive]:
-    """Linear prediction and MuJoCo contact trail to draw over frame ``k``.
+    """Linear prediction, MuJoCo contact points and the mass-centre trail for frame ``k``.
 
     Parameters
     ----------
@@ -546,7 +747,9 @@ def overlay_primitives(
     list of Primitive
         Green: the linear ghost bicycle at ``t_k`` and the linear rear (dark) and front
         (light) contact paths of the whole clip. Red: the MuJoCo model's rear and front
-        contact points at the samples up to ``t_k``.
+        contact points at the samples up to ``t_k``. Orange: the trail of the MuJoCo
+        rear-frame mass centre (the yellow ball) over the strobe's time span, carried
+        forward with the bicycle (:func:`carried_forward`), so it shows the sway.
     """
     from whipple.sim.kinematics import Geometry, contact_points
 
@@ -568,7 +771,51 @@ def overlay_primitives(
     mr, mf = contact_points(g, qpos[: k + 1 : max(1, n // 25)])
     for pt in (*mr, *mf):
         prims.append(Primitive("sphere", pt + lift, None, 0.014, _MJ_CONTACT))
+    back = strobe_indices(n, k)
+    if back:
+        j0 = back[-1]
+        trail = carried_forward(model, motion, qpos[j0 : k + 1], np.arange(j0, k + 1), k)
+        prims += _polyline(mass_centre_path(model, trail), 0.012, _TRAIL, kind="capsule")
     return prims
+
+
+def carried_forward(model, motion: Eigenmotion, qpos: np.ndarray, index, k: int) -> np.ndarray:
+    """Configurations of samples ``index`` moved forward by ``v (t_k - t_j)``.
+
+    They are the poses seen from a frame that moves straight ahead with the bicycle's
+    speed (the strobe and the mass-centre trail): what stays is the eigenmotion itself,
+    the lean, steer, yaw and sideways drift.
+    """
+    mj = _mujoco()
+    f = int(model.jnt_qposadr[mj.mj_name2id(model, mj.mjtObj.mjOBJ_JOINT, "rear_frame")])
+    out = np.array(qpos, dtype=float, copy=True)
+    t = np.asarray(motion.t)
+    out[:, f] += motion.speed * (t[k] - t[np.asarray(index)])
+    return out
+
+
+def mass_centre_path(model, qpos: np.ndarray, body: str = "rear_frame") -> np.ndarray:
+    """Positions of a body's mass centre at the given configurations (m, MuJoCo axes)."""
+    mj = _mujoco()
+    b = mj.mj_name2id(model, mj.mjtObj.mjOBJ_BODY, body)
+    d = mj.MjData(model)
+    out = np.zeros((len(qpos), 3))
+    for i, q in enumerate(np.atleast_2d(qpos)):
+        d.qpos[:] = q
+        mj.mj_kinematics(model, d)
+        out[i] = d.xipos[b]
+    return out
+
+
+def strobe_indices(n: int, k: int, count: int = len(STROBE_ALPHA)) -> list[int]:
+    """Samples of the strobe poses drawn with frame ``k`` of a clip of ``n`` samples.
+
+    ``count`` earlier samples, most recent first, spaced by ``max(1, round(n / (3
+    count)))`` samples: together they reach back about a third of the clip (for a weave
+    clip of two periods, two thirds of a period).
+    """
+    step = max(1, round(n / (3 * max(count, 1))))
+    return [k - j * step for j in range(1, count + 1) if k - j * step >= 0]
 
 
 def _caption(p: ParameterSet, motion: Eigenmotion, k: int) -> tuple[str, str]:
@@ -589,6 +836,7 @@ def render_eigenmotion(
     text: bool = True,
     model=None,
     renderer: OffscreenRenderer | None = None,
+    strobe: int | None = None,
 ) -> np.ndarray:
     """Render frames of a complete eigenmotion.
 
@@ -612,6 +860,11 @@ def render_eigenmotion(
         Default :func:`build_render_model`.
     renderer : OffscreenRenderer, optional
         Reused if given (must match ``size`` and ``model``).
+    strobe : int, optional
+        Earlier poses of the MuJoCo bicycle drawn faded into each frame
+        (:func:`strobe_indices`, opacities :data:`STROBE_ALPHA`), carried forward to the
+        bicycle's present position (:func:`carried_forward`). Default: 4 for stills
+        (``frames`` given), none for a whole clip (a movie shows the motion itself).
 
     Returns
     -------
@@ -629,12 +882,16 @@ def render_eigenmotion(
     idx = range(len(motion)) if frames is None else [int(k) for k in frames]
     own = renderer is None
     r = OffscreenRenderer(model, *size) if own else renderer
+    n_strobe = (len(STROBE_ALPHA) if frames is not None else 0) if strobe is None else strobe
     try:
         out = []
         for k in idx:
             prims = overlay_primitives(p, motion, qpos, model, k) if ghost else ()
             cap = _caption(p, motion, k) if text else None
-            out.append(r.render(qpos[k], lookat[k], view, prims, cap))
+            back = strobe_indices(len(motion), k, min(n_strobe, len(STROBE_ALPHA)))
+            moved = carried_forward(model, motion, qpos[back], back, k) if back else []
+            poses = list(zip(moved, STROBE_ALPHA, strict=False))
+            out.append(r.render(qpos[k], lookat[k], view, prims, cap, poses))
     finally:
         if own:
             r.close()

@@ -13,6 +13,7 @@ from whipple.linear.parameters import load
 from whipple.linear.statespace import eigenmotion_matrix
 from whipple.pictures.modeshapes import (
     DISPLAY_MODES,
+    MODE_MAX_ANGLE,
     complete_eigenmotion,
     front_contact,
     ghost_polylines,
@@ -98,7 +99,11 @@ def test_complete_eigenmotion_obeys_kinematics(bench, v, mode):
     assert m.t[0] == 0.0 and m.t[-1] == pytest.approx(motion_duration(s))
     assert m.psi[0] == 0.0 and m.y[0] == 0.0 and m.x[0] == 0.0
     np.testing.assert_allclose(m.x, v * m.t)
-    assert max(np.abs(m.phi).max(), np.abs(m.delta).max()) <= 0.15 + 1e-12
+    limit = MODE_MAX_ANGLE[mode]
+    assert max(np.abs(m.phi).max(), np.abs(m.delta).max()) == pytest.approx(limit) or (
+        max(np.abs(m.phi).max(), np.abs(m.delta).max()) < limit
+    )
+    assert max(np.abs(m.phi).max(), np.abs(m.delta).max()) <= limit + 1e-12
     assert np.abs(m.psi).max() <= 0.3 + 1e-12 and np.abs(m.y).max() <= 1.5 + 1e-12
     # Exact solution of the 6-state system from the same start.
     x0 = np.array([m.phi[0], m.delta[0], 0, 0, 0.0, 0.0])
@@ -132,3 +137,22 @@ def test_front_contact_first_order(bench):
     q = bench.values
     np.testing.assert_allclose(xf - m.x, q["w"])
     assert np.all(np.isfinite(yf))
+
+
+def test_amplitude_is_chosen_per_mode(bench):
+    """The capsize (nearly pure lean) and castor (nearly pure steer) may swing further
+    than the weave; ``a`` scales the unit eigenvector to the motion shown."""
+    assert MODE_MAX_ANGLE["capsize"] > MODE_MAX_ANGLE["weave"]
+    for mode in DISPLAY_MODES:
+        s = mode_shape(bench, 5.0, mode)
+        m = complete_eigenmotion(bench, s)
+        x0 = m.amplitude * np.array([s.phi0, s.delta0])
+        np.testing.assert_allclose([m.phi[0], m.delta[0]], x0.real, atol=1e-12)
+        biggest = max(np.abs(m.phi).max(), np.abs(m.delta).max())
+        assert biggest <= MODE_MAX_ANGLE[mode] + 1e-12
+        # a binding limit: the angle, the yaw (0.3 rad) or the excursion (1.5 m)
+        assert (
+            biggest == pytest.approx(MODE_MAX_ANGLE[mode])
+            or np.abs(m.psi).max() == pytest.approx(0.3)
+            or np.abs(m.y).max() == pytest.approx(1.5)
+        )

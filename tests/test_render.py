@@ -73,7 +73,12 @@ def test_follow_camera_moves_at_v(bench):
     view = R.View()
     la = R.follow_lookat(m, view)
     np.testing.assert_allclose(la[:, 0], 7.0 * m.t + view.ahead)
-    assert np.ptp(la[:, 1]) == 0.0 and np.all(la[:, 2] == view.height)
+    assert np.all(la[:, 2] == view.height)
+    # Sideways: part of the way after the bicycle from the middle of its lateral range.
+    mid = 0.5 * (m.y.min() + m.y.max())
+    np.testing.assert_allclose(-la[:, 1], mid + view.follow * (m.y - mid))
+    fixed = R.follow_lookat(m, R.View(follow=0.0))
+    assert np.ptp(fixed[:, 1]) == 0.0
 
 
 # --- rendering -----------------------------------------------------------------------------
@@ -269,3 +274,67 @@ def test_overlay_geoms_do_not_inherit_scene_memory(bench, model, renderer):
         assert g.transparent == int(prim.rgba[3] < 1.0)
         assert g.camdist == pytest.approx(np.linalg.norm(np.asarray(g.pos) - cam), rel=1e-6)
         assert g.objid == -1 and g.segid == -1
+
+
+# --- the drawn bicycle, strobe and trail -------------------------------------------------------
+
+
+def test_render_copy_adds_only_visual_geoms(bench, model):
+    """Frame, fork and wheels are drawn by geoms without contact or mass; bodies, joints,
+    inertias and tyres are those of the physics model."""
+    import mujoco
+
+    from whipple.models.mjcf import build_model
+    from whipple.sim.kinematics import Geometry
+
+    phys = build_model(bench, "fast")
+    assert model.nbody == phys.nbody and model.njnt == phys.njnt and model.nq == phys.nq
+    np.testing.assert_array_equal(model.body_mass, phys.body_mass)
+    np.testing.assert_array_equal(model.body_inertia, phys.body_inertia)
+    np.testing.assert_array_equal(model.body_ipos, phys.body_ipos)
+    g0, g1 = Geometry.from_model(phys), Geometry.from_model(model)
+    assert g0.r_rear == g1.r_rear and g0.r_front == g1.r_front
+    added = model.geom_group == R.VISUAL_GROUP
+    assert added.sum() > 50  # tubes, fork blades, tyre and rim rings, spokes
+    assert np.all(model.geom_contype[added] == 0) and np.all(model.geom_conaffinity[added] == 0)
+    for name in ("head_tube", "top_tube", "down_tube", "bar"):
+        assert mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, name) >= 0
+    # the tyres keep their contact pairs with the ground (and are hidden from view)
+    tyre = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "rear_tyre")
+    assert model.geom_group[tyre] == R.HIDDEN_GROUP
+    assert model.npair == phys.npair == 2
+
+
+def test_strobe_poses_are_carried_forward(bench, model):
+    m = _motion(bench, 5.0, "weave")
+    q = R.eigenmotion_qpos(model, m)
+    k = len(m) - 1
+    back = R.strobe_indices(len(m), k)
+    assert len(back) == len(R.STROBE_ALPHA) and back == sorted(back, reverse=True)
+    moved = R.carried_forward(model, m, q[back], back, k)
+    np.testing.assert_allclose(moved[:, 0], q[back, 0] + 5.0 * (m.t[k] - m.t[back]))
+    np.testing.assert_array_equal(moved[:, 1:], q[back, 1:])  # lean, drift, steer kept
+    assert R.strobe_indices(len(m), 0) == []
+
+
+def test_strobe_and_trail_change_the_still(bench, model, renderer):
+    m = _motion(bench, 4.0, "capsize")
+    k = [len(m) - 1]
+    plain = R.render_eigenmotion(bench, m, k, renderer=renderer, strobe=0, ghost=False)
+    strobe = R.render_eigenmotion(bench, m, k, renderer=renderer, ghost=False)
+    assert np.any(plain[0] != strobe[0], axis=-1).mean() > 0.005
+    # movies (the whole clip) have no strobe by default
+    c = _motion(bench, 10.0, "castor")
+    clip = R.render_eigenmotion(bench, c, None, renderer=renderer, ghost=False, text=False)
+    last = [len(c) - 1]
+    still = R.render_eigenmotion(
+        bench, c, last, renderer=renderer, strobe=0, ghost=False, text=False
+    )
+    np.testing.assert_array_equal(clip[-1], still[0])
+    assert not np.array_equal(
+        clip[-1],
+        R.render_eigenmotion(bench, c, last, renderer=renderer, ghost=False, text=False)[0],
+    )
+    q = R.eigenmotion_qpos(model, m)
+    path = R.mass_centre_path(model, q[:3])
+    np.testing.assert_allclose(path[:, 2], -bench.values["zB"], atol=0.02)  # B's height
