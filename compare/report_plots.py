@@ -26,8 +26,8 @@ def plot_fitted_over_theory(ax, comparison, speeds: np.ndarray, lam: np.ndarray)
         speeds,
         lam,
         comparison.theory,
-        title=f"{comparison.bike.name}: linear theory (lines) and MuJoCo fits "
-        f"(markers), profile {comparison.profile}",
+        title=f"{comparison.bike.name}: linear theory (lines) and MuJoCo fits (markers)\n"
+        f"profile {comparison.profile}",
     )
     for s in comparison.speeds:
         for m in s.modes:
@@ -110,7 +110,7 @@ def plot_trace_fit(ax_trace, ax_resid, result):
         fontsize=9,
     )
     ax_trace.set_ylabel("angle (rad)")
-    ax_trace.legend(fontsize=6.5, loc="upper left", framealpha=0.85)
+    ax_trace.legend(fontsize=6.5, loc="best", framealpha=0.85)
     ax_trace.ticklabel_format(axis="y", style="sci", scilimits=(-2, 2))
     ax_resid.set_ylabel("residual (rad)")
     ax_resid.set_xlabel("time (s)")
@@ -136,6 +136,18 @@ def plot_errors(ax, comparison):
                     v, np.maximum(im, 1e-12), marker, color=c, mfc="none", label=f"{name} |Im err|"
                 )
     ax.axhline(comparison.tolerance, color="r", ls="--", lw=1, label="tolerance (absolute part)")
+    # The gate is tol + rtol |lambda| per eigenvalue: a bar above each compared point.
+    rtol = float(getattr(comparison, "rtol", 0.0) or 0.0)
+    first = True
+    for s in comparison.speeds:
+        for m in s.modes:
+            if m.error is None:
+                continue
+            bound = comparison.tolerance + rtol * abs(m.linear)
+            lab = "bound tol + rtol |λ| (mode's colour)" if first else None
+            ax.plot([s.speed], [bound], "_", color=MODE_COLOURS.get(m.name, "r"), ms=14,
+                    mew=1.5, label=lab)  # fmt: skip
+            first = False
     ax.set_xlabel("speed (m/s)")
     ax.set_ylabel("|fit - linear| (1/s)")
     ax.legend(fontsize=7)

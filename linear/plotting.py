@@ -227,11 +227,16 @@ def plot_eigenvalues(
             done.update(pair)
             mean = lam[:, pair].real.mean(axis=1)
             merges.append((b, float(np.interp(b, speeds, mean)), MODE_NAMES[k]))
+    y_lo, y_hi = data_ylim(speeds, lam) if ylim is None else ylim
     seen: set[str] = set()
     for k, name in enumerate(MODE_NAMES):
         colour = MODE_COLOURS[name]
         re = np.where(cut[:, k], np.nan, lam[:, k].real)
         label = None if name in seen else f"{name} (Re)"
+        col = lam[:, k].real
+        if label and (np.nanmin(col) < y_lo or np.nanmax(col) > y_hi):
+            i = int(np.nanargmax(np.abs(col)))
+            label = f"{name} (Re) leaves the plot: {col[i]:.1f} at {speeds[i]:g} m/s"
         ax.plot(speeds, re, "-", color=colour, lw=1.8, label=label, gid=f"re_{k}")
         seen.add(name)
     for k, name, text in ((0, "weave", "weave |Im|"), (2, "capsize", "capsize-castor |Im|")):
@@ -264,29 +269,15 @@ def plot_eigenvalues(
     for b in sorted({m[0] for m in merges}):
         labels.append((b, f"$v_b$ = {b:.4f}", "k"))
     ax.set_xlim(vmin, vmax)
-    lo, hi = data_ylim(speeds, lam) if ylim is None else ylim
-    ax.set_ylim(lo, hi)
-    off = [
-        (k, name)
-        for k, name in enumerate(MODE_NAMES)
-        if np.nanmin(lam[:, k].real) < lo or np.nanmax(lam[:, k].real) > hi
-    ]
+    ax.set_ylim(y_lo, y_hi)
     ax.set_xlabel("forward speed v (m/s)")
     ax.set_ylabel("eigenvalue (1/s): Re solid, |Im| dashed")
     rows = _labels_above(ax, labels) if labels else 0
     if title:
-        ax.set_title(title, pad=6 + 11 * rows)
+        ax.set_title(title, pad=8 + 12 * rows)
     ax.grid(alpha=0.3)
     if legend:
-        handles, texts = ax.get_legend_handles_labels()
-        for k, name in off:
-            col = lam[:, k].real
-            i = int(np.argmax(np.abs(col)))
-            t = f"{name} (Re) leaves the plot: {col[i]:.1f} at {speeds[i]:g} m/s"
-            texts = [t if x == f"{name} (Re)" else x for x in texts]
         ax.legend(
-            handles,
-            texts,
             fontsize=8,
             loc="upper left",
             bbox_to_anchor=(1.01, 1.0),

@@ -221,7 +221,41 @@ def draw_pose_traces(ax, shape: ModeShape, poses: dict[str, np.ndarray], n: int 
     return ax
 
 
-def draw_shape_ratio(ax, curves: dict, marks: Sequence[float] = ()):
+def _weave_breaks(ax, v: np.ndarray, y: np.ndarray, breaks: Sequence[float]):
+    """The weave curve with gaps at the mode-name switches and open markers there.
+
+    The marker takes the value of the first sample above each break (a sample just above
+    it, as :func:`pictures.figures.figure_shape_curves` adds, gives the double root).
+    """
+    from whipple.linear.plotting import BREAK_GAP
+
+    y = np.array(y, dtype=float)
+    gap = BREAK_GAP * float(np.ptp(v)) if v.size > 1 else 0.0
+    marks = []
+    for b in breaks:
+        if not v.min() < b < v.max():
+            continue
+        near = np.abs(v - b) <= gap
+        above = np.flatnonzero(v > b)  # first sample above the break: the double root
+        if above.size:
+            marks.append((b, y[above[0]]))
+        y[near] = np.nan
+    for k, (b, yb) in enumerate(marks):
+        ax.plot([b], [yb], "o", mfc="white", mec="k", mew=1.2, ms=6, zorder=5, gid="break",
+                label="names switch (4 ↔ 2 real roots)" if k == 0 else None)  # fmt: skip
+    return y
+
+
+def _label_breaks(ax, breaks: Sequence[float]) -> None:
+    from whipple.linear.plotting import _labels_above
+
+    lo, hi = ax.get_xlim()
+    items = [(b, f"$v_b$ = {b:.3f}", "k") for b in breaks if lo < b < hi]
+    if items:
+        _labels_above(ax, items)
+
+
+def draw_shape_ratio(ax, curves: dict, marks: Sequence[float] = (), breaks: Sequence[float] = ()):
     """Amplitude ratio ``|delta0 / phi0|`` of each mode against speed (log scale).
 
     Parameters
@@ -230,7 +264,11 @@ def draw_shape_ratio(ax, curves: dict, marks: Sequence[float] = ()):
     curves : dict
         From :func:`pictures.modeshapes.shape_curves`.
     marks : sequence of float
-        Speeds (m/s) to mark with vertical lines.
+        Speeds (m/s) to mark with faint vertical lines (the rendered speeds).
+    breaks : sequence of float
+        Speeds (m/s) where the number of real roots changes
+        (:func:`linear.plotting.real_root_breaks`): the weave curve is broken there with
+        an open marker, since below it "weave" names one of two real roots.
 
     Returns
     -------
@@ -238,9 +276,14 @@ def draw_shape_ratio(ax, curves: dict, marks: Sequence[float] = ()):
     """
     for name in DISPLAY_MODES:
         c = curves[name]
-        ax.semilogy(c["speed"], c["ratio"], color=MODE_COLOURS[name], lw=1.6, label=name)
+        y = c["ratio"]
+        if name == "weave":
+            y = _weave_breaks(ax, c["speed"], y, breaks)
+        ax.semilogy(c["speed"], y, color=MODE_COLOURS[name], lw=1.6, label=name, gid=name)
     for v in marks:
-        ax.axvline(v, color="0.85", lw=0.8, zorder=0)
+        ax.axvline(v, color="0.88", lw=0.8, zorder=0)
+    ax.set_xlim(float(curves["weave"]["speed"].min()), float(curves["weave"]["speed"].max()))
+    _label_breaks(ax, breaks)
     ax.set_xlabel("forward speed v (m/s)")
     ax.set_ylabel("|δ0 / φ0| (rad/rad)")
     ax.legend(fontsize=8)
@@ -248,8 +291,12 @@ def draw_shape_ratio(ax, curves: dict, marks: Sequence[float] = ()):
     return ax
 
 
-def draw_shape_phase(ax, curves: dict, marks: Sequence[float] = ()):
+def draw_shape_phase(ax, curves: dict, marks: Sequence[float] = (), breaks: Sequence[float] = ()):
     """Phase ``arg(delta0 / phi0)`` of each mode against speed (deg).
+
+    The real modes are 0 or 180 deg and drawn as points. The weave line is broken where
+    the phase wraps between +180 and -180 deg (the same angle: no jump) and at the
+    mode-name switches ``breaks`` (open marker, as in :func:`draw_shape_ratio`).
 
     Returns
     -------
@@ -260,10 +307,17 @@ def draw_shape_phase(ax, curves: dict, marks: Sequence[float] = ()):
         ph = np.degrees(c["phase"])
         if name != "weave":  # real modes: 0 or 180 deg; draw as points to avoid jumps
             ax.plot(c["speed"], ph, ".", ms=2, color=MODE_COLOURS[name], label=name)
-        else:
-            ax.plot(c["speed"], ph, color=MODE_COLOURS[name], lw=1.6, label=name)
+            continue
+        v = c["speed"]
+        ph = _weave_breaks(ax, v, ph, breaks)
+        wrap = np.flatnonzero(np.abs(np.diff(ph)) > 180.0)
+        vv = np.insert(v.astype(float), wrap + 1, np.nan)
+        ph = np.insert(ph, wrap + 1, np.nan)
+        ax.plot(vv, ph, color=MODE_COLOURS[name], lw=1.6, label=name, gid=name)
     for v in marks:
-        ax.axvline(v, color="0.85", lw=0.8, zorder=0)
+        ax.axvline(v, color="0.88", lw=0.8, zorder=0)
+    ax.set_xlim(float(curves["weave"]["speed"].min()), float(curves["weave"]["speed"].max()))
+    _label_breaks(ax, breaks)
     ax.set_yticks([-180, -90, 0, 90, 180])
     ax.set_xlabel("forward speed v (m/s)")
     ax.set_ylabel("phase of steer to lean (deg)")

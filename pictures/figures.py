@@ -87,19 +87,31 @@ def figure_modeshapes(p, speed: float, modes: Sequence[str] = MODES, n_poses: in
 def figure_shape_curves(p, speeds: np.ndarray, marks: Sequence[float] = ()):
     """Amplitude ratio and phase of the modes against speed.
 
+    The weave curves are broken, with an open marker, where the number of real roots
+    changes (:func:`linear.plotting.real_root_breaks`: the bifurcation), since below it
+    "weave" names one of two real roots; the phase line is broken where it wraps.
+
     Returns
     -------
     matplotlib.figure.Figure
     """
+    from whipple.linear.plotting import real_root_breaks
     from whipple.pictures import draw as pictures
     from whipple.pictures.modeshapes import shape_curves
 
-    curves = shape_curves(p, speeds)
-    fig = _figure((11, 4))
+    speeds = np.asarray(speeds, dtype=float)
+    breaks = real_root_breaks(p, float(speeds.min()), float(speeds.max()))
+    # A sample just above each break, where the weave is the double root (the marker).
+    curves = shape_curves(p, np.unique(np.concatenate([speeds, breaks + 1e-9])))
+    fig = _figure((11, 4.3))
     a, b = fig.subplots(1, 2)
-    pictures.draw_shape_ratio(a, curves, marks)
-    pictures.draw_shape_phase(b, curves, marks)
-    fig.suptitle(f"Mode shapes of the {p.name} bicycle: steer relative to lean", fontsize=11)
+    pictures.draw_shape_ratio(a, curves, marks, breaks)
+    pictures.draw_shape_phase(b, curves, marks, breaks)
+    fig.suptitle(
+        f"Mode shapes of the {p.name} bicycle: steer relative to lean (grey lines: the "
+        "rendered speeds)",
+        fontsize=11,
+    )
     return fig
 
 
@@ -122,9 +134,9 @@ def figure_stills(p, speed: float, rows: list[dict]):
     """Task (e) stills at one speed: one row per mode, frames then the contact paths.
 
     Each frame shows the MuJoCo model placed on the linear eigenmotion with a strobe of
-    earlier poses (carried forward with the bicycle, so the sway is seen), the trail of
-    the rear-frame mass centre, the linear prediction (green) and the MuJoCo contact
-    points (red). The path panel has equal scales on both axes.
+    earlier poses (carried forward with the bicycle, so the sway is seen), the linear
+    prediction (green: stick bicycle and contact paths) and the MuJoCo rear-contact
+    trail (red line; front contact red dots). The path panel has equal scales.
 
     Parameters
     ----------
@@ -162,8 +174,9 @@ def figure_stills(p, speed: float, rows: list[dict]):
     fig.suptitle(
         f"Complete eigenmotions of the {p.name} bicycle at v = {speed:g} m/s: MuJoCo model "
         "placed on the linear eigenmotion (faded: earlier poses, carried forward with the "
-        "bicycle; orange: trail of the rear-frame mass centre, yellow ball), linear "
-        "prediction green, MuJoCo contacts red; camera moving forward at v",
+        "bicycle); green: linear prediction (stick bicycle, contact paths); red: the MuJoCo "
+        "rear-contact trail and front contacts; yellow balls: mass centres; camera moving "
+        "forward at v",
         fontsize=9,
         wrap=True,
     )
@@ -192,7 +205,7 @@ def figure_contact_sheet(p, cells: dict[tuple[float, str], np.ndarray], speeds, 
             pictures.draw_image(axes[i, j], cells[(v, mode)], title)
     fig.suptitle(
         f"Eigenmotions of the {p.name} bicycle: mid-clip stills with a strobe of earlier "
-        "poses (faded, carried forward with the bicycle) and the mass-centre trail (orange)",
+        "poses (faded, carried forward with the bicycle) and the rear-contact trail (red)",
         fontsize=10,
     )
     return fig

@@ -173,7 +173,7 @@ def plot_geometry(p: Params, ax=None, ellipses: bool = True, title: str | None =
     # Fork: from the front hub square to the steer axis; head tube along the axis.
     t_f = float((hub_f - ground) @ up)
     crown = ground + t_f * up
-    top_h = max(-q["zH"], 2.0 * rf, -q["zB"] * 0.9) + 0.05
+    top_h = max(-q["zH"], 2.0 * rf) + 0.1
     t_top = (top_h - ground[1]) / up[1]
     head_top = ground + t_top * up
     head_low = ground + (t_f + 0.08) * up
@@ -195,12 +195,15 @@ def plot_geometry(p: Params, ax=None, ellipses: bool = True, title: str | None =
     ends = np.stack([ground - 0.08 * up, ground + (t_top + 0.12) * up])
     ax.plot(ends[:, 0], ends[:, 1], "-.", color="tab:purple", lw=1.2, gid="steer_axis",
             label="steer axis")  # fmt: skip
-    arc_r = 0.35 * t_top
+    arc_r = 0.6 * t_top
     ax.plot([ground[0], ground[0]], [0.0, arc_r], ":", color="0.5", lw=0.8)
-    ax.add_patch(Arc(tuple(ground), 2 * arc_r, 2 * arc_r, theta1=90.0,
-                     theta2=90.0 + math.degrees(lam), color="tab:purple", lw=1.0))  # fmt: skip
-    ax.text(ground[0] + 0.015, arc_r + 0.01, f"λ = {math.degrees(lam):.1f}°", ha="left",
-            va="bottom", fontsize=8, color="tab:purple")  # fmt: skip
+    lo_deg, hi_deg = sorted((90.0, 90.0 + math.degrees(lam)))
+    ax.add_patch(Arc(tuple(ground), 2 * arc_r, 2 * arc_r, theta1=lo_deg, theta2=hi_deg,
+                     color="tab:purple", lw=1.0))  # fmt: skip
+    back = lam >= 0.0  # the axis leans back: the label goes on the forward side
+    ax.text(ground[0] + (0.015 if back else -0.015), arc_r + 0.01,
+            f"λ = {math.degrees(lam):.1f}°", ha="left" if back else "right", va="bottom",
+            fontsize=8, color="tab:purple")  # fmt: skip
     # Frame and fork (schematic: the parameters fix only the axis and the hubs).
     tube = {"color": "0.55", "lw": 4.0, "solid_capstyle": "round", "zorder": 2}
     seat = np.array([0.3 * w, 0.85 * top_h])
@@ -218,8 +221,8 @@ def plot_geometry(p: Params, ax=None, ellipses: bool = True, title: str | None =
     ax.annotate(f"c = {c * 1000:.0f} mm", (min(w, w + c), 0.0), xytext=(-4, -4),
                 textcoords="offset points", ha="right", va="top", fontsize=8,
                 color="tab:orange")  # fmt: skip
-    ax.annotate("", (0.0, -0.07), (w, -0.07), arrowprops={"arrowstyle": "<->", "lw": 0.8})
-    ax.text(0.5 * w, -0.085, f"wheelbase w = {w:.3g} m", ha="center", va="top", fontsize=8)
+    ax.annotate("", (0.0, -0.1), (w, -0.1), arrowprops={"arrowstyle": "<->", "lw": 0.8})
+    ax.text(0.5 * w, -0.115, f"wheelbase w = {w:.3g} m", ha="center", va="top", fontsize=8)
     # Mass centres and inertia ellipses.
     for e in body_ellipses(q):
         col = _BODY_COLOURS[e.body]
@@ -241,7 +244,7 @@ def plot_geometry(p: Params, ax=None, ellipses: bool = True, title: str | None =
                              label="inertia ellipse: uniform solid with the\nbody's mass "
                              "and principal inertias"))  # fmt: skip
     ax.set_aspect("equal")
-    xs, ys = [x0 - 0.3, x1 + 0.1], [-0.2, head_top[1] + 0.15]
+    xs, ys = [x0 - 0.3, x1 + 0.1], [-0.22, head_top[1] + 0.15]
     for e in body_ellipses(q) if ellipses else ():
         if e.semi_axes is not None:
             a, b = e.semi_axes

@@ -58,7 +58,6 @@ __all__ = [
     "overlay_primitives",
     "render_eigenmotion",
     "render_mjcf",
-    "mass_centre_path",
     "strobe_indices",
     "carried_forward",
     "STROBE_ALPHA",
@@ -79,7 +78,6 @@ _GHOST = (0.1, 0.75, 0.2, 0.45)
 _GHOST_PATH = (0.1, 0.6, 0.15, 0.9)
 _GHOST_FRONT = (0.35, 0.8, 0.45, 0.9)
 _MJ_CONTACT = (0.85, 0.1, 0.1, 1.0)
-_TRAIL = (1.0, 0.55, 0.0, 1.0)
 
 #: Opacities of the strobe poses, most recent first.
 STROBE_ALPHA = (0.42, 0.3, 0.2, 0.12)
@@ -541,6 +539,9 @@ def render_mjcf(p: ParameterSet) -> str:
         geoms[name].set("group", str(HIDDEN_GROUP))
     for name in ("rear_frame_com", "front_frame_com"):  # mass centres: yellow, not frame red
         geoms[name].set("rgba", COM_RGBA)
+    # The model's default geom colour (dark blue-grey) overrides the ground's material
+    # colour and darkens the checker; white lets the texture show as it is.
+    geoms["ground"].set("rgba", "1 1 1 1")
     # Steer axis and hubs, as the physics model has them.
     rear, front = bodies["rear_frame"], bodies["front_frame"]
     front_pos = _vec3(front.get("pos"))  # front hub in rear-frame coordinates
@@ -586,11 +587,11 @@ def render_mjcf(p: ParameterSet) -> str:
     # Brighter scene: light checker ground, a sky gradient.
     for tex in root.iter("texture"):
         if tex.get("name") == "grid":
-            tex.set("rgb1", "0.97 0.97 0.95")
-            tex.set("rgb2", "0.84 0.85 0.82")
+            tex.set("rgb1", "0.6 0.62 0.6")
+            tex.set("rgb2", "0.46 0.48 0.46")
     for mat in root.iter("material"):
         if mat.get("name") == "grid":
-            mat.set("emission", "0.6")
+            mat.set("emission", "0")
             mat.set("specular", "0")
             mat.set("reflectance", "0")
     asset = root.find("asset")
@@ -730,7 +731,7 @@ def _polyline(
 def overlay_primitives(
     p: ParameterSet, motion: Eigenmotion, qpos: np.ndarray, model, k: int
 ) -> list[Primitive]:
-    """Linear prediction, MuJoCo contact points and the mass-centre trail for frame ``k``.
+    """Linear prediction and the MuJoCo contact trail to draw over frame ``k``.
 
     Parameters
     ----------
@@ -746,10 +747,8 @@ def overlay_primitives(
     -------
     list of Primitive
         Green: the linear ghost bicycle at ``t_k`` and the linear rear (dark) and front
-        (light) contact paths of the whole clip. Red: the MuJoCo model's rear and front
-        contact points at the samples up to ``t_k``. Orange: the trail of the MuJoCo
-        rear-frame mass centre (the yellow ball) over the strobe's time span, carried
-        forward with the bicycle (:func:`carried_forward`), so it shows the sway.
+        (light) contact paths of the whole clip. Red: the trail of the MuJoCo model's rear
+        contact up to ``t_k`` (a line) and its front contact points (dots).
     """
     from whipple.sim.kinematics import Geometry, contact_points
 
@@ -768,14 +767,14 @@ def overlay_primitives(
     ):
         prims += _polyline(vector_to_mujoco(line[0]), 4.0, _GHOST)
     g = Geometry.from_model(model)
-    mr, mf = contact_points(g, qpos[: k + 1 : max(1, n // 25)])
-    for pt in (*mr, *mf):
+    # The MuJoCo rear contact's trail up to t_k (a red line on the ground, over the green
+    # prediction it follows) and its front contact as dots.
+    mr, _ = contact_points(g, qpos[: k + 1])
+    if k > 0:
+        prims += _polyline(mr + lift, 0.011, _MJ_CONTACT, step, kind="capsule")
+    _, mf = contact_points(g, qpos[: k + 1 : max(1, n // 25)])
+    for pt in mf:
         prims.append(Primitive("sphere", pt + lift, None, 0.014, _MJ_CONTACT))
-    back = strobe_indices(n, k)
-    if back:
-        j0 = back[-1]
-        trail = carried_forward(model, motion, qpos[j0 : k + 1], np.arange(j0, k + 1), k)
-        prims += _polyline(mass_centre_path(model, trail), 0.012, _TRAIL, kind="capsule")
     return prims
 
 
@@ -783,27 +782,14 @@ def carried_forward(model, motion: Eigenmotion, qpos: np.ndarray, index, k: int)
     """Configurations of samples ``index`` moved forward by ``v (t_k - t_j)``.
 
     They are the poses seen from a frame that moves straight ahead with the bicycle's
-    speed (the strobe and the mass-centre trail): what stays is the eigenmotion itself,
-    the lean, steer, yaw and sideways drift.
+    speed (the strobe): what stays is the eigenmotion itself, the lean, steer, yaw and
+    sideways drift.
     """
     mj = _mujoco()
     f = int(model.jnt_qposadr[mj.mj_name2id(model, mj.mjtObj.mjOBJ_JOINT, "rear_frame")])
     out = np.array(qpos, dtype=float, copy=True)
     t = np.asarray(motion.t)
     out[:, f] += motion.speed * (t[k] - t[np.asarray(index)])
-    return out
-
-
-def mass_centre_path(model, qpos: np.ndarray, body: str = "rear_frame") -> np.ndarray:
-    """Positions of a body's mass centre at the given configurations (m, MuJoCo axes)."""
-    mj = _mujoco()
-    b = mj.mj_name2id(model, mj.mjtObj.mjOBJ_BODY, body)
-    d = mj.MjData(model)
-    out = np.zeros((len(qpos), 3))
-    for i, q in enumerate(np.atleast_2d(qpos)):
-        d.qpos[:] = q
-        mj.mj_kinematics(model, d)
-        out[i] = d.xipos[b]
     return out
 
 

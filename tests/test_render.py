@@ -317,7 +317,7 @@ def test_strobe_poses_are_carried_forward(bench, model):
     assert R.strobe_indices(len(m), 0) == []
 
 
-def test_strobe_and_trail_change_the_still(bench, model, renderer):
+def test_strobe_changes_the_still(bench, model, renderer):
     m = _motion(bench, 4.0, "capsize")
     k = [len(m) - 1]
     plain = R.render_eigenmotion(bench, m, k, renderer=renderer, strobe=0, ghost=False)
@@ -335,6 +335,3 @@ def test_strobe_and_trail_change_the_still(bench, model, renderer):
         clip[-1],
         R.render_eigenmotion(bench, c, last, renderer=renderer, ghost=False, text=False)[0],
     )
-    q = R.eigenmotion_qpos(model, m)
-    path = R.mass_centre_path(model, q[:3])
-    np.testing.assert_allclose(path[:, 2], -bench.values["zB"], atol=0.02)  # B's height
