@@ -307,8 +307,13 @@ def build(p: ParameterSet, profile: str | Profile = "accurate", *, warn: bool = 
     Raises
     ------
     ValueError
-        If MuJoCo refuses the model (message starts with ``bike:``) or the profile is bad.
+        If MuJoCo refuses the model (message starts with ``bike:``), the profile is bad,
+        or the parameters are too extreme to compute accurately
+        (:func:`models.limits.check_computable`, message ``parameter 'KEY': ...``).
     """
+    from .limits import check_computable
+
+    check_computable(p)  # extreme values: one line naming the parameter
     prof = get_profile(profile)
     xml, values, changes = _build_xml(p, prof, warn=warn)
     try:

@@ -593,11 +593,11 @@ class Simulator:
                 fell = True
             # records in (step, end]
             lo, hi = np.searchsorted(rec_steps, [step + 1, end + 1])
-            for j in range(lo, hi):
-                row = states[rec_steps[j] - step - 1]
-                k = j
-                qpos[k] = row[1 : 1 + m.nq]
-                qvel[k] = row[1 + m.nq : 1 + m.nq + m.nv]
+            if hi > lo:
+                rows = states[rec_steps[lo:hi] - step - 1]
+                qpos[lo:hi] = rows[:, 1 : 1 + m.nq]
+                qvel[lo:hi] = rows[:, 1 + m.nq : 1 + m.nq + m.nv]
+                k = int(hi) - 1
             if fell and (hi == lo or rec_steps[hi - 1] != end):
                 k += 1
                 rec_steps[k] = end
