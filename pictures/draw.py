@@ -216,7 +216,7 @@ def draw_pose_traces(ax, shape: ModeShape, poses: dict[str, np.ndarray], n: int 
     ax.plot(xp, np.degrees(poses["delta"]), ".", color="tab:orange", ms=5)
     ax.axhline(0, color="0.8", lw=0.6)
     ax.set_ylabel("angle (deg)")
-    ax.legend(fontsize=7, loc="upper right", frameon=False)
+    ax.legend(fontsize=7, loc="best", framealpha=0.8)
     ax.grid(alpha=0.3)
     return ax
 

@@ -72,7 +72,12 @@ def figure_modeshapes(p, speed: float, modes: Sequence[str] = MODES, n_poses: in
             else f"{'grows' if s.real > 0 else 'decays'} x e in {shape.time_constant:.3g} s"
         )
         lam = f"{s.real:+.3f} {s.imag:+.3f}i" if shape.oscillatory else f"{s.real:+.3f}"
-        row[0].set_title(f"{mode}: s = {lam} 1/s", fontsize=9, loc="left")
+        note = (
+            " (a real root below the bifurcation)"
+            if mode == "weave" and not shape.oscillatory
+            else ""
+        )
+        row[0].set_title(f"{mode}{note}: s = {lam} 1/s", fontsize=9, loc="left")
         row[1].set_title("rear view (lean)", fontsize=9)
         row[2].set_title("top view (steer)", fontsize=9)
         row[3].set_title(kind, fontsize=9)
