@@ -384,10 +384,10 @@ def draw_paths(
     xs = np.concatenate([motion.x, xf])
     mid = 0.5 * (float(ys.max()) + float(ys.min()))
     half = max(0.6 * float(np.ptp(ys)), 0.3)
-    ax.set_xlim(mid - half, mid + half)
-    ax.set_ylim(float(xs.min()) - 0.2, float(xs.max()) + 0.2)
     # Equal scales: a sideways metre is as long as a forward metre; the box keeps its
-    # size and the lateral range widens to fill it.
+    # size and the data limits widen to fill it. No limit is fixed (that would make
+    # Matplotlib ignore it with a warning): invisible corner points set the least range.
+    ax.plot([mid - half, mid + half], [float(xs.min()) - 0.2, float(xs.max()) + 0.2], " ")
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("y, to the right (m)")
     ax.set_ylabel("x, forward (m)")

@@ -218,3 +218,49 @@ def test_trace_panels_scaled_by_the_fit_window():
     texts = [x.get_text() for x in a.get_legend().get_texts()]
     assert "fit window 0.00-5.50 s" in texts
     assert any(x.startswith("(off scale outside") for x in texts)
+
+
+# --- mode-shape curves and path panels ---------------------------------------------------------
+
+
+def test_shape_curves_break_at_the_bifurcation(bench):
+    from whipple.pictures.figures import figure_shape_curves
+
+    fig = figure_shape_curves(bench, np.linspace(0.0, 10.0, 201), [0, 1, 2, 4, 5, 6, 7, 10])
+    ratio_ax, phase_ax = fig.axes[:2]
+    for ax in (ratio_ax, phase_ax):
+        (mark,) = _by_gid(ax, "break")
+        assert mark.get_xdata()[0] == pytest.approx(V_B, abs=1e-9)
+    # Ratio marker: the double root's shape, reached from both sides.
+    from whipple.pictures.modeshapes import mode_shape
+
+    r = mode_shape(bench, V_B + 1e-9, "weave").ratio
+    assert _by_gid(ratio_ax, "break")[0].get_ydata()[0] == pytest.approx(r)
+    # The weave phase line has no vertical segment (wraps and the switch are gaps).
+    (line,) = _by_gid(phase_ax, "weave")
+    y = np.asarray(line.get_ydata(), dtype=float)
+    steps = np.abs(np.diff(y))
+    assert np.nanmax(steps) < 30.0
+
+
+def test_path_panel_has_equal_scales_and_no_warning(bench, caplog):
+    import logging
+
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    from whipple.pictures.draw import draw_paths
+    from whipple.pictures.modeshapes import complete_eigenmotion, mode_shape
+
+    m = complete_eigenmotion(bench, mode_shape(bench, 4.0, "weave"))
+    fig = Figure(figsize=(2.0, 5.0))
+    ax = fig.add_subplot()
+    with caplog.at_level(logging.WARNING, logger="matplotlib"):
+        draw_paths(ax, bench, m)
+        FigureCanvasAgg(fig).draw()
+    assert not caplog.records
+    assert ax.get_aspect() == 1.0
+    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+    box = ax.get_window_extent()
+    # metres per pixel equal on both axes
+    assert (x1 - x0) / box.width == pytest.approx((y1 - y0) / box.height, rel=1e-6)
+    assert y0 <= m.x.min() and y1 >= m.x.max() + bench.values["w"]
