@@ -1,15 +1,21 @@
 """No-hands coasting rollouts of the MuJoCo bicycle.
 
 A rollout starts from :func:`sim.state.initial_state` (upright at speed ``v`` with the
-wheels rolling, plus a :class:`~sim.state.Perturbation`), steps MuJoCo in C with
-``mj_step(m, d, nstep)`` between records, keeps the raw ``qpos``/``qvel`` of each record and
-computes the observables of :func:`sim.kinematics.observe` once at the end (or per block
-for streaming), so recording costs a few percent of stepping.
+wheels rolling, plus a :class:`~sim.state.Perturbation`, lowered by the contacts'
+equilibrium depth so both act from the first step), steps MuJoCo in C through
+``mujoco.rollout`` in chunks of at most 1000 steps (bitwise the same as ``mj_step``),
+which returns the state after every step, keeps the raw ``qpos``/``qvel`` of each record
+and computes the observables of :func:`sim.kinematics.observe` per block of records, so
+recording costs a few percent of stepping and memory is what :func:`record_bytes` says.
 
-Safety: every MuJoCo warning (bad ``qpos``/``qvel``/``qacc``, full contact or constraint
+Safety: the fall angle and finiteness are checked at every step, whatever the record
+rate; every MuJoCo warning (bad ``qpos``/``qvel``/``qacc``, full contact or constraint
 buffers, bad inertia or control) raises :class:`SimulationError`; the model disables
 MuJoCo's auto-reset, so a blown-up state is never silently replaced. A bicycle whose lean
-exceeds ``fall_angle`` stops the rollout cleanly with ``status == "fallen"``.
+exceeds ``fall_angle`` stops the rollout cleanly with ``status == "fallen"``; one that
+stays upright but leaves the physical limits (:data:`SLIP_LIMIT`, :data:`ENERGY_LIMIT`,
+:data:`CONTACT_LIMIT`) ends ``"suspect"``. Inputs (``steer_torque``) act at every step.
+The chunks bound how long Ctrl-C or SIGTERM (:mod:`sim.signals`) wait.
 
 Determinism: the same model, inputs and profile give bitwise-identical traces (MuJoCo is
 single-threaded and deterministic; nothing here draws random numbers).
