@@ -379,7 +379,8 @@ class Whipple:
         Raises
         ------
         ConstraintError
-            Newton's method does not converge: the front wheel cannot touch the ground.
+            No pitch puts the front wheel on the ground (for arrays: Newton's method from
+            ``guess`` did not converge for every element).
         """
         ns = _ns(roll, steer, guess)
         th = 0.0 * roll + 0.0 * steer if guess is None else guess + 0.0 * roll
@@ -393,10 +394,34 @@ class Whipple:
                 break
             if big < tol:
                 return th
+        if ns is math and guess is None:
+            # Newton from the reference pitch failed: look for the root nearest to it
+            root = self._pitch_scan(float(roll), float(steer))
+            if root is not None:
+                return self.pitch(roll, steer, guess=root, tol=tol)
         raise ConstraintError(
             f"state: the front wheel cannot touch the ground at roll {_fmt(roll)} rad, "
-            f"steer {_fmt(steer)} rad (pitch constraint has no solution)"
+            f"steer {_fmt(steer)} rad (no rear-frame pitch satisfies the front contact)"
         )
+
+    def _pitch_scan(self, roll: float, steer: float) -> float | None:
+        """Pitch (rad) near the root of the contact condition closest to 0, or None."""
+        th = np.linspace(-math.pi, math.pi, 1441)
+        one = np.ones_like(th)
+        h = np.asarray(self._geometry(0.0 * th, roll * one, th, steer * one, np).pc[2])
+        change = np.nonzero(np.sign(h[:-1]) * np.sign(h[1:]) <= 0)[0]
+        if change.size == 0:
+            return None
+        i = change[np.argmin(np.abs(th[change]))]
+        a, b, ha = th[i], th[i + 1], h[i]
+        for _ in range(60):  # bisection to a safe Newton start
+            m = 0.5 * (a + b)
+            hm = self._geometry(0.0, roll, m, steer, math).pc[2]
+            if (hm > 0) == (ha > 0):
+                a, ha = m, hm
+            else:
+                b = m
+        return 0.5 * (a + b)
 
     def rates(self, y: Any) -> tuple:
         """All eight coordinate rates of a state (x', y' in m/s; the others rad/s)."""
@@ -629,6 +654,22 @@ class Whipple:
         s1 = self._speed(base1) - s0
         base[10] = (speed - s0) / s1
         return np.array(base)
+
+    def conditioning(self, y: Any) -> Any:
+        """How far the contact constraints are from singular, in [0, 1].
+
+        The dependent rates (yaw', pitch', theta_F') solve a 3x3 system whose columns are
+        the front contact point's velocity per unit rate; this returns ``|det| / (|a| |b|
+        |c|)`` of its columns ``a, b, c``: 1 for orthogonal columns, 0 where the rates are
+        undetermined (e.g. the front wheel turned across the rear frame, steer near
+        +-90 degrees, where the yaw rate grows without bound).
+        """
+        ns = _ns(*y[:6])
+        g = self._geometry(y[YAW], y[ROLL], y[PITCH], y[STEER], ns)
+        a, b, c = self._columns(g)[0]
+        det = _dot(a, _cross(b, c))
+        norm = ns.sqrt(_dot(a, a) * _dot(b, b) * _dot(c, c))
+        return abs(det) / norm if ns is not np else np.abs(det) / norm
 
     def _speed(self, y: Any) -> Any:
         qd = self.rates(y)

@@ -43,6 +43,8 @@ __all__ = [
     "TRACE_NAMES",
     "EXTRA_TRACE_UNITS",
     "SolverError",
+    "SingularConfiguration",
+    "SINGULAR_CONDITIONING",
     "ExactRollout",
     "simulate",
     "traces",
@@ -54,6 +56,9 @@ DEFAULT_FALL_ANGLE = math.radians(60.0)
 #: Default relative and absolute tolerances of ``solve_ivp`` (see the module docstring).
 DEFAULT_RTOL = 1e-10
 DEFAULT_ATOL = 1e-10
+#: The run stops with :class:`SingularConfiguration` when the contact constraints'
+#: conditioning (:meth:`~whipple.nonlinear.model.Whipple.conditioning`) falls below this.
+SINGULAR_CONDITIONING = 1e-3
 
 #: Traces shared with the MuJoCo engine (``whipple.sim.rollout.TRACE_UNITS``).
 TRACE_UNITS: dict[str, str] = {
@@ -93,6 +98,24 @@ Torque = Callable[[float], float] | float | None
 
 class SolverError(RuntimeError):
     """The integrator failed (step size underflow, non-finite state)."""
+
+
+class SingularConfiguration(SolverError):
+    """The motion reached a configuration where the contact constraints are singular.
+
+    Attributes
+    ----------
+    rollout : ExactRollout
+        The records up to the singular configuration.
+    """
+
+    def __init__(self, message: str, rollout: ExactRollout) -> None:
+        super().__init__(message)
+        self.rollout = rollout
+
+
+class _NonFinite(ArithmeticError):
+    """Raised inside the right-hand side to stop ``solve_ivp`` at a non-finite derivative."""
 
 
 @dataclass
@@ -280,7 +303,8 @@ def simulate(
         A bad argument (the message names it) or a state the constraints cannot
         satisfy (:class:`~whipple.nonlinear.model.ConstraintError`).
     SolverError
-        The integrator failed.
+        The integrator failed, or (:class:`SingularConfiguration`, with the records so far)
+        the motion reached singular contact constraints before falling.
     """
     model = p if isinstance(p, Whipple) else Whipple(p)
     for name, value in (("duration", duration), ("record_rate", record_rate),
@@ -306,21 +330,29 @@ def simulate(
         raise ValueError(f"roll: initial |roll| {abs(y0[ROLL]):.6g} rad is past fall_angle")
 
     deriv = model.derivative
-    if lt is None and st is None:
+    lt_ = lt or (lambda _t: 0.0)
+    st_ = st or (lambda _t: 0.0)
+    torqued = lt is not None or st is not None
 
-        def fun(_t: float, y: np.ndarray) -> list[float]:
-            return deriv(y.tolist())
-    else:
-        lt_ = lt or (lambda _t: 0.0)
-        st_ = st or (lambda _t: 0.0)
-
-        def fun(t: float, y: np.ndarray) -> list[float]:
-            return deriv(y.tolist(), float(lt_(t)), float(st_(t)))
+    def fun(t: float, y: np.ndarray) -> list[float]:
+        if torqued:
+            d = deriv(y.tolist(), float(lt_(t)), float(st_(t)))
+        else:
+            d = deriv(y.tolist())
+        if not math.isfinite(math.fsum(d)):  # a NaN step would stall solve_ivp
+            raise _NonFinite(f"solver: the state derivative is not finite at t = {t:.6g} s")
+        return d
 
     def fall(_t: float, y: np.ndarray) -> float:
         return fall_angle - abs(y[ROLL])
 
     fall.terminal = True  # type: ignore[attr-defined]
+    cond = model.conditioning
+
+    def singular(_t: float, y: np.ndarray) -> float:
+        return cond(y.tolist()) - SINGULAR_CONDITIONING
+
+    singular.terminal = True  # type: ignore[attr-defined]
     n = math.floor(duration * record_rate + 1e-9)
     t_eval = np.arange(n + 1) / record_rate
     if t_eval[-1] < duration - 1e-12:
@@ -328,8 +360,10 @@ def simulate(
     cpu0 = time.process_time()
     try:
         sol = solve_ivp(fun, (0.0, duration), y0, method=method, t_eval=t_eval,
-                        events=fall, rtol=rtol, atol=atol)  # fmt: skip
-    except (ZeroDivisionError, OverflowError, ValueError) as exc:
+                        events=(fall, singular), rtol=rtol, atol=atol)  # fmt: skip
+    except _NonFinite as exc:
+        raise SolverError(str(exc)) from None
+    except (ZeroDivisionError, OverflowError) as exc:
         raise SolverError(f"solver: the integration failed ({exc})") from None
     cpu = time.process_time() - cpu0
     if sol.status == -1:
@@ -343,12 +377,16 @@ def simulate(
         status = "fallen"
         t = np.append(t, fall_time)
         states = np.vstack([states, sol.y_events[0][0]])
+    elif sol.status == 1 and len(sol.t_events[1]):
+        status = "singular"
+        t = np.append(t, sol.t_events[1][0])
+        states = np.vstack([states, sol.y_events[1][0]])
     if not np.all(np.isfinite(states)):
         raise SolverError("solver: the state became non-finite")
     ltv = None if lt is None else np.array([float(lt(x)) for x in t])
     stv = None if st is None else np.array([float(st(x)) for x in t])
     tr = traces(model, t, states, ltv, stv)
-    return ExactRollout(
+    out = ExactRollout(
         traces=tr,
         states=states,
         status=status,
@@ -361,3 +399,11 @@ def simulate(
         cpu_time=cpu,
         metadata={"engine": "exact", "method": method, "coordinates": list(COORDINATE_NAMES)},
     )
+    if status == "singular":
+        y = states[-1]
+        raise SingularConfiguration(
+            f"solver: singular contact constraints at t = {t[-1]:.6g} s (steer {y[5]:.4g} "
+            f"rad, roll {y[3]:.4g} rad: the front wheel turned across the rear frame)",
+            out,
+        )
+    return out
