@@ -83,6 +83,8 @@ Vec = tuple[Any, Any, Any]
 
 def _ns(*values: Any):
     """The math namespace that handles the inputs: numpy for arrays, cmath for complex."""
+    if all(type(v) is float for v in values):  # the common case, decided quickly
+        return math
     for v in values:
         if isinstance(v, np.ndarray):
             return np
@@ -124,6 +126,15 @@ def _axpy(k: Any, a: Vec, b: Vec) -> Vec:
 def _comb(k1: Any, a: Vec, k2: Any, b: Vec) -> Vec:
     """``k1 a + k2 b``."""
     return (k1 * a[0] + k2 * b[0], k1 * a[1] + k2 * b[1], k1 * a[2] + k2 * b[2])
+
+
+def _apply(t: tuple, w: Vec) -> Vec:
+    """Symmetric tensor ``(xx, xy, xz, yy, yz, zz)`` times a vector."""
+    return (
+        t[0] * w[0] + t[1] * w[1] + t[2] * w[2],
+        t[1] * w[0] + t[3] * w[1] + t[4] * w[2],
+        t[2] * w[0] + t[4] * w[1] + t[5] * w[2],
+    )
 
 
 def _point_acc(a_o: Vec, alpha: Vec, w: Vec, r: Vec) -> Vec:
@@ -331,6 +342,31 @@ class Whipple:
         ixx, iyy = ii
         return _axpy((iyy - ixx) * _dot(axle, w), axle, _mul(ixx, w))
 
+    def _tensors(self, g: _Geometry) -> tuple:
+        """World inertia tensors of R, B, H, F: ``(xx, xy, xz, yy, yz, zz)`` (kg m^2)."""
+
+        def frame(ii, ax: Vec, ay: Vec, az: Vec) -> tuple:
+            ixx, iyy, izz, ixz = ii
+
+            def e(p: int, q: int) -> Any:
+                return (ixx * ax[p] * ax[q] + iyy * ay[p] * ay[q] + izz * az[p] * az[q]
+                        + ixz * (ax[p] * az[q] + az[p] * ax[q]))  # fmt: skip
+
+            return (e(0, 0), e(0, 1), e(0, 2), e(1, 1), e(1, 2), e(2, 2))
+
+        def wheel(ii, a: Vec) -> tuple:
+            ixx, iyy = ii
+            k = iyy - ixx
+            return (ixx + k * a[0] * a[0], k * a[0] * a[1], k * a[0] * a[2],
+                    ixx + k * a[1] * a[1], k * a[1] * a[2], ixx + k * a[2] * a[2])  # fmt: skip
+
+        return (
+            wheel(self.IR, g.ly),
+            frame(self.IB, g.bx, g.by, g.bz),
+            frame(self.IH, g.hx, g.hy, g.hz),
+            wheel(self.IF, g.hy),
+        )
+
     def _inertia(self, g: _Geometry, k: _Kin) -> tuple[Vec, Vec, Vec, Vec]:
         """``I w`` of R, B, H, F for the angular velocities of ``k``."""
         return (
@@ -458,36 +494,39 @@ class Whipple:
         c_acc = (kk * g.cpsi + ex, kk * g.spsi + ey, psdd, z, thdd, z, z, tfdd)
         jc = self._velocities(g, c_acc)
         masses = (self.mR, self.mB, self.mH, self.mF)
-        vs = ("vr", "vb", "vh", "vf")
-        ws = ("wr", "wb", "wh", "wf")
-        a_rem = [_add(getattr(jc, a), getattr(bias, a)) for a in vs]
-        al_rem = [_add(getattr(jc, a), getattr(bias, a)) for a in ws]
-        iw = self._inertia(g, kin)
-        ial = self._inertia(g, _Kin(*a_rem, *al_rem))
+        tens = self._tensors(g)
+        # per body: mass-centre acceleration and angular acceleration at zero u'
+        a_rem = (_add(jc.vr, bias.vr), _add(jc.vb, bias.vb), _add(jc.vh, bias.vh),
+                 _add(jc.vf, bias.vf))  # fmt: skip
+        al_rem = (_add(jc.wr, bias.wr), _add(jc.wb, bias.wb), _add(jc.wh, bias.wh),
+                  _add(jc.wf, bias.wf))  # fmt: skip
+        om = (kin.wr, kin.wb, kin.wh, kin.wf)
+        pv = [(p.vr, p.vb, p.vh, p.vf) for p in parts]  # pv[r][body]
+        pw = [(p.wr, p.wb, p.wh, p.wf) for p in parts]
         gz = self.g
-        mom = []  # I alpha + w x I w per body
-        for i, wname in enumerate(ws):
-            mom.append(_add(ial[i], _cross(getattr(kin, wname), iw[i])))
-        ipart = [self._inertia(g, pk) for pk in parts]
-        f = []
-        m = [[None] * 3 for _ in range(3)]
-        for r in range(3):
-            pr = parts[r]
-            fr = 0.0
-            for i in range(4):
-                vr_ = getattr(pr, vs[i])
-                a = a_rem[i]
-                fr = fr + masses[i] * (vr_[2] * gz - _dot(vr_, a))
-                fr = fr - _dot(getattr(pr, ws[i]), mom[i])
-            f.append(fr)
-            for s_ in range(r, 3):
-                ps = parts[s_]
-                mrs = 0.0
-                for i in range(4):
-                    mrs = mrs + masses[i] * _dot(getattr(pr, vs[i]), getattr(ps, vs[i]))
-                    mrs = mrs + _dot(getattr(pr, ws[i]), ipart[s_][i])
-                m[r][s_] = mrs
-                m[s_][r] = mrs
+        f = [0.0, 0.0, 0.0]
+        m = [[0.0] * 3 for _ in range(3)]
+        for i in range(4):
+            t = tens[i]
+            mi = masses[i]
+            w = om[i]
+            iw = _apply(t, w)
+            ial = _apply(t, al_rem[i])
+            mom = _add(ial, _cross(w, iw))  # I alpha + w x I w
+            lin = (-mi * a_rem[i][0], -mi * a_rem[i][1], mi * (gz - a_rem[i][2]))
+            v0, v1, v2 = pv[0][i], pv[1][i], pv[2][i]
+            w0, w1, w2 = pw[0][i], pw[1][i], pw[2][i]
+            f[0] = f[0] + _dot(v0, lin) - _dot(w0, mom)
+            f[1] = f[1] + _dot(v1, lin) - _dot(w1, mom)
+            f[2] = f[2] + _dot(v2, lin) - _dot(w2, mom)
+            i0, i1, i2 = _apply(t, w0), _apply(t, w1), _apply(t, w2)
+            m[0][0] = m[0][0] + mi * _dot(v0, v0) + _dot(w0, i0)
+            m[0][1] = m[0][1] + mi * _dot(v0, v1) + _dot(w0, i1)
+            m[0][2] = m[0][2] + mi * _dot(v0, v2) + _dot(w0, i2)
+            m[1][1] = m[1][1] + mi * _dot(v1, v1) + _dot(w1, i1)
+            m[1][2] = m[1][2] + mi * _dot(v1, v2) + _dot(w1, i2)
+            m[2][2] = m[2][2] + mi * _dot(v2, v2) + _dot(w2, i2)
+        m[1][0], m[2][0], m[2][1] = m[0][1], m[0][2], m[1][2]
         f[0] = f[0] + lean_torque
         f[1] = f[1] + steer_torque
         cols = ((m[0][0], m[1][0], m[2][0]), (m[0][1], m[1][1], m[2][1]),
