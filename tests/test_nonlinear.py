@@ -57,6 +57,28 @@ def test_traces_and_fall_angle_match_the_mujoco_engine():
     assert not set(EXTRA_TRACE_UNITS) & set(TRACE_UNITS)
 
 
+def test_traces_agree_with_a_mujoco_rollout_in_sign_and_unit(bench):
+    # The same start (lean 0.05, steer 0.02 rad, rates 0.5, -0.3 rad/s, 5 m/s) in MuJoCo's
+    # fast profile (soft contact, dt 1e-4; weave error ~1.5e-3 1/s) and in the exact
+    # model: every shared trace agrees to MuJoCo's accuracy over 3 s (angles and rates
+    # within 0.5 % of their range, positions 1 cm, energy 5e-4 relative); a sign or unit
+    # slip would show as an O(1) difference.
+    from whipple.sim.rollout import simulate as mujoco_simulate
+    from whipple.sim.state import Perturbation
+
+    start = {"roll": 0.05, "steer": 0.02, "roll_rate": 0.5, "steer_rate": -0.3}
+    m = mujoco_simulate(bench, 5.0, 3.0, Perturbation(**start), profile="fast")
+    e = simulate(bench, 5.0, 3.0, **start)
+    assert np.allclose(m.t, e.t, rtol=0, atol=1e-9)
+    for key in ("roll", "steer", "roll_rate", "steer_rate", "yaw", "yaw_rate"):
+        assert np.max(np.abs(m[key] - e[key])) < 5e-3 * np.max(np.abs(e[key])), key
+    assert np.max(np.abs(m["pitch"] - e["pitch"])) < 1e-5
+    assert np.max(np.abs(m["speed"] - e["speed"])) < 0.05
+    assert np.max(np.abs(m["x"] - e["x"])) < 1e-2
+    assert np.max(np.abs(m["y"] - e["y"])) < 1e-2
+    assert np.max(np.abs(m["energy"] - e["energy"])) < 5e-4 * e["energy"][0]
+
+
 def test_vectorised_and_complex_paths_agree_with_the_scalar_path(model):
     # One code path serves floats (math), complex numbers (cmath) and arrays (numpy):
     # the three give the same derivative to rounding (1e-13 absolute on O(1-100) values).
