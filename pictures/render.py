@@ -80,7 +80,7 @@ _GHOST_FRONT = (0.35, 0.8, 0.45, 0.9)
 _MJ_CONTACT = (0.85, 0.1, 0.1, 1.0)
 
 #: Opacities of the strobe poses, most recent first.
-STROBE_ALPHA = (0.42, 0.3, 0.2, 0.12)
+STROBE_ALPHA = (0.45, 0.35, 0.26, 0.18)
 
 
 class RenderUnavailableError(RuntimeError):
@@ -794,14 +794,24 @@ def carried_forward(model, motion: Eigenmotion, qpos: np.ndarray, index, k: int)
 
 
 def strobe_indices(n: int, k: int, count: int = len(STROBE_ALPHA)) -> list[int]:
-    """Samples of the strobe poses drawn with frame ``k`` of a clip of ``n`` samples.
+    """Samples of the strobe poses drawn with frame ``k`` (of a clip of ``n`` samples).
 
-    ``count`` earlier samples, most recent first, spaced by ``max(1, round(n / (3
-    count)))`` samples: together they reach back about a third of the clip (for a weave
-    clip of two periods, two thirds of a period).
+    ``count`` earlier samples spread over the motion so far, most recent first: at
+    ``k - j k / (count + 1)`` for ``j = 1 .. count`` (rounded; repeats and ``k`` itself
+    dropped). A still thus shows the history of the motion up to its instant: the large
+    early poses of a decaying mode, the small early poses of a growing one; the spacing
+    ``k / 5`` does not divide a weave clip's two periods, so the poses fall at different
+    phases of the swing.
     """
-    step = max(1, round(n / (3 * max(count, 1))))
-    return [k - j * step for j in range(1, count + 1) if k - j * step >= 0]
+    if k <= 0 or count <= 0:
+        return []
+    k = min(int(k), n - 1)
+    out: list[int] = []
+    for j in range(1, count + 1):
+        i = round(k - j * k / (count + 1))
+        if 0 <= i < k and i not in out:
+            out.append(i)
+    return out
 
 
 def _caption(p: ParameterSet, motion: Eigenmotion, k: int) -> tuple[str, str]:
@@ -848,7 +858,8 @@ def render_eigenmotion(
         Reused if given (must match ``size`` and ``model``).
     strobe : int, optional
         Earlier poses of the MuJoCo bicycle drawn faded into each frame
-        (:func:`strobe_indices`, opacities :data:`STROBE_ALPHA`), carried forward to the
+        (:func:`strobe_indices`: spread over the motion up to the frame; opacities
+        :data:`STROBE_ALPHA`), carried forward to the
         bicycle's present position (:func:`carried_forward`). Default: 4 for stills
         (``frames`` given), none for a whole clip (a movie shows the motion itself).
 

@@ -311,6 +311,7 @@ def test_strobe_poses_are_carried_forward(bench, model):
     k = len(m) - 1
     back = R.strobe_indices(len(m), k)
     assert len(back) == len(R.STROBE_ALPHA) and back == sorted(back, reverse=True)
+    assert back[0] < k and back[-1] <= k / 4  # spread over the motion so far
     moved = R.carried_forward(model, m, q[back], back, k)
     np.testing.assert_allclose(moved[:, 0], q[back, 0] + 5.0 * (m.t[k] - m.t[back]))
     np.testing.assert_array_equal(moved[:, 1:], q[back, 1:])  # lean, drift, steer kept
