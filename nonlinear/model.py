@@ -42,7 +42,7 @@ from __future__ import annotations
 
 import cmath
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -214,8 +214,6 @@ class Whipple:
         self.IH = (q["IHxx"], q["IHyy"], q["IHzz"], q["IHxz"])
         self.IR = (q["IRxx"], q["IRyy"])
         self.IF = (q["IFxx"], q["IFyy"])
-        self.lean_torque: Callable[[float], float] | None = None
-        self.steer_torque: Callable[[float], float] | None = None
 
     # ------------------------------------------------------------------ geometry
     def _geometry(self, yaw: Any, roll: Any, pitch: Any, steer: Any, ns: Any) -> _Geometry:

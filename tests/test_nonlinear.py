@@ -209,6 +209,22 @@ def test_energy_and_front_contact_conserved_over_10_s(bench):
     assert r["speed"][-1] - r["speed"][0] == pytest.approx(-1.8847e-3, abs=1e-7)
 
 
+def test_torques_do_the_work_that_changes_the_energy(bench):
+    # With a lean torque 0.3 cos(t) and a steer torque 0.5 sin(2 t) N m, the energy
+    # changes by the work T_phi roll' + T_delta steer' done on the bicycle (Simpson's rule
+    # on 1 kHz records): to 1e-7 J over 3 s (measured 9e-12 J of a 0.42 J change).
+    from scipy.integrate import simpson
+
+    r = simulate(bench, 4.0, 3.0, roll_rate=0.2, lean_torque=lambda t: 0.3 * math.cos(t),
+                 steer_torque=lambda t: 0.5 * math.sin(2 * t), rtol=1e-12, atol=1e-12,
+                 record_rate=1000)  # fmt: skip
+    power = r["lean_torque"] * r["roll_rate"] + r["steer_torque"] * r["steer_rate"]
+    work = simpson(power, x=r.t)
+    change = r["energy"][-1] - r["energy"][0]
+    assert abs(change) > 1e-2
+    assert change == pytest.approx(work, abs=1e-7)
+
+
 def test_default_tolerance_meets_the_checks(bench):
     # The default rtol = atol = 1e-10 over 10 s: energy to 1e-10 relative (measured
     # 1.4e-11), front contact to 1e-12 m (measured 8.4e-13 m).
