@@ -27,6 +27,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -250,6 +251,7 @@ def simulate(
     p: ParameterSet | Whipple,
     speed: float,
     duration: float,
+    perturbation: Any = None,
     *,
     roll: float = 0.0,
     steer: float = 0.0,
@@ -274,6 +276,10 @@ def simulate(
         Initial forward speed of the rear contact point (m/s).
     duration : float
         Simulated time (s), positive.
+    perturbation : object, optional
+        Anything with ``roll``, ``steer``, ``roll_rate`` and ``steer_rate`` attributes
+        (e.g. ``whipple.sim.state.Perturbation``, as the MuJoCo engine takes): the start,
+        in place of the four keywords below.
     roll, steer, roll_rate, steer_rate : float
         Initial roll and steer (rad) and their rates (rad/s); the pitch is solved from
         the front contact and the rear-wheel rate set to give ``speed``.
@@ -313,6 +319,11 @@ def simulate(
             raise ValueError(f"{name}: must be a positive finite number, got {value!r}")
     if not math.isfinite(float(speed)):
         raise ValueError(f"speed: must be finite, got {speed!r}")
+    if perturbation is not None:
+        if roll or steer or roll_rate or steer_rate:
+            raise ValueError("perturbation: give either a perturbation or roll/steer keywords")
+        roll, steer = float(perturbation.roll), float(perturbation.steer)
+        roll_rate, steer_rate = float(perturbation.roll_rate), float(perturbation.steer_rate)
     lt = _as_function(lean_torque, "lean_torque")
     st = _as_function(steer_torque, "steer_torque")
     if state is None:

@@ -26,7 +26,14 @@ from whipple.linear.parameters import ParameterSet, from_mapping
 
 from .model import PITCH, Whipple
 
-__all__ = ["SteadyTurn", "NoSteadyTurn", "steady_turn", "hands_free_turn", "linear_limit"]
+__all__ = [
+    "SteadyTurn",
+    "NoSteadyTurn",
+    "steady_turn",
+    "turn_family",
+    "hands_free_turn",
+    "linear_limit",
+]
 
 _H = 1e-30
 
@@ -196,6 +203,45 @@ def steady_turn(
         if not np.all(np.isfinite(x)):
             break
     raise NoSteadyTurn(f"steady turn: no convergence at speed {speed:g} m/s, roll {roll:g} rad")
+
+
+def turn_family(
+    p: ParameterSet | Whipple, speed: float, rolls: np.ndarray
+) -> dict[str, np.ndarray]:
+    """The steer-torque family of steady turns at one speed, by continuation in lean.
+
+    Parameters
+    ----------
+    p : ParameterSet or Whipple
+    speed : float
+        Forward speed (m/s).
+    rolls : ndarray
+        Leans (rad), nonzero, in the order to continue along (each solve starts from
+        the previous steer scaled by the lean ratio).
+
+    Returns
+    -------
+    dict of str to ndarray
+        ``roll``, ``steer``, ``pitch`` (rad), ``steer_torque`` (N m), ``yaw_rate`` (rad/s),
+        ``radius``, ``front_radius`` (m), ``rear_wheel_rate``, ``front_wheel_rate``
+        (rad/s), one entry per lean.
+    """
+    model = p if isinstance(p, Whipple) else Whipple(p)
+    params = p if isinstance(p, ParameterSet) else _as_set(model)
+    turns: list[SteadyTurn] = []
+    guess = None
+    prev = None
+    for roll in np.asarray(rolls, dtype=float):
+        if prev is not None and prev.roll != 0.0:
+            guess = prev.steer * roll / prev.roll
+        elif guess is None:
+            lim = linear_limit(params, speed)
+            guess = roll / lim["lean_per_steer"]
+        prev = steady_turn(model, speed, float(roll), steer_guess=guess)
+        turns.append(prev)
+    keys = ("roll", "steer", "pitch", "steer_torque", "yaw_rate", "radius", "front_radius",
+            "rear_wheel_rate", "front_wheel_rate")  # fmt: skip
+    return {k: np.array([getattr(t, k) for t in turns]) for k in keys}
 
 
 def hands_free_turn(

@@ -33,7 +33,7 @@ from whipple.nonlinear.simulate import (
     TRACE_UNITS,
     SingularConfiguration,
 )
-from whipple.nonlinear.steady import hands_free_turn, linear_limit, steady_turn
+from whipple.nonlinear.steady import hands_free_turn, linear_limit, steady_turn, turn_family
 
 
 @pytest.fixture(scope="module")
@@ -347,6 +347,30 @@ def test_steady_turns_tend_to_the_linear_balanced_turn(bench):
     assert all(s.residual < 1e-12 for s in family)
 
 
+def test_turn_family_crosses_zero_torque_at_the_hands_free_turns(bench):
+    # The 5 m/s family by continuation: the holding steer torque, negative at small lean
+    # (linear theory: -2.197 N m/rad), vanishes at 0.41050 and again at 0.70968 rad lean;
+    # there the hands-free solver, given that lean, finds the speed 5 m/s (1e-9 m/s) and
+    # the same steer (1e-9 rad): the two solvers agree.
+    from scipy.optimize import brentq
+
+    fam = turn_family(bench, 5.0, np.linspace(0.05, 0.75, 15))
+    sign = np.sign(fam["steer_torque"])
+    crossings = np.nonzero(np.diff(sign))[0]
+    assert len(crossings) == 2
+    assert np.all(np.diff(fam["radius"]) < 0)  # tighter turns at larger lean
+    zeros = []
+    for i in crossings:
+        lo, hi = fam["roll"][i], fam["roll"][i + 1]
+        roll = brentq(lambda r: steady_turn(bench, 5.0, r).steer_torque, lo, hi, xtol=1e-14)
+        held = steady_turn(bench, 5.0, roll)
+        free = hands_free_turn(bench, roll, speed_guess=5.0, steer_guess=held.steer)
+        assert free.speed == pytest.approx(5.0, abs=1e-9)
+        assert free.steer == pytest.approx(held.steer, abs=1e-9)
+        zeros.append(roll)
+    assert 0.40 < zeros[0] < 0.42 and 0.70 < zeros[1] < 0.72
+
+
 def test_steady_turn_is_steady_in_a_rollout(bench):
     # Started in the steady turn at 5 m/s and 0.3 rad lean with its steer torque, the
     # exact model stays there for 2 s (1e-8 rad) and its rear contact runs on a circle
@@ -375,6 +399,17 @@ def test_hands_free_turns_tend_to_the_zero_stiffness_speed(bench):
 
 
 # --------------------------------------------------------------------------- errors
+def test_perturbation_object_is_the_same_start(bench):
+    # The MuJoCo engine's Perturbation is accepted as the start (duck-typed).
+    from whipple.sim.state import Perturbation
+
+    a = simulate(bench, 5.0, 0.5, Perturbation(roll=0.01, steer_rate=0.2))
+    b = simulate(bench, 5.0, 0.5, roll=0.01, steer_rate=0.2)
+    assert np.array_equal(a.states, b.states)
+    with pytest.raises(ValueError, match=r"^perturbation:"):
+        simulate(bench, 5.0, 0.5, Perturbation(roll=0.01), roll=0.01)
+
+
 def test_unreachable_configuration_raises_constraint_error(model):
     with pytest.raises(ConstraintError, match="front wheel cannot touch the ground"):
         model.initial_state(roll=1.5, steer=1.5, speed=3.0)
