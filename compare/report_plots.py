@@ -173,6 +173,8 @@ def plot_convergence(ax_amp, ax_tau, study):
     from matplotlib.ticker import NullFormatter
 
     ax_amp.xaxis.set_minor_formatter(NullFormatter())
+    # One labelled tick per run: the decade ticks alone left a single label on this axis.
+    ax_amp.set_xticks(study.peaks, [f"{x:.2g}" for x in study.peaks])
     ax_amp.set_xlabel("largest |roll|, |steer| of the run (rad)")
     ax_amp.set_ylabel("fitted weave − theory (1/s)")
     ax_amp.set_title(f"amplitude, accurate profile, v = {study.speed:g} m/s", fontsize=9)
