@@ -48,7 +48,7 @@ from typing import Any
 
 import numpy as np
 
-from whipple.linear.parameters import ParameterSet
+from whipple.linear.parameters import ParameterSet, validate
 
 __all__ = [
     "STATE_NAMES",
@@ -188,7 +188,13 @@ class Whipple:
     Parameters
     ----------
     p : ParameterSet or mapping of str to float
-        The 26 parameters of Meijaard et al. (2007), Table 1 (SI units, Meijaard axes).
+        The 26 parameters of Meijaard et al. (2007), Table 1 (SI units, Meijaard axes); a
+        mapping is validated by :func:`whipple.linear.parameters.validate`.
+
+    Raises
+    ------
+    ParameterError
+        An invalid mapping (the message names the parameter).
 
     Notes
     -----
@@ -197,7 +203,7 @@ class Whipple:
     """
 
     def __init__(self, p: ParameterSet | Mapping[str, float]) -> None:
-        v = p.values if isinstance(p, ParameterSet) else dict(p)
+        v = p.values if isinstance(p, ParameterSet) else validate(p)
         self.parameters: dict[str, float] = {k: float(x) for k, x in v.items()}
         q = self.parameters
         lam = q["lambda"]

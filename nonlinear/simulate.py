@@ -144,6 +144,12 @@ class ExactRollout:
         Evaluations of the state derivative.
     cpu_time : float
         Process CPU time of the integration (s), without the trace computation.
+    record_rate : float
+        Records per second (Hz).
+    wall_time : float
+        Wall-clock time of the integration (s).
+    metadata : dict
+        ``engine`` (``"exact"``), ``method``, ``coordinates``, tolerances.
     """
 
     traces: dict[str, np.ndarray]
@@ -156,6 +162,8 @@ class ExactRollout:
     atol: float
     nfev: int
     cpu_time: float
+    record_rate: float = 200.0
+    wall_time: float = 0.0
     metadata: dict = field(default_factory=dict)
 
     @property
@@ -368,7 +376,7 @@ def simulate(
     t_eval = np.arange(n + 1) / record_rate
     if t_eval[-1] < duration - 1e-12:
         t_eval = np.append(t_eval, duration)
-    cpu0 = time.process_time()
+    cpu0, wall0 = time.process_time(), time.perf_counter()
     try:
         sol = solve_ivp(fun, (0.0, duration), y0, method=method, t_eval=t_eval,
                         events=(fall, singular), rtol=rtol, atol=atol)  # fmt: skip
@@ -376,7 +384,7 @@ def simulate(
         raise SolverError(str(exc)) from None
     except (ZeroDivisionError, OverflowError) as exc:
         raise SolverError(f"solver: the integration failed ({exc})") from None
-    cpu = time.process_time() - cpu0
+    cpu, wall = time.process_time() - cpu0, time.perf_counter() - wall0
     if sol.status == -1:
         raise SolverError(f"solver: {sol.message}")
     t = sol.t
@@ -408,7 +416,16 @@ def simulate(
         atol=float(atol),
         nfev=int(sol.nfev),
         cpu_time=cpu,
-        metadata={"engine": "exact", "method": method, "coordinates": list(COORDINATE_NAMES)},
+        record_rate=float(record_rate),
+        wall_time=wall,
+        metadata={
+            "engine": "exact",
+            "method": method,
+            "rtol": float(rtol),
+            "atol": float(atol),
+            "coordinates": list(COORDINATE_NAMES),
+            "parameters": dict(model.parameters),
+        },
     )
     if status == "singular":
         y = states[-1]
