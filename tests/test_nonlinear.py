@@ -425,6 +425,10 @@ def test_bad_arguments_raise_value_error(bench):
         simulate(bench, 4.0, 1.0, state=np.zeros(5))
     with pytest.raises(ValueError, match=r"^manoeuvre:"):
         iftomm("M4")
+    values = load("benchmark").as_dict()
+    values["rF"] = -0.35
+    with pytest.raises(ParameterError, match=r"^parameter 'rF':"):
+        Whipple(values)
 
 
 def test_solver_failure_raises_runtime_error(bench):
