@@ -130,7 +130,7 @@ class ExactRollout:
     states : ndarray, shape (n_records, 11)
         The state at each record (:data:`whipple.nonlinear.model.STATE_NAMES`).
     status : str
-        ``"completed"`` or ``"fallen"``.
+        ``"completed"``, ``"fallen"`` or (with ``on_singular="stop"``) ``"singular"``.
     fall_time : float or None
         Time (s) at which ``|roll|`` reached the fall angle (located by the event
         function to the integrator's accuracy); the last record is at that time.
@@ -273,6 +273,7 @@ def simulate(
     rtol: float = DEFAULT_RTOL,
     atol: float = DEFAULT_ATOL,
     method: str = "DOP853",
+    on_singular: str = "raise",
 ) -> ExactRollout:
     """Integrate the exact model from a constraint-consistent start and record.
 
@@ -306,6 +307,11 @@ def simulate(
         Tolerances of ``solve_ivp``.
     method : str
         ``solve_ivp`` method (``"DOP853"``, ``"Radau"``, ...).
+    on_singular : str
+        Where the contact constraints become singular before a fall (conditioning below
+        :data:`SINGULAR_CONDITIONING`, e.g. the front wheel turned across the rear frame):
+        ``"raise"`` :class:`SingularConfiguration` carrying the records, or ``"stop"`` and
+        return them with ``status == "singular"``.
 
     Returns
     -------
@@ -327,6 +333,8 @@ def simulate(
             raise ValueError(f"{name}: must be a positive finite number, got {value!r}")
     if not math.isfinite(float(speed)):
         raise ValueError(f"speed: must be finite, got {speed!r}")
+    if on_singular not in ("raise", "stop"):
+        raise ValueError(f"on_singular: must be 'raise' or 'stop', got {on_singular!r}")
     if perturbation is not None:
         if roll or steer or roll_rate or steer_rate:
             raise ValueError("perturbation: give either a perturbation or roll/steer keywords")
@@ -427,7 +435,7 @@ def simulate(
             "parameters": dict(model.parameters),
         },
     )
-    if status == "singular":
+    if status == "singular" and on_singular == "raise":
         y = states[-1]
         raise SingularConfiguration(
             f"solver: singular contact constraints at t = {t[-1]:.6g} s (steer {y[5]:.4g} "

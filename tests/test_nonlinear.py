@@ -461,6 +461,9 @@ def test_singular_configuration_stops_the_run_with_the_records(bench):
     assert 1.8 < rollout.t[-1] < 2.0
     assert abs(rollout["steer"][-1]) > 1.5
     assert isinstance(info.value, RuntimeError)
+    stopped = simulate(bench, 1.0, 10.0, roll_rate=0.05, on_singular="stop")
+    assert stopped.status == "singular"
+    assert np.array_equal(stopped.states, rollout.states)
 
 
 def test_torques_act_with_meijaard_signs(bench):
