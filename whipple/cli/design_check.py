@@ -13,19 +13,16 @@ from collections.abc import Sequence
 from dataclasses import asdict
 from pathlib import Path
 
-from whipple.compare.design_check import CHECK_SETTINGS, DESIGN_DIR, markdown_table, run_all
-from whipple.compare.design_plots import (
-    plot_max_re,
-    plot_steer_torque,
-    plot_steer_torque_difference,
-)
-
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    """Options of ``whipple design mujoco-check``."""
+    """Options of ``whipple design mujoco-check`` (importing nothing heavy: every
+    ``whipple`` command builds this parser)."""
     p.add_argument("--profile", default="accurate", help="simulation profile (default: accurate)")
     p.add_argument(
-        "--out", type=Path, default=DESIGN_DIR, help=f"output folder (default: {DESIGN_DIR})"
+        "--out",
+        type=Path,
+        default=None,
+        help="output folder (default: docs/design of the checkout)",
     )
     p.set_defaults(func=run)
 
@@ -45,7 +42,15 @@ def run(args: argparse.Namespace) -> int:
     import matplotlib.pyplot as plt
 
     from whipple.cli.common import check_out
+    from whipple.compare.design_check import CHECK_SETTINGS, DESIGN_DIR, markdown_table, run_all
+    from whipple.compare.design_plots import (
+        plot_max_re,
+        plot_steer_torque,
+        plot_steer_torque_difference,
+    )
 
+    if args.out is None:
+        args.out = DESIGN_DIR
     check_out(args.out, kind="dir")
     t0 = time.perf_counter()
     res = run_all(args.profile)
