@@ -347,6 +347,15 @@ def test_warnings_are_one_line_each_without_source_paths(tmp_path):
     ]
     with pytest.warns(InertiaWarning):  # the library keeps Python warnings
         load(f)
+    # MuJoCo's model needs the pitch inertia moved: InertiaAdjustedWarning, one line too.
+    proc = _sub("simulate", "--bike", str(f), "--speed", "5", "--duration", "0.2",
+                "--out", str(tmp_path / "w.mcap"))  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    err = proc.stderr.splitlines()
+    assert len(err) == 2 and all(
+        line.startswith("whipple: warning: parameter 'IByy'") for line in err
+    )
+    assert "for MuJoCo" in err[1] and ".py" not in proc.stderr
 
 
 def test_warnings_in_process_do_not_leak(capsys, tmp_path):
