@@ -255,6 +255,8 @@ def _out_cases(tmp_path: Path):
     sim = ["simulate", "--speed", "5", "--duration", "0.1", "--out"]
     cases = {
         "plot eig": (["plot", "eig", "--bike", "benchmark", "--out"], "file", ".png"),
+        "plot locus": (["plot", "locus", "--bike", "benchmark", "--out"], "file", ".png"),
+        "plot geometry": (["plot", "geometry", "--bike", "benchmark", "--out"], "file", ".png"),
         "params": (["params", "--template", "--out"], "file", ".toml"),
         "design params": (["design", "params", "--design", "typical", "--out"], "file", ".toml"),
         "design coefficients": (
@@ -286,6 +288,8 @@ _WIRED_ELSEWHERE = {"simulate", "compare"}  # the simulation layer calls check_o
     "command",
     [
         "plot eig",
+        "plot locus",
+        "plot geometry",
         "params",
         "design params",
         "design coefficients",
@@ -540,6 +544,21 @@ def test_plot_formats(capsys, tmp_path, suffix, magic):
         capsys, "plot", "eig", "--bike", "benchmark", "--speeds", "0:10:51", "--out", str(out)
     )
     assert code == 0 and out.read_bytes().startswith(magic)
+
+
+@pytest.mark.parametrize("figure", ["locus", "geometry"])
+def test_plot_locus_and_geometry(capsys, tmp_path, figure):
+    out = tmp_path / f"{figure}.svg"
+    code, printed, _ = run(capsys, "plot", figure, "--bike", "assignment", "--out", str(out))
+    assert code == 0 and printed.strip() == str(out) and out.read_bytes().startswith(b"<?xml")
+
+
+@pytest.mark.parametrize("limits", ["3,1", "a,b", "1", "1,inf"])
+def test_plot_limits_refused_naming_option(capsys, tmp_path, limits):
+    out = tmp_path / "l.png"
+    args = ("plot", "locus", "--bike", "benchmark", "--xlim", limits, "--out", str(out))
+    code, _, err = run(capsys, *args)
+    assert code == 2 and err.startswith("whipple: --xlim: expected LO,HI") and not out.exists()
 
 
 def test_sensitivity_plot_svg(capsys, tmp_path):

@@ -22,6 +22,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
+import math
 import os
 import sys
 import warnings
@@ -228,27 +229,68 @@ def _cmd_params(args: argparse.Namespace) -> int:
     return 0
 
 
-def _cmd_plot_eig(args: argparse.Namespace) -> int:
-    out = check_figure_out(args.out)
-    p = _load(args.bike)
-    speeds = parse_speeds(args.speeds)
+def _limits(text: str | None, option: str) -> tuple[float, float] | None:
+    """Parse ``LO,HI`` (axis limits) or ``None``; raise ``ValueError`` naming the option."""
+    if text is None:
+        return None
+    try:
+        lo, hi = (float(x) for x in text.split(","))
+    except ValueError:
+        raise ValueError(f"{option}: expected LO,HI with LO < HI, got {text!r}") from None
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+        raise ValueError(f"{option}: expected LO,HI with LO < HI, got {text!r}")
+    return lo, hi
+
+
+def _plot_speeds(spec: str) -> np.ndarray:
+    speeds = parse_speeds(spec)
     if np.unique(speeds).size < 2:
-        raise ValueError(f"speeds: a plot needs at least two different speeds, got {args.speeds!r}")
+        raise ValueError(f"speeds: a plot needs at least two different speeds, got {spec!r}")
+    return speeds
+
+
+def _agg() -> None:
     import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
-    from whipple.linear.eigen import eigenvalues
-    from whipple.linear.plotting import plot_eigenvalues
-    from whipple.linear.stability import summary
 
-    fig, ax = plt.subplots(figsize=(8, 5), dpi=120)
-    plot_eigenvalues(
-        ax, speeds, eigenvalues(p, speeds), summary(p), title=f"Eigenvalues of the {p.name} bicycle"
-    )
-    fig.tight_layout()
-    save_figure(fig, out, "--out")
+def _cmd_plot_eig(args: argparse.Namespace) -> int:
+    out = check_figure_out(args.out)
+    p = _load(args.bike)
+    speeds = _plot_speeds(args.speeds)
+    ylim = _limits(args.ylim, "--ylim")
+    _agg()
+    from whipple.linear.plotting import plot_eigenvalue_figure
+
+    ax = plot_eigenvalue_figure(p, speeds, ylim=ylim)
+    save_figure(ax.figure, out, "--out")
+    print(out)
+    return 0
+
+
+def _cmd_plot_locus(args: argparse.Namespace) -> int:
+    out = check_figure_out(args.out)
+    p = _load(args.bike)
+    speeds = _plot_speeds(args.speeds)
+    xlim, ylim = _limits(args.xlim, "--xlim"), _limits(args.ylim, "--ylim")
+    _agg()
+    from whipple.linear.plotting import plot_locus
+
+    ax = plot_locus(p, speeds, xlim=xlim, ylim=ylim)
+    save_figure(ax.figure, out, "--out")
+    print(out)
+    return 0
+
+
+def _cmd_plot_geometry(args: argparse.Namespace) -> int:
+    out = check_figure_out(args.out)
+    p = _load(args.bike)
+    _agg()
+    from whipple.pictures.geometry import plot_geometry
+
+    ax = plot_geometry(p, ellipses=not args.no_ellipses)
+    save_figure(ax.figure, out, "--out")
     print(out)
     return 0
 
@@ -294,7 +336,24 @@ def _add_linear_parsers(sub) -> None:
     _bike(q)
     q.add_argument("--out", required=True, help="output figure: .png, .svg or .pdf")
     q.add_argument("--speeds", default="0:10:1001", help="speeds (m/s, >= 0)")
+    q.add_argument("--ylim", help="eigenvalue axis LO,HI (1/s); default from the data")
     q.set_defaults(func=_cmd_plot_eig)
+
+    q = psub.add_parser("locus", help="root locus: eigenvalues in the complex plane by speed")
+    _bike(q)
+    q.add_argument("--out", required=True, help="output figure: .png, .svg or .pdf")
+    q.add_argument("--speeds", default="0:10:201", help="speeds (m/s, >= 0)")
+    q.add_argument("--xlim", help="real axis LO,HI (1/s); default from the data")
+    q.add_argument("--ylim", help="imaginary axis LO,HI (1/s); default from the data")
+    q.set_defaults(func=_cmd_plot_locus)
+
+    q = psub.add_parser(
+        "geometry", help="side view: wheels, steer axis, trail, mass centres, inertia ellipses"
+    )
+    _bike(q)
+    q.add_argument("--out", required=True, help="output figure: .png, .svg or .pdf")
+    q.add_argument("--no-ellipses", action="store_true", help="leave out the inertia ellipses")
+    q.set_defaults(func=_cmd_plot_geometry)
 
 
 def build_parser() -> argparse.ArgumentParser:
