@@ -1,0 +1,434 @@
+"""Engines: anything that turns a start state and a duration into a trace.
+
+An engine has one small interface (docs/sim.md, architecture): ``run(speed, duration,
+perturbation, ...)`` returns an object with ``t``, ``traces`` (the names of
+:data:`whipple.sim.rollout.TRACE_NAMES` plus the wheel angles), ``status``,
+``fall_time``, ``wall_time`` and ``metadata``, and indexing by trace name. Two engines:
+
+* :class:`MujocoEngine` - the MuJoCo model of :mod:`whipple.sim.rollout` in a profile;
+* :class:`ExactEngine` - the exact nonlinear Whipple model of :mod:`whipple.nonlinear`.
+
+:func:`record_run` streams either engine's run into an MCAP log with the same topics and
+fields (:func:`whipple.sim.mcaplog.record` for MuJoCo; the exact model's traces are
+written with the same :class:`~whipple.sim.mcaplog.LogWriter`), so every reader, fitter
+and report takes either log unchanged. A failure of the exact model
+(:class:`~whipple.nonlinear.simulate.SolverError`, including
+:class:`~whipple.nonlinear.simulate.SingularConfiguration`, which carries the records
+so far) still closes the log with what was computed and ``result.status = "error"``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+
+from whipple.linear.parameters import ParameterSet
+from whipple.models.profiles import Profile
+
+from .state import Perturbation
+
+__all__ = [
+    "ENGINES",
+    "Trace",
+    "Engine",
+    "MujocoEngine",
+    "ExactEngine",
+    "make_engine",
+    "wheel_angles",
+    "record_run",
+    "EXACT_PROFILE",
+]
+
+#: Names accepted by :func:`make_engine` (``--engine``).
+ENGINES = ("mujoco", "exact")
+
+#: The ``profile`` metadata of an exact-model log: what identifies its numerics.
+EXACT_PROFILE = "exact"
+
+
+class Trace(Protocol):
+    """What an engine returns (both :class:`~whipple.sim.rollout.Rollout` and
+    :class:`~whipple.nonlinear.simulate.ExactRollout` are one)."""
+
+    traces: dict[str, np.ndarray]
+    status: str
+    fall_time: float | None
+    wall_time: float
+    metadata: dict
+
+    @property
+    def t(self) -> np.ndarray: ...
+
+    def __getitem__(self, name: str) -> np.ndarray: ...
+
+
+class Engine(Protocol):
+    """Start state and duration to :class:`Trace`."""
+
+    name: str
+
+    def run(
+        self,
+        speed: float,
+        duration: float,
+        perturbation: Perturbation | None = None,
+        **kwargs: Any,
+    ) -> Trace: ...
+
+
+def wheel_angles(sim, qpos: np.ndarray) -> dict[str, np.ndarray]:
+    """Rear and front wheel angles (rad) of MuJoCo records, in Meijaard's sign.
+
+    Parameters
+    ----------
+    sim : whipple.sim.rollout.Simulator
+        The simulator that made the records.
+    qpos : ndarray, shape (n, nq)
+        Records' ``qpos``.
+
+    Returns
+    -------
+    dict
+        ``rear_wheel`` and ``front_wheel``: rotation of each wheel relative to its frame
+        about the Meijaard ``y`` axis (right; forward rolling is negative, as in
+        :mod:`whipple.nonlinear`).
+    """
+    g = sim.geometry
+    out = {}
+    for name, axle in (("rear_wheel", g.rear_axle), ("front_wheel", g.front_axle)):
+        # MuJoCo's y axis points left: a hinge about +y_mujoco turns about -y_meijaard.
+        sign = -1.0 if axle[1] >= 0 else 1.0
+        out[name] = sign * np.asarray(qpos)[:, g.qadr[name]]
+    return out
+
+
+class MujocoEngine:
+    """The MuJoCo bicycle in one profile.
+
+    Parameters
+    ----------
+    p : ParameterSet
+    profile : str or Profile
+        :mod:`whipple.models.profiles` name or profile.
+    mjcf : str, optional
+        MJCF text to simulate instead of the generated model.
+    """
+
+    name = "mujoco"
+
+    def __init__(self, p: ParameterSet, profile: str | Profile = "fast", mjcf: str | None = None):
+        from .rollout import Simulator
+
+        self.params = p
+        self.simulator = Simulator(p, profile, mjcf=mjcf)
+
+    def run(
+        self,
+        speed: float,
+        duration: float,
+        perturbation: Perturbation | None = None,
+        **kwargs: Any,
+    ) -> Trace:
+        """One rollout (keywords of :meth:`whipple.sim.rollout.Simulator.run`), with the
+        wheel angles added to the traces."""
+        r = self.simulator.run(speed, duration, perturbation, **kwargs)
+        r.traces.update(wheel_angles(self.simulator, r.qpos))
+        return r
+
+
+class ExactEngine:
+    """The exact nonlinear Whipple bicycle (:func:`whipple.nonlinear.simulate`).
+
+    Parameters
+    ----------
+    p : ParameterSet
+    rtol, atol : float
+        Integrator tolerances (default those of :mod:`whipple.nonlinear.simulate`).
+    """
+
+    name = "exact"
+
+    def __init__(self, p: ParameterSet, rtol: float | None = None, atol: float | None = None):
+        from whipple.nonlinear import Whipple
+        from whipple.nonlinear.simulate import DEFAULT_ATOL, DEFAULT_RTOL
+
+        self.params = p
+        self.model = Whipple(p)
+        self.rtol = DEFAULT_RTOL if rtol is None else float(rtol)
+        self.atol = DEFAULT_ATOL if atol is None else float(atol)
+
+    def run(
+        self,
+        speed: float,
+        duration: float,
+        perturbation: Perturbation | None = None,
+        *,
+        record_rate: float = 200.0,
+        fall_angle: float | None = None,
+        steer_torque: Callable[[float], float] | float | None = None,
+        on_singular: str = "raise",
+        **kwargs: Any,
+    ) -> Trace:
+        """One rollout (keywords of :func:`whipple.nonlinear.simulate`).
+
+        ``control_rate`` and ``block_duration`` of the MuJoCo engine are not used (the
+        torque is a function of time, evaluated by the integrator); others are refused.
+        """
+        from whipple.nonlinear import simulate
+        from whipple.nonlinear.simulate import DEFAULT_FALL_ANGLE
+
+        kwargs.pop("block_duration", None)
+        if kwargs.pop("control_rate", None) is not None:
+            raise ValueError("control_rate: the exact engine applies inputs continuously")
+        if kwargs:
+            raise ValueError(f"{next(iter(kwargs))}: not an option of the exact engine")
+        torque = None
+        if steer_torque is not None:
+            fn = steer_torque
+
+            def torque(t: float) -> float:
+                return float(np.asarray(fn(t) if callable(fn) else fn, dtype=float))
+
+        pert = perturbation if perturbation is not None else Perturbation()
+        r = simulate(
+            self.model,
+            self.contact_speed(speed, pert),
+            duration,
+            pert,
+            steer_torque=torque,
+            fall_angle=DEFAULT_FALL_ANGLE if fall_angle is None else fall_angle,
+            record_rate=record_rate,
+            rtol=self.rtol,
+            atol=self.atol,
+            on_singular=on_singular,
+        )
+        self.rolling_speed_traces(r.traces)
+        return r
+
+    def rolling_speed_traces(self, traces: dict[str, np.ndarray]) -> None:
+        """Turn ``speed`` into the MuJoCo engine's rolling speed, in place.
+
+        The MuJoCo engine's ``speed`` is ``rR`` times the rear wheel's absolute angular
+        velocity about its axle, ``-rR (pitch' + theta_R' + yaw' sin(roll))``; the exact
+        model's is the rear contact's forward speed ``-rR (pitch' + theta_R')``. The
+        latter is kept as ``contact_speed`` (m/s).
+        """
+        if "contact_speed" in traces:
+            return
+        traces["contact_speed"] = traces["speed"]
+        traces["speed"] = traces["speed"] - self.model.rR * traces["yaw_rate"] * np.sin(
+            traces["roll"]
+        )
+
+    def contact_speed(self, speed: float, pert: Perturbation) -> float:
+        """The rear contact speed (m/s) whose start has rolling speed ``speed`` (m/s).
+
+        They differ only when the start leans and turns; the yaw rate is linear in the
+        speeds, so two consistent states give the answer exactly.
+        """
+        if pert.roll == 0.0:
+            return float(speed)
+        args = (pert.roll, pert.steer, pert.roll_rate, pert.steer_rate)
+        rr = self.model.rR
+
+        def rolling(vc: float) -> float:
+            y = self.model.initial_state(*args, vc)
+            yaw_rate = float(self.model.rates(tuple(y))[2])
+            return vc - rr * yaw_rate * math.sin(pert.roll)
+
+        r0, r1 = rolling(float(speed)), rolling(float(speed) + 1.0)
+        return float(speed) + (float(speed) - r0) / (r1 - r0)
+
+
+def make_engine(name: str, p: ParameterSet, *, profile: str | Profile = "fast", **kwargs) -> Engine:
+    """The engine called ``name`` (``"mujoco"`` in ``profile``, or ``"exact"``).
+
+    Raises
+    ------
+    ValueError
+        For an unknown name (the message names ``engine``).
+    """
+    if name == "mujoco":
+        return MujocoEngine(p, profile, **kwargs)
+    if name == "exact":
+        return ExactEngine(p, **kwargs)
+    raise ValueError(f"engine: must be one of {', '.join(ENGINES)}, got {name!r}")
+
+
+def exact_metadata(engine: ExactEngine) -> dict:
+    """``run`` metadata of an exact-model log (the keys the MuJoCo logs carry)."""
+    from .provenance import git_revision
+
+    p = engine.params
+    return {
+        "engine": "exact",
+        "bike": p.name,
+        "bike_source": p.source,
+        "mjcf_sha256": "exact",
+        "parameters": p.as_dict(),
+        "parameters_used": p.as_dict(),
+        "inertia_adjustments": [],
+        "profile": {
+            "name": EXACT_PROFILE,
+            "method": "DOP853",
+            "rtol": engine.rtol,
+            "atol": engine.atol,
+        },
+        "mujoco_version": None,
+        "git_revision": git_revision(),
+    }
+
+
+def record_run(
+    path: str | Path,
+    engine: Engine,
+    speed: float,
+    duration: float,
+    perturbation: Perturbation | None = None,
+    *,
+    record_rate: float = 200.0,
+    block_duration: float = 0.5,
+    on_block: Callable[[dict[str, np.ndarray]], None] | None = None,
+    **kwargs: Any,
+) -> Trace:
+    """Run ``engine`` and write its log (same topics and fields for every engine).
+
+    Parameters
+    ----------
+    path : str or Path
+        Output ``.mcap`` file.
+    engine : MujocoEngine or ExactEngine
+    speed, duration : float
+        Initial speed (m/s) and simulated time (s).
+    perturbation : Perturbation, optional
+    record_rate : float
+        Records per second (Hz).
+    block_duration : float
+        Simulated seconds per chunk of the log (s).
+    on_block : callable, optional
+        Called with each block of traces after it is written.
+    **kwargs
+        Passed to the engine's ``run`` (``steer_torque``, ``fall_angle``, ...).
+
+    Returns
+    -------
+    Trace
+
+    Raises
+    ------
+    whipple.nonlinear.simulate.SolverError
+        From the exact engine, after the records computed so far (those a
+        :class:`~whipple.nonlinear.simulate.SingularConfiguration` carries) are written
+        and the log closed with ``status = "error"``.
+    """
+    from .mcaplog import LogWriter, record
+
+    pert = perturbation or Perturbation()
+    if isinstance(engine, MujocoEngine):
+        r = record(
+            path,
+            engine.simulator,
+            speed,
+            duration,
+            pert,
+            record_rate=record_rate,
+            block_duration=block_duration,
+            on_block=on_block,
+            **kwargs,
+        )
+        r.traces.update(wheel_angles(engine.simulator, r.qpos))
+        return r
+    if not isinstance(engine, ExactEngine):
+        raise TypeError(f"engine: cannot log a {type(engine).__name__}")
+    from whipple.nonlinear.simulate import SolverError
+
+    from .inputs import describe_input
+    from .theory import linear_eigenvalues
+
+    meta = exact_metadata(engine)
+    meta.update(
+        {
+            "speed": float(speed),
+            "duration": float(duration),
+            "perturbation": pert.as_dict(),
+            "record_rate": float(record_rate),
+            "steer_torque": describe_input(kwargs.get("steer_torque")),
+            "control_rate": "continuous",
+            "rig": "whipple-rig",
+        }
+    )
+    writer = LogWriter(path, meta)
+    closed = False
+    try:
+        writer.write_eigenvalues(speed, linear_eigenvalues(engine.params, speed)[0])
+        try:
+            r = engine.run(speed, duration, pert, record_rate=record_rate, **kwargs)
+        except SolverError as exc:
+            partial = getattr(exc, "rollout", None)
+            if partial is not None:
+                _write_blocks(writer, partial.traces, block_duration, on_block)
+            writer.close(
+                {
+                    "status": "error",
+                    "error": f"{type(exc).__name__}: {exc}",
+                    "n_records": 0 if partial is None else len(partial.t),
+                    "t_end": None if partial is None else float(partial.t[-1]),
+                }
+            )
+            closed = True
+            raise
+        _write_blocks(writer, r.traces, block_duration, on_block)
+    except BaseException as exc:
+        if not closed:
+            status = "interrupted" if isinstance(exc, KeyboardInterrupt) else "error"
+            try:
+                writer.close({"status": status, "error": f"{type(exc).__name__}: {exc}"})
+            except OSError:
+                pass
+        raise
+    tr = r.traces
+    writer.close(
+        {
+            "status": r.status,
+            "warnings": [],
+            "checks": {
+                "max_constraint_m": float(np.max(np.abs(tr["constraint"]))),
+                "energy_change_relative": float(
+                    np.max(np.abs(tr["energy"] - tr["energy"][0])) / abs(tr["energy"][0])
+                ),
+            },
+            "fall_time": r.fall_time,
+            "n_records": len(r.t),
+            "n_steps": int(r.nfev),
+            "wall_time": r.wall_time,
+            "cpu_time": r.cpu_time,
+            "t_end": float(r.t[-1]),
+            "speed_start": float(tr["speed"][0]),
+            "speed_end": float(tr["speed"][-1]),
+            "energy_start": float(tr["energy"][0]),
+            "energy_end": float(tr["energy"][-1]),
+            "max_slip": float(tr["slip"].max()),
+        }
+    )
+    return r
+
+
+def _write_blocks(writer, traces: dict, block_duration: float, on_block) -> None:
+    """Write ``traces`` in chunks of ``block_duration`` simulated seconds."""
+    t = np.asarray(traces["t"], dtype=float)
+    if t.size == 0:
+        return
+    edges = np.searchsorted(t, np.arange(1, math.ceil(t[-1] / block_duration) + 1) * block_duration)
+    start = 0
+    for stop in [*edges.tolist(), t.size]:
+        if stop <= start:
+            continue
+        block = {k: np.asarray(v)[start:stop] for k, v in traces.items()}
+        writer.write_block(block)
+        if on_block is not None:
+            on_block(block)
+        start = stop
