@@ -553,8 +553,10 @@ def uncertainty(
 def plot_bands(u: Uncertainty, ax=None, *, first_order: bool = True):
     """Nominal eigenvalues against speed with their 95 % bands.
 
-    Monte Carlo bands shaded (real parts; imaginary parts of the weave hatched lightly);
-    the first-order bands (``nominal +- 1.96 std``) as thin dotted lines.
+    Monte Carlo bands shaded (real parts; the weave's imaginary part lighter); the
+    first-order bands (``nominal +- 1.96 std``) as thin dotted lines. Both only at speeds
+    where the nominal roots are two real and a complex pair (where the draws' structural
+    column order is the mode order; not near the bifurcations at low speed).
 
     Parameters
     ----------
@@ -578,21 +580,21 @@ def plot_bands(u: Uncertainty, ax=None, *, first_order: bool = True):
     v = u.speeds
     ylim = data_ylim(v, u.eigenvalues)
     plot_eigenvalues(ax, v, u.eigenvalues, summary(u.bike), ylim=ylim)
+    # Bands only where the nominal roots are two real and a pair: there the structural
+    # order of the draws is the mode order (module docstring).
+    ok = np.sum(u.eigenvalues.imag == 0.0, axis=-1) == 2
     for k, name in enumerate(MODE_NAMES):
         if k == 1:
             continue  # the conjugate of column 0
         colour = MODE_COLOURS[name]
-        ax.fill_between(
-            v, u.band_low[:, k].real, u.band_high[:, k].real, color=colour, alpha=0.25, lw=0
-        )
+        lo, hi = u.band_low[:, k], u.band_high[:, k]
+        ax.fill_between(v, lo.real, hi.real, where=ok, color=colour, alpha=0.25, lw=0)
         if k == 0:
-            ax.fill_between(
-                v, u.band_low[:, k].imag, u.band_high[:, k].imag, color=colour, alpha=0.12, lw=0
-            )
+            ax.fill_between(v, lo.imag, hi.imag, where=ok, color=colour, alpha=0.12, lw=0)
         if first_order:
             re, sd = u.eigenvalues[:, k].real, u.eig_std[:, k].real
             for sign in (-1, 1):
-                ax.plot(v, re + sign * Z95 * sd, ":", color=colour, lw=0.9)
+                ax.plot(v, np.where(ok, re + sign * Z95 * sd, np.nan), ":", color=colour, lw=0.9)
     ax.set_ylim(*ylim)
     ax.text(
         0.01,
