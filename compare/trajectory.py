@@ -115,8 +115,10 @@ def trajectory_errors(
     fall_time_ref: float | None = None,
     fall_time_test: float | None = None,
 ) -> TrajectoryError:
-    """Errors of ``test`` against ``ref`` (traces with ``t``, ``roll``, ``steer``, ``yaw``,
-    ``speed``, ``x``, ``y``, ``energy``; see the module docstring).
+    """Errors of ``test`` against ``ref`` (see the module docstring).
+
+    ``ref`` has ``t``, ``roll``, ``steer``, ``yaw``, ``speed``, ``x``, ``y``, ``energy``;
+    ``test`` needs ``t``, ``roll``, ``steer``, and a channel it lacks gets NaN.
 
     Parameters
     ----------
@@ -141,21 +143,31 @@ def trajectory_errors(
         raise ValueError("t: the two traces share no record times")
     err, absolute, scales = {}, {}, {}
     tiny = np.finfo(float).tiny
+    nan = float("nan")
     for ch in ("roll", "steer", "yaw"):
-        a, b = np.asarray(ref[ch])[:n], np.asarray(test[ch])[:n]
-        absolute[ch] = float(np.max(np.abs(b - a)))
+        a = np.asarray(ref[ch])[:n]
         scales[ch] = float(np.max(np.abs(a)))
-    absolute["speed"] = float(np.max(np.abs(np.asarray(test["speed"])[:n] - ref["speed"][:n])))
+        absolute[ch] = float(np.max(np.abs(np.asarray(test[ch])[:n] - a))) if ch in test else nan
     scales["speed"] = float(abs(ref["speed"][0]))
-    dist = np.hypot(
-        np.asarray(test["x"])[:n] - ref["x"][:n], np.asarray(test["y"])[:n] - ref["y"][:n]
+    absolute["speed"] = (
+        float(np.max(np.abs(np.asarray(test["speed"])[:n] - ref["speed"][:n])))
+        if "speed" in test
+        else nan
     )
-    absolute["path"] = float(dist.max())
     scales["path"] = float(np.max(np.abs(np.asarray(ref["y"])[:n])))
+    absolute["path"] = nan
+    if "x" in test and "y" in test:
+        dist = np.hypot(
+            np.asarray(test["x"])[:n] - ref["x"][:n], np.asarray(test["y"])[:n] - ref["y"][:n]
+        )
+        absolute["path"] = float(dist.max())
     for ch in CHANNELS:
         err[ch] = absolute[ch] / max(scales[ch], tiny)
     both = fall_time_ref is not None and fall_time_test is not None
-    e_ref, e_test = np.asarray(ref["energy"]), np.asarray(test["energy"])
+
+    def drift(tr: dict, key: str) -> float:
+        return float(tr[key][-1] - tr[key][0]) if key in tr else nan
+
     return TrajectoryError(
         errors=err,
         absolute=absolute,
@@ -164,11 +176,11 @@ def trajectory_errors(
         fall_time_ref=fall_time_ref,
         fall_time_test=fall_time_test,
         fall_time_error=float(fall_time_test - fall_time_ref) if both else None,
-        speed_drift_ref=float(ref["speed"][-1] - ref["speed"][0]),
-        speed_drift_test=float(test["speed"][-1] - test["speed"][0]),
-        energy_drift_ref=float(e_ref[-1] - e_ref[0]),
-        energy_drift_test=float(e_test[-1] - e_test[0]),
-        energy_offset=float(e_test[0] - e_ref[0]),
+        speed_drift_ref=drift(ref, "speed"),
+        speed_drift_test=drift(test, "speed"),
+        energy_drift_ref=drift(ref, "energy"),
+        energy_drift_test=drift(test, "energy"),
+        energy_offset=float(test["energy"][0] - ref["energy"][0]) if "energy" in test else nan,
     )
 
 

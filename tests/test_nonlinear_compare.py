@@ -1,0 +1,80 @@
+"""MuJoCo against the exact nonlinear model (issue 12): error split, trajectories, IFToMM,
+steady turn, the report sections. Fast profile (friction time constant 2e-4 s)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from whipple.compare.nonlinear import gate_amplitude, run_nonlinear_study
+from whipple.compare.nonlinear_report import add_to_report
+from whipple.linear.parameters import load
+from whipple.sim.mcaplog import read_log
+
+
+@pytest.fixture(scope="module")
+def study(tmp_path_factory):
+    out = tmp_path_factory.mktemp("nonlinear")
+    s = run_nonlinear_study(
+        load("benchmark"), [5.0], out, profile="fast", kicks=(0.01, 0.5), jobs=1
+    )
+    return s, out
+
+
+def test_error_split_on_the_benchmark(study):
+    s, _ = study
+    small, large = (c for c in s.cases if c.kind == "kick")
+    # contact softness: the fast profile's weave error at 5 m/s (docs/sim.md: 1.5e-3,
+    # 1.3e-3i), the same at both amplitudes
+    for c in (small, large):
+        assert c.softness.real == pytest.approx(1.47e-3, abs=1e-4)
+        assert c.softness.imag == pytest.approx(1.28e-3, abs=1e-4)
+    # nonlinearity: negligible at 0.0023 rad, far outside the gate at 0.11 rad
+    assert small.amplitude == pytest.approx(2.29e-3, rel=1e-2)
+    assert large.amplitude == pytest.approx(0.1126, rel=1e-2)
+    assert abs(small.nonlinearity) < 3e-5
+    assert large.nonlinearity.real == pytest.approx(-0.0307, abs=1e-3)
+    assert large.nonlinearity.imag == pytest.approx(0.0449, abs=1e-3)
+    # the gate amplitude lies between the two (log-log interpolation)
+    assert small.amplitude < s.gate[5.0] < large.amplitude
+
+
+def test_trajectories_iftomm_and_turn(study):
+    s, _ = study
+    by = {c.label: c for c in s.cases}
+    assert set(by) == {"v5_k0.01", "v5_k0.5", "M1", "M2", "M3"}
+    # fast profile: roll/steer errors relative to peak about 5e-3 (M1) and 1.6e-3 (5 m/s)
+    assert by["M1"].trajectory.worst == pytest.approx(5.2e-3, rel=0.1)
+    assert by["v5_k0.5"].trajectory.worst == pytest.approx(1.6e-3, rel=0.1)
+    # Richardson in the friction time constant removes most of it
+    assert by["M1"].extrapolated.worst < 0.2 * by["M1"].trajectory.worst
+    assert s.passed
+    # the same start: energies agree to the contact depth's potential energy (2e-9 m)
+    assert abs(by["M2"].trajectory.energy_offset) < 1e-5
+    # MuJoCo held on the exact steady turn drifts little in 10 s (fast profile)
+    d = s.turn.drift["mujoco"]
+    assert d["roll"] < 3e-4 and d["steer"] < 1e-4 and d["radius"] < 2e-2
+    assert s.turn.drift["exact"]["roll"] < 1e-8
+    for c in s.cases:
+        for path in c.logs.values():
+            assert read_log(path).complete
+
+
+def test_report_sections(study, tmp_path):
+    s, _ = study
+    data = add_to_report(tmp_path, s)
+    md = (tmp_path / "report.md").read_text()
+    assert "IFToMM" in md and "Error split" in md and "Steady turn" in md
+    assert json.loads((tmp_path / "report.json").read_text())["nonlinear"]["passed"] is True
+    assert data["nonlinear"]["gate_amplitude"]["5"] == pytest.approx(s.gate[5.0])
+    assert (tmp_path / "split.png").stat().st_size > 1000
+
+
+def test_gate_amplitude_interpolates_a_power_law():
+    a = np.array([1e-3, 1e-2, 1e-1])
+    amp, _ = gate_amplitude(a, 3.0 * a**2, 3.0 * 0.03**2)
+    assert amp == pytest.approx(0.03, rel=1e-12)
+    assert gate_amplitude(a, 3.0 * a**2, 1.0)[0] is None
+    assert "not reached" in gate_amplitude(a, 3.0 * a**2, 1.0)[1]
