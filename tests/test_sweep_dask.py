@@ -1,0 +1,214 @@
+"""The Dask sweep engine: resumable table, failures as rows, a real cluster losing a worker."""
+
+from __future__ import annotations
+
+import argparse
+import io
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from whipple.compare.sweep_dask import (
+    COLUMNS,
+    SweepProgress,
+    cases_for,
+    random_bicycles,
+    read_results,
+    results_path,
+    run_case,
+    run_sweep,
+    write_report,
+)
+from whipple.linear.parameters import PARAMETER_NAMES, load
+
+pytest.importorskip("distributed")
+DASK = Path(sys.executable).with_name("dask")
+
+
+def _cases(n_bikes=2, speeds=(3.0, 5.0), tasks=("linearise",)):
+    bikes = [("benchmark", load("benchmark"))]
+    if n_bikes > 1:
+        bikes += random_bicycles(n_bikes - 1, seed=5)
+    return cases_for(bikes, speeds, tasks)
+
+
+def test_case_row_numbers_and_determinism():
+    c = _cases(1, (5.0,))[0]
+    a, b = run_case(c), run_case(c)
+    assert a == b  # bitwise: every cell is the shortest round-trip repr
+    assert tuple(a) == COLUMNS and a["status"] == "ok", a["reason"]
+    # The benchmark's weave at 5 m/s (Meijaard 2007: -0.775341882 +- 4.46486771i 1/s)
+    # and MuJoCo's fast profile within its documented ~2e-3 1/s of it.
+    assert float(a["lin_weave_re"]) == pytest.approx(-0.775341882, abs=1e-9)
+    assert float(a["lin_weave_im"]) == pytest.approx(4.46486771, abs=1e-8)
+    assert 1e-5 < float(a["weave_abs_err"]) < 3e-3
+    assert float(a["theory_weave_speed"]) == pytest.approx(4.29238253634111, abs=1e-12)
+    assert float(a["p_mB"]) == 85.0
+
+
+def test_invalid_bicycle_is_a_failed_row_naming_the_parameter():
+    values = dict(load("benchmark").values, mR=-2.0)
+    (c,) = cases_for([("broken", [values[k] for k in PARAMETER_NAMES])], [5.0])
+    row = run_case(c)
+    assert row["status"] == "failed"
+    assert row["reason"].startswith("ParameterError: parameter 'mR': must be positive")
+
+
+def test_bad_options_raise_naming_them():
+    with pytest.raises(ValueError, match=r"^tasks: unknown task 'fly'"):
+        _cases(1, (5.0,), ("fly",))
+    with pytest.raises(ValueError, match=r"^speeds: must be > 0"):
+        _cases(1, (0.0,))
+    with pytest.raises(ValueError, match=r"^random: must be"):
+        random_bicycles(0)
+
+
+def test_resume_computes_only_what_is_missing_and_repairs_a_torn_line(tmp_path):
+    cases = _cases(2, (3.0, 5.0))
+    first = run_sweep(cases[:3], tmp_path, scheduler="serial", progress=False)
+    assert (first.computed, first.skipped) == (3, 0)
+    with open(results_path(tmp_path), "a") as fh:  # a writer killed mid-row
+        fh.write("deadbeef,benchmark,3e9866")
+    second = run_sweep(cases, tmp_path, scheduler="serial", progress=False)
+    assert (second.computed, second.skipped, second.failed) == (1, 3, 0)
+    rows = read_results(tmp_path)
+    assert set(rows) == {c.id for c in cases}
+    reference = run_sweep(cases, tmp_path / "ref", scheduler="serial", progress=False)
+    assert reference.computed == 4
+    assert read_results(tmp_path / "ref") == rows
+    report = write_report(tmp_path)
+    assert "Linearisation error" in report.read_text()
+    assert (tmp_path / "errors_vs_parameters.png").stat().st_size > 5000
+
+
+def test_progress_plain_lines_without_a_terminal():
+    buf = io.StringIO()
+    bar = SweepProgress(3, buf, line_interval=0.0)
+    bar.update()
+    bar.update(failed=True)
+    bar.update()
+    text = buf.getvalue()
+    assert "\r" not in text
+    assert text.splitlines()[-1].startswith("sweep: 3/3 done, 1 failed")
+    assert "ETA 0 s" in text.splitlines()[-1]
+
+
+def test_local_cluster_equals_serial(tmp_path):
+    cases = _cases(2, (4.0,), ("linearise",))
+    run_sweep(cases, tmp_path / "serial", scheduler="serial", progress=False)
+    s = run_sweep(cases, tmp_path / "local", workers=2, progress=False)
+    assert s.computed == len(cases) and s.lost == 0
+    assert read_results(tmp_path / "local") == read_results(tmp_path / "serial")
+
+
+# ------------------------------------------------------------------ a real cluster
+
+
+_LOGS: list = []
+
+
+def _spawn(args: list[str], log: Path) -> subprocess.Popen:
+    env = dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1", MUJOCO_GL="egl")
+    fh = log.open("w")
+    _LOGS.append(fh)
+    return subprocess.Popen(
+        args, stdout=fh, stderr=subprocess.STDOUT, env=env, start_new_session=True
+    )
+
+
+def _wait_for(pred, timeout: float, what: str) -> None:
+    t0 = time.monotonic()
+    while not pred():
+        if time.monotonic() - t0 > timeout:
+            raise AssertionError(f"timed out waiting for {what}")
+        time.sleep(0.1)
+
+
+def _sweep_args(argv: list[str]) -> argparse.Namespace:
+    from whipple.cli.common import Parser
+    from whipple.cli.sweep import add_sweep_parser
+
+    parser = Parser(prog="whipple")
+    add_sweep_parser(parser.add_subparsers(dest="command", parser_class=Parser))
+    return parser.parse_args(["sweep", *argv])
+
+
+def test_real_scheduler_two_workers_one_killed_mid_sweep(tmp_path, capsys):
+    from distributed import Client
+
+    sched_file = tmp_path / "scheduler.json"
+    procs: list[subprocess.Popen] = []
+    try:
+        procs.append(
+            _spawn(
+                [str(DASK), "scheduler", "--host", "127.0.0.1", "--port", "0",
+                 "--scheduler-file", str(sched_file), "--no-dashboard"],
+                tmp_path / "scheduler.log",
+            )
+        )  # fmt: skip
+        _wait_for(sched_file.exists, 60, "the scheduler file")
+        for name in ("w1", "w2"):
+            procs.append(
+                _spawn(
+                    [str(DASK), "worker", "--scheduler-file", str(sched_file), "--nthreads",
+                     "1", "--no-nanny", "--no-dashboard", "--name", name],
+                    tmp_path / f"{name}.log",
+                )
+            )  # fmt: skip
+        with Client(scheduler_file=str(sched_file), timeout="30s") as client:
+            client.wait_for_workers(2, timeout=90)
+        out = tmp_path / "sweep"
+        argv = ["--random", "4", "--seed", "3", "--speeds", "3,5", "--tasks",
+                "linearise,critical", "--out", str(out), "--quiet"]  # fmt: skip
+        killed = {}
+
+        def kill_when_rows_arrive() -> None:
+            path = results_path(out)
+            _wait_for(lambda: path.exists() and len(path.read_text().splitlines()) >= 3, 120,
+                      "the first rows")  # fmt: skip
+            killed["rows"] = len(path.read_text().splitlines()) - 1
+            os.kill(procs[1].pid, signal.SIGKILL)  # worker w1, mid-sweep
+            killed["time"] = time.monotonic()
+
+        watcher = threading.Thread(target=kill_when_rows_arrive, daemon=True)
+        watcher.start()
+        args = _sweep_args([*argv, "--scheduler", str(sched_file)])
+        assert args.func(args) == 0
+        watcher.join(timeout=10)
+        assert procs[1].wait(timeout=10) == -signal.SIGKILL
+        n_cases = 4 * 3
+        assert 1 <= killed["rows"] < n_cases  # the kill came mid-sweep
+        rows = read_results(out)
+        assert len(rows) == n_cases
+        assert all(r["status"] != "lost" for r in rows.values())
+        # The same command, serially: every row bitwise equal.
+        ref = _sweep_args([*argv[:-3], "--out", str(tmp_path / "serial"), "--quiet",
+                           "--scheduler", "serial"])  # fmt: skip
+        assert ref.func(ref) == 0
+        assert read_results(tmp_path / "serial") == rows
+        # A rerun through the cluster computes nothing.
+        again = _sweep_args([*argv, "--scheduler", str(sched_file)])
+        assert again.func(again) == 0
+        assert "(12 already done, 0 computed" in capsys.readouterr().out
+        lin = [r for r in rows.values() if r["task"] == "linearise" and r["status"] == "ok"]
+        assert len(lin) >= 6
+        assert np.median([float(r["weave_abs_err"]) for r in lin]) < 1e-2
+    finally:
+        for p in reversed(procs):  # our own processes: workers first, then the scheduler
+            if p.poll() is None:
+                p.send_signal(signal.SIGTERM)
+        for p in procs:
+            try:
+                p.wait(timeout=5)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
+        while _LOGS:
+            _LOGS.pop().close()

@@ -1,0 +1,203 @@
+"""``whipple sweep``: many (bicycle, speed) cases through MuJoCo, on Dask distributed.
+
+Wired into the ``whipple`` command by :mod:`whipple.cli` through :func:`add_sweep_parser`
+and :func:`run_sweep_command`. The engine is :mod:`whipple.compare.sweep_dask`; bad input
+raises ``ValueError`` naming the option (exit 2, one line).
+
+Exit status: 0 when every case has a row (rows with ``status = failed`` are results: an
+invalid bicycle, a refused fit); 3 when cases were lost (their workers kept dying), which
+a rerun of the same command computes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import math
+import sys
+from pathlib import Path
+
+__all__ = ["add_sweep_parser", "run_sweep_command", "bikes_of"]
+
+
+def add_sweep_parser(subparsers) -> argparse.ArgumentParser:
+    """Register the ``sweep`` subcommand on an ``argparse`` subparsers object.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The new subparser (its ``func`` default is :func:`run_sweep_command`).
+    """
+    ps = subparsers.add_parser(
+        "sweep",
+        help="many (bicycle, speed) cases through MuJoCo on Dask; resumable results table",
+        description=(
+            "Run (bicycle, speed) cases through MuJoCo's finite-difference linearisation, "
+            "its critical speeds and/or rollouts with fitted eigenvalues, on a Dask cluster "
+            "(--scheduler) or a LocalCluster of this machine's cores. Writes OUT/results.csv "
+            "(one row per case, appended as results arrive; a rerun computes only what is "
+            "missing) and OUT/report.md with plots of MuJoCo's error against the design "
+            "parameters."
+        ),
+    )
+    src = ps.add_argument_group("bicycles (one of)")
+    src.add_argument("--bikes", metavar="DIR", help="every .toml and .txt parameter file in DIR")
+    src.add_argument("--bike", metavar="FILE", help="one bicycle (with --samples: its draws)")
+    src.add_argument(
+        "--samples",
+        type=int,
+        help="with --bike: this many Monte Carlo draws of its uncertain parameters",
+    )
+    src.add_argument("--random", type=int, metavar="N", help="N random valid bicycles")
+    ps.add_argument("--seed", type=int, default=0, help="seed of --samples and --random")
+    ps.add_argument(
+        "--speeds", default="5", help="speeds (m/s, > 0): comma list or start:stop:count"
+    )
+    ps.add_argument(
+        "--tasks",
+        default="linearise",
+        help="comma list of linearise, critical (MuJoCo weave/capsize speeds), rollout",
+    )
+    ps.add_argument("--profile", default="fast", help="MuJoCo profile")
+    ps.add_argument("--duration", type=float, default=6.0, help="simulated time of a rollout (s)")
+    ps.add_argument("--out", required=True, help="output directory (resumable)")
+    ps.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="Dask scheduler address (tcp://host:port) or scheduler file; 'serial' runs "
+        "in this process; default: a LocalCluster",
+    )
+    ps.add_argument(
+        "--workers", type=int, default=None, help="LocalCluster workers (default: CPUs)"
+    )
+    ps.add_argument("--retry-failed", action="store_true", help="also recompute rows that failed")
+    ps.add_argument("--title", default=None, help="title of the report")
+    ps.add_argument("--no-report", action="store_true", help="write only results.csv")
+    ps.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    ps.set_defaults(func=run_sweep_command)
+    return ps
+
+
+def bikes_of(args: argparse.Namespace) -> list[tuple[str, object]]:
+    """The bicycles of ``--bikes``, ``--bike [--samples]`` or ``--random`` (name, values).
+
+    Raises
+    ------
+    ValueError
+        Naming the option: none or several sources, an empty or missing directory, a bad
+        count.
+    """
+    from whipple.cli.uncertainty import load_uncertain
+    from whipple.linear.parameters import PARAMETER_NAMES
+
+    given = [o for o, v in (("--bikes", args.bikes), ("--bike", args.bike),
+                            ("--random", args.random)) if v is not None]  # fmt: skip
+    if len(given) != 1:
+        raise ValueError(
+            "--bikes: give exactly one of --bikes DIR, --bike FILE [--samples N], --random N"
+            + (f" (got {', '.join(given)})" if given else "")
+        )
+    if args.samples is not None and args.bike is None:
+        raise ValueError("--samples: only with --bike FILE")
+    if args.seed < 0:
+        raise ValueError(f"--seed: must be >= 0, got {args.seed}")
+    if args.bikes is not None:
+        folder = Path(args.bikes)
+        if not folder.is_dir():
+            raise ValueError(f"--bikes: {args.bikes!r} is not a directory")
+        files = sorted(
+            f for f in folder.iterdir() if f.suffix.lower() in (".toml", ".txt") and f.is_file()
+        )
+        if not files:
+            raise ValueError(f"--bikes: no .toml or .txt parameter files in {args.bikes!r}")
+        out = []
+        for f in files:
+            p = load_uncertain(str(f))
+            out.append((p.name, p))
+        return out
+    if args.random is not None:
+        from whipple.compare.sweep_dask import random_bicycles
+
+        if args.random < 1:
+            raise ValueError(f"--random: must be >= 1, got {args.random}")
+        return random_bicycles(args.random, seed=args.seed)
+    p = load_uncertain(args.bike)
+    if args.samples is None:
+        return [(p.name, p)]
+    if args.samples < 1:
+        raise ValueError(f"--samples: must be >= 1, got {args.samples}")
+    if not any(p.uncertainties.values()):
+        raise ValueError(f"--samples: {args.bike!r} gives no uncertainties to draw from")
+    from whipple.linear.uncertainty import draw
+
+    x = draw(p, args.samples, seed=args.seed)
+    return [
+        (f"{p.name}-draw-{i}", [float(x[k][i]) for k in PARAMETER_NAMES])
+        for i in range(args.samples)
+    ]
+
+
+def run_sweep_command(args: argparse.Namespace) -> int:
+    """Run the ``sweep`` subcommand.
+
+    Returns
+    -------
+    int
+        0 when every case has a row; 3 when some were lost (rerun to compute them).
+
+    Raises
+    ------
+    ValueError
+        For bad input, naming the option.
+    """
+    from whipple.cli.common import check_out, parse_speeds
+    from whipple.compare.sweep_dask import TASKS, cases_for, run_sweep, write_report
+
+    out = check_out(args.out, kind="dir")
+    tasks = [t.strip() for t in args.tasks.split(",") if t.strip()]
+    for t in tasks:
+        if t not in TASKS:
+            raise ValueError(f"--tasks: unknown task {t!r} (choose from {', '.join(TASKS)})")
+    if not tasks:
+        raise ValueError("--tasks: give at least one task")
+    speeds = parse_speeds(args.speeds)
+    if tasks != ["critical"] and float(speeds.min()) <= 0.0:
+        raise ValueError(f"--speeds: must be > 0 m/s, got {float(speeds.min()):g}")
+    if not (math.isfinite(args.duration) and args.duration > 0):
+        raise ValueError(f"--duration: must be positive, got {args.duration!r}")
+    if args.workers is not None and args.workers < 1:
+        raise ValueError(f"--workers: must be >= 1, got {args.workers}")
+    from whipple.models.profiles import PROFILES
+
+    if args.profile not in PROFILES:
+        raise ValueError(
+            f"--profile: unknown profile {args.profile!r} "
+            f"(choose from {', '.join(sorted(PROFILES))})"
+        )
+    bikes = bikes_of(args)
+    cases = cases_for(bikes, speeds, tasks, profile=args.profile, duration=args.duration)
+    logging.getLogger("distributed").setLevel(logging.ERROR)
+    summary = run_sweep(
+        cases,
+        out,
+        scheduler=args.scheduler,
+        workers=args.workers,
+        progress=not args.quiet,
+        retry_failed=args.retry_failed,
+    )
+    report = None
+    if not args.no_report:
+        report = write_report(out, title=args.title or f"Sweep of {len(bikes)} bicycles")
+    print(
+        f"sweep: {summary.total} cases ({summary.skipped} already done, {summary.computed} "
+        f"computed: {summary.failed} failed, {summary.lost} lost) in {summary.wall:.1f} s "
+        f"-> {summary.path}" + (f", {report}" if report else "")
+    )
+    if summary.lost:
+        print(
+            f"whipple: {summary.lost} cases lost (workers died); rerun the same command",
+            file=sys.stderr,
+        )
+        return 3
+    return 0
