@@ -451,6 +451,14 @@ def verify_log(path: str | Path) -> bytes:
     return data
 
 
+def _number(value: object) -> float:
+    """A JSON value as a float, NaN where it is not a number (damaged records)."""
+    try:
+        return float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        return math.nan
+
+
 def read_log(path: str | Path) -> McapLog:
     """Read a log written by :func:`record`, also one whose writer was killed.
 
@@ -490,12 +498,23 @@ def read_log(path: str | Path) -> McapLog:
                     metadata[rec.name] = {k: _decode(v) for k, v in rec.metadata.items()}
         except Exception:  # any decoding failure means a truncated tail
             truncated = True
-    traces = {k: np.array([r.get(k, math.nan) for r in rows]) for k in STATE_FIELDS}
     lam = None
     speed = None
-    if eigen is not None:
-        lam = np.array(eigen["real"]) + 1j * np.array(eigen["imag"])
-        speed = float(eigen["speed"])
+    try:
+        traces = {
+            k: np.array([r.get(k, math.nan) for r in rows], dtype=float) for k in STATE_FIELDS
+        }
+        if eigen is not None:
+            lam = np.array(eigen["real"], dtype=float) + 1j * np.array(eigen["imag"], dtype=float)
+            speed = float(eigen["speed"])
+    except (KeyError, TypeError, ValueError, AttributeError):
+        # A damaged record whose bytes still parse (the CRC check has said so already):
+        # keep what reads and mark the log unverified.
+        truncated = True
+        traces = {
+            k: np.array([_number(r.get(k)) if isinstance(r, dict) else math.nan for r in rows])
+            for k in STATE_FIELDS
+        }
     verified = problem is None and not truncated
     status = metadata.get("result", {}).get("status")
     complete = verified and status in FINISHED_STATUSES
