@@ -1,0 +1,90 @@
+"""Logs from any simulator (``whipple compare --log``, issue 12): round trip of the rig's
+own logs through MCAP and CSV, and bad logs named by problem and column."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from whipple.compare.foreign import LogError, compare_log, read_foreign, write_csv
+from whipple.compare.modal import FitSettings, fit_traces
+from whipple.linear.eigen import eigenvalues
+from whipple.linear.parameters import load
+from whipple.sim.engines import make_engine, record_run
+from whipple.sim.state import Perturbation
+
+P = load("benchmark")
+
+
+@pytest.fixture(scope="module", params=["mujoco", "exact"])
+def native(request, tmp_path_factory):
+    """A 5 s, 5 m/s, 0.005 rad/s kick run of each engine, logged, and its own fit."""
+    path = tmp_path_factory.mktemp("logs") / f"{request.param}.mcap"
+    run = record_run(
+        path, make_engine(request.param, P, profile="fast"), 5.0, 5.0,
+        Perturbation.kick(0.005), record_rate=100.0,
+    )  # fmt: skip
+    fit = fit_traces(run["t"], run["roll"], run["steer"], eigenvalues(P, 5.0)[0], FitSettings())
+    return request.param, path, run, fit
+
+
+def test_round_trip_mcap_and_csv_give_the_native_fit(native, tmp_path):
+    name, path, _, fit = native
+    log = read_foreign(path)
+    csv = tmp_path / f"{name}.csv"
+    write_csv(csv, log.traces)
+    want = {m.name: m.varpro for m in fit.modes if m.varpro is not None}
+    for source in (path, csv):
+        got = compare_log(P, read_foreign(source))
+        for m in got.fit.modes:
+            if m.name in want:
+                assert abs(m.varpro - want[m.name]) <= 1e-12 * abs(want[m.name])
+        assert abs(got.phase) < 0.1  # weave shape in phase with the theory's (rad)
+    exact = got  # the CSV's comparison
+    if name == "exact":  # the exact model from its own first sample: the same run
+        assert exact.trajectory.worst < 1e-9
+    else:  # the fast profile's soft contact against the exact model
+        assert exact.trajectory.worst == pytest.approx(1.6e-3, rel=0.1)
+
+
+def test_flipped_steer_sign_is_caught(native, tmp_path):
+    _, path, _, _ = native
+    tr = dict(read_foreign(path).traces)
+    tr["steer"] = -tr["steer"]
+    tr["steer_rate"] = -tr["steer_rate"]
+    bad = tmp_path / "flipped.csv"
+    write_csv(bad, tr)
+    with pytest.raises(LogError, match=r"column 'steer': the sign convention looks flipped"):
+        compare_log(P, read_foreign(bad))
+
+
+def _csv(tmp_path, header: str, rows: list[str]):
+    path = tmp_path / "log.csv"
+    path.write_text("\n".join([header, *rows]) + "\n")
+    return path
+
+
+ROWS = [f"{0.01 * i},{1e-3 * np.sin(i / 5)},{2e-3 * np.cos(i / 5)},5" for i in range(20)]
+
+
+@pytest.mark.parametrize(
+    ("header", "rows", "message"),
+    [
+        ("t,roll,speed", [r.rsplit(",", 2)[0] + ",5" for r in ROWS], r"column 'steer': missing"),
+        ("time,roll,steer,speed", ROWS, r"column 't': missing"),
+        ("t,roll,steer", [r.rsplit(",", 1)[0] for r in ROWS], r"column 'speed': missing"),
+        ("t,roll,steer,speed", [*ROWS[:5], "0.05,nan,0,5", *ROWS[6:]], r"'roll': NaN at sample 5"),
+        ("t,roll,steer,speed", [*ROWS[:8], ROWS[6], *ROWS[9:]], r"'t': time not strictly"),
+        ("t,roll,steer,speed", [*ROWS[:3], "0.03,x,0,5", *ROWS[4:]], r"'roll': line 5 has 'x'"),
+        ("t,roll,steer,speed", ROWS[:5], r"'t': 5 samples"),
+    ],
+)
+def test_bad_csv_named(tmp_path, header, rows, message):
+    with pytest.raises(LogError, match=message):
+        read_foreign(_csv(tmp_path, header, rows))
+
+
+def test_speed_option_and_extra_columns(tmp_path):
+    path = _csv(tmp_path, "t,roll,steer,other", [r.rsplit(",", 1)[0] + ",7" for r in ROWS])
+    log = read_foreign(path, speed=4.5)
+    assert log.speed == 4.5 and set(log.traces) == {"t", "roll", "steer"}
