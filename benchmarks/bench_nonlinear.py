@@ -10,6 +10,8 @@ which costs about 5 CPU-s). Rows, all measured in this one process:
   contact height, and the largest roll and steer deviation from a 1e-13 reference run;
 * the same motion in MuJoCo's ``accurate`` profile (``whipple.sim.rollout.simulate``),
   with the same deviations from the exact 1e-13 run: the accuracy ratio;
+* a table of the ratios (CPU and accuracy) of MuJoCo's accurate profile over the exact
+  default, from the same run;
 * state-derivative evaluations per second, one state at a time (Python floats) and
   vectorised over 10^4 states (NumPy arrays).
 """
@@ -95,10 +97,22 @@ def main(argv: list[str]) -> None:
     for name, cpu, nfev, de, hc, dr, ds in rows:
         print(f"| {name} | {cpu:.3f} | {nfev} | {de:.2e} | {hc:.2e} | {dr:.2e} | {ds:.2e} |")
     if len(rows) == 3:
+        ex, mj = rows[0], rows[2]
+        print()
+        print("Ratios, MuJoCo accurate over exact default, measured in this run (issue 11: ")
+        print("the exact rollout at least 8x cheaper and at least 10x as accurate):")
+        print()
+        print("| quantity | exact default | MuJoCo accurate | ratio | target |")
+        print("|---|---|---|---|---|")
         print(
-            f"MuJoCo accurate / exact default: CPU x{rows[2][1] / rows[0][1]:.1f}, "
-            f"roll error x{rows[2][5] / rows[0][5]:.3g}, steer error x{rows[2][6] / rows[0][6]:.3g}"
+            f"| CPU s per 8 s rollout | {ex[1]:.3f} | {mj[1]:.2f} | {mj[1] / ex[1]:.0f}x | >= 8x |"
         )
+        for i, name in ((5, "roll"), (6, "steer")):
+            print(
+                f"| largest {name} deviation from the 1e-13 run (rad) | {ex[i]:.1e} | "
+                f"{mj[i]:.1e} | {mj[i] / ex[i]:.2g}x | >= 10x |"
+            )
+        print(f"| energy error (relative) | {ex[3]:.1e} | {mj[3]:.1e} | {mj[3] / ex[3]:.2g}x | - |")
 
     # derivative evaluations per second
     y = [float(v) for v in model.initial_state(roll=0.1, steer=0.1, roll_rate=0.3, speed=4.0)]
