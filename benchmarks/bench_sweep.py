@@ -41,7 +41,7 @@ def _cluster(n: int, warm) -> tuple[object, object, float]:
 
     t0 = time.perf_counter()
     cluster = LocalCluster(
-        n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+        n_workers=n, threads_per_worker=1, processes=True, dashboard_address="127.0.0.1:0",
         silence_logs=40,
     )  # fmt: skip
     client = Client(cluster)

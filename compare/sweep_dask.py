@@ -567,7 +567,7 @@ def _client(scheduler: str | None, workers: int | None):
             n_workers=n,
             threads_per_worker=1,
             processes=True,
-            dashboard_address=None,
+            dashboard_address="127.0.0.1:0",  # no fixed port (8787 may be taken)
             silence_logs=40,
         )
         return Client(cluster), cluster
@@ -719,14 +719,30 @@ def _spearman(x: np.ndarray, y: np.ndarray) -> float:
     return float(np.corrcoef(rx, ry)[0, 1])
 
 
+def _features(rows: list[dict[str, str]]) -> dict[str, np.ndarray]:
+    """Design parameters ``p_*`` and the linear weave eigenvalue's modulus of each row."""
+    out = {k: _floats(rows, f"p_{k}") for k in PARAMETER_NAMES}
+    out["abs(λ_weave)"] = np.hypot(_floats(rows, "lin_weave_re"), _floats(rows, "lin_weave_im"))
+    return out
+
+
 def _param_correlations(rows: list[dict[str, str]], err: np.ndarray) -> list[tuple[str, float]]:
     out = []
-    for k in PARAMETER_NAMES:
-        x = _floats(rows, f"p_{k}")
+    for k, x in _features(rows).items():
         rho = _spearman(x, err)
         if math.isfinite(rho):
             out.append((k, rho))
     return sorted(out, key=lambda kv: -abs(kv[1]))
+
+
+def _per_speed_normalised(err: np.ndarray, speed: np.ndarray) -> np.ndarray:
+    """``err`` divided by the median of its speed (removes the growth with speed)."""
+    out = np.full_like(err, np.nan)
+    for v in np.unique(speed):
+        sel = speed == v
+        med = np.nanmedian(err[sel])
+        out[sel] = err[sel] / med if med > 0 else np.nan
+    return out
 
 
 def write_report(out: str | os.PathLike, *, title: str = "Sweep") -> Path:
@@ -734,10 +750,11 @@ def write_report(out: str | os.PathLike, *, title: str = "Sweep") -> Path:
 
     The report counts the rows by task and status, gives the distribution of MuJoCo's
     linearisation error (``max_abs_err``: the largest ``|lambda_MuJoCo - lambda_linear|``
-    over the four modes, 1/s) by speed, ranks the design parameters by the Spearman rank
-    correlation of that error with them, lists the worst cases and the failures' reasons,
-    and summarises the critical-speed errors and rollout fits where present. The figure
-    plots the weave error against the six parameters of largest ``|rho|`` (of the weave).
+    over the four modes, 1/s) and of the weave's by speed, ranks the design parameters by
+    the Spearman rank correlation with them of the error divided by its speed's median,
+    lists the worst cases and the failures' reasons, and summarises the critical-speed
+    errors and rollout fits where present. The figure
+    plots that normalised weave error against the six parameters of largest ``|rho|``.
 
     Returns
     -------
@@ -784,12 +801,16 @@ def write_report(out: str | os.PathLike, *, title: str = "Sweep") -> Path:
             lines.append(
                 f"| {v:g} | {np.median(e):.3g} | {np.percentile(e, 90):.3g} | {e.max():.3g} |"
             )
-        corr = _param_correlations(lin, werr)
-        corr_all = dict(_param_correlations(lin, err))
+        # The error grows with speed; ranking within each speed (the error divided by its
+        # speed's median) shows what else it depends on.
+        norm = _per_speed_normalised(werr, speed)
+        corr = _param_correlations(lin, norm)
+        corr_all = dict(_param_correlations(lin, _per_speed_normalised(err, speed)))
         lines += [
             "",
-            "Spearman rank correlation of the weave error (and of `max_abs_err`) with each "
-            "design parameter, all speeds:",
+            "Spearman rank correlation with each design parameter (and the linear weave "
+            "eigenvalue's modulus) of the weave error, and of `max_abs_err`, each divided by "
+            "the median of its speed:",
             "",
             "| parameter | ρ (weave) | ρ (max_abs_err) |",
             "|---|---:|---:|",
@@ -806,7 +827,7 @@ def write_report(out: str | os.PathLike, *, title: str = "Sweep") -> Path:
                 f"| {r['bike']} | {r['speed']} | {float(r['max_abs_err']):.3g} | "
                 f"{we.real:+.2e} {we.imag:+.2e}j |"
             )
-        figure = _error_figure(lin, werr, speed, corr[:6], out / "errors_vs_parameters.png")
+        figure = _error_figure(lin, norm, speed, corr[:6], out / "errors_vs_parameters.png")
         lines += ["", f"![error against parameters]({figure.name})"]
     crit = [r for r in rows if r["task"] == "critical" and r["status"] == "ok"]
     if crit:
@@ -851,21 +872,24 @@ def _error_figure(rows, err, speed, corr, path: Path) -> Path:
 
     from whipple.linear.parameters import UNITS
 
+    feats = _features(rows)
     n = max(len(corr), 1)
     cols = min(3, n)
     nrows = math.ceil(n / cols)
-    fig, axes = plt.subplots(nrows, cols, figsize=(4 * cols, 3.2 * nrows), squeeze=False)
+    fig, axes = plt.subplots(
+        nrows, cols, figsize=(4.2 * cols, 3.4 * nrows), squeeze=False, layout="constrained"
+    )
+    sc = None
     for ax, (k, rho) in zip(axes.flat, corr, strict=False):
-        x = _floats(rows, f"p_{k}")
-        sc = ax.scatter(x, err, c=speed, s=9, cmap="viridis")
+        sc = ax.scatter(feats[k], err, c=speed, s=8, cmap="viridis")
         ax.set_yscale("log")
-        ax.set_xlabel(f"{k} ({UNITS[k]})")
-        ax.set_ylabel("|weave error| (1/s)")
+        ax.set_xlabel(f"{k} ({UNITS.get(k, '1/s')})")
+        ax.set_ylabel("weave error / median at its speed")
         ax.set_title(f"ρ = {rho:+.2f}", fontsize=9)
         ax.grid(alpha=0.3)
     for ax in list(axes.flat)[len(corr) :]:
         ax.set_visible(False)
-    if corr:
+    if sc is not None:
         fig.colorbar(sc, ax=axes, label="speed (m/s)", shrink=0.8)
     fig.savefig(path, dpi=90)
     plt.close(fig)
