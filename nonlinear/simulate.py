@@ -274,6 +274,7 @@ def simulate(
     atol: float = DEFAULT_ATOL,
     method: str = "DOP853",
     on_singular: str = "raise",
+    max_step: float = 0.2,
 ) -> ExactRollout:
     """Integrate the exact model from a constraint-consistent start and record.
 
@@ -307,6 +308,12 @@ def simulate(
         Tolerances of ``solve_ivp``.
     method : str
         ``solve_ivp`` method (``"DOP853"``, ``"Radau"``, ...).
+    max_step : float
+        Largest integrator step (s). The records are read from the integrator's dense
+        output, whose error grows with the step: in a steady motion (a steady turn) the
+        steps would grow to seconds and the records err by up to 4e-7 rad at the default
+        tolerance; 0.2 s keeps them at rounding (5e-14 rad) and is longer than the steps
+        of any rollout with motion in it (which it then leaves unchanged).
     on_singular : str
         Where the contact constraints become singular before a fall (conditioning below
         :data:`SINGULAR_CONDITIONING`, e.g. the front wheel turned across the rear frame):
@@ -328,7 +335,8 @@ def simulate(
     """
     model = p if isinstance(p, Whipple) else Whipple(p)
     for name, value in (("duration", duration), ("record_rate", record_rate),
-                        ("fall_angle", fall_angle), ("rtol", rtol), ("atol", atol)):  # fmt: skip
+                        ("fall_angle", fall_angle), ("rtol", rtol), ("atol", atol),
+                        ("max_step", max_step)):  # fmt: skip
         if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
             raise ValueError(f"{name}: must be a positive finite number, got {value!r}")
     if not math.isfinite(float(speed)):
@@ -387,7 +395,8 @@ def simulate(
     cpu0, wall0 = time.process_time(), time.perf_counter()
     try:
         sol = solve_ivp(fun, (0.0, duration), y0, method=method, t_eval=t_eval,
-                        events=(fall, singular), rtol=rtol, atol=atol)  # fmt: skip
+                        events=(fall, singular), rtol=rtol, atol=atol,
+                        max_step=max_step)  # fmt: skip
     except _NonFinite as exc:
         raise SolverError(str(exc)) from None
     except (ZeroDivisionError, OverflowError) as exc:
@@ -431,6 +440,7 @@ def simulate(
             "method": method,
             "rtol": float(rtol),
             "atol": float(atol),
+            "max_step": float(max_step),
             "coordinates": list(COORDINATE_NAMES),
             "parameters": dict(model.parameters),
         },
