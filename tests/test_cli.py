@@ -281,7 +281,6 @@ def _out_cases(tmp_path: Path):
     return afile, adir, cases
 
 
-_WIRED_ELSEWHERE = {"simulate", "compare"}  # the simulation layer calls check_out itself
 
 
 @pytest.mark.parametrize(
@@ -296,8 +295,8 @@ _WIRED_ELSEWHERE = {"simulate", "compare"}  # the simulation layer calls check_o
         "design sensitivity",
         "design optimise",
         "render",
-        pytest.param("simulate", marks=pytest.mark.xfail(reason="check_out not wired yet")),
-        pytest.param("compare", marks=pytest.mark.xfail(reason="check_out not wired yet")),
+        "simulate",
+        "compare",
     ],
 )
 def test_unwritable_out_is_bad_input_naming_out(capsys, tmp_path, monkeypatch, command):

@@ -65,6 +65,9 @@ def add_compare_parser(subparsers) -> argparse.ArgumentParser:
 def run_compare(args: argparse.Namespace) -> int:
     """Run the comparison and write the report; return the exit status."""
     from whipple.cli import parse_speeds
+    from whipple.cli.common import check_out
+
+    out = check_out(args.out, kind="dir")
     from whipple.compare.modal import FitSettings
     from whipple.compare.pipeline import run_comparison
     from whipple.compare.report import write_report
@@ -87,13 +90,10 @@ def run_compare(args: argparse.Namespace) -> int:
     if args.convergence is not None and not args.convergence > 0:
         raise ValueError(f"convergence: speed must be positive, got {args.convergence!r}")
     settings = FitSettings(amplitude_limit=args.amplitude_limit)
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise ValueError(f"out: {args.out!r} exists and is not a directory")
     try:
-        out.mkdir(parents=True, exist_ok=True)
+        out.mkdir(exist_ok=True)
     except OSError as exc:
-        raise ValueError(f"out: cannot create {args.out!r} ({exc.strerror})") from None
+        raise ValueError(f"--out: cannot create {args.out!r} ({exc.strerror})") from None
     from whipple.sim.outlock import lock_output
     from whipple.sim.signals import terminate_as_interrupt
 

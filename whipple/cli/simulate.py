@@ -11,8 +11,8 @@ import argparse
 import math
 import os
 import sys
-from pathlib import Path
 
+from whipple.cli.common import check_out
 from whipple.linear.parameters import load
 from whipple.models.profiles import PROFILES
 from whipple.sim.inputs import TorquePulse
@@ -125,6 +125,7 @@ def run_simulate(args: argparse.Namespace) -> int:
         When the integration breaks down (a MuJoCo warning, a non-finite state, a
         "fall" within the first steps): exit status 3.
     """
+    out = check_out(args.out, suffixes=(".mcap",))
     p = load(args.bike)
     if math.isfinite(args.speed) and args.speed <= 0.0:
         raise ValueError(
@@ -140,11 +141,6 @@ def run_simulate(args: argparse.Namespace) -> int:
             f"--fall-angle: must lie in (0, pi/2) rad, got {args.fall_angle!r} "
             "(radians, like --roll)"
         )
-    out = Path(args.out)
-    if out.suffix != ".mcap":
-        raise ValueError(f"--out: must end in .mcap, got {args.out!r}")
-    if not out.parent.exists():
-        raise ValueError(f"--out: directory {str(out.parent)!r} does not exist")
     pert = _perturbation(args, p, args.speed)
     torque = None
     if args.torque_pulse is not None:
