@@ -309,9 +309,9 @@ def build(p: ParameterSet, profile: str | Profile = "accurate", *, warn: bool = 
     ValueError
         If MuJoCo refuses the model (message starts with ``bike:``), the profile is bad,
         or the parameters are too extreme to compute accurately
-        (:func:`models.limits.check_computable`, message ``parameter 'KEY': ...``).
+        (:func:`whipple.linear.limits.check_computable`, message ``parameter 'KEY': ...``).
     """
-    from .limits import check_computable
+    from whipple.linear.limits import check_computable
 
     check_computable(p)  # extreme values: one line naming the parameter
     prof = get_profile(profile)

@@ -13,6 +13,7 @@ import io
 import json
 import math
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -359,7 +360,8 @@ def test_signal_closes_the_log_with_a_status(tmp_path, sig, status) -> None:
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=30)
     latency = time.monotonic() - t0
-    assert proc.returncode in (130, 143), (proc.returncode, err)
+    expected = 143 if sig == signal.SIGTERM else 130  # 128 + signal number, as the shell
+    assert proc.returncode == expected, (proc.returncode, err)
     assert latency < 5.0
     log = read_log(path)
     assert log.verified and not log.complete
@@ -437,7 +439,7 @@ def test_killed_compare_leaves_no_worker(tmp_path, sig) -> None:
     time.sleep(0.5)
     assert sizes == {p: p.stat().st_size for p in rollouts.iterdir()}  # nobody writes
     if sig == signal.SIGTERM:
-        assert proc.returncode in (130, 143)
+        assert proc.returncode == 143
 
 
 # ---------------------------------------------------------------------------------------
@@ -525,7 +527,7 @@ def test_memory_guard_refuses_before_allocating(fast) -> None:
 
 @pytest.mark.parametrize("value", [1e50, 1e100, 1e200, 1e308])
 def test_extreme_frame_mass_is_refused_naming_it(bench, value) -> None:
-    from whipple.models.limits import check_computable
+    from whipple.linear.limits import check_computable
 
     vals = dict(bench.values)
     vals["mB"] = value
@@ -540,8 +542,27 @@ def test_extreme_frame_mass_is_refused_naming_it(bench, value) -> None:
         Simulator(p, "fast")
 
 
+@pytest.mark.parametrize("command", [["stability"], ["eig", "--speeds", "5"]])
+def test_extreme_frame_mass_is_refused_by_the_linear_commands(tmp_path, command) -> None:
+    from whipple.cli import main
+
+    text = (tmp_path / "t.toml").resolve()
+    assert main(["params", "--template", "--out", str(text)]) == 0
+    heavy = tmp_path / "heavy.toml"
+    heavy.write_text(re.sub(r"(?m)^mB = .*$", "mB = 1e50", text.read_text()))
+    proc = subprocess.run(
+        [sys.executable, "-m", "whipple", *command, "--bike", str(heavy)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert proc.returncode == 2, proc.stderr
+    assert proc.stderr.startswith("whipple: parameter 'mB': 1e+50 kg: too extreme")
+    assert len(proc.stderr.splitlines()) == 1 and proc.stdout == ""
+
+
 def test_ordinary_bicycles_pass_the_computability_check(bench) -> None:
-    from whipple.models.limits import check_computable
+    from whipple.linear.limits import check_computable
 
     check_computable(bench)
     check_computable(load("assignment"))

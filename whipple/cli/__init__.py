@@ -59,9 +59,13 @@ _BIKE_HELP = (
 
 
 def _load(spec: str):
+    """Load a bicycle and refuse one whose eigenvalues cannot be computed accurately."""
+    from whipple.linear.limits import check_computable
     from whipple.linear.parameters import load
 
-    return load(spec)
+    p = load(spec)
+    check_computable(p)
+    return p
 
 
 def _fmt(x: float | None) -> str:
@@ -429,7 +433,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ValueError as exc:  # ParameterError and option errors
         print(f"whipple: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
+        from whipple.sim.signals import EXIT_TERMINATED, Terminated
+
+        if isinstance(exc, Terminated):  # SIGTERM, turned into an interruption by sim.signals
+            print("whipple: terminated", file=sys.stderr)
+            return EXIT_TERMINATED
         print("whipple: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
     except Exception as exc:  # a failure while running (e.g. an unstable simulation)
