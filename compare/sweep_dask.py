@@ -13,21 +13,22 @@ A **case** is one bicycle (its 26 parameter values), one task and one speed:
     with the modal eigenvalues fitted from lean and steer
     (:func:`whipple.compare.modal.fit_traces`).
 
-:func:`run_case` computes one case from its inputs alone (a model is built per bicycle;
-:func:`whipple.sim.linearize.linearise` resets the data before it differences), so a
-result is bitwise the same on any worker and in any order as in a serial run. It never
-raises: a case that fails (an invalid bicycle, a simulation that breaks down, a fit that
-is refused) is a row with ``status = failed`` and a one-line ``reason``.
+:func:`run_case` computes one case from its inputs alone (a worker keeps the compiled
+models of its last few bicycles; :func:`whipple.sim.linearize.linearise` resets the data
+before it steps and differences), so a result is bitwise the same on any worker and in
+any order as in a serial run. It never raises: a case that fails (an invalid bicycle, a
+simulation that breaks down, a fit that is refused) is a row with ``status = failed`` and
+a one-line ``reason``.
 
 :func:`run_sweep` sends the cases that ``DIR/results.csv`` does not hold yet to a Dask
 scheduler (``scheduler=ADDRESS`` or a scheduler file; by default a ``LocalCluster`` of
 one single-threaded worker process per core; ``"serial"``: in this process, no Dask) and
-appends each row the moment it arrives (flushed and fsynced), so a sweep that is stopped
-loses nothing but the cases in flight, and the same command resumes it. When a worker
-dies, the scheduler moves its cases to the others (Dask's ``allowed-failures``, default
-3); a case that exhausts them is written as ``status = lost`` and computed again by the
-next run. Rows are appended in the order they arrive; :func:`read_results` returns them
-keyed by case id.
+appends each row the moment it arrives (flushed at once, fsynced at least every second
+and at the end), so a sweep that is stopped loses nothing but the cases in flight, and
+the same command resumes it. When a worker dies, the scheduler moves its cases to the
+others (Dask's ``allowed-failures``, default 3); a case that exhausts them is written as
+``status = lost`` and computed again by the next run. Rows are appended in the order
+they arrive; :func:`read_results` returns them keyed by case id.
 
 The process-pool sweep of :mod:`whipple.sim.sweep` (rollouts of one bicycle over speeds,
 for ``whipple compare``) stays as it is; this engine is the one for many bicycles.
@@ -61,6 +62,7 @@ __all__ = [
     "cases_for",
     "random_bicycles",
     "run_case",
+    "run_cases",
     "run_sweep",
     "read_results",
     "results_path",
@@ -223,7 +225,7 @@ def random_bicycles(n: int, seed: int = 0, spread: float = 0.4) -> list[tuple[st
     ``U(1 - spread, 1 + spread)``; the products of inertia ``IBxz``, ``IHxz`` by
     ``U(-1 - spread, 1 + spread)`` (either sign); the trail is ``U(-0.04, 0.20)`` m.
     Draws that :func:`whipple.linear.parameters.from_mapping` refuses, that break a
-    triangle inequality at all, or that :func:`whipple.models.limits.check_computable`
+    triangle inequality at all, or that :func:`whipple.linear.limits.check_computable`
     refuses are drawn again.
 
     Parameters
@@ -239,8 +241,8 @@ def random_bicycles(n: int, seed: int = 0, spread: float = 0.4) -> list[tuple[st
     list of (str, ParameterSet)
         Names ``random-SEED-I``.
     """
+    from whipple.linear.limits import check_computable
     from whipple.linear.parameters import InertiaWarning, ParameterError, from_mapping, load
-    from whipple.models.limits import check_computable
 
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
         raise ValueError(f"random: must be an integer >= 1, got {n!r}")
@@ -291,10 +293,25 @@ def _first_line(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {text}"[:300]
 
 
+#: Models kept per process, keyed by (values digest, profile): the speeds of one bicycle
+#: reuse its compiled model. :func:`whipple.sim.linearize.linearise` resets the data
+#: (``mj_resetData``) before it steps, so a result does not depend on what the model
+#: computed before (tested: any order of speeds gives bitwise the same rows).
+_MODELS: dict[tuple[str, str], object] = {}
+_MODELS_KEPT = 4
+
+
 def _simulator(p: ParameterSet, profile: str):
     from whipple.sim.rollout import Simulator
 
-    return Simulator(p, profile)
+    key = (p.digest, profile)
+    sim = _MODELS.pop(key, None)
+    if sim is None:
+        sim = Simulator(p, profile)
+    _MODELS[key] = sim  # most recently used last
+    while len(_MODELS) > _MODELS_KEPT:
+        _MODELS.pop(next(iter(_MODELS)))
+    return sim
 
 
 def _linearise(p: ParameterSet, case: Case, row: dict) -> None:
@@ -356,6 +373,21 @@ def _rollout(p: ParameterSet, case: Case, row: dict) -> None:
         row["warnings"] = "; ".join([f"rollout {r.status}", *r.warnings])[:300]
 
 
+_THEORY: dict[str, tuple[float | None, float | None]] = {}
+
+
+def _theory_speeds(p: ParameterSet) -> tuple[float | None, float | None]:
+    """Weave and capsize speeds (m/s) of the linear theory, kept per bicycle digest."""
+    from whipple.linear.stability import summary
+
+    if p.digest not in _THEORY:
+        if len(_THEORY) > 64:
+            _THEORY.clear()
+        s = summary(p)
+        _THEORY[p.digest] = (s.weave_speed, s.capsize_speed)
+    return _THEORY[p.digest]
+
+
 _RUNNERS: dict[str, Callable[[ParameterSet, Case, dict], None]] = {
     "linearise": _linearise,
     "critical": _critical,
@@ -377,7 +409,6 @@ def run_case(case: Case) -> dict[str, str]:
         round-trip ``repr``; empty where not applicable).
     """
     from whipple.linear.parameters import from_mapping
-    from whipple.linear.stability import summary
 
     row: dict = dict.fromkeys(COLUMNS)
     row.update(
@@ -396,8 +427,7 @@ def run_case(case: Case) -> dict[str, str]:
             _check_task(case.task)
             p = from_mapping(case.mapping(), name=case.bike)
             row["digest"] = p.digest
-            s = summary(p)
-            row["theory_weave_speed"], row["theory_capsize_speed"] = s.weave_speed, s.capsize_speed
+            row["theory_weave_speed"], row["theory_capsize_speed"] = _theory_speeds(p)
             _RUNNERS[case.task](p, case, row)
         except Exception as exc:  # a failed case is a result, never a lost sweep
             row["status"], row["reason"] = "failed", _first_line(exc)
@@ -405,6 +435,11 @@ def run_case(case: Case) -> dict[str, str]:
     if notes:
         row["warnings"] = " | ".join(filter(None, [row.get("warnings"), *notes]))[:500]
     return {k: _cell(row[k]) for k in COLUMNS}
+
+
+def run_cases(cases: Sequence[Case]) -> list[dict[str, str]]:
+    """:func:`run_case` of each case, in order (one Dask task for a chunk of cases)."""
+    return [run_case(c) for c in cases]
 
 
 # ------------------------------------------------------------------------ the table
@@ -452,21 +487,31 @@ class _Table:
                 tmp.write_text(keep, "utf-8")
                 os.replace(tmp, self.path)
         new = not self.path.exists() or self.path.stat().st_size == 0
+        self._synced = -math.inf
         self.fh = open(self.path, "a", encoding="utf-8", newline="")
         self.writer = csv.writer(self.fh, lineterminator="\n")
         if new:
             self.writer.writerow(COLUMNS)
             self._sync()
 
+    #: Seconds between fsyncs: every row is flushed to the operating system at once (a
+    #: killed process loses nothing), and forced to the disk at most this often and on
+    #: close (an operating-system crash loses at most this much).
+    SYNC_INTERVAL = 1.0
+
     def _sync(self) -> None:
         self.fh.flush()
         os.fsync(self.fh.fileno())
+        self._synced = time.monotonic()
 
     def write(self, row: dict[str, str]) -> None:
         self.writer.writerow([row[k] for k in COLUMNS])
-        self._sync()
+        self.fh.flush()
+        if time.monotonic() - self._synced >= self.SYNC_INTERVAL:
+            self._sync()
 
     def close(self) -> None:
+        self._sync()
         self.fh.close()
 
 
@@ -586,6 +631,7 @@ def run_sweep(
     stream: TextIO | None = None,
     retry_failed: bool = False,
     on_row: Callable[[dict[str, str]], None] | None = None,
+    chunk: int | None = None,
 ) -> SweepSummary:
     """Run the cases not yet in ``out/results.csv`` and append their rows as they arrive.
 
@@ -606,6 +652,10 @@ def run_sweep(
         Also recompute rows with ``status = failed`` (``lost`` rows always are).
     on_row : callable, optional
         Called with each new row after it is written.
+    chunk : int, optional
+        Cases per Dask task (consecutive cases: one bicycle's speeds together); default
+        about eight tasks per worker and at most 16 cases a task. Larger chunks cost less
+        scheduling per case; a dead worker loses its chunk's work (recomputed elsewhere).
 
     Returns
     -------
@@ -621,6 +671,8 @@ def run_sweep(
     out = Path(out)
     if workers is not None and (isinstance(workers, bool) or workers < 1):
         raise ValueError(f"workers: must be >= 1, got {workers!r}")
+    if chunk is not None and (isinstance(chunk, bool) or chunk < 1):
+        raise ValueError(f"chunk: must be >= 1, got {chunk!r}")
     have = read_results(out)
     redo = {"lost"} | ({"failed"} if retry_failed else set())
     todo = [c for c in cases if c.id not in have or have[c.id]["status"] in redo]
@@ -644,7 +696,7 @@ def run_sweep(
             for c in todo:
                 take(run_case(c))
         else:
-            _run_dask(todo, scheduler, workers, take)
+            _run_dask(todo, scheduler, workers, take, chunk)
     finally:
         table.close()
     return SweepSummary(
@@ -674,7 +726,17 @@ def _lost_row(case: Case, exc: BaseException) -> dict[str, str]:
     return row
 
 
-def _run_dask(todo: Sequence[Case], scheduler, workers, take) -> None:
+def _chunks(todo: Sequence[Case], chunk: int | None, workers: int) -> list[list[Case]]:
+    """Consecutive cases (one bicycle's speeds together) in tasks of ``chunk`` cases.
+
+    ``None``: about eight tasks per worker, at most 16 cases a task.
+    """
+    if chunk is None:
+        chunk = max(1, min(16, math.ceil(len(todo) / (8 * max(workers, 1)))))
+    return [list(todo[i : i + chunk]) for i in range(0, len(todo), chunk)]
+
+
+def _run_dask(todo: Sequence[Case], scheduler, workers, take, chunk: int | None) -> None:
     try:
         from distributed import as_completed
     except ImportError:
@@ -687,14 +749,19 @@ def _run_dask(todo: Sequence[Case], scheduler, workers, take) -> None:
     except (OSError, TimeoutError) as exc:
         raise ValueError(f"--scheduler: cannot reach {scheduler!r} ({exc})") from None
     try:
-        by_key = {f"whipple-case-{c.id}": c for c in todo}
-        futures = client.map(run_case, list(by_key.values()), key=list(by_key))
-        for fut in as_completed(futures):
-            try:
-                row = fut.result()
-            except Exception as exc:  # KilledWorker, a cancelled future: lost, not failed
-                row = _lost_row(by_key[fut.key], exc)
-            take(row)
+        n_workers = len(client.scheduler_info().get("workers", {})) or workers or 1
+        groups = _chunks(todo, chunk, n_workers)
+        by_key = {
+            "whipple-cases-" + hashlib.sha256("".join(c.id for c in g).encode()).hexdigest()[:16]: g
+            for g in groups
+        }
+        futures = client.map(run_cases, list(by_key.values()), key=list(by_key))
+        for fut, result in as_completed(futures, with_results=True, raise_errors=False):
+            group = by_key[fut.key]
+            if isinstance(result, BaseException):  # KilledWorker, cancelled: lost, not failed
+                result = [_lost_row(c, result) for c in group]
+            for row in result:
+                take(row)
             fut.release()
     finally:
         client.close()

@@ -101,9 +101,9 @@ def test_progress_plain_lines_without_a_terminal():
 
 
 def test_local_cluster_equals_serial(tmp_path):
-    cases = _cases(2, (4.0,), ("linearise",))
+    cases = _cases(3, (3.0, 4.0, 6.0), ("linearise",))
     run_sweep(cases, tmp_path / "serial", scheduler="serial", progress=False)
-    s = run_sweep(cases, tmp_path / "local", workers=2, progress=False)
+    s = run_sweep(cases, tmp_path / "local", workers=2, progress=False, chunk=2)
     assert s.computed == len(cases) and s.lost == 0
     assert read_results(tmp_path / "local") == read_results(tmp_path / "serial")
 
@@ -166,7 +166,7 @@ def test_real_scheduler_two_workers_one_killed_mid_sweep(tmp_path, capsys):
             client.wait_for_workers(2, timeout=90)
         out = tmp_path / "sweep"
         argv = ["--random", "4", "--seed", "3", "--speeds", "3,5", "--tasks",
-                "linearise,critical", "--out", str(out), "--quiet"]  # fmt: skip
+                "linearise,critical", "--out", str(out), "--quiet", "--chunk", "1"]  # fmt: skip
         killed = {}
 
         def kill_when_rows_arrive() -> None:
@@ -189,7 +189,7 @@ def test_real_scheduler_two_workers_one_killed_mid_sweep(tmp_path, capsys):
         assert len(rows) == n_cases
         assert all(r["status"] != "lost" for r in rows.values())
         # The same command, serially: every row bitwise equal.
-        ref = _sweep_args([*argv[:-3], "--out", str(tmp_path / "serial"), "--quiet",
+        ref = _sweep_args([*argv[:-5], "--out", str(tmp_path / "serial"), "--quiet",
                            "--scheduler", "serial"])  # fmt: skip
         assert ref.func(ref) == 0
         assert read_results(tmp_path / "serial") == rows
@@ -212,3 +212,14 @@ def test_real_scheduler_two_workers_one_killed_mid_sweep(tmp_path, capsys):
                 p.wait()
         while _LOGS:
             _LOGS.pop().close()
+
+
+def test_rows_do_not_depend_on_the_order_of_cases():
+    # Workers keep compiled models between cases; a row must not depend on what ran before.
+    from whipple.compare import sweep_dask
+
+    cases = _cases(2, (2.0, 5.0, 8.0), ("linearise", "critical"))
+    forward = {c.id: run_case(c) for c in cases}
+    sweep_dask._MODELS.clear()
+    backward = {c.id: run_case(c) for c in reversed(cases)}
+    assert forward == backward

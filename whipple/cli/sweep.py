@@ -71,6 +71,12 @@ def add_sweep_parser(subparsers) -> argparse.ArgumentParser:
     ps.add_argument(
         "--workers", type=int, default=None, help="LocalCluster workers (default: CPUs)"
     )
+    ps.add_argument(
+        "--chunk",
+        type=int,
+        default=None,
+        help="cases per Dask task (default: about 8 tasks per worker, at most 16 cases)",
+    )
     ps.add_argument("--retry-failed", action="store_true", help="also recompute rows that failed")
     ps.add_argument("--title", default=None, help="title of the report")
     ps.add_argument("--no-report", action="store_true", help="write only results.csv")
@@ -168,6 +174,8 @@ def run_sweep_command(args: argparse.Namespace) -> int:
         raise ValueError(f"--duration: must be positive, got {args.duration!r}")
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers: must be >= 1, got {args.workers}")
+    if args.chunk is not None and args.chunk < 1:
+        raise ValueError(f"--chunk: must be >= 1, got {args.chunk}")
     from whipple.models.profiles import PROFILES
 
     if args.profile not in PROFILES:
@@ -185,6 +193,7 @@ def run_sweep_command(args: argparse.Namespace) -> int:
         workers=args.workers,
         progress=not args.quiet,
         retry_failed=args.retry_failed,
+        chunk=args.chunk,
     )
     report = None
     if not args.no_report:
