@@ -136,7 +136,7 @@ def convergence_study(
     jobs : int, optional
         Worker processes (default: CPUs available).
     progress : bool
-        Progress on stderr (:class:`sim.sweep.ProgressBar`: redrawn on a terminal,
+        Progress on stderr (:class:`whipple.sim.progress.Progress`: redrawn on a terminal,
         plain lines otherwise).
 
     Returns
@@ -150,10 +150,11 @@ def convergence_study(
     tasks = [(p, speed, duration, k, acc, lam) for k in kicks]
     profiles = [acc.with_(timestep=dt, timeconst_friction=2 * dt) for dt in timesteps]
     tasks += [(p, speed, duration, min(kicks), prof, lam) for prof in profiles]
-    from whipple.sim.sweep import ProgressBar, worker_pool
+    from whipple.sim.progress import Progress
+    from whipple.sim.sweep import worker_pool
 
     workers = max(1, min(jobs or len(os.sched_getaffinity(0)), len(tasks)))
-    bar = ProgressBar(len(tasks), "convergence") if progress else None
+    bar = Progress(len(tasks), "convergence") if progress else None
     out = []
     if workers == 1:
         for t in tasks:

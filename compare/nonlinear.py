@@ -419,7 +419,8 @@ def run_nonlinear_study(
         For bad speeds, kicks or tolerances (the message names the option).
     """
     from whipple.nonlinear.manoeuvres import IFTOMM
-    from whipple.sim.sweep import ProgressBar, worker_pool
+    from whipple.sim.progress import Progress
+    from whipple.sim.sweep import worker_pool
 
     t0 = time.perf_counter()
     speeds = [float(v) for v in np.atleast_1d(np.asarray(speeds, dtype=float))]
@@ -486,7 +487,7 @@ def run_nonlinear_study(
     # the longest first, so that the workers finish together
     order = sorted(range(len(tasks)), key=lambda i: -tasks[i]["duration"] * tasks[i]["kick"])
     workers = max(1, min(jobs or len(os.sched_getaffinity(0)), len(tasks)))
-    bar = ProgressBar(len(tasks), "nonlinear") if progress else None
+    bar = Progress(len(tasks), "nonlinear") if progress else None
     results: dict[int, dict] = {}
     if workers == 1:
         for i in order:

@@ -330,7 +330,7 @@ def run_comparison(
     Comparison
     """
     from whipple.sim.mcaplog import read_log
-    from whipple.sim.sweep import ProgressBar
+    from whipple.sim.progress import Progress
 
     settings = settings or FitSettings()
     t_start = time.perf_counter()
@@ -382,7 +382,7 @@ def run_comparison(
         todo.append((p, float(v), duration, kicks[float(v)], profile, path, mjcf))
 
     if todo:
-        bar = ProgressBar(len(todo), "rollouts") if progress else None
+        bar = Progress(len(todo), "rollouts") if progress else None
         workers = min(jobs or len(os.sched_getaffinity(0)), len(todo))
         if workers <= 1:
             for task in todo:

@@ -8,7 +8,6 @@ eigenmode starts).
 
 from __future__ import annotations
 
-import math
 import os
 import sys
 import threading
@@ -18,16 +17,16 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from contextlib import contextmanager
 from dataclasses import dataclass
 from multiprocessing import get_context
-from typing import TextIO
 
 from whipple.linear.parameters import ParameterSet
 from whipple.models.profiles import Profile
 
+from .progress import Progress
 from .richardson import extrapolated_rollout
 from .rollout import Rollout, Simulator
 from .state import Perturbation
 
-__all__ = ["EigenmodeStart", "sweep", "ProgressBar", "worker_pool"]
+__all__ = ["EigenmodeStart", "sweep", "worker_pool"]
 
 #: Thread-count variables of the BLAS libraries numpy may use. Worker processes get 1:
 #: the workers already fill the cores, and nested BLAS threads on a loaded 2-core machine
@@ -137,54 +136,6 @@ class EigenmodeStart:
         return Perturbation.eigenmode(p, speed, self.mode, self.amplitude, self.phase)
 
 
-class ProgressBar:
-    """A minimal text progress bar on a stream (stderr by default).
-
-    On a terminal the bar is redrawn in place (``\\r``); on anything else (a CI log, a
-    pipe, a file) each update is one plain line, at most one every ``interval`` seconds
-    besides the first and the last.
-    """
-
-    def __init__(
-        self,
-        total: int,
-        label: str = "",
-        stream: TextIO | None = None,
-        width: int = 30,
-        interval: float = 5.0,
-    ):
-        self.total, self.label, self.width = total, label, width
-        self.stream = stream if stream is not None else sys.stderr
-        isatty = getattr(self.stream, "isatty", None)
-        self.tty = bool(isatty()) if callable(isatty) else False
-        self.interval = interval
-        self.done = 0
-        self.t0 = time.perf_counter()
-        self._last = -math.inf
-        self._draw()
-
-    def update(self, n: int = 1) -> None:
-        """Advance by ``n`` items."""
-        self.done += n
-        self._draw()
-
-    def _draw(self) -> None:
-        el = time.perf_counter() - self.t0
-        finished = self.done >= self.total
-        if self.tty:
-            filled = int(self.width * self.done / max(self.total, 1))
-            bar = "#" * filled + "." * (self.width - filled)
-            self.stream.write(f"\r{self.label} [{bar}] {self.done}/{self.total} {el:6.1f} s")
-            if finished:
-                self.stream.write("\n")
-        else:
-            if not (finished or self.done == 0 or el - self._last >= self.interval):
-                return
-            self._last = el
-            self.stream.write(f"{self.label}: {self.done}/{self.total} done, {el:.1f} s\n")
-        self.stream.flush()
-
-
 def _one(args) -> tuple[int, Rollout]:
     i, p, speed, duration, start, profile, method, kwargs = args
     pert = start(p, speed) if callable(start) else start
@@ -238,7 +189,7 @@ def sweep(
     speeds = [float(v) for v in speeds]
     jobs = jobs or len(os.sched_getaffinity(0))
     tasks = [(i, p, v, duration, start, profile, method, kwargs) for i, v in enumerate(speeds)]
-    bar = ProgressBar(len(tasks), "sweep") if progress else None
+    bar = Progress(len(tasks), "sweep") if progress else None
     out: list[Rollout | None] = [None] * len(tasks)
     if jobs <= 1 or len(tasks) <= 1:
         for task in tasks:

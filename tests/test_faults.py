@@ -41,9 +41,9 @@ from whipple.sim.mcaplog import (
 )
 from whipple.sim.mcapstream import MAGIC
 from whipple.sim.outlock import OutputLocked, lock_output
+from whipple.sim.progress import Progress
 from whipple.sim.rollout import SimulationError, Simulator
 from whipple.sim.state import Perturbation
-from whipple.sim.sweep import ProgressBar
 
 ROOT = Path(__file__).resolve().parents[1]
 CLI = [sys.executable, "-m", "whipple"]
@@ -699,7 +699,7 @@ def test_negative_speed_is_refused(tmp_path) -> None:
 
 def test_progress_is_plain_lines_off_a_terminal() -> None:
     buf = io.StringIO()
-    bar = ProgressBar(3, "rollouts", stream=buf, interval=0.0)
+    bar = Progress(3, "rollouts", stream=buf, line_interval=0.0)
     for _ in range(3):
         bar.update()
     text = buf.getvalue()
@@ -710,7 +710,7 @@ def test_progress_is_plain_lines_off_a_terminal() -> None:
             return True
 
     tty = Tty()
-    bar = ProgressBar(2, "x", stream=tty)
+    bar = Progress(2, "x", stream=tty, min_interval=0.0)  # every redraw, no rate limit
     bar.update()
     bar.update()
     assert tty.getvalue().count("\r") == 3

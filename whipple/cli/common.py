@@ -28,12 +28,13 @@ import os
 import re
 import sys
 import tempfile
-import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TextIO
 
 import numpy as np
+
+from whipple.sim.progress import Progress
 
 __all__ = [
     "EXIT_CHECK_FAILED",
@@ -372,102 +373,3 @@ def show_warning(message, category, filename, lineno, file=None, line=None) -> N
 def reset_warnings() -> None:
     """Forget the warnings shown (a new command starts)."""
     _SHOWN.clear()
-
-
-# -------------------------------------------------------------------------- progress
-
-
-class Progress:
-    """Progress of a long run on standard error.
-
-    On a terminal the line is redrawn in place (``\\r``) at most ``1/min_interval`` times
-    a second; elsewhere (CI logs, files) plain lines are written, at most one every
-    ``line_interval`` seconds, plus the last. Same interface as
-    :class:`whipple.sim.sweep.ProgressBar` (``Progress(total, label)``, ``update(n)``).
-
-    Parameters
-    ----------
-    total : int
-        Number of items.
-    label : str
-        What is counted, e.g. ``"render"``.
-    stream : file, optional
-        Default standard error.
-    width : int
-        Bar width (characters) on a terminal.
-    enabled : bool
-        ``False`` writes nothing.
-    line_interval : float
-        Seconds between plain lines.
-    """
-
-    def __init__(
-        self,
-        total: int,
-        label: str = "",
-        stream: TextIO | None = None,
-        width: int = 30,
-        *,
-        enabled: bool = True,
-        line_interval: float = 5.0,
-        min_interval: float = 0.1,
-    ) -> None:
-        self.total, self.label, self.width = max(int(total), 0), label, width
-        self.stream = stream if stream is not None else sys.stderr
-        self.enabled = enabled
-        self.done = 0
-        self.t0 = time.perf_counter()
-        self._last = -math.inf
-        self._interval = min_interval if self._tty() else line_interval
-        self._closed = False
-        self._draw(force=True)
-
-    def _tty(self) -> bool:
-        try:
-            return bool(self.stream.isatty())
-        except (AttributeError, ValueError):
-            return False
-
-    def update(self, n: int = 1) -> None:
-        """Advance by ``n`` items; the last one ends the line."""
-        self.done = min(self.done + n, self.total) if self.total else self.done + n
-        self._draw(force=self.done >= self.total)
-
-    def close(self) -> None:
-        """End the progress line (also when stopped early)."""
-        if not self._closed and self.enabled and self._tty():
-            self.stream.write("\n")
-            self.stream.flush()
-        self._closed = True
-
-    def __enter__(self) -> Progress:
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.close()
-
-    def _text(self) -> str:
-        el = time.perf_counter() - self.t0
-        return f"{self.label} {self.done}/{self.total} {el:.1f} s"
-
-    def _draw(self, force: bool = False) -> None:
-        if not self.enabled or self._closed:
-            return
-        now = time.perf_counter()
-        if not force and now - self._last < self._interval:
-            return
-        self._last = now
-        finished = self.total and self.done >= self.total
-        if self._tty():
-            filled = int(self.width * self.done / max(self.total, 1))
-            bar = "#" * filled + "." * (self.width - filled)
-            el = now - self.t0
-            self.stream.write(f"\r{self.label} [{bar}] {self.done}/{self.total} {el:6.1f} s")
-            if finished:
-                self.stream.write("\n")
-                self._closed = True
-        else:
-            self.stream.write(self._text() + "\n")
-            if finished:
-                self._closed = True
-        self.stream.flush()

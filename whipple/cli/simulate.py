@@ -166,9 +166,9 @@ def run_simulate(args: argparse.Namespace) -> int:
         out.unlink(missing_ok=True)
         bar = None
         if plan.n_steps >= _PROGRESS_STEPS:
-            from whipple.sim.sweep import ProgressBar
+            from whipple.sim.progress import Progress
 
-            bar = ProgressBar(max(1, math.ceil(args.duration / _BLOCK)), "simulate")
+            bar = Progress(max(1, math.ceil(args.duration / _BLOCK)), "simulate")
         try:
             result = record(
                 partial,
