@@ -192,9 +192,15 @@ def _run_one(args) -> tuple[float, str]:
 
     partial = Path(str(path) + ".partial")
     partial.parent.mkdir(parents=True, exist_ok=True)
-    sim = Simulator(p, profile, mjcf=mjcf)
     try:
-        record(partial, sim, speed, duration, Perturbation.kick(kick), record_rate=500.0)
+        if profile == "exact":  # the exact nonlinear model (engine "exact")
+            from whipple.sim.engines import ExactEngine, record_run
+
+            record_run(partial, ExactEngine(p), speed, duration, Perturbation.kick(kick),
+                       record_rate=500.0)  # fmt: skip
+        else:
+            sim = Simulator(p, profile, mjcf=mjcf)
+            record(partial, sim, speed, duration, Perturbation.kick(kick), record_rate=500.0)
     except BaseException:
         partial.unlink(missing_ok=True)
         raise
@@ -210,6 +216,8 @@ REPORT_FILES = (
     "errors.png",
     "traces.png",
     "convergence.png",
+    "split.png",
+    "iftomm.png",
 )
 
 
@@ -263,6 +271,11 @@ def _critical(p: ParameterSet, profile: str, out: Path, mjcf: str | None, digest
         "mjcf_sha256": digest,
         "version": _CRITICAL_VERSION,
     }
+    if profile == "exact":
+        return {
+            "error": "not computed for the exact model (its linearisation is linear theory's "
+            "to 1e-13: whipple.nonlinear.linearize)"
+        }
     if cache.is_file():
         try:
             stored = json.loads(cache.read_text())
@@ -297,6 +310,7 @@ def run_comparison(
     jobs: int | None = None,
     progress: bool = True,
     mjcf: str | None = None,
+    engine: str = "mujoco",
 ) -> Comparison:
     """Simulate, fit and compare at each speed; resumable (see the module docstring).
 
@@ -324,6 +338,9 @@ def run_comparison(
     mjcf : str, optional
         MJCF text to simulate instead of the model generated from ``p`` (to check that
         the gate catches a mis-built model).
+    engine : str
+        ``"mujoco"`` (in ``profile``) or ``"exact"``: the exact nonlinear model
+        (:mod:`whipple.sim.engines`; ``profile`` is then ``"exact"``).
 
     Returns
     -------
@@ -358,7 +375,14 @@ def run_comparison(
     from whipple.models.mjcf import build_mjcf
     from whipple.sim.rollout import mjcf_digest
 
-    digest = mjcf_digest(mjcf if mjcf is not None else build_mjcf(p, profile, warn=False))
+    if engine not in ("mujoco", "exact"):
+        raise ValueError(f"engine: must be mujoco or exact, got {engine!r}")
+    if engine == "exact":
+        if mjcf is not None:
+            raise ValueError("mjcf: only for the MuJoCo engine")
+        profile, digest = "exact", "exact"
+    else:
+        digest = mjcf_digest(mjcf if mjcf is not None else build_mjcf(p, profile, warn=False))
     out = Path(out)
     (out / "rollouts").mkdir(parents=True, exist_ok=True)
     clear_report(out)

@@ -2,7 +2,7 @@
 
 An engine has one small interface (docs/sim.md, architecture): ``run(speed, duration,
 perturbation, ...)`` returns an object with ``t``, ``traces`` (the names of
-:data:`whipple.sim.rollout.TRACE_NAMES` plus the wheel angles), ``status``,
+:data:`whipple.sim.rollout.TRACE_NAMES`), ``status``,
 ``fall_time``, ``wall_time`` and ``metadata``, and indexing by trace name. Two engines:
 
 * :class:`MujocoEngine` - the MuJoCo model of :mod:`whipple.sim.rollout` in a profile;
@@ -81,7 +81,8 @@ class Engine(Protocol):
 
 
 def wheel_angles(sim, qpos: np.ndarray) -> dict[str, np.ndarray]:
-    """Rear and front wheel angles (rad) of MuJoCo records, in Meijaard's sign.
+    """Rear and front wheel angles (rad) of MuJoCo ``qpos`` records, in Meijaard's sign
+    (the ``rear_wheel`` and ``front_wheel`` traces of :func:`whipple.sim.kinematics.observe`).
 
     Parameters
     ----------
@@ -133,11 +134,8 @@ class MujocoEngine:
         perturbation: Perturbation | None = None,
         **kwargs: Any,
     ) -> Trace:
-        """One rollout (keywords of :meth:`whipple.sim.rollout.Simulator.run`), with the
-        wheel angles added to the traces."""
-        r = self.simulator.run(speed, duration, perturbation, **kwargs)
-        r.traces.update(wheel_angles(self.simulator, r.qpos))
-        return r
+        """One rollout (keywords of :meth:`whipple.sim.rollout.Simulator.run`)."""
+        return self.simulator.run(speed, duration, perturbation, **kwargs)
 
 
 class ExactEngine:
@@ -340,7 +338,6 @@ def record_run(
             on_block=on_block,
             **kwargs,
         )
-        r.traces.update(wheel_angles(engine.simulator, r.qpos))
         return r
     if not isinstance(engine, ExactEngine):
         raise TypeError(f"engine: cannot log a {type(engine).__name__}")

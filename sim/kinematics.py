@@ -251,7 +251,7 @@ def contact_points(g: Geometry, qpos: np.ndarray) -> tuple[np.ndarray, np.ndarra
 
 #: Observables that :func:`observe` computes with ``full=False`` (rear frame only).
 LITE_FIELDS = ("roll", "steer", "roll_rate", "steer_rate", "yaw", "yaw_rate", "pitch", "speed",
-               "x", "y")  # fmt: skip
+               "x", "y", "rear_wheel", "front_wheel")  # fmt: skip
 
 
 def observe(
@@ -275,7 +275,9 @@ def observe(
         ``roll`` phi (rad), ``steer`` delta (rad), ``roll_rate``, ``steer_rate`` (rad/s),
         ``yaw`` psi (rad, in (-pi, pi]), ``yaw_rate`` (rad/s), ``pitch`` theta_B (rad),
         ``speed`` rolling speed ``rR * (omega_R . axle)`` of the rear wheel (m/s), ``x``,
-        ``y`` rear contact point (m, Meijaard signs), ``energy`` total mechanical energy
+        ``y`` rear contact point (m, Meijaard signs), ``rear_wheel``, ``front_wheel``
+        wheel angles relative to their frames (rad, about Meijaard's ``y`` axis: forward
+        rolling is negative, as in :mod:`whipple.nonlinear`), ``energy`` total mechanical energy
         (J, gravity potential zero at ground level), ``slip_rear``, ``slip_front``
         tangential speeds of the tyres' material contact points (m/s), ``slip`` the
         larger of the two (m/s).
@@ -319,6 +321,9 @@ def observe(
         "x": p_r[:, 0],
         "y": -p_r[:, 1],
     }
+    for name, axle in (("rear_wheel", g.rear_axle), ("front_wheel", g.front_axle)):
+        # MuJoCo's y points left: a hinge about +y_mujoco turns about -y_meijaard
+        out[name] = (-1.0 if axle[1] >= 0 else 1.0) * qpos[:, g.qadr[name]]
     if not full:
         return out
     energy = np.zeros(qpos.shape[0])

@@ -79,9 +79,9 @@ class LogIntegrityError(ValueError):
 STATE_TOPIC = "/sim/state"
 EIGEN_TOPIC = "/linear/eigenvalues"
 
-#: Fields of a ``/sim/state`` message: a subset of :data:`sim.rollout.TRACE_NAMES` (the
-#: per-message JSON encoding is the main logging cost; energy and slip speed, which need
-#: the front-frame kinematics, are summarised in the ``result`` record instead).
+#: Fields of a ``/sim/state`` message: a subset of :data:`sim.rollout.TRACE_NAMES`, the
+#: same for every engine (:mod:`whipple.sim.engines`; the per-message JSON encoding is the
+#: main logging cost; the slip speeds are summarised in the ``result`` record instead).
 STATE_FIELDS: tuple[str, ...] = (
     "t",
     "roll",
@@ -94,12 +94,16 @@ STATE_FIELDS: tuple[str, ...] = (
     "x",
     "y",
     "steer_torque",
+    "pitch",
+    "rear_wheel",
+    "front_wheel",
+    "energy",
 )
 
 _STATE_SCHEMA = {
     "title": "whipple.SimState",
-    "description": "State of the MuJoCo bicycle at one record (SI units, radians; "
-    "Meijaard 2007 signs: roll, steer, yaw and y positive to the right).",
+    "description": "State of the bicycle (MuJoCo or the exact model) at one record (SI "
+    "units, radians; Meijaard 2007 signs: roll, steer, yaw and y positive to the right).",
     "type": "object",
     "properties": {
         name: {"type": "number", "description": f"{name} ({TRACE_UNITS[name]})"}
@@ -592,11 +596,15 @@ def describe_log(path: str | Path) -> list[str]:
     lines = [f"{path}: {state}"]
     if isinstance(run, dict) and run:
         prof = run.get("profile", {})
+        engine = (
+            "engine exact (whipple.nonlinear)"
+            if run.get("engine") == "exact"
+            else f"MuJoCo {run.get('mujoco_version')}"
+        )
         lines.append(
             f"  bike {run.get('bike')}, profile "
             f"{prof.get('name') if isinstance(prof, dict) else prof}, "
-            f"speed {run.get('speed')} m/s, MuJoCo {run.get('mujoco_version')}, "
-            f"git {run.get('git_revision')}"
+            f"speed {run.get('speed')} m/s, {engine}, git {run.get('git_revision')}"
         )
     lines.append(f"  {log.t.size} records, t = 0 to {t_end} s; result {result}")
     return lines

@@ -73,6 +73,8 @@ TRACE_UNITS: dict[str, str] = {
     "speed": "m/s",
     "x": "m",
     "y": "m",
+    "rear_wheel": "rad",
+    "front_wheel": "rad",
     "energy": "J",
     "slip_rear": "m/s",
     "slip_front": "m/s",

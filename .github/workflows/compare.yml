@@ -65,3 +65,34 @@ jobs:
         with:
           name: report-${{ matrix.bike }}
           path: report-${{ matrix.bike }}
+
+  nonlinear:
+    # MuJoCo against the exact nonlinear Whipple model (trajectories, error split, IFToMM
+    # M1-M3, a steady turn) beside the eigenvalue comparison; exits non-zero when an
+    # eigenvalue or a trajectory is outside its tolerance.
+    runs-on: ubuntu-latest
+    timeout-minutes: 60
+    steps:
+      - uses: actions/checkout@11bd71901bbe5b1630ceea73d27597364c9af683 # v4.2.2
+        with:
+          persist-credentials: false
+      - uses: actions/setup-python@a26af69be951a213d495a4c3e4e4022e16d87065 # v5
+        with:
+          python-version: "3.11"
+      - name: Set up
+        run: make setup
+      - name: Compare MuJoCo with the exact nonlinear model
+        run: |
+          .venv/bin/whipple compare --bike benchmark --speeds 4,5,6 --profile accurate \
+            --reference exact --out report-nonlinear
+      - name: Job summary
+        if: always()
+        run: |
+          if [ -f report-nonlinear/report.md ]; then
+            cat report-nonlinear/report.md >> "$GITHUB_STEP_SUMMARY"
+          fi
+      - uses: actions/upload-artifact@ea165f8d65b6e75b540449e92b4886f43607fa02 # v4.6.2
+        if: always()
+        with:
+          name: report-nonlinear
+          path: report-nonlinear

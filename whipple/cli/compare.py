@@ -1,7 +1,11 @@
 """``whipple compare``: MuJoCo rollouts against linear theory, as a report CI can gate on.
 
-Exit status: 0 when every compared eigenvalue is within the tolerance, 1 when any is not
-(or a fit that must exist was refused), 2 for bad input, 3 for a failure while running.
+With ``--reference exact`` also MuJoCo against the exact nonlinear model; with ``--log``
+rollouts from elsewhere (:mod:`whipple.cli.compare_nonlinear`).
+
+Exit status: 0 when every compared eigenvalue (and trajectory) is within the tolerance, 1
+when any is not (or a fit that must exist was refused), 2 for bad input (also a bad
+``--log``, naming the column), 3 for a failure while running.
 """
 
 from __future__ import annotations
@@ -22,7 +26,9 @@ def add_compare_parser(subparsers) -> argparse.ArgumentParser:
         "compare", help="fit eigenvalues from MuJoCo rollouts and compare with linear theory"
     )
     p.add_argument("--bike", required=True, help="built-in name or parameter file")
-    p.add_argument("--speeds", required=True, help="comma list or start:stop:count (m/s)")
+    p.add_argument(
+        "--speeds", default=None, help="comma list or start:stop:count (m/s); not with --log"
+    )
     p.add_argument("--out", required=True, help="output directory (resumable)")
     p.add_argument(
         "--tolerance",
@@ -58,6 +64,9 @@ def add_compare_parser(subparsers) -> argparse.ArgumentParser:
         help="also run the amplitude and contact-time-constant study at SPEED",
     )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    from whipple.cli.compare_nonlinear import add_nonlinear_arguments
+
+    add_nonlinear_arguments(p)
     p.set_defaults(func=run_compare)
     return p
 
@@ -75,8 +84,14 @@ def run_compare(args: argparse.Namespace) -> int:
     from whipple.models.profiles import get_profile
 
     p = load(args.bike)
-    speeds = parse_speeds(args.speeds)
+    if args.log is not None and args.speeds is not None:
+        raise ValueError("--log: cannot be combined with --speeds (a log brings its own speed)")
+    if args.log is None and args.speeds is None:
+        raise ValueError("--speeds: required (or --log FILE to compare logs from elsewhere)")
+    speeds = parse_speeds(args.speeds) if args.log is None else None
     get_profile(args.profile)  # validates the name
+    if args.engine == "exact" and args.mjcf is not None:
+        raise ValueError("--mjcf: only with --engine mujoco")
     if not args.amplitude_limit > 0:
         raise ValueError(f"amplitude-limit: must be positive, got {args.amplitude_limit!r}")
     if args.jobs is not None and args.jobs < 1:
@@ -98,6 +113,12 @@ def run_compare(args: argparse.Namespace) -> int:
     from whipple.sim.signals import terminate_as_interrupt
 
     # One writer per output directory; SIGTERM closes logs and stops workers like Ctrl-C.
+    if args.log is not None:
+        from whipple.cli.compare_nonlinear import run_logs
+
+        with lock_output(out), terminate_as_interrupt():
+            return run_logs(args, p, out)
+    nonlinear = None
     with lock_output(out), terminate_as_interrupt():
         comp = run_comparison(
             p,
@@ -111,6 +132,7 @@ def run_compare(args: argparse.Namespace) -> int:
             jobs=args.jobs,
             progress=not args.quiet,
             mjcf=mjcf,
+            engine=args.engine,
         )
         study = None
         if args.convergence is not None:
@@ -118,6 +140,12 @@ def run_compare(args: argparse.Namespace) -> int:
 
             study = convergence_study(p, args.convergence, jobs=args.jobs, progress=not args.quiet)
         write_report(comp, out, study)
+        if args.reference == "exact":
+            from whipple.cli.compare_nonlinear import run_reference
+            from whipple.compare.nonlinear_report import add_to_report
+
+            nonlinear = run_reference(args, p, speeds, out)
+            add_to_report(out, nonlinear)
     n_ok = sum(s.passed for s in comp.speeds)
     verdict = "PASS" if comp.passed else "FAIL"
     print(
@@ -146,4 +174,20 @@ def run_compare(args: argparse.Namespace) -> int:
                     ),
                     file=sys.stderr,
                 )
+    if nonlinear is not None:
+        n_tr = sum(c.passed for c in nonlinear.cases)
+        print(
+            f"{'PASS' if nonlinear.passed else 'FAIL'}: {n_tr}/{len(nonlinear.cases)} "
+            f"trajectories within {nonlinear.trajectory_tolerance:g} of the exact model "
+            f"(roll, steer relative to peak; {nonlinear.wall_time:.1f} s)"
+        )
+        for c in nonlinear.cases:
+            if not c.passed:
+                print(
+                    f"  {c.label}: roll error {c.trajectory.errors['roll']:.2e}, steer error "
+                    f"{c.trajectory.errors['steer']:.2e} of peak",
+                    file=sys.stderr,
+                )
+        if not nonlinear.passed:
+            return 1
     return 0 if comp.passed else 1

@@ -125,16 +125,19 @@ def run_logs(args: argparse.Namespace, p, out: Path) -> int:
     n_ok = sum(c.passed for c in results)
     verdict = "PASS" if n_ok == len(results) else "FAIL"
     print(f"{verdict}: {n_ok}/{len(results)} logs; report in {out / 'report.md'}")
+    from whipple.compare.pipeline import within
+
     for c in results:
         if not c.passed:
-            w = c.fit.mode("weave") if not c.fit.refused else None
-            why = c.fit.refused or (
-                f"weave error {w.error:.2e}" if w is not None and w.error is not None else ""
-            )
-            print(
-                f"  {c.log.path}: {why} roll/steer error vs exact {c.trajectory.worst:.2e}",
-                file=sys.stderr,
-            )
+            why = [c.fit.refused] if c.fit.refused else []
+            for m in c.fit.modes:
+                if m.error is not None and not within(m, args.tolerance, args.rtol):
+                    why.append(f"{m.name} error {m.error.real:+.2e}, {m.error.imag:+.2e}i 1/s")
+                elif m.name == "weave" and m.error is None and not c.fit.refused:
+                    why.append(f"weave: {m.reason}")
+            if c.trajectory.worst > ttol:
+                why.append(f"roll/steer error vs exact {c.trajectory.worst:.2e} of peak")
+            print(f"  {c.log.path}: {'; '.join(why)}", file=sys.stderr)
     return 0 if n_ok == len(results) else 1
 
 

@@ -11,6 +11,7 @@ import argparse
 import math
 import os
 import sys
+from pathlib import Path
 
 from whipple.cli.common import check_out
 from whipple.linear.parameters import load
@@ -35,7 +36,8 @@ def add_simulate_parser(subparsers) -> argparse.ArgumentParser:
         "simulate",
         help="coast the MuJoCo bicycle from a perturbed upright start and log it to MCAP",
         description=(
-            "No-hands coasting rollout of the MuJoCo Whipple bicycle. The start is upright "
+            "No-hands coasting rollout of the MuJoCo Whipple bicycle (or, with --engine "
+            "exact, of the exact nonlinear model). The start is upright "
             "at --speed with the wheels rolling, plus a perturbation: a roll-rate kick, "
             "explicit lean/steer angles and rates, or a linear eigenmode. Writes an MCAP "
             "file (topics /sim/state and /linear/eigenvalues, JSON) that Foxglove opens."
@@ -47,7 +49,16 @@ def add_simulate_parser(subparsers) -> argparse.ArgumentParser:
     )
     ps.add_argument("--duration", type=float, default=5.0, help="simulated time (s)")
     ps.add_argument("--out", required=True, help="output file (.mcap)")
-    ps.add_argument("--profile", default="fast", choices=sorted(PROFILES), help="model profile")
+    ps.add_argument(
+        "--profile", default="fast", choices=sorted(PROFILES), help="MuJoCo model profile"
+    )
+    ps.add_argument(
+        "--engine",
+        default="mujoco",
+        choices=("mujoco", "exact"),
+        help="what is rolled out: the MuJoCo model (default) or the exact nonlinear Whipple "
+        "model (whipple.nonlinear; same log topics and fields; --profile is ignored)",
+    )
     ps.add_argument("--record-rate", type=float, default=100.0, help="records per second (Hz)")
     ps.add_argument(
         "--fall-angle",
@@ -157,6 +168,8 @@ def run_simulate(args: argparse.Namespace) -> int:
         "steer_torque": torque,
         "fall_angle": args.fall_angle,
     }
+    if args.engine == "exact":
+        return _run_exact(args, p, pert, kwargs, out)
     sim = Simulator(p, args.profile)
     plan = sim.plan(args.speed, args.duration, perturbation=pert, **kwargs)
     partial = out.with_name(out.name + ".partial")
@@ -196,6 +209,39 @@ def run_simulate(args: argparse.Namespace) -> int:
     for warning in result.warnings:
         print(f"simulate: warning: {warning}", file=sys.stderr)
     return 1 if result.status == "suspect" else 0
+
+
+def _run_exact(args: argparse.Namespace, p, pert, kwargs: dict, out: Path) -> int:
+    """``--engine exact``: the exact model's run, logged like a MuJoCo run.
+
+    A failure of the integration (``SolverError``; ``SingularConfiguration`` where the
+    front wheel turns across the frame) keeps the log of the records computed so far,
+    closed with ``result.status = "error"``, and propagates: exit 3, one line.
+    """
+    from whipple.sim.engines import ExactEngine, record_run
+    from whipple.sim.outlock import lock_output
+    from whipple.sim.signals import terminate_as_interrupt
+
+    engine = ExactEngine(p)
+    partial = out.with_name(out.name + ".partial")
+    with lock_output(out), terminate_as_interrupt():
+        out.unlink(missing_ok=True)
+        try:
+            result = record_run(
+                partial, engine, args.speed, args.duration, pert, block_duration=_BLOCK, **kwargs
+            )
+        finally:
+            if partial.exists():
+                os.replace(partial, out)
+    t_end = float(result.t[-1])
+    state = f"fell at t = {result.fall_time:.4f} s" if result.fallen else f"completed {t_end:.4f} s"
+    print(
+        f"simulate: {p.name} at {args.speed:g} m/s, {pert.label}, engine exact "
+        f"(DOP853 {engine.rtol:g}): {state}; final roll {result['roll'][-1]:+.4f} rad, speed "
+        f"{result['speed'][-1]:.4f} m/s; {len(result.t)} records in {result.wall_time:.2f} s "
+        f"-> {out}"
+    )
+    return 0
 
 
 #: Simulated seconds per log block (flush) of ``simulate``.
