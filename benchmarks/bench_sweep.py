@@ -1,20 +1,22 @@
 """Throughput of ``whipple sweep`` on Dask: cases per second on 1 and 2 local workers.
 
 Run with ``python benchmarks/bench_sweep.py [BIKES]`` from the repository root (default 8
-random bicycles). Two workloads, each the same cases four ways:
+random bicycles). Three workloads, each the same cases four ways:
 
 * ``bare loop``: :func:`whipple.compare.sweep_dask.run_case` called in a plain loop in
   this process (no table, no Dask);
-* ``serial engine``: :func:`run_sweep` with ``scheduler="serial"`` (the table written and
-  fsynced row by row, no Dask);
+* ``serial engine``: :func:`run_sweep` with ``scheduler="serial"`` (the table written
+  row by row, no Dask);
 * ``dask, 1 worker`` and ``dask, 2 workers``: a ``LocalCluster`` of single-threaded
   worker processes, started (and warmed up with one case per worker) before the clock
   starts, so the times are the sweep's, not the cluster's start-up (reported apart).
 
-Workloads: ``linearise`` (BIKES x 5 speeds, ~25 ms a case: the per-case overhead shows)
+Dask tasks carry chunks of cases (the default of :func:`run_sweep`: about eight tasks per
+worker). Workloads: ``linearise`` (BIKES x 10 speeds, ~10 ms a case with the model kept
+between one bicycle's speeds: the per-case overhead shows),
 ``critical`` (BIKES cases of ~0.1 s) and ``rollout`` (8 rollouts of 4 s with fits, ~0.5
-s a case: a realistic load). Overhead is the time per case
-beyond the bare loop's; scaling efficiency is ``t(1 worker) / (2 t(2 workers))``.
+s a case: a realistic load). Each time is the best of two runs. Overhead is the time per
+case beyond the bare loop's; scaling efficiency is ``t(1 worker) / (2 t(2 workers))``.
 """
 
 from __future__ import annotations
@@ -24,6 +26,9 @@ import os
 import sys
 import tempfile
 import time
+
+import numpy as np
+from timing import best_of
 
 from whipple.compare.sweep_dask import cases_for, random_bicycles, run_case, run_sweep
 
@@ -53,7 +58,7 @@ def main(n_bikes: int = 8) -> None:
     logging.getLogger("distributed").setLevel(logging.ERROR)
     bikes = random_bicycles(n_bikes, seed=0)
     loads = {
-        "linearise": cases_for(bikes, [2.0, 3.5, 5.0, 6.5, 8.0], ["linearise"]),
+        "linearise": cases_for(bikes, list(np.linspace(1.0, 9.0, 10)), ["linearise"]),
         "critical": cases_for(bikes, [], ["critical"]),
         "rollout": cases_for(bikes[:4], [4.0, 6.0], ["rollout"], duration=4.0),
     }
@@ -74,16 +79,20 @@ def main(n_bikes: int = 8) -> None:
             f"{'overhead/case (ms)':>19} {'overhead':>9}"
         )
         for name, cases in loads.items():
-            for c in cases[:2]:
-                run_case(c)  # warm this process too
-            t0 = time.perf_counter()
-            for c in cases:
-                run_case(c)
-            bare = time.perf_counter() - t0
-            times = {"bare loop": bare, "serial engine": _timed_sweep(cases, "serial")}
+
+            def bare_loop(cases=cases) -> None:
+                for c in cases:
+                    run_case(c)
+
+            bare_loop()  # warm this process (theory speeds, imports)
+            bare = best_of(bare_loop, repeat=2)
+            times = {
+                "bare loop": bare,
+                "serial engine": min(_timed_sweep(cases, "serial") for _ in range(2)),
+            }
             for n, (cluster, _, _) in clusters.items():
-                times[f"dask, {n} worker{'s' if n > 1 else ''}"] = _timed_sweep(
-                    cases, cluster.scheduler_address
+                times[f"dask, {n} worker{'s' if n > 1 else ''}"] = min(
+                    _timed_sweep(cases, cluster.scheduler_address) for _ in range(2)
                 )
             n_c = len(cases)
             for how, t in times.items():
