@@ -21,9 +21,13 @@ def native(request, tmp_path_factory):
     """A 5 s, 5 m/s, 0.005 rad/s kick run of each engine, logged, and its own fit."""
     path = tmp_path_factory.mktemp("logs") / f"{request.param}.mcap"
     run = record_run(
-        path, make_engine(request.param, P, profile="fast"), 5.0, 5.0,
-        Perturbation.kick(0.005), record_rate=100.0,
-    )  # fmt: skip
+        path,
+        make_engine(request.param, P, profile="fast"),
+        5.0,
+        5.0,
+        Perturbation.kick(0.005),
+        record_rate=100.0,
+    )
     fit = fit_traces(run["t"], run["roll"], run["steer"], eigenvalues(P, 5.0)[0], FitSettings())
     return request.param, path, run, fit
 
@@ -88,3 +92,73 @@ def test_speed_option_and_extra_columns(tmp_path):
     path = _csv(tmp_path, "t,roll,steer,other", [r.rsplit(",", 1)[0] + ",7" for r in ROWS])
     log = read_foreign(path, speed=4.5)
     assert log.speed == 4.5 and set(log.traces) == {"t", "roll", "steer"}
+
+
+def _whipple(*args, cwd):
+    import subprocess
+    import sys
+
+    return subprocess.run(
+        [sys.executable, "-m", "whipple", *args], cwd=cwd, capture_output=True, text=True
+    )
+
+
+def test_cli_csv_missing_column_exits_2_naming_it(tmp_path):
+    path = _csv(tmp_path, "t,roll,speed", [r.rsplit(",", 2)[0] + ",5" for r in ROWS])
+    res = _whipple("compare", "--bike", "benchmark", "--log", str(path), "--out", "o", cwd=tmp_path)
+    assert res.returncode == 2
+    assert res.stderr.count("\n") == 1 and "column 'steer': missing" in res.stderr
+
+
+def test_cli_exact_engine_log_fields_and_singular_exit_3(tmp_path):
+    from whipple.sim.mcaplog import STATE_FIELDS, read_log
+
+    res = _whipple(
+        "simulate",
+        "--engine",
+        "exact",
+        "--bike",
+        "benchmark",
+        "--speed",
+        "5",
+        "--duration",
+        "6",
+        "--kick",
+        "0.005",
+        "--out",
+        "ex.mcap",
+        cwd=tmp_path,
+    )
+    assert res.returncode == 0, res.stderr
+    log = read_log(tmp_path / "ex.mcap")
+    assert log.complete and set(STATE_FIELDS) <= set(log.traces)
+    assert {"pitch", "rear_wheel", "front_wheel", "energy"} <= set(STATE_FIELDS)
+    # energy conserved to 1e-10 relative, wheel angles rolling forward (negative)
+    e = log.traces["energy"]
+    assert np.max(np.abs(e - e[0])) < 1e-10 * e[0]
+    assert log.traces["rear_wheel"][-1] == pytest.approx(-6.0 * 5.0 / P.values["rR"], rel=1e-3)
+    # the log compares through --log and passes the gate
+    res = _whipple("compare", "--bike", "benchmark", "--log", "ex.mcap", "--out", "o", cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    # at 1 m/s a 0.5 rad/s kick turns the front wheel across the frame: exit 3, one line,
+    # the log of the records so far kept
+    res = _whipple(
+        "simulate",
+        "--engine",
+        "exact",
+        "--bike",
+        "benchmark",
+        "--speed",
+        "1",
+        "--duration",
+        "5",
+        "--kick",
+        "0.5",
+        "--out",
+        "s.mcap",
+        cwd=tmp_path,
+    )
+    assert res.returncode == 3
+    assert res.stderr.count("\n") == 1 and "SingularConfiguration" in res.stderr
+    log = read_log(tmp_path / "s.mcap")
+    assert log.verified and log.status == "error" and log.t[-1] == pytest.approx(0.766, abs=1e-3)
