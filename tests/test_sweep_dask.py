@@ -223,3 +223,33 @@ def test_rows_do_not_depend_on_the_order_of_cases():
     sweep_dask._MODELS.clear()
     backward = {c.id: run_case(c) for c in reversed(cases)}
     assert forward == backward
+
+
+def test_rollout_fit_agrees_with_the_linearisation():
+    # Two independent MuJoCo measurements of the benchmark's weave at 5 m/s (fast profile):
+    # the eigenvalue fitted from a 3 s rollout and the finite-difference linearisation
+    # (measured: errors 1.455e-3 + 1.297e-3i and 1.47e-3 + 1.28e-3i 1/s).
+    bikes = [("benchmark", load("benchmark"))]
+    (roll,) = cases_for(bikes, [5.0], ["rollout"], duration=3.0)
+    (lin,) = cases_for(bikes, [5.0], ["linearise"])
+    r, q = run_case(roll), run_case(lin)
+    assert r["status"] == "ok", r["reason"]
+    fit = complex(float(r["fit_err_weave_re"]), float(r["fit_err_weave_im"]))
+    mj = complex(float(q["err_weave_re"]), float(q["err_weave_im"]))
+    assert 1e-3 < abs(fit) < 3e-3
+    assert abs(fit - mj) < 1e-4
+
+
+def test_progress_redraws_in_place_on_a_terminal():
+    class Tty(io.StringIO):
+        def isatty(self) -> bool:
+            return True
+
+    buf = Tty()
+    bar = SweepProgress(2, buf)
+    bar.update()
+    bar.update(failed=True)
+    text = buf.getvalue()
+    assert text.startswith("\rsweep: 0/2 done")
+    assert "\rsweep: 2/2 done, 1 failed" in text
+    assert text.count("\n") == 1 and text.endswith("ETA 0 s\n")
