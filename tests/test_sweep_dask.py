@@ -253,3 +253,37 @@ def test_progress_redraws_in_place_on_a_terminal():
     assert text.startswith("\rsweep: 0/2 done")
     assert "\rsweep: 2/2 done, 1 failed" in text
     assert text.count("\n") == 1 and text.endswith("ETA 0 s\n")
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--random", "2", "--bikes", "."], r"^--bikes: give exactly one of"),
+        (["--bike", "benchmark", "--samples", "3"], r"^--samples: 'benchmark' gives no unc"),
+        (["--random", "2", "--speeds", "0,5"], r"^--speeds: must be > 0 m/s"),
+        (["--random", "2", "--tasks", "linearise,fly"], r"^--tasks: unknown task 'fly'"),
+        (["--random", "2", "--chunk", "0"], r"^--chunk: must be >= 1"),
+        (["--random", "2", "--profile", "nope"], r"^--profile: unknown profile 'nope'"),
+    ],
+)
+def test_sweep_command_refuses_bad_input_naming_the_option(tmp_path, argv, message):
+    args = _sweep_args([*argv, "--out", str(tmp_path / "out"), "--quiet"])
+    with pytest.raises(ValueError, match=message):
+        args.func(args)
+    assert not (tmp_path / "out").exists()  # refused before any work
+
+
+def test_sweep_command_draws_of_a_measured_bicycle(tmp_path, capsys):
+    bike = Path(__file__).parent / "data" / "bicycleparameters" / "RigidMeasuredBenchmark.txt"
+    args = _sweep_args(["--bike", str(bike), "--samples", "3", "--speeds", "5", "--out",
+                        str(tmp_path), "--scheduler", "serial", "--quiet"])  # fmt: skip
+    assert args.func(args) == 0
+    rows = read_results(tmp_path)
+    assert sorted(r["bike"] for r in rows.values()) == [f"RigidMeasured-draw-{i}" for i in range(3)]
+    from whipple.cli.uncertainty import load_uncertain
+    from whipple.linear.uncertainty import draw
+
+    x = draw(load_uncertain(str(bike)), 3, seed=0)  # the draws of whipple uncertainty
+    got = {r["bike"]: float(r["p_mH"]) for r in rows.values()}
+    assert [got[f"RigidMeasured-draw-{i}"] for i in range(3)] == list(x["mH"])
+    assert "3 cases (0 already done, 3 computed" in capsys.readouterr().out
