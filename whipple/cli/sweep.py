@@ -41,7 +41,11 @@ def add_sweep_parser(subparsers) -> argparse.ArgumentParser:
         ),
     )
     src = ps.add_argument_group("bicycles (one of)")
-    src.add_argument("--bikes", metavar="DIR", help="every .toml and .txt parameter file in DIR")
+    src.add_argument(
+        "--bikes",
+        metavar="DIR",
+        help="every .toml and BicycleParameters *Benchmark.txt parameter file in DIR",
+    )
     src.add_argument("--bike", metavar="FILE", help="one bicycle (with --samples: its draws)")
     src.add_argument(
         "--samples",
@@ -88,6 +92,9 @@ def add_sweep_parser(subparsers) -> argparse.ArgumentParser:
 def bikes_of(args: argparse.Namespace) -> list[tuple[str, object]]:
     """The bicycles of ``--bikes``, ``--bike [--samples]`` or ``--random`` (name, values).
 
+    ``--bikes DIR`` takes every ``.toml`` and BicycleParameters ``*Benchmark.txt`` file in
+    DIR (other files, such as a README or a licence, are left alone), sorted by name.
+
     Raises
     ------
     ValueError
@@ -113,10 +120,15 @@ def bikes_of(args: argparse.Namespace) -> list[tuple[str, object]]:
         if not folder.is_dir():
             raise ValueError(f"--bikes: {args.bikes!r} is not a directory")
         files = sorted(
-            f for f in folder.iterdir() if f.suffix.lower() in (".toml", ".txt") and f.is_file()
+            f
+            for f in folder.iterdir()
+            if f.is_file()
+            and (f.suffix.lower() == ".toml" or f.name.lower().endswith("benchmark.txt"))
         )
         if not files:
-            raise ValueError(f"--bikes: no .toml or .txt parameter files in {args.bikes!r}")
+            raise ValueError(
+                f"--bikes: no .toml or *Benchmark.txt parameter files in {args.bikes!r}"
+            )
         out = []
         for f in files:
             p = load_uncertain(str(f))
