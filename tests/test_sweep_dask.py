@@ -165,7 +165,7 @@ def test_real_scheduler_two_workers_one_killed_mid_sweep(tmp_path, capsys):
         with Client(scheduler_file=str(sched_file), timeout="30s") as client:
             client.wait_for_workers(2, timeout=90)
         out = tmp_path / "sweep"
-        argv = ["--random", "4", "--seed", "3", "--speeds", "3,5", "--tasks",
+        argv = ["--random", "8", "--seed", "3", "--speeds", "3,5", "--tasks",
                 "linearise,critical", "--out", str(out), "--quiet", "--chunk", "1"]  # fmt: skip
         killed = {}
 
@@ -183,7 +183,7 @@ def test_real_scheduler_two_workers_one_killed_mid_sweep(tmp_path, capsys):
         assert args.func(args) == 0
         watcher.join(timeout=10)
         assert procs[1].wait(timeout=10) == -signal.SIGKILL
-        n_cases = 4 * 3
+        n_cases = 8 * 3
         assert 1 <= killed["rows"] < n_cases  # the kill came mid-sweep
         rows = read_results(out)
         assert len(rows) == n_cases
@@ -196,9 +196,9 @@ def test_real_scheduler_two_workers_one_killed_mid_sweep(tmp_path, capsys):
         # A rerun through the cluster computes nothing.
         again = _sweep_args([*argv, "--scheduler", str(sched_file)])
         assert again.func(again) == 0
-        assert "(12 already done, 0 computed" in capsys.readouterr().out
+        assert "(24 already done, 0 computed" in capsys.readouterr().out
         lin = [r for r in rows.values() if r["task"] == "linearise" and r["status"] == "ok"]
-        assert len(lin) >= 6
+        assert len(lin) == 16
         assert np.median([float(r["weave_abs_err"]) for r in lin]) < 1e-2
     finally:
         for p in reversed(procs):  # our own processes: workers first, then the scheduler
