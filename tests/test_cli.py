@@ -218,7 +218,7 @@ def test_every_help_shows_defaults():
 
 
 # Commands of this layer whose numeric options must name their unit in --help.
-_UNITS = ("m/s", "(s)", "rad", "Hz", "N m", "pixels", "1/s")
+_UNITS = ("m/s", "(s)", "rad", "Hz", "N m", "pixels", "1/s", "dimensionless")
 
 
 def test_numeric_options_name_their_units():
@@ -279,8 +279,6 @@ def _out_cases(tmp_path: Path):
         "compare": (["compare", "--bike", "benchmark", "--speeds", "5", "--out"], "dir", ""),
     }
     return afile, adir, cases
-
-
 
 
 @pytest.mark.parametrize(

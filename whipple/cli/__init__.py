@@ -6,15 +6,17 @@ Subcommands (each with ``--help``, which shows defaults and units)::
     whipple eig       --bike NAME|FILE --speeds SPEC [--json | --csv]
     whipple matrices  --bike NAME|FILE [--speed V] [--json]
     whipple params    --template | --bike NAME|FILE  [--out FILE.toml]
-    whipple plot eig  --bike NAME|FILE --out FILE.png|.svg|.pdf [--speeds SPEC]
-    whipple simulate | compare | render | design | log ...
+    whipple plot eig|locus|geometry --bike NAME|FILE --out FILE.png|.svg|.pdf
+    whipple uncertainty --bike FILE [--samples N] [--json] [--plot PATH]
+    whipple simulate | compare | render | design | log | sweep ...
 
 Exit status: 0 success; 1 a check failed (``compare``: an eigenvalue outside the
 tolerance); 2 bad input, with one line on standard error that names the parameter or
 option and the problem (also an ``--out`` that cannot be written, checked before any
 work); 3 a failure while running (e.g. an unstable simulation), one line; 130
-interrupted. Output cut short by its reader (``whipple eig ... | head -1``) is not an
-error. Python warnings are shown as one line each, ``whipple: warning: ...``.
+interrupted, 143 terminated (SIGTERM). Output cut short by its reader
+(``whipple eig ... | head -1``) is not an error. Python warnings are shown as one line
+each, ``whipple: warning: ...``.
 """
 
 from __future__ import annotations
@@ -371,8 +373,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     from whipple.cli.design import add_design_parser
     from whipple.cli.log import add_log_parser
+    from whipple.cli.uncertainty import add_uncertainty_parser
 
     add_design_parser(sub)
+    add_uncertainty_parser(sub)
     # The MuJoCo layers: importing mujoco can fail (not installed, or a MUJOCO_GL it
     # cannot load); the linear commands must keep working, and the MuJoCo commands say
     # why they are missing.
@@ -380,6 +384,7 @@ def build_parser() -> argparse.ArgumentParser:
         ("whipple.cli.simulate", "add_simulate_parser"),
         ("whipple.cli.render", "add_render_parser"),
         ("whipple.cli.compare", "add_compare_parser"),
+        ("whipple.cli.sweep", "add_sweep_parser"),
     ):
         try:
             getattr(importlib.import_module(module), adder)(sub)

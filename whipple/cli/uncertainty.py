@@ -52,7 +52,7 @@ def add_uncertainty_parser(subparsers) -> argparse.ArgumentParser:
         type=float,
         default=None,
         metavar="FRACTION",
-        help="standard uncertainty, as a fraction of |value|, of every parameter the "
+        help="standard uncertainty (dimensionless, a fraction of |value|) of every parameter the "
         "file gives none (e.g. 0.01)",
     )
     ps.add_argument(
