@@ -273,6 +273,8 @@ def _fit(tr: dict, lam: np.ndarray, settings: FitSettings):
 
 
 _KEEP = ("t", "roll", "steer", "yaw", "speed", "x", "y", "energy", "yaw_rate")
+#: The error-split fits use every ``_FIT_STRIDE``-th record.
+_FIT_STRIDE = 2
 
 
 def _case(task: dict) -> dict:
@@ -311,7 +313,11 @@ def _case(task: dict) -> dict:
     if task["fit"]:
         lam = eigenvalues(p, speed)[0]
         settings = FitSettings(amplitude_limit=SPLIT_AMPLITUDE_LIMIT)
-        fits = {k: _fit(runs[k], lam, settings) for k in runs}
+        # every other record (100 Hz): the matrix pencil's SVD grows as the cube of the
+        # samples, and 500 samples over 5 s resolve the weave and the castor amply
+        fits = {
+            k: _fit({n: v[::_FIT_STRIDE] for n, v in runs[k].items()}, lam, settings) for k in runs
+        }
         res["fits"] = fits
         window = fits["exact"][3]
         tr = runs["exact"]
@@ -484,8 +490,11 @@ def run_nonlinear_study(
                 "fit": False,
             }
         )
-    # the longest first, so that the workers finish together
-    order = sorted(range(len(tasks)), key=lambda i: -tasks[i]["duration"] * tasks[i]["kick"])
+    # the costliest first (MuJoCo seconds), so that the workers finish together
+    order = sorted(
+        range(len(tasks)),
+        key=lambda i: -tasks[i]["duration"] * (2 if tasks[i]["richardson"] else 1),
+    )
     workers = max(1, min(jobs or len(os.sched_getaffinity(0)), len(tasks)))
     bar = Progress(len(tasks), "nonlinear") if progress else None
     results: dict[int, dict] = {}
