@@ -49,6 +49,10 @@ bench: setup
 	$(BIN)/python benchmarks/bench_linear.py
 	$(BIN)/python benchmarks/bench_design.py
 	$(BIN)/python benchmarks/bench_sim.py
+	$(BIN)/python benchmarks/bench_nonlinear.py
+	$(BIN)/python benchmarks/bench_nonlinear_report.py
+	$(BIN)/python benchmarks/bench_uncertainty.py
+	$(BIN)/python benchmarks/bench_sweep.py
 
 clean:
 	rm -rf $(VENV) $(OUT) .pytest_cache .ruff_cache *.egg-info
