@@ -78,3 +78,43 @@ def test_gate_amplitude_interpolates_a_power_law():
     assert amp == pytest.approx(0.03, rel=1e-12)
     assert gate_amplitude(a, 3.0 * a**2, 1.0)[0] is None
     assert "not reached" in gate_amplitude(a, 3.0 * a**2, 1.0)[1]
+
+
+def _whipple(*args, cwd):
+    import subprocess
+    import sys
+
+    return subprocess.run(
+        [sys.executable, "-m", "whipple", *args], cwd=cwd, capture_output=True, text=True
+    )
+
+
+def test_cli_trajectory_gate_fails_with_exit_1(tmp_path):
+    # the fast profile errs by about 1.6e-3 of peak at 5 m/s: a 1e-4 tolerance must fail
+    res = _whipple(
+        "compare", "--bike", "benchmark", "--speeds", "5", "--profile", "fast",
+        "--duration", "6", "--reference", "exact", "--kicks", "0.01",
+        "--trajectory-tolerance", "1e-4", "--jobs", "1", "--quiet", "--out", "r",
+        cwd=tmp_path,
+    )  # fmt: skip
+    assert res.returncode == 1, res.stderr
+    assert "FAIL: 0/4 trajectories within 0.0001" in res.stdout
+    data = json.loads((tmp_path / "r" / "report.json").read_text())
+    assert data["nonlinear"]["passed"] is False and data["passed"] is False
+    assert (tmp_path / "r" / "nonlinear" / "M1_exact.mcap").is_file()
+    assert "## Nonlinear" in (tmp_path / "r" / "report.md").read_text()
+
+
+def test_exact_engine_in_the_eigenvalue_comparison(tmp_path):
+    from whipple.compare.pipeline import run_comparison
+
+    comp = run_comparison(
+        load("benchmark"), [5.0], tmp_path, engine="exact", duration=6.0, jobs=1, progress=False
+    )
+    assert comp.passed and comp.profile == "exact"
+    weave = comp.speeds[0].modes[0]
+    # the exact model errs only by its nonlinearity at the pipeline's kick (0.0023 rad
+    # amplitude: -1.2e-5 + 1.7e-5i 1/s, as in the error split)
+    assert weave.error.real == pytest.approx(-1.24e-5, abs=2e-6)
+    assert weave.error.imag == pytest.approx(1.66e-5, abs=2e-6)
+    assert read_log(comp.speeds[0].log).metadata["run"]["engine"] == "exact"
