@@ -16,6 +16,8 @@ records both at the same times:
   in log-log between the two kicks that bracket it (the error grows as a power of the
   amplitude, the square for small ones).
 * **IFToMM M1-M3** (:mod:`whipple.nonlinear.manoeuvres`): 5 s each, trajectory errors.
+* **Fall**: an unstable start run until both fall (:data:`DEFAULT_FALL`): trajectory
+  errors up to the earlier fall and the time-to-fall error.
 * **Steady turn**: MuJoCo started on the exact model's steady circular motion
   (:func:`whipple.nonlinear.steady.steady_turn`) at a speed and lean, with its constant
   steer torque, for 10 s: drift of radius, lean and steer (the exact model beside it).
@@ -70,6 +72,10 @@ DEFAULT_DURATION = 5.0
 RECORD_RATE = 200.0
 #: The steady turn: speed (m/s), lean (rad), duration (s).
 DEFAULT_TURN = (5.0, 0.2, 10.0)
+#: The fall: speed (m/s), roll-rate kick (rad/s), longest duration (s); at 2.5 m/s, far
+#: below the weave speed, a 0.5 rad/s kick falls (60 degrees) in about 1.9 s, before the
+#: steer turns across the frame (where the exact model stops).
+DEFAULT_FALL = (2.5, 0.5, 10.0)
 
 
 class ConstantTorque:
@@ -332,6 +338,12 @@ def _case(task: dict) -> dict:
     return res
 
 
+def _cost(task: dict) -> float:
+    """Expected MuJoCo seconds of a case (a fall ends after about 2 s)."""
+    seconds = 2.0 if task["kind"] == "fall" else task["duration"]
+    return seconds * (2 if task["richardson"] else 1)
+
+
 def gate_amplitude(
     amplitudes: np.ndarray, errors: np.ndarray, bound: float
 ) -> tuple[float | None, str]:
@@ -384,6 +396,7 @@ def run_nonlinear_study(
     trajectory_tolerance: float = DEFAULT_TRAJECTORY_TOLERANCE,
     iftomm: bool = True,
     turn: tuple[float, float, float] | None = DEFAULT_TURN,
+    fall: tuple[float, float, float] | None = DEFAULT_FALL,
     jobs: int | None = None,
     progress: bool = False,
 ) -> NonlinearStudy:
@@ -410,6 +423,8 @@ def run_nonlinear_study(
         Run M1-M3 (benchmark manoeuvres; on this bicycle).
     turn : (speed, roll, duration) or None
         The steady turn (m/s, rad, s), or none.
+    fall : (speed, kick, duration) or None
+        The falling case (m/s, rad/s, s), or none.
     jobs : int, optional
         Worker processes (default: CPUs available).
     progress : bool
@@ -469,6 +484,21 @@ def run_nonlinear_study(
                     "fit": False,
                 }
             )
+    if fall is not None:
+        fv, fk, fdur = fall
+        tasks.append(
+            {
+                **base,
+                "duration": fdur,
+                "label": "fall",
+                "kind": "fall",
+                "speed": fv,
+                "kick": fk,
+                "perturbation": {"roll_rate": fk, "label": f"kick {fk:g} (fall)"},
+                "richardson": True,
+                "fit": False,
+            }
+        )
     steady = None
     if turn is not None:
         from whipple.nonlinear.steady import steady_turn
@@ -491,10 +521,7 @@ def run_nonlinear_study(
             }
         )
     # the costliest first (MuJoCo seconds), so that the workers finish together
-    order = sorted(
-        range(len(tasks)),
-        key=lambda i: -tasks[i]["duration"] * (2 if tasks[i]["richardson"] else 1),
-    )
+    order = sorted(range(len(tasks)), key=lambda i: -_cost(tasks[i]))
     workers = max(1, min(jobs or len(os.sched_getaffinity(0)), len(tasks)))
     bar = Progress(len(tasks), "nonlinear") if progress else None
     results: dict[int, dict] = {}

@@ -45,7 +45,8 @@ def nonlinear_markdown(s: NonlinearStudy, plots: bool = True) -> str:
         f"(largest roll or steer error relative to the motion's peak) — MuJoCo profile "
         f"`{s.profile}`, exact model DOP853 1e-10; {s.wall_time:.1f} s.",
         "",
-        "Same start for both engines (a roll-rate kick from upright), same record times. "
+        "Same start for both engines (a roll-rate kick from upright), same record times "
+        "(up to the earlier fall). "
         "Errors are the largest over the run relative to the peak of the exact motion "
         "(speed: to the initial speed; path: rear-contact distance to the largest sideways "
         "excursion); *extrapolated*: MuJoCo's Richardson extrapolation 2 X(τ) − X(2τ) in the "
@@ -64,6 +65,8 @@ def nonlinear_markdown(s: NonlinearStudy, plots: bool = True) -> str:
         fall = _e(tr.fall_time_error, "+.2e")
         if tr.fall_time_error is None and (tr.fall_time_ref or tr.fall_time_test):
             fall = f"only {'exact' if tr.fall_time_ref else 'MuJoCo'} fell"
+            if c.status["exact"] == "singular":
+                fall += " (exact: singular contact constraints)"
         lines.append(
             f"| {c.label} | {c.speed:g} | {c.kick:g} | {c.status['exact']} / "
             f"{c.status['mujoco']} | {tr.errors['roll']:.1e} | {tr.errors['steer']:.1e} | "

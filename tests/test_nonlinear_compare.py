@@ -44,7 +44,12 @@ def test_error_split_on_the_benchmark(study):
 def test_trajectories_iftomm_and_turn(study):
     s, _ = study
     by = {c.label: c for c in s.cases}
-    assert set(by) == {"v5_k0.01", "v5_k0.5", "M1", "M2", "M3"}
+    assert set(by) == {"v5_k0.01", "v5_k0.5", "M1", "M2", "M3", "fall"}
+    # 2.5 m/s, 0.5 rad/s: both fall at 1.93 s; the fast profile 4.8e-4 s early
+    fall = by["fall"].trajectory
+    assert fall.fall_time_ref == pytest.approx(1.93478, abs=1e-4)
+    assert fall.fall_time_error == pytest.approx(-4.8e-4, abs=1.5e-4)
+    assert fall.worst == pytest.approx(5.7e-3, rel=0.15)
     # fast profile: roll/steer errors relative to peak about 5e-3 (M1) and 1.6e-3 (5 m/s)
     assert by["M1"].trajectory.worst == pytest.approx(5.2e-3, rel=0.1)
     assert by["v5_k0.5"].trajectory.worst == pytest.approx(1.6e-3, rel=0.1)
@@ -98,7 +103,7 @@ def test_cli_trajectory_gate_fails_with_exit_1(tmp_path):
         cwd=tmp_path,
     )  # fmt: skip
     assert res.returncode == 1, res.stderr
-    assert "FAIL: 0/4 trajectories within 0.0001" in res.stdout
+    assert "FAIL: 0/5 trajectories within 0.0001" in res.stdout
     data = json.loads((tmp_path / "r" / "report.json").read_text())
     assert data["nonlinear"]["passed"] is False and data["passed"] is False
     assert (tmp_path / "r" / "nonlinear" / "M1_exact.mcap").is_file()
