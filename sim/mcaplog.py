@@ -14,8 +14,16 @@ File layout
       ``n_records``, ``n_steps``, ``wall_time`` (s), ``t_end`` (s), ``speed_start``,
       ``speed_end`` (m/s), ``energy_start``, ``energy_end`` (J), ``max_slip`` (m/s).
 
-All messages are JSON with a JSON-Schema (``jsonschema`` encoding), so Foxglove opens
-them. Log times are simulated time in nanoseconds from the start.
+    * topic ``/tf`` (``foxglove.FrameTransforms``, one message per record) and topic
+      ``/scene`` (``foxglove.SceneUpdate``: the bodies at the start, the linear
+      prediction's ghost with the first block, the contact paths with every block): the
+      bicycle in 3D for Foxglove (:mod:`sim.foxglove`), in MuJoCo's z-up axes.
+
+All messages are JSON with a JSON-Schema (``jsonschema`` encoding; Foxglove's published
+schemas for ``/tf`` and ``/scene``), so Foxglove opens them. Log (and publish) times are
+on a real clock: the run's start time (wall clock, ``run.start_time_ns`` and
+``run.start_time`` in the metadata) plus the simulated time; the payloads hold no
+wall-clock time, so two runs of the same inputs write the same message data.
 
 Crash safety
     The writer closes the current chunk and flushes the file after every block of
@@ -33,9 +41,11 @@ import json
 import math
 import os
 import struct
+import time
 import zlib
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from datetime import UTC, datetime
 from pathlib import Path
 
 import numpy as np
@@ -45,6 +55,7 @@ from mcap.records import Channel, Message, Metadata
 from whipple.linear.parameters import ParameterSet
 from whipple.models.profiles import Profile
 
+from . import foxglove as fx
 from .inputs import describe_input
 from .mcapstream import MAGIC, BlockWriter
 from .rollout import TRACE_UNITS, Rollout, Simulator
@@ -54,6 +65,8 @@ from .theory import MODE_NAMES, linear_eigenvalues
 __all__ = [
     "STATE_TOPIC",
     "EIGEN_TOPIC",
+    "TF_TOPIC",
+    "SCENE_TOPIC",
     "STATE_FIELDS",
     "McapLog",
     "LogWriter",
@@ -78,6 +91,8 @@ class LogIntegrityError(ValueError):
 
 STATE_TOPIC = "/sim/state"
 EIGEN_TOPIC = "/linear/eigenvalues"
+TF_TOPIC = fx.TF_TOPIC
+SCENE_TOPIC = fx.SCENE_TOPIC
 
 #: Fields of a ``/sim/state`` message: a subset of :data:`sim.rollout.TRACE_NAMES`, the
 #: same for every engine (:mod:`whipple.sim.engines`; the per-message JSON encoding is the
@@ -142,14 +157,43 @@ class LogWriter:
     path : str or Path
         Output file (overwritten).
     metadata : dict
-        Run metadata; values that are not strings are stored as JSON.
+        Run metadata; values that are not strings are stored as JSON. ``start_time_ns``
+        and ``start_time`` (ISO 8601, UTC) are added unless present.
+    start_time_ns : int, optional
+        Wall-clock time of the start (ns since the Unix epoch) added to every log time;
+        default ``metadata["start_time_ns"]`` if given, else now.
+    foxglove : bool
+        Also write ``/tf`` and ``/scene`` (needs the geometry in
+        ``metadata["parameters_used"]`` or ``metadata["parameters"]``; left out without).
 
     Use :meth:`write_eigenvalues`, then :meth:`write_block` for each block of traces
-    (each call ends a chunk and flushes), then :meth:`close`.
+    (each call ends the chunks of the block and flushes), then :meth:`close`.
     """
 
-    def __init__(self, path: str | Path, metadata: dict):
+    def __init__(
+        self,
+        path: str | Path,
+        metadata: dict,
+        *,
+        start_time_ns: int | None = None,
+        foxglove: bool = True,
+    ):
         self.path = Path(path)
+        metadata = dict(metadata)
+        if start_time_ns is None:
+            start_time_ns = metadata.get("start_time_ns")
+        if start_time_ns is None:
+            start_time_ns = time.time_ns()
+        self.start_time_ns = int(start_time_ns)
+        metadata.setdefault("start_time_ns", self.start_time_ns)
+        metadata.setdefault(
+            "start_time",
+            datetime.fromtimestamp(self.start_time_ns // 10**9, UTC)
+            .replace(microsecond=(self.start_time_ns % 10**9) // 1000)
+            .isoformat(),
+        )
+        self._meta = metadata
+        self._geometry = _geometry(metadata) if foxglove else None
         try:
             raw = open(self.path, "wb")  # closed in close()
         except OSError as exc:
@@ -166,7 +210,29 @@ class LogWriter:
         self._state = self._writer.register_channel(STATE_TOPIC, "json", sid)
         self._eigen = self._writer.register_channel(EIGEN_TOPIC, "json", eid)
         self._seq = 0
+        self._blocks = 0
+        self._last_contacts: tuple[np.ndarray, np.ndarray] | None = None
+        if self._geometry is not None:
+            tid = self._writer.register_schema(
+                "foxglove.FrameTransforms", "jsonschema", fx.schema_bytes("FrameTransforms")
+            )
+            cid = self._writer.register_schema(
+                "foxglove.SceneUpdate", "jsonschema", fx.schema_bytes("SceneUpdate")
+            )
+            self._tf = self._writer.register_channel(TF_TOPIC, "json", tid)
+            self._scene = self._writer.register_channel(SCENE_TOPIC, "json", cid)
+            self._scene_seq = 0
+            self._write_scene(0, fx.scene_bodies(self._geometry))
         self._file.flush()
+
+    def _stamps(self, t) -> np.ndarray:
+        sim_ns = np.rint(np.asarray(t, dtype=float) * 1e9).astype(np.int64)
+        return sim_ns + np.int64(self.start_time_ns)
+
+    def _write_scene(self, t_ns: int, payload: bytes) -> None:
+        stamp = np.array([self.start_time_ns + int(t_ns)], dtype=np.int64)
+        self._writer.write_block(self._scene, stamp, [payload], self._scene_seq)
+        self._scene_seq += 1
 
     def write_eigenvalues(self, speed: float, eigenvalues: np.ndarray) -> None:
         """Write the linear prediction (eigenvalues in 1/s, order MODE_NAMES) at ``t = 0``."""
@@ -181,17 +247,49 @@ class LogWriter:
             "capsize": float(lam[2].real),
             "castor": float(lam[3].real),
         }
-        self._writer.write_block(self._eigen, np.zeros(1, np.int64), [json.dumps(msg).encode()])
+        self._writer.write_block(self._eigen, self._stamps([0.0]), [json.dumps(msg).encode()])
 
     def write_block(self, traces: dict[str, np.ndarray]) -> None:
-        """Write one message per record of a block of traces as one chunk, and flush."""
+        """Write one block of traces (``/sim/state``, ``/tf``, ``/scene``), and flush."""
         cols = [np.asarray(traces[k], dtype=float).tolist() for k in STATE_FIELDS]
-        stamps = np.rint(np.asarray(traces["t"], dtype=float) * 1e9).astype(np.int64)
+        stamps = self._stamps(traces["t"])
         template = _STATE_TEMPLATE
         # valid JSON for finite values (rollouts stop on non-finite states)
         payloads = [(template % row).encode() for row in zip(*cols, strict=True)]
+        if not payloads:
+            return
         self._writer.write_block(self._state, stamps, payloads, self._seq)
+        if self._geometry is not None:
+            self._write_foxglove(traces, stamps)
         self._seq += len(payloads)
+        self._blocks += 1
+
+    def _write_foxglove(self, traces: dict[str, np.ndarray], stamps: np.ndarray) -> None:
+        g = self._geometry
+        pose = fx.poses(g, traces)
+        self._writer.write_block(self._tf, stamps, fx.transforms_payloads(pose), self._seq)
+        t0 = int(stamps[0]) - self.start_time_ns
+        if self._blocks == 0:
+            try:
+                start = {k: float(np.asarray(traces[k])[0]) for k in STATE_FIELDS}
+                speed = float(self._meta.get("speed", start["speed"]))
+                duration = float(self._meta.get("duration", 0.0)) or 1.0
+                path, lean = fx.linear_ghost(self._values, speed, start, duration)
+                if np.isfinite(path).all() and np.isfinite(lean).all():
+                    self._write_scene(t0, fx.scene_ghost(path, lean))
+            except (KeyError, TypeError, ValueError, ImportError):
+                pass  # no ghost for a bicycle the linear model cannot take
+        rear, front = fx.contact_paths(g, pose)
+        if self._last_contacts is not None:
+            rear = np.vstack([self._last_contacts[0], rear])
+            front = np.vstack([self._last_contacts[1], front])
+        self._last_contacts = (rear[-1:], front[-1:])
+        step = max(1, len(rear) // 100)
+        self._write_scene(t0, fx.scene_paths(rear, front, self._blocks, step))
+
+    @property
+    def _values(self) -> dict:
+        return _parameter_values(self._meta) or {}
 
     def close(self, result: dict | None = None) -> None:
         """Write the ``result`` metadata and the summary, and close the file."""
@@ -201,6 +299,32 @@ class LogWriter:
             self._writer.finish()
         finally:
             self._file.close()
+
+
+def _parameter_values(meta: dict) -> dict | None:
+    for key in ("parameters_used", "parameters"):
+        values = meta.get(key)
+        if isinstance(values, str):
+            try:
+                values = json.loads(values)
+            except ValueError:
+                values = None
+        if isinstance(values, dict) and values:
+            return values
+    return None
+
+
+def _geometry(meta: dict) -> fx.BikeGeometry | None:
+    """The drawing geometry from run metadata, None if it has no usable parameters."""
+    values = _parameter_values(meta)
+    if values is None:
+        return None
+    try:
+        g = fx.BikeGeometry.from_values(values)
+    except (KeyError, TypeError, ValueError):
+        return None
+    ok = np.isfinite(np.r_[g.rR, g.rF, g.front_pos, g.anchor, g.axis, g.b_com, g.h_com])
+    return g if ok.all() else None
 
 
 def _named(exc: OSError, path: Path) -> OSError:
@@ -368,6 +492,8 @@ class McapLog:
         The file passed :func:`verify_log`.
     problem : str or None
         Why it did not (``None`` when verified).
+    topics : dict of str to int
+        Messages read per topic, in the order the channels appear.
     """
 
     traces: dict[str, np.ndarray]
@@ -377,6 +503,7 @@ class McapLog:
     complete: bool = True
     verified: bool = False
     problem: str | None = None
+    topics: dict[str, int] = field(default_factory=dict)
 
     @property
     def status(self) -> str:
@@ -480,6 +607,7 @@ def read_log(path: str | Path) -> McapLog:
     McapLog
     """
     channels: dict[int, str] = {}
+    topics: dict[str, int] = {}
     rows: list[dict] = []
     eigen: dict | None = None
     metadata: dict[str, dict] = {}
@@ -492,8 +620,11 @@ def read_log(path: str | Path) -> McapLog:
             for rec in reader.records:
                 if isinstance(rec, Channel):
                     channels[rec.id] = rec.topic
+                    topics.setdefault(rec.topic, 0)
                 elif isinstance(rec, Message):
                     topic = channels.get(rec.channel_id)
+                    if topic is not None:
+                        topics[topic] += 1
                     if topic == STATE_TOPIC:
                         rows.append(json.loads(rec.data))
                     elif topic == EIGEN_TOPIC:
@@ -522,7 +653,7 @@ def read_log(path: str | Path) -> McapLog:
     verified = problem is None and not truncated
     status = metadata.get("result", {}).get("status")
     complete = verified and status in FINISHED_STATUSES
-    return McapLog(traces, lam, speed, metadata, complete, verified, problem)
+    return McapLog(traces, lam, speed, metadata, complete, verified, problem, topics)
 
 
 def recover(src: str | Path, dst: str | Path) -> McapLog:
@@ -567,7 +698,10 @@ def recover(src: str | Path, dst: str | Path) -> McapLog:
     dst = Path(dst)
     tmp = dst.with_name(dst.name + ".tmp")
     try:
-        writer = LogWriter(tmp, log.metadata.get("run", {}))
+        run = log.metadata.get("run", {})
+        # the same log times as the source (0: a log from before real-clock times)
+        start = run.get("start_time_ns", 0) if isinstance(run, dict) else 0
+        writer = LogWriter(tmp, run if isinstance(run, dict) else {}, start_time_ns=int(start))
         if log.eigenvalues is not None:
             writer.write_eigenvalues(log.eigen_speed, log.eigenvalues)
         if log.t.size:
@@ -606,7 +740,11 @@ def describe_log(path: str | Path) -> list[str]:
             f"{prof.get('name') if isinstance(prof, dict) else prof}, "
             f"speed {run.get('speed')} m/s, {engine}, git {run.get('git_revision')}"
         )
+    if isinstance(run, dict) and "start_time" in run:
+        lines.append(f"  started {run['start_time']} (log times = start + simulated time)")
     lines.append(f"  {log.t.size} records, t = 0 to {t_end} s; result {result}")
+    if log.topics:
+        lines.append("  topics: " + ", ".join(f"{k} ({n} messages)" for k, n in log.topics.items()))
     return lines
 
 

@@ -18,7 +18,16 @@ from mcap.reader import make_reader
 
 from whipple.cli.simulate import add_simulate_parser, run_simulate
 from whipple.linear.parameters import load
-from whipple.sim.mcaplog import EIGEN_TOPIC, STATE_FIELDS, STATE_TOPIC, read_log, record, recover
+from whipple.sim.mcaplog import (
+    EIGEN_TOPIC,
+    SCENE_TOPIC,
+    STATE_FIELDS,
+    STATE_TOPIC,
+    TF_TOPIC,
+    read_log,
+    record,
+    recover,
+)
 from whipple.sim.state import Perturbation
 from whipple.sim.theory import linear_eigenvalues
 
@@ -46,7 +55,7 @@ def test_round_trip(tmp_path: Path) -> None:
         reader = make_reader(f)
         summary = reader.get_summary()
         topics = {c.topic: c for c in summary.channels.values()}
-        assert set(topics) == {STATE_TOPIC, EIGEN_TOPIC}
+        assert set(topics) == {STATE_TOPIC, EIGEN_TOPIC, TF_TOPIC, SCENE_TOPIC}
         for ch in topics.values():
             assert ch.message_encoding == "json"
             schema = summary.schemas[ch.schema_id]
@@ -72,22 +81,30 @@ def test_file_structure_checked_by_the_mcap_readers(tmp_path: Path) -> None:
         reader = SeekingReader(f, validate_crcs=True)
         summary = reader.get_summary()
         stats = summary.statistics
-        assert stats.message_count == n + 1  # + the eigenvalue message
+        blocks = math.ceil((n - 1) / 100)  # 0.5 s blocks (100 records, the first 101)
+        # + the eigenvalues; /tf: one per record; /scene: bodies, ghost, a path per block
+        assert stats.message_count == 2 * n + 1 + 2 + blocks
         ids = {c.topic: c.id for c in summary.channels.values()}
-        assert stats.channel_message_counts == {ids[STATE_TOPIC]: n, ids[EIGEN_TOPIC]: 1}
-        # one chunk for the eigenvalues, one per 0.5 s block (100 records, the first 101)
-        assert stats.chunk_count == len(summary.chunk_indexes) == 1 + math.ceil((n - 1) / 100)
-        assert stats.metadata_count == 2 and stats.message_end_time == round(r.t[-1] * 1e9)
+        assert stats.channel_message_counts == {
+            ids[STATE_TOPIC]: n,
+            ids[EIGEN_TOPIC]: 1,
+            ids[TF_TOPIC]: n,
+            ids[SCENE_TOPIC]: 2 + blocks,
+        }
+        # chunks: bodies, eigenvalues, ghost; per block: state, /tf, paths
+        assert stats.chunk_count == len(summary.chunk_indexes) == 3 + 3 * blocks
+        start = read_log(path).metadata["run"]["start_time_ns"]
+        assert stats.metadata_count == 2
+        assert stats.message_end_time == start + round(r.t[-1] * 1e9)
         msgs = list(reader.iter_messages(topics=[STATE_TOPIC], log_time_order=True))
         assert [m.sequence for _, _, m in msgs] == list(range(n))
-        assert [m.log_time for _, _, m in msgs] == [round(t * 1e9) for t in r.t]
+        assert [m.log_time for _, _, m in msgs] == [start + round(t * 1e9) for t in r.t]
         assert json.loads(msgs[-1][2].data)["roll"] == r["roll"][-1]
         # A time window is served through the chunk and message indexes.
-        window = list(reader.iter_messages(starting_at=200_000_000, ending_before=300_000_000))
-        stamps = [round(t * 1e9) for t in r.t]
-        assert [m.log_time for _, _, m in window] == [
-            t for t in stamps if 200_000_000 <= t < 300_000_000
-        ]
+        lo, hi = start + 200_000_000, start + 300_000_000
+        window = list(reader.iter_messages(topics=[STATE_TOPIC], starting_at=lo, ending_before=hi))
+        stamps = [start + round(t * 1e9) for t in r.t]
+        assert [m.log_time for _, _, m in window] == [t for t in stamps if lo <= t < hi]
         assert len(window) == 20
         assert {m.name for m in reader.iter_metadata()} == {"run", "result"}
         f.seek(0)
@@ -96,7 +113,7 @@ def test_file_structure_checked_by_the_mcap_readers(tmp_path: Path) -> None:
     chunks = [x for x in records if isinstance(x, Chunk)]
     indexes = [x for x in records if isinstance(x, MessageIndex)]
     assert len(chunks) == len(indexes) == stats.chunk_count
-    assert sum(len(i.records) for i in indexes) == n + 1
+    assert sum(len(i.records) for i in indexes) == 2 * n + 1 + 2 + blocks
 
 
 _CHILD = """
@@ -152,7 +169,10 @@ def test_killed_writer_leaves_readable_file(tmp_path: Path) -> None:
     assert np.array_equal(again.t, t) and np.array_equal(again.traces["roll"], log.traces["roll"])
     with open(fixed, "rb") as f:
         summary = make_reader(f).get_summary()
-        assert summary.statistics.message_count == len(t) + 1
+        counts = summary.statistics.channel_message_counts
+        ids = {c.topic: c.id for c in summary.channels.values()}
+        assert counts[ids[STATE_TOPIC]] == counts[ids[TF_TOPIC]] == len(t)
+        assert counts[ids[EIGEN_TOPIC]] == 1
 
 
 def test_adjusted_inertia_recorded(tmp_path: Path) -> None:

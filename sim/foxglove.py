@@ -1,0 +1,369 @@
+"""Foxglove messages for a rollout log: the bicycle's frames, its bodies, paths and ghost.
+
+Builds the payloads of two Foxglove-native topics that :class:`sim.mcaplog.LogWriter`
+adds to every log, JSON-encoded against Foxglove's published JSON schemas (vendored in
+``sim/schemas/``, see ``sim/schemas/README.md``):
+
+``/tf`` (``foxglove.FrameTransforms``, one message per record)
+    Poses of the frames ``rear_frame``, ``rear_wheel``, ``front_frame`` and
+    ``front_wheel`` relative to ``world``. All in **MuJoCo's axes** (x forward, y left,
+    z up: right-handed and z-up, as Foxglove expects; :mod:`linear.conventions`), so a
+    Meijaard lateral position ``y`` appears as ``-y`` and a yaw ``psi`` as a rotation
+    ``-psi`` about ``z``. The frames are the bodies of the MJCF model
+    (:mod:`models.mjcf`): ``rear_frame`` has its origin at the rear wheel centre and
+    the orientation ``Rz(-yaw) Rx(roll) Ry(-pitch)``; ``front_frame`` turns about the
+    steer axis by ``steer`` and has its origin at the front wheel centre; the wheels
+    share their parents' origins and turn by ``rear_wheel`` / ``front_wheel`` about
+    their axles. Everything is computed from the ``/sim/state`` record (``x``, ``y`` of
+    the rear contact, ``yaw``, ``roll``, ``pitch``, ``steer``, wheel angles) and the
+    geometry (``w``, ``c``, ``lambda``, ``rR``, ``rF``), vectorised over a block.
+``/scene`` (``foxglove.SceneUpdate``)
+    At ``t = 0``: the bodies, drawn as the MJCF model draws them (wheels as cylinders
+    of radius ``rR`` / ``rF``, the frame tubes, fork and handlebar as lines, mass
+    centres as spheres), each entity attached to its frame (``frame_locked``); and the
+    linear prediction's *ghost*: the rear contact path and a lean marker of the linear
+    model (:func:`linear.statespace.eigenmotion_matrix`, integrated with exact
+    ``expm`` steps from the first record's state), as lines in ``world``. With every
+    block: the segment of the rear and front contact paths of that block.
+
+Payloads hold no wall-clock time (the FrameTransform and SceneEntity ``timestamp``
+fields are left out), so two runs of the same inputs write identical message data;
+only the MCAP log times carry the run's start time.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping
+from dataclasses import dataclass
+from functools import cache
+from pathlib import Path
+
+import numpy as np
+
+__all__ = [
+    "TF_TOPIC",
+    "SCENE_TOPIC",
+    "FRAMES",
+    "BikeGeometry",
+    "schema_bytes",
+    "poses",
+    "contact_paths",
+    "transforms_payloads",
+    "scene_bodies",
+    "scene_ghost",
+    "scene_paths",
+    "linear_ghost",
+]
+
+TF_TOPIC = "/tf"
+SCENE_TOPIC = "/scene"
+WORLD = "world"
+FRAMES = ("rear_frame", "rear_wheel", "front_frame", "front_wheel")
+
+_SCHEMA_DIR = Path(__file__).with_name("schemas")
+
+
+@cache
+def schema_bytes(name: str) -> bytes:
+    """The published JSON schema ``foxglove.<name>``, whitespace removed.
+
+    The same JSON document as the vendored file (``sim/schemas/<name>.json``), written
+    without its indentation: half the bytes (the schemas are most of a short log: each
+    is written twice, in the data section and in the summary).
+    """
+    doc = json.loads((_SCHEMA_DIR / f"{name}.json").read_text(encoding="utf-8"))
+    return json.dumps(doc, separators=(",", ":"), ensure_ascii=False).encode()
+
+
+def _mj(v) -> np.ndarray:
+    """Meijaard axes (x forward, y right, z down) to MuJoCo's (x forward, y left, z up)."""
+    v = np.asarray(v, dtype=float)
+    return v * np.array([1.0, -1.0, -1.0])
+
+
+@dataclass(frozen=True)
+class BikeGeometry:
+    """What the drawing needs of a bicycle, in MuJoCo axes (m), as :mod:`models.mjcf`.
+
+    ``front_pos``: front wheel centre minus rear wheel centre (upright); ``anchor``:
+    point of the steer axis nearest the front wheel centre, relative to it; ``axis``:
+    unit steer axis pointing down; ``b_com``/``h_com``: mass centres of the rear frame
+    (from the rear wheel centre) and front frame (from the front wheel centre);
+    ``head_top``/``head_low``: ends of the drawn fork (front frame) and frame tube (rear
+    frame).
+    """
+
+    rR: float
+    rF: float
+    front_pos: np.ndarray
+    anchor: np.ndarray
+    axis: np.ndarray
+    b_com: np.ndarray
+    h_com: np.ndarray
+    head_top: np.ndarray
+    head_low: np.ndarray
+
+    @classmethod
+    def from_values(cls, q: Mapping[str, float]) -> BikeGeometry:
+        """From a parameter mapping (``w``, ``c``, ``lambda``, ``rR``, ``rF``, ``xB``...)."""
+        w, c, lam, rR, rF = (float(q[k]) for k in ("w", "c", "lambda", "rR", "rF"))
+        rear_centre = _mj([0.0, 0.0, -rR])
+        front_centre = _mj([w, 0.0, -rF])
+        axis = _mj([np.sin(lam), 0.0, np.cos(lam)])
+        rel = _mj([w + c, 0.0, 0.0]) - front_centre
+        anchor = rel - (rel @ axis) * axis
+        return cls(
+            rR=rR,
+            rF=rF,
+            front_pos=front_centre - rear_centre,
+            anchor=anchor,
+            axis=axis,
+            b_com=_mj([float(q.get("xB", 0.0)), 0.0, float(q.get("zB", -rR))]) - rear_centre,
+            h_com=_mj([float(q.get("xH", w)), 0.0, float(q.get("zH", -rF))]) - front_centre,
+            head_top=anchor - 0.25 * axis,
+            head_low=front_centre + anchor + 0.05 * axis - rear_centre,
+        )
+
+
+# Quaternions as (N, 4) arrays (x, y, z, w), Foxglove's order.
+def _q_axis(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
+    h = 0.5 * np.asarray(angle, dtype=float)
+    s = np.sin(h)[:, None]
+    return np.concatenate([s * np.asarray(axis, dtype=float)[None, :], np.cos(h)[:, None]], 1)
+
+
+def _q_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    ax, ay, az, aw = a.T
+    bx, by, bz, bw = b.T
+    return np.stack(
+        [
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+            aw * bw - ax * bx - ay * by - az * bz,
+        ],
+        1,
+    )
+
+
+def _q_rot(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Rotate vectors ``v`` ((3,) or (N, 3)) by quaternions ``q`` (N, 4)."""
+    u, w = q[:, :3], q[:, 3:4]
+    v = np.broadcast_to(np.asarray(v, dtype=float), u.shape)
+    t = 2.0 * np.cross(u, v)
+    return v + w * t + np.cross(u, t)
+
+
+_EX, _EY, _EZ = np.eye(3)
+
+
+def poses(g: BikeGeometry, traces: Mapping[str, np.ndarray]) -> dict[str, tuple]:
+    """World poses ``(position (N, 3), quaternion (N, 4))`` of :data:`FRAMES` per record."""
+    roll = np.asarray(traces["roll"], dtype=float)
+    yaw_mj = -np.asarray(traces["yaw"], dtype=float)
+    q_yr = _q_mul(_q_axis(_EZ, yaw_mj), _q_axis(_EX, roll))
+    q_b = _q_mul(q_yr, _q_axis(_EY, -np.asarray(traces["pitch"], dtype=float)))
+    contact = np.stack(
+        [np.asarray(traces["x"], float), -np.asarray(traces["y"], float), np.zeros_like(roll)], 1
+    )
+    c = contact + g.rR * _q_rot(q_yr, _EZ)
+    q_h = _q_mul(q_b, _q_axis(g.axis, np.asarray(traces["steer"], dtype=float)))
+    o_h = c + _q_rot(q_b, g.front_pos + g.anchor) - _q_rot(q_h, g.anchor)
+    # MuJoCo's wheel hinges turn about +y_mujoco = -y_meijaard (sim.kinematics.observe).
+    q_rw = _q_mul(q_b, _q_axis(_EY, -np.asarray(traces["rear_wheel"], dtype=float)))
+    q_fw = _q_mul(q_h, _q_axis(_EY, -np.asarray(traces["front_wheel"], dtype=float)))
+    return {
+        "rear_frame": (c, q_b),
+        "rear_wheel": (c, q_rw),
+        "front_frame": (o_h, q_h),
+        "front_wheel": (o_h, q_fw),
+    }
+
+
+def contact_paths(g: BikeGeometry, pose: Mapping[str, tuple]) -> tuple[np.ndarray, np.ndarray]:
+    """Knife-edge contact points (N, 3) of the rear and front wheels in ``world``."""
+    out = []
+    for frame, radius in (("rear_frame", g.rR), ("front_frame", g.rF)):
+        centre, q = pose[frame]
+        n = _q_rot(q, _EY)
+        down = -_EZ[None, :] + n[:, 2:3] * n
+        down /= np.linalg.norm(down, axis=1, keepdims=True)
+        out.append(centre + radius * down)
+    return out[0], out[1]
+
+
+_TF_ONE = (
+    '{"parent_frame_id": "world", "child_frame_id": "%s", '
+    '"translation": {"x": %%.17g, "y": %%.17g, "z": %%.17g}, '
+    '"rotation": {"x": %%.17g, "y": %%.17g, "z": %%.17g, "w": %%.17g}}'
+)
+_TF_TEMPLATE = '{"transforms": [' + ", ".join(_TF_ONE % f for f in FRAMES) + "]}"
+
+
+def transforms_payloads(pose: Mapping[str, tuple]) -> list[bytes]:
+    """One ``foxglove.FrameTransforms`` JSON payload per record (finite values)."""
+    cols = np.concatenate([np.concatenate(pose[f], axis=1) for f in FRAMES], axis=1)
+    template = _TF_TEMPLATE
+    return [(template % tuple(row)).encode() for row in cols.tolist()]
+
+
+def _v(x) -> dict:
+    x = np.asarray(x, dtype=float)
+    return {"x": float(x[0]), "y": float(x[1]), "z": float(x[2])}
+
+
+def _pose(position=(0.0, 0.0, 0.0), orientation=(0.0, 0.0, 0.0, 1.0)) -> dict:
+    return {
+        "position": _v(position),
+        "orientation": dict(zip("xyzw", map(float, orientation), strict=True)),
+    }
+
+
+def _color(r, g, b, a=1.0) -> dict:
+    return {"r": r, "g": g, "b": b, "a": a}
+
+
+def _line(points, color: dict, thickness: float = 0.02) -> dict:
+    pts = np.round(np.asarray(points, dtype=float), 6)
+    return {
+        "type": 0,
+        "pose": _pose(),
+        "thickness": thickness,
+        "scale_invariant": False,
+        "points": [{"x": p[0], "y": p[1], "z": p[2]} for p in pts.tolist()],
+        "color": color,
+    }
+
+
+def _entity(frame: str, ident: str, **primitives) -> dict:
+    return {
+        "frame_id": frame,
+        "id": ident,
+        "lifetime": {"sec": 0, "nsec": 0},
+        "frame_locked": True,
+        "metadata": [],
+        **primitives,
+    }
+
+
+def _encode(msg: dict) -> bytes:
+    return json.dumps(msg, separators=(",", ":"), sort_keys=True).encode()
+
+
+# The wheel cylinders' flat faces are perpendicular to their z: turn z onto the axle (y).
+_WHEEL_Q = (-np.sqrt(0.5), 0.0, 0.0, np.sqrt(0.5))
+
+
+def scene_bodies(g: BikeGeometry) -> bytes:
+    """``foxglove.SceneUpdate``: the four bodies, each attached to its frame."""
+    tyre = _color(0.15, 0.15, 0.15, 0.9)
+    frame = _color(0.8, 0.3, 0.2)
+    fork = _color(0.2, 0.4, 0.8)
+
+    def wheel(r: float, name: str) -> dict:
+        return _entity(
+            name,
+            name,
+            cylinders=[
+                {
+                    "pose": _pose(orientation=_WHEEL_Q),
+                    "size": {"x": 2 * r, "y": 2 * r, "z": 0.024},
+                    "bottom_scale": 1.0,
+                    "top_scale": 1.0,
+                    "color": tyre,
+                }
+            ],
+            lines=[_line([[0, 0, -0.95 * r], [0, 0, 0.95 * r]], _color(0.7, 0.7, 0.7), 0.012)],
+        )
+
+    def ball(centre, d: float, color: dict) -> dict:
+        return {"pose": _pose(centre), "size": {"x": d, "y": d, "z": d}, "color": color}
+
+    side = np.array([0.0, 0.25, 0.0])
+    bar_l, bar_r = g.head_top + side, g.head_top - side
+    return _encode(
+        {
+            "deletions": [],
+            "entities": [
+                _entity(
+                    "rear_frame",
+                    "rear_frame",
+                    lines=[
+                        _line([[0, 0, 0], g.head_low], frame, 0.03),
+                        _line([[0, 0, 0], g.b_com], frame, 0.03),
+                    ],
+                    spheres=[ball(g.b_com, 0.1, frame)],
+                ),
+                wheel(g.rR, "rear_wheel"),
+                _entity(
+                    "front_frame",
+                    "front_frame",
+                    lines=[
+                        _line([[0, 0, 0], g.head_top], fork, 0.03),
+                        _line([bar_l, bar_r], fork, 0.024),
+                    ],
+                    spheres=[ball(g.h_com, 0.06, fork)],
+                ),
+                wheel(g.rF, "front_wheel"),
+            ],
+        }
+    )
+
+
+def linear_ghost(
+    values: Mapping[str, float], speed: float, start: Mapping[str, float], duration: float,
+    n: int = 200,
+) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """The linear model's rear contact path and lean from the same start (MuJoCo axes).
+
+    Integrates :func:`linear.statespace.eigenmotion_matrix` exactly (one ``expm`` step
+    repeated) from ``[roll, steer, roll_rate, steer_rate, yaw, y]`` of ``start``, with
+    ``x = x0 + v t``. Returns the contact path and the point ``1 m`` up the leaning
+    rear frame above it, both ``(n, 3)``.
+    """
+    from scipy.linalg import expm
+
+    from whipple.linear.statespace import eigenmotion_matrix
+
+    a = eigenmotion_matrix(dict(values), float(speed))
+    z = np.array(
+        [float(start[k]) for k in ("roll", "steer", "roll_rate", "steer_rate", "yaw", "y")]
+    )
+    dt = max(float(duration), 1e-9) / (n - 1)
+    step = expm(a * dt)
+    states = np.empty((n, 6))
+    states[0] = z
+    for i in range(1, n):
+        states[i] = step @ states[i - 1]
+    t = np.arange(n) * dt
+    path = np.stack([float(start["x"]) + speed * t, -states[:, 5], np.zeros(n)], 1)
+    roll = states[:, 0]
+    lean = path + np.stack([np.zeros(n), -np.sin(roll), np.cos(roll)], 1)
+    return path, lean
+
+
+def scene_ghost(path: np.ndarray, lean: np.ndarray) -> bytes:
+    """``foxglove.SceneUpdate``: the linear prediction's path and lean marker, in world."""
+    ghost = _color(0.3, 0.8, 0.3, 0.8)
+    e = _entity(
+        WORLD, "linear_ghost",
+        lines=[_line(path, ghost, 0.02), _line(lean, _color(0.3, 0.8, 0.3, 0.5), 0.01),
+               _line(np.vstack([path[::20], lean[::20]]).reshape(2, -1, 3).transpose(1, 0, 2)
+                     .reshape(-1, 3), _color(0.3, 0.8, 0.3, 0.4), 0.005) | {"type": 2}],
+        metadata=[{"key": "what", "value": "linear model from the first record's state"}],
+    )  # fmt: skip
+    return _encode({"deletions": [], "entities": [e]})
+
+
+def scene_paths(rear: np.ndarray, front: np.ndarray, block: int, step: int = 1) -> bytes:
+    """``foxglove.SceneUpdate``: one block's contact path segments (world, ids per block)."""
+    sel = np.unique(np.r_[np.arange(0, len(rear), step), len(rear) - 1])
+    entities = [
+        _entity(WORLD, f"{name}_path/{block}", lines=[_line(pts[sel], color, 0.015)])
+        for name, pts, color in (
+            ("rear_contact", rear, _color(0.9, 0.6, 0.1)),
+            ("front_contact", front, _color(0.2, 0.6, 0.9)),
+        )
+    ]
+    return _encode({"deletions": [], "entities": entities})
