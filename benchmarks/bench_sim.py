@@ -4,14 +4,17 @@ Usage::
 
     python benchmarks/bench_sim.py               # cost table
     python benchmarks/bench_sim.py --accuracy    # also errors against linear theory
+    python benchmarks/bench_sim.py --writer-only # only the MCAP writer's cost per message
 
 Cost: CPU time (``time.process_time``) per simulated second of (a) MuJoCo's bare stepping,
 ``mj_step(m, d, n)`` in one call, (b) a rollout recording at 200 Hz (the default) and at
 1 kHz, (c) a rollout streamed to MCAP at 100 Hz (the CLI default) and 200 Hz; overheads
 are relative to (a) for the same number of steps, fixed per-run costs (start state,
-file header) included. Accuracy: weave eigenvalue fitted from rollouts at 4, 5, 6 m/s and from the
-finite-difference linearisation at 3-7 m/s, critical speeds, and speed drift, slip and
-energy change over a stable 8 s run at 5 m/s.
+file header) included; (d) the MCAP writer alone (``LogWriter.write_block`` on the
+blocks of a recorded 8 s run), per record and per message, with and without the
+Foxglove topics ``/tf`` and ``/scene``. Accuracy: weave eigenvalue fitted from
+rollouts at 4, 5, 6 m/s and from the finite-difference linearisation at 3-7 m/s,
+critical speeds, and speed drift, slip and energy change over a stable 8 s run at 5 m/s.
 """
 
 from __future__ import annotations
@@ -28,7 +31,7 @@ from whipple.compare.fit import fit_weave
 from whipple.linear.parameters import load
 from whipple.models.profiles import PROFILES
 from whipple.sim.linearize import critical_speeds, linearise
-from whipple.sim.mcaplog import record
+from whipple.sim.mcaplog import LogWriter, read_log, record
 from whipple.sim.richardson import extrapolated_rollout
 from whipple.sim.rollout import Simulator
 from whipple.sim.state import Perturbation
@@ -119,6 +122,40 @@ def cost_table(duration: float, repeat: int) -> None:
     print("extrapolated: two coarse runs (timeconst_friction 4e-4, 8e-4 s) combined")
 
 
+def writer_cost(repeat: int) -> None:
+    """CPU time of the MCAP writer per record and per message, with and without /tf, /scene."""
+    p = load("benchmark")
+    sim = Simulator(p, "fast")
+    r = sim.run(5.0, 8.0, Perturbation.kick(0.3), record_rate=200.0)
+    from whipple.sim.rollout import run_metadata
+
+    meta = run_metadata(sim.built, p) | {"speed": 5.0, "duration": 8.0}
+    n = len(r.t)
+    blocks = [{k: v[i : i + 100] for k, v in r.traces.items()} for i in range(0, n, 100)]
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for fox in (False, True):
+            best, n_msg = float("inf"), 0
+            for _ in range(repeat):
+                out = Path(tmp) / "w.mcap"
+                t0 = time.process_time()
+                w = LogWriter(out, meta, foxglove=fox)
+                w.write_eigenvalues(5.0, linear_eigenvalues(p, 5.0)[0])
+                for b in blocks:
+                    w.write_block(b)
+                w.close({"status": "completed"})
+                best = min(best, time.process_time() - t0)
+            n_msg = sum(read_log(out).topics.values())
+            rows.append((fox, best, n_msg))
+    print(f"\nMCAP writer, 8 s at 200 Hz ({n} records, blocks of 100; least of {repeat})")
+    for fox, best, n_msg in rows:
+        what = "with /tf and /scene" if fox else "/sim/state only (as before /tf, /scene)"
+        print(
+            f"  {what:<40} {best / n * 1e6:6.2f} us per record, "
+            f"{best / n_msg * 1e6:6.2f} us per message ({n_msg} messages)"
+        )
+
+
 def accuracy_table() -> None:
     p = load("benchmark")
     print("\nWeave eigenvalue from rollouts (eigenmode start 1e-3 rad, fit of steer, 1-5 s)")
@@ -172,9 +209,14 @@ def main() -> None:
     ap.add_argument("--duration", type=float, default=4.0, help="simulated seconds per timing")
     ap.add_argument("--repeat", type=int, default=7, help="timings per entry (least is kept)")
     ap.add_argument("--accuracy", action="store_true", help="also print the accuracy tables")
+    ap.add_argument("--writer-only", action="store_true", help="only the MCAP writer's cost")
     args = ap.parse_args()
     print(f"MuJoCo {mujoco.__version__}; profiles: {', '.join(PROFILES)}")
+    if args.writer_only:
+        writer_cost(args.repeat)
+        return
     cost_table(args.duration, args.repeat)
+    writer_cost(args.repeat)
     if args.accuracy:
         accuracy_table()
 

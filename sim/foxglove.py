@@ -5,8 +5,9 @@ adds to every log, JSON-encoded against Foxglove's published JSON schemas (vendo
 ``sim/schemas/``, see ``sim/schemas/README.md``):
 
 ``/tf`` (``foxglove.FrameTransforms``, one message per record)
-    Poses of the frames ``rear_frame``, ``rear_wheel``, ``front_frame`` and
-    ``front_wheel`` relative to ``world``. All in **MuJoCo's axes** (x forward, y left,
+    Poses of the frames ``rear_frame`` and ``front_frame`` relative to ``world``, and of
+    ``rear_wheel`` and ``front_wheel`` relative to their frames (MuJoCo's body tree;
+    :data:`TF_PARENTS`). All in **MuJoCo's axes** (x forward, y left,
     z up: right-handed and z-up, as Foxglove expects; :mod:`linear.conventions`), so a
     Meijaard lateral position ``y`` appears as ``-y`` and a yaw ``psi`` as a rotation
     ``-psi`` about ``z``. The frames are the bodies of the MJCF model
@@ -45,6 +46,7 @@ __all__ = [
     "TF_TOPIC",
     "SCENE_TOPIC",
     "FRAMES",
+    "TF_PARENTS",
     "BikeGeometry",
     "schema_bytes",
     "poses",
@@ -147,12 +149,19 @@ def _q_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     )
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    # np.cross is slow on (N, 3) arrays of a block's size
+    a0, a1, a2 = a[:, 0], a[:, 1], a[:, 2]
+    b0, b1, b2 = b[:, 0], b[:, 1], b[:, 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], 1)
+
+
 def _q_rot(q: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Rotate vectors ``v`` ((3,) or (N, 3)) by quaternions ``q`` (N, 4)."""
     u, w = q[:, :3], q[:, 3:4]
     v = np.broadcast_to(np.asarray(v, dtype=float), u.shape)
-    t = 2.0 * np.cross(u, v)
-    return v + w * t + np.cross(u, t)
+    t = 2.0 * _cross(u, v)
+    return v + w * t + _cross(u, t)
 
 
 _EX, _EY, _EZ = np.eye(3)
@@ -193,17 +202,57 @@ def contact_paths(g: BikeGeometry, pose: Mapping[str, tuple]) -> tuple[np.ndarra
     return out[0], out[1]
 
 
-_TF_ONE = (
+_TF_MOVING = (
     '{"parent_frame_id": "world", "child_frame_id": "%s", '
-    '"translation": {"x": %%.17g, "y": %%.17g, "z": %%.17g}, '
-    '"rotation": {"x": %%.17g, "y": %%.17g, "z": %%.17g, "w": %%.17g}}'
+    '"translation": {"x": %%.9g, "y": %%.9g, "z": %%.9g}, '
+    '"rotation": {"x": %%.9g, "y": %%.9g, "z": %%.9g, "w": %%.9g}}'
 )
-_TF_TEMPLATE = '{"transforms": [' + ", ".join(_TF_ONE % f for f in FRAMES) + "]}"
+_TF_WHEEL = (
+    '{"parent_frame_id": "%s", "child_frame_id": "%s", '
+    '"translation": {"x": 0, "y": 0, "z": 0}, '
+    '"rotation": {"x": 0, "y": %%.9g, "z": 0, "w": %%.9g}}'
+)
+#: ``/tf``: the two frames relative to ``world``, each wheel relative to its frame (a
+#: turn about the axle, ``y``), as MuJoCo's body tree.
+TF_PARENTS = {
+    "rear_frame": WORLD,
+    "rear_wheel": "rear_frame",
+    "front_frame": WORLD,
+    "front_wheel": "front_frame",
+}
+_TF_TEMPLATE = (
+    '{"transforms": ['
+    + ", ".join(
+        [
+            _TF_MOVING % "rear_frame",
+            _TF_WHEEL % ("rear_frame", "rear_wheel"),
+            _TF_MOVING % "front_frame",
+            _TF_WHEEL % ("front_frame", "front_wheel"),
+        ]
+    )
+    + "]}"
+)
 
 
-def transforms_payloads(pose: Mapping[str, tuple]) -> list[bytes]:
-    """One ``foxglove.FrameTransforms`` JSON payload per record (finite values)."""
-    cols = np.concatenate([np.concatenate(pose[f], axis=1) for f in FRAMES], axis=1)
+def transforms_payloads(pose: Mapping[str, tuple], traces: Mapping[str, np.ndarray]) -> list[bytes]:
+    """One ``foxglove.FrameTransforms`` JSON payload per record (finite values).
+
+    ``rear_frame`` and ``front_frame`` relative to ``world`` (poses from :func:`poses`),
+    the wheels relative to their frames (the wheel angle about the axle). Numbers to 9
+    significant digits (``%.9g``: 0.1 um at 1 km; three times faster to format than the
+    17 digits of ``/sim/state``, which stays exact).
+    """
+    half_r = -0.5 * np.asarray(traces["rear_wheel"], dtype=float)
+    half_f = -0.5 * np.asarray(traces["front_wheel"], dtype=float)
+    cols = np.concatenate(
+        [
+            *pose["rear_frame"],
+            np.stack([np.sin(half_r), np.cos(half_r)], 1),
+            *pose["front_frame"],
+            np.stack([np.sin(half_f), np.cos(half_f)], 1),
+        ],
+        axis=1,
+    )
     template = _TF_TEMPLATE
     return [(template % tuple(row)).encode() for row in cols.tolist()]
 

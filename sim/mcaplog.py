@@ -267,7 +267,7 @@ class LogWriter:
     def _write_foxglove(self, traces: dict[str, np.ndarray], stamps: np.ndarray) -> None:
         g = self._geometry
         pose = fx.poses(g, traces)
-        self._writer.write_block(self._tf, stamps, fx.transforms_payloads(pose), self._seq)
+        self._writer.write_block(self._tf, stamps, fx.transforms_payloads(pose, traces), self._seq)
         t0 = int(stamps[0]) - self.start_time_ns
         if self._blocks == 0:
             try:
@@ -284,7 +284,7 @@ class LogWriter:
             rear = np.vstack([self._last_contacts[0], rear])
             front = np.vstack([self._last_contacts[1], front])
         self._last_contacts = (rear[-1:], front[-1:])
-        step = max(1, len(rear) // 100)
+        step = max(1, len(rear) // 25)  # a drawing: about 25 points per block
         self._write_scene(t0, fx.scene_paths(rear, front, self._blocks, step))
 
     @property

@@ -190,3 +190,25 @@ def test_layout_file_names_the_topics() -> None:
         assert path in text
     three_d = next(v for k, v in layout["configById"].items() if k.startswith("3D!"))
     assert three_d["followTf"] == "rear_frame"
+
+
+def test_tf_tree_composes_to_the_world_poses(log_path: Path) -> None:
+    """/tf holds the frames in world and the wheels in their frames; composed, they are
+    the world poses of :func:`sim.foxglove.poses` (to the 9 digits written)."""
+    log = read_log(log_path)
+    g = fx.BikeGeometry.from_values(log.metadata["run"]["parameters_used"])
+    pose = fx.poses(g, log.traces)
+    tfs = [json.loads(m.data) for _, c, m in _messages(log_path) if c.topic == TF_TOPIC]
+    for i in (0, len(tfs) // 2, len(tfs) - 1):
+        by_child = {t["child_frame_id"]: t for t in tfs[i]["transforms"]}
+        assert {k: v["parent_frame_id"] for k, v in by_child.items()} == fx.TF_PARENTS
+        for wheel, frame in (("rear_wheel", "rear_frame"), ("front_wheel", "front_frame")):
+            rf = by_child[frame]["rotation"]
+            rw = by_child[wheel]["rotation"]
+            q = fx._q_mul(np.array([[rf[k] for k in "xyzw"]]), np.array([[rw[k] for k in "xyzw"]]))[
+                0
+            ]
+            want = pose[wheel][1][i]
+            assert min(np.abs(q - want).max(), np.abs(q + want).max()) < 1e-8
+            t = by_child[frame]["translation"]
+            np.testing.assert_allclose([t[k] for k in "xyz"], pose[wheel][0][i], atol=1e-8)
