@@ -744,7 +744,10 @@ def describe_log(path: str | Path) -> list[str]:
         lines.append(f"  started {run['start_time']} (log times = start + simulated time)")
     lines.append(f"  {log.t.size} records, t = 0 to {t_end} s; result {result}")
     if log.topics:
-        lines.append("  topics: " + ", ".join(f"{k} ({n} messages)" for k, n in log.topics.items()))
+        lines.append(
+            "  topics: "
+            + ", ".join(f"{k} ({n} message{'' if n == 1 else 's'})" for k, n in log.topics.items())
+        )
     return lines
 
 
