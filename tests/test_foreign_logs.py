@@ -162,3 +162,30 @@ def test_cli_exact_engine_log_fields_and_singular_exit_3(tmp_path):
     assert res.stderr.count("\n") == 1 and "SingularConfiguration" in res.stderr
     log = read_log(tmp_path / "s.mcap")
     assert log.verified and log.status == "error" and log.t[-1] == pytest.approx(0.766, abs=1e-3)
+
+
+def test_mcap_written_by_another_tool(native, tmp_path):
+    """Only a /sim/state channel of JSON messages with t, roll, steer, speed: no rig
+    metadata, schema, CRCs or index; the fit is the native one."""
+    import json as _json
+
+    from mcap.writer import CompressionType, Writer
+
+    _, path, _, fit = native
+    tr = read_foreign(path).traces
+    other = tmp_path / "other.mcap"
+    with open(other, "wb") as f:
+        w = Writer(f, compression=CompressionType.NONE, enable_crcs=False)
+        w.start(profile="", library="another tool")
+        sid = w.register_schema("State", "jsonschema", b"{}")
+        cid = w.register_channel("/sim/state", "json", sid)
+        for i in range(tr["t"].size):
+            row = {k: float(tr[k][i]) for k in ("t", "roll", "steer", "speed")}
+            stamp = round(float(tr["t"][i]) * 1e9)
+            w.add_message(cid, stamp, _json.dumps(row).encode(), stamp)
+        w.finish()
+    log = read_foreign(other)
+    assert set(log.traces) == {"t", "roll", "steer", "speed"}
+    got = compare_log(P, log)
+    want = fit.mode("weave").varpro
+    assert abs(got.fit.mode("weave").varpro - want) <= 1e-12 * abs(want)
