@@ -15,8 +15,9 @@ Recorded traces
     (Meijaard axes; ``speed`` the forward speed of the rear contact point, ``x``, ``y`` the
     rear contact point, ``energy`` kinetic plus gravitational with zero at ground level),
     the slip speeds being the material contact-point speeds of this model (zero to
-    rounding), and in addition ``pitch_rate``, ``rear_wheel``, ``front_wheel`` (rad),
-    ``rear_wheel_rate``, ``front_wheel_rate`` (rad/s, relative to their frames),
+    rounding), the wheel angles ``rear_wheel``, ``front_wheel`` (rad, relative to their
+    frames), and in addition ``pitch_rate``, ``rear_wheel_rate``, ``front_wheel_rate``
+    (rad/s, relative to their frames),
     ``lean_torque`` (N m), ``front_x``, ``front_y`` (m, front contact point) and
     ``constraint`` (m, the front contact height, zero to rounding).
 """
@@ -74,6 +75,8 @@ TRACE_UNITS: dict[str, str] = {
     "speed": "m/s",
     "x": "m",
     "y": "m",
+    "rear_wheel": "rad",
+    "front_wheel": "rad",
     "energy": "J",
     "slip_rear": "m/s",
     "slip_front": "m/s",
@@ -84,8 +87,6 @@ TRACE_NAMES: tuple[str, ...] = tuple(TRACE_UNITS)
 #: Traces only the exact model records.
 EXTRA_TRACE_UNITS: dict[str, str] = {
     "pitch_rate": "rad/s",
-    "rear_wheel": "rad",
-    "front_wheel": "rad",
     "rear_wheel_rate": "rad/s",
     "front_wheel_rate": "rad/s",
     "lean_torque": "N m",
