@@ -33,8 +33,9 @@ demo: setup
 	$(BIN)/whipple eig --bike benchmark --speeds 0,1,2,3,4,5,6,7,8,9,10
 	$(BIN)/whipple plot eig --bike benchmark --out $(OUT)/eigenvalues.png
 	$(BIN)/whipple compare --bike benchmark --speeds 3,4,5,6,7 --profile accurate --out $(OUT)/compare
+	$(BIN)/whipple compare --bike benchmark --speeds 4,5,6 --profile accurate --reference exact --out $(OUT)/nonlinear
 	$(BIN)/whipple render --bike benchmark --speeds 0,1,2,4,5,6,7,10 --out $(OUT)/render
-	@echo "demo outputs in $(OUT)/ (report: $(OUT)/compare/report.md)"
+	@echo "demo outputs in $(OUT)/ (reports: $(OUT)/compare/report.md, $(OUT)/nonlinear/report.md)"
 
 test: setup
 	$(BIN)/ruff check .
