@@ -97,14 +97,14 @@ class ConstantTorque:
 
 @dataclass
 class CaseResult:
-    """One case (kick, IFToMM manoeuvre or steady turn).
+    """One case (kick, IFToMM manoeuvre, fall or steady turn).
 
     Attributes
     ----------
     label : str
-        ``v5_k0.1``, ``M1``, ``turn``.
+        ``v5_k0.1``, ``M1``, ``fall``, ``turn``.
     kind : str
-        ``kick``, ``iftomm`` or ``turn``.
+        ``kick``, ``iftomm``, ``fall`` or ``turn``.
     speed, kick : float
         Initial speed (m/s) and roll rate (rad/s).
     status : dict of str to str
@@ -225,7 +225,7 @@ class NonlinearStudy:
     speeds, kicks : list of float
         Speeds (m/s) and kicks (rad/s) of the kick cases.
     cases : list of CaseResult
-        Kick cases, then M1-M3.
+        Kick cases, then M1-M3 and the fall.
     turn : TurnResult or None
     gate : dict of float to float or None
         Per speed, the amplitude (rad) at which linear theory's weave leaves the gate
