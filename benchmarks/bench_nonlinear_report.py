@@ -5,7 +5,8 @@
 an empty folder (a temporary one by default): the eigenvalue comparison at 4, 5, 6 m/s
 (accurate profile, 8 s per speed) and the nonlinear study (3 speeds x 5 kicks of 5 s,
 each with the exact model, MuJoCo accurate and MuJoCo at twice the friction time constant;
-IFToMM M1-M3; one fall at 2.5 m/s; one 10 s steady turn), then the report. Prints the wall time of each part.
+IFToMM M1-M3; one fall at 2.5 m/s; one 10 s steady turn), then the report. Prints the
+wall time of each part.
 """
 
 from __future__ import annotations
