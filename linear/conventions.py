@@ -25,12 +25,19 @@ Linear state
     lateral position ``y`` (m) of the rear contact point: ``[phi, delta, phi_dot,
     delta_dot, psi, y]``; the forward position is ``x = v t``.
 
+Recorded traces
+    Every engine (MuJoCo, the exact model) records the traces of :data:`TRACE_UNITS`
+    (names and units), in Meijaard's axes and signs; a bicycle whose lean exceeds
+    :data:`DEFAULT_FALL_ANGLE` counts as fallen in either engine.
+
 Speed
     ``v`` (m/s) is the forward speed of the rear-wheel contact point; the rear wheel spins
     at ``-v / rR`` about its axle ``y`` (Meijaard's ``theta_R`` rate).
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -43,12 +50,41 @@ __all__ = [
     "vector_to_mujoco",
     "inertia_to_mujoco",
     "steer_axis_mujoco",
+    "TRACE_UNITS",
+    "TRACE_NAMES",
+    "DEFAULT_FALL_ANGLE",
 ]
 
 STATE_NAMES: tuple[str, ...] = ("phi", "delta", "phi_dot", "delta_dot")
 STATE_UNITS: tuple[str, ...] = ("rad", "rad", "rad/s", "rad/s")
 EIGENMOTION_STATE_NAMES: tuple[str, ...] = (*STATE_NAMES, "psi", "y")
 EIGENMOTION_STATE_UNITS: tuple[str, ...] = (*STATE_UNITS, "rad", "m")
+
+#: Lean (rad) beyond which a bicycle counts as fallen, in every engine.
+DEFAULT_FALL_ANGLE = math.radians(60.0)
+
+#: Traces every engine records, and their units.
+TRACE_UNITS: dict[str, str] = {
+    "t": "s",
+    "roll": "rad",
+    "steer": "rad",
+    "roll_rate": "rad/s",
+    "steer_rate": "rad/s",
+    "yaw": "rad",
+    "yaw_rate": "rad/s",
+    "pitch": "rad",
+    "speed": "m/s",
+    "x": "m",
+    "y": "m",
+    "rear_wheel": "rad",
+    "front_wheel": "rad",
+    "energy": "J",
+    "slip_rear": "m/s",
+    "slip_front": "m/s",
+    "slip": "m/s",
+    "steer_torque": "N m",
+}
+TRACE_NAMES: tuple[str, ...] = tuple(TRACE_UNITS)
 
 #: Rotation taking Meijaard coordinates to MuJoCo's z-up coordinates.
 MEIJAARD_TO_MUJOCO = np.diag([1.0, -1.0, -1.0])

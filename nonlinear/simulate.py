@@ -33,6 +33,7 @@ from typing import Any
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from whipple.linear.conventions import DEFAULT_FALL_ANGLE, TRACE_NAMES, TRACE_UNITS
 from whipple.linear.parameters import ParameterSet
 
 from .model import COORDINATE_NAMES, ROLL, STATE_NAMES, Whipple
@@ -52,9 +53,6 @@ __all__ = [
     "traces",
 ]
 
-#: Lean (rad) beyond which the bicycle counts as fallen: the MuJoCo engine's
-#: ``whipple.sim.rollout.DEFAULT_FALL_ANGLE`` (60 degrees).
-DEFAULT_FALL_ANGLE = math.radians(60.0)
 #: Default relative and absolute tolerances of ``solve_ivp`` (see the module docstring).
 DEFAULT_RTOL = 1e-10
 DEFAULT_ATOL = 1e-10
@@ -62,28 +60,6 @@ DEFAULT_ATOL = 1e-10
 #: conditioning (:meth:`~whipple.nonlinear.model.Whipple.conditioning`) falls below this.
 SINGULAR_CONDITIONING = 1e-3
 
-#: Traces shared with the MuJoCo engine (``whipple.sim.rollout.TRACE_UNITS``).
-TRACE_UNITS: dict[str, str] = {
-    "t": "s",
-    "roll": "rad",
-    "steer": "rad",
-    "roll_rate": "rad/s",
-    "steer_rate": "rad/s",
-    "yaw": "rad",
-    "yaw_rate": "rad/s",
-    "pitch": "rad",
-    "speed": "m/s",
-    "x": "m",
-    "y": "m",
-    "rear_wheel": "rad",
-    "front_wheel": "rad",
-    "energy": "J",
-    "slip_rear": "m/s",
-    "slip_front": "m/s",
-    "slip": "m/s",
-    "steer_torque": "N m",
-}
-TRACE_NAMES: tuple[str, ...] = tuple(TRACE_UNITS)
 #: Traces only the exact model records.
 EXTRA_TRACE_UNITS: dict[str, str] = {
     "pitch_rate": "rad/s",

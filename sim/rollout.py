@@ -34,6 +34,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
+from whipple.linear.conventions import DEFAULT_FALL_ANGLE, TRACE_NAMES, TRACE_UNITS
 from whipple.linear.parameters import ParameterSet
 from whipple.models.mjcf import BuiltModel, build, build_from_xml
 from whipple.models.profiles import Profile
@@ -57,31 +58,6 @@ __all__ = [
     "record_bytes",
 ]
 
-#: Lean (rad) beyond which a bicycle counts as fallen.
-DEFAULT_FALL_ANGLE = math.radians(60.0)
-
-#: Recorded traces and their units.
-TRACE_UNITS: dict[str, str] = {
-    "t": "s",
-    "roll": "rad",
-    "steer": "rad",
-    "roll_rate": "rad/s",
-    "steer_rate": "rad/s",
-    "yaw": "rad",
-    "yaw_rate": "rad/s",
-    "pitch": "rad",
-    "speed": "m/s",
-    "x": "m",
-    "y": "m",
-    "rear_wheel": "rad",
-    "front_wheel": "rad",
-    "energy": "J",
-    "slip_rear": "m/s",
-    "slip_front": "m/s",
-    "slip": "m/s",
-    "steer_torque": "N m",
-}
-TRACE_NAMES: tuple[str, ...] = tuple(TRACE_UNITS)
 
 _WARNINGS = tuple(mujoco.mjtWarning(i).name for i in range(int(mujoco.mjtWarning.mjNWARNING)))
 
