@@ -81,7 +81,7 @@ class Progress:
 
     def _text(self) -> str:
         el = time.perf_counter() - self.t0
-        return f"{self.label} {self.done}/{self.total} {el:.1f} s"
+        return f"{self.label}: {self.done}/{self.total} done, {el:.1f} s"
 
     def _draw(self, force: bool = False) -> None:
         if not self.enabled or self._closed:

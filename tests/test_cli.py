@@ -613,5 +613,5 @@ def test_progress_redraws_only_on_a_terminal():
     assert tty.text.count("\n") == 1
     assert "\r" not in plain.text
     lines = plain.text.splitlines()
-    assert lines[0].startswith("work 0/50") and lines[-1].startswith("work 50/50")
+    assert lines[0].startswith("work: 0/50 done") and lines[-1].startswith("work: 50/50 done")
     assert len(lines) == 2  # rate-limited: the start and the end
