@@ -332,13 +332,39 @@ def test_report_files_are_replaced_atomically(bench, tmp_path, monkeypatch) -> N
 # 7. SIGTERM and Ctrl-C close the log with a status, without waiting for MuJoCo
 
 
+def _default_sigint() -> None:
+    """In the child: Ctrl-C's default action, as in a terminal.
+
+    A test runner started as a background job (``cmd &``) inherits SIGINT ignored, and a
+    Python started with SIGINT ignored keeps ignoring it; restore the default so that the
+    child installs its KeyboardInterrupt handler whatever started the tests.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
+def _communicate(proc: subprocess.Popen, timeout: float) -> tuple[bytes, bytes]:
+    """``proc.communicate`` that kills and reaps the child if it does not end in time."""
+    try:
+        return proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.communicate()
+        raise
+
+
 def _start_simulate(
     tmp_path: Path, *extra: str, size: int = 20_000
 ) -> tuple[subprocess.Popen, Path]:
     path = tmp_path / "sig.mcap"
     argv = [*CLI, "simulate", "--speed", "5", "--duration", "600", "--out", str(path),
             "--kick", "0.1", *extra]  # fmt: skip
-    proc = subprocess.Popen(argv, env=_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc = subprocess.Popen(
+        argv,
+        env=_env(),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        preexec_fn=_default_sigint,
+    )
     partial = path.with_name(path.name + ".partial")
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline:
@@ -358,7 +384,7 @@ def test_signal_closes_the_log_with_a_status(tmp_path, sig, status) -> None:
     proc, path = _start_simulate(tmp_path)
     t0 = time.monotonic()
     proc.send_signal(sig)
-    _, err = proc.communicate(timeout=30)
+    _, err = _communicate(proc, 30)
     latency = time.monotonic() - t0
     expected = 143 if sig == signal.SIGTERM else 130  # 128 + signal number, as the shell
     assert proc.returncode == expected, (proc.returncode, err)
@@ -375,7 +401,7 @@ def test_interrupt_does_not_wait_for_a_long_step(tmp_path) -> None:
     time.sleep(1.5)
     t0 = time.monotonic()
     proc.send_signal(signal.SIGINT)
-    proc.communicate(timeout=30)
+    _communicate(proc, 30)
     assert time.monotonic() - t0 < 1.0
     assert read_log(path).metadata["result"]["status"] == "interrupted"
 
