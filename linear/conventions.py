@@ -53,6 +53,7 @@ __all__ = [
     "TRACE_UNITS",
     "TRACE_NAMES",
     "DEFAULT_FALL_ANGLE",
+    "TraceAccess",
 ]
 
 STATE_NAMES: tuple[str, ...] = ("phi", "delta", "phi_dot", "delta_dot")
@@ -85,6 +86,27 @@ TRACE_UNITS: dict[str, str] = {
     "steer_torque": "N m",
 }
 TRACE_NAMES: tuple[str, ...] = tuple(TRACE_UNITS)
+
+
+class TraceAccess:
+    """What every engine's result offers over its ``traces`` and ``status`` attributes."""
+
+    traces: dict[str, np.ndarray]
+    status: str
+
+    @property
+    def fallen(self) -> bool:
+        """True if the bicycle fell over before the requested duration."""
+        return self.status == "fallen"
+
+    @property
+    def t(self) -> np.ndarray:
+        """Record times (s)."""
+        return self.traces["t"]
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.traces[name]
+
 
 #: Rotation taking Meijaard coordinates to MuJoCo's z-up coordinates.
 MEIJAARD_TO_MUJOCO = np.diag([1.0, -1.0, -1.0])

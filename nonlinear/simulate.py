@@ -33,7 +33,12 @@ from typing import Any
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from whipple.linear.conventions import DEFAULT_FALL_ANGLE, TRACE_NAMES, TRACE_UNITS
+from whipple.linear.conventions import (
+    DEFAULT_FALL_ANGLE,
+    TRACE_NAMES,
+    TRACE_UNITS,
+    TraceAccess,
+)
 from whipple.linear.parameters import ParameterSet
 
 from .model import COORDINATE_NAMES, ROLL, STATE_NAMES, Whipple
@@ -97,7 +102,7 @@ class _NonFinite(ArithmeticError):
 
 
 @dataclass
-class ExactRollout:
+class ExactRollout(TraceAccess):
     """Result of one exact rollout.
 
     Attributes
@@ -142,19 +147,6 @@ class ExactRollout:
     record_rate: float = 200.0
     wall_time: float = 0.0
     metadata: dict = field(default_factory=dict)
-
-    @property
-    def fallen(self) -> bool:
-        """True if the bicycle fell over before ``duration``."""
-        return self.status == "fallen"
-
-    @property
-    def t(self) -> np.ndarray:
-        """Record times (s)."""
-        return self.traces["t"]
-
-    def __getitem__(self, name: str) -> np.ndarray:
-        return self.traces[name]
 
 
 def _as_function(torque: Torque, name: str) -> Callable[[float], float] | None:

@@ -34,7 +34,12 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from whipple.linear.conventions import DEFAULT_FALL_ANGLE, TRACE_NAMES, TRACE_UNITS
+from whipple.linear.conventions import (
+    DEFAULT_FALL_ANGLE,
+    TRACE_NAMES,
+    TRACE_UNITS,
+    TraceAccess,
+)
 from whipple.linear.parameters import ParameterSet
 from whipple.models.mjcf import BuiltModel, build, build_from_xml
 from whipple.models.profiles import Profile
@@ -102,7 +107,7 @@ def _collecting(fn):
 
 
 @dataclass
-class Rollout:
+class Rollout(TraceAccess):
     """Result of one rollout.
 
     Attributes
@@ -150,19 +155,6 @@ class Rollout:
     wall_time: float
     metadata: dict = field(default_factory=dict)
     warnings: list[str] = field(default_factory=list)
-
-    @property
-    def fallen(self) -> bool:
-        """True if the bicycle fell over before ``duration``."""
-        return self.status == "fallen"
-
-    @property
-    def t(self) -> np.ndarray:
-        """Record times (s)."""
-        return self.traces["t"]
-
-    def __getitem__(self, name: str) -> np.ndarray:
-        return self.traces[name]
 
 
 #: Largest memory (bytes) that the records of one rollout may take.
