@@ -16,6 +16,7 @@ Steady relations (section V, "Effect of steer torque" and "Effect of lean torque
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -26,6 +27,18 @@ from .papadopoulos import P17, Papadopoulos17, appendix_a, from_benchmark, front
 from .parameters import ParameterSet
 
 __all__ = [
+    "assemblies",
+    "steady_turning",
+    "det_k_zero_speeds",
+    "positive_intervals",
+    "MomentResponse",
+    "constant_moment_response",
+    "tricycle_ranges",
+    "tricycle_torque",
+    "smooth_ramp",
+    "sine_history",
+    "sampled_history",
+    "steady_side_forces",
     "steady_turn_torque",
     "steady_response",
     "tricycle",
@@ -39,6 +52,168 @@ def _p17(p: P17 | ParameterSet):
     if isinstance(p, ParameterSet):
         return from_benchmark(p)
     return p.values if isinstance(p, Papadopoulos17) else p
+
+
+def as_p17(p: P17 | ParameterSet) -> dict[str, float]:
+    """The 17 parameters (and ``g``) of a bicycle as a plain dict of floats."""
+    return {k: float(v) for k, v in _p17(p).items()}
+
+
+def assemblies(p: P17 | ParameterSet) -> dict[str, float]:
+    """Per-assembly quantities derived from the 17 parameters (Fig. A1, A4, A7).
+
+    Returns
+    -------
+    dict of str to float
+        ``m_r`` (kg), ``l_r``, ``h_r`` (m): rear-assembly mass and mass centre from
+        ``P_r`` (``m_t l_t = m_r l_r + m_f (c_w + l_f)``, ``m_t h_t = m_r h_r + m_f h_f``);
+        ``d`` (m): front mass centre ahead of the steer axis; ``nu`` (kg m); ``N_f``,
+        ``N_r`` (N): static vertical loads of Fig. A7, ``m_t g l_t / c_w`` and the rest.
+    """
+    q = as_p17(p)
+    mr = q["m_t"] - q["m_f"]
+    lr = (q["m_t"] * q["l_t"] - q["m_f"] * (q["c_w"] + q["l_f"])) / mr
+    hr = (q["m_t"] * q["h_t"] - q["m_f"] * q["h_f"]) / mr
+    nf = q["m_t"] * q["g"] * q["l_t"] / q["c_w"]
+    return {
+        "m_r": mr,
+        "l_r": lr,
+        "h_r": hr,
+        "d": float(front_distance(q)),
+        "nu": float(q["m_f"] * front_distance(q) + q["m_t"] * q["l_t"] * q["c_f"] / q["c_w"]),
+        "N_f": nf,
+        "N_r": q["m_t"] * q["g"] - nf,
+    }
+
+
+def _det(k: np.ndarray) -> np.ndarray:
+    return k[..., 0, 0] * k[..., 1, 1] - k[..., 0, 1] * k[..., 1, 0]
+
+
+def steady_turning(p: P17 | ParameterSet, speed: float | np.ndarray) -> dict[str, np.ndarray]:
+    """Steady turning against speed (section V, "Effect of steer torque" / "lean torque").
+
+    With ``kappa = cos(lambda) / c_w`` the path curvature per unit steer (Appendix A:
+    ``theta' = V kappa psi`` in a steady turn), per unit steer ``psi`` (rad) of a
+    balanced turn (``M_chi = 0``)::
+
+        M_psi_bal / psi = det K / K_chichi         chi_bal / psi = -K_chipsi / K_chichi
+
+    and per unit curvature (1/m) the same divided by ``kappa``. Under a constant lean
+    moment with the handlebar free (``M_psi = 0``)::
+
+        chi / M_chi = K_psipsi / det K             psi / M_chi = -K_psichi / det K
+
+    and, to ride *straight* under ``M_chi`` (``psi = 0``), ``chi = M_chi / K_chichi`` and
+    ``M_psi / M_chi = K_psichi / K_chichi`` (section V, bracketed remark).
+
+    Parameters
+    ----------
+    p : Papadopoulos17, mapping or ParameterSet
+        One bicycle.
+    speed : float or ndarray
+        Forward speeds ``V`` (m/s).
+
+    Returns
+    -------
+    dict of str to ndarray
+        ``K_chichi, K_chipsi, K_psichi, K_psipsi`` (N m/rad), ``detK`` (N^2 m^2/rad^2;
+        equal to ``E`` of the quartic), ``torque_per_steer`` (N m/rad),
+        ``lean_per_steer`` (rad/rad), ``curvature_per_steer`` (1/(m rad)),
+        ``torque_per_curvature`` (N m^2), ``lean_per_curvature`` (rad m),
+        ``lean_per_lean_moment``, ``steer_per_lean_moment`` (rad/(N m)),
+        ``straight_steer_moment_per_lean_moment`` (1). Entries divided by ``det K`` are
+        infinite where ``det K = 0``.
+    """
+    q = _p17(p)
+    v = np.asarray(speed, dtype=float)
+    _, _, k = appendix_a(q, v)
+    det = _det(k)
+    kap = np.cos(q["lambda"]) / q["c_w"]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        tps = det / k[..., 0, 0]
+        lps = -k[..., 0, 1] / k[..., 0, 0]
+        return {
+            "K_chichi": k[..., 0, 0] + 0 * v,
+            "K_chipsi": k[..., 0, 1],
+            "K_psichi": k[..., 1, 0] + 0 * v,
+            "K_psipsi": k[..., 1, 1],
+            "detK": det,
+            "torque_per_steer": tps,
+            "lean_per_steer": lps,
+            "curvature_per_steer": kap + 0 * v,
+            "torque_per_curvature": tps / kap,
+            "lean_per_curvature": lps / kap,
+            "lean_per_lean_moment": k[..., 1, 1] / det,
+            "steer_per_lean_moment": -k[..., 1, 0] / det,
+            "straight_steer_moment_per_lean_moment": k[..., 1, 0] / k[..., 0, 0] + 0 * v,
+        }
+
+
+def positive_intervals(polys: list[np.ndarray], upper: float = np.inf) -> list[tuple[float, float]]:
+    """Intervals of ``x`` in ``(0, upper)`` where every polynomial is positive.
+
+    Parameters
+    ----------
+    polys : list of array_like
+        Coefficients, lowest power first (``c0 + c1 x + c2 x^2 ...``).
+    upper : float
+        Right end of the search (``inf`` for none).
+
+    Returns
+    -------
+    list of (float, float)
+        Open intervals, merged; the right end is ``inf`` where it has none.
+    """
+    roots: list[float] = []
+    for c in polys:
+        c = np.trim_zeros(np.asarray(c, dtype=float), "b")
+        if c.size > 1:
+            for r in np.roots(c[::-1]):
+                if abs(r.imag) <= 1e-12 * max(1.0, abs(r)) and 0.0 < r.real < upper:
+                    roots.append(float(r.real))
+    edges = [0.0, *sorted(set(roots)), float(upper)]
+    out: list[tuple[float, float]] = []
+    for lo, hi in itertools.pairwise(edges):
+        if hi <= lo:
+            continue
+        mid = 2.0 * lo + 1.0 if not np.isfinite(hi) else 0.5 * (lo + hi)
+        if all(np.polyval(np.asarray(c, dtype=float)[::-1], mid) > 0 for c in polys):
+            if out and out[-1][1] == lo:
+                out[-1] = (out[-1][0], hi)
+            else:
+                out.append((lo, hi))
+    return out
+
+
+def _speed_poly(f: Callable[[float], float]) -> np.ndarray:
+    """Coefficients ``[c0, c1, c2]`` of a quantity quadratic in ``V`` (from V = 0, 1, -1)."""
+    f0, f1, fm = f(0.0), f(1.0), f(-1.0)
+    return np.array([f0, 0.5 * (f1 - fm), 0.5 * (f1 + fm) - f0])
+
+
+def det_k_zero_speeds(p: P17 | ParameterSet) -> dict[str, object]:
+    """Speeds where ``det K`` (= ``E``, section V) changes sign: the capsize speed.
+
+    ``det K`` is quadratic in ``V`` when the wheel momenta are ``H = S V``: its
+    coefficients are read off at ``V = 0, +-1`` m/s.
+
+    Returns
+    -------
+    dict
+        ``poly``: ``[c0, c1, c2]`` of ``det K = c0 + c1 V + c2 V^2``
+        (N^2 m^2/rad^2, per m/s, per m^2/s^2); ``speeds``: the positive zeros (m/s),
+        ascending.
+    """
+    q = _p17(p)
+    poly = _speed_poly(lambda v: float(_det(appendix_a(q, v)[2])))
+    c = np.trim_zeros(poly, "b")
+    zeros = []
+    if c.size > 1:
+        zeros = sorted(
+            float(r.real) for r in np.roots(c[::-1]) if abs(r.imag) < 1e-9 and r.real > 0
+        )
+    return {"poly": poly, "speeds": zeros}
 
 
 def steady_turn_torque(p: P17 | ParameterSet, speed: float | np.ndarray) -> dict[str, np.ndarray]:
@@ -311,3 +486,307 @@ def steer_torque_response(
     acc = minv @ (fm - c @ x[2:] - k @ x[:2])
     forces = contact_forces(q, float(speed), x[0], x[1], x[2], x[3], acc[0], acc[1])
     return ForcedResponse(t, x[0], x[1], x[2], x[3], acc[0], acc[1], fm[1], forces)
+
+
+# ------------------------------------------------------------ constant-moment response
+
+
+@dataclass(frozen=True)
+class MomentResponse:
+    """Response from rest to a constant lean or steer moment (section V, Appendix B).
+
+    Attributes
+    ----------
+    speed : float
+        Forward speed (m/s).
+    moment : str
+        ``"steer"`` (``M_psi``) or ``"lean"`` (``M_chi``).
+    magnitude : float
+        The moment (N m; ``M_psi > 0`` turns the handlebar left, ``M_chi > 0`` tips right).
+    history : ForcedResponse
+        The motion and the wheel forces along it.
+    initial_chi_ddot, initial_psi_ddot : float
+        Accelerations at ``t = 0+`` (rad/s^2): ``M^-1 f``.
+    steady_chi, steady_psi : float
+        The steady prediction ``K^-1 f`` (rad); reached only if ``stable``.
+    psi_sign_changes, chi_sign_changes : list of float
+        Times (s) where ``psi`` and ``chi`` change sign after ``t = 0``.
+    eigenvalues : ndarray of complex
+        Of the unforced equations at this speed (1/s).
+    stable : bool
+        All eigenvalues with negative real part.
+    """
+
+    speed: float
+    moment: str
+    magnitude: float
+    history: ForcedResponse
+    initial_chi_ddot: float
+    initial_psi_ddot: float
+    steady_chi: float
+    steady_psi: float
+    psi_sign_changes: list[float]
+    chi_sign_changes: list[float]
+    eigenvalues: np.ndarray
+    stable: bool
+
+
+def _crossings(sol, index: int, t: np.ndarray) -> list[float]:
+    from scipy.optimize import brentq
+
+    y = sol.sol(t)[index]
+    out = []
+    for i in range(1, len(t) - 1):
+        a, b = y[i], y[i + 1]
+        if a == 0.0 or a * b < 0.0:
+            out.append(float(brentq(lambda s: sol.sol(s)[index], t[i], t[i + 1], xtol=1e-12)))
+    return out
+
+
+def constant_moment_response(
+    p: P17 | ParameterSet,
+    speed: float,
+    moment: str = "steer",
+    magnitude: float = 1.0,
+    duration: float = 30.0,
+    n: int = 1501,
+) -> MomentResponse:
+    """Integrate from rest under a constant steer or lean moment (section V).
+
+    Parameters
+    ----------
+    p : Papadopoulos17, mapping or ParameterSet
+        One bicycle.
+    speed : float
+        Forward speed (m/s).
+    moment : {'steer', 'lean'}
+        Which moment is applied: ``M_psi`` or ``M_chi``.
+    magnitude : float
+        The moment (N m), report's senses (``M_psi`` turns left, ``M_chi`` tips right).
+    duration : float
+        Time integrated (s).
+    n : int
+        Output times (at least 3).
+
+    Returns
+    -------
+    MomentResponse
+    """
+    if moment not in ("steer", "lean"):
+        raise ValueError(f"moment: must be 'steer' or 'lean', got {moment!r}")
+    if not (np.isfinite(magnitude)):
+        raise ValueError(f"magnitude: must be a finite number of N m, got {magnitude!r}")
+    if not (np.isfinite(duration) and duration > 0):
+        raise ValueError(f"duration: must be a positive number of seconds, got {duration!r}")
+    if n < 3:
+        raise ValueError(f"n: need at least 3 output times, got {n}")
+    q = _p17(p)
+    m, c, k = (np.asarray(x, dtype=float) for x in appendix_a(q, float(speed)))
+    f = np.array([magnitude, 0.0]) if moment == "lean" else np.array([0.0, magnitude])
+    minv = np.linalg.inv(m)
+    a = np.block([[np.zeros((2, 2)), np.eye(2)], [-minv @ k, -minv @ c]])
+    b = np.concatenate([np.zeros(2), minv @ f])
+    t = np.linspace(0.0, duration, n)
+    sol = solve_ivp(
+        lambda _t, x: a @ x + b, (0.0, duration), np.zeros(4), method="DOP853",
+        rtol=1e-11, atol=1e-14, dense_output=True,
+    )  # fmt: skip
+    x = sol.sol(t)
+    acc = (a @ x)[2:] + b[2:, None]
+    forces = contact_forces(q, float(speed), x[0], x[1], x[2], x[3], acc[0], acc[1])
+    hist = ForcedResponse(t, x[0], x[1], x[2], x[3], acc[0], acc[1], np.full_like(t, f[1]), forces)
+    eig = np.linalg.eigvals(a)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        final = np.linalg.solve(k, f) if abs(np.linalg.det(k)) > 0 else np.full(2, np.inf)
+    acc0 = minv @ f
+    return MomentResponse(
+        speed=float(speed),
+        moment=moment,
+        magnitude=float(magnitude),
+        history=hist,
+        initial_chi_ddot=float(acc0[0]),
+        initial_psi_ddot=float(acc0[1]),
+        steady_chi=float(final[0]),
+        steady_psi=float(final[1]),
+        psi_sign_changes=_crossings(sol, 1, t),
+        chi_sign_changes=_crossings(sol, 0, t),
+        eigenvalues=eig[np.argsort(-eig.real)],
+        stable=bool(np.all(eig.real < 0)),
+    )
+
+
+# ---------------------------------------------------------------------- tricycle
+
+
+def tricycle_ranges(p: P17 | ParameterSet) -> dict[str, object]:
+    """Hands-off steer stability of the tricycle (``chi = 0``) forward and backward.
+
+    The steer row ``M_psipsi psi'' + C_psipsi psi' + K_psipsi psi = 0`` with
+    ``C_psipsi = c1 V`` (odd in ``V``) and ``K_psipsi = k0 + k2 V^2`` (even: ``H_f V``
+    is ``S_f V^2``) is stable where ``C_psipsi > 0`` and ``K_psipsi > 0``
+    (``M_psipsi > 0``). Running backward (``V < 0``, the shopping cart of Appendix B)
+    flips the sign of the damping only.
+
+    Returns
+    -------
+    dict
+        ``C_poly``, ``K_poly``: ``[c0, c1, c2]`` in ``V`` (N m s/rad per (m/s)^i,
+        N m/rad per (m/s)^i); ``M_psipsi`` (kg m^2); ``forward``: stable intervals of
+        forward speed (m/s), ``backward``: of backward speed ``|V|`` (m/s); right ends
+        ``inf`` for none.
+    """
+    q = _p17(p)
+    cp = _speed_poly(lambda v: float(appendix_a(q, v)[1][1, 1]))
+    kp = _speed_poly(lambda v: float(appendix_a(q, v)[2][1, 1]))
+    mpp = float(appendix_a(q, 0.0)[0][1, 1])
+    flip = np.array([1.0, -1.0, 1.0])
+    sgn = 1.0 if mpp > 0 else -1.0
+    return {
+        "C_poly": cp,
+        "K_poly": kp,
+        "M_psipsi": mpp,
+        "forward": positive_intervals([sgn * cp, sgn * kp]),
+        "backward": positive_intervals([sgn * cp * flip, sgn * kp * flip]),
+    }
+
+
+def tricycle_torque(
+    p: P17 | ParameterSet,
+    speed: float,
+    psi: np.ndarray,
+    psi_dot: np.ndarray,
+    psi_ddot: np.ndarray,
+) -> dict[str, np.ndarray]:
+    """Steer and supporting moments for a lean-free steer history (Appendix B, Tricycles).
+
+    ``M_psi = M_psipsi psi'' + C_psipsi psi' + K_psipsi psi`` (steer equation, ``chi = 0``);
+    ``M_chi = M_chipsi psi'' + C_chipsi psi' + K_chipsi psi`` (lean equation: the moment
+    the rear wheels must supply).
+
+    Parameters
+    ----------
+    p : Papadopoulos17, mapping or ParameterSet
+    speed : float
+        Forward speed, negative backward (m/s).
+    psi, psi_dot, psi_ddot : ndarray
+        Steer left (rad) and its rates (rad/s, rad/s^2).
+
+    Returns
+    -------
+    dict of str to ndarray
+        ``M_psi`` and ``M_chi`` (N m).
+    """
+    m, c, k = appendix_a(_p17(p), float(speed))
+    return {
+        "M_psi": m[1, 1] * psi_ddot + c[1, 1] * psi_dot + k[1, 1] * psi,
+        "M_chi": m[0, 1] * psi_ddot + c[0, 1] * psi_dot + k[0, 1] * psi,
+    }
+
+
+def smooth_ramp(t: np.ndarray, amplitude: float, rise: float) -> tuple[np.ndarray, ...]:
+    """``psi = A (1 - cos(pi t / T)) / 2`` for ``t < T``, then ``A`` (a ramp with no jumps
+    in the rate).
+
+    Parameters
+    ----------
+    t : ndarray
+        Times (s).
+    amplitude : float
+        Final steer ``A`` (rad, left positive).
+    rise : float
+        Ramp time ``T`` (s).
+
+    Returns
+    -------
+    psi, psi_dot, psi_ddot : ndarray
+        rad, rad/s, rad/s^2.
+    """
+    if not (np.isfinite(rise) and rise > 0):
+        raise ValueError(f"steer-history: ramp time must be positive, got {rise!r} s")
+    t = np.asarray(t, dtype=float)
+    w = np.pi / rise
+    on = t < rise
+    psi = np.where(on, 0.5 * amplitude * (1 - np.cos(w * t)), amplitude)
+    dpsi = np.where(on, 0.5 * amplitude * w * np.sin(w * t), 0.0)
+    ddpsi = np.where(on, 0.5 * amplitude * w * w * np.cos(w * t), 0.0)
+    return psi, dpsi, ddpsi
+
+
+def sine_history(t: np.ndarray, amplitude: float, frequency: float) -> tuple[np.ndarray, ...]:
+    """``psi = A sin(2 pi f t)``: steer (rad), rate (rad/s) and acceleration (rad/s^2)."""
+    if not (np.isfinite(frequency) and frequency > 0):
+        raise ValueError(f"steer-history: frequency must be positive, got {frequency!r} Hz")
+    w = 2 * np.pi * frequency
+    t = np.asarray(t, dtype=float)
+    return (
+        amplitude * np.sin(w * t),
+        amplitude * w * np.cos(w * t),
+        -amplitude * w * w * np.sin(w * t),
+    )
+
+
+def sampled_history(t: np.ndarray, psi: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Rates of a sampled steer history by a cubic spline (not-a-knot) through the samples.
+
+    Raises
+    ------
+    ValueError
+        ``steer-history: ...`` for fewer than 4 samples or times not increasing.
+    """
+    from scipy.interpolate import CubicSpline
+
+    t = np.asarray(t, dtype=float)
+    psi = np.asarray(psi, dtype=float)
+    if t.size < 4 or t.shape != psi.shape:
+        raise ValueError("steer-history: need at least 4 samples of t,psi")
+    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(psi))):
+        raise ValueError("steer-history: samples must be finite numbers")
+    if np.any(np.diff(t) <= 0):
+        raise ValueError("steer-history: times must increase strictly")
+    s = CubicSpline(t, psi)
+    return psi, s(t, 1), s(t, 2)
+
+
+# ------------------------------------------------------------------ side forces
+
+
+def steady_side_forces(
+    p: P17 | ParameterSet, speed: float | np.ndarray, steer: float = 0.01
+) -> dict[str, np.ndarray]:
+    """Wheel side forces in a balanced steady turn (Appendix B, "Lateral forces on wheels").
+
+    The turn has steer ``psi`` and the balancing lean ``chi_bal`` of
+    :func:`steady_turning`; all rates are zero, so eqs. (1) and (2b) give the horizontal
+    forces of :func:`contact_forces`. Also returned are the lateral forces with the
+    vertical loads as Appendix B prints them (``g m_r (c_w - l_r) / c_w`` rear,
+    ``g m_f l_f / c_w`` front), which are not the loads of Fig. A7.
+
+    Parameters
+    ----------
+    p : Papadopoulos17, mapping or ParameterSet
+    speed : float or ndarray
+        Forward speeds (m/s).
+    steer : float
+        ``psi`` (rad, left positive).
+
+    Returns
+    -------
+    dict of str to ndarray
+        ``chi`` (rad), ``F_Xr``, ``F_Xf``, ``lateral_r``, ``lateral_f``,
+        ``lateral_r_printed``, ``lateral_f_printed``, ``total`` (``F_Xr + F_Xf``) and
+        ``m_a`` (``m_t`` times the mass centre's lateral acceleration ``-V^2 kappa psi``),
+        all in N.
+    """
+    q = _p17(p)
+    v = np.asarray(speed, dtype=float)
+    chi = steady_turning(q, v)["lean_per_steer"] * steer
+    z = np.zeros_like(v)
+    out = {"chi": chi}
+    out.update(contact_forces(q, v, chi, steer + z, z, z, z, z))
+    a = assemblies(q)
+    g, cw, sl = q["g"], q["c_w"], np.sin(q["lambda"])
+    out["lateral_r_printed"] = out["F_Xr"] - chi * g * a["m_r"] * (cw - a["l_r"]) / cw
+    out["lateral_f_printed"] = out["F_Xf"] - (chi - steer * sl) * g * q["m_f"] * q["l_f"] / cw
+    out["total"] = out["F_Xr"] + out["F_Xf"]
+    out["m_a"] = -q["m_t"] * v * v * np.cos(q["lambda"]) / cw * steer + z
+    return out
