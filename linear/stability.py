@@ -12,23 +12,58 @@ of intervals whose ends are roots found in closed form and polished by Newton's
 method — no speed grid. ``R = 0`` is a Hopf crossing (a complex pair, the weave,
 crosses the imaginary axis); ``E = 0`` is a real root crossing zero (capsize at the
 upper end for a standard bicycle). Everything is vectorised over bicycles.
+
+General coefficients (steer damper)
+    With a steer damper (:mod:`linear.steer_devices`) ``B`` gains a constant term and
+    ``D`` a constant (and in general ``C`` a linear, ``D`` a quadratic) term, so the tests
+    are no polynomials in ``u``. :func:`general_ranges` treats ``A, B, C, D, E`` and
+    ``H = B C D - A D^2 - B^2 E`` (``= RH B D``, zero where the report's ``RH`` is) as
+    polynomials in ``V``: their real positive roots are the candidate ends, each interval
+    between them is tested at its midpoint, and each end is named by the test that
+    vanishes there. Without devices it gives :func:`stable_ranges` to rounding (tested to
+    1e-12). :func:`stable_ranges` and :func:`summary` use it whenever a damper is present.
+
+Physical speed limit
+    An end of a stable range above :data:`PHYSICAL_SPEED_LIMIT` (100 m/s) is reported but
+    flagged (``beyond_physical_limit``): the model has no air drag, tyre slip or frame
+    flexibility, all of which dominate long before, and the fastest bicycle ever ridden
+    (motor-paced, 2018) reached 82 m/s. A gyro-free benchmark (``IRyy = IFyy = 1e-12``
+    kg m^2) is stable only from 1.44e6 to 3.33e6 m/s: true of the equations, meaningless
+    for a bicycle.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.polynomial import polynomial as npoly
 from scipy.optimize import brentq
 
 from .canonical import Params
 from .eigen import _discriminant, quartic_roots, structure
-from .polynomial import StabilityCoefficients, coefficients
+from .polynomial import DeviceCoefficients, StabilityCoefficients, coefficients
 
-__all__ = ["TESTS", "StabilityRanges", "StabilitySummary", "stable_ranges", "summary"]
+__all__ = [
+    "GENERAL_TESTS",
+    "PHYSICAL_SPEED_LIMIT",
+    "TESTS",
+    "StabilityRanges",
+    "StabilitySummary",
+    "general_ranges",
+    "hurwitz_polynomials",
+    "positive_roots",
+    "stable_ranges",
+    "summary",
+]
 
 #: Names of the Routh-Hurwitz tests, in the order of the boundary codes.
 TESTS: tuple[str, ...] = ("B", "C", "D", "E", "RH")
+#: All tests checked by :func:`general_ranges` (``A = a0`` never changes sign).
+GENERAL_TESTS: tuple[str, ...] = ("A", *TESTS)
+#: Speed (m/s) above which an end of a stable range is flagged ``beyond_physical_limit``.
+PHYSICAL_SPEED_LIMIT = 100.0
 _NONE = -1
 
 
@@ -107,9 +142,13 @@ def stable_ranges(p: Params | StabilityCoefficients, vmax: float = np.inf) -> St
     -------
     StabilityRanges
         Up to three intervals per bicycle (the tests allow no more between their at
-        most five roots with the required signs).
+        most five roots with the required signs); for :class:`DeviceCoefficients` (a
+        steer damper) found by :func:`general_ranges`, bicycle by bicycle, with as many
+        slots as the most intervals found (at least three).
     """
     c = p if isinstance(p, StabilityCoefficients) else coefficients(p)
+    if isinstance(c, DeviceCoefficients):
+        return _general_as_ranges(c, vmax)
     r0, r1, r2 = c.hurwitz_poly()
     ra, rb = _quadratic_roots_u(r0, r1, r2)
     nan = np.full(np.shape(ra), np.nan)
@@ -180,6 +219,170 @@ def stable_ranges(p: Params | StabilityCoefficients, vmax: float = np.inf) -> St
     )
 
 
+def _field_at(c: StabilityCoefficients, idx: tuple) -> StabilityCoefficients:
+    """The bicycle at index ``idx`` of a vectorised set of coefficients."""
+    names = [f.name for f in dataclasses.fields(c)]
+    shape = np.broadcast_shapes(*(np.shape(getattr(c, k)) for k in names))
+    vals = {k: np.broadcast_to(np.asarray(getattr(c, k), dtype=float), shape)[idx] for k in names}
+    return type(c)(**vals)
+
+
+def hurwitz_polynomials(c: StabilityCoefficients) -> dict[str, np.ndarray]:
+    """The Routh-Hurwitz tests of one bicycle as polynomials in the speed ``V``.
+
+    Parameters
+    ----------
+    c : StabilityCoefficients or DeviceCoefficients
+        One bicycle (scalar coefficients).
+
+    Returns
+    -------
+    dict of str to ndarray
+        Keyed by :data:`GENERAL_TESTS`: ascending coefficients (``V^k`` at index ``k``, V
+        in m/s) of ``A, B, C, D, E`` and, under ``"RH"``, of ``H = B C D - A D^2 - B^2 E``
+        (``= RH B D``: it has the sign and the positive roots of the report's ``RH``
+        wherever ``B, D > 0``; without devices ``H = V^2 R(V^2)``).
+    """
+    sp = {k: np.asarray(v, dtype=float) for k, v in c.speed_poly().items()}
+    if any(v.ndim != 1 for v in sp.values()):
+        raise ValueError("coefficients: hurwitz_polynomials takes one bicycle")
+    a, b, cc, d, e = (sp[k] for k in "ABCDE")
+    h = npoly.polysub(
+        npoly.polysub(
+            npoly.polymul(npoly.polymul(b, cc), d), npoly.polymul(a, npoly.polymul(d, d))
+        ),
+        npoly.polymul(npoly.polymul(b, b), e),
+    )
+    return {"A": a, "B": b, "C": cc, "D": d, "E": e, "RH": h}
+
+
+def positive_roots(poly: np.ndarray, vmax: float = np.inf) -> np.ndarray:
+    """Real roots in ``(0, vmax)`` of a real polynomial, polished by Newton's method.
+
+    Parameters
+    ----------
+    poly : ndarray, shape (n,)
+        Ascending coefficients.
+    vmax : float, optional
+        Upper limit (exclusive).
+
+    Returns
+    -------
+    ndarray
+        Sorted roots; a root of even multiplicity may be missed or doubled (it changes
+        no sign, so no stable range depends on it).
+    """
+    p = np.trim_zeros(np.asarray(poly, dtype=float), "b")
+    nz = np.flatnonzero(p)
+    if nz.size < 2:
+        return np.zeros(0)
+    q = p[nz[0] :]  # roots at V = 0 removed
+    z = np.roots(q[::-1])
+    x = z.real[(np.abs(z.imag) <= 1e-7 * np.abs(z)) & (z.real > 0)]
+    dq = npoly.polyder(q)
+    for _ in range(6):
+        f = npoly.polyval(x, q)
+        df = npoly.polyval(x, dq)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            nxt = x - f / df
+        better = np.isfinite(nxt) & (np.abs(npoly.polyval(nxt, q)) <= np.abs(f))
+        x = np.where(better, nxt, x)
+    x = np.sort(x[(x > 0) & (x < vmax)])
+    return x
+
+
+def general_ranges(
+    c: StabilityCoefficients, vmax: float = np.inf
+) -> list[tuple[float, float, str | None, str | None]]:
+    """Stable speed intervals of one bicycle whose tests are any polynomials in ``V``.
+
+    The candidate ends are the positive roots of ``A, B, C, D, E`` and ``H`` of
+    :func:`hurwitz_polynomials`; between successive candidates (and from 0, and up to
+    ``vmax`` or beyond the last) every test is evaluated at the midpoint (above the last
+    candidate: at ``max(2 x, x + 1)``), and the bicycle is stable there when all are
+    positive. Adjacent stable gaps are merged.
+
+    Parameters
+    ----------
+    c : StabilityCoefficients or DeviceCoefficients
+        One bicycle.
+    vmax : float, optional
+        Upper limit of speeds considered (m/s).
+
+    Returns
+    -------
+    list of (low, high, low_test, high_test)
+        Ends in m/s (``high = inf`` without upper end, ``vmax`` when cut there), and the
+        test of :data:`TESTS` vanishing at each end (``None`` at 0, at ``vmax`` and at
+        infinity). Where several tests vanish at one end, the one failing beyond it.
+    """
+    polys = hurwitz_polynomials(c)
+    found: list[tuple[float, str]] = []
+    for name in GENERAL_TESTS:
+        found += [(float(r), name) for r in positive_roots(polys[name], vmax)]
+    found.sort()
+    bnd: list[float] = []
+    names: list[list[str]] = []
+    for x, name in found:
+        if bnd and x - bnd[-1] <= 1e-13 * x:
+            names[-1].append(name)
+        else:
+            bnd.append(x)
+            names.append([name])
+    edges = [0.0, *bnd]
+    nexts = [*bnd, float(vmax)]
+    mids = [
+        0.5 * (e + n) if np.isfinite(n) else max(2.0 * e, e + 1.0)
+        for e, n in zip(edges, nexts, strict=True)
+    ]
+
+    def values(v: float) -> dict[str, float]:
+        return {k: float(npoly.polyval(v, polys[k])) for k in GENERAL_TESTS}
+
+    vals = [values(m) for m in mids]
+    stable = [all(x > 0 for x in v.values()) for v in vals]
+
+    def pick(i_bnd: int, gap_out: int) -> str:
+        cand = names[i_bnd]
+        failing = [t for t in cand if vals[gap_out][t] <= 0]
+        return (failing or cand)[0]
+
+    out = []
+    i = 0
+    n = len(stable)
+    while i < n:
+        if not stable[i]:
+            i += 1
+            continue
+        j = i
+        while j + 1 < n and stable[j + 1]:
+            j += 1
+        lo_t = pick(i - 1, i - 1) if i > 0 else None
+        hi_t = pick(j, j + 1) if j + 1 < n else None
+        out.append((edges[i], nexts[j], lo_t, hi_t))
+        i = j + 1
+    return out
+
+
+def _general_as_ranges(c: StabilityCoefficients, vmax: float) -> StabilityRanges:
+    """:func:`general_ranges` bicycle by bicycle, packed as :class:`StabilityRanges`."""
+    names = [f.name for f in dataclasses.fields(c)]
+    shape = np.broadcast_shapes(*(np.shape(getattr(c, k)) for k in names))
+    per = {idx: general_ranges(_field_at(c, idx), vmax) for idx in np.ndindex(shape)}
+    k = max([3, *(len(r) for r in per.values())])
+    low = np.full((*shape, k), np.nan)
+    high = np.full((*shape, k), np.nan)
+    low_test = np.full((*shape, k), _NONE)
+    high_test = np.full((*shape, k), _NONE)
+    code = {t: i for i, t in enumerate(TESTS)}
+    for idx, rows in per.items():
+        for j, (lo, hi, lt, ht) in enumerate(rows):
+            low[(*idx, j)], high[(*idx, j)] = lo, hi
+            low_test[(*idx, j)] = _NONE if lt is None else code[lt]
+            high_test[(*idx, j)] = _NONE if ht is None else code[ht]
+    return StabilityRanges(low=low, high=high, low_test=low_test, high_test=high_test)
+
+
 def _crossing_speeds(u_roots: np.ndarray) -> list[float]:
     return sorted(float(np.sqrt(u)) for u in np.atleast_1d(u_roots) if np.isfinite(u) and u > 0)
 
@@ -235,6 +438,8 @@ class StabilitySummary:
         complex pair crosses the imaginary axis (not two real roots ``s``, ``-s``).
     capsize_destabilising : list of float
         Those of ``capsize_speeds`` where ``E`` turns negative with rising speed.
+    steer_spring, steer_damper : float
+        The steer devices included (N m/rad, N m s/rad; :mod:`linear.steer_devices`).
     """
 
     stable_ranges: list[tuple[float, float | None]]
@@ -245,6 +450,8 @@ class StabilitySummary:
     coefficients: dict[str, float]
     weave_stabilising: list[float]
     capsize_destabilising: list[float]
+    steer_spring: float = 0.0
+    steer_damper: float = 0.0
 
     @property
     def stable_range(self) -> tuple[float, float | None] | None:
@@ -266,8 +473,32 @@ class StabilitySummary:
         """Lowest speed (m/s) where two real roots join, or ``None``."""
         return self.bifurcation_speeds[0] if self.bifurcation_speeds else None
 
+    @property
+    def beyond_physical_limit(self) -> bool:
+        """Whether a finite end of a stable range lies above :data:`PHYSICAL_SPEED_LIMIT`."""
+        return any(_beyond(r) for r in self.stable_ranges)
+
+    def range_details(self) -> list[dict]:
+        """Each stable range with its limiting tests and its physical-limit flag."""
+        return [
+            {
+                "low": lo,
+                "high": hi,
+                "low_test": lt,
+                "high_test": ht,
+                "beyond_physical_limit": _beyond((lo, hi)),
+            }
+            for (lo, hi), (lt, ht) in zip(self.stable_ranges, self.limiting_tests, strict=True)
+        ]
+
     def as_dict(self) -> dict:
-        """JSON-ready dictionary (the ``whipple stability --json`` contract)."""
+        """JSON-ready dictionary (the ``whipple stability --json`` contract).
+
+        The keys up to ``coefficients`` are the original contract; ``steer_spring``,
+        ``steer_damper``, ``ranges`` (:meth:`range_details`), ``physical_speed_limit``
+        and ``beyond_physical_limit`` were added after. ``null`` marks a missing value,
+        and an upper end ``null`` means no upper limit.
+        """
         return {
             "stable_range": list(self.stable_range) if self.stable_range else None,
             "stable_ranges": [list(r) for r in self.stable_ranges],
@@ -279,22 +510,58 @@ class StabilitySummary:
             "capsize_speeds": self.capsize_speeds,
             "bifurcation_speeds": self.bifurcation_speeds,
             "coefficients": self.coefficients,
+            "steer_spring": self.steer_spring,
+            "steer_damper": self.steer_damper,
+            "ranges": self.range_details(),
+            "physical_speed_limit": PHYSICAL_SPEED_LIMIT,
+            "beyond_physical_limit": self.beyond_physical_limit,
         }
 
 
-def summary(p: Params) -> StabilitySummary:
+def _beyond(rng: tuple[float, float | None]) -> bool:
+    return any(x is not None and x > PHYSICAL_SPEED_LIMIT for x in rng)
+
+
+def summary(
+    p: Params | StabilityCoefficients,
+    steer_spring: float = 0.0,
+    steer_damper: float = 0.0,
+) -> StabilitySummary:
     """Stable range, limiting tests and critical speeds of one bicycle.
 
     Parameters
     ----------
-    p : ParameterSet or mapping of floats
-        One bicycle.
+    p : ParameterSet, mapping of floats, or StabilityCoefficients
+        One bicycle (coefficients: with any devices already included).
+    steer_spring : float, optional
+        Steer-centring spring ``K`` (N m/rad; negative de-centres).
+    steer_damper : float, optional
+        Steer damper ``C`` (N m s/rad); non-zero: the ranges come from
+        :func:`general_ranges`.
 
     Returns
     -------
     StabilitySummary
     """
-    c = coefficients(p)
+    if isinstance(p, StabilityCoefficients):
+        if steer_spring or steer_damper:
+            raise ValueError("steer_spring: give devices with parameters, not coefficients")
+        c = p
+    else:
+        c = coefficients(p, steer_spring, steer_damper)
+    if isinstance(c, DeviceCoefficients):
+        polys = hurwitz_polynomials(c)
+        ranges, tests = [], []
+        for lo, hi, lt, ht in general_ranges(c):
+            ranges.append((float(lo), None if np.isinf(hi) else float(hi)))
+            tests.append((lt, ht))
+        weave = [float(v) for v in positive_roots(polys["RH"])]
+        capsize = [float(v) for v in positive_roots(polys["E"])]
+        dh, de = npoly.polyder(polys["RH"]), npoly.polyder(polys["E"])
+        weave_up = [v for v in weave if npoly.polyval(v, dh) > 0 and _is_hopf(c, v)]
+        capsize_down = [v for v in capsize if npoly.polyval(v, de) < 0]
+        return _finish(c, ranges, tests, weave, capsize, weave_up, capsize_down,
+                       steer_spring, steer_damper)  # fmt: skip
     rng = stable_ranges(c)
     ranges, tests = [], []
     for lo, hi, lt, ht in zip(rng.low, rng.high, rng.low_test, rng.high_test, strict=True):
@@ -313,6 +580,11 @@ def summary(p: Params) -> StabilitySummary:
     # crosses the imaginary axis there, so it is no weave speed.
     weave_up = [v for v, d in zip(weave, slope_r, strict=True) if d > 0 and _is_hopf(c, v)]
     capsize_down = [v for v in capsize if float(c.e2) < 0]
+    return _finish(c, ranges, tests, weave, capsize, weave_up, capsize_down,
+                   steer_spring, steer_damper)  # fmt: skip
+
+
+def _finish(c, ranges, tests, weave, capsize, weave_up, capsize_down, spring, damper):
     ends = [x for r in ranges for x in r if x is not None] + weave + capsize
     vmax = 10.0 * max([1.0, *ends])
     return StabilitySummary(
@@ -324,4 +596,6 @@ def summary(p: Params) -> StabilitySummary:
         coefficients={k: float(v) for k, v in c.as_dict().items()},
         weave_stabilising=weave_up,
         capsize_destabilising=capsize_down,
+        steer_spring=float(spring),
+        steer_damper=float(damper),
     )
