@@ -13,22 +13,49 @@ complex-step differentiation of the closed-form coefficients
 (:func:`linear.papadopoulos.coefficients` of :func:`linear.papadopoulos.from_benchmark`),
 exact to rounding (no subtractive cancellation, step 1e-30). Central finite differences
 of :func:`linear.stability.stable_ranges` check every entry.
+
+Three input levels (:mod:`linear.parameterisation`): the 26 benchmark values, the 17
+per-assembly parameters and an F1 physical design. The table is always in the input's
+own parameters ``q``: ``dv/dq = (dv/dp) (dp/dq)``, the exact benchmark gradient times the
+Jacobian of the level's conversion to the 25 (:meth:`Level.jacobian`: the identity, or
+central differences with a stated step), checked against central differences of the
+range ends of the converted design for every entry.
+
+Per unit change and elasticity
+    ``dv/dq`` is in (m/s) per unit of ``q``; the elasticity ``(q / v) dv/dq`` is
+    dimensionless (% change of ``v`` per % change of ``q``), with ``v`` the low end, the
+    high end, or for the width ``w = high - low`` the width itself: ``(q / w) dw/dq``.
+    A parameter whose value is zero has no elasticity (NaN here, ``null`` in JSON,
+    blank in CSV); without an upper end neither the high end nor the width has
+    derivatives.
 """
 
 from __future__ import annotations
 
 import csv
 import io
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from . import papadopoulos as pap
-from .parameters import PARAMETER_NAMES, UNITS, ParameterSet
+from .parameterisation import Level, benchmark_level
+from .parameters import PARAMETER_NAMES, ParameterSet
 from .polynomial import StabilityCoefficients, coefficients
 from .stability import TESTS, stable_ranges
 
-__all__ = ["Ends", "range_ends", "SensitivityRow", "sensitivity", "end_gradients", "to_csv"]
+__all__ = [
+    "Ends",
+    "range_ends",
+    "SensitivityRow",
+    "SensitivityTable",
+    "sensitivity",
+    "sensitivity_table",
+    "end_gradients",
+    "to_csv",
+    "CSV_HEADER",
+]
 
 _COMPLEX_STEP = 1e-30
 
@@ -135,16 +162,17 @@ class SensitivityRow:
     Attributes
     ----------
     name, unit : str
-        Parameter symbol and SI unit.
+        Parameter name at its level and its unit.
     value : float
         Its value (unit).
-    d_low, d_high : float
-        Analytic ``dv/dp`` of the low and high ends ((m/s)/unit).
-    fd_low, fd_high : float
-        Central finite differences of the same ((m/s)/unit).
-    el_low, el_high : float
-        Elasticities ``(p / v) dv/dp`` (dimensionless: % change of the end per % change
-        of the parameter).
+    d_low, d_high, d_width : float
+        Per unit change: exact ``dv/dq`` of the low end, the high end and the width
+        ((m/s) per unit); NaN where the end does not exist.
+    fd_low, fd_high, fd_width : float
+        Central finite differences of the same ((m/s) per unit).
+    el_low, el_high, el_width : float
+        Elasticities ``(q / v) dv/dq`` (dimensionless; ``v`` the end, or the width for
+        ``el_width``); NaN for ``q = 0`` or a missing end.
     """
 
     name: str
@@ -156,68 +184,243 @@ class SensitivityRow:
     fd_high: float
     el_low: float
     el_high: float
+    d_width: float = math.nan
+    fd_width: float = math.nan
+    el_width: float = math.nan
+
+    def fd_ok(self, rtol: float = 1e-4, atol: float = 1e-6) -> bool:
+        """Whether each exact derivative matches its finite difference.
+
+        ``|d - fd| <= rtol |d| + atol`` ((m/s) per unit) for every existing end.
+        """
+        return all(
+            (not math.isfinite(a)) or abs(a - b) <= rtol * abs(a) + atol
+            for a, b in (
+                (self.d_low, self.fd_low),
+                (self.d_high, self.fd_high),
+                (self.d_width, self.fd_width),
+            )
+        )
+
+
+@dataclass(frozen=True)
+class SensitivityTable:
+    """A sensitivity table at the input's own level.
+
+    Attributes
+    ----------
+    level : str
+        ``benchmark``, ``assemblies17`` or ``design``.
+    bike, origin : str
+        Name and source of the bicycle.
+    ends : Ends
+        The lowest stable interval (m/s).
+    rows : list of SensitivityRow
+    jacobian : str
+        How the conversion to the benchmark parameters was differentiated.
+    fd_step : float
+        Relative step of the finite-difference check (absolute for a zero value).
+    """
+
+    level: str
+    bike: str
+    origin: str
+    ends: Ends
+    rows: list[SensitivityRow] = field(default_factory=list)
+    jacobian: str = "identity"
+    fd_step: float = 1e-6
+
+    def max_fd_error(self) -> float:
+        """Largest ``|d - fd| / max(|d|, 1e-2)`` over all entries (dimensionless)."""
+        worst = 0.0
+        for r in self.rows:
+            for a, b in ((r.d_low, r.fd_low), (r.d_high, r.fd_high), (r.d_width, r.fd_width)):
+                if math.isfinite(a):
+                    worst = max(worst, abs(a - b) / max(abs(a), 1e-2))
+        return worst
+
+    def as_dict(self) -> dict:
+        """JSON-ready content: no NaN or inf (``null`` for a missing end or elasticity)."""
+        e = self.ends
+        return {
+            "bike": self.bike,
+            "origin": self.origin,
+            "level": self.level,
+            "stable_range": {
+                "low": _num(e.low),
+                "high": _num(e.high),
+                "width": _num(e.width),
+                "low_test": e.low_test,
+                "high_test": e.high_test,
+            },
+            "labels": {
+                "per_unit": "dv/dq: (m/s) per unit of the parameter q",
+                "elasticity": "(q/v) dv/dq, dimensionless; v the end, or the width for width; "
+                "null for q = 0",
+                "finite_difference": "central differences of the range ends, relative step "
+                f"{self.fd_step:g} (absolute for q = 0), same unit as per_unit",
+            },
+            "jacobian": self.jacobian,
+            "max_fd_relative_error": self.max_fd_error(),
+            "rows": [
+                {
+                    "parameter": r.name,
+                    "unit": r.unit,
+                    "value": r.value,
+                    "per_unit": {
+                        "low": _num(r.d_low),
+                        "high": _num(r.d_high),
+                        "width": _num(r.d_width),
+                    },
+                    "elasticity": {
+                        "low": _num(r.el_low),
+                        "high": _num(r.el_high),
+                        "width": _num(r.el_width),
+                    },
+                    "finite_difference": {
+                        "low": _num(r.fd_low),
+                        "high": _num(r.fd_high),
+                        "width": _num(r.fd_width),
+                    },
+                    "fd_ok": r.fd_ok(),
+                }
+                for r in self.rows
+            ],
+        }
+
+
+def _num(x: float) -> float | None:
+    return float(x) if math.isfinite(x) else None
+
+
+def _elasticity(q: float, v: float, d: float) -> float:
+    if q == 0.0 or not (math.isfinite(v) and math.isfinite(d)) or v == 0.0:
+        return math.nan
+    return d * q / v
+
+
+def sensitivity_table(
+    bike: ParameterSet | Level,
+    names: tuple[str, ...] | None = None,
+    rel_step: float = 1e-6,
+) -> SensitivityTable:
+    """Sensitivity of the stable range to each parameter of the input's own level.
+
+    Parameters
+    ----------
+    bike : ParameterSet or Level
+        A benchmark parameter set, or any :class:`linear.parameterisation.Level`.
+    names : tuple of str, optional
+        Parameters (default all the level's).
+    rel_step : float
+        Relative step of the finite-difference check and of a central-difference
+        Jacobian (absolute for a zero value).
+
+    Returns
+    -------
+    SensitivityTable
+
+    Raises
+    ------
+    ValueError
+        ``bike: ...`` when the bicycle is nowhere self-stable; ``names: ...`` for an
+        unknown parameter.
+    """
+    level = benchmark_level(bike) if isinstance(bike, ParameterSet) else bike
+    names = tuple(level.canonical_name(k) for k in (names or level.names))
+    for k in names:
+        if k not in level.values:
+            raise ValueError(f"names: unknown parameter {k!r} of level {level.kind}")
+    base26 = level.benchmark_values()
+    ends, g_lo, g_hi = end_gradients(base26, PARAMETER_NAMES)
+    if not math.isfinite(ends.low):
+        raise ValueError(f"bike: {level.name} is nowhere self-stable; no range to differentiate")
+    jac, method = level.jacobian(names, rel_step=rel_step)
+    d_lo = np.nan_to_num(g_lo) @ jac if np.all(np.isfinite(g_lo)) else np.full(len(names), np.nan)
+    d_hi = g_hi @ jac if np.all(np.isfinite(g_hi)) else np.full(len(names), np.nan)
+    rows = []
+    for i, k in enumerate(names):
+        q = level.values[k]
+        h = level.step(k, rel_step)
+        eu = range_ends(level.benchmark_values({k: q + h}))
+        ed = range_ends(level.benchmark_values({k: q - h}))
+        fd_lo = (eu.low - ed.low) / (2 * h)
+        if math.isfinite(ends.high):
+            fd_hi = (eu.high - ed.high) / (2 * h)
+            fd_w = (eu.width - ed.width) / (2 * h)
+        else:
+            fd_hi = fd_w = math.nan
+        dl, dh = float(d_lo[i]), float(d_hi[i])
+        dw = dh - dl
+        rows.append(
+            SensitivityRow(
+                name=k,
+                unit=level.units[k],
+                value=q,
+                d_low=dl,
+                d_high=dh,
+                fd_low=float(fd_lo),
+                fd_high=float(fd_hi),
+                el_low=_elasticity(q, ends.low, dl),
+                el_high=_elasticity(q, ends.high, dh),
+                d_width=dw,
+                fd_width=float(fd_w),
+                el_width=_elasticity(q, ends.width, dw),
+            )
+        )
+    return SensitivityTable(level.kind, level.name, level.origin, ends, rows, method, rel_step)
 
 
 def sensitivity(
-    p: ParameterSet, names: tuple[str, ...] | None = None, rel_step: float = 1e-6
+    p: ParameterSet | Level, names: tuple[str, ...] | None = None, rel_step: float = 1e-6
 ) -> tuple[Ends, list[SensitivityRow]]:
     """Sensitivity table of the stable range (analytic, checked by finite differences).
 
     Parameters
     ----------
-    p : ParameterSet
-        Benchmark parameters of one bicycle with a stable range.
+    p : ParameterSet or Level
+        One bicycle with a stable range (benchmark parameters, or any level).
     names : tuple of str, optional
-        Parameters (default all 26).
+        Parameters (default all of the level).
     rel_step : float
-        Relative step of the central differences (absolute ``rel_step`` m or kg ...
-        for a zero parameter).
+        Relative step of the central differences (absolute ``rel_step`` in the
+        parameter's unit for a zero parameter).
 
     Returns
     -------
     ends : Ends
     rows : list of SensitivityRow
     """
-    names = tuple(names or PARAMETER_NAMES)
-    base = p.as_dict()
-    ends, d_lo, d_hi = end_gradients(base, names)
-    rows = []
-    for i, k in enumerate(names):
-        h = rel_step * abs(base[k]) if base[k] != 0 else rel_step
-        up, dn = dict(base), dict(base)
-        up[k] += h
-        dn[k] -= h
-        eu, ed = range_ends(up), range_ends(dn)
-        fd_lo = (eu.low - ed.low) / (2 * h)
-        fd_hi = (eu.high - ed.high) / (2 * h) if np.isfinite(ends.high) else np.nan
-        v = base[k]
-        rows.append(
-            SensitivityRow(
-                name=k,
-                unit=UNITS[k],
-                value=v,
-                d_low=float(d_lo[i]),
-                d_high=float(d_hi[i]),
-                fd_low=float(fd_lo),
-                fd_high=float(fd_hi),
-                el_low=float(d_lo[i] * v / ends.low),
-                el_high=float(d_hi[i] * v / ends.high),
-            )
-        )
-    return ends, rows
+    t = sensitivity_table(p, names, rel_step)
+    return t.ends, t.rows
+
+
+#: Header of :func:`to_csv`: per-unit derivatives ((m/s) per unit), their finite
+#: differences, and elasticities (dimensionless).
+CSV_HEADER: tuple[str, ...] = (
+    "parameter", "unit", "value",
+    "per_unit_dlow_dq", "per_unit_dhigh_dq", "per_unit_dwidth_dq",
+    "fd_per_unit_dlow_dq", "fd_per_unit_dhigh_dq", "fd_per_unit_dwidth_dq",
+    "elasticity_low", "elasticity_high", "elasticity_width",
+)  # fmt: skip
+
+
+def _cell(x: float) -> str:
+    return repr(float(x)) if math.isfinite(x) else ""
 
 
 def to_csv(rows: list[SensitivityRow]) -> str:
-    """CSV text of a sensitivity table (header row, full precision)."""
+    """CSV text of a sensitivity table (header :data:`CSV_HEADER`, full precision).
+
+    A missing value (no upper end; elasticity of a zero parameter) is an empty cell.
+    """
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
-    w.writerow(
-        ["parameter", "unit", "value", "dlow_dp", "dhigh_dp", "fd_dlow_dp", "fd_dhigh_dp",
-         "elasticity_low", "elasticity_high"]
-    )  # fmt: skip
+    w.writerow(CSV_HEADER)
     for r in rows:
         w.writerow(
-            [r.name, r.unit, repr(r.value), repr(r.d_low), repr(r.d_high), repr(r.fd_low),
-             repr(r.fd_high), repr(r.el_low), repr(r.el_high)]
-        )  # fmt: skip
+            [r.name, r.unit, repr(r.value)]
+            + [_cell(x) for x in (r.d_low, r.d_high, r.d_width, r.fd_low, r.fd_high, r.fd_width)]
+            + [_cell(x) for x in (r.el_low, r.el_high, r.el_width)]
+        )
     return buf.getvalue()
