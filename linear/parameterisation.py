@@ -46,7 +46,6 @@ import numpy as np
 from .parameters import (
     PARAMETER_NAMES,
     UNITS,
-    InertiaWarning,
     ParameterError,
     ParameterSet,
     file_kind,
@@ -87,6 +86,7 @@ _LIST_LABELS: dict[str, tuple[str, ...]] = {
 }
 
 _ASSEMBLY_TABLES = {"rear", "front", "geometry"}
+_COMPLEX_STEP = 1e-30
 
 
 @dataclass(frozen=True)
@@ -105,11 +105,14 @@ class Level:
         Name of the bicycle.
     origin : str
         Where it came from: a file name or a built-in name.
-    to_values : callable
-        ``to_values(values) -> dict`` of the 26 benchmark values (validated; raises
+    to_set : callable
+        ``to_set(values) -> ParameterSet``: the validated benchmark parameters (raises
         :class:`linear.parameters.ParameterError` for an invalid design).
     write : callable
         ``write(values, comments) -> str``: TOML text of a bicycle of this level.
+    raw : callable or None
+        ``raw(values) -> dict`` of the 26 benchmark values without validation and free
+        of float casts (complex-step safe), where the level has one.
     """
 
     kind: str
@@ -117,8 +120,11 @@ class Level:
     units: dict[str, str]
     name: str
     origin: str
-    to_values: Callable[[Mapping[str, float]], dict[str, float]] = field(repr=False)
+    to_set: Callable[[Mapping[str, float]], ParameterSet] = field(repr=False)
     write: Callable[[Mapping[str, float], Sequence[str]], str] = field(repr=False)
+    raw: Callable[[Mapping[str, object]], Mapping[str, object]] | None = field(
+        default=None, repr=False
+    )
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -127,18 +133,20 @@ class Level:
 
     def benchmark_values(self, values: Mapping[str, float] | None = None) -> dict[str, float]:
         """The 26 benchmark values of ``values`` (default: this bicycle's)."""
+        return dict(self.parameter_set(values).values)
+
+    def parameter_set(self, values: Mapping[str, float] | None = None) -> ParameterSet:
+        """The validated benchmark parameter set of ``values`` (default: this bicycle's).
+
+        Warnings of the conversion (inertias within the triangle tolerance, default
+        wheels of a 17-parameter file) are not repeated here.
+        """
         merged = dict(self.values)
         if values is not None:
             merged.update(values)
         with warnings.catch_warnings():
-            warnings.simplefilter("ignore", InertiaWarning)
-            return self.to_values(merged)
-
-    def parameter_set(self, values: Mapping[str, float] | None = None) -> ParameterSet:
-        """The validated benchmark parameter set of ``values`` (default: this bicycle's)."""
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", InertiaWarning)
-            return from_mapping(self.benchmark_values(values), name=self.name, source=self.origin)
+            warnings.simplefilter("ignore", UserWarning)
+            return self.to_set(merged)
 
     def step(self, name: str, rel_step: float = JACOBIAN_STEP) -> float:
         """Central-difference step of one parameter (its unit): ``rel_step |p|``, or
@@ -181,6 +189,15 @@ class Level:
                 jac[PARAMETER_NAMES.index(k), j] = 1.0
             return jac, "identity"
         jac = np.empty((len(PARAMETER_NAMES), len(names)))
+        if self.raw is not None:
+            self.parameter_set(at)  # valid where differentiated
+            for j, k in enumerate(names):
+                h = _COMPLEX_STEP * max(abs(at[k]), 1.0)
+                pert: dict[str, object] = dict(at)
+                pert[k] = at[k] + 1j * h
+                out = self.raw(pert)
+                jac[:, j] = [np.imag(out[p]) / h for p in PARAMETER_NAMES]
+            return jac, "complex step (exact to rounding)"
         for j, k in enumerate(names):
             h = rel_step * abs(at[k]) if at[k] != 0.0 else rel_step
             up, dn = dict(at), dict(at)
@@ -203,15 +220,16 @@ class Level:
             if k not in merged:
                 raise ValueError(f"{k}: not a parameter of level {self.kind}")
             merged[k] = float(v)
-        self.benchmark_values(merged)
+        self.parameter_set(merged)
         return Level(
             self.kind,
             merged,
             self.units,
             name or self.name,
             self.origin,
-            self.to_values,
+            self.to_set,
             self.write,
+            self.raw,
         )
 
     def to_toml(self, comments: Sequence[str] = ()) -> str:
@@ -237,8 +255,8 @@ class Level:
 def benchmark_level(p: ParameterSet) -> Level:
     """The 26 benchmark parameters of ``p`` as a level (conversion: the identity)."""
 
-    def to_values(values: Mapping[str, float]) -> dict[str, float]:
-        return from_mapping(values).values
+    def to_set(values: Mapping[str, float]) -> ParameterSet:
+        return from_mapping(values, name=p.name, source=p.source, doi=p.doi)
 
     def write(values: Mapping[str, float], comments: Sequence[str]) -> str:
         q = from_mapping(values, name=p.name, source=p.source, doi=p.doi)
@@ -250,7 +268,7 @@ def benchmark_level(p: ParameterSet) -> Level:
         dict(UNITS),
         p.name,
         p.file or f"built-in '{p.name}'",
-        to_values,
+        to_set,
         write,
     )
 
@@ -395,8 +413,8 @@ def design_level(doc: Mapping, origin: str = "design") -> Level:
 
     values = flatten_design(doc)
 
-    def to_values(vals: Mapping[str, float]) -> dict[str, float]:
-        return design_to_parameters(design_with_values(doc, vals)).values
+    def to_set(vals: Mapping[str, float]) -> ParameterSet:
+        return design_to_parameters(design_with_values(doc, vals))
 
     def write(vals: Mapping[str, float], comments: Sequence[str]) -> str:
         return design_to_toml(design_with_values(doc, vals), comments)
@@ -407,10 +425,10 @@ def design_level(doc: Mapping, origin: str = "design") -> Level:
         design_units(tuple(values)),
         str(doc.get("name", "design")),
         origin,
-        to_values,
+        to_set,
         write,
     )
-    level.benchmark_values()  # validate now
+    level.parameter_set()  # validate now
     return level
 
 
@@ -418,32 +436,45 @@ def design_level(doc: Mapping, origin: str = "design") -> Level:
 
 
 def assemblies_level(a, origin: str = "") -> Level:
-    """Papadopoulos's 17 per-assembly parameters (:mod:`linear.assemblies`) as a level."""
+    """Papadopoulos's 17 per-assembly parameters (:mod:`linear.assemblies`) as a level.
+
+    Parameters
+    ----------
+    a : linear.assemblies.Assemblies17
+        The bicycle; its ``[wheels]`` entries are kept fixed (they do not change the
+        linear equations).
+    origin : str
+        Where it came from.
+
+    The conversion is :func:`linear.assemblies.to_parameter_set`; its Jacobian comes by
+    complex step through :func:`linear.assemblies.benchmark_values`.
+    """
     from . import assemblies as asm
 
-    names = tuple(a.values)
+    def make(vals: Mapping[str, float]):
+        return asm.Assemblies17(
+            asm.validate(dict(vals)), dict(a.wheels), name=a.name, source=a.source
+        )
 
-    def to_values(vals: Mapping[str, float]) -> dict[str, float]:
-        changed = {k: float(v) for k, v in vals.items() if float(v) != a.values[k]}
-        b = a.replace(**changed) if changed else a
-        return dict(asm.to_parameter_set(b).values)
+    def to_set(vals: Mapping[str, float]) -> ParameterSet:
+        return asm.to_parameter_set(make(vals))
 
     def write(vals: Mapping[str, float], comments: Sequence[str]) -> str:
-        changed = {k: float(v) for k, v in vals.items() if float(v) != a.values[k]}
-        b = a.replace(**changed) if changed else a
-        text = asm.to_toml(b)
-        head = "".join(f"# {c}".rstrip() + "\n" for c in comments)
-        return head + text
+        return asm.to_toml(make(vals), header=tuple(comments))
 
-    units = {k: asm.UNITS.get(k, "") for k in names}
+    def raw(vals: Mapping[str, object]) -> Mapping[str, object]:
+        return asm.benchmark_values(vals, a.wheels)
+
+    names = tuple(k for k in asm.NAMES if k in a.values)
     return Level(
         "assemblies17",
         {k: float(a.values[k]) for k in names},
-        units,
-        str(getattr(a, "name", "assemblies")),
-        origin or str(getattr(a, "name", "assemblies")),
-        to_values,
+        {k: asm.UNITS[k] for k in names},
+        str(a.name),
+        origin or str(getattr(a, "file", "") or a.name),
+        to_set,
         write,
+        raw,
     )
 
 
