@@ -27,7 +27,9 @@ from .papadopoulos import P17, Papadopoulos17, appendix_a, from_benchmark, front
 from .parameters import ParameterSet
 
 __all__ = [
+    "as_p17",
     "assemblies",
+    "eigenvalues",
     "steady_turning",
     "det_k_zero_speeds",
     "positive_intervals",
@@ -84,6 +86,18 @@ def assemblies(p: P17 | ParameterSet) -> dict[str, float]:
         "N_f": nf,
         "N_r": q["m_t"] * q["g"] - nf,
     }
+
+
+def eigenvalues(p: P17 | ParameterSet, speed: float | np.ndarray) -> np.ndarray:
+    """Eigenvalues (1/s) of the unforced lean and steer equations, shape ``(..., 4)``,
+    sorted by decreasing real part."""
+    m, c, k = appendix_a(_p17(p), np.asarray(speed, dtype=float))
+    m = np.broadcast_to(m, k.shape)
+    minv = np.linalg.inv(m)
+    top = np.concatenate([np.zeros_like(k), np.broadcast_to(np.eye(2), k.shape)], axis=-1)
+    bot = np.concatenate([-minv @ k, -minv @ c], axis=-1)
+    ev = np.linalg.eigvals(np.concatenate([top, bot], axis=-2))
+    return np.take_along_axis(ev, np.argsort(-ev.real, axis=-1), axis=-1)
 
 
 def _det(k: np.ndarray) -> np.ndarray:
@@ -684,8 +698,10 @@ def tricycle_torque(
 
 
 def smooth_ramp(t: np.ndarray, amplitude: float, rise: float) -> tuple[np.ndarray, ...]:
-    """``psi = A (1 - cos(pi t / T)) / 2`` for ``t < T``, then ``A`` (a ramp with no jumps
-    in the rate).
+    """Minimum-jerk ramp ``psi = A (10 s^3 - 15 s^4 + 6 s^5)``, ``s = t / T``, then ``A``.
+
+    Steer, rate and acceleration are continuous (the acceleration starts and ends at
+    zero), so the moments it needs have no jumps.
 
     Parameters
     ----------
@@ -704,11 +720,11 @@ def smooth_ramp(t: np.ndarray, amplitude: float, rise: float) -> tuple[np.ndarra
     if not (np.isfinite(rise) and rise > 0):
         raise ValueError(f"steer-history: ramp time must be positive, got {rise!r} s")
     t = np.asarray(t, dtype=float)
-    w = np.pi / rise
-    on = t < rise
-    psi = np.where(on, 0.5 * amplitude * (1 - np.cos(w * t)), amplitude)
-    dpsi = np.where(on, 0.5 * amplitude * w * np.sin(w * t), 0.0)
-    ddpsi = np.where(on, 0.5 * amplitude * w * w * np.cos(w * t), 0.0)
+    s = np.clip(t / rise, 0.0, 1.0)
+    on = (t >= 0) & (t < rise)
+    psi = amplitude * s**3 * (10 - 15 * s + 6 * s * s)
+    dpsi = np.where(on, amplitude * 30 * s * s * (1 - s) ** 2 / rise, 0.0)
+    ddpsi = np.where(on, amplitude * 60 * s * (1 - s) * (1 - 2 * s) / rise**2, 0.0)
     return psi, dpsi, ddpsi
 
 
