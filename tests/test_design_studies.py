@@ -1,0 +1,626 @@
+"""Section V and Appendix B of Papadopoulos (1987) as library functions and commands.
+
+Each test that checks a claim of the report names the section and states the numbers
+(benchmark bicycle of Meijaard et al. 2007 unless said otherwise). Reference values come
+from an independent computation: Meijaard's canonical matrices (published or rebuilt from
+the 25 parameters), a matrix exponential, 3-D rigid-body kinematics, or an integration.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+from scipy.linalg import expm
+from scipy.optimize import brentq
+from scipy.spatial.transform import Rotation
+
+from whipple.cli import main
+from whipple.linear import papadopoulos as pap
+from whipple.linear.canonical import canonical
+from whipple.linear.disturbances import (
+    default_points,
+    fixed_lines,
+    lean_steer,
+    lean_steer_gains,
+    lean_steer_ranges,
+    misalignment,
+    point_force_moments,
+    sidewind,
+    skateboard,
+)
+from whipple.linear.parameters import load
+from whipple.linear.steady import (
+    as_p17,
+    assemblies,
+    constant_moment_response,
+    det_k_zero_speeds,
+    sampled_history,
+    sine_history,
+    smooth_ramp,
+    steady_side_forces,
+    steady_turning,
+    tricycle_ranges,
+    tricycle_torque,
+)
+
+S = np.diag([1.0, -1.0])
+
+
+@pytest.fixture(scope="module")
+def bench():
+    return load("benchmark")
+
+
+@pytest.fixture(scope="module")
+def q(bench):
+    return as_p17(bench)
+
+
+def _meijaard_state(ref, v):
+    """State matrix of Meijaard's published canonical matrices (phi, delta)."""
+    m = np.array(ref["M"])
+    c = v * np.array(ref["C1"])
+    k = 9.81 * np.array(ref["K0"]) + v * v * np.array(ref["K2"])
+    mi = np.linalg.inv(m)
+    return np.block([[np.zeros((2, 2)), np.eye(2)], [-mi @ k, -mi @ c]]), mi
+
+
+# ------------------------------------------------------------------ section V: steady
+
+
+def test_det_k_is_e_and_vanishes_at_the_capsize_speed(bench, q, meijaard2007):
+    # Section V: "the determinant of the K matrix is just E" - the factor is 1 (the report's
+    # K is S K_M S, det S = -1 twice). det K = 5607.60 - 154.515 V^2 (N^2 m^2); zero at
+    # 6.024262 m/s = the published capsize speed (Meijaard 2007: 6.02426201538837),
+    # i.e. 13.5 mph, "between 10-20 mph" as the report says.
+    z = det_k_zero_speeds(bench)
+    c = pap.coefficients(q)
+    assert z["poly"][0] == pytest.approx(float(c.e0), rel=1e-12)
+    assert z["poly"][1] == pytest.approx(0.0, abs=1e-9)
+    assert z["poly"][2] == pytest.approx(float(c.e2), rel=1e-12)
+    assert z["speeds"] == pytest.approx([meijaard2007["speeds"]["capsize"]], rel=1e-9)
+    assert 10 * 0.44704 < z["speeds"][0] < 20 * 0.44704
+    v = np.linspace(0.5, 9.0, 18)
+    ref = meijaard2007["canonical"]
+    detm = [np.linalg.det(9.81 * np.array(ref["K0"]) + vi**2 * np.array(ref["K2"])) for vi in v]
+    assert np.allclose(steady_turning(bench, v)["detK"], detm, rtol=1e-9)
+
+
+def test_balanced_turn_stiffness_and_lean_against_speed(bench, meijaard2007):
+    # Section V: "K_chichi is always a large negative constant" (-794.12 N m/rad);
+    # "K_chipsi is typically positive at very low speeds (25.50 N m/rad at 0), but at
+    # normal speeds it is always negative ... proportional to V^2"; M_psi_bal and psi have
+    # opposite signs in the stable range (4.29-6.02 m/s) - the rider restrains the bar.
+    ref = meijaard2007["canonical"]
+    v = np.linspace(4.3, 6.0, 12)
+    st = steady_turning(bench, v)
+    assert np.all(st["K_chichi"] == pytest.approx(9.81 * ref["K0"][0][0], rel=1e-9))
+    assert np.all(st["torque_per_steer"] < 0)
+    k0 = steady_turning(bench, 0.0)
+    assert float(k0["K_chipsi"]) == pytest.approx(-9.81 * ref["K0"][0][1], rel=1e-9)
+    assert float(k0["K_chipsi"]) == pytest.approx(25.501, abs=1e-3)
+    hi = steady_turning(bench, np.array([10.0, 20.0]))
+    assert np.all(hi["K_chipsi"] < 0)
+    ratio = hi["K_chipsi"][1] / hi["K_chipsi"][0]
+    assert 3.9 < ratio < 4.1  # ~ V^2 (4.03)
+    # Per unit curvature: the path curvature of a steady turn is psi cos(lambda) / c_w.
+    kap = np.cos(0.1 * np.pi) / 1.02
+    assert np.allclose(st["torque_per_curvature"] * kap, st["torque_per_steer"], rtol=1e-12)
+    # Above the capsize speed the handlebar centres itself: M_psi_bal/psi > 0 (+1.159 at 6.5).
+    assert float(steady_turning(bench, 6.5)["torque_per_steer"]) == pytest.approx(1.1593, abs=1e-3)
+
+
+def test_constant_steer_moment_first_the_same_way_finally_the_opposite(bench, meijaard2007):
+    # Section V: a right-steering moment (M_psi = -1 N m) on the benchmark at 5 m/s steers
+    # right first (psi'' = -4.324 rad/s^2 at t = 0+), the lean goes left and never back,
+    # psi reverses at t = 0.5371 s and ends at +0.4552 rad (left) = K^-1 f. Checked against
+    # the matrix exponential of Meijaard's published matrices (delta = -psi).
+    r = constant_moment_response(bench, 5.0, "steer", -1.0, duration=40.0)
+    assert r.stable
+    assert r.initial_psi_ddot == pytest.approx(-4.3238, abs=1e-3)
+    assert r.initial_psi_ddot < 0 < r.steady_psi
+    assert len(r.psi_sign_changes) == 1
+    assert r.psi_sign_changes[0] == pytest.approx(0.5371, abs=1e-3)
+    assert r.chi_sign_changes == [] and np.all(r.history.chi[1:] < 0)
+    a, mi = _meijaard_state(meijaard2007["canonical"], 5.0)
+    b = np.concatenate([np.zeros(2), mi @ np.array([0.0, 1.0])])  # T_delta = -M_psi = +1
+
+    def x(t):
+        return np.linalg.solve(a, (expm(a * t) - np.eye(4)) @ b)
+
+    assert x(r.psi_sign_changes[0])[1] == pytest.approx(0.0, abs=1e-9)
+    assert -x(40.0)[1] == pytest.approx(r.history.psi[-1], rel=1e-7)
+    assert r.history.psi[-1] == pytest.approx(r.steady_psi, rel=1e-3)
+    # The same holds across the stable range: initial and final steer of opposite signs.
+    for v in (4.5, 5.5, 6.0):
+        rv = constant_moment_response(bench, v, "steer", -1.0, duration=5.0)
+        assert rv.initial_psi_ddot < 0 < rv.steady_psi
+
+
+def test_constant_lean_moment_response(bench):
+    # Section V, "Effect of lean torque": with K_psipsi > 0 (standard bicycle, 5 m/s:
+    # 58.48 N m/rad) a rightward tipping moment leans and steers right in the end:
+    # chi = +0.03352, psi = -0.01462 rad per N m; and (bracketed remark) with K_psichi > 0 it
+    # "will try (initially) to steer to the left": psi''(0+) = +0.1241 rad/s^2 and the
+    # straight-running steer moment M_psi/M_chi = K_psichi/K_chichi = -0.03211.
+    r = constant_moment_response(bench, 5.0, "lean", 1.0, duration=40.0)
+    assert r.steady_chi == pytest.approx(0.033517, rel=1e-4)
+    assert r.steady_psi == pytest.approx(-0.014616, rel=1e-4)
+    assert r.initial_psi_ddot == pytest.approx(0.12409, rel=1e-3) and r.initial_chi_ddot > 0
+    assert r.history.psi[-1] == pytest.approx(r.steady_psi, rel=1e-3)
+    st = steady_turning(bench, 5.0)
+    assert float(st["straight_steer_moment_per_lean_moment"]) == pytest.approx(-0.032113, rel=1e-4)
+
+
+# ---------------------------------------------------------- sidewind and fixed lines
+
+
+def _front_axis(q):
+    lam = q["lambda"]
+    p_axis = np.array([0.0, q["c_w"] + q["c_f"] / np.cos(lam), 0.0])
+    u = np.array([0.0, -np.sin(lam), np.cos(lam)])
+    return p_axis, u
+
+
+def _steered_positions(q, psi, front_pts, rear_pts):
+    """3-D positions (X right, Y forward, Z up) after steering the upright stationary
+    bicycle by psi (left) with the rear assembly yawing about the vertical through P_r so
+    that the front contact does not move sideways (no side slip)."""
+    p_axis, u = _front_axis(q)
+    rs = Rotation.from_rotvec(psi * u)
+    contact = np.array([0.0, q["c_w"], 0.0])
+    moved = p_axis + rs.apply(contact - p_axis)
+
+    def x_of(theta):
+        return Rotation.from_rotvec([0, 0, theta]).apply(moved)[0]
+
+    theta = brentq(x_of, -0.1, 0.1, xtol=1e-16)
+    rt = Rotation.from_rotvec([0, 0, theta])
+    front = rt.apply(p_axis + rs.apply(front_pts - p_axis))
+    rear = rt.apply(rear_pts)
+    return front, rear
+
+
+def test_fixed_lines_from_three_dimensional_virtual_work(bench, q):
+    # Section V, Fig. 4: the rear fixed line is the vertical through P_r, the front one runs
+    # from P_f to P'' = (0, 3.3855 m); lateral forces there give M_psi = 0. Independent:
+    # the generalised forces are the virtual work of the force in a steer displacement of
+    # the stationary upright bicycle (3-D rotations about the tilted steer axis, rear yaw
+    # solved so that the front contact does not slide), and in a lean about the ground line.
+    fl = fixed_lines(bench)
+    assert fl["P_double_prime"][1] == pytest.approx(3.385452, rel=1e-6)
+    rng = np.random.default_rng(1)
+    pts = np.column_stack([rng.uniform(-0.5, 1.5, 6), rng.uniform(0.0, 1.5, 6)])
+    ay, az, a0 = fl["front_line"]
+    on_front = np.array([[y, (a0 - ay * y) / az] for y in (0.0, 0.4, 0.9, q["c_w"])])
+    on_rear = np.array([[0.0, z] for z in (0.3, 1.0, 2.0)])
+    allpts = np.vstack([pts, on_front, on_rear])
+    xyz = np.column_stack([np.zeros(len(allpts)), allpts])
+    h = 1e-6
+    fp, rp = _steered_positions(q, h, xyz, xyz)
+    fm, rm = _steered_positions(q, -h, xyz, xyz)
+    dx_front = (fp[:, 0] - fm[:, 0]) / (2 * h)
+    dx_rear = (rp[:, 0] - rm[:, 0]) / (2 * h)
+    for i, (y, z) in enumerate(allpts):
+        _, mp_f = point_force_moments(bench, 1.0, (y, z), "front")
+        mx_r, mp_r = point_force_moments(bench, 1.0, (y, z), "rear")
+        assert float(mp_f) == pytest.approx(dx_front[i], abs=1e-7)
+        assert float(mp_r) == pytest.approx(dx_rear[i], abs=1e-7)
+        # lean: rotation about the ground line through P_r moves the point z per radian
+        lean = Rotation.from_rotvec([0, h, 0]).apply(xyz[i])[0] / h
+        assert float(mx_r) == pytest.approx(lean, rel=1e-6)
+    n = len(pts)
+    assert np.allclose(dx_front[n : n + 4], 0.0, atol=1e-7)
+    assert np.allclose(dx_rear[n + 4 :], 0.0, atol=1e-9)
+    # A force ahead of the front fixed line turns the handlebar away from it (right for a
+    # force to the right): M_psi < 0 at the front mass centre, 0.0971 m ahead of the line.
+    assert float(point_force_moments(bench, 1.0, default_points(bench)["front"], "front")[1]) < 0
+
+
+def _add_point_mass(values: dict, body: str, m: float, x: float, z: float) -> dict:
+    """Add a point mass at (x, z) (Meijaard axes, z down) to body B or H."""
+    v = dict(values)
+    m0, x0, z0 = v[f"m{body}"], v[f"x{body}"], v[f"z{body}"]
+    mn = m0 + m
+    xn, zn = (m0 * x0 + m * x) / mn, (m0 * z0 + m * z) / mn
+
+    def shift(mass, dx, dz):
+        return mass * np.array([dz * dz, dx * dx + dz * dz, dx * dx, -dx * dz])
+
+    add = shift(m0, x0 - xn, z0 - zn) + shift(m, x - xn, z - zn)
+    for key, d in zip(("xx", "yy", "zz", "xz"), add, strict=True):
+        v[f"I{body}{key}"] = v[f"I{body}{key}"] + d
+    v[f"m{body}"], v[f"x{body}"], v[f"z{body}"] = mn, xn, zn
+    return v
+
+
+def test_masses_on_the_fixed_lines_leave_the_steer_equation_unchanged(bench, q):
+    # Section V footnote: "Masses placed on the front and rear 'fixed lines' leave the full
+    # steer equation absolutely unchanged". Independent: Meijaard's canonical matrices from
+    # the 25 parameters with a 2 kg point mass added to the front frame on the front fixed
+    # line (and to the rear frame on the vertical through P_r); the steer rows of M, C1,
+    # K0, K2 stay the same to 1e-12, while a mass 0.1 m ahead of the line changes them.
+    fl = fixed_lines(bench)
+    ay, az, a0 = fl["front_line"]
+    base = canonical(bench.values)
+    for y in (0.3, 0.8):
+        zf = (a0 - ay * y) / az
+        for vals in (
+            _add_point_mass(bench.values, "H", 2.0, y, -zf),
+            _add_point_mass(bench.values, "B", 2.0, 0.0, -1.3),
+        ):
+            new = canonical(vals)
+            for name in ("M", "C1", "K0", "K2"):
+                assert np.allclose(getattr(new, name)[1], getattr(base, name)[1], atol=1e-12)
+            assert not np.allclose(new.M[0, 0], base.M[0, 0])
+    off = canonical(_add_point_mass(bench.values, "H", 2.0, 0.9, -(a0 - ay * 0.8) / az))
+    assert abs(off.K0[1, 1] - base.K0[1, 1]) > 1e-3
+
+
+def test_sidewind_psi_zero_condition_and_initial_ratio(bench, q, meijaard2007):
+    # Section V, "Effect of sidewind": psi = 0 in the steady response exactly when
+    # K_psichi/K_chichi = (M_psi)_w/(M_chi)_w; from the published K0 that ratio is
+    # K0_dp/K0_pp with the sign of delta = -psi: -0.032113, speed-independent. A rear force
+    # at height 1 m placed y = -K_psichi/(K_chichi mu) = 0.4305 m ahead of P_r meets it:
+    # then psi = 0 at every speed and the lean is M_chi/K_chichi (into the wind).
+    k0 = np.array(meijaard2007["canonical"]["K0"])
+    ratio = -k0[1, 0] / k0[0, 0]
+    assert ratio == pytest.approx(-0.032113, abs=1e-6)
+    st = steady_turning(bench, 5.0)
+    assert float(st["K_psichi"] / st["K_chichi"]) == pytest.approx(ratio, rel=1e-9)
+    mu = q["c_f"] / q["c_w"]
+    y = -1.0 * ratio / mu
+    assert y == pytest.approx(0.4305, abs=1e-4)
+    v = np.array([4.5, 5.0, 5.5])
+    w = sidewind(bench, v, 0.0, (1.0, 0.5), 20.0, (y, 1.0))
+    assert np.allclose(w["psi"], 0.0, atol=1e-12)
+    assert np.allclose(w["chi"], 20.0 / float(st["K_chichi"]), rtol=1e-10)
+    assert np.all(w["chi"] < 0)  # a force to the right: lean left, into the wind
+    # psi''/chi'' of the report's formula = (M^-1 f)_psi / (M^-1 f)_chi with Meijaard's M.
+    w = sidewind(bench, 5.0, 10.0, (0.95, 0.55), 40.0, (0.29, 0.89))
+    f = S @ np.array([float(w["M_chi"]), float(w["M_psi"])])
+    acc = S @ np.linalg.solve(np.array(meijaard2007["canonical"]["M"]), f)
+    assert float(w["initial_ratio"]) == pytest.approx(acc[1] / acc[0], rel=1e-9)
+
+
+# ------------------------------------------------------------------ misalignment
+
+
+def test_misaligned_front_contact_three_steps(bench, q):
+    # Section V, "Qualitative effects of misalignment": front contact 1 cm to the right.
+    # (b) lean right until the mass centre is over the contact line: chi = e l_t/(c_w h_t)
+    # = 0.003895 rad; (c) the rider steers right, M_psi = -0.8565 N m, of which the lean
+    # contributes only +0.0993 ("the effect of this small lean on the steering moment is
+    # small"); hands off the benchmark turns right (psi = -0.3898 rad at 5 m/s).
+    e = 0.01
+    m = misalignment(bench, np.array([5.0]), offset=e)
+    assert float(m["straight_chi"][0]) == pytest.approx(
+        e * q["l_t"] / (q["c_w"] * q["h_t"]), rel=1e-12
+    )
+    assert float(m["straight_M_psi"][0]) == pytest.approx(-0.85647, rel=1e-4)
+    assert abs(m["straight_M_psi_lean"][0]) < 0.12 * abs(m["straight_M_psi_load"][0])
+    assert float(m["free_psi"][0]) == pytest.approx(-0.38983, rel=1e-4)
+    # Independent 3-D statics for (c): lean the bicycle by chi about the ground line; the
+    # rider's moment cancels the moments about the (leaned) steer axis of the front load
+    # N_f at the offset contact and of the front weight (e small, so first order).
+    e = 1e-5
+    chi = e * q["l_t"] / (q["c_w"] * q["h_t"])
+    lean = Rotation.from_rotvec([0, chi, 0])
+    p_axis, u = _front_axis(q)
+    p_axis, u = lean.apply(p_axis), lean.apply(u)
+    a = assemblies(q)
+    contact = np.array([e, q["c_w"], 0.0])
+    mf_pos = lean.apply(np.array([0.0, q["c_w"] + q["l_f"], q["h_f"]]))
+    moment = np.cross(contact - p_axis, [0, 0, a["N_f"]]) @ u
+    moment += np.cross(mf_pos - p_axis, [0, 0, -q["m_f"] * q["g"]]) @ u
+    rider = float(misalignment(bench, 5.0, offset=e)["straight_M_psi"])
+    assert rider == pytest.approx(-moment, rel=1e-4)
+
+
+def test_gyro_free_misaligned_bicycle_keeps_its_static_steer(q, meijaard2007):
+    # Section V: "in the absence of gyroscopic torques, [it] will keep exactly the same steer
+    # angle" as the stationary balanced bicycle whose handlebar needs no torque. Benchmark
+    # with S_f = S_r = 0, 1 cm offset: psi = -0.12129 rad at 0, 3, 6 and 9 m/s, the static
+    # balance K(0)^-1 e N_f [-1, sin(lambda)] with the published K0.
+    g0 = dict(q, S_f=0.0, S_r=0.0)
+    m = misalignment(g0, np.array([0.0, 3.0, 6.0, 9.0]), offset=0.01)
+    assert np.allclose(m["free_psi"], m["free_psi"][0], rtol=1e-10)
+    k0 = 9.81 * S @ np.array(meijaard2007["canonical"]["K0"]) @ S
+    n_f = q["m_t"] * q["g"] * q["l_t"] / q["c_w"]
+    static = np.linalg.solve(k0, 0.01 * n_f * np.array([-1.0, np.sin(q["lambda"])]))
+    assert float(m["free_psi"][0]) == pytest.approx(static[1], rel=1e-9)
+    assert static[1] == pytest.approx(-0.12129, abs=1e-5)
+    # With the wheels' spin the hands-off steer changes with speed.
+    spin = misalignment(q, np.array([0.0, 3.0]), offset=0.01)["free_psi"]
+    assert abs(spin[1] - spin[0]) > 0.01
+
+
+def test_toe_acts_through_the_heading_only(bench):
+    # Toe alpha: traces parallel at psi = -alpha/cos(lambda); at V = 0 toe has no effect.
+    m = misalignment(bench, np.array([0.0, 5.0]), toe=0.01)
+    assert float(m["straight_psi"][0]) == pytest.approx(-0.01 / np.cos(0.1 * np.pi), rel=1e-12)
+    assert float(m["free_psi"][0]) == 0.0 and float(m["free_chi"][0]) == 0.0
+    assert abs(float(m["free_psi"][1])) > 0
+
+
+# ----------------------------------------------------------------------- tricycle
+
+
+def test_tricycle_forward_stable_backward_never(bench, meijaard2007):
+    # Section IV / Appendix B "Tricycles": chi = 0, steer equation alone. From Meijaard's
+    # published numbers the benchmark tricycle steers stably hands-off forward above
+    # sqrt(-g K0_dd / K2_dd) = 1.7230 m/s; backward (the shopping cart) the damping
+    # v C1_dd changes sign and it is never stable.
+    ref = meijaard2007["canonical"]
+    rng = tricycle_ranges(bench)
+    vmin = math.sqrt(-9.81 * ref["K0"][1][1] / ref["K2"][1][1])
+    assert rng["forward"] == [(pytest.approx(vmin, rel=1e-9), math.inf)]
+    assert vmin == pytest.approx(1.7230, abs=1e-4)
+    assert rng["backward"] == []
+    assert rng["C_poly"][1] == pytest.approx(ref["C1"][1][1], rel=1e-9)
+
+
+def test_tricycle_torque_for_a_lean_free_turn(bench, meijaard2007):
+    # Appendix B: "If psi(t) is given, this equation delivers the steering torque M_psi
+    # required ... the lean equation gives the supporting moment M_chi". Checked against
+    # Meijaard's rows with phi = 0, delta = -psi, T_delta = -M_psi, T_phi = M_chi.
+    ref = meijaard2007["canonical"]
+    v = 3.0
+    t = np.linspace(0, 2, 201)
+    psi, dpsi, ddpsi = smooth_ramp(t, 0.1, 1.0)
+    mom = tricycle_torque(bench, v, psi, dpsi, ddpsi)
+    m, c1, k0, k2 = (np.array(ref[k]) for k in ("M", "C1", "K0", "K2"))
+    k = 9.81 * k0 + v * v * k2
+    d, dd, ddd = -psi, -dpsi, -ddpsi
+    t_delta = m[1, 1] * ddd + v * c1[1, 1] * dd + k[1, 1] * d
+    t_phi = m[0, 1] * ddd + v * c1[0, 1] * dd + k[0, 1] * d
+    assert np.allclose(mom["M_psi"], -t_delta, atol=1e-9)
+    assert np.allclose(mom["M_chi"], t_phi, atol=1e-9)
+    # Steady part (t > 1 s): M_psi = K_psipsi psi = 1.6009 N m at 3 m/s, 0.1 rad.
+    assert mom["M_psi"][-1] == pytest.approx(16.009 * 0.1, rel=1e-4)
+    # The ramp is smooth: psi'' starts and ends at zero and matches the second difference
+    # of psi (step 0.01 s) to 4 % of its peak (the jerk jumps at t = 0 and 1 s).
+    assert ddpsi[0] == 0.0 and ddpsi[100] == 0.0
+    fd = np.diff(psi, 2) / (t[1] - t[0]) ** 2
+    assert np.max(np.abs(fd - ddpsi[1:-1])) < 0.04 * np.max(np.abs(ddpsi))
+
+
+def test_sampled_history_rates():
+    t = np.linspace(0, 2, 401)
+    psi, dpsi, ddpsi = sine_history(t, 0.05, 0.5)
+    _, d1, d2 = sampled_history(t, psi)
+    assert np.max(np.abs(d1 - dpsi)) < 1e-6
+    assert np.max(np.abs(d2[5:-5] - ddpsi[5:-5])) < 1e-4
+    with pytest.raises(ValueError, match="steer-history"):
+        sampled_history(t[::-1], psi)
+
+
+# -------------------------------------------------------------------- side forces
+
+
+def test_side_forces_sum_to_centripetal_force_in_a_steady_turn(bench, q):
+    # Appendix B "Lateral forces on wheels", eqs. (1) and (2b): balanced turn psi = 0.01
+    # rad. Sum = m_t V^2 cos(lambda) psi / c_w (centripetal, independent): -21.91 N at 5 m/s
+    # (rear -14.56, front -7.35 N). The ground force is nearly in the wheel plane (report,
+    # tyre outline: "the force of the ground is nearly in the plane of the wheel"): the
+    # components perpendicular to the wheels are +0.019 N rear and +0.965 N front.
+    f = steady_side_forces(bench, np.array([3.0, 5.0, 7.0]), 0.01)
+    cent = -q["m_t"] * np.array([9.0, 25.0, 49.0]) * np.cos(q["lambda"]) / q["c_w"] * 0.01
+    assert np.allclose(f["F_Xr"] + f["F_Xf"], cent, rtol=1e-12)
+    assert f["F_Xr"][1] == pytest.approx(-14.562, abs=1e-3)
+    assert f["F_Xf"][1] == pytest.approx(-7.3496, abs=1e-3)
+    assert abs(f["lateral_r"][1]) < 0.002 * abs(f["F_Xr"][1])
+    assert abs(f["lateral_f"][1]) < 0.14 * abs(f["F_Xf"][1])
+    # With the loads as Appendix B prints them the front force would not be in-plane.
+    assert abs(f["lateral_f_printed"][1]) > 0.9 * abs(f["F_Xf"][1])
+
+
+def test_side_forces_along_a_transient_equal_mass_centre_acceleration(bench, q):
+    # Appendix B: forces from eqs. (1), (2b) along the constant-steer-moment motion (1 N m,
+    # 5 m/s). Independent: integrate the heading and the rear-contact path (theta' = mu psi'
+    # + V kappa psi, X' = -V theta), place each assembly's mass centre (front: steered about
+    # the tilted axis), and differentiate the mass centre's X twice numerically.
+    V = 5.0
+    r = constant_moment_response(bench, V, "steer", 1.0, duration=3.0, n=3001)
+    h = r.history
+    a = assemblies(q)
+    mu, kap = q["c_f"] / q["c_w"], np.cos(q["lambda"]) / q["c_w"]
+    from scipy.interpolate import CubicSpline
+
+    sp = CubicSpline(h.t, h.psi)
+    sol = solve_ivp(
+        lambda t, y: [mu * sp(t, 1) + V * kap * sp(t), -V * y[0]],
+        (0, 3.0), [0.0, 0.0], t_eval=h.t, rtol=1e-11, atol=1e-14, method="DOP853",
+    )  # fmt: skip
+    theta, x = sol.y
+    x_rear = x - a["l_r"] * theta + a["h_r"] * h.chi
+    x_front = x - (q["c_w"] + q["l_f"]) * theta + q["h_f"] * h.chi - a["d"] * h.psi
+    xg = (a["m_r"] * x_rear + q["m_f"] * x_front) / q["m_t"]
+    acc = np.gradient(np.gradient(xg, h.t), h.t)
+    total = h.forces["F_Xr"] + h.forces["F_Xf"]
+    sl = slice(20, -20)
+    assert np.max(np.abs(q["m_t"] * acc[sl] - total[sl])) < 2e-3 * np.max(np.abs(total))
+
+
+# -------------------------------------------------------------- lean-steer law
+
+
+def test_steer_proportional_to_lean_stabilises(bench, meijaard2007):
+    # Section IV: "a bicycle can be stabilised if the steer angle is controlled to be
+    # proportional to the lean, psi ~ -k0 chi". Benchmark, k0 = 1: stable above 3.2711 m/s,
+    # from Meijaard's published matrices: (M_pp + k0 M_pd) phi'' + k0 v C1_pd phi' +
+    # (g K0_pp + v^2 K2_pp + k0 (g K0_pd + v^2 K2_pd)) phi = 0 with delta = k0 phi.
+    ref = meijaard2007["canonical"]
+    m, c1, k0m, k2m = (np.array(ref[k]) for k in ("M", "C1", "K0", "K2"))
+    k0 = 1.0
+    vlow = math.sqrt(-9.81 * (k0m[0, 0] + k0 * k0m[0, 1]) / (k2m[0, 0] + k0 * k2m[0, 1]))
+    assert lean_steer_ranges(bench, k0) == [(pytest.approx(vlow, rel=1e-9), math.inf)]
+    assert vlow == pytest.approx(3.2711, abs=1e-4)
+    ls = lean_steer(bench, 5.0, k0)
+    assert float(ls.a[0]) == pytest.approx(m[0, 0] + k0 * m[0, 1], rel=1e-9)
+    assert float(ls.b[0]) == pytest.approx(k0 * 5.0 * c1[0, 1], rel=1e-9)
+    assert lean_steer_ranges(bench, -1.0) == []  # steering out of the lean never works
+    # Gains at 5 m/s: k0 > 0.42030 (and a band of huge negative gains below -34.844 where
+    # a, b, c all turn negative); each end is where one coefficient vanishes.
+    g = lean_steer_gains(bench, 5.0)[0]
+    assert g[-1][0] == pytest.approx(0.42030, abs=1e-4) and g[-1][1] == math.inf
+    assert not lean_steer(bench, 5.0, 0.419).stable[0] and lean_steer(bench, 5.0, 0.421).stable[0]
+
+
+def test_lean_steer_moment_holds_the_law_in_the_full_equations(bench):
+    # Appendix B "Steer angle given as function of motion": insert the lean solution into
+    # the steer equation to get M_psi. Applying that M_psi(t) to the full two-degree
+    # equations reproduces psi = -k0 chi.
+    k0, v = 1.0, 5.0
+    ls = lean_steer(bench, v, k0)
+    a, b, c = float(ls.a[0]), float(ls.b[0]), float(ls.c[0])
+    lam = np.roots([a, b, c])
+    t = np.linspace(0, 2, 201)
+    chi = np.real(np.exp(lam[0] * t))  # one free mode, chi(0) = 1... complex pair
+    chi0, dchi0 = 0.01, 0.0
+    z = np.linalg.solve(np.array([[1, 1], [lam[0], lam[1]]]), [chi0, dchi0])
+    chi = np.real(z[0] * np.exp(lam[0] * t) + z[1] * np.exp(lam[1] * t))
+    dchi = np.real(z[0] * lam[0] * np.exp(lam[0] * t) + z[1] * lam[1] * np.exp(lam[1] * t))
+    ddchi = np.real(
+        z[0] * lam[0] ** 2 * np.exp(lam[0] * t) + z[1] * lam[1] ** 2 * np.exp(lam[1] * t)
+    )
+    m_psi = float(ls.a_s[0]) * ddchi + float(ls.b_s[0]) * dchi + float(ls.c_s[0]) * chi
+    mm, cc, kk = pap.appendix_a(as_p17(bench), v)
+    q_ = np.vstack([chi, -k0 * chi])
+    qd = np.vstack([dchi, -k0 * dchi])
+    qdd = np.vstack([ddchi, -k0 * ddchi])
+    res = mm @ qdd + cc @ qd + kk @ q_
+    assert np.max(np.abs(res[0])) < 1e-10
+    assert np.max(np.abs(res[1] - m_psi)) < 1e-10
+
+
+def test_skateboard_reading():
+    # Appendix B "Skateboards": trucks steering opposite and equal put P_r^im half-way, so
+    # c_w = spacing / 2. With psi = -k0 chi the lean equation has c = 0 at V^2 = g c_w / k0
+    # (3.1321 m/s for c_w = 0.3 m, k0 = 0.3) and damping b = k0 V m h l / c_w, which needs
+    # the mass centre ahead of P_r^im (l > 0); with l = 0 it is never strictly stable.
+    sk = skateboard(75.0, 1.0, 0.6, roll_gyration=0.3, yaw_gyration=0.3, ahead=0.05)
+    rng = lean_steer_ranges(sk, 0.3)
+    assert rng == [(pytest.approx(math.sqrt(9.81 * 0.3 / 0.3), rel=1e-9), math.inf)]
+    ls = lean_steer(sk, 4.0, 0.3)
+    assert float(ls.b[0]) == pytest.approx(0.3 * 4.0 * 75 * 1.0 * 0.05 / 0.3, rel=1e-12)
+    assert lean_steer_ranges(skateboard(75.0, 1.0, 0.6, 0.3, 0.3, ahead=0.0), 0.3) == []
+
+
+# ------------------------------------------------------------------------ commands
+
+
+def _run(capsys, *argv):
+    code = main(["design", *argv])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def _strict(text: str) -> dict:
+    def bad(x):
+        raise AssertionError(f"non-finite JSON constant {x}")
+
+    return json.loads(text, parse_constant=bad)
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["steady", "--bike", "benchmark", "--speeds", "0:10:21"],
+        ["response", "--bike", "benchmark", "--magnitude", "-1", "--duration", "10"],
+        ["sidewind", "--bike", "benchmark"],
+        ["misalignment", "--bike", "benchmark"],
+        ["tricycle", "--bike", "benchmark"],
+        ["side-forces", "--bike", "benchmark", "--duration", "2"],
+        ["lean-steer", "--bike", "benchmark", "--gain", "1"],
+        ["lean-steer", "--skateboard", "75,1,0.6,0.05", "--gain", "0.3"],
+    ],
+)
+def test_commands_print_a_table_and_strict_json(capsys, tmp_path, argv):
+    code, out, _ = _run(capsys, *argv)
+    assert code == 0 and "bicycle:" in out and "nan" not in out.lower()
+    code, out, _ = _run(capsys, *argv, "--json", "--out", str(tmp_path / "r.json"))
+    assert code == 0
+    data = _strict(out)
+    assert data == _strict((tmp_path / "r.json").read_text())
+    assert "bike" in data and "conventions" in data
+
+
+def test_steady_command_numbers(capsys):
+    code, out, _ = _run(capsys, "steady", "--bike", "benchmark", "--speeds", "5,6.5", "--json")
+    assert code == 0
+    d = _strict(out)
+    assert d["detK_zero_speeds"] == [pytest.approx(6.024262, abs=1e-6)]
+    assert d["rows"][0]["torque_per_steer"] == pytest.approx(-2.1971, abs=1e-4)
+    assert d["rows"][0]["detK"] == pytest.approx(d["rows"][0]["E"], rel=1e-12)
+    assert d["rows"][0]["self_stable"] and not d["rows"][1]["self_stable"]
+    _, out, _ = _run(capsys, "steady", "--bike", "benchmark", "--speeds", "5,6.5")
+    assert "det K changed sign" in out and "6.024262 m/s" in out
+
+
+def test_response_command_csv_and_plot(capsys, tmp_path):
+    pytest.importorskip("matplotlib")
+    png, csv_path = tmp_path / "r.png", tmp_path / "r.csv"
+    code, out, _ = _run(
+        capsys, "response", "--bike", "benchmark", "--magnitude", "-1", "--duration", "20",
+        "--plot", str(png), "--csv", str(csv_path), "--json",
+    )  # fmt: skip
+    assert code == 0
+    d = _strict(out)
+    assert d["psi_sign_changes"] == [pytest.approx(0.5371, abs=1e-3)]
+    assert d["initial_psi_ddot"] < 0 < d["steady_psi"]
+    assert png.stat().st_size > 1000
+    rows = csv_path.read_text().splitlines()
+    assert rows[0].startswith("t_s,chi_rad,psi_rad") and len(rows) == 1502
+
+
+def test_tricycle_command_backward_and_csv_history(capsys, tmp_path):
+    hist = tmp_path / "psi.csv"
+    t = np.linspace(0, 2, 81)
+    hist.write_text("t,psi\n" + "".join(f"{a},{0.05 * np.sin(np.pi * a)}\n" for a in t))
+    code, out, _ = _run(
+        capsys, "tricycle", "--bike", "benchmark", "--speeds", "-3,3", "--speed", "-2",
+        "--steer-history", str(hist), "--json",
+    )  # fmt: skip
+    assert code == 0
+    d = _strict(out)
+    assert d["backward_ranges"] == [] and d["forward_ranges"][0][1] is None
+    assert [r["stable"] for r in d["rows"]] == [False, True]
+
+
+def test_sidewind_command_on_the_fixed_lines(capsys, bench):
+    fl = fixed_lines(bench)
+    ay, az, a0 = fl["front_line"]
+    z = (a0 - ay * 0.5) / az
+    _, out, _ = _run(
+        capsys, "sidewind", "--bike", "benchmark", "--front-point", f"0.5,{z}",
+        "--rear-point", "0,1.2", "--json",
+    )  # fmt: skip
+    d = _strict(out)
+    assert d["M_psi"] == pytest.approx(0.0, abs=1e-12)
+    assert d["M_chi"] == pytest.approx(10 * z + 40 * 1.2, rel=1e-12)
+    assert d["front_point_ahead_of_fixed_line"] == pytest.approx(0.0, abs=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("argv", "needle"),
+    [
+        (["steady", "--bike", "benchmark", "--out", "x.txt"], "--out"),
+        (["steady", "--bike", "benchmark", "--speeds", "a"], "speeds"),
+        (["sidewind", "--bike", "benchmark", "--front-point", "1"], "front-point"),
+        (["tricycle", "--bike", "benchmark", "--steer-history", "ramp:1"], "steer-history"),
+        (["tricycle", "--bike", "benchmark", "--steer-history", "nofile.csv"], "steer-history"),
+        (["response", "--bike", "benchmark", "--moment", "yaw"], "moment"),
+        (["lean-steer", "--skateboard", "1,2", "--gain", "1"], "skateboard"),
+        (["misalignment", "--bike", "benchmark", "--toe", "2"], "toe"),
+        (["steady", "--bike", "nosuchbike"], "bike"),
+    ],
+)
+def test_bad_input_is_one_line_and_exit_2(capsys, argv, needle):
+    code, _, err = _run(capsys, *argv)
+    assert code == 2
+    assert needle in err and len(err.strip().splitlines()) == 1
