@@ -11,28 +11,37 @@ __all__ = ["plot_sensitivity", "plot_history", "plot_high_speed"]
 
 
 def plot_sensitivity(ax, rows: list[SensitivityRow], elasticity: bool = True, title: str = ""):
-    """Horizontal bars: effect of each parameter on the low and high ends.
+    """Horizontal bars: effect of each parameter on the low end, high end and width.
 
     Parameters
     ----------
     ax : matplotlib.axes.Axes
     rows : list of SensitivityRow
-        From :func:`linear.sensitivity.sensitivity`.
+        From :func:`linear.sensitivity.sensitivity` (any level).
     elasticity : bool
-        Plot elasticities ``(p/v) dv/dp`` (dimensionless, comparable across units);
-        otherwise ``dv/dp`` ((m/s) per unit).
+        Plot elasticities ``(q/v) dv/dq`` (dimensionless, comparable across units;
+        missing for a zero parameter); otherwise ``dv/dq`` ((m/s) per unit).
     title : str
     """
     names = [r.name for r in rows]
-    lo = np.array([r.el_low if elasticity else r.d_low for r in rows])
-    hi = np.array([r.el_high if elasticity else r.d_high for r in rows])
+    sets = (
+        ("low", "tab:blue", "low end (weave)"),
+        ("high", "tab:red", "high end (capsize)"),
+        ("width", "tab:green", "width"),
+    )
     y = np.arange(len(rows))
-    ax.barh(y - 0.2, np.nan_to_num(lo), height=0.4, color="tab:blue", label="low end (weave)")
-    ax.barh(y + 0.2, np.nan_to_num(hi), height=0.4, color="tab:red", label="high end (capsize)")
+    h = 0.27
+    for i, (end, colour, label) in enumerate(sets):
+        vals = np.array(
+            [getattr(r, f"el_{end}" if elasticity else f"d_{end}") for r in rows], dtype=float
+        )
+        if np.all(np.isnan(vals)):
+            continue
+        ax.barh(y + (i - 1) * h, np.nan_to_num(vals), height=h, color=colour, label=label)
     ax.set_yticks(y, names)
     ax.invert_yaxis()
     ax.axvline(0.0, color="k", lw=0.8)
-    ax.set_xlabel("elasticity (p/v) dv/dp (-)" if elasticity else "dv/dp ((m/s) per unit)")
+    ax.set_xlabel("elasticity (q/v) dv/dq (-)" if elasticity else "dv/dq ((m/s) per unit)")
     ax.legend(loc="lower right", fontsize=8)
     ax.grid(True, axis="x", alpha=0.3)
     if title:

@@ -1,17 +1,29 @@
 """Iteration to a more stable design (Papadopoulos 1987, section IV, program (c)).
 
 The report's program changes each input in turn, notes how the stable range widens or
-narrows, and steps to a slightly altered, more stable design. Here the changes per unit
-change come exactly from :mod:`linear.sensitivity` and the step is taken by SciPy's
-bounded quasi-Newton method (L-BFGS-B) on scaled variables, every iterate recorded.
-Every trial design is validated by :func:`linear.parameters.from_mapping` (positive
-masses, valid inertias); one that fails, or that is nowhere stable, gets a penalty.
+narrows, and steps to a slightly altered, more stable design -- "starting with an
+initial file at the F1 level or the F2 level". Here the input may be at any of the
+three levels of :mod:`linear.parameterisation` (25 benchmark parameters, the 17
+per-assembly parameters, an F1 physical design) and the design variables are named in
+that level. The changes per unit change come from :mod:`linear.sensitivity` (exact
+benchmark gradients times the Jacobian of the level's conversion) and the step is taken
+by SciPy's bounded quasi-Newton method (L-BFGS-B) on variables scaled to [0, 1], every
+iterate recorded. Every trial design is validated by the level's conversion (positive
+masses, valid inertias, a buildable F1 design); one that fails, or that is nowhere
+stable, gets a penalty of 1000.
 
-Objectives
-    ``widen``: maximise ``min(v_high, v_cap) - v_low`` (m/s) of the lowest stable
-    interval (``v_cap`` caps an interval with no upper end or a very high one).
-    ``lower-weave``: minimise ``v_low`` while keeping at least ``min_width`` m/s of stable
-    speeds (quadratic penalty below it).
+Objectives (:data:`OBJECTIVES`; the value minimised, in the unit given)
+    ``widen``: ``-(min(v_high, v_cap) - v_low)`` (m/s): widen the lowest stable interval
+    (``v_cap`` caps an interval with no upper end or a very high one).
+    ``lower-weave``: ``v_low`` (m/s), plus ``200 (w_min - width)^2`` when the width falls
+    below ``min_width``.
+    ``raise-capsize``: ``-min(v_high, v_cap)`` (m/s), with the same width penalty.
+    ``cover``: ``max(0, v_low - t_low)^2 + max(0, t_high - v_high)^2`` (m^2/s^2): make
+    the target speeds ``[t_low, t_high]`` stable; zero when they are.
+
+Default variables and bounds (:data:`DEFAULT_BOUNDS`, per level; only those present in
+the input are used): the geometry and the two mass centres, within ranges found on
+ordinary bicycles (docs/design.md, docs/design_iteration.md).
 
 :func:`search_self_stable` looks for self-stable designs where the report says they
 exist but are hard to find (no gyroscopic effect; negative trail): it minimises the
@@ -20,31 +32,51 @@ smallest, over a grid of speeds, of the largest real part of the eigenvalues.
 
 from __future__ import annotations
 
+import math
+import tomllib
 import warnings
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 from scipy.optimize import minimize
 
 from .eigen import eigenvalues
-from .parameters import InertiaWarning, ParameterError, ParameterSet, from_mapping
-from .sensitivity import Ends, end_gradients
+from .parameterisation import Level, benchmark_level
+from .parameters import PARAMETER_NAMES, InertiaWarning, ParameterError, ParameterSet, from_mapping
+from .sensitivity import Ends, end_gradients, range_ends
 
 __all__ = [
     "OBJECTIVES",
     "DEFAULT_BOUNDS",
+    "LEVEL_DEFAULT_BOUNDS",
+    "RELATIVE_DEFAULT",
     "Step",
     "OptimisationResult",
     "optimise",
+    "parse_vary",
+    "parse_range",
+    "resolve_bounds",
+    "load_config",
     "search_self_stable",
 ]
 
-OBJECTIVES = ("widen", "lower-weave")
+#: The objectives and what each minimises (module docstring).
+OBJECTIVES: dict[str, str] = {
+    "widen": "widen the stable range: minimise -(min(v_high, v_cap) - v_low) (m/s)",
+    "lower-weave": "lower the weave (low) end: minimise v_low (m/s), width >= min_width",
+    "raise-capsize": "raise the capsize (high) end: minimise -min(v_high, v_cap) (m/s), "
+    "width >= min_width",
+    "cover": "make the target speeds stable: minimise max(0, v_low - t_low)^2 + "
+    "max(0, t_high - v_high)^2 (m^2/s^2)",
+}
 
-#: Default design variables and bounds (SI): wheelbase, trail, steer tilt and the mass
-#: centres of the rear and front frames -- geometry a builder can change without
-#: touching the inertias -- within ranges found on ordinary bicycles (rear-frame mass
-#: centre, i.e. the rider, 0.8-1.1 m high; head angle 64-84 deg; trail 0-150 mm).
+#: Default design variables and bounds (SI) of the 25-parameter level: wheelbase, trail,
+#: steer tilt and the mass centres of the rear and front frames -- geometry a builder
+#: can change without touching the inertias -- within ranges found on ordinary bicycles
+#: (rear-frame mass centre, i.e. the rider, 0.8-1.1 m high; head angle 64-84 deg; trail
+#: 0-150 mm).
 DEFAULT_BOUNDS: dict[str, tuple[float, float]] = {
     "w": (0.9, 1.2),
     "c": (0.0, 0.15),
@@ -55,7 +87,38 @@ DEFAULT_BOUNDS: dict[str, tuple[float, float]] = {
     "zH": (-0.9, -0.6),
 }
 
+#: Default variables and bounds of each level (units of the level: m, rad; F1 angles in
+#: deg). The 17: steer-axis distances ``c_r``, ``c_f`` (mechanical trail), tilt and the
+#: rear assembly's mass centre; not the front mass centre ``l_f, h_f``: with the front
+#: inertias ``F`` held, moving it a few cm leaves no valid front frame once the wheel is
+#: taken out (the benchmark's frame H is near its triangle inequality). F1: wheelbase,
+#: head angle, fork offset, the fork's mass centre and the rider's hip.
+LEVEL_DEFAULT_BOUNDS: dict[str, dict[str, tuple[float, float]]] = {
+    "benchmark": DEFAULT_BOUNDS,
+    "assemblies17": {
+        "c_r": (0.85, 1.25),
+        "c_f": (0.0, 0.14),
+        "lambda": (0.1, 0.45),
+        "l_r": (0.2, 0.5),
+        "h_r": (0.8, 1.1),
+    },
+    "design": {
+        "frame.wheelbase": (0.9, 1.2),
+        "frame.head_angle": (64.0, 84.0),
+        "frame.fork_offset": (0.0, 0.08),
+        "fork.cm.x": (0.8, 1.1),
+        "fork.cm.h": (0.6, 0.9),
+        "rider.hip.x": (0.1, 0.45),
+        "rider.hip.h": (0.85, 1.1),
+    },
+}
+
+#: Half-width of the bounds of a variable given without bounds and without a default,
+#: as a fraction of its value: ``[v - 0.1 |v|, v + 0.1 |v|]``.
+RELATIVE_DEFAULT = 0.1
+
 _PENALTY = 1e3
+_WIDTH_WEIGHT = 200.0
 
 
 @dataclass(frozen=True)
@@ -67,13 +130,13 @@ class Step:
     iteration : int
         0 for the start.
     values : dict of str to float
-        The design variables (SI).
+        The design variables (units of their level).
     low, high : float
-        Stable range (m/s), NaN when nowhere stable.
+        Stable range (m/s), NaN when nowhere stable, ``inf`` without upper end.
     low_test, high_test : str or None
         Limiting tests.
     objective : float
-        Objective value (m/s; minimised).
+        Objective value (minimised; unit in :data:`OBJECTIVES`).
     """
 
     iteration: int
@@ -92,32 +155,292 @@ class OptimisationResult:
     Attributes
     ----------
     best : ParameterSet
-        The final (validated) design.
+        The final (validated) design as benchmark parameters.
     steps : list of Step
         Every iterate, the start first.
     objective : str
     message : str
         SciPy's termination message.
+    level : Level or None
+        The final design at the input's level (write it with :meth:`Level.to_toml`).
+    bounds : dict of str to (float, float)
+        The variables and their bounds (units of the level).
+    on_bound : dict of str to str
+        Variables that ended on a bound: ``"lower"`` or ``"upper"``.
+    start_level : Level or None
+        The starting design.
     """
 
     best: ParameterSet
     steps: list[Step] = field(default_factory=list)
     objective: str = "widen"
     message: str = ""
+    level: Level | None = None
+    bounds: dict[str, tuple[float, float]] = field(default_factory=dict)
+    on_bound: dict[str, str] = field(default_factory=dict)
+    start_level: Level | None = None
+
+    @property
+    def final(self) -> Step:
+        """The step with the lowest objective (the one returned)."""
+        return min(self.steps, key=lambda s: s.objective)
+
+    def as_dict(self, min_width: float | None = None, vcap: float | None = None) -> dict:
+        """JSON-ready summary (no NaN or inf: ``null`` for no upper end)."""
+        lv = self.level
+        start, final = self.steps[0], self.final
+
+        def rng(s: Step) -> dict:
+            return {
+                "low": _num(s.low),
+                "high": _num(s.high),
+                "width": _num(s.high - s.low),
+                "low_test": s.low_test,
+                "high_test": s.high_test,
+                "objective": _num(s.objective),
+            }
+
+        return {
+            "bike": self.start_level.name if self.start_level else self.best.name,
+            "level": lv.kind if lv else "benchmark",
+            "objective": self.objective,
+            "objective_description": OBJECTIVES[self.objective],
+            "settings": {"min_width": min_width, "vcap": vcap},
+            "message": self.message,
+            "start": rng(start),
+            "final": rng(final),
+            "variables": {
+                k: {
+                    "unit": lv.units[k] if lv else "",
+                    "start": start.values[k],
+                    "final": final.values[k],
+                    "lower": lo,
+                    "upper": hi,
+                    "on_bound": self.on_bound.get(k),
+                }
+                for k, (lo, hi) in self.bounds.items()
+            },
+            "on_bound": sorted(self.on_bound),
+            "steps": [{"iteration": s.iteration, **rng(s), "values": s.values} for s in self.steps],
+        }
 
 
-def _check_bounds(p: ParameterSet, bounds: dict[str, tuple[float, float]]) -> None:
-    for k, (lo, hi) in bounds.items():
-        if k not in p.values:
-            raise ValueError(f"variables: unknown parameter {k!r}")
+def _num(x: float) -> float | None:
+    return float(x) if math.isfinite(x) else None
+
+
+# ------------------------------------------------------------------ variables and bounds
+
+
+def parse_range(text: str, option: str, what: str = "LO:HI") -> tuple[float, float]:
+    """``"LO:HI"`` as two finite floats with ``LO < HI``.
+
+    Raises
+    ------
+    ValueError
+        ``"<option>: ..."`` naming the text.
+    """
+    lo_s, sep, hi_s = text.partition(":")
+    try:
+        if not sep:
+            raise ValueError
+        lo, hi = float(lo_s), float(hi_s)
+    except ValueError:
+        raise ValueError(f"{option}: {text!r} must be {what} (two numbers)") from None
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        raise ValueError(f"{option}: {text!r}: bounds must be finite")
+    if not lo < hi:
+        raise ValueError(f"{option}: {text!r}: LO {lo!r} must be below HI {hi!r}")
+    return lo, hi
+
+
+def parse_vary(
+    specs: Sequence[str], option: str = "--vary"
+) -> dict[str, tuple[float, float] | None]:
+    """Parse ``NAME`` or ``NAME=LO:HI`` items (``None``: default bounds).
+
+    Raises
+    ------
+    ValueError
+        ``"<option>: ..."`` naming the item: no name, bad bounds, ``LO >= HI``, a name
+        given twice.
+    """
+    out: dict[str, tuple[float, float] | None] = {}
+    for spec in specs:
+        name, sep, rng = spec.partition("=")
+        name = name.strip()
+        if not name:
+            raise ValueError(f"{option}: {spec!r} must be NAME or NAME=LO:HI")
+        if name in out:
+            raise ValueError(f"{option}: variable {name!r} given twice")
+        out[name] = parse_range(rng, f"{option}: variable {name!r}") if sep else None
+    return out
+
+
+def resolve_bounds(
+    level: Level,
+    vary: Mapping[str, tuple[float, float] | None] | None = None,
+    option: str = "bounds",
+) -> dict[str, tuple[float, float]]:
+    """Variables and bounds in the level's own names, checked against the start.
+
+    Parameters
+    ----------
+    level : Level
+        The starting design.
+    vary : mapping of name to (lo, hi) or None, optional
+        The variables; ``None`` bounds take the level's default
+        (:data:`LEVEL_DEFAULT_BOUNDS`) or ``v +- 0.1 |v|`` (:data:`RELATIVE_DEFAULT`).
+        Left out: the level's default variables present in the input.
+    option : str
+        The option, for messages (``--vary``, ``--config FILE [optimise] vary``).
+
+    Raises
+    ------
+    ValueError
+        ``"<option>: variable 'NAME': ..."``: unknown to the level, ``LO >= HI``, bounds
+        that exclude the start value, no bounds for a zero value without a default.
+    """
+    defaults = LEVEL_DEFAULT_BOUNDS.get(level.kind, {})
+    if not vary:
+        vary = {k: None for k in defaults if k in level.values}
+        if not vary:
+            raise ValueError(
+                f"{option}: none of the default variables ({', '.join(defaults)}) is in "
+                f"{level.origin}; name the variables"
+            )
+    out: dict[str, tuple[float, float]] = {}
+    for raw_name, bounds in vary.items():
+        name = level.canonical_name(raw_name)
+        if name not in level.values:
+            known = ", ".join(level.names)
+            raise ValueError(
+                f"{option}: variable {raw_name!r}: not a parameter of the {level.kind} level "
+                f"of {level.origin} (its parameters: {known})"
+            )
+        v = level.values[name]
+        unit = level.units.get(name, "")
+        source = "given"
+        if bounds is None:
+            if name in defaults:
+                bounds, source = defaults[name], "default"
+            elif v != 0.0:
+                d = RELATIVE_DEFAULT * abs(v)
+                bounds, source = (v - d, v + d), "default (+-10 %)"
+            else:
+                raise ValueError(
+                    f"{option}: variable {name!r} is 0 {unit} and has no default bounds; "
+                    f"give {name}=LO:HI"
+                )
+        lo, hi = (float(b) for b in bounds)
+        if not (math.isfinite(lo) and math.isfinite(hi)):
+            raise ValueError(f"{option}: variable {name!r}: bounds must be finite")
         if not lo < hi:
-            raise ValueError(f"bounds: lower bound of {k!r} must be below the upper")
-        if not lo <= p[k] <= hi:
-            raise ValueError(f"bounds: start value {k} = {p[k]!r} lies outside [{lo}, {hi}]")
+            raise ValueError(
+                f"{option}: variable {name!r}: LO {lo!r} must be below HI {hi!r} {unit}"
+            )
+        if not lo <= v <= hi:
+            hint = f"; give {name}=LO:HI" if source != "given" else ""
+            raise ValueError(
+                f"{option}: variable {name!r}: {source} bounds [{lo!r}, {hi!r}] {unit} "
+                f"exclude its start value {v!r}{hint}"
+            )
+        out[name] = (lo, hi)
+    return out
+
+
+_CONFIG_KEYS = ("vary", "objective", "steps", "target", "min_width", "vcap")
+
+
+def _flatten_vary(table: Mapping, prefix: str, option: str) -> dict:
+    out: dict[str, tuple[float, float] | None] = {}
+    for k, v in table.items():
+        name = f"{prefix}{k}"
+        if isinstance(v, dict):
+            out.update(_flatten_vary(v, name + ".", option))
+        elif v is True:
+            out[name] = None
+        elif (
+            isinstance(v, list)
+            and len(v) == 2
+            and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v)
+        ):
+            out[name] = (float(v[0]), float(v[1]))
+        else:
+            raise ValueError(
+                f"{option}: variable {name!r} must be [LO, HI] (numbers) or true (default "
+                f"bounds), got {v!r}"
+            )
+    return out
+
+
+def load_config(path: str | Path) -> dict:
+    """The ``[optimise]`` table of a TOML file.
+
+    Keys: ``vary = {NAME = [LO, HI], ...}`` (``true`` for default bounds; dotted F1 names
+    may be quoted or nested), ``objective``, ``steps``, ``target = [LO, HI]`` (m/s, for
+    ``cover``), ``min_width`` (m/s), ``vcap`` (m/s).
+
+    Returns
+    -------
+    dict
+        The keys present; ``vary`` as a mapping of names to (lo, hi) or None.
+
+    Raises
+    ------
+    ValueError
+        ``"--config: ..."`` for an unreadable file, no ``[optimise]`` table, an unknown
+        key or a bad value (naming the variable).
+    """
+    key = str(path)
+    try:
+        doc = tomllib.loads(Path(key).read_text("utf-8"))
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ValueError(f"--config: cannot read {key} ({exc})") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"--config: {key} is not valid TOML ({exc})") from None
+    table = doc.get("optimise")
+    if not isinstance(table, dict):
+        raise ValueError(f"--config: {key} has no [optimise] table")
+    option = f"--config: {key} [optimise]"
+    out: dict = {}
+    for k, v in table.items():
+        if k not in _CONFIG_KEYS:
+            raise ValueError(f"{option}: unknown key {k!r} (expected {', '.join(_CONFIG_KEYS)})")
+        if k == "vary":
+            if not isinstance(v, dict):
+                raise ValueError(f"{option} vary: must be a table {{NAME = [LO, HI]}}")
+            out[k] = _flatten_vary(v, "", f"{option} vary")
+        elif k == "objective":
+            if v not in OBJECTIVES:
+                raise ValueError(f"{option} objective: must be one of {', '.join(OBJECTIVES)}")
+            out[k] = v
+        elif k == "steps":
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise ValueError(f"{option} steps: must be a positive integer, got {v!r}")
+            out[k] = v
+        elif k == "target":
+            if not (isinstance(v, list) and len(v) == 2):
+                raise ValueError(f"{option} target: must be [LO, HI] in m/s")
+            out[k] = parse_range(f"{v[0]}:{v[1]}", f"{option} target")
+        else:
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not v >= 0:
+                raise ValueError(f"{option} {k}: must be a non-negative number (m/s)")
+            out[k] = float(v)
+    return out
+
+
+# ------------------------------------------------------------------ objective
 
 
 def _objective(
-    ends: Ends, d_lo: np.ndarray, d_hi: np.ndarray, kind: str, vcap: float, min_width: float
+    ends: Ends,
+    d_lo: np.ndarray,
+    d_hi: np.ndarray,
+    kind: str,
+    vcap: float,
+    min_width: float,
+    target: tuple[float, float] | None,
 ) -> tuple[float, np.ndarray]:
     if not np.isfinite(ends.low):
         return _PENALTY, np.zeros_like(d_lo)
@@ -125,36 +448,54 @@ def _objective(
     g_hi = np.nan_to_num(d_hi) if ends.high < vcap else np.zeros_like(d_lo)
     if kind == "widen":
         return -(hi_capped - ends.low), -(g_hi - d_lo)
+    if kind == "cover":
+        assert target is not None
+        a = max(ends.low - target[0], 0.0)
+        b = max(target[1] - ends.high, 0.0) if math.isfinite(ends.high) else 0.0
+        return a * a + b * b, 2 * a * d_lo - 2 * b * np.nan_to_num(d_hi)
+    if kind == "lower-weave":
+        f, g = ends.low, d_lo.copy()
+    else:  # raise-capsize
+        f, g = -hi_capped, -g_hi
     short = min_width - (hi_capped - ends.low)
     if short > 0:
-        return ends.low + 200.0 * short**2, d_lo - 400.0 * short * (g_hi - d_lo)
-    return ends.low, d_lo.copy()
+        f += _WIDTH_WEIGHT * short**2
+        g = g - 2 * _WIDTH_WEIGHT * short * (g_hi - d_lo)
+    return f, g
 
 
 def optimise(
-    p: ParameterSet,
+    p: ParameterSet | Level,
     objective: str = "widen",
     steps: int = 30,
-    bounds: dict[str, tuple[float, float]] | None = None,
+    bounds: Mapping[str, tuple[float, float] | None] | None = None,
     vcap: float = 10.0,
     min_width: float = 0.5,
+    target: tuple[float, float] | None = None,
+    option: str = "bounds",
 ) -> OptimisationResult:
     """Iterate to a more stable design under physical constraints.
 
     Parameters
     ----------
-    p : ParameterSet
-        Starting design (must have a stable range).
-    objective : {'widen', 'lower-weave'}
-        See the module docstring.
+    p : ParameterSet or Level
+        Starting design (must have a stable range), at any level.
+    objective : str
+        One of :data:`OBJECTIVES`.
     steps : int
         Maximum number of L-BFGS-B iterations (>= 1).
-    bounds : dict of str to (float, float), optional
-        Design variables and their bounds (SI); default :data:`DEFAULT_BOUNDS`.
+    bounds : mapping of name to (lo, hi) or None, optional
+        Design variables in the level's names and their bounds (level units); ``None``
+        bounds take the default (:func:`resolve_bounds`). Default: the level's default
+        variables (:data:`LEVEL_DEFAULT_BOUNDS`).
     vcap : float
-        Cap on the upper end for ``widen`` (m/s).
+        Cap on the upper end (m/s) for ``widen`` and ``raise-capsize``.
     min_width : float
-        Smallest stable width kept by ``lower-weave`` (m/s).
+        Smallest stable width kept by ``lower-weave`` and ``raise-capsize`` (m/s).
+    target : (float, float), optional
+        Target speeds (m/s) of ``cover`` (required there).
+    option : str
+        Name of the variables' option in messages.
 
     Returns
     -------
@@ -163,7 +504,8 @@ def optimise(
     Raises
     ------
     ValueError
-        ``objective: ...``, ``steps: ...``, ``bounds: ...`` or ``bike: ...`` (no stable
+        ``objective: ...``, ``steps: ...``, ``vcap: ...``, ``min_width: ...``,
+        ``target: ...``, ``<option>: variable 'NAME': ...`` or ``bike: ...`` (no stable
         range to start from).
     """
     if objective not in OBJECTIVES:
@@ -172,60 +514,67 @@ def optimise(
         raise ValueError(f"steps: must be a positive integer, got {steps!r}")
     if not vcap > 0:
         raise ValueError(f"vcap: must be positive, got {vcap!r}")
-    bounds = dict(bounds or DEFAULT_BOUNDS)
-    _check_bounds(p, bounds)
-    names = tuple(bounds)
-    lo = np.array([bounds[k][0] for k in names])
-    span = np.array([bounds[k][1] - bounds[k][0] for k in names])
-    base = p.as_dict()
-    start_ends, _, _ = end_gradients(base, names)
-    if not np.isfinite(start_ends.low):
-        raise ValueError(f"bike: {p.name} is nowhere self-stable; nothing to widen")
+    if not min_width >= 0:
+        raise ValueError(f"min_width: must be non-negative, got {min_width!r}")
+    if objective == "cover":
+        if target is None:
+            raise ValueError("target: the cover objective needs target speeds LO:HI (m/s)")
+        if not 0 <= target[0] < target[1]:
+            raise ValueError(f"target: must be 0 <= LO < HI (m/s), got {target!r}")
+    level = benchmark_level(p) if isinstance(p, ParameterSet) else p
+    bnds = resolve_bounds(level, bounds, option)
+    names = tuple(bnds)
+    lo = np.array([bnds[k][0] for k in names])
+    span = np.array([bnds[k][1] - bnds[k][0] for k in names])
+    if not np.isfinite(range_ends(level.benchmark_values()).low):
+        raise ValueError(f"bike: {level.name} is nowhere self-stable; nothing to improve")
+    direct = level.kind == "benchmark"
 
     def values_of(x: np.ndarray) -> dict[str, float]:
-        out = dict(base)
-        out.update({k: float(v) for k, v in zip(names, lo + span * x, strict=True)})
-        return out
+        return {k: float(v) for k, v in zip(names, lo + span * x, strict=True)}
 
-    def valid(vals: dict[str, float]) -> bool:
-        try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", InertiaWarning)
-                from_mapping(vals)
-        except ParameterError:
-            return False
-        return True
-
-    def fun(x: np.ndarray) -> tuple[float, np.ndarray]:
+    def evaluate(x: np.ndarray, grad: bool) -> tuple[Ends | None, float, np.ndarray]:
         vals = values_of(x)
-        if not valid(vals):
-            return _PENALTY, np.zeros_like(x)
-        ends, d_lo, d_hi = end_gradients(vals, names)
-        f, g = _objective(ends, d_lo, d_hi, objective, vcap, min_width)
-        return float(f), g * span
+        try:
+            bench = level.benchmark_values(vals)
+        except ParameterError:
+            return None, _PENALTY, np.zeros_like(x)
+        if direct:
+            ends, d_lo, d_hi = end_gradients(bench, names)
+        else:
+            ends, g_lo, g_hi = end_gradients(bench, PARAMETER_NAMES)
+            if grad and np.isfinite(ends.low):
+                try:
+                    jac, _ = level.jacobian(names, values=vals)
+                except ValueError:
+                    jac = np.zeros((len(PARAMETER_NAMES), len(names)))
+                d_lo, d_hi = g_lo @ jac, g_hi @ jac
+            else:
+                d_lo = d_hi = np.zeros(len(names))
+        f, g = _objective(ends, d_lo, d_hi, objective, vcap, min_width, target)
+        return ends, float(f), g * span
 
     history: list[Step] = []
 
     def record(x: np.ndarray) -> None:
-        vals = values_of(x)
-        ends, d_lo, d_hi = end_gradients(vals, names)
-        f, _ = _objective(ends, d_lo, d_hi, objective, vcap, min_width)
+        ends, f, _ = evaluate(x, grad=False)
+        nan = math.nan
         history.append(
             Step(
                 len(history),
-                {k: vals[k] for k in names},
-                ends.low,
-                ends.high,
-                ends.low_test,
-                ends.high_test,
-                float(f),
+                values_of(x),
+                ends.low if ends else nan,
+                ends.high if ends else nan,
+                ends.low_test if ends else None,
+                ends.high_test if ends else None,
+                f,
             )
         )
 
-    x0 = (np.array([base[k] for k in names]) - lo) / span
+    x0 = (np.array([level.values[k] for k in names]) - lo) / span
     record(x0)
     res = minimize(
-        fun,
+        lambda x: evaluate(x, grad=True)[1:],
         x0,
         jac=True,
         method="L-BFGS-B",
@@ -233,18 +582,39 @@ def optimise(
         callback=lambda xk: record(np.asarray(xk)),
         options={"maxiter": steps, "ftol": 1e-12, "gtol": 1e-9},
     )
-    best_x = np.asarray(res.x)
-    best = min(history, key=lambda s: s.objective)
-    if best.objective < fun(best_x)[0]:
-        best_x = (np.array([best.values[k] for k in names]) - lo) / span
+    if values_of(np.asarray(res.x)) != history[-1].values:
+        record(np.asarray(res.x))
+    best_step = min(history, key=lambda s: s.objective)
+    best_x = (np.array([best_step.values[k] for k in names]) - lo) / span
+    final_level = level.with_values(best_step.values, name=f"{level.name}-{objective}")
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore", InertiaWarning)
-        final = from_mapping(
-            values_of(best_x),
-            name=f"{p.name}-{objective}",
-            source=f"linear.optimise ({objective}, {len(history) - 1} steps) from {p.name}",
-        )
-    return OptimisationResult(best=final, steps=history, objective=objective, message=res.message)
+        warnings.simplefilter("ignore", UserWarning)
+        best = final_level.parameter_set()
+    best = ParameterSet(
+        best.values,
+        name=final_level.name,
+        source=f"linear.optimise ({objective}, {len(history) - 1} steps) from {level.name}",
+    )
+    on_bound = {}
+    for k, xk in zip(names, best_x, strict=True):
+        if xk <= 1e-9:
+            on_bound[k] = "lower"
+        elif xk >= 1.0 - 1e-9:
+            on_bound[k] = "upper"
+    return OptimisationResult(
+        best=best,
+        steps=history,
+        objective=objective,
+        message=str(res.message),
+        level=final_level,
+        bounds=bnds,
+        on_bound=on_bound,
+        start_level=level,
+    )
+
+
+def _check_bounds(p: ParameterSet, bounds: dict[str, tuple[float, float]]) -> None:
+    resolve_bounds(benchmark_level(p), bounds, "bounds")
 
 
 def _margin(vals: dict[str, float], speeds: np.ndarray) -> float:

@@ -109,7 +109,7 @@ class Level:
         ``to_set(values) -> ParameterSet``: the validated benchmark parameters (raises
         :class:`linear.parameters.ParameterError` for an invalid design).
     write : callable
-        ``write(values, comments) -> str``: TOML text of a bicycle of this level.
+        ``write(values, comments, name) -> str``: TOML text of a bicycle of this level.
     raw : callable or None
         ``raw(values) -> dict`` of the 26 benchmark values without validation and free
         of float casts (complex-step safe), where the level has one.
@@ -121,7 +121,7 @@ class Level:
     name: str
     origin: str
     to_set: Callable[[Mapping[str, float]], ParameterSet] = field(repr=False)
-    write: Callable[[Mapping[str, float], Sequence[str]], str] = field(repr=False)
+    write: Callable[[Mapping[str, float], Sequence[str], str], str] = field(repr=False)
     raw: Callable[[Mapping[str, object]], Mapping[str, object]] | None = field(
         default=None, repr=False
     )
@@ -234,7 +234,7 @@ class Level:
 
     def to_toml(self, comments: Sequence[str] = ()) -> str:
         """TOML text of this bicycle at its own level."""
-        return self.write(self.values, comments)
+        return self.write(self.values, comments, self.name)
 
     def canonical_name(self, name: str) -> str:
         """The level's spelling of a parameter name (``extra.0.mass`` -> ``extra[0].mass``,
@@ -258,8 +258,8 @@ def benchmark_level(p: ParameterSet) -> Level:
     def to_set(values: Mapping[str, float]) -> ParameterSet:
         return from_mapping(values, name=p.name, source=p.source, doi=p.doi)
 
-    def write(values: Mapping[str, float], comments: Sequence[str]) -> str:
-        q = from_mapping(values, name=p.name, source=p.source, doi=p.doi)
+    def write(values: Mapping[str, float], comments: Sequence[str], name: str) -> str:
+        q = from_mapping(values, name=name, source=p.source, doi=p.doi)
         return to_toml(q, header=list(comments))
 
     return Level(
@@ -416,8 +416,10 @@ def design_level(doc: Mapping, origin: str = "design") -> Level:
     def to_set(vals: Mapping[str, float]) -> ParameterSet:
         return design_to_parameters(design_with_values(doc, vals))
 
-    def write(vals: Mapping[str, float], comments: Sequence[str]) -> str:
-        return design_to_toml(design_with_values(doc, vals), comments)
+    def write(vals: Mapping[str, float], comments: Sequence[str], name: str) -> str:
+        new = design_with_values(doc, vals)
+        new["name"] = name
+        return design_to_toml(new, comments)
 
     level = Level(
         "design",
@@ -451,16 +453,16 @@ def assemblies_level(a, origin: str = "") -> Level:
     """
     from . import assemblies as asm
 
-    def make(vals: Mapping[str, float]):
+    def make(vals: Mapping[str, float], name: str | None = None):
         return asm.Assemblies17(
-            asm.validate(dict(vals)), dict(a.wheels), name=a.name, source=a.source
+            asm.validate(dict(vals)), dict(a.wheels), name=name or a.name, source=a.source
         )
 
     def to_set(vals: Mapping[str, float]) -> ParameterSet:
         return asm.to_parameter_set(make(vals))
 
-    def write(vals: Mapping[str, float], comments: Sequence[str]) -> str:
-        return asm.to_toml(make(vals), header=tuple(comments))
+    def write(vals: Mapping[str, float], comments: Sequence[str], name: str) -> str:
+        return asm.to_toml(make(vals, name), header=tuple(comments))
 
     def raw(vals: Mapping[str, object]) -> Mapping[str, object]:
         return asm.benchmark_values(vals, a.wheels)

@@ -1,12 +1,26 @@
 """``whipple design sensitivity`` and ``whipple design optimise``: iterating a design.
 
 Papadopoulos (1987), section IV, program (c): sensitivity of the stable speed range to
-each input value, and iteration to a more stable design.
+each input value, and iteration to a more stable design, "starting with an initial file
+at the F1 level or the F2 level". ``--bike`` takes a built-in name, a benchmark
+parameter file, a 17 per-assembly file or an F1 design (``typical`` is the default F1
+design); the tables and the design variables are in that input's own parameters
+(:mod:`linear.parameterisation`), or the 26 benchmark ones with ``--level benchmark``.
+
+::
+
+    whipple design sensitivity --bike B [--level benchmark] [--out table.csv|-] [--json]
+                               [--plot bars.png|.svg|.pdf]
+    whipple design optimise --bike B --out best.toml|- [--vary NAME[=LO:HI]]...
+                            [--objective widen|lower-weave|raise-capsize|cover]
+                            [--target LO:HI] [--steps N] [--min-width W] [--vcap V]
+                            [--config FILE] [--level benchmark] [--json]
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import sys
 
@@ -15,47 +29,68 @@ from whipple.cli.figures import save_figure
 
 __all__ = ["add_iterate_parsers"]
 
+_LEVEL_WORDS = {
+    "benchmark": "25 benchmark parameters (Meijaard 2007 Table 1) and g",
+    "assemblies17": "17 per-assembly parameters (Papadopoulos 1987) and g",
+    "design": "F1 physical design entries",
+}
 
-def _info_stream(out):
-    """Where the readable lines go: standard error when the output itself is on stdout."""
-    return sys.stderr if out is None else sys.stdout
+
+def _fmt(x: float, spec: str = ".5g") -> str:
+    if math.isinf(x) and x > 0:
+        return "∞"
+    return format(x, spec) if math.isfinite(x) else "-"
 
 
-def _load_bike(spec: str):
-    from whipple.linear.parameters import load
+def _range_text(low: float, high: float, lt, ht) -> str:
+    top = "∞ (no upper limit)" if math.isinf(high) else f"{high:.6f} m/s ({ht})"
+    return f"{low:.6f} m/s ({lt}) to {top}"
 
-    return load(spec)
+
+def _check_json_out(args: argparse.Namespace) -> None:
+    if args.json and args.out == "-":
+        raise ValueError("--json: prints to standard output; give --out a file, not '-'")
 
 
 def _cmd_sensitivity(args: argparse.Namespace) -> int:
-    from whipple.linear.sensitivity import sensitivity, to_csv
+    from whipple.linear.parameterisation import resolve
+    from whipple.linear.sensitivity import sensitivity_table, to_csv
 
+    _check_json_out(args)
     out = check_out(args.out, suffixes=(".csv",), stream_ok=True) if args.out else False
     plot = check_figure_out(args.plot, "--plot") if args.plot else None
-    p = _load_bike(args.bike)
-    ends, rows = sensitivity(p)
-    if not math.isfinite(ends.low):
-        raise ValueError(f"bike: {p.name} is nowhere self-stable; no range to differentiate")
-    info = sys.stderr if out is None else sys.stdout
-    print(
-        f"bicycle: {p.label()}; stable {ends.low:.6f} ({ends.low_test}) to "
-        f"{ends.high:.6f} m/s ({ends.high_test})",
-        file=info,
-    )
-    print(
-        f"{'param':>7} {'unit':>7} {'value':>10} {'dlow/dp':>12} {'dhigh/dp':>12} {'fd ok':>6}",
-        file=info,
-    )
-    for r in rows:
-        ok = all(
-            (not math.isfinite(a)) or abs(a - b) <= 1e-4 * max(abs(a), 1e-3)
-            for a, b in ((r.d_low, r.fd_low), (r.d_high, r.fd_high))
-        )
-        print(
-            f"{r.name:>7} {r.unit:>7} {r.value:10.4g} {r.d_low:12.5g} {r.d_high:12.5g} "
-            f"{'yes' if ok else 'NO':>6}",
-            file=info,
-        )
+    level = resolve(args.bike, args.level)
+    table = sensitivity_table(level)
+    e, rows = table.ends, table.rows
+    info = sys.stderr if (out is None or args.json) else sys.stdout
+    if args.json:
+        sys.stdout.write(json.dumps(table.as_dict(), indent=2, allow_nan=False) + "\n")
+    else:
+        width = max([len(r.name) for r in rows] + [9])
+        lines = [
+            f"bicycle: {level.name} ({level.origin}); level {level.kind}: "
+            f"{_LEVEL_WORDS[level.kind]}",
+            f"stable range: {_range_text(e.low, e.high, e.low_test, e.high_test)}, width "
+            f"{_fmt(e.width, '.6f')} m/s",
+            "per unit: dv/dq in (m/s) per unit of q; elasticity: (q/v) dv/dq, dimensionless "
+            "(v the end, or the width); '-': q = 0 or no such end",
+            f"derivatives: exact (implicit differentiation, complex step) x conversion "
+            f"Jacobian ({table.jacobian}); 'fd ok': central differences agree "
+            f"(largest relative difference {table.max_fd_error():.1e})",
+            f"{'':>{width}} {'':>7} {'':>10} | {'per unit ((m/s)/unit)':^38} | "
+            f"{'elasticity (-)':^26} |",
+            f"{'parameter':>{width}} {'unit':>7} {'value':>10} | {'d low/dq':>12} "
+            f"{'d high/dq':>12} {'d width/dq':>12} | {'low':>8} {'high':>8} {'width':>8} | "
+            f"{'fd ok':>5}",
+        ]
+        for r in rows:
+            lines.append(
+                f"{r.name:>{width}} {r.unit:>7} {r.value:10.4g} | {_fmt(r.d_low):>12} "
+                f"{_fmt(r.d_high):>12} {_fmt(r.d_width):>12} | {_fmt(r.el_low, '.3f'):>8} "
+                f"{_fmt(r.el_high, '.3f'):>8} {_fmt(r.el_width, '.3f'):>8} | "
+                f"{'yes' if r.fd_ok() else 'NO':>5}"
+            )
+        print("\n".join(lines), file=info)
     if out is not False:
         where = write_text(out, to_csv(rows))
         if out is not None:
@@ -68,38 +103,102 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
 
         from whipple.linear.design_plotting import plot_sensitivity
 
-        fig, ax = plt.subplots(figsize=(7, 7), dpi=110)
-        plot_sensitivity(ax, rows, title=f"Sensitivity of the stable range: {p.name}")
+        fig, ax = plt.subplots(figsize=(7, max(4.0, 0.27 * len(rows) + 1.5)), dpi=110)
+        plot_sensitivity(
+            ax, rows, title=f"Sensitivity of the stable range: {level.name} ({level.kind})"
+        )
         fig.tight_layout()
         save_figure(fig, plot, "--plot")
         print(plot, file=info)
     return 0
 
 
-def _cmd_optimise(args: argparse.Namespace) -> int:
-    from whipple.linear.design import parameters_to_toml
-    from whipple.linear.optimise import optimise
+def _settings(args: argparse.Namespace) -> dict:
+    """Options over the ``--config`` file's ``[optimise]`` table over the defaults."""
+    from whipple.linear.optimise import load_config, parse_range, parse_vary
 
+    cfg = load_config(args.config) if args.config else {}
+    option = f"--config: {args.config} [optimise] vary" if args.config else "--vary"
+    vary = cfg.get("vary")
+    if args.vary:
+        vary, option = parse_vary(args.vary, "--vary"), "--vary"
+    target = cfg.get("target")
+    if args.target is not None:
+        target = parse_range(args.target, "--target", "LO:HI (m/s)")
+    return {
+        "vary": vary,
+        "option": option,
+        "objective": args.objective or cfg.get("objective", "widen"),
+        "steps": args.steps or cfg.get("steps", 30),
+        "target": target,
+        "min_width": args.min_width if args.min_width is not None else cfg.get("min_width", 0.5),
+        "vcap": args.vcap if args.vcap is not None else cfg.get("vcap", 10.0),
+    }
+
+
+def _cmd_optimise(args: argparse.Namespace) -> int:
+    from whipple.linear.optimise import optimise
+    from whipple.linear.parameterisation import resolve
+
+    _check_json_out(args)
     out = check_out(args.out, suffixes=(".toml",), stream_ok=True)
-    p = _load_bike(args.bike)
-    res = optimise(p, objective=args.objective, steps=args.steps)
+    s = _settings(args)
+    if s["objective"] == "cover" and s["target"] is None:
+        raise ValueError("--target: the cover objective needs --target LO:HI (m/s)")
+    level = resolve(args.bike, args.level)
+    res = optimise(
+        level,
+        objective=s["objective"],
+        steps=s["steps"],
+        bounds=s["vary"],
+        vcap=s["vcap"],
+        min_width=s["min_width"],
+        target=s["target"],
+        option=s["option"],
+    )
+    names = list(res.bounds)
+    first, final = res.steps[0], res.final
+    units = level.units
+    bound_txt = ", ".join(
+        f"{k} ({res.on_bound[k]} {res.bounds[k][0 if res.on_bound[k] == 'lower' else 1]!r} "
+        f"{units[k]})"
+        for k in names
+        if k in res.on_bound
+    )
     log = [
-        f"optimised by whipple design optimise --objective {args.objective} --steps {args.steps}",
-        f"from {p.name}; scipy: {res.message}",
-        "step  low(m/s) test  high(m/s) test  objective  " + "  ".join(res.steps[0].values),
+        f"optimised by whipple design optimise --objective {s['objective']} --steps "
+        f"{s['steps']} from {level.name} ({level.origin}), level {level.kind}",
+        f"objective: {res.objective}: {res.as_dict()['objective_description']}"
+        + (f"; target {s['target'][0]:g}-{s['target'][1]:g} m/s" if s["target"] else "")
+        + f"; min_width {s['min_width']:g} m/s; vcap {s['vcap']:g} m/s",
+        "variables: "
+        + ", ".join(f"{k} in [{lo!r}, {hi!r}] {units[k]}" for k, (lo, hi) in res.bounds.items()),
+        f"scipy: {res.message}",
+        f"start: {_range_text(first.low, first.high, first.low_test, first.high_test)}",
+        f"final: {_range_text(final.low, final.high, final.low_test, final.high_test)}",
+        f"ended on a bound: {bound_txt or 'none'}",
+        "step  low(m/s) test  high(m/s) test  objective  " + "  ".join(names),
     ]
-    for s in res.steps:
-        vals = "  ".join(f"{v:.6g}" for v in s.values.values())
+    for st in res.steps:
+        vals = "  ".join(f"{st.values[k]:.6g}" for k in names)
         log.append(
-            f"{s.iteration:4d}  {s.low:.6f} {s.low_test}  {s.high:.6f} {s.high_test}  "
-            f"{s.objective:.6f}  {vals}"
+            f"{st.iteration:4d}  {_fmt(st.low, '.6f')} {st.low_test}  {_fmt(st.high, '.6f')} "
+            f"{st.high_test}  {st.objective:.6f}  {vals}"
         )
-    write_text(out, parameters_to_toml(res.best, log))
-    info = _info_stream(out)
-    for line in log[2:]:
-        print(line, file=info)
+    assert res.level is not None
+    write_text(out, res.level.to_toml(log))
+    info = sys.stderr if (out is None or args.json) else sys.stdout
+    if args.json:
+        doc = res.as_dict(min_width=s["min_width"], vcap=s["vcap"])
+        doc["settings"]["target"] = list(s["target"]) if s["target"] else None
+        doc["settings"]["steps"] = s["steps"]
+        doc["out"] = str(out) if out is not None else "-"
+        sys.stdout.write(json.dumps(doc, indent=2, allow_nan=False) + "\n")
+    else:
+        for line in log[1:]:
+            print(line, file=info)
     if out is not None:
-        print(out)
+        print(out, file=info)
     return 0
 
 
@@ -113,24 +212,84 @@ def _positive_int(text: str) -> int:
     return n
 
 
+def _non_negative(text: str) -> float:
+    try:
+        x = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+    if not (math.isfinite(x) and x >= 0):
+        raise argparse.ArgumentTypeError(f"must be a finite number >= 0, got {text!r}")
+    return x
+
+
+_BIKE = (
+    "built-in name (benchmark, assignment; typical: the default F1 design), benchmark "
+    "parameter file, 17 per-assembly file or F1 design file; the level is detected"
+)
+
+
 def add_iterate_parsers(sub) -> None:
     """Register ``sensitivity`` and ``optimise`` on the ``design`` subparsers object."""
-    p = sub.add_parser("sensitivity", help="d(stable-range ends)/d(parameter) table")
-    p.add_argument("--bike", required=True, help="built-in name or benchmark-parameter file")
+    from whipple.linear.optimise import OBJECTIVES
+
+    p = sub.add_parser(
+        "sensitivity",
+        help="d(low end, high end, width)/d(parameter), per unit and as elasticities",
+    )
+    p.add_argument("--bike", required=True, help=_BIKE)
+    p.add_argument(
+        "--level",
+        choices=("benchmark",),
+        help="differentiate by the 26 benchmark parameters whatever the input level",
+    )
     p.add_argument("--out", help="CSV table (.csv), or - for standard output")
-    p.add_argument("--plot", help="bar chart: .png, .svg or .pdf")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--plot", help="bar chart of the elasticities: .png, .svg or .pdf")
     p.set_defaults(func=_cmd_sensitivity)
 
     p = sub.add_parser("optimise", help="iterate to a more stable design")
-    p.add_argument("--bike", required=True, help="built-in name or benchmark-parameter file")
+    p.add_argument("--bike", required=True, help=_BIKE)
     p.add_argument(
-        "--out", required=True, help="best design .toml (steps as comments), or - for stdout"
+        "--out",
+        required=True,
+        help="best design .toml at the input's level (steps as comments), or - for stdout",
+    )
+    p.add_argument(
+        "--vary",
+        action="append",
+        metavar="NAME[=LO:HI]",
+        help="a design variable in the input's level, with bounds in its unit (repeat; "
+        "default: the level's default variables, docs/design_iteration.md; NAME alone: "
+        "its default bounds, or +-10 %% of its value)",
     )
     p.add_argument(
         "--objective",
-        default="widen",
-        choices=("widen", "lower-weave"),
-        help="widen the stable range, or lower the weave speed",
+        choices=tuple(OBJECTIVES),
+        help="; ".join(f"{k}: {v}" for k, v in OBJECTIVES.items()).replace("%", "%%")
+        + " (default: widen)",
     )
-    p.add_argument("--steps", type=_positive_int, default=30, help="most iterations")
+    p.add_argument("--target", metavar="LO:HI", help="target speeds (m/s) of --objective cover")
+    p.add_argument("--steps", type=_positive_int, help="most L-BFGS-B iterations (default: 30)")
+    p.add_argument(
+        "--min-width",
+        type=_non_negative,
+        help="smallest stable width kept by lower-weave and raise-capsize (m/s; default: 0.5)",
+    )
+    p.add_argument(
+        "--vcap",
+        type=_non_negative,
+        help="cap on the high end for widen and raise-capsize (m/s; default: 10)",
+    )
+    p.add_argument(
+        "--config",
+        metavar="FILE",
+        help="TOML file with an [optimise] table: vary = {NAME = [LO, HI]}, objective, "
+        "steps, target, min_width, vcap (options given override it)",
+    )
+    p.add_argument(
+        "--level",
+        choices=("benchmark",),
+        help="optimise the 26 benchmark parameters whatever the input level",
+    )
+    p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_cmd_optimise)
