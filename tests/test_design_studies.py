@@ -287,6 +287,25 @@ def test_sidewind_psi_zero_condition_and_initial_ratio(bench, q, meijaard2007):
     assert float(w["initial_ratio"]) == pytest.approx(acc[1] / acc[0], rel=1e-9)
 
 
+def test_towing_string_behind_the_front_fixed_line(bench):
+    # Section V, "Towing a bicycle": a string pulling towards the desired path (here to
+    # the left, F = -10 N) fastened to the front assembly *behind* the fixed line, at
+    # (0.6, 0.8) m, turns the handlebar away from the path (M_psi = -1.8356 N m, right) so
+    # "the bicycle will eventually steer towards it" (steady psi > 0, left, at 5 m/s); its
+    # tipping moment (M_chi = -8 N m, left) "also contributes to steering in the
+    # appropriate direction" on a conventional bicycle.
+    fl = fixed_lines(bench)
+    ay, az, a0 = fl["front_line"]
+    assert ay * 0.6 + az * 0.8 < a0  # behind the front fixed line
+    mx, mp = (float(x) for x in point_force_moments(bench, -10.0, (0.6, 0.8), "front"))
+    assert mp == pytest.approx(-1.8356, abs=1e-4) and mx == pytest.approx(-8.0, rel=1e-12)
+    st = steady_turning(bench, 5.0)
+    k = np.array([[st["K_chichi"], st["K_chipsi"]], [st["K_psichi"], st["K_psipsi"]]], float)
+    from_steer = np.linalg.solve(k, [0.0, mp])[1]
+    from_tip = np.linalg.solve(k, [mx, 0.0])[1]
+    assert from_steer > 0 and from_tip > 0
+
+
 # ------------------------------------------------------------------ misalignment
 
 

@@ -548,6 +548,8 @@ def _cmd_tricycle(args) -> int:
     v = parse_speeds(args.speeds, allow_negative=True)
     tri = tricycle(p, v)
     rng = tricycle_ranges(p)
+    if not 4 <= args.samples <= 100_000:
+        raise ValueError(f"samples: must be between 4 and 100000, got {args.samples}")
     t, psi, dpsi, ddpsi = _history(args.steer_history, args.duration, args.samples)
     mom = tricycle_torque(p, args.speed, psi, dpsi, ddpsi)
     report = {
