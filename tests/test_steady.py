@@ -133,3 +133,46 @@ def test_forced_response_matches_meijaard_state_space_and_equation_3(bench):
     assert np.max(np.abs(lhs3 - rhs3)) < 1e-9
     # Peak front lateral force of this 0.5 N m, 0.3 s pulse at 4 m/s (N).
     assert 1.0 < np.max(np.abs(r.forces["lateral_f"])) < 50.0
+
+
+def test_positive_intervals_of_polynomials():
+    # (x - 1)(x - 3) > 0 and x - 2 > 0 on (0, inf): (3, inf); 2 - x > 0 alone: (0, 2).
+    from whipple.linear.steady import positive_intervals
+
+    assert positive_intervals([np.array([3.0, -4.0, 1.0]), np.array([-2.0, 1.0])]) == [
+        (pytest.approx(3.0), np.inf)
+    ]
+    assert positive_intervals([np.array([2.0, -1.0])]) == [(0.0, pytest.approx(2.0))]
+    assert positive_intervals([np.array([-1.0])]) == []
+    assert positive_intervals([np.array([3.0, -4.0, 1.0])], upper=10.0) == [
+        (0.0, pytest.approx(1.0)),
+        (pytest.approx(3.0), 10.0),
+    ]
+
+
+def test_steady_turning_per_curvature_and_lean_moment(bench):
+    # Section V: per unit path curvature = per unit steer / (cos(lambda) / c_w), the
+    # curvature of a steady turn from Appendix A's constraint theta' = V cos(lambda) psi / c_w.
+    from whipple.linear.steady import steady_turning
+
+    v = np.array([2.0, 5.0])
+    st = steady_turning(bench, v)
+    q = pap.from_parameter_set(bench)
+    kap = np.cos(q["lambda"]) / q["c_w"]
+    assert np.allclose(st["curvature_per_steer"], kap)
+    assert np.allclose(st["lean_per_curvature"], st["lean_per_steer"] / kap, rtol=1e-12)
+    r = steady_response(bench, v, lean_moment=1.0)
+    assert np.allclose(st["lean_per_lean_moment"], r["chi"], rtol=1e-12)
+    assert np.allclose(st["steer_per_lean_moment"], r["psi"], rtol=1e-12)
+
+
+def test_json_clean_has_no_non_finite_numbers():
+    import json
+
+    from whipple.cli.design_studies import clean
+
+    data = clean({"a": np.array([1.0, np.inf, -np.inf, np.nan]), "b": (np.float64(2.0),)})
+    assert json.loads(json.dumps(data, allow_nan=False)) == {
+        "a": [1.0, None, None, None],
+        "b": [2.0],
+    }
