@@ -53,6 +53,7 @@ import numpy as np
 
 from whipple.linear.eigen import eigenvalues
 from whipple.linear.parameters import InertiaWarning, ParameterSet, load
+from whipple.linear.special import design_path
 from whipple.linear.stability import summary
 
 from .growth import CHECK_SETTINGS, FittedMode, GrowthFit, fit_rollout, max_real, named_modes
@@ -79,12 +80,16 @@ __all__ = [
 
 DESIGN_DIR = Path(__file__).resolve().parents[1] / "docs" / "design"
 
-#: The checked bicycles: short name to a source of :func:`linear.parameters.load`.
+#: The checked bicycles: short name to a source of :func:`linear.parameters.load`. The
+#: designs are the packaged files ``linear/data/designs/NAME.toml``
+#: (:func:`linear.special.design_path`, through importlib.resources), so the table holds
+#: in an installed wheel as in the source tree.
 DESIGNS: dict[str, str] = {
     "benchmark": "benchmark",
-    "benchmark_widened": str(DESIGN_DIR / "benchmark_widened.toml"),
-    "gyro_free_stable": str(DESIGN_DIR / "gyro_free_stable.toml"),
-    "negative_trail_stable": str(DESIGN_DIR / "negative_trail_stable.toml"),
+    **{
+        name: str(design_path(name))
+        for name in ("benchmark_widened", "gyro_free_stable", "negative_trail_stable")
+    },
 }
 
 
