@@ -52,7 +52,9 @@ __all__ = [
     "load",
     "from_mapping",
     "validate",
+    "is_massless",
     "file_kind",
+    "builtin_names",
     "to_toml",
     "template_text",
 ]
@@ -88,6 +90,9 @@ BUILTIN: dict[str, str] = {
 TRIANGLE_TOLERANCE = 0.05
 
 _MASSES = ("mR", "mB", "mH", "mF")
+# Parts that ``allow_massless`` lets be massless (all but the rear frame with rider).
+_MAY_BE_MASSLESS = ("mR", "mH", "mF")
+_POSITIVE = {False: "positive", True: "non-negative"}
 _POSITIVE_LENGTHS = ("w", "rR", "rF")
 # Lengths that may take any sign: trail (negative trail designs) and mass centres.
 _BP_ALIASES = {"lam": "lambda"}
@@ -129,6 +134,11 @@ class ParameterSet:
         one (BicycleParameters files), in the parameter's unit; else empty.
     file : str
         The file the set was loaded from, ``""`` for a built-in or a mapping.
+    linear_only : bool
+        True for a set admitted by ``validate(..., allow_massless=True)`` that has a
+        massless wheel or front frame or a spinless wheel (the report's skate bicycle):
+        the linear equations take it, the nonlinear models need positive masses and
+        inertias.
     """
 
     values: dict[str, float]
@@ -137,6 +147,7 @@ class ParameterSet:
     doi: str = ""
     uncertainties: dict[str, float] = field(default_factory=dict)
     file: str = ""
+    linear_only: bool = False
 
     def __getitem__(self, key: str) -> float:
         return self.values[key]
@@ -175,7 +186,13 @@ class ParameterSet:
         values = self.as_dict()
         for key, value in changes.items():
             values[_BP_ALIASES.get(key, key)] = value
-        return from_mapping(values, name=self.name, source=self.source, doi=self.doi)
+        return from_mapping(
+            values,
+            name=self.name,
+            source=self.source,
+            doi=self.doi,
+            allow_massless=self.linear_only,
+        )
 
 
 def _fail(name: str, problem: str) -> ParameterError:
@@ -198,20 +215,22 @@ def _principal_xz(ixx: float, izz: float, ixz: float) -> tuple[float, float]:
     return mean + radius, mean - radius
 
 
-def _check_body(values: Mapping[str, float], body: str) -> None:
+def _check_body(values: Mapping[str, float], body: str, massless: bool = False) -> None:
     ixx, iyy, izz, ixz = (values[f"I{body}{a}"] for a in ("xx", "yy", "zz", "xz"))
     for key, x in ((f"I{body}xx", ixx), (f"I{body}yy", iyy), (f"I{body}zz", izz)):
-        if x <= 0.0:
-            raise _fail(key, f"must be positive, got {x!r} kg m^2")
+        if x < 0.0 or (x == 0.0 and not massless):
+            raise _fail(key, f"must be {_POSITIVE[massless]}, got {x!r} kg m^2")
     det = ixx * izz - ixz * ixz
-    if det <= 0.0:
+    if det < 0.0 or (det == 0.0 and not massless):
         raise _fail(
             f"I{body}xz",
-            f"inertia of body {body} is not positive definite "
+            f"inertia of body {body} is not positive {'semi-' if massless else ''}definite "
             f"(I{body}xx*I{body}zz - I{body}xz^2 = {det:.6g} kg^2 m^4)",
         )
     p1, p3 = _principal_xz(ixx, izz, ixz)
     moments = sorted((p1, iyy, p3))
+    if moments[2] <= 0.0:  # a body without inertia (allow_massless only)
+        return
     excess = (moments[2] - moments[0] - moments[1]) / moments[2]
     culprit = f"I{body}yy" if iyy == moments[2] else f"I{body}xx"  # the largest moment's
     if excess > TRIANGLE_TOLERANCE:
@@ -264,13 +283,19 @@ def _check_keys(raw: Mapping[str, object]) -> None:
     )
 
 
-def validate(values: Mapping[str, object]) -> dict[str, float]:
+def validate(values: Mapping[str, object], *, allow_massless: bool = False) -> dict[str, float]:
     """Check a raw mapping of parameters and return it as floats.
 
     Parameters
     ----------
     values : mapping of str to number
         The 26 parameters keyed by symbol (``lam`` accepted for ``lambda``), SI units.
+    allow_massless : bool, optional
+        Admit zero (not negative) masses ``mR``, ``mH``, ``mF``, zero wheel inertias and
+        positive semi-definite (rather than definite) frame inertias: the report's skate
+        bicycle (massless front assembly, no gyroscopic wheels), which the linear
+        equations take. ``mB`` must stay positive. Default False (every mass and inertia
+        positive).
 
     Returns
     -------
@@ -295,8 +320,9 @@ def validate(values: Mapping[str, object]) -> dict[str, float]:
     _check_keys(raw)
     out = {key: _as_float(key, raw[key]) for key in PARAMETER_NAMES}
     for key in (*_MASSES, *_POSITIVE_LENGTHS):
-        if out[key] <= 0.0:
-            raise _fail(key, f"must be positive, got {out[key]!r} {UNITS[key]}")
+        zero_ok = allow_massless and key in _MAY_BE_MASSLESS
+        if out[key] < 0.0 or (out[key] == 0.0 and not zero_ok):
+            raise _fail(key, f"must be {_POSITIVE[zero_ok]}, got {out[key]!r} {UNITS[key]}")
     if out["g"] <= 0.0:
         raise _fail("g", f"must be positive, got {out['g']!r} m/s^2")
     if not -math.pi / 2 < out["lambda"] < math.pi / 2:
@@ -306,10 +332,9 @@ def validate(values: Mapping[str, object]) -> dict[str, float]:
         )
     for wheel in ("R", "F"):
         dia, spin = out[f"I{wheel}xx"], out[f"I{wheel}yy"]
-        if dia <= 0.0:
-            raise _fail(f"I{wheel}xx", f"must be positive, got {dia!r} kg m^2")
-        if spin <= 0.0:
-            raise _fail(f"I{wheel}yy", f"must be positive, got {spin!r} kg m^2")
+        for key, x in ((f"I{wheel}xx", dia), (f"I{wheel}yy", spin)):
+            if x < 0.0 or (x == 0.0 and not allow_massless):
+                raise _fail(key, f"must be {_POSITIVE[allow_massless]}, got {x!r} kg m^2")
         if spin > 2.0 * dia * (1.0 + 1e-12):
             raise _fail(
                 f"I{wheel}yy",
@@ -317,8 +342,17 @@ def validate(values: Mapping[str, object]) -> dict[str, float]:
                 f"inertia I{wheel}xx = {dia!r} kg m^2",
             )
     for body in ("B", "H"):
-        _check_body(out, body)
+        _check_body(out, body, allow_massless)
     return out
+
+
+def is_massless(values: Mapping[str, float]) -> bool:
+    """Whether a validated set has a zero mass or a zero wheel or frame inertia."""
+    keys = (*_MASSES, "IRxx", "IRyy", "IFxx", "IFyy", "IBxx", "IByy", "IBzz")
+    keys += ("IHxx", "IHyy", "IHzz")
+    bodies = (values["IBxx"] * values["IBzz"] - values["IBxz"] ** 2,)
+    bodies += (values["IHxx"] * values["IHzz"] - values["IHxz"] ** 2,)
+    return any(values[k] == 0.0 for k in keys) or any(d == 0.0 for d in bodies)
 
 
 def from_mapping(
@@ -328,6 +362,7 @@ def from_mapping(
     source: str = "",
     doi: str = "",
     uncertainties: Mapping[str, float] | None = None,
+    allow_massless: bool = False,
 ) -> ParameterSet:
     """Build a validated :class:`ParameterSet` from a mapping of symbols to values.
 
@@ -339,13 +374,18 @@ def from_mapping(
         Descriptive metadata.
     uncertainties : mapping of str to float, optional
         Standard uncertainties, in each parameter's unit.
+    allow_massless : bool, optional
+        Passed to :func:`validate`; a set that uses it (a zero mass or inertia) is marked
+        :attr:`ParameterSet.linear_only`.
     """
+    out = validate(values, allow_massless=allow_massless)
     return ParameterSet(
-        values=validate(values),
+        values=out,
         name=name,
         source=source,
         doi=doi,
         uncertainties=dict(uncertainties or {}),
+        linear_only=allow_massless and is_massless(out),
     )
 
 
@@ -359,21 +399,42 @@ FILE_KINDS: dict[str, tuple[str, str]] = {
         "a 17-parameter (Papadopoulos) file",
         "only 'whipple design coefficients --bike FILE' takes it",
     ),
+    "assemblies17": (
+        "a per-assembly 17-parameter (Papadopoulos) file",
+        "--bike takes it (whipple stability --bike FILE)",
+    ),
     "design": (
         "an F1 physical design",
-        "'whipple design params --design FILE --out F2.toml' makes a parameter file of it",
+        "--bike takes it, and 'whipple design params --design FILE --out F2.toml' makes a "
+        "parameter file of it",
     ),
 }
 _DESIGN_TABLES = {"frame", "fork", "wheels", "rider", "extra"}
+_ASSEMBLY_TABLES = {"rear", "front", "geometry"}
+#: Kinds of TOML file :func:`load` converts to a parameter set, and the level named in
+#: the converted set's ``source``.
+CONVERTED_KINDS: dict[str, str] = {
+    "assemblies17": "per-assembly 17-parameter file",
+    "design": "F1 design file",
+}
 
 
 def file_kind(doc: Mapping[str, object]) -> str:
-    """What a parsed TOML document is: ``parameters``, ``papadopoulos17``, ``design``
-    or ``unknown`` (see :data:`FILE_KINDS`)."""
+    """What a parsed TOML document is (see :data:`FILE_KINDS`).
+
+    ``parameters`` (a ``[parameters]`` table), ``papadopoulos17`` (a ``[papadopoulos]``
+    table: the whole-bicycle totals form of :mod:`linear.papadopoulos`),
+    ``assemblies17`` (a ``[rear]``, ``[front]`` or ``[geometry]`` table and none of the
+    F1 tables ``frame``, ``fork``, ``rider``, ``extra``: :mod:`linear.assemblies`; it may
+    carry a ``[wheels]`` table), ``design`` (an F1 table: :mod:`linear.design`) or
+    ``unknown``.
+    """
     if isinstance(doc.get("parameters"), dict):
         return "parameters"
     if isinstance(doc.get("papadopoulos"), dict):
         return "papadopoulos17"
+    if _ASSEMBLY_TABLES & set(doc) and not (_DESIGN_TABLES - {"wheels"}) & set(doc):
+        return "assemblies17"
     if _DESIGN_TABLES & set(doc):
         return "design"
     return "unknown"
@@ -395,9 +456,14 @@ def check_file_kind(doc: Mapping[str, object], origin: str, want: str, option: s
 
 
 def _builtin_values(name: str) -> dict[str, float] | None:
-    if name not in BUILTIN:
+    if name not in BUILTIN and name not in _design_files():
         return None
-    return _load_builtin(name).values
+    with warnings.catch_warnings():  # the built-in's own warnings are not this file's
+        warnings.simplefilter("ignore")
+        try:
+            return _load_builtin(name).values
+        except ParameterError:
+            return None
 
 
 def _with_provenance(p: ParameterSet, origin: str) -> ParameterSet:
@@ -406,7 +472,11 @@ def _with_provenance(p: ParameterSet, origin: str) -> ParameterSet:
     builtin = _builtin_values(p.name)
     if builtin is not None and builtin != p.values:
         name = f"{p.name} (modified)"
-        source = f"{origin} (values differ from the built-in '{p.name}')"
+        differ = f"values differ from the built-in '{p.name}'"
+        if p.source.startswith("converted from "):  # keep the level it came from
+            source = f"{p.source} ({differ})"
+        else:
+            source = f"{origin} ({differ})"
         doi = ""
     return ParameterSet(
         values=p.values,
@@ -415,6 +485,7 @@ def _with_provenance(p: ParameterSet, origin: str) -> ParameterSet:
         doi=doi,
         uncertainties=p.uncertainties,
         file=origin,
+        linear_only=p.linear_only,
     )
 
 
@@ -423,6 +494,9 @@ def _from_toml_text(text: str, origin: str, default_name: str) -> ParameterSet:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ParameterError(f"bike: {origin} is not valid TOML ({exc})") from None
+    kind = file_kind(doc)
+    if kind in CONVERTED_KINDS:
+        return _converted(doc, kind, origin, default_name)
     check_file_kind(doc, origin, "parameters", "bike")
     table = doc.get("parameters")
     if not isinstance(table, dict):
@@ -439,6 +513,34 @@ def _from_toml_text(text: str, origin: str, default_name: str) -> ParameterSet:
         name=meta["name"] or default_name,
         source=meta["source"] or origin,
         doi=meta["doi"],
+    )
+
+
+def _converted(doc: dict, kind: str, origin: str, default_name: str) -> ParameterSet:
+    """The 25 parameters of a per-assembly 17-parameter file or an F1 design."""
+    level = CONVERTED_KINDS[kind]
+    if kind == "assemblies17":
+        from . import assemblies
+
+        a = assemblies.from_document(doc, origin, default_name)
+        p = assemblies.to_parameter_set(a, warn_defaults=True)
+        given = f": {a.source}" if a.source and a.source != origin else ""
+    else:
+        from .design import design_to_parameters
+
+        p = design_to_parameters(doc)
+        raw = doc.get("source")
+        given = f": {raw}" if isinstance(raw, str) and raw else ""
+        if not isinstance(doc.get("name"), str):
+            p = ParameterSet(
+                values=p.values, name=default_name, source=p.source, linear_only=p.linear_only
+            )
+    return ParameterSet(
+        values=p.values,
+        name=p.name,
+        source=f"converted from {level} {origin}{given}",
+        doi="",
+        linear_only=p.linear_only,
     )
 
 
@@ -482,8 +584,38 @@ def _from_bp_text(text: str, origin: str, default_name: str) -> ParameterSet:
     )
 
 
+#: Folder (package data) of further built-in designs: the stem of each ``*.toml`` in it
+#: is a built-in name (a 25-parameter, per-assembly 17-parameter or F1 file).
+DESIGNS_FOLDER = ("data", "designs")
+
+
+def _design_files() -> dict[str, object]:
+    """Built-in names of ``linear/data/designs/*.toml`` and their resources, sorted."""
+    folder = resources.files("whipple.linear").joinpath(*DESIGNS_FOLDER)
+    try:
+        entries = list(folder.iterdir())
+    except (FileNotFoundError, NotADirectoryError, OSError):
+        return {}
+    found = {}
+    for entry in entries:
+        name = entry.name
+        if name.endswith(".toml") and entry.is_file():
+            stem = name[: -len(".toml")]
+            if stem not in BUILTIN:
+                found[stem] = entry
+    return dict(sorted(found.items()))
+
+
+def builtin_names() -> list[str]:
+    """Every built-in name :func:`load` takes: :data:`BUILTIN`, then the designs folder."""
+    return [*BUILTIN, *_design_files()]
+
+
 def _load_builtin(key: str) -> ParameterSet:
-    text = resources.files("whipple.linear").joinpath("data", BUILTIN[key]).read_text("utf-8")
+    if key in BUILTIN:
+        text = resources.files("whipple.linear").joinpath("data", BUILTIN[key]).read_text("utf-8")
+    else:
+        text = _design_files()[key].read_text("utf-8")
     return _from_toml_text(text, f"built-in '{key}'", key)
 
 
@@ -493,8 +625,12 @@ def load(spec: str | Path) -> ParameterSet:
     Parameters
     ----------
     spec : str or Path
-        ``benchmark``, ``assignment``, a ``.toml`` file, or a BicycleParameters
-        ``.txt`` file.
+        A built-in name (:func:`builtin_names`: ``benchmark``, ``assignment`` and the
+        stem of each file in ``linear/data/designs/``), a ``.toml`` file or a
+        BicycleParameters ``.txt`` file. A ``.toml`` file may be a benchmark parameter
+        file, a per-assembly 17-parameter file (:mod:`linear.assemblies`) or an F1
+        physical design (:mod:`linear.design`); the last two are converted to the 25
+        parameters, and the set's ``source`` says from which level.
 
     Returns
     -------
@@ -503,22 +639,33 @@ def load(spec: str | Path) -> ParameterSet:
     Raises
     ------
     ParameterError
-        If nothing of that name exists, it is a directory or a file of another kind
-        (a 17-parameter file, an F1 design), the file cannot be read or parsed, or the
-        parameters are invalid.
+        If nothing of that name exists (the message lists the built-ins), it is a
+        directory or a file of another kind (the whole-bicycle ``[papadopoulos]`` file,
+        which only ``whipple design coefficients`` takes), the file cannot be read or
+        parsed, or the parameters are invalid.
+
+    Warns
+    -----
+    InertiaWarning
+        For a frame inertia within the triangle-inequality tolerance.
+    linear.assemblies.DefaultWheelsWarning
+        For a per-assembly 17-parameter file without wheel radii (defaults used).
     """
     key = str(spec)
     if key in BUILTIN:
         return _load_builtin(key)
     path = Path(key)
+    if key in _design_files() and not path.exists():
+        return _load_builtin(key)
+    names = ", ".join(builtin_names())
     if path.is_dir():
         raise ParameterError(
             f"bike: {key} is a directory; give a parameter file (.toml or BicycleParameters "
-            f".txt) or a built-in name ({', '.join(BUILTIN)})"
+            f".txt) or a built-in name ({names})"
         )
     if not path.is_file():
         raise ParameterError(
-            f"bike: no built-in bicycle or file named '{key}' (built-ins: {', '.join(BUILTIN)})"
+            f"bike: no built-in bicycle or file named '{key}' (built-ins: {names})"
         )
     try:
         text = path.read_text("utf-8")

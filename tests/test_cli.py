@@ -382,11 +382,7 @@ def test_all_missing_and_unknown_keys_in_one_line(capsys, tmp_path):
     ("argv", "message"),
     [
         (["stability", "--bike", "{tmp}"], "whipple: bike: {tmp} is a directory"),
-        (
-            ["stability", "--bike", "{typical}"],
-            "whipple: bike: {typical} is an F1 physical design, not a benchmark parameter "
-            "file; 'whipple design params --design FILE",
-        ),
+        # An F1 design is a bicycle --bike takes (issue 13): tests/test_assemblies.py.
         (
             ["eig", "--bike", "{p17}", "--speeds", "5"],
             "whipple: bike: {p17} is a 17-parameter (Papadopoulos) file, not a benchmark "
