@@ -48,7 +48,7 @@ import numpy as np
 
 from .canonical import CanonicalMatrices, Params, assembly
 from .parameters import ParameterError, ParameterSet, _as_float
-from .polynomial import StabilityCoefficients
+from .polynomial import DeviceCoefficients, StabilityCoefficients
 
 __all__ = [
     "NAMES",
@@ -65,6 +65,10 @@ __all__ = [
     "routh_hurwitz",
     "characteristic_speeds",
     "high_speed_roots",
+    "high_speed_condition",
+    "large_root",
+    "index_of_merit",
+    "sign_table",
     "load",
     "to_toml",
 ]
@@ -273,7 +277,7 @@ def validate(values: Mapping[str, object]) -> dict[str, float]:
 
 
 def appendix_a(
-    p: P17, speed: float | np.ndarray, steer_spring: float = 0.0
+    p: P17, speed: float | np.ndarray, steer_spring: float = 0.0, steer_damper: float = 0.0
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The report's lean and steer equations, Appendix A, at given speeds.
 
@@ -289,6 +293,8 @@ def appendix_a(
     steer_spring : float, optional
         Steer-centering spring stiffness ``k`` (N m/rad), added to ``K_psipsi``
         (Appendix C footnote).
+    steer_damper : float, optional
+        Steer damper ``c`` (N m s/rad), added to ``C_psipsi``.
 
     Returns
     -------
@@ -315,7 +321,7 @@ def appendix_a(
         zero,
         -(Hf * cl + mu * Ht) + V * (Tyz * kap - mu * mh),
         Hf * cl + mu * Ht,
-        V * (kap * Flz + mu * (kap * Tzz + n)),
+        V * (kap * Flz + mu * (kap * Tzz + n)) + steer_damper,
     )
     K = _stack(
         -g * mh + zero,
@@ -362,7 +368,9 @@ def to_canonical(p: P17) -> CanonicalMatrices:
     )
 
 
-def coefficients(p: P17, steer_spring: float | np.ndarray = 0.0) -> StabilityCoefficients:
+def coefficients(
+    p: P17, steer_spring: float | np.ndarray = 0.0, steer_damper: float | np.ndarray = 0.0
+) -> StabilityCoefficients:
     """Closed-form coefficients ``a0 ... e2`` (Appendix C, supplement sheets 23.1-23.2).
 
     Written out from the Appendix A coefficients with ``mu = c_f / c_w`` and
@@ -380,7 +388,11 @@ def coefficients(p: P17, steer_spring: float | np.ndarray = 0.0) -> StabilityCoe
         e2 = -g kappa (m_t h_t S_f sin(lambda) - S_t nu)
 
     with ``S_t = S_f + S_r`` and a steer spring ``k`` (N m/rad) as in the footnote of
-    Appendix C ("increases C by k T_yy, and decreases E by k g m_t h_t").
+    Appendix C ("increases C by k T_yy, and decreases E by k g m_t h_t"). A steer damper
+    ``c`` (N m s/rad), added to ``C_psipsi`` as ``k`` is to ``K_psipsi``, adds the terms
+    the pure forms lack (``C_chichi = 0`` and ``K_chichi = -g m_t h_t``)::
+
+        b0 = c T_yy,        d0 = -c g m_t h_t      (c1 = d2 = 0)
 
     Parameters
     ----------
@@ -388,11 +400,15 @@ def coefficients(p: P17, steer_spring: float | np.ndarray = 0.0) -> StabilityCoe
         The 17 parameters and ``g`` (arrays and complex values pass through).
     steer_spring : float or ndarray, optional
         Steer-centering stiffness ``k`` (N m/rad).
+    steer_damper : float or ndarray, optional
+        Steer damper ``c`` (N m s/rad).
 
     Returns
     -------
     StabilityCoefficients
-        Same units as :func:`linear.polynomial.coefficients`.
+        Same units as :func:`linear.polynomial.coefficients`; a
+        :class:`linear.polynomial.DeviceCoefficients` when any ``steer_damper`` is
+        non-zero.
     """
     q = _vals(p)
     lam, cf, cw, g = q["lambda"], q["c_f"], q["c_w"], q["g"]
@@ -409,7 +425,7 @@ def coefficients(p: P17, steer_spring: float | np.ndarray = 0.0) -> StabilityCoe
     Mpp = Fll + 2 * mu * Flz + mu * mu * Tzz
     G = Sf * cl + mu * St
     k = steer_spring
-    return StabilityCoefficients(
+    base = dict(
         a0=Tyy * Mpp - Mxp * Mxp,
         b1=kap * (Tyy * Flz - Fly * Tyz)
         + mu * (kap * detT + Tyy * mfd + Fly * mh)
@@ -421,6 +437,11 @@ def coefficients(p: P17, steer_spring: float | np.ndarray = 0.0) -> StabilityCoe
         e0=g * g * n * (mh * sl - n) - k * g * mh,
         e2=-g * kap * (mh * Sf * sl - St * n),
     )
+    cd = np.asarray(steer_damper)
+    if not np.any(cd != 0):
+        return StabilityCoefficients(**base)
+    zero = 0.0 * cd
+    return DeviceCoefficients(**base, b0=cd * Tyy, c1=zero, d0=-cd * g * mh, d2=zero)
 
 
 def routh_hurwitz(c: StabilityCoefficients, speed: float | np.ndarray) -> dict[str, np.ndarray]:
@@ -504,6 +525,148 @@ def high_speed_roots(c: StabilityCoefficients, speed: float | np.ndarray) -> np.
     q = c.quartic(v)
     small = -q[..., 4] / q[..., 3]
     return np.stack([v * pair[0], v * pair[1], v * real + 0j, small + 0j], axis=-1)
+
+
+def high_speed_condition(c: StabilityCoefficients) -> dict[str, float | bool]:
+    """The large-velocity stability condition of Appendix C, item (3).
+
+    "In this velocity range, stability requires a0, b1, c2, d3 to be positive, and
+    c2 > a0 (d3 / b1)".
+
+    Parameters
+    ----------
+    c : StabilityCoefficients
+        One bicycle.
+
+    Returns
+    -------
+    dict
+        ``c2`` and ``a0_d3_over_b1`` (both sides, SI units of ``c2``), ``holds``
+        (``c2 > a0 d3 / b1``), ``coefficients_positive`` (``a0, b1, c2, d3 > 0``) and
+        ``stable_at_high_speed`` (both).
+    """
+    a0, b1, c2, d3 = (float(getattr(c, k)) for k in ("a0", "b1", "c2", "d3"))
+    rhs = a0 * d3 / b1 if b1 != 0.0 else math.nan
+    holds = bool(math.isfinite(rhs) and c2 > rhs)
+    positive = bool(min(a0, b1, c2, d3) > 0.0)
+    return {
+        "c2": c2,
+        "a0_d3_over_b1": rhs if math.isfinite(rhs) else None,
+        "holds": holds,
+        "coefficients_positive": positive,
+        "stable_at_high_speed": holds and positive,
+    }
+
+
+#: A ratio below this counts as "much smaller" in the validity checks of the
+#: approximations of Appendix C.
+VALIDITY_RATIO = 0.1
+
+
+def large_root(c: StabilityCoefficients, speed: float | np.ndarray) -> dict[str, np.ndarray]:
+    """The large real root ``s_1r ~ -B/A`` of Appendix C, *Study of coefficients*.
+
+    Valid when ``A/B << B/C, (B/D)^(1/2), (B/E)^(1/3)``; the report prints the second as
+    a cube root, which is dimensionally inconsistent (``B/D`` is s^2): neglecting ``D s``
+    against ``B s^3`` at ``s ~ B/A`` needs ``(A/B)^2 << B/D``.
+
+    Parameters
+    ----------
+    c : StabilityCoefficients
+        One bicycle.
+    speed : float or ndarray
+        Speeds ``V`` (m/s).
+
+    Returns
+    -------
+    dict of str to ndarray
+        ``approx`` (``-B/A``, 1/s); ``ratio_C = |A C / B^2|``, ``ratio_D = |A/B| /
+        |B/D|^(1/2)``, ``ratio_E = |A/B| / |B/E|^(1/3)`` (dimensionless, all << 1 for
+        validity); ``valid`` (all below :data:`VALIDITY_RATIO`); ``nearest`` (the exact
+        eigenvalue nearest ``-B/A``, complex, 1/s).
+    """
+    from .eigen import quartic_roots
+
+    v = np.atleast_1d(np.asarray(speed, dtype=float))
+    quart = c.quartic(v)
+    a, b, cc, d, e = np.moveaxis(quart, -1, 0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        approx = -b / a
+        t = np.abs(a / b)
+        r_c = np.abs(a * cc / (b * b))
+        r_d = t / np.sqrt(np.abs(b / d))
+        r_e = t / np.cbrt(np.abs(b / e))
+    roots = quartic_roots(quart)
+    pick = np.argmin(np.abs(roots - approx[:, None]), axis=-1)
+    nearest = np.take_along_axis(roots, pick[:, None], -1)[:, 0]
+    ratios = np.stack([r_c, r_d, r_e])
+    valid = np.all(np.isfinite(ratios) & (ratios < VALIDITY_RATIO), axis=0)
+    return {
+        "approx": approx,
+        "ratio_C": r_c,
+        "ratio_D": r_d,
+        "ratio_E": r_e,
+        "valid": valid,
+        "nearest": nearest,
+    }
+
+
+def index_of_merit(v_min: float | None, p: P17) -> dict[str, float | None]:
+    """``V_min^2 / (g L)``, the 'index of merit' of Appendix C, *Scaling rules*.
+
+    "where L is a typical length such as wheelbase or c.m. height ... the smaller the
+    better".
+
+    Parameters
+    ----------
+    v_min : float or None
+        Lowest self-stable speed (m/s); ``None`` when nowhere stable.
+    p : Papadopoulos17 or mapping
+        For ``c_w``, ``h_t`` and ``g``.
+
+    Returns
+    -------
+    dict
+        ``V_min`` (m/s), ``wheelbase`` (``c_w``, m), ``index_wheelbase`` (``V_min^2 /
+        (g c_w)``), ``cm_height`` (``h_t``, m), ``index_cm_height`` (``V_min^2 /
+        (g h_t)``); indices ``None`` without a stable speed.
+    """
+    q = _vals(p)
+    g, cw, ht = float(q["g"]), float(q["c_w"]), float(q["h_t"])
+    out: dict[str, float | None] = {"V_min": v_min, "wheelbase": cw, "cm_height": ht}
+    out["index_wheelbase"] = None if v_min is None else v_min**2 / (g * cw)
+    out["index_cm_height"] = None if v_min is None else v_min**2 / (g * ht)
+    return out
+
+
+def sign_table(c: StabilityCoefficients, speed: np.ndarray) -> dict[str, np.ndarray]:
+    """Signs of the Routh-Hurwitz tests ``A, B, C, D, E, RH`` at given speeds.
+
+    Parameters
+    ----------
+    c : StabilityCoefficients
+        One bicycle (with or without steer devices).
+    speed : ndarray
+        Speeds (m/s), in the order to be shown.
+
+    Returns
+    -------
+    dict of str to ndarray
+        Per test, ``np.sign`` of its value (``RH``: the report's ``C - A D/B - E B/D``,
+        NaN where ``B`` or ``D`` vanishes); ``stable``: all positive; ``changed_TEST``:
+        whether the sign differs from the previous speed (``False`` at the first).
+    """
+    rh = routh_hurwitz(c, speed)
+    out: dict[str, np.ndarray] = {}
+    allpos = np.ones(np.shape(speed), dtype=bool)
+    for k in ("A", "B", "C", "D", "E", "RH"):
+        sg = np.sign(rh[k])
+        out[k] = sg
+        allpos &= sg > 0
+        prev = np.concatenate([sg[:1], sg[:-1]])
+        out[f"changed_{k}"] = ~((sg == prev) | (np.isnan(sg) & np.isnan(prev)))
+    out["stable"] = allpos
+    return out
 
 
 def load(spec: str | Path) -> Papadopoulos17:

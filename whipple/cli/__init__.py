@@ -2,8 +2,9 @@
 
 Subcommands (each with ``--help``, which shows defaults and units)::
 
-    whipple stability --bike NAME|FILE [--json]
+    whipple stability --bike NAME|FILE [--json] [--steer-spring K] [--steer-damper C]
     whipple eig       --bike NAME|FILE --speeds SPEC [--json | --csv]
+                      [--steer-spring K] [--steer-damper C]
     whipple matrices  --bike NAME|FILE [--speed V] [--json]
     whipple params    --template | --bike NAME|FILE  [--out FILE.toml]
     whipple plot eig|locus|geometry --bike NAME|FILE --out FILE.png|.svg|.pdf
@@ -44,8 +45,10 @@ from whipple.cli.common import (
     reset_warnings,
     show_warning,
     speed_value,
+    warn_line,
     write_text,
 )
+from whipple.cli.design import add_device_arguments
 from whipple.cli.figures import save_figure
 
 __all__ = ["main", "parse_speeds", "build_parser", "EXIT_FAILURE"]
@@ -89,26 +92,50 @@ def _json(obj: dict) -> None:
     print(json.dumps(obj, allow_nan=False))
 
 
+def _devices(args: argparse.Namespace):
+    from whipple.linear.steer_devices import SteerDevices
+
+    return SteerDevices(args.steer_spring, args.steer_damper)
+
+
 def _cmd_stability(args: argparse.Namespace) -> int:
-    from whipple.linear.stability import summary
+    from whipple.linear.stability import PHYSICAL_SPEED_LIMIT, summary
 
     p = _load(args.bike)
-    s = summary(p)
+    dev = _devices(args)
+    s = summary(p, dev.spring, dev.damper)
     if args.json:
         _json({"bike": p.provenance(), "source": p.source, **s.as_dict()})
-        return 0
-    print(f"bicycle: {p.label()}")
-    print(f"source: {p.source}")
-    if not s.stable_ranges:
-        print("self-stable range: none (not self-stable at any forward speed)")
-    for (lo, hi), (lt, ht) in zip(s.stable_ranges, s.limiting_tests, strict=True):
-        upper = "no upper end" if hi is None else f"{hi:.6f} m/s (limited by {ht} = 0)"
-        print(f"self-stable range: {lo:.6f} m/s (limited by {lt} = 0) to {upper}")
-    print(f"weave speed (RH = 0):   {_fmt(s.weave_speed)}")
-    print(f"capsize speed (E = 0):  {_fmt(s.capsize_speed)}")
-    print(f"bifurcation speed:      {_fmt(s.bifurcation_speed)}")
-    coeffs = ", ".join(f"{k} = {v:.6g}" for k, v in s.coefficients.items())
-    print(f"coefficients: {coeffs}")
+    else:
+        print(f"bicycle: {p.label()}")
+        print(f"source: {p.source}")
+        if not dev.none:
+            print(f"steer devices: spring {dev.spring:g} N m/rad, damper {dev.damper:g} N m s/rad")
+        if not s.stable_ranges:
+            print("self-stable range: none (not self-stable at any forward speed)")
+        for d in s.range_details():
+            upper = (
+                "∞"
+                if d["high"] is None
+                else f"{d['high']:.6f} m/s (limited by {d['high_test']} = 0)"
+            )
+            lower = f"{d['low']:.6f} m/s" + (
+                f" (limited by {d['low_test']} = 0)" if d["low_test"] else ""
+            )
+            flag = " [beyond the physical speed limit]" if d["beyond_physical_limit"] else ""
+            print(f"self-stable range: {lower} to {upper}{flag}")
+        print(f"weave speed (RH = 0):   {_fmt(s.weave_speed)}")
+        print(f"capsize speed (E = 0):  {_fmt(s.capsize_speed)}")
+        print(f"bifurcation speed:      {_fmt(s.bifurcation_speed)}")
+        coeffs = ", ".join(f"{k} = {v:.6g}" for k, v in s.coefficients.items())
+        print(f"coefficients: {coeffs}")
+    if s.beyond_physical_limit:
+        ends = [x for r in s.stable_ranges for x in r if x is not None and x > PHYSICAL_SPEED_LIMIT]
+        warn_line(
+            f"stable range end(s) {', '.join(f'{x:.4g}' for x in ends)} m/s lie above the "
+            f"physical speed limit of {PHYSICAL_SPEED_LIMIT:g} m/s (no air drag, tyre slip "
+            "or frame flexibility in the model): true of the equations only"
+        )
     return 0
 
 
@@ -134,13 +161,21 @@ def _eig_csv(speeds: np.ndarray, lam: np.ndarray) -> str:
     return "\n".join(rows) + "\n"
 
 
-def _eig_json(p, speeds: np.ndarray) -> dict:
+def _eig_json(p, speeds: np.ndarray, dev=None) -> dict:
     from whipple.linear.conventions import STATE_NAMES
     from whipple.linear.eigen import MODE_NAMES, eigen
 
-    e = eigen(p, speeds)
+    if dev is None or dev.none:
+        e = eigen(p, speeds)
+        extra = {}
+    else:
+        from whipple.linear import steer_devices
+
+        e = steer_devices.eigen(p, speeds, dev)
+        extra = dev.as_dict()
     return {
         "bike": p.provenance(),
+        **extra,
         "modes": list(MODE_NAMES),
         "state": list(STATE_NAMES),
         "speeds": speeds.tolist(),
@@ -150,8 +185,10 @@ def _eig_json(p, speeds: np.ndarray) -> dict:
     }
 
 
-def _eig_text(p, speeds: np.ndarray, lam: np.ndarray) -> None:
+def _eig_text(p, speeds: np.ndarray, lam: np.ndarray, dev=None) -> None:
     print(f"bicycle: {p.label()}; eigenvalues in 1/s")
+    if dev is not None and not dev.none:
+        print(f"steer devices: spring {dev.spring:g} N m/rad, damper {dev.damper:g} N m s/rad")
     print(f"{'v (m/s)':>9}  {'weave':>26}  {'capsize':>12}  {'castor':>12}")
     for v, row in zip(speeds, lam, strict=True):
         weave = f"{row[0].real:.6f} {'+-' if row[0].imag else '  '} {abs(row[0].imag):.6f}j"
@@ -168,15 +205,21 @@ def _cmd_eig(args: argparse.Namespace) -> int:
     if args.json and args.csv:
         raise ValueError("--csv: cannot be combined with --json")
     p = _load(args.bike)
+    dev = _devices(args)
     speeds = parse_speeds(args.speeds)
     if args.json:
-        _json(_eig_json(p, speeds))
+        _json(_eig_json(p, speeds, dev))
         return 0
-    lam = eigenvalues(p, speeds)
+    if dev.none:
+        lam = eigenvalues(p, speeds)
+    else:
+        from whipple.linear import steer_devices
+
+        lam = steer_devices.eigenvalues(p, speeds, dev)
     if args.csv:
         sys.stdout.write(_eig_csv(speeds, lam))
         return 0
-    _eig_text(p, speeds, lam)
+    _eig_text(p, speeds, lam, dev)
     return 0
 
 
@@ -309,6 +352,7 @@ def _add_linear_parsers(sub) -> None:
     p = sub.add_parser("stability", help="self-stable speed range and critical speeds")
     _bike(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_device_arguments(p)
     p.set_defaults(func=_cmd_stability)
 
     p = sub.add_parser("eig", help="eigenvalues (1/s) at given speeds")
@@ -322,6 +366,7 @@ def _add_linear_parsers(sub) -> None:
     p.add_argument(
         "--csv", action="store_true", help="CSV: speed, then re and im (1/s) of each mode"
     )
+    add_device_arguments(p)
     p.set_defaults(func=_cmd_eig)
 
     p = sub.add_parser("matrices", help="canonical matrices M, C1, K0, K2 and state space A, B")
