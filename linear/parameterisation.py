@@ -135,6 +135,20 @@ class Level:
         """The 26 benchmark values of ``values`` (default: this bicycle's)."""
         return dict(self.parameter_set(values).values)
 
+    def unchecked_values(self, values: Mapping[str, float] | None = None) -> dict[str, float]:
+        """The 26 benchmark values without validation where the level has a raw
+        conversion (``benchmark``, ``assemblies17``), else :meth:`benchmark_values`.
+
+        For finite differences next to a validity limit (a wheel with ``I_yy = 2 I_xx``
+        exactly, where a step down in ``I_xx`` is invalid but the equations are smooth).
+        """
+        if self.raw is None:
+            return self.benchmark_values(values)
+        merged = dict(self.values)
+        if values is not None:
+            merged.update(values)
+        return {k: float(np.real(v)) for k, v in self.raw(merged).items()}
+
     def parameter_set(self, values: Mapping[str, float] | None = None) -> ParameterSet:
         """The validated benchmark parameter set of ``values`` (default: this bicycle's).
 
@@ -210,6 +224,8 @@ class Level:
                     f"{k}: the conversion to the benchmark parameters fails within "
                     f"+-{h:.3g} {self.units[k]} of {at[k]!r} ({exc})"
                 ) from None
+            except ValueError as exc:  # e.g. the complex-safe path of another level
+                raise ValueError(f"{k}: {exc}") from None
             jac[:, j] = [(vu[p] - vd[p]) / (2.0 * h) for p in PARAMETER_NAMES]
         return jac, f"central differences, relative step {rel_step:g}"
 
@@ -270,6 +286,7 @@ def benchmark_level(p: ParameterSet) -> Level:
         p.file or f"built-in '{p.name}'",
         to_set,
         write,
+        dict,
     )
 
 

@@ -173,6 +173,9 @@ class SensitivityRow:
     el_low, el_high, el_width : float
         Elasticities ``(q / v) dv/dq`` (dimensionless; ``v`` the end, or the width for
         ``el_width``); NaN for ``q = 0`` or a missing end.
+    note : str
+        Why there are no derivatives (the conversion fails next to the value, e.g. an F1
+        ``rider.mass = 0`` that cannot go negative), or ``""``.
     """
 
     name: str
@@ -187,6 +190,7 @@ class SensitivityRow:
     d_width: float = math.nan
     fd_width: float = math.nan
     el_width: float = math.nan
+    note: str = ""
 
     def fd_ok(self, rtol: float = 1e-4, atol: float = 1e-6) -> bool:
         """Whether each exact derivative matches its finite difference.
@@ -283,6 +287,7 @@ class SensitivityTable:
                         "width": _num(r.fd_width),
                     },
                     "fd_ok": r.fd_ok(),
+                    "note": r.note or None,
                 }
                 for r in self.rows
             ],
@@ -335,15 +340,28 @@ def sensitivity_table(
     ends, g_lo, g_hi = end_gradients(base26, PARAMETER_NAMES)
     if not math.isfinite(ends.low):
         raise ValueError(f"bike: {level.name} is nowhere self-stable; no range to differentiate")
-    jac, method = level.jacobian(names, rel_step=rel_step)
-    d_lo = np.nan_to_num(g_lo) @ jac if np.all(np.isfinite(g_lo)) else np.full(len(names), np.nan)
+    jac = np.full((len(PARAMETER_NAMES), len(names)), np.nan)
+    notes: dict[str, str] = {}
+    method = "identity"
+    for i, k in enumerate(names):
+        try:
+            col, method = level.jacobian((k,), rel_step=rel_step)
+        except ValueError as exc:
+            notes[k] = f"not differentiable here: {exc}"
+            continue
+        jac[:, i] = col[:, 0]
+    d_lo = g_lo @ jac
     d_hi = g_hi @ jac if np.all(np.isfinite(g_hi)) else np.full(len(names), np.nan)
     rows = []
     for i, k in enumerate(names):
         q = level.values[k]
         h = level.step(k, rel_step)
-        eu = range_ends(level.benchmark_values({k: q + h}))
-        ed = range_ends(level.benchmark_values({k: q - h}))
+        if k in notes:
+            nan = math.nan
+            rows.append(SensitivityRow(k, level.units[k], q, *(nan,) * 6, note=notes[k]))
+            continue
+        eu = range_ends(level.unchecked_values({k: q + h}))
+        ed = range_ends(level.unchecked_values({k: q - h}))
         fd_lo = (eu.low - ed.low) / (2 * h)
         if math.isfinite(ends.high):
             fd_hi = (eu.high - ed.high) / (2 * h)
