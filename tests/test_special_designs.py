@@ -191,6 +191,20 @@ def test_primitive_front_gyro_essential_C_and_D_always_negative():
     assert np.max(np.abs(c.d3)) < 1e-12 * np.max(np.abs(c.d1))
 
 
+def test_primitive_1c_without_gyro():
+    # Section IV, the same sentence, for Fig. 1c (trail c = 0.02 m, d = 0.05 m): without
+    # the front wheel's spin the stable range starts at 31.106 m/s instead of 3.0057 m/s
+    # (the rear spin still enters d3 = kappa (mT hT + S_t) mu S_t = 0.626 through the
+    # trail), and without both spins d3 = 0, D = d1 V with d1 = -591.08: never stable.
+    q = sp.primitive_1c()
+    no_front = stable_ranges(coefficients(dict(q, IFyy=0.0)))
+    assert float(no_front.low[0]) == pytest.approx(31.106, abs=5e-4)
+    assert np.isinf(no_front.high[0])
+    c = coefficients(dict(q, IFyy=0.0, IRyy=0.0))
+    assert c.d3 == 0.0 and c.d1 == pytest.approx(-591.08, abs=0.005)
+    assert not np.isfinite(stable_ranges(c).low).any()
+
+
 def test_primitive_1b_cures_weave_but_does_not_straighten_up():
     # Fig. 1b: rear mass high and ahead of the steer axis (margin +7.20 kg m^2; height-
     # weighted mean x of the rear frame 1.110 m > w = 1.02 m, total c.m. 0.869 m < w):
