@@ -8,7 +8,11 @@ Sources a parameter set can come from:
 
 * a built-in name: ``benchmark`` (Meijaard 2007, Table 1) or ``assignment`` (the
   standard bicycle of the wb1443 course assignment, i.e. Schwab et al. 2005);
+* a built-in design: the stem of any ``linear/data/designs/*.toml`` (:func:`builtin_names`);
 * a TOML file with a ``[parameters]`` table and optional ``name``, ``source``, ``doi``;
+* a per-assembly 17-parameter TOML file (``[rear]``, ``[front]``, ``[geometry]``,
+  :mod:`linear.assemblies`) or an F1 physical design (:mod:`linear.design`), converted
+  to the 25 (``source`` says ``converted from ...``; :data:`FILE_KINDS`);
 * a BicycleParameters ``*Benchmark.txt`` file (lines ``IBxx = 0.5296+/-0.0025``, ``lam``
   for lambda); the uncertainties are kept in :attr:`ParameterSet.uncertainties`.
 

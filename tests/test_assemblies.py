@@ -185,6 +185,22 @@ def test_steer_axis_terms_by_projection():
     assert f_ll == pytest.approx(float(pap.from_parameter_set(load("benchmark"))["F_ll"]))
 
 
+def test_complex_step_passes_through_the_17():
+    """d b1 / d lambda through totals -> papadopoulos.coefficients (Appendix C closed form),
+    by complex step against a central difference (measured 177.678425)."""
+    a = A.from_parameter_set(load("benchmark"))
+    h = 1e-30
+    v = {**a.values, "lambda": a["lambda"] + 1j * h}
+    cs = float(np.imag(pap.coefficients(A.totals(v)).b1)) / h
+    e = 1e-6
+    hi = pap.coefficients(A.totals({**a.values, "lambda": a["lambda"] + e})).b1
+    lo = pap.coefficients(A.totals({**a.values, "lambda": a["lambda"] - e})).b1
+    assert cs == pytest.approx((hi - lo) / (2 * e), rel=1e-8)
+    # The 25 of an array of bicycles at once (vectorised, defaults included).
+    va = {k: np.full(3, x) for k, x in a.values.items()} | {"m_r": np.array([80.0, 87.0, 99.0])}
+    assert np.allclose(A.benchmark_values(va, a.wheels)["mB"], [78.0, 85.0, 97.0], rtol=1e-15)
+
+
 def test_wheelbase_from_c_r_and_c_f_is_the_geometry():
     """c_w = (c_r - c_f) / cos(lambda): distances of P_r and P_f from the steer axis."""
     p = load("benchmark")
