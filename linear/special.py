@@ -547,8 +547,8 @@ DESIGNS: dict[str, SpecialDesign] = {
             f"{_REPORT}, section IV, Fig. 3a",
             "stable from a very slow velocity up to infinity",
             (
-                "linear.special.skate: massless front (m_f = 0), no gyroscopic effect",
-                "(S_f = S_r = 0), lambda = 0.02 rad, c_f = 0.05 m, c_w = 1 m; rider of two",
+                "linear.special.skate_assemblies: massless front (m_f = 0), no gyroscopic",
+                "effect (S_f = S_r = 0), lambda = 0.02 rad, c_f = 0.05 m, c_w = 1 m; rider of two",
                 "40 kg lumps at (l, h) = (0.25, 0.30) and (0.50, 1.60) m, 0.4 kg m^2 each.",
             ),
             kind="assemblies17",
