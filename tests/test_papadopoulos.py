@@ -308,3 +308,67 @@ def test_p17_toml_round_trip(tmp_path):
     back = pap.load(path)
     assert back.values == q.values
     assert back.name == "assignment"
+
+
+def test_high_speed_condition_is_the_hurwitz_test_of_the_gravity_free_cubic():
+    # Appendix C item (3): at large V three roots are V x with a0 x^3 + b1 x^2 + c2 x +
+    # d3 = 0, stable iff a0, b1, c2, d3 > 0 and c2 > a0 d3 / b1. Checked against
+    # np.roots of the cubic on 400 random bicycles; benchmark: 65.652 > 20.416.
+    c = pap.coefficients(pap.from_parameter_set(load("benchmark")))
+    hs = pap.high_speed_condition(c)
+    assert hs["c2"] == pytest.approx(65.652, abs=1e-3)
+    assert hs["a0_d3_over_b1"] == pytest.approx(20.416, abs=1e-3)
+    assert hs["holds"] and hs["coefficients_positive"] and hs["stable_at_high_speed"]
+    q = pap.from_benchmark(random_bicycles(400, seed=5, spread=0.6))
+    cc = pap.coefficients(q)
+    agree = []
+    for i in range(400):
+        one = type(cc)(**{k: float(np.asarray(v)[i]) for k, v in cc.as_dict().items()})
+        x = np.roots([one.a0, one.b1, one.c2, one.d3])
+        agree.append(
+            pap.high_speed_condition(one)["stable_at_high_speed"] == bool(np.all(x.real < 0))
+        )
+    assert all(agree)
+
+
+def test_index_of_merit_benchmark():
+    # Appendix C, scaling rules: V_min^2 / (g L), L the wheelbase or the c.m. height.
+    # Benchmark: V_min = 4.29238 m/s, w = 1.02 m: 1.8413; h_t = 0.8612 m (Table 1: the
+    # total mass centre): 2.1809.
+    b = load("benchmark").values
+    v = summary(load("benchmark")).stable_range[0]
+    m = b["mR"] + b["mB"] + b["mH"] + b["mF"]
+    ht = (b["mR"] * b["rR"] - b["mB"] * b["zB"] - b["mH"] * b["zH"] + b["mF"] * b["rF"]) / m
+    im = pap.index_of_merit(v, pap.from_parameter_set(load("benchmark")))
+    assert im["index_wheelbase"] == pytest.approx(v * v / (9.81 * 1.02), rel=1e-14)
+    assert im["index_wheelbase"] == pytest.approx(1.8413, abs=1e-4)
+    assert im["cm_height"] == pytest.approx(ht, rel=1e-13)
+    assert im["index_cm_height"] == pytest.approx(2.1809, abs=1e-4)
+    assert (
+        pap.index_of_merit(None, pap.from_parameter_set(load("benchmark")))["index_wheelbase"]
+        is None
+    )
+
+
+def test_large_root_minus_b_over_a_when_a_is_small():
+    # Appendix C, study of coefficients: with small A (massless front, A ~ trail^2 det T)
+    # a large real root s ~ -B/A, valid when A/B << B/C, (B/D)^(1/2), (B/E)^(1/3). On the
+    # skate bicycle at 1 m/s: trail 0.05 m: -22.78 vs exact -20.64 1/s (ratios <= 0.089);
+    # the error shrinks with the trail and stays below 1.5 x the largest ratio.
+    errs = []
+    for cf in (0.05, 0.02, 0.01):
+        q = pap.Papadopoulos17(pap.validate(dict(skate_values(), c_f=cf)))
+        c = pap.coefficients(q)
+        r = pap.large_root(c, 1.0)
+        exact = eigenvalues(c, 1.0)[0]
+        near = exact[np.argmin(np.abs(exact - r["approx"][0]))]
+        assert near == r["nearest"][0] and near.imag == 0
+        err = abs(r["approx"][0] - near.real) / abs(near.real)
+        worst = max(r["ratio_C"][0], r["ratio_D"][0], r["ratio_E"][0])
+        assert r["valid"][0] and err < 1.5 * worst
+        errs.append(err)
+    assert errs[0] == pytest.approx(0.1035, abs=1e-3)
+    assert errs[2] < errs[1] < errs[0]
+    # The benchmark's A is not small: at 5 m/s the largest ratio is 0.27, not valid.
+    c = pap.coefficients(pap.from_parameter_set(load("benchmark")))
+    assert not pap.large_root(c, 5.0)["valid"][0]

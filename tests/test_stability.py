@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -132,3 +133,86 @@ def test_r_zero_with_two_real_roots_is_no_weave_speed():
         assert np.all(lam.imag == 0)
         i, j = np.triu_indices(4, 1)
         assert np.min(np.abs(lam[i] + lam[j])) < 1e-9  # a pair s, -s
+
+
+# --- the general range finder (tests as polynomials in V) -----------------------------
+
+TWO_RANGES = Path(__file__).parent / "data" / "two_stable_ranges.toml"
+
+
+def _check_same(c, tol=1e-12):
+    from whipple.linear.stability import general_ranges
+
+    r = stable_ranges(c)
+    g = general_ranges(c)
+    n = int(r.count)
+    assert len(g) == n
+    for j, (lo, hi, lt, ht) in enumerate(g):
+        assert abs(lo - r.low[j]) <= tol * max(lo, 1e-300)
+        assert (np.isinf(hi) and np.isinf(r.high[j])) or abs(hi - r.high[j]) <= tol * hi
+        assert lt == (TESTS[r.low_test[j]] if r.low_test[j] >= 0 else None)
+        assert ht == (TESTS[r.high_test[j]] if r.high_test[j] >= 0 else None)
+    return n
+
+
+def test_general_ranges_reproduce_stable_ranges():
+    # Without devices the polynomial-in-V finder gives the closed-form u = V^2 ranges to
+    # 1e-12 (measured 5.6e-16 on 2000 random bicycles), with the same limiting tests.
+    for name in ("benchmark", "assignment"):
+        assert _check_same(coefficients(load(name))) == 1
+    assert _check_same(coefficients(load(TWO_RANGES))) == 2
+    bikes = _random_bikes(300, 11, 0.4)
+    c = coefficients(bikes)
+    from whipple.linear.stability import _field_at
+
+    counts = [_check_same(_field_at(c, (i,))) for i in range(300)]
+    assert 0 in counts and 1 in counts
+    # Unbounded range (e2 > 0) and vmax.
+    c2 = dataclasses.replace(coefficients(load("benchmark")), e2=np.float64(10.0))
+    assert _check_same(c2) == 1
+
+
+def test_hurwitz_polynomial_is_v2_times_r():
+    from whipple.linear.stability import hurwitz_polynomials
+
+    c = coefficients(load("benchmark"))
+    h = hurwitz_polynomials(c)["RH"]
+    r0, r1, r2 = c.hurwitz_poly()
+    assert np.allclose(h, [0, 0, r0, 0, r1, 0, r2], rtol=1e-13, atol=0)
+
+
+def test_two_stable_ranges_name_their_tests_per_range():
+    # Appendix C footnote: "Theoretically it appears that two stable speed ranges might be
+    # possible." tests/data/two_stable_ranges.toml (a valid benchmark-form bicycle with a
+    # forward-tilted steer axis): 3.27759-4.34553 m/s (E = 0 to RH = 0) and from
+    # 6.41048 m/s (RH = 0) up; every end confirmed by LAPACK eigenvalues and bisection.
+    from scipy.optimize import brentq
+
+    from whipple.linear.steer_devices import state_matrix
+
+    p = load(TWO_RANGES)
+    s = summary(p)
+    assert s.limiting_tests == [("E", "RH"), ("RH", None)]
+    (a, b), (c, d) = s.stable_ranges
+    assert d is None
+    assert (a, b, c) == pytest.approx((3.27759, 4.34553, 6.41048), abs=1e-5)
+
+    def max_re(v):
+        return float(np.max(np.linalg.eigvals(state_matrix(p, v)).real))
+
+    for end, (x0, x1) in ((a, (3.0, 3.5)), (b, (4.0, 4.6)), (c, (6.0, 7.0))):
+        assert end == pytest.approx(brentq(max_re, x0, x1, xtol=1e-14), rel=1e-9)
+    assert max_re(3.8) < 0 < max_re(5.0) and max_re(50.0) < 0
+
+
+def test_gyro_free_benchmark_range_beyond_physical_limit():
+    # The benchmark with IRyy = IFyy = 1e-12 kg m^2 is stable only at 1.438e6-3.329e6 m/s:
+    # flagged as beyond PHYSICAL_SPEED_LIMIT = 100 m/s; the benchmark itself is not.
+    from whipple.linear.stability import PHYSICAL_SPEED_LIMIT
+
+    s = summary(load("benchmark").replace(IRyy=1e-12, IFyy=1e-12))
+    ((lo, hi),) = s.stable_ranges
+    assert lo == pytest.approx(1.4384e6, rel=1e-4) and hi == pytest.approx(3.3288e6, rel=1e-4)
+    assert PHYSICAL_SPEED_LIMIT == 100.0
+    assert s.beyond_physical_limit and s.as_dict()["ranges"][0]["beyond_physical_limit"]
+    assert not summary(load("benchmark")).beyond_physical_limit
