@@ -1,0 +1,306 @@
+"""``whipple design sensitivity`` and ``design optimise`` as a designer uses them.
+
+Papadopoulos (1987), section IV, "Computer evaluation", program (c): "Starting with an
+initial file at the F1 level or the F2 level ... choose a more stable design which is
+slightly altered from the initial case, and repeat the process." The optimiser runs at
+each level (25 benchmark parameters, 17 per-assembly, F1 design) with variables named in
+that level, writes its result at that level, and says which variables ended on a bound.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import tomllib
+
+import pytest
+
+from whipple.cli import main
+from whipple.linear.design import design_to_parameters, load_design
+from whipple.linear.optimise import (
+    OBJECTIVES,
+    load_config,
+    optimise,
+    parse_vary,
+    resolve_bounds,
+)
+from whipple.linear.parameterisation import design_to_toml, resolve
+from whipple.linear.parameters import file_kind, load
+from whipple.linear.sensitivity import range_ends
+
+BENCH_LOW, BENCH_HIGH = 4.29238253634111, 6.02426201538837
+
+
+def run(capsys, *argv):
+    code = main(list(argv))
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def no_nan(text: str):
+    def bad(c):
+        raise AssertionError(f"JSON holds {c}")
+
+    return json.loads(text, parse_constant=bad)
+
+
+@pytest.fixture(scope="module")
+def file17(tmp_path_factory):
+    from whipple.linear import assemblies as asm
+
+    path = tmp_path_factory.mktemp("p17") / "bench17.toml"
+    path.write_text(asm.to_toml(asm.from_parameter_set(load("benchmark"))))
+    return path
+
+
+def _check_on_bound(res) -> None:
+    final = res.final
+    for k, (lo, hi) in res.bounds.items():
+        v = final.values[k]
+        assert lo - 1e-12 <= v <= hi + 1e-12
+        side = res.on_bound.get(k)
+        if side == "lower":
+            assert v == pytest.approx(lo, abs=1e-9 * (hi - lo))
+        elif side == "upper":
+            assert v == pytest.approx(hi, abs=1e-9 * (hi - lo))
+        else:
+            assert lo + 1e-9 * (hi - lo) < v < hi - 1e-9 * (hi - lo), k
+
+
+# ------------------------------------------------------------------ the library, each level
+
+
+def test_optimise_25_widens_and_names_the_bound_variables():
+    # Benchmark 4.2924-6.0243 m/s (width 1.7319); default variables w, c, lambda, xB,
+    # zB, xH, zH (docs/design.md). Measured (10 steps): 2.018 m/s to no upper end, with
+    # w, lambda at their lower and c, xB, zB at their upper bounds.
+    res = optimise(load("benchmark"), "widen", steps=10)
+    assert res.level.kind == "benchmark"
+    assert res.steps[0].objective == pytest.approx(-(BENCH_HIGH - BENCH_LOW), rel=1e-10)
+    assert res.final.objective < res.steps[0].objective - 5.0
+    e = range_ends(res.best)
+    assert e.low < 2.1 and math.isinf(e.high)
+    assert {"w", "c", "lambda"} <= set(res.on_bound)
+    assert res.on_bound["c"] == "upper" and res.on_bound["w"] == "lower"
+    _check_on_bound(res)
+
+
+def test_optimise_17_in_its_own_names(file17):
+    # Default 17-level variables c_r, c_f, lambda, l_r, h_r. Measured (10 steps):
+    # 1.87 m/s to no upper end; c_f and l_r upper, h_r lower.
+    lv = resolve(file17)
+    assert lv.kind == "assemblies17"
+    res = optimise(lv, "widen", steps=10)
+    assert set(res.bounds) == {"c_r", "c_f", "lambda", "l_r", "h_r"}
+    assert res.final.objective < res.steps[0].objective - 3.0
+    assert res.on_bound.get("c_f") == "upper"
+    _check_on_bound(res)
+    assert set(res.level.values) == set(lv.values)  # still the 17 and g
+
+
+def test_optimise_f1_lowers_the_weave_with_user_variables():
+    # Typical F1 design: weave 6.159 m/s. Head angle and fork offset only.
+    lv = resolve("typical")
+    bounds = {"frame.head_angle": (66.0, 76.0), "frame.fork_offset": (0.02, 0.06)}
+    res = optimise(lv, "lower-weave", steps=15, bounds=bounds)
+    assert res.steps[0].low == pytest.approx(6.158890455597569, rel=1e-9)
+    assert res.final.low < res.steps[0].low - 0.3
+    assert res.final.high - res.final.low >= 0.45
+    _check_on_bound(res)
+    # The result is an F1 design with only the two entries changed.
+    changed = {k for k in lv.values if res.level.values[k] != lv.values[k]}
+    assert changed <= set(bounds) and changed
+
+
+@pytest.mark.parametrize("objective", ["raise-capsize", "cover"])
+def test_other_objectives_improve(objective):
+    res = optimise(
+        load("benchmark"), objective, steps=8, vcap=20.0, target=(3.0, 8.0), min_width=0.5
+    )
+    assert res.final.objective < res.steps[0].objective
+    if objective == "raise-capsize":
+        assert res.final.high > BENCH_HIGH + 1.0
+    else:  # target 3-8 m/s: start misses 1.29 below and 1.98 above, objective 5.58 m^2/s^2
+        assert res.steps[0].objective == pytest.approx(
+            (BENCH_LOW - 3) ** 2 + (8 - BENCH_HIGH) ** 2, rel=1e-9
+        )
+        assert res.final.objective < 0.1
+
+
+# ------------------------------------------------------------------ variables, bounds, errors
+
+
+def test_variables_defaults_and_errors_name_the_option_and_variable():
+    lv = resolve("typical")
+    b = resolve_bounds(lv, {"extra.0.mass": None, "frame.head_angle": None})
+    assert b["extra[0].mass"] == pytest.approx((1.8, 2.2))  # +-10 % of 2 kg
+    assert b["frame.head_angle"] == (64.0, 84.0)  # the level's default
+    with pytest.raises(ValueError, match=r"^--vary: variable 'frame.angle': not a parameter"):
+        resolve_bounds(lv, {"frame.angle": None}, "--vary")
+    with pytest.raises(ValueError, match=r"^--vary: variable 'c': LO 0.2 must be below HI 0.1"):
+        resolve_bounds(resolve("benchmark"), {"c": (0.2, 0.1)}, "--vary")
+    with pytest.raises(ValueError, match=r"^--vary: variable 'c': given bounds .* exclude"):
+        resolve_bounds(resolve("benchmark"), {"c": (0.1, 0.2)}, "--vary")
+    with pytest.raises(ValueError, match=r"^--vary: variable 'c': '1:1': LO 1.0 must be below"):
+        parse_vary(["c=1:1"])
+    with pytest.raises(ValueError, match=r"^--vary: variable 'c': '0.1' must be LO:HI"):
+        parse_vary(["c=0.1"])
+    with pytest.raises(ValueError, match=r"^--vary: variable 'c' given twice"):
+        parse_vary(["c", "c=0:1"])
+    with pytest.raises(ValueError, match=r"^target:"):
+        optimise(load("benchmark"), "cover")
+    # Default bounds that exclude the start say so and how to give others.
+    wide = load("benchmark").replace(c=0.2)
+    with pytest.raises(ValueError, match=r"variable 'c': default bounds .* give c=LO:HI"):
+        optimise(wide)
+
+
+def test_config_file_sets_variables_objective_and_steps(tmp_path):
+    cfg = tmp_path / "opt.toml"
+    cfg.write_text(
+        "[optimise]\n"
+        'objective = "lower-weave"\nsteps = 4\nmin_width = 0.8\n'
+        'vary = {frame.head_angle = [66, 76], "frame.fork_offset" = [0.02, 0.06], '
+        "fork.cm.x = true}\n"
+    )
+    c = load_config(cfg)
+    assert c["vary"] == {
+        "frame.head_angle": (66.0, 76.0),
+        "frame.fork_offset": (0.02, 0.06),
+        "fork.cm.x": None,
+    }
+    assert (c["objective"], c["steps"], c["min_width"]) == ("lower-weave", 4, 0.8)
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[optimise]\nvary = {c = [0.1]}\n")
+    with pytest.raises(ValueError, match=r"^--config: .* \[optimise\] vary: variable 'c' must"):
+        load_config(bad)
+    bad.write_text("[optimise]\nspeed = 3\n")
+    with pytest.raises(ValueError, match=r"unknown key 'speed'"):
+        load_config(bad)
+
+
+def test_design_toml_round_trips():
+    doc = load_design("typical")
+    assert tomllib.loads(design_to_toml(doc, ["a comment"])) == doc
+
+
+# ------------------------------------------------------------------ the commands
+
+
+def test_cli_sensitivity_text_csv_json_at_each_level(capsys, tmp_path, file17):
+    code, out, _ = run(capsys, "design", "sensitivity", "--bike", "typical")
+    assert code == 0 and "level design" in out and "frame.head_angle" in out
+    assert "per unit" in out and "elasticity" in out
+    assert " NO" not in out.split("fd ok", 1)[1]
+    table = tmp_path / "s.csv"
+    code, out, _ = run(capsys, "design", "sensitivity", "--bike", str(file17), "--out", str(table))
+    assert code == 0
+    rows = list(csv.DictReader(io.StringIO(table.read_text())))
+    assert [r["parameter"] for r in rows][:3] == ["m_r", "l_r", "h_r"] and len(rows) == 18
+    assert {"per_unit_dwidth_dq", "elasticity_width"} <= set(rows[0])
+    code, out, _ = run(capsys, "design", "sensitivity", "--bike", "benchmark", "--json")
+    d = no_nan(out)
+    assert d["level"] == "benchmark" and len(d["rows"]) == 26
+    assert set(d["rows"][0]) >= {"per_unit", "elasticity", "finite_difference"}
+    assert "per unit" in d["labels"]["per_unit"] and "(q/v)" in d["labels"]["elasticity"]
+    code, out, _ = run(
+        capsys, "design", "sensitivity", "--bike", "typical", "--level", "benchmark", "--json"
+    )
+    assert no_nan(out)["level"] == "benchmark"
+
+
+def test_cli_sensitivity_no_upper_end_is_infinity_and_null(capsys):
+    from pathlib import Path
+
+    widened = Path(__file__).resolve().parents[1] / "docs" / "design" / "benchmark_widened.toml"
+    code, out, _ = run(capsys, "design", "sensitivity", "--bike", str(widened))
+    assert code == 0 and "∞" in out and "nan" not in out and "inf" not in out
+    code, out, _ = run(capsys, "design", "sensitivity", "--bike", str(widened), "--json")
+    assert no_nan(out)["stable_range"]["high"] is None
+
+
+@pytest.mark.parametrize("level", ["benchmark", "assemblies17", "design"])
+def test_cli_optimise_writes_its_level(capsys, tmp_path, file17, level):
+    bike = {"benchmark": "benchmark", "assemblies17": str(file17), "design": "typical"}[level]
+    best = tmp_path / "best.toml"
+    code, out, err = run(
+        capsys, "design", "optimise", "--bike", bike, "--out", str(best), "--steps", "5", "--json"
+    )
+    assert code == 0, err
+    d = no_nan(out)
+    assert d["level"] == level
+    assert d["final"]["objective"] < d["start"]["objective"]
+    assert sorted(k for k, v in d["variables"].items() if v["on_bound"]) == d["on_bound"]
+    text = best.read_text()
+    assert "# ended on a bound: " in text and text.count("\n#    ") >= 3
+    doc = tomllib.loads(text)
+    kind = file_kind(doc)
+    if level == "benchmark":
+        assert kind == "parameters"
+        p = load(best)
+    elif level == "assemblies17":
+        from whipple.linear import assemblies as asm
+
+        assert kind == "assemblies17"
+        p = asm.to_parameter_set(asm.load(best))
+    else:
+        assert kind == "design"
+        p = design_to_parameters(load_design(best))
+    e = range_ends(p)
+    assert e.low == pytest.approx(d["final"]["low"], rel=1e-9)
+    # The written file is a valid --bike of the same level.
+    code, out, _ = run(capsys, "design", "sensitivity", "--bike", str(best), "--json")
+    assert code == 0 and no_nan(out)["level"] == level
+
+
+def test_cli_optimise_vary_and_config(capsys, tmp_path):
+    cfg = tmp_path / "opt.toml"
+    cfg.write_text('[optimise]\nobjective = "cover"\ntarget = [3.0, 7.0]\nvary = {c = [0, 0.12]}\n')
+    best = tmp_path / "b.toml"
+    argv = ["design", "optimise", "--bike", "benchmark", "--out", str(best), "--json"]
+    code, out, err = run(capsys, *argv, "--config", str(cfg), "--steps", "6")
+    assert code == 0, err
+    d = no_nan(out)
+    assert d["objective"] == "cover" and list(d["variables"]) == ["c"]
+    assert d["settings"]["target"] == [3.0, 7.0] and d["settings"]["steps"] == 6
+    # --vary overrides the config's vary.
+    code, out, err = run(capsys, *argv, "--config", str(cfg), "--vary", "lambda=0.2:0.4")
+    assert code == 0 and list(no_nan(out)["variables"]) == ["lambda"]
+
+
+@pytest.mark.parametrize(
+    "extra, message",
+    [
+        (["--vary", "nope"], "whipple: --vary: variable 'nope': not a parameter"),
+        (["--vary", "c=0.2:0.1"], "whipple: --vary: variable 'c': '0.2:0.1': LO 0.2 must"),
+        (["--vary", "c=0.1:0.2"], "whipple: --vary: variable 'c': given bounds [0.1, 0.2]"),
+        (["--objective", "cover"], "whipple: --target: the cover objective needs"),
+        (["--target", "5:1", "--objective", "cover"], "whipple: --target: '5:1': LO 5.0"),
+    ],
+)
+def test_cli_optimise_bad_input_is_one_line_exit_2(capsys, tmp_path, extra, message):
+    out = tmp_path / "x.toml"
+    code, _, err = run(
+        capsys, "design", "optimise", "--bike", "benchmark", "--out", str(out), *extra
+    )
+    assert code == 2 and err.startswith(message) and err.count("\n") == 1, err
+    assert not out.exists()
+
+
+def test_cli_refuses_the_whole_bicycle_17_file(capsys, tmp_path):
+    from whipple.linear import papadopoulos as pap
+
+    old = tmp_path / "old17.toml"
+    old.write_text(pap.to_toml(pap.from_parameter_set(load("benchmark"))))
+    code, _, err = run(capsys, "design", "sensitivity", "--bike", str(old))
+    assert code == 2 and "whole-bicycle 17-parameter file" in err
+
+
+def test_objectives_are_documented():
+    from pathlib import Path
+
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "design_iteration.md").read_text()
+    for name in OBJECTIVES:
+        assert f"`{name}`" in doc
