@@ -156,6 +156,29 @@ def test_constant_lean_moment_response(bench):
     assert float(st["straight_steer_moment_per_lean_moment"]) == pytest.approx(-0.032113, rel=1e-4)
 
 
+def test_constant_and_v_squared_det_k_designs(q):
+    # Section V: with det K constant "the equilibrium steer angle for a given steer moment
+    # will be independent of speed" - the gyro-free benchmark (S_f = S_r = 0) has
+    # det K = e0 = 5607.6 at all speeds and psi/M_psi = K_chichi/det K = -0.14161 rad/(N m);
+    # its lean -K_chipsi/det K is affine in V^2 (-g nu/det K = -0.004548 at V = 0), so
+    # "proportional to V^2" holds only once V^2 kappa m_t h_t >> g nu. With nu = 0
+    # (c_f = 0, d = 0) det K is proportional to V^2 and the lean is independent of speed.
+    v = np.array([1.0, 3.0, 6.0, 9.0])
+    g0 = dict(q, S_f=0.0, S_r=0.0)
+    st = steady_turning(g0, v)
+    assert np.allclose(st["detK"], 5607.6037, rtol=1e-7)
+    assert np.allclose(st["K_chichi"] / st["detK"], -0.141614, rtol=1e-5)
+    assert float(-steady_turning(g0, 0.0)["K_chipsi"] / 5607.6037) == pytest.approx(
+        -0.004548, abs=1e-6
+    )
+    lam = q["lambda"]
+    flat = dict(q, c_f=0.0, l_f=-q["h_f"] * np.tan(lam))
+    st = steady_turning(flat, v)
+    assert np.allclose(st["detK"] / v**2, st["detK"][0], rtol=1e-12)
+    chi_per_m = -st["K_chipsi"] / st["detK"]
+    assert np.allclose(chi_per_m, chi_per_m[0], rtol=1e-12)
+
+
 # ---------------------------------------------------------- sidewind and fixed lines
 
 
