@@ -252,6 +252,17 @@ def test_file_kinds_are_told_apart(tmp_path):
         load_design(f)
 
 
+def test_design_params_refuses_a_17_file_in_one_line(capsys, tmp_path):
+    f = tmp_path / "b17.toml"
+    f.write_text(A.to_toml(A.from_parameter_set(load("benchmark"))))
+    code, out, err = run(capsys, "design", "params", "--design", f, "--out", tmp_path / "o.toml")
+    assert code == 2 and out == "" and err.count("\n") == 1
+    assert err.startswith(
+        f"whipple: design: {f} is a per-assembly 17-parameter (Papadopoulos) file, not an F1 "
+        "physical design; --bike takes it"
+    )
+
+
 def test_old_totals_file_still_refused_by_bike_and_read_by_coefficients(tmp_path, capsys):
     f = tmp_path / "q.toml"
     f.write_text(pap.to_toml(pap.from_parameter_set(load("benchmark"))))
@@ -401,8 +412,19 @@ def test_simulate_and_compare_take_17_and_f1_files(capsys, tmp_path, sources):
             capsys, "compare", "--bike", new, "--speeds", "5", "--duration", "1",
             "--out", out, "--jobs", "1", "--quiet", "--profile", "fast",
         )  # fmt: skip
-        assert code in (0, 1), err  # 1: an eigenvalue outside the tolerance (short run)
+        # 1: the 1 s window holds too few weave periods to fit (it ran, and says so).
+        assert code in (0, 1), err
+        assert (out / "report.md").is_file()
         assert "warning" not in err  # both have wheel radii
+    # A 17 file without [wheels] simulates on the default wheels, with one warning line.
+    a = A.from_parameter_set(load("benchmark"))
+    bare = tmp_path / "bare.toml"
+    bare.write_text(A.to_toml(A.Assemblies17(a.values, name="bare")))
+    mcap = tmp_path / "bare.mcap"
+    code, _, err = run(
+        capsys, "simulate", "--bike", bare, "--speed", "5", "--duration", "0.2", "--out", mcap
+    )
+    assert code == 0 and err.startswith("whipple: warning: bike: ") and err.count("\n") == 1
 
 
 # ------------------------------------------------------------------ defaults warning
