@@ -42,7 +42,7 @@ def plot_sensitivity(ax, rows: list[SensitivityRow], elasticity: bool = True, ti
     ax.invert_yaxis()
     ax.axvline(0.0, color="k", lw=0.8)
     ax.set_xlabel("elasticity (q/v) dv/dq (-)" if elasticity else "dv/dq ((m/s) per unit)")
-    ax.legend(loc="lower right", fontsize=8)
+    ax.legend(loc="best", fontsize=8)
     ax.grid(True, axis="x", alpha=0.3)
     if title:
         ax.set_title(title)
