@@ -1,0 +1,207 @@
+"""Readability of ``whipple stability`` and ``whipple design coefficients`` output.
+
+One "no upper limit" marker (``null`` in JSON, ``∞`` in text; never inf, None, nan or
+"no upper end"); the report's RH (section III) with R named as its scaled variant; the
+sign table and exact sign changes; the physical speed limit. The quantities are checked
+against a numeric determinant of ``M s^2 + v C1 s + g K0 + v^2 K2`` (Vandermonde solve),
+independent of the closed forms.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from whipple.cli import main
+from whipple.linear import papadopoulos as pap
+from whipple.linear.canonical import canonical
+from whipple.linear.parameters import load, to_toml
+
+DATA = Path(__file__).parent / "data"
+TWO = str(DATA / "two_stable_ranges.toml")
+GYRO_FREE_STABLE = str(Path(__file__).parents[1] / "docs" / "design" / "gyro_free_stable.toml")
+FORBIDDEN = re.compile(r"\binf\b|\bInfinity\b|\bNone\b|\bnan\b|\bNaN\b|no upper end")
+
+
+def run(capsys, *argv):
+    code = main(list(argv))
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def strict_json(text: str):
+    def refuse(name):
+        raise AssertionError(f"non-finite JSON constant {name}")
+
+    return json.loads(text, parse_constant=refuse)
+
+
+def det_tests(p, v: float) -> dict[str, float]:
+    """A ... E and RH at speed v from det(P(s)) at five s."""
+    m = canonical(p)
+    s = np.array([-2.0, -1.0, 0.0, 1.0, 2.0])
+    det = [np.linalg.det(m.M * x * x + v * m.C1 * x + m.g * m.K0 + v * v * m.K2) for x in s]
+    a, b, c, d, e = np.linalg.solve(np.vander(s, 5), det)
+    return {"A": a, "B": b, "C": c, "D": d, "E": e, "RH": c - a * d / b - e * b / d}
+
+
+@pytest.fixture
+def gyro_free(tmp_path) -> str:
+    f = tmp_path / "gyro_free.toml"
+    f.write_text(to_toml(load("benchmark").replace(IRyy=1e-12, IFyy=1e-12)))
+    return str(f)
+
+
+@pytest.fixture
+def skate17(tmp_path) -> str:
+    from tests.test_papadopoulos import skate_values
+
+    f = tmp_path / "skate_p17.toml"
+    f.write_text(pap.to_toml(pap.Papadopoulos17(pap.validate(skate_values()), name="skate")))
+    return str(f)
+
+
+def test_no_upper_limit_is_null_and_infinity_sign_everywhere(capsys, gyro_free, skate17):
+    unbounded = {GYRO_FREE_STABLE, skate17}
+    for bike in ("benchmark", "assignment", TWO, GYRO_FREE_STABLE, gyro_free, skate17):
+        code, out, err = run(capsys, "design", "coefficients", "--bike", bike, "--out", "-")
+        assert code == 0
+        rep = strict_json(out)
+        assert not FORBIDDEN.search(err), (bike, FORBIDDEN.search(err))
+        highs = [r[1] for r in rep["stable_ranges"]]
+        assert (None in highs) == (bike in unbounded or bike == TWO)
+        assert ("to ∞" in err) == (None in highs)
+        if bike == skate17:
+            continue  # a 17-parameter file: design coefficients only
+        code, out, err = run(capsys, "stability", "--bike", bike)
+        assert code == 0 and not FORBIDDEN.search(out), (bike, FORBIDDEN.search(out))
+        assert ("to ∞" in out) == (None in highs)
+        code, out, _ = run(capsys, "stability", "--bike", bike, "--json")
+        d = strict_json(out)
+        got = [r[1] for r in d["stable_ranges"]]
+        assert [x is None for x in got] == [x is None for x in highs]
+        assert [x for x in got if x] == pytest.approx([x for x in highs if x], rel=1e-3)
+
+
+def test_two_stable_ranges_name_their_tests_per_range(capsys):
+    # Appendix C footnote ("two stable speed ranges might be possible"); the ends are
+    # confirmed by LAPACK in tests/test_stability.py.
+    _, out, _ = run(capsys, "stability", "--bike", TWO)
+    assert "self-stable range: 3.277590 m/s (limited by E = 0) to 4.345530 m/s " \
+           "(limited by RH = 0)" in out  # fmt: skip
+    assert "self-stable range: 6.410484 m/s (limited by RH = 0) to ∞" in out
+    _, out, err = run(capsys, "design", "coefficients", "--bike", TWO, "--out", "-")
+    rep = strict_json(out)
+    assert rep["limiting_tests"] == [["E", "RH"], ["RH", None]]
+    assert [(r["low_test"], r["high_test"]) for r in rep["ranges"]] == [("E", "RH"), ("RH", None)]
+    assert "stable range: 3.277590 m/s (E = 0) to 4.345530 m/s (RH = 0)" in err
+    assert "stable range: 6.410484 m/s (RH = 0) to ∞" in err
+
+
+def test_rh_is_the_reports_quantity_and_r_is_named_as_scaled(capsys):
+    # Section III: RH = C - A D/B - E B/D; R = (BCD - AD^2 - B^2E)/V^2 = RH B D / V^2.
+    _, out, err = run(capsys, "design", "coefficients", "--bike", "benchmark", "--out", "-",
+                      "--speeds", "3,4.29238253634111,5")  # fmt: skip
+    rep = strict_json(out)
+    assert "scaled variant" in rep["hurwitz_names"]["R"]
+    assert rep["hurwitz_names"]["RH"].startswith("RH = C - A D/B - E B/D")
+    p = load("benchmark")
+    for row in rep["table"]:
+        ref = det_tests(p, row["V"])
+        for k in ("A", "B", "C", "D", "E", "RH"):
+            assert row[k] == pytest.approx(ref[k], rel=1e-9, abs=1e-7 * abs(ref["C"])), k
+        scaled = row["RH"] * row["B"] * row["D"] / row["V"] ** 2
+        assert row["R"] == pytest.approx(scaled, rel=1e-12, abs=1e-8 * abs(row["B"] * row["D"]))
+    assert abs(rep["table"][1]["RH"]) < 1e-9 * abs(rep["table"][1]["C"])  # the weave speed
+    assert "RH = C - A D/B - E B/D" in err and "a scaled RH" in err
+
+
+def test_sign_table_marks_each_change_and_exact_changes_are_zeros(capsys):
+    _, out, err = run(capsys, "design", "coefficients", "--bike", "benchmark", "--out", "-")
+    rep = strict_json(out)
+    speeds = [row["V"] for row in rep["table"]]
+    assert speeds == pytest.approx(np.linspace(0.5, 12.0, 24).tolist(), rel=1e-15)  # default
+    p = load("benchmark")
+    lines = [ln for ln in err.splitlines() if re.match(r"^\s+\d+\.\d{4}  ", ln)]
+    assert len(lines) == 24
+    prev = None
+    for row, line in zip(rep["table"], lines, strict=True):
+        ref = det_tests(p, row["V"])
+        signs = {k: "+" if ref[k] > 0 else "-" for k in ref}
+        assert row["signs"] == signs
+        cells = line.split()[1:7]
+        for k, cell in zip(("A", "B", "C", "D", "E", "RH"), cells, strict=True):
+            assert cell[0] == signs[k]
+            assert cell.endswith("*") == (prev is not None and prev[k] != signs[k]), (line, k)
+        assert row["stable"] == all(x == "+" for x in signs.values())
+        prev = signs
+    # The benchmark's exact changes: D at 2.7608, C at 3.3914, RH at 4.2924 (the weave
+    # speed), E at 6.0243 (the capsize speed) m/s; each a sign change of the determinant's
+    # coefficients.
+    ch = [(d["test"], round(d["speed"], 4)) for d in rep["sign_changes"]]
+    assert ch == [("D", 2.7608), ("C", 3.3914), ("RH", 4.2924), ("E", 6.0243)]
+    for d in rep["sign_changes"]:
+        lo, hi = det_tests(p, d["speed"] * (1 - 1e-6)), det_tests(p, d["speed"] * (1 + 1e-6))
+        assert np.sign(lo[d["test"]]) != np.sign(hi[d["test"]])
+        assert (d["from"], d["to"]) == (
+            "+" if lo[d["test"]] > 0 else "-",
+            "+" if hi[d["test"]] > 0 else "-",
+        )
+    assert "sign changes (exact zeros" in err and "RH - to + at 4.292383 m/s" in err
+
+
+def test_index_of_merit_large_root_and_high_speed_condition_in_output(capsys):
+    _, out, err = run(capsys, "design", "coefficients", "--bike", "benchmark", "--out", "-")
+    rep = strict_json(out)
+    im = rep["index_of_merit"]
+    assert im["index_wheelbase"] == pytest.approx(4.292382536341099**2 / (9.81 * 1.02), rel=1e-12)
+    assert "1.8413 with L = wheelbase c_w = 1.02 m" in err
+    assert "2.1809 with L = mass-centre height h_t = 0.8612 m" in err
+    hs = rep["high_speed_condition"]
+    assert hs["holds"] is True and hs["c2"] > hs["a0_d3_over_b1"]
+    assert "high-speed condition c2 > a0 d3/b1: 65.652 > 20.416: yes" in err
+    row = rep["table"][9]  # 5 m/s
+    ref = det_tests(load("benchmark"), 5.0)
+    assert row["large_root"]["approx"] == pytest.approx(-ref["B"] / ref["A"], rel=1e-10)
+    assert row["large_root"]["ratio_C"] == pytest.approx(
+        abs(ref["A"] * ref["C"] / ref["B"] ** 2), rel=1e-9
+    )
+
+
+def test_beyond_physical_limit_flagged_and_warned(capsys, gyro_free):
+    # The gyro-free benchmark (IRyy = IFyy = 1e-12 kg m^2): 1.438e6-3.329e6 m/s, above
+    # the 100 m/s limit: reported, flagged in JSON, one warning line on stderr.
+    code, out, err = run(capsys, "stability", "--bike", gyro_free, "--json")
+    d = strict_json(out)
+    assert code == 0 and d["beyond_physical_limit"] is True and d["physical_speed_limit"] == 100.0
+    assert d["ranges"][0]["beyond_physical_limit"] is True
+    assert d["stable_range"][0] == pytest.approx(1.4384e6, rel=1e-4)
+    assert err.count("\n") == 1 and err.startswith(
+        "whipple: warning: stable range end(s) 1.438e+06"
+    )
+    code, out, err = run(capsys, "stability", "--bike", gyro_free)
+    assert "[beyond the physical speed limit]" in out and err.count("whipple: warning:") == 1
+    code, out, err = run(capsys, "design", "coefficients", "--bike", gyro_free, "--out", "-")
+    rep = strict_json(out)
+    assert rep["beyond_physical_limit"] is True
+    assert sum(ln.startswith("whipple: warning:") for ln in err.splitlines()) == 1
+    code, out, err = run(capsys, "stability", "--bike", "benchmark", "--json")
+    assert strict_json(out)["beyond_physical_limit"] is False and err == ""
+
+
+def test_stability_json_keeps_its_old_keys(capsys):
+    # tests/data/stability_benchmark_pre_devices.json: `whipple stability --bike benchmark
+    # --json` before the steer devices were added. Every old key is there, unchanged.
+    old = json.loads((DATA / "stability_benchmark_pre_devices.json").read_text())
+    _, out, _ = run(capsys, "stability", "--bike", "benchmark", "--json")
+    new = strict_json(out)
+    assert list(new)[: len(old)] == list(old)
+    for key, value in old.items():
+        assert new[key] == value, key  # same arithmetic: identical floats
+    assert set(new) - set(old) == {
+        "steer_spring", "steer_damper", "ranges", "physical_speed_limit", "beyond_physical_limit"
+    }  # fmt: skip
