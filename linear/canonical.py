@@ -101,8 +101,11 @@ def assembly(p: Params) -> dict[str, np.ndarray]:
     ITzz = IRxx + IBzz + IHzz + IFxx + mB * xB**2 + mH * xH**2 + mF * w**2
     # Front assembly (A8-A12)
     mA = mH + mF
-    xA = (xH * mH + w * mF) / mA
-    zA = (zH * mH - rF * mF) / mA
+    # A massless front assembly (the skate bicycle, Papadopoulos 1987 Fig. 3a) has no
+    # mass centre; every term below weights it by mA = 0, so any finite point will do.
+    per_mA = np.where(np.real(mA) == 0, 1.0, mA)
+    xA = (xH * mH + w * mF) / per_mA
+    zA = (zH * mH - rF * mF) / per_mA
     IAxx = IHxx + IFxx + mH * (zH - zA) ** 2 + mF * (rF + zA) ** 2
     IAxz = IHxz - mH * (xH - xA) * (zH - zA) + mF * (w - xA) * (rF + zA)
     IAzz = IHzz + IFxx + mH * (xH - xA) ** 2 + mF * (w - xA) ** 2
