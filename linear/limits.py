@@ -26,7 +26,7 @@ from scipy.linalg import eig
 
 from whipple.linear.parameters import UNITS, ParameterSet
 
-__all__ = ["RTOL", "check_computable"]
+__all__ = ["RTOL", "check_computable", "check_simulable"]
 
 #: Largest relative difference (to ``max(|lambda|, 1 1/s)``) between the two eigenvalue
 #: computations that a parameter set may show.
@@ -102,3 +102,28 @@ def check_computable(p: ParameterSet) -> None:
             + f": too extreme to compute accurately (the eigenvalues are {how}, limit "
             f"{RTOL:g}); scale the bicycle's values closer together"
         )
+
+
+def check_simulable(p: ParameterSet) -> None:
+    """Refuse a set that only the linear equations take (a massless or spinless body).
+
+    :func:`linear.parameters.validate` with ``allow_massless=True`` admits a zero front
+    mass or a zero wheel inertia (the report's skate bicycle, Papadopoulos 1987 Fig. 3a);
+    MuJoCo and the exact model need positive masses and inertias.
+
+    Raises
+    ------
+    ValueError
+        ``parameter 'KEY': 0 UNIT: ...`` naming the first zero mass or inertia.
+    """
+    from whipple.linear.parameters import is_massless
+
+    if not (getattr(p, "linear_only", False) or is_massless(p.values)):
+        return
+    zeros = [k for k, v in p.values.items() if k[0] in "mI" and k[-2:] != "xz" and v == 0.0]
+    zero = zeros[0] if zeros else "mH"
+    raise ValueError(
+        f"parameter '{zero}': 0 {UNITS.get(zero, '')}: '{p.name}' has a massless or "
+        "spinless body, which the linear equations take but a nonlinear model (MuJoCo, "
+        "the exact model) cannot simulate; give it a positive value"
+    )

@@ -311,15 +311,19 @@ def build(p: ParameterSet, profile: str | Profile = "accurate", *, warn: bool = 
         or the parameters are too extreme to compute accurately
         (:func:`whipple.linear.limits.check_computable`, message ``parameter 'KEY': ...``).
     """
-    from whipple.linear.limits import check_computable
+    from whipple.linear.limits import check_computable, check_simulable
 
+    check_simulable(p)  # a massless body (linear only): one line naming it
     check_computable(p)  # extreme values: one line naming the parameter
     prof = get_profile(profile)
     xml, values, changes = _build_xml(p, prof, warn=warn)
     try:
         model = mujoco.MjModel.from_xml_string(xml)
     except ValueError as exc:
-        raise ValueError(f"bike: MuJoCo cannot compile the model of '{p.name}': {exc}") from None
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise ValueError(
+            f"bike: MuJoCo cannot compile the model of '{p.name}': {first}"
+        ) from None
     return BuiltModel(model=model, xml=xml, profile=prof, values=values, adjustments=changes)
 
 

@@ -203,6 +203,10 @@ class Whipple:
     """
 
     def __init__(self, p: ParameterSet | Mapping[str, float]) -> None:
+        if isinstance(p, ParameterSet):
+            from whipple.linear.limits import check_simulable
+
+            check_simulable(p)  # a massless body (linear only): one line naming it
         v = p.values if isinstance(p, ParameterSet) else validate(p)
         self.parameters: dict[str, float] = {k: float(x) for k, x in v.items()}
         q = self.parameters

@@ -758,3 +758,16 @@ def test_accurate_start_has_no_transient(bench) -> None:
     assert math.isclose(r["speed"][0], 5.0, rel_tol=1e-12)
     assert np.abs(r["roll"]).max() < 1e-12
     assert r.metadata["checks"]["max_contact_violation"] < 1e-8
+
+
+def test_massless_bicycle_is_refused_by_the_nonlinear_models_in_one_line():
+    """The skate bicycle (Papadopoulos 1987 Fig. 3a: m_f = 0, no spin) is linear only."""
+    from whipple.linear.parameters import load
+    from whipple.models.mjcf import build
+    from whipple.nonlinear.model import Whipple
+
+    p = load("skate")
+    assert p.linear_only
+    for make in (build, Whipple):
+        with pytest.raises(ValueError, match=r"^parameter 'm\w+': 0 kg: 'skate' has a massless"):
+            make(p)
