@@ -418,7 +418,7 @@ def _cmd_sidewind(args) -> int:
         f"M_psi = {parts['front'][1]:.5g} N m",
         f"rear force {args.rear_force:g} N at (y, z) = ({rp[0]:.4f}, {rp[1]:.4f}) m, "
         f"{rp[0]:+.4f} m ahead of its fixed line: M_chi = {parts['rear'][0]:.5g}, "
-        f"M_psi = {parts['rear'][1]:.5g} N m",
+        f"M_psi = {parts['rear'][1] + 0.0:.5g} N m",
         f"(M_chi)_w = {mx:.6g} N m, (M_psi)_w = {mp:.6g} N m",
         f"steady psi = 0 needs K_psichi/K_chichi = (M_psi)_w/(M_chi)_w: {bike:.6g} vs "
         f"{_num(wind, '.6g')} -> {'yes' if psi_zero else 'no'}",
