@@ -268,8 +268,11 @@ class Level:
 # ------------------------------------------------------------------ benchmark level
 
 
-def benchmark_level(p: ParameterSet) -> Level:
-    """The 26 benchmark parameters of ``p`` as a level (conversion: the identity)."""
+def benchmark_level(p: ParameterSet, origin: str = "") -> Level:
+    """The 26 benchmark parameters of ``p`` as a level (conversion: the identity).
+
+    ``origin``: where it came from (default: its file, or ``built-in 'NAME'``).
+    """
 
     def to_set(values: Mapping[str, float]) -> ParameterSet:
         return from_mapping(values, name=p.name, source=p.source, doi=p.doi)
@@ -283,7 +286,7 @@ def benchmark_level(p: ParameterSet) -> Level:
         dict(p.values),
         dict(UNITS),
         p.name,
-        p.file or f"built-in '{p.name}'",
+        origin or p.file or f"built-in '{p.name}'",
         to_set,
         write,
         dict,
@@ -508,6 +511,19 @@ def _is_assemblies(doc: Mapping) -> bool:
     )
 
 
+def _builtin_design_doc(key: str) -> dict | None:
+    """The parsed file of a built-in of ``linear/data/designs/`` (``None`` if no such)."""
+    from importlib import resources
+
+    if not re.fullmatch(r"[A-Za-z0-9_-]+", key):
+        return None
+    entry = resources.files("whipple.linear").joinpath("data", "designs", f"{key}.toml")
+    try:
+        return tomllib.loads(entry.read_text("utf-8"))
+    except (FileNotFoundError, NotADirectoryError, OSError, tomllib.TOMLDecodeError):
+        return None
+
+
 def resolve(spec: str | Path, level: str | None = None, option: str = "--bike") -> Level:
     """The level of a ``--bike`` argument, detected from the file kind.
 
@@ -515,7 +531,8 @@ def resolve(spec: str | Path, level: str | None = None, option: str = "--bike") 
     ----------
     spec : str or Path
         A built-in name (``benchmark``, ``assignment``: benchmark level; ``typical``: the
-        default F1 design), a benchmark parameter file (``.toml`` with ``[parameters]``,
+        default F1 design; the designs of ``linear/data/designs/`` at their file's
+        level), a benchmark parameter file (``.toml`` with ``[parameters]``,
         BicycleParameters ``.txt``), a 17 per-assembly file (``[rear]``, ``[front]``,
         ``[geometry]``) or an F1 design file.
     level : {None, 'benchmark'}
@@ -539,7 +556,18 @@ def resolve(spec: str | Path, level: str | None = None, option: str = "--bike") 
     key = str(spec)
     path = Path(key)
     out: Level
-    if path.is_file() and path.suffix.lower() == ".toml":
+    builtin_doc = None if path.exists() else _builtin_design_doc(key)
+    if builtin_doc is not None and file_kind(builtin_doc) != "parameters":
+        origin = f"built-in '{key}'"
+        if file_kind(builtin_doc) == "design":
+            out = design_level(builtin_doc, origin)
+        elif _is_assemblies(builtin_doc):
+            from . import assemblies as asm
+
+            out = assemblies_level(asm.from_document(builtin_doc, origin, key), origin)
+        else:
+            out = benchmark_level(load_parameters(key), origin)
+    elif path.is_file() and path.suffix.lower() == ".toml":
         try:
             doc = tomllib.loads(path.read_text("utf-8"))
         except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
@@ -567,7 +595,8 @@ def resolve(spec: str | Path, level: str | None = None, option: str = "--bike") 
 
         out = design_level(load_design("typical"), "built-in F1 design 'typical'")
     else:
-        out = benchmark_level(load_parameters(key))
+        p = load_parameters(key)
+        out = benchmark_level(p, p.file or f"built-in '{key}'")
     if level == "benchmark" and out.kind != "benchmark":
         p = out.parameter_set()
         p = ParameterSet(p.values, name=out.name, source=f"{out.kind} {out.origin}", file=key)

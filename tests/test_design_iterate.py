@@ -304,3 +304,18 @@ def test_objectives_are_documented():
     doc = (Path(__file__).resolve().parents[1] / "docs" / "design_iteration.md").read_text()
     for name in OBJECTIVES:
         assert f"`{name}`" in doc
+
+
+def test_builtin_designs_keep_their_level(capsys):
+    # linear/data/designs/skate.toml is a per-assembly file (Fig. 3 skate bicycle,
+    # m_f = 0): its table is in the 17, not in the 26 it converts to.
+    from whipple.linear.parameters import builtin_names
+
+    if "skate" not in builtin_names():
+        pytest.skip("no built-in skate design")
+    assert resolve("skate").kind == "assemblies17"
+    assert resolve("benchmark_widened").kind == "benchmark"
+    code, _, err = run(
+        capsys, "design", "sensitivity", "--bike", "benchmark", "--json", "--out", "-"
+    )
+    assert code == 2 and err.startswith("whipple: --json: ")
