@@ -107,13 +107,17 @@ def point_force_moments(
 
 
 def default_points(p: P17 | ParameterSet) -> dict[str, tuple[float, float]]:
-    """Default points of the side forces: the front and rear assemblies' mass centres (m)."""
+    """Default points of the side forces (m): the front and rear assemblies' mass centres.
+
+    A massless front assembly has no mass centre: its point is then ``(c_w, h_t / 2)``,
+    above the front contact.
+    """
     q = _p17(p)
     a = assemblies(q)
-    return {
-        "front": (float(q["c_w"] + q["l_f"]), float(q["h_f"])),
-        "rear": (a["l_r"], a["h_r"]),
-    }
+    front = (float(q["c_w"] + q["l_f"]), float(q["h_f"]))
+    if q["m_f"] == 0.0:
+        front = (float(q["c_w"]), 0.5 * float(q["h_t"]))
+    return {"front": front, "rear": (a["l_r"], a["h_r"])}
 
 
 def sidewind(

@@ -51,16 +51,7 @@ __all__ = [
 
 
 def _p17(p: P17 | ParameterSet):
-    """The 17 parameters of a bicycle given in either form.
-
-    A benchmark set with a massless front assembly (``mH = mF = 0``, the report's skate
-    bicycle) has an undefined front mass centre, on which :func:`from_benchmark` divides
-    by zero; it is converted with ``mH = 1e-300`` kg, which puts that centre at the fork's
-    and changes every other quantity by less than the last bit.
-    """
     if isinstance(p, ParameterSet):
-        if p["mH"] + p["mF"] == 0.0:
-            return from_benchmark(dict(p.values, mH=1e-300))
         return from_benchmark(p)
     return p.values if isinstance(p, Papadopoulos17) else p
 

@@ -666,3 +666,28 @@ def test_bad_input_is_one_line_and_exit_2(capsys, argv, needle):
     code, _, err = _run(capsys, *argv)
     assert code == 2
     assert needle in err and len(err.strip().splitlines()) == 1
+
+
+def test_skate_bicycle_needs_only_tiny_steer_torques():
+    # Section IV, Fig. 3: the 'skate' bicycle (no front mass, no gyroscopic effects) "would
+    # require only tiny handlebar torques to steer it". Its balanced-turn stiffness is
+    # det K / K_chichi = -g nu (m_t h_t sin(lambda) - nu) / (m_t h_t), nu = m_t l_t c_f/c_w
+    # (from the 25 parameters directly): -0.003853 N m/rad at every speed, against the
+    # benchmark's -2.197 N m/rad at 5 m/s - 570 times less.
+    from whipple.linear.parameters import builtin_names
+
+    if "skate" not in builtin_names():
+        pytest.skip("no built-in skate bicycle")
+    sk = load("skate")
+    v = sk.values
+    masses = {b: v[f"m{b}"] for b in "RBHF"}
+    m_t = sum(masses.values())
+    h_t = (masses["R"] * v["rR"] + masses["F"] * v["rF"] - masses["B"] * v["zB"]) / m_t
+    h_t -= masses["H"] * v["zH"] / m_t
+    l_t = (masses["B"] * v["xB"] + masses["H"] * v["xH"] + masses["F"] * v["w"]) / m_t
+    nu = m_t * l_t * v["c"] * np.cos(v["lambda"]) / v["w"]
+    mh = m_t * h_t
+    ref = -v["g"] * nu * (mh * np.sin(v["lambda"]) - nu) / mh
+    st = steady_turning(sk, np.array([1.0, 5.0, 20.0]))
+    assert np.allclose(st["torque_per_steer"], ref, rtol=1e-9)
+    assert ref == pytest.approx(-0.0038527, abs=1e-6)
