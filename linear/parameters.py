@@ -84,6 +84,7 @@ UNITS: dict[str, str] = {
 BUILTIN: dict[str, str] = {
     "benchmark": "benchmark.toml",
     "assignment": "assignment.toml",
+    "typical": "typical_design.toml",  # an F1 physical design (linear/design.py)
 }
 
 #: Largest accepted violation of the rigid-body triangle inequality of the rear and

@@ -279,7 +279,7 @@ def test_builtin_names_include_the_designs_folder(monkeypatch, tmp_path):
     f = tmp_path / "my_special.toml"
     f.write_text(A.to_toml(A.Assemblies17(a.values, a.wheels, name="my_special")))
     monkeypatch.setattr(P, "_design_files", lambda: {"my_special": f})
-    assert P.builtin_names() == ["benchmark", "assignment", "my_special"]
+    assert P.builtin_names() == ["benchmark", "assignment", "typical", "my_special"]
     p = load("my_special")
     assert p.file == "" and p.provenance()["file"] is None
     assert p.source == "converted from per-assembly 17-parameter file built-in 'my_special'"

@@ -12,6 +12,7 @@ import pytest
 
 from whipple.cli import _Parser
 from whipple.cli.design import add_design_parser
+from whipple.linear import assemblies
 from whipple.linear import papadopoulos as pap
 from whipple.linear.design import (
     Body,
@@ -126,8 +127,11 @@ def test_cli_chain_f1_f2_fco(tmp_path, capsys):
     assert run(["design", "params", "--design", "typical", "--out", str(f2)]) == 0
     p = load(f2)  # readable by linear.parameters.load
     assert p.values == typical_design().values
-    q = pap.load(tmp_path / "F2_p17.toml")
-    assert q["m_t"] == pytest.approx(p["mR"] + p["mB"] + p["mH"] + p["mF"], rel=1e-13)
+    q = assemblies.load(tmp_path / "F2_p17.toml")  # the per-assembly 17 (report, App. A)
+    assert q.values["m_r"] + q.values["m_f"] == pytest.approx(
+        p["mR"] + p["mB"] + p["mH"] + p["mF"], rel=1e-13
+    )
+    assert load(tmp_path / "F2_p17.toml").values == pytest.approx(p.values, rel=1e-12, abs=1e-15)
     fco = tmp_path / "FCO.json"
     assert run(["design", "coefficients", "--bike", str(f2), "--out", str(fco)]) == 0
     rep = json.loads(fco.read_text())
@@ -137,7 +141,7 @@ def test_cli_chain_f1_f2_fco(tmp_path, capsys):
     fco2 = tmp_path / "FCO2.json"
     run(["design", "coefficients", "--bike", str(tmp_path / "F2_p17.toml"), "--out", str(fco2)])
     rep2 = json.loads(fco2.read_text())
-    assert rep2["level"] == "papadopoulos17"
+    assert rep2["level"] in ("benchmark", "assemblies17")
     assert rep2["stable_ranges"][0][0] == pytest.approx(rep["stable_ranges"][0][0], rel=1e-12)
 
 

@@ -6,7 +6,7 @@ Subcommands (each with ``--help``, which shows defaults and units)::
     whipple eig       --bike NAME|FILE --speeds SPEC [--json | --csv]
                       [--steer-spring K] [--steer-damper C]
     whipple matrices  --bike NAME|FILE [--speed V] [--json]
-    whipple params    --template | --bike NAME|FILE  [--out FILE.toml]
+    whipple params    --template | --bike NAME|FILE  [--format benchmark|17] [--out FILE.toml]
     whipple plot eig|locus|geometry --bike NAME|FILE --out FILE.png|.svg|.pdf
     whipple uncertainty --bike FILE [--samples N] [--json] [--plot PATH]
     whipple simulate | compare | render | design | log | sweep ...
@@ -59,7 +59,9 @@ _UsageError = UsageError
 # Subcommand modules that could not be imported, and why (shown on invalid choice).
 _MISSING: dict[str, str] = {}
 _BIKE_HELP = (
-    "built-in name (benchmark, assignment) or a parameter file (.toml, BicycleParameters .txt)"
+    "built-in name (benchmark, assignment, a design of linear/data/designs) or a file: "
+    "benchmark parameters (.toml, BicycleParameters .txt), Papadopoulos's 17 per-assembly "
+    "parameters (.toml) or an F1 physical design (.toml)"
 )
 
 
@@ -267,11 +269,21 @@ def _cmd_params(args: argparse.Namespace) -> int:
     if args.template == (args.bike is not None):
         raise ValueError("params: give either --template or --bike")
     out = check_out(args.out, suffixes=(".toml",), stream_ok=True)
-    if args.template:
+    from whipple.linear import assemblies
+
+    header = "Parameters of {}; written by whipple params."
+    if args.format == "17":
+        if args.template:
+            text = assemblies.template_text()
+        else:
+            p = _load(args.bike)
+            a = assemblies.from_parameter_set(p)
+            text = assemblies.to_toml(a, header=(header.format(p.label()),))
+    elif args.template:
         text = template_text()
     else:
         p = _load(args.bike)
-        text = to_toml(p, header=(f"Parameters of {p.label()}; written by whipple params.",))
+        text = to_toml(p, header=(header.format(p.label()),))
     where = write_text(out, text)
     if out is not None:
         print(where)
@@ -378,6 +390,12 @@ def _add_linear_parsers(sub) -> None:
     p = sub.add_parser("params", help="write a complete, commented parameter file")
     p.add_argument("--template", action="store_true", help="the template (the benchmark's values)")
     p.add_argument("--bike", help=f"write this bicycle's file instead: {_BIKE_HELP}")
+    p.add_argument(
+        "--format",
+        choices=("benchmark", "17"),
+        default="benchmark",
+        help="the 25 benchmark parameters (Meijaard 2007), or Papadopoulos's 17 per assembly",
+    )
     p.add_argument("--out", default="-", help="output .toml file, or - for standard output")
     p.set_defaults(func=_cmd_params)
 

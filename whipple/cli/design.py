@@ -343,6 +343,7 @@ def beyond_limit_warning(report: dict) -> str | None:
 
 
 def _cmd_params(args: argparse.Namespace) -> int:
+    from whipple.linear import assemblies
     from whipple.linear import papadopoulos as pap
     from whipple.linear.design import design_from_file, parameters_to_toml
     from whipple.linear.parameters import InertiaWarning
@@ -362,7 +363,7 @@ def _cmd_params(args: argparse.Namespace) -> int:
     notes += ["17-parameter form (Papadopoulos 1987; SI):"]
     notes += [f"  {k} = {q.values[k]!r}" for k in pap.NAMES]
     write_text(out, parameters_to_toml(p, notes))
-    write_text(out17, pap.to_toml(q), "--out17")
+    write_text(out17, assemblies.to_toml(assemblies.from_parameter_set(p)), "--out17")
     for w in caught:
         warn_line(w.message)
     print(out)
@@ -440,7 +441,10 @@ def add_design_parser(subparsers) -> argparse.ArgumentParser:
     p = sub.add_parser("params", help="F1 physical design -> F2 benchmark + 17-parameter files")
     p.add_argument("--design", required=True, help="F1 TOML file, or 'typical'")
     p.add_argument("--out", required=True, help="F2 parameter file .toml (readable by --bike)")
-    p.add_argument("--out17", help="17-parameter .toml file (default: OUT stem + _p17.toml)")
+    p.add_argument(
+        "--out17",
+        help="Papadopoulos's 17 per-assembly parameters, .toml (default: OUT stem + _p17.toml)",
+    )
     p.set_defaults(func=_cmd_params)
 
     p = sub.add_parser("coefficients", help="F_CO: coefficients, RH polynomial, stable range")
