@@ -409,7 +409,13 @@ def _bifurcation_speeds(c: StabilityCoefficients, vmax: float) -> list[float]:
     for i in np.nonzero(nreal[:-1] != nreal[1:])[0]:
         lo, hi = grid[i], grid[i + 1]
         if np.sign(vals[i]) != np.sign(vals[i + 1]):
-            out.append(brentq(lambda x: float(disc(np.array(x))), lo, hi, xtol=1e-15, rtol=1e-15))
+            f = lambda x: float(disc(np.array(x)))  # noqa: E731
+            try:
+                out.append(brentq(f, lo, hi, xtol=1e-15, rtol=1e-15, maxiter=200))
+            except RuntimeError:
+                # A discriminant that is rounding noise near the root (the isolated wheel
+                # of Papadopoulos Fig. 2a, where E = 0): settle for a relative 1e-12.
+                out.append(brentq(f, lo, hi, xtol=1e-12 * hi, maxiter=500))
     return out
 
 

@@ -490,17 +490,7 @@ CLI_RANGES = {
 }
 
 
-#: linear.stability._bifurcation_speeds: brentq does not converge on the isolated wheel,
-#: whose quartic has E = 0 and RH = 0 to rounding (reported; not in this file's scope).
-_BIFURCATION_BUG = pytest.mark.xfail(
-    strict=True, raises=AssertionError, reason="stability summary: brentq fails (E = RH = 0)"
-)
-
-
-@pytest.mark.parametrize(
-    "name",
-    [pytest.param(n, marks=_BIFURCATION_BUG) if n == "isolated_wheel" else n for n in CLI_RANGES],
-)
+@pytest.mark.parametrize("name", list(CLI_RANGES))
 def test_stability_command_takes_the_built_in_names(capsys, name):
     # Every file's stem is a built-in name of --bike (linear.parameters.load).
     code = main(["stability", "--bike", name, "--json"])
@@ -524,18 +514,6 @@ def test_stability_command_takes_the_built_in_names(capsys, name):
         assert high is None if want[1] is None else high == pytest.approx(want[1], rel=1e-4)
 
 
-def _canonical_takes_a_massless_front() -> bool:
-    with np.errstate(all="ignore"):
-        try:
-            return bool(np.isfinite(canonical(load("skate")).M).all())
-        except (ArithmeticError, ValueError):
-            return False
-
-
-@pytest.mark.skipif(
-    not _canonical_takes_a_massless_front(),
-    reason="linear/canonical.py assembly() divides by the front mass mA (0 for the skate)",
-)
 def test_stability_command_takes_the_skate(capsys):
     # Fig. 3a through --bike: the per-assembly file converted to the 25 parameters.
     code = main(["stability", "--bike", "skate", "--json"])
