@@ -599,6 +599,12 @@ def resolve(spec: str | Path, level: str | None = None, option: str = "--bike") 
         out = benchmark_level(p, p.file or f"built-in '{key}'")
     if level == "benchmark" and out.kind != "benchmark":
         p = out.parameter_set()
-        p = ParameterSet(p.values, name=out.name, source=f"{out.kind} {out.origin}", file=key)
+        p = ParameterSet(
+            p.values,
+            name=out.name,
+            source=f"{out.kind} {out.origin}",
+            file=key,
+            linear_only=p.linear_only,
+        )
         out = benchmark_level(p)
     return out
