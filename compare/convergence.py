@@ -150,23 +150,13 @@ def convergence_study(
     tasks = [(p, speed, duration, k, acc, lam) for k in kicks]
     profiles = [acc.with_(timestep=dt, timeconst_friction=2 * dt) for dt in timesteps]
     tasks += [(p, speed, duration, min(kicks), prof, lam) for prof in profiles]
+    from whipple.sim.executor import open_executor
     from whipple.sim.progress import Progress
-    from whipple.sim.sweep import worker_pool
 
     workers = max(1, min(jobs or len(os.sched_getaffinity(0)), len(tasks)))
     bar = Progress(len(tasks), "convergence") if progress else None
-    out = []
-    if workers == 1:
-        for t in tasks:
-            out.append(_run(t))
-            if bar:
-                bar.update()
-    else:
-        with worker_pool(workers) as ex:
-            for o in ex.map(_run, tasks):
-                out.append(o)
-                if bar:
-                    bar.update()
+    with open_executor("processes", workers) as ex:  # serial for one worker
+        out = ex.map(_run, tasks, on_done=bar.update if bar else None)
     n = len(kicks)
     peaks = np.array([o[0] for o in out[:n]])
     amp_err = np.array([o[1] for o in out[:n]])

@@ -440,8 +440,8 @@ def run_nonlinear_study(
         For bad speeds, kicks or tolerances (the message names the option).
     """
     from whipple.nonlinear.manoeuvres import IFTOMM
+    from whipple.sim.executor import open_executor
     from whipple.sim.progress import Progress
-    from whipple.sim.sweep import worker_pool
 
     t0 = time.perf_counter()
     speeds = [float(v) for v in np.atleast_1d(np.asarray(speeds, dtype=float))]
@@ -525,20 +525,11 @@ def run_nonlinear_study(
     workers = max(1, min(jobs or len(os.sched_getaffinity(0)), len(tasks)))
     bar = Progress(len(tasks), "nonlinear") if progress else None
     results: dict[int, dict] = {}
-    if workers == 1:
-        for i in order:
-            results[i] = _case(tasks[i])
+    with open_executor("processes", workers) as ex:  # serial for one worker
+        for done in ex.run(_case, [tasks[i] for i in order]):
+            results[order[done.index]] = done.result()
             if bar:
                 bar.update()
-    else:
-        from concurrent.futures import as_completed
-
-        with worker_pool(workers) as ex:
-            futs = {ex.submit(_case, tasks[i]): i for i in order}
-            for fut in as_completed(futs):
-                results[futs[fut]] = fut.result()
-                if bar:
-                    bar.update()
 
     cases: list[CaseResult] = []
     turn_result = None

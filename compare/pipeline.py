@@ -30,7 +30,6 @@ from __future__ import annotations
 import json
 import os
 import time
-from concurrent.futures import as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -408,19 +407,13 @@ def run_comparison(
     if todo:
         bar = Progress(len(todo), "rollouts") if progress else None
         workers = min(jobs or len(os.sched_getaffinity(0)), len(todo))
-        if workers <= 1:
-            for task in todo:
-                _run_one(task)
+        from whipple.sim.executor import open_executor
+
+        with open_executor("processes", max(1, workers)) as ex:  # serial for one worker
+            for done in ex.run(_run_one, todo):
+                done.result()
                 if bar:
                     bar.update()
-        else:
-            from whipple.sim.sweep import worker_pool
-
-            with worker_pool(workers) as ex:
-                for fut in as_completed([ex.submit(_run_one, task) for task in todo]):
-                    fut.result()
-                    if bar:
-                        bar.update()
 
     results = []
     for v in speeds:

@@ -1,4 +1,4 @@
-"""Sweeps of many (bicycle, speed) cases on Dask distributed: one resumable results table.
+"""Sweeps of many (bicycle, speed) cases, on Dask distributed: one resumable results table.
 
 A **case** is one bicycle (its 26 parameter values), one task and one speed:
 
@@ -9,29 +9,34 @@ A **case** is one bicycle (its 26 parameter values), one task and one speed:
     The MuJoCo model's weave and capsize speeds by root-finding on its linearisation
     (:func:`whipple.sim.linearize.critical_speeds`) beside the theory's; no speed.
 ``rollout``
-    A no-hands rollout from a small roll-rate kick (:func:`whipple.sim.rollout.simulate`)
+    A no-hands rollout from a small roll-rate kick (:meth:`whipple.sim.rollout.Simulator.run`)
     with the modal eigenvalues fitted from lean and steer
     (:func:`whipple.compare.modal.fit_traces`).
 
-:func:`run_case` computes one case from its inputs alone (a worker keeps the compiled
-models of its last few bicycles; :func:`whipple.sim.linearize.linearise` resets the data
-before it steps and differences), so a result is bitwise the same on any worker and in
-any order as in a serial run. It never raises: a case that fails (an invalid bicycle, a
-simulation that breaks down, a fit that is refused) is a row with ``status = failed`` and
-a one-line ``reason``.
+:func:`run_case` computes one case from its inputs alone, so a result is bitwise the
+same on any worker and in any order as in a serial run. A worker process keeps the
+compiled models of its last four bicycles (keyed by the parameter digest and profile:
+one bicycle's speeds, its critical-speed search and rollouts share one model);
+:func:`whipple.sim.linearize.linearise` and :meth:`whipple.sim.rollout.Simulator.run`
+reset the data before they step, so a row does not depend on what the model computed
+before (tested). It never raises: a case that fails (an invalid bicycle, a simulation
+that breaks down, a fit that is refused) is a row with ``status = failed`` and a
+one-line ``reason``.
 
-:func:`run_sweep` sends the cases that ``DIR/results.csv`` does not hold yet to a Dask
-scheduler (``scheduler=ADDRESS`` or a scheduler file; by default a ``LocalCluster`` of
-one single-threaded worker process per core; ``"serial"``: in this process, no Dask) and
-appends each row the moment it arrives (flushed at once, fsynced at least every second
-and at the end), so a sweep that is stopped loses nothing but the cases in flight, and
-the same command resumes it. When a worker dies, the scheduler moves its cases to the
-others (Dask's ``allowed-failures``, default 3); a case that exhausts them is written as
-``status = lost`` and computed again by the next run. Rows are appended in the order
-they arrive; :func:`read_results` returns them keyed by case id.
-
-The process-pool sweep of :mod:`whipple.sim.sweep` (rollouts of one bicycle over speeds,
-for ``whipple compare``) stays as it is; this engine is the one for many bicycles.
+:func:`run_sweep` sends the cases that ``DIR/results.csv`` does not hold yet to an
+executor of :mod:`whipple.sim.executor` — by default Dask distributed (a
+``LocalCluster`` of one single-threaded worker process per core, or
+``scheduler=ADDRESS`` / a scheduler file of an existing cluster); ``"processes"``: the
+process pool of this machine; ``"serial"``: this process — and appends each row the
+moment it arrives (flushed at once, fsynced at least every second and at the end), so a
+sweep that is stopped loses nothing but the cases in flight, and the same command
+resumes it. Every backend gives the same rows (tested bitwise). Cases travel in chunks
+of consecutive cases (one bicycle's speeds together), large first and small last
+(:func:`_chunks`). When a Dask worker dies, the scheduler moves its cases to the others
+(Dask's ``allowed-failures``, default 3); a case that exhausts them (or whose process
+pool broke) is written as ``status = lost`` and computed again by the next run. Rows
+are appended in the order they arrive; :func:`read_results` returns them keyed by case
+id.
 """
 
 from __future__ import annotations
@@ -332,7 +337,7 @@ def _linearise(p: ParameterSet, case: Case, row: dict) -> None:
 def _critical(p: ParameterSet, case: Case, row: dict) -> None:
     from whipple.sim.linearize import critical_speeds
 
-    cs = critical_speeds(p, case.profile)
+    cs = critical_speeds(p, case.profile, sim=_simulator(p, case.profile))
     row["mj_weave_speed"], row["mj_capsize_speed"] = cs.weave, cs.capsize
     for key, mj, th in (
         ("weave", cs.weave, cs.weave_theory),
@@ -344,19 +349,13 @@ def _critical(p: ParameterSet, case: Case, row: dict) -> None:
 def _rollout(p: ParameterSet, case: Case, row: dict) -> None:
     from whipple.compare.modal import FitSettings, fit_traces
     from whipple.compare.pipeline import kick_for
-    from whipple.sim.rollout import simulate
     from whipple.sim.state import Perturbation
     from whipple.sim.theory import linear_eigenvalues
 
     settings = FitSettings()
     kick = kick_for(p, case.speed, case.duration, settings.amplitude_limit)
-    r = simulate(
-        p,
-        case.speed,
-        case.duration,
-        Perturbation.kick(kick),
-        profile=case.profile,
-        record_rate=200.0,
+    r = _simulator(p, case.profile).run(
+        case.speed, case.duration, Perturbation.kick(kick), record_rate=200.0
     )
     ref = linear_eigenvalues(p, case.speed)[0]
     row.update(_eig_cells("lin_", ref))
@@ -603,24 +602,6 @@ class SweepSummary:
     path: Path
 
 
-def _client(scheduler: str | None, workers: int | None):
-    from distributed import Client, LocalCluster
-
-    if scheduler is None:
-        n = workers or os.cpu_count() or 1
-        cluster = LocalCluster(
-            n_workers=n,
-            threads_per_worker=1,
-            processes=True,
-            dashboard_address="127.0.0.1:0",  # no fixed port (8787 may be taken)
-            silence_logs=40,
-        )
-        return Client(cluster), cluster
-    if Path(scheduler).is_file():
-        return Client(scheduler_file=scheduler, timeout="20s"), None
-    return Client(scheduler, timeout="20s"), None
-
-
 def run_sweep(
     cases: Sequence[Case],
     out: str | os.PathLike,
@@ -641,11 +622,13 @@ def run_sweep(
     out : path
         Output folder (created; its parent must exist).
     scheduler : str, optional
-        Address of a Dask scheduler (``tcp://host:port``) or a scheduler file;
-        ``None``: a ``LocalCluster`` of ``workers`` single-threaded worker processes;
-        ``"serial"``: this process, no Dask.
+        Where the cases run (:func:`whipple.sim.executor.open_executor`): ``None`` or
+        ``"local"``: a Dask ``LocalCluster`` of ``workers`` single-threaded worker
+        processes; the address of a Dask scheduler (``tcp://host:port``) or a scheduler
+        file; ``"processes"``: a process pool of ``workers`` on this machine (no Dask);
+        ``"serial"``: this process.
     workers : int, optional
-        Workers of the ``LocalCluster`` (default: CPUs).
+        Processes of the ``LocalCluster`` or the pool (default: CPUs).
     progress : bool
         Show :class:`SweepProgress` on ``stream`` (default standard error).
     retry_failed : bool
@@ -653,9 +636,11 @@ def run_sweep(
     on_row : callable, optional
         Called with each new row after it is written.
     chunk : int, optional
-        Cases per Dask task (consecutive cases: one bicycle's speeds together); default
-        about eight tasks per worker and at most 16 cases a task. Larger chunks cost less
-        scheduling per case; a dead worker loses its chunk's work (recomputed elsewhere).
+        Cases per task (consecutive cases: one bicycle's speeds together). Default
+        guided: the first tasks about 1/(2 workers) of the work and at most ~2 s of
+        it, shrinking to ~0.1 s at the end (:func:`_chunks`), so that scheduling costs
+        little per case and the workers finish together. A dead worker loses its
+        chunk's work (recomputed elsewhere). ``serial`` runs case by case.
 
     Returns
     -------
@@ -665,7 +650,8 @@ def run_sweep(
     ------
     ValueError
         ``--out:`` for a table with other columns; ``workers:`` for a bad count;
-        ``--scheduler:`` when the scheduler cannot be reached.
+        ``--scheduler:`` for an unknown backend, a scheduler that cannot be reached or
+        Dask not installed.
     """
     t0 = time.perf_counter()
     out = Path(out)
@@ -673,6 +659,9 @@ def run_sweep(
         raise ValueError(f"workers: must be >= 1, got {workers!r}")
     if chunk is not None and (isinstance(chunk, bool) or chunk < 1):
         raise ValueError(f"chunk: must be >= 1, got {chunk!r}")
+    from whipple.sim.executor import open_executor, parse_backend
+
+    parse_backend(scheduler, "dask")  # an unknown backend is refused before any work
     have = read_results(out)
     redo = {"lost"} | ({"failed"} if retry_failed else set())
     todo = [c for c in cases if c.id not in have or have[c.id]["status"] in redo]
@@ -690,13 +679,9 @@ def run_sweep(
             on_row(row)
 
     try:
-        if not todo:
-            pass
-        elif scheduler == "serial":
-            for c in todo:
-                take(run_case(c))
-        else:
-            _run_dask(todo, scheduler, workers, take, chunk)
+        if todo:
+            with open_executor(scheduler, workers, default="dask") as ex:
+                _run_on(ex, todo, take, chunk)
     finally:
         table.close()
     return SweepSummary(
@@ -726,47 +711,66 @@ def _lost_row(case: Case, exc: BaseException) -> dict[str, str]:
     return row
 
 
+#: Rough cost of one case (s) by task, on one core of a 2020s x86 machine (fast
+#: profile): a linearisation, a critical-speed search (about 25 linearisations), and a
+#: rollout per simulated second. Only the sizes of the chunks depend on these.
+_CASE_COST = {"linearise": 0.006, "critical": 0.1, "rollout": 0.1}
+#: Target work per Dask task (s): the first tasks carry about this much, and no task
+#: less than :data:`_MIN_TASK` unless the sweep is that small.
+_FIRST_TASK, _MIN_TASK = 2.0, 0.1
+
+
+def _cost(case: Case) -> float:
+    per = _CASE_COST.get(case.task, 0.1)
+    return per * max(case.duration, 1.0) if case.task == "rollout" else per
+
+
 def _chunks(todo: Sequence[Case], chunk: int | None, workers: int) -> list[list[Case]]:
-    """Consecutive cases (one bicycle's speeds together) in tasks of ``chunk`` cases.
+    """Consecutive cases (one bicycle's speeds together) in tasks.
 
-    ``None``: about eight tasks per worker, at most 16 cases a task.
+    ``chunk``: that many cases a task. ``None``: guided self-scheduling — each task
+    takes about ``1 / (2 workers)`` of the work still left, at most
+    :data:`_FIRST_TASK` s and at least :data:`_MIN_TASK` s of it (estimated with
+    :data:`_CASE_COST`). The first tasks are large (few scheduler round trips per case)
+    and the last small (the workers finish together); Dask runs them in the order
+    submitted.
     """
-    if chunk is None:
-        chunk = max(1, min(16, math.ceil(len(todo) / (8 * max(workers, 1)))))
-    return [list(todo[i : i + chunk]) for i in range(0, len(todo), chunk)]
+    if chunk is not None:
+        return [list(todo[i : i + chunk]) for i in range(0, len(todo), chunk)]
+    costs = [_cost(c) for c in todo]
+    left = sum(costs)
+    share = 2 * max(workers, 1)
+    out: list[list[Case]] = []
+    i = 0
+    while i < len(todo):
+        target = min(_FIRST_TASK, max(_MIN_TASK, left / share))
+        j, work = i, 0.0
+        while j < len(todo) and (j == i or work + costs[j] <= target):
+            work += costs[j]
+            j += 1
+        out.append(list(todo[i:j]))
+        left -= work
+        i = j
+    return out
 
 
-def _run_dask(todo: Sequence[Case], scheduler, workers, take, chunk: int | None) -> None:
-    try:
-        from distributed import as_completed
-    except ImportError:
-        raise ValueError(
-            "--scheduler: Dask distributed is not installed (pip install 'whipple-rig[cluster]');"
-            " --scheduler serial runs without it"
-        ) from None
-    try:
-        client, cluster = _client(scheduler, workers)
-    except (OSError, TimeoutError) as exc:
-        raise ValueError(f"--scheduler: cannot reach {scheduler!r} ({exc})") from None
-    try:
-        n_workers = len(client.scheduler_info().get("workers", {})) or workers or 1
-        groups = _chunks(todo, chunk, n_workers)
-        by_key = {
-            "whipple-cases-" + hashlib.sha256("".join(c.id for c in g).encode()).hexdigest()[:16]: g
-            for g in groups
-        }
-        futures = client.map(run_cases, list(by_key.values()), key=list(by_key))
-        for fut, result in as_completed(futures, with_results=True, raise_errors=False):
-            group = by_key[fut.key]
-            if isinstance(result, BaseException):  # KilledWorker, cancelled: lost, not failed
-                result = [_lost_row(c, result) for c in group]
-            for row in result:
-                take(row)
-            fut.release()
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
+def _task_key(group: Sequence[Case]) -> str:
+    return "whipple-cases-" + hashlib.sha256("".join(c.id for c in group).encode()).hexdigest()[:16]
+
+
+def _run_on(ex, todo: Sequence[Case], take, chunk: int | None) -> None:
+    """Send ``todo`` to the executor in chunks; ``take`` each row as its chunk arrives.
+
+    A chunk that the backend loses (a dead worker: Dask's ``KilledWorker``, a broken
+    process pool) gives rows ``status = lost`` (recomputed by the next run).
+    """
+    groups = [[c] for c in todo] if ex.name == "serial" else _chunks(todo, chunk, ex.workers)
+    for done in ex.run(run_cases, groups, keys=[_task_key(g) for g in groups]):
+        rows = done.value
+        if done.error is not None:
+            rows = [_lost_row(c, done.error) for c in groups[done.index]]
+        for row in rows:
+            take(row)
 
 
 # --------------------------------------------------------------------------- report

@@ -19,8 +19,10 @@ Method
     4. Continuous eigenvalues ``log(z) / dt`` (principal branch, ``|Im| dt << pi``),
        ordered as :data:`sim.theory.MODE_NAMES`.
 
-The weave speed (``Re`` of the weave pair crosses zero) and capsize speed (the capsize
-eigenvalue crosses zero) of the MuJoCo model follow by Brent's method on these.
+The weave speed (a complex pair crosses the imaginary axis) and capsize speed (a real
+eigenvalue crosses zero) of the MuJoCo model follow by Brent's method on the Hurwitz
+test and the product of these eigenvalues (:func:`critical_speeds`), which do not depend
+on the names of the modes.
 """
 
 from __future__ import annotations
@@ -165,12 +167,31 @@ class CriticalSpeeds:
         }
 
 
+def _hurwitz_sign(lam: np.ndarray) -> float:
+    """``prod_{i<j} (lam_i + lam_j)``, real: the sign of the Hurwitz test ``R``.
+
+    Orlando's formula gives the third Hurwitz determinant of the quartic
+    ``A s^4 + ... + E`` as ``A^3 prod_{i<j} (lam_i + lam_j)``, so this product (1/s^6)
+    has the sign of :mod:`whipple.linear.stability`'s ``R`` and vanishes exactly where a
+    complex pair crosses the imaginary axis (or two real roots sum to zero). It does not
+    depend on which eigenvalue is called which.
+    """
+    i, j = np.triu_indices(len(lam), 1)
+    return float(np.prod(lam[i] + lam[j]).real)
+
+
+def _constant_sign(lam: np.ndarray) -> float:
+    """``prod lam_i``, real (1/s^4): ``E / A``, zero where a real root crosses zero."""
+    return float(np.prod(lam).real)
+
+
 def critical_speeds(
     p: ParameterSet,
     profile: str | Profile = "accurate",
     *,
     bracket_width: float = 0.3,
     xtol: float = 1e-6,
+    sim: Simulator | None = None,
 ) -> CriticalSpeeds:
     """Weave and capsize speeds of the MuJoCo model by root-finding on its linearisation.
 
@@ -179,14 +200,28 @@ def critical_speeds(
     ``bracket_width`` of the theory's speed; a crossing the theory does not have is
     ``None`` for both.
 
+    The functions whose zeros are found are those that define the theory's speeds,
+    computed from MuJoCo's four physical eigenvalues ``lam`` (:func:`linearise`): the
+    capsize speed is a zero of ``prod lam_i`` (``E / A``: a real root crosses zero), the
+    weave speed of ``prod_{i<j} (lam_i + lam_j)`` (the Hurwitz test ``R`` by Orlando's
+    formula: a complex pair crosses the imaginary axis). Neither depends on which
+    eigenvalue carries which mode name, so the search follows the root that actually
+    crosses zero even where four real roots swap names along the speed (the reason 14
+    of 200 random bicycles failed with a search on the eigenvalue named capsize).
+    Brent's method on the bracket ``[max(v0 - w, v0 / 2), v0 + w]``; when its ends have
+    the same sign (two crossings inside), on brackets ``w / 4`` and ``w / 16`` wide.
+
     Parameters
     ----------
     p : ParameterSet
     profile : str or Profile
     bracket_width : float
-        Half-width (m/s) of the search bracket around the linear-theory speed.
+        Half-width ``w`` (m/s) of the search bracket around the linear-theory speed.
     xtol : float
         Absolute tolerance of the roots (m/s).
+    sim : Simulator, optional
+        A model of ``p`` in ``profile`` to reuse (its data is overwritten; the result
+        is the same as with a new one).
 
     Returns
     -------
@@ -196,7 +231,8 @@ def critical_speeds(
     ------
     ValueError
         If the theory has neither crossing, or the model has no sign change within the
-        bracket of a crossing the theory has.
+        bracket of a crossing the theory has, or the weave root found is not a complex
+        pair on the imaginary axis.
     """
     from whipple.linear.stability import summary
 
@@ -204,23 +240,42 @@ def critical_speeds(
     vw, vc = th.weave_speed, th.capsize_speed
     if vw is None and vc is None:
         raise ValueError(f"bike: '{p.name}' has neither a weave nor a capsize speed")
-    sim = Simulator(p, profile)
+    if sim is None:
+        sim = Simulator(p, profile)
 
-    def mode(v: float, col: int) -> float:
-        return float(linearise(sim, v).eigenvalues[col].real)
-
-    def root(v0: float | None, col: int) -> float | None:
+    def root(v0: float | None, fn, name: str) -> float | None:
         if v0 is None:
             return None
-        lo, hi = max(v0 - bracket_width, 0.5 * v0), v0 + bracket_width
-        try:
-            return brentq(lambda v: mode(v, col), lo, hi, xtol=xtol)
-        except ValueError:
-            raise ValueError(
-                f"profile: the MuJoCo model has no {'weave' if col == 0 else 'capsize'} "
-                f"speed within {bracket_width} m/s of the theory ({v0:.4f} m/s)"
-            ) from None
+        values: dict[float, float] = {}
 
-    return CriticalSpeeds(
-        weave=root(vw, 0), capsize=root(vc, 2), weave_theory=vw, capsize_theory=vc
-    )
+        def f(v: float) -> float:
+            if v not in values:
+                values[v] = fn(linearise(sim, v).eigenvalues)
+            return values[v]
+
+        for w in (bracket_width, bracket_width / 4, bracket_width / 16):
+            lo, hi = max(v0 - w, 0.5 * v0), v0 + w
+            if f(lo) == 0.0:
+                return lo
+            if f(hi) == 0.0:
+                return hi
+            if (f(lo) < 0) != (f(hi) < 0):
+                return brentq(f, lo, hi, xtol=xtol)
+        raise ValueError(
+            f"profile: the MuJoCo model has no {name} speed within {bracket_width} m/s of "
+            f"the theory ({v0:.4f} m/s)"
+        )
+
+    weave = root(vw, _hurwitz_sign, "weave")
+    if weave is not None:
+        lam = linearise(sim, weave).eigenvalues
+        pair = lam[np.abs(lam.imag) > 1e-9 * np.maximum(1.0, np.abs(lam))]
+        scale = max(1.0, float(np.abs(lam).max()))
+        if not pair.size or float(np.abs(pair.real).min()) > 1e-3 * scale:
+            raise ValueError(
+                f"profile: the MuJoCo model's zero of the Hurwitz test near the theory's "
+                f"weave speed ({vw:.4f} m/s) is at {weave:.4f} m/s, where no complex pair "
+                "is on the imaginary axis"
+            )
+    capsize = root(vc, _constant_sign, "capsize")
+    return CriticalSpeeds(weave=weave, capsize=capsize, weave_theory=vw, capsize_theory=vc)

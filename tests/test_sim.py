@@ -129,6 +129,19 @@ def test_parallel_sweep_is_bitwise_serial(bench) -> None:
         assert np.array_equal(a.qpos, b.qpos)
 
 
+@pytest.mark.slow
+def test_dask_sweep_is_bitwise_serial(bench) -> None:
+    # The same sweep on a Dask LocalCluster (whipple.sim.executor's third backend).
+    pytest.importorskip("distributed")
+    speeds = [3.0, 5.0]
+    start = EigenmodeStart("weave", 1e-3)
+    dask = sweep(bench, speeds, 0.5, start, jobs=2, backend="dask", progress=False)
+    ser = sweep(bench, speeds, 0.5, start, jobs=1, progress=False)
+    for a, b in zip(dask, ser, strict=True):
+        assert a.speed == b.speed
+        assert np.array_equal(a.qpos, b.qpos) and np.array_equal(a.qvel, b.qvel)
+
+
 def test_sweep_extrapolated_serial(bench) -> None:
     (r,) = sweep(bench, [5.0], 0.2, Perturbation.kick(0.2), method="extrapolated", progress=False)
     assert r.profile.name.startswith("extrapolated") and len(r.t) == 41

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import io
+import itertools
 import os
 import signal
 import subprocess
@@ -100,12 +101,42 @@ def test_progress_plain_lines_without_a_terminal():
     assert "ETA 0 s" in text.splitlines()[-1]
 
 
-def test_local_cluster_equals_serial(tmp_path):
-    cases = _cases(3, (3.0, 4.0, 6.0), ("linearise",))
+@pytest.mark.parametrize("backend", ["processes", pytest.param(None, marks=pytest.mark.slow)])
+def test_backends_give_bitwise_the_rows_of_a_serial_run(tmp_path, backend):
+    # One sweep (linearisations, critical speeds and short rollouts) on the three backends
+    # of whipple.sim.executor: serial, a process pool, a Dask LocalCluster (None).
+    bikes = [("benchmark", load("benchmark")), *random_bicycles(2, seed=5)]
+    cases = cases_for(bikes, (3.0, 4.0, 6.0), ("linearise", "critical"))
+    cases += cases_for(bikes[:1], (5.0,), ("rollout",), duration=3.0)
     run_sweep(cases, tmp_path / "serial", scheduler="serial", progress=False)
-    s = run_sweep(cases, tmp_path / "local", workers=2, progress=False, chunk=2)
+    s = run_sweep(cases, tmp_path / "other", scheduler=backend, workers=2, progress=False)
     assert s.computed == len(cases) and s.lost == 0
-    assert read_results(tmp_path / "local") == read_results(tmp_path / "serial")
+    serial = read_results(tmp_path / "serial")
+    assert read_results(tmp_path / "other") == serial
+    # Failed rows are results too: random-5-0 has no critical speed in the theory.
+    bad = {(r["bike"], r["task"]) for r in serial.values() if r["status"] != "ok"}
+    assert bad == {("random-5-0", "critical")}
+
+
+def test_guided_chunks_keep_order_and_shrink():
+    from whipple.compare.sweep_dask import _chunks
+
+    bikes = random_bicycles(40, seed=0)
+    cases = cases_for(bikes, list(np.linspace(1.0, 9.0, 10)), ["linearise"])
+    groups = _chunks(cases, None, 2)
+    assert [c for g in groups for c in g] == cases  # consecutive, nothing lost
+    sizes = [len(g) for g in groups]
+    # 400 linearisations of ~6 ms on 2 workers: a quarter of the work (100 cases, less
+    # rounding) first, each task no larger than the one before, down to ~0.1 s (16 cases).
+    assert sizes[0] in (99, 100) and sizes[-2] == 16 and len(groups) <= 12
+    assert all(a >= b for a, b in itertools.pairwise(sizes))
+    assert [len(g) for g in _chunks(cases[:7], 3, 2)] == [3, 3, 1]
+
+
+def test_unknown_backend_is_refused_before_any_work(tmp_path):
+    with pytest.raises(ValueError, match=r"^--scheduler: 'cluster' is not serial, processes"):
+        run_sweep(_cases(1, (5.0,)), tmp_path / "out", scheduler="cluster", progress=False)
+    assert not (tmp_path / "out").exists()
 
 
 # ------------------------------------------------------------------ a real cluster
@@ -140,6 +171,7 @@ def _sweep_args(argv: list[str]) -> argparse.Namespace:
     return parser.parse_args(["sweep", *argv])
 
 
+@pytest.mark.slow
 def test_real_scheduler_two_workers_one_killed_mid_sweep(tmp_path, capsys):
     from distributed import Client
 
@@ -215,14 +247,19 @@ def test_real_scheduler_two_workers_one_killed_mid_sweep(tmp_path, capsys):
 
 
 def test_rows_do_not_depend_on_the_order_of_cases():
-    # Workers keep compiled models between cases; a row must not depend on what ran before.
+    # Workers keep compiled models between cases (linearisations, critical-speed searches
+    # and rollouts share one per bicycle); a row must not depend on what ran before.
     from whipple.compare import sweep_dask
 
     cases = _cases(2, (2.0, 5.0, 8.0), ("linearise", "critical"))
+    cases += cases_for([("benchmark", load("benchmark"))], (5.0,), ("rollout",), duration=3.0)
+    sweep_dask._MODELS.clear()
     forward = {c.id: run_case(c) for c in cases}
     sweep_dask._MODELS.clear()
     backward = {c.id: run_case(c) for c in reversed(cases)}
     assert forward == backward
+    bad = {(r["bike"], r["task"]) for r in forward.values() if r["status"] != "ok"}
+    assert bad == {("random-5-0", "critical")}  # no critical speed in the theory
 
 
 def test_rollout_fit_agrees_with_the_linearisation():

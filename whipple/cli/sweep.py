@@ -1,7 +1,8 @@
-"""``whipple sweep``: many (bicycle, speed) cases through MuJoCo, on Dask distributed.
+"""``whipple sweep``: many (bicycle, speed) cases through MuJoCo, on Dask or a process pool.
 
 Wired into the ``whipple`` command by :mod:`whipple.cli` through :func:`add_sweep_parser`
-and :func:`run_sweep_command`. The engine is :mod:`whipple.compare.sweep_dask`; bad input
+and :func:`run_sweep_command`. The engine is :mod:`whipple.compare.sweep_dask` on an executor of
+:mod:`whipple.sim.executor` (``--scheduler``: Dask, ``processes`` or ``serial``); bad input
 raises ``ValueError`` naming the option (exit 2, one line).
 
 Exit status: 0 when every case has a row (rows with ``status = failed`` are results: an
@@ -30,11 +31,12 @@ def add_sweep_parser(subparsers) -> argparse.ArgumentParser:
     """
     ps = subparsers.add_parser(
         "sweep",
-        help="many (bicycle, speed) cases through MuJoCo on Dask; resumable results table",
+        help="many (bicycle, speed) cases through MuJoCo (Dask, processes); resumable table",
         description=(
             "Run (bicycle, speed) cases through MuJoCo's finite-difference linearisation, "
             "its critical speeds and/or rollouts with fitted eigenvalues, on a Dask cluster "
-            "(--scheduler) or a LocalCluster of this machine's cores. Writes OUT/results.csv "
+            "(--scheduler ADDRESS), a LocalCluster of this machine's cores (the default), "
+            "a process pool (--scheduler processes) or serially. Writes OUT/results.csv "
             "(one row per case, appended as results arrive; a rerun computes only what is "
             "missing) and OUT/report.md with plots of MuJoCo's error against the design "
             "parameters."
@@ -69,17 +71,22 @@ def add_sweep_parser(subparsers) -> argparse.ArgumentParser:
         "--scheduler",
         default=None,
         metavar="ADDRESS",
-        help="Dask scheduler address (tcp://host:port) or scheduler file; 'serial' runs "
-        "in this process; default: a LocalCluster",
+        help="where the cases run: a Dask scheduler address (tcp://host:port) or scheduler "
+        "file; 'local' (the default): a Dask LocalCluster on this machine; 'processes': a "
+        "process pool on this machine (no Dask); 'serial': in this process",
     )
     ps.add_argument(
-        "--workers", type=int, default=None, help="LocalCluster workers (default: CPUs)"
+        "--workers",
+        type=int,
+        default=None,
+        help="processes of the LocalCluster or of --scheduler processes (default: CPUs)",
     )
     ps.add_argument(
         "--chunk",
         type=int,
         default=None,
-        help="cases per Dask task (default: about 8 tasks per worker, at most 16 cases)",
+        help="cases per task (default: large tasks first, about 2 s of work at most, "
+        "shrinking to about 0.1 s at the end)",
     )
     ps.add_argument("--retry-failed", action="store_true", help="also recompute rows that failed")
     ps.add_argument("--title", default=None, help="title of the report")
@@ -171,7 +178,9 @@ def run_sweep_command(args: argparse.Namespace) -> int:
     """
     from whipple.cli.common import check_out, parse_speeds
     from whipple.compare.sweep_dask import TASKS, cases_for, run_sweep, write_report
+    from whipple.sim.executor import parse_backend
 
+    parse_backend(args.scheduler, "dask")
     out = check_out(args.out, kind="dir")
     tasks = [t.strip() for t in args.tasks.split(",") if t.strip()]
     for t in tasks:

@@ -1,0 +1,144 @@
+"""whipple.sim.executor: one interface, three backends (serial, processes, dask)."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+import textwrap
+import time
+
+import numpy as np
+import pytest
+
+from whipple.sim.executor import (
+    ProcessExecutor,
+    SerialExecutor,
+    open_executor,
+    parse_backend,
+)
+
+
+def _eig(seed: int) -> np.ndarray:
+    # A little linear algebra whose result is exact to the bit on any backend.
+    a = np.random.default_rng(seed).standard_normal((6, 6))
+    return np.sort_complex(np.linalg.eigvals(a))
+
+
+def _fail_on_three(x: int) -> int:
+    if x == 3:
+        raise ArithmeticError(f"three is refused ({x})")
+    return x * x
+
+
+def _alive(pid: int) -> bool:
+    """Whether the process runs (not gone, not a zombie), from /proc.
+
+    ``Process.is_alive`` can say True for a moment after the pool's manager thread
+    reaped the process (its ``waitpid`` races ours).
+    """
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().split(")")[-1].split()[0] != "Z"
+    except FileNotFoundError:
+        return False
+
+
+def test_parse_backend():
+    assert parse_backend(None) == ("processes", None)
+    assert parse_backend(None, "dask") == ("dask", None)
+    assert parse_backend("serial") == ("serial", None)
+    assert parse_backend("local") == ("dask", None)
+    assert parse_backend("tcp://10.0.0.1:8786") == ("dask", "tcp://10.0.0.1:8786")
+    with pytest.raises(ValueError, match=r"^--scheduler: 'cluster' is not serial"):
+        parse_backend("cluster")
+    with pytest.raises(ValueError, match=r"^workers: must be an integer >= 1, got 0"):
+        open_executor("processes", 0)
+
+
+def test_one_worker_runs_serially():
+    assert isinstance(open_executor("processes", 1), SerialExecutor)
+
+
+@pytest.mark.parametrize("backend", ["serial", "processes"])
+def test_errors_are_done_items_and_map_raises_them(backend):
+    with open_executor(backend, 2) as ex:
+        done = sorted(ex.run(_fail_on_three, [1, 2, 3, 4]), key=lambda d: d.index)
+        assert [d.value for d in done] == [1, 4, None, 16]
+        assert isinstance(done[2].error, ArithmeticError)
+        assert ex.map(_fail_on_three, [5, 6]) == [25, 36]
+    with pytest.raises(ArithmeticError, match="three is refused"):
+        with open_executor(backend, 2) as ex:
+            ex.map(_fail_on_three, [3])
+
+
+def test_processes_equal_serial_bitwise():
+    with open_executor("serial") as ex:
+        ser = ex.map(_eig, range(6))
+    with open_executor("processes", 2) as ex:
+        par = ex.map(_eig, range(6))
+    assert all(np.array_equal(a, b) for a, b in zip(ser, par, strict=True))
+
+
+def test_an_interrupt_terminates_the_pool_at_once():
+    t0 = time.monotonic()
+    with pytest.raises(KeyboardInterrupt):
+        with ProcessExecutor(2) as ex:
+            it = ex.run(time.sleep, [30.0, 30.0, 30.0])
+            procs = []
+            deadline = time.monotonic() + 30
+            while len(procs) < 2 and time.monotonic() < deadline:
+                procs = list(ex.pool._processes.values())
+                time.sleep(0.05)
+            raise KeyboardInterrupt
+    assert time.monotonic() - t0 < 25  # did not wait for the 30 s tasks
+    assert procs and not any(_alive(p.pid) for p in procs)
+    del it
+
+
+def test_workers_die_with_a_killed_parent(tmp_path):
+    # The parent is SIGKILLed (no cleanup runs); PR_SET_PDEATHSIG / the watchdog end the
+    # workers.
+    script = textwrap.dedent(
+        """
+        import sys, time
+        from whipple.sim.executor import ProcessExecutor
+        ex = ProcessExecutor(2)
+        it = ex.run(time.sleep, [60.0, 60.0])
+        while len(ex.pool._processes) < 2:
+            time.sleep(0.05)
+        print(*ex.pool._processes, flush=True)
+        time.sleep(60)
+        """
+    )
+    with subprocess.Popen(
+        [sys.executable, "-c", script],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.DEVNULL,  # the orphaned resource tracker's note on semaphores
+        text=True,
+    ) as proc:
+        try:
+            pids = [int(x) for x in proc.stdout.readline().split()]
+            assert len(pids) == 2
+        finally:
+            proc.kill()
+            proc.wait()
+
+    deadline = time.monotonic() + 10
+    while any(_alive(p) for p in pids) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not any(_alive(p) for p in pids)
+
+
+@pytest.mark.slow
+def test_dask_local_cluster_equals_serial_bitwise():
+    pytest.importorskip("distributed")
+    with open_executor("serial") as ex:
+        ser = ex.map(_eig, range(6))
+    with open_executor("dask", 2) as ex:
+        assert ex.workers == 2
+        par = ex.map(_eig, range(6))
+        done = sorted(ex.run(_fail_on_three, [2, 3]), key=lambda d: d.index)
+    assert all(np.array_equal(a, b) for a, b in zip(ser, par, strict=True))
+    assert done[0].value == 4 and isinstance(done[1].error, ArithmeticError)
+    assert math.isfinite(abs(par[0][0]))
