@@ -1,22 +1,28 @@
-"""Throughput of ``whipple sweep`` on Dask: cases per second on 1 and 2 local workers.
+"""Throughput of ``whipple sweep``: cases per second on 1 and 2 local Dask workers.
 
-Run with ``python benchmarks/bench_sweep.py [BIKES]`` from the repository root (default 8
-random bicycles). Three workloads, each the same cases four ways:
+Run with ``OPENBLAS_NUM_THREADS=1 python benchmarks/bench_sweep.py [BIKES]`` from the
+repository root (default 8 random bicycles; docs/atlas.md quotes 40) on an otherwise idle
+machine with at least 4 cores: the 1-minute load average is printed beside every row,
+and numbers taken under load measure the other jobs, not the engine. Three workloads,
+each the same cases four ways:
 
 * ``bare loop``: :func:`whipple.compare.sweep_dask.run_case` called in a plain loop in
   this process (no table, no Dask);
 * ``serial engine``: :func:`run_sweep` with ``scheduler="serial"`` (the table written
   row by row, no Dask);
 * ``dask, 1 worker`` and ``dask, 2 workers``: a ``LocalCluster`` of single-threaded
-  worker processes, started (and warmed up with one case per worker) before the clock
-  starts, so the times are the sweep's, not the cluster's start-up (reported apart).
+  worker processes as ``whipple sweep`` starts it (:class:`whipple.sim.executor.
+  DaskExecutor`), started (and warmed up with one case per worker) before the clock
+  starts, so the times are the sweep's, not the cluster's start-up (reported apart);
+  each sweep connects a client to it through its address, as ``--scheduler`` does.
 
-Dask tasks carry chunks of cases (the default of :func:`run_sweep`: about eight tasks per
-worker). Workloads: ``linearise`` (BIKES x 10 speeds, ~10 ms a case with the model kept
-between one bicycle's speeds: the per-case overhead shows),
-``critical`` (BIKES cases of ~0.1 s) and ``rollout`` (8 rollouts of 4 s with fits, ~0.5
-s a case: a realistic load). Each time is the best of two runs. Overhead is the time per
-case beyond the bare loop's; scaling efficiency is ``t(1 worker) / (2 t(2 workers))``.
+Dask tasks carry the default chunks of :func:`run_sweep` (guided: large first, small
+last). Workloads: ``linearise`` (BIKES x 10 speeds, ~6 ms a case with the model kept
+between one bicycle's speeds: the per-case overhead shows), ``critical`` (BIKES cases of
+~0.05-0.1 s) and ``rollout`` (8 rollouts of 4 s with fits, ~0.5 s a case: a realistic
+load). Each time is the best of two runs. Overhead is the time per case beyond the bare
+loop's; scaling efficiency is ``t(1 worker) / (2 t(2 workers))``. The table is printed
+in Markdown.
 """
 
 from __future__ import annotations
@@ -41,17 +47,14 @@ def _timed_sweep(cases, scheduler) -> float:
         return time.perf_counter() - t0
 
 
-def _cluster(n: int, warm) -> tuple[object, object, float]:
-    from distributed import Client, LocalCluster
+def _cluster(n: int, warm) -> tuple[object, float]:
+    """A warmed LocalCluster of ``n`` workers, as ``whipple sweep`` starts it."""
+    from whipple.sim.executor import DaskExecutor
 
     t0 = time.perf_counter()
-    cluster = LocalCluster(
-        n_workers=n, threads_per_worker=1, processes=True, dashboard_address="127.0.0.1:0",
-        silence_logs=40,
-    )  # fmt: skip
-    client = Client(cluster)
-    client.gather(client.map(run_case, warm[:n], pure=False))  # imports, first model
-    return cluster, client, time.perf_counter() - t0
+    ex = DaskExecutor(None, n)
+    ex.map(run_case, warm[:n])  # imports, first model
+    return ex, time.perf_counter() - t0
 
 
 def main(n_bikes: int = 8) -> None:
@@ -69,15 +72,22 @@ def main(n_bikes: int = 8) -> None:
             logging.getLogger(name).setLevel(logging.ERROR)
     try:
         print(
-            f"sweep engine, {n_bikes} random bicycles, profile fast; {os.cpu_count()} cores, "
-            f"load average {os.getloadavg()[0]:.1f} at the start"
+            f"sweep engine, {n_bikes} random bicycles, profile fast; {os.cpu_count()} cores "
+            f"({len(os.sched_getaffinity(0))} usable); load average {_load()} at the start"
         )
-        for n, (_, _, start) in clusters.items():
+        for n, (_, start) in clusters.items():
             print(f"LocalCluster start-up with {n} worker(s), warmed: {start:.2f} s")
         print(
-            f"{'workload':<10} {'how':<16} {'cases':>5} {'time (s)':>9} {'cases/s':>8} "
-            f"{'overhead/case (ms)':>19} {'overhead':>9}"
+            "\nThe targets (scaling efficiency >= 0.9 at 2 workers, overhead <= 5 %) need "
+            "a machine whose load average stays below about cores - 2 during the run; "
+            "the load column is the 1-minute load average right after each row's runs.\n"
         )
+        print(
+            f"| {'workload':<10} | {'how':<16} | {'cases':>5} | {'time (s)':>9} | "
+            f"{'cases/s':>8} | {'overhead/case (ms)':>18} | {'overhead':>8} | load |"
+        )
+        print("|---|---|---:|---:|---:|---:|---:|---:|")
+        effs = []
         for name, cases in loads.items():
 
             def bare_loop(cases=cases) -> None:
@@ -86,27 +96,32 @@ def main(n_bikes: int = 8) -> None:
 
             bare_loop()  # warm this process (theory speeds, imports)
             bare = best_of(bare_loop, repeat=2)
-            times = {
-                "bare loop": bare,
-                "serial engine": min(_timed_sweep(cases, "serial") for _ in range(2)),
-            }
-            for n, (cluster, _, _) in clusters.items():
-                times[f"dask, {n} worker{'s' if n > 1 else ''}"] = min(
-                    _timed_sweep(cases, cluster.scheduler_address) for _ in range(2)
-                )
+            times = {"bare loop": (bare, _load())}
+            t = min(_timed_sweep(cases, "serial") for _ in range(2))
+            times["serial engine"] = (t, _load())
+            for n, (ex, _) in clusters.items():
+                address = ex.cluster.scheduler_address
+                t = min(_timed_sweep(cases, address) for _ in range(2))
+                times[f"dask, {n} worker{'s' if n > 1 else ''}"] = (t, _load())
             n_c = len(cases)
-            for how, t in times.items():
+            for how, (t, load) in times.items():
                 per = (t - bare) / n_c * 1e3
                 print(
-                    f"{name:<10} {how:<16} {n_c:5d} {t:9.3f} {n_c / t:8.2f} {per:19.2f} "
-                    f"{100 * (t / bare - 1):8.1f}%"
+                    f"| {name:<10} | {how:<16} | {n_c:5d} | {t:9.3f} | {n_c / t:8.2f} | "
+                    f"{per:18.2f} | {100 * (t / bare - 1):7.1f}% | {load} |"
                 )
-            eff = times["dask, 1 worker"] / (2 * times["dask, 2 workers"])
-            print(f"{name:<10} scaling efficiency at 2 workers: {eff:.2f}")
+            eff = times["dask, 1 worker"][0] / (2 * times["dask, 2 workers"][0])
+            effs.append(f"{eff:.2f} ({name})")
+        print(f"\nscaling efficiency at 2 workers, t(1) / (2 t(2)): {', '.join(effs)}")
+        print(f"load average at the end: {_load()}")
     finally:
-        for cluster, client, _ in clusters.values():
-            client.close()
-            cluster.close()
+        for ex, _ in clusters.values():
+            ex.close()
+
+
+def _load() -> str:
+    """The 1, 5 and 15-minute load averages of the machine."""
+    return " / ".join(f"{x:.1f}" for x in os.getloadavg())
 
 
 if __name__ == "__main__":
