@@ -103,7 +103,7 @@ def assembly(p: Params) -> dict[str, np.ndarray]:
     mA = mH + mF
     # A massless front assembly (the skate bicycle, Papadopoulos 1987 Fig. 3a) has no
     # mass centre; every term below weights it by mA = 0, so any finite point will do.
-    per_mA = np.where(np.real(mA) == 0, 1.0, mA)
+    per_mA = np.where(mA == 0, 1.0, mA)  # a complex step (0 + ih) divides as it should
     xA = (xH * mH + w * mF) / per_mA
     zA = (zH * mH - rF * mF) / per_mA
     IAxx = IHxx + IFxx + mH * (zH - zA) ** 2 + mF * (rF + zA) ** 2

@@ -262,7 +262,8 @@ class SensitivityTable:
                 "elasticity": "(q/v) dv/dq, dimensionless; v the end, or the width for width; "
                 "null for q = 0",
                 "finite_difference": "central differences of the range ends, relative step "
-                f"{self.fd_step:g} (absolute for q = 0), same unit as per_unit",
+                f"{self.fd_step:g} (one-sided forward, absolute step, for q = 0), "
+                "same unit as per_unit",
             },
             "jacobian": self.jacobian,
             "max_fd_relative_error": self.max_fd_error(),
@@ -361,13 +362,28 @@ def sensitivity_table(
             rows.append(SensitivityRow(k, level.units[k], q, *(nan,) * 6, note=notes[k]))
             continue
         eu = range_ends(level.unchecked_values({k: q + h}))
-        ed = range_ends(level.unchecked_values({k: q - h}))
-        fd_lo = (eu.low - ed.low) / (2 * h)
-        if math.isfinite(ends.high):
-            fd_hi = (eu.high - ed.high) / (2 * h)
-            fd_w = (eu.width - ed.width) / (2 * h)
+        if q == 0.0:
+            # A zero mass or spin is a boundary (the skate bicycle's m_f = S_f = 0): the
+            # check is one-sided, second order, (-3 f(0) + 4 f(h) - f(2h)) / (2h).
+            e2 = range_ends(level.unchecked_values({k: q + 2 * h}))
+
+            def fd(f0: float, f1: float, f2: float, h: float = h) -> float:
+                return (-3.0 * f0 + 4.0 * f1 - f2) / (2 * h)
+
+            fd_lo = fd(ends.low, eu.low, e2.low)
+            if math.isfinite(ends.high):
+                fd_hi = fd(ends.high, eu.high, e2.high)
+                fd_w = fd(ends.width, eu.width, e2.width)
+            else:
+                fd_hi = fd_w = math.nan
         else:
-            fd_hi = fd_w = math.nan
+            ed = range_ends(level.unchecked_values({k: q - h}))
+            fd_lo = (eu.low - ed.low) / (2 * h)
+            if math.isfinite(ends.high):
+                fd_hi = (eu.high - ed.high) / (2 * h)
+                fd_w = (eu.width - ed.width) / (2 * h)
+            else:
+                fd_hi = fd_w = math.nan
         dl, dh = float(d_lo[i]), float(d_hi[i])
         dw = dh - dl
         rows.append(
