@@ -301,6 +301,7 @@ def test_progress_redraws_in_place_on_a_terminal():
         (["--random", "2", "--tasks", "linearise,fly"], r"^--tasks: unknown task 'fly'"),
         (["--random", "2", "--chunk", "0"], r"^--chunk: must be >= 1"),
         (["--random", "2", "--profile", "nope"], r"^--profile: unknown profile 'nope'"),
+        (["--random", "2", "--scheduler", "cluster"], r"^--scheduler: 'cluster' is not serial"),
     ],
 )
 def test_sweep_command_refuses_bad_input_naming_the_option(tmp_path, argv, message):
