@@ -11,9 +11,9 @@ Designs (:data:`DESIGNS`)
     (Fig. 1), ``isolated_wheel`` (Fig. 2a), ``tilted_bar_wheel`` (Fig. 2b), ``skate``
     (Fig. 3a), ``benchmark_gyro_free`` (section IV, first special case),
     ``gyro_free_stable`` and ``negative_trail_stable`` (S. Hand's remark; found by
-    :func:`linear.optimise.search_self_stable`, values copied from ``docs/design/``) and
-    ``benchmark_widened`` (the optimiser's widened benchmark, copied from
-    ``docs/design/`` for :mod:`compare.design_check`).
+    :func:`linear.optimise.search_self_stable`, values in ``linear/data/designs/``, not rebuilt) and
+    ``benchmark_widened`` (the optimiser's widened benchmark, kept in
+    ``linear/data/designs/`` for :mod:`compare.design_check`).
 
 File formats
     The benchmark's 25 parameters (``[parameters]`` table, :func:`linear.parameters.load`)
@@ -456,7 +456,7 @@ class SpecialDesign:
         ``"parameters"`` (25-parameter file) or ``"assemblies17"`` (per-assembly
         17-parameter file, :mod:`linear.assemblies`).
     copied : bool
-        The file is a verbatim copy of ``docs/design/NAME.toml`` (searched designs):
+        The file is a searched design kept as found in ``linear/data/designs/NAME.toml``:
         only its values are checked against :attr:`build`.
     """
 
@@ -569,7 +569,7 @@ DESIGNS: dict[str, SpecialDesign] = {
             gyro_free_stable,
             f"{_REPORT}, section IV (S. Hand: stability without gyroscopic effects)",
             "stability is possible for a gyro-free bicycle",
-            ("copy of docs/design/gyro_free_stable.toml",),
+            ("searched by linear.optimise.search_self_stable (docs/design.md)",),
             copied=True,
         ),
         SpecialDesign(
@@ -577,7 +577,7 @@ DESIGNS: dict[str, SpecialDesign] = {
             negative_trail_stable,
             f"{_REPORT}, section IV (S. Hand: stability with negative trail)",
             "stability is possible for a negative-trail bicycle",
-            ("copy of docs/design/negative_trail_stable.toml",),
+            ("searched by linear.optimise.search_self_stable (docs/design.md)",),
             copied=True,
         ),
         SpecialDesign(
@@ -585,7 +585,7 @@ DESIGNS: dict[str, SpecialDesign] = {
             benchmark_widened,
             "whipple design optimise from the benchmark (docs/design.md)",
             "a wider self-stable range than the benchmark's",
-            ("copy of docs/design/benchmark_widened.toml",),
+            ("found by whipple design optimise --objective widen (docs/design.md)",),
             copied=True,
         ),
     )
@@ -604,7 +604,9 @@ def design_text(name: str) -> str:
         raise ValueError(f"design: unknown special design '{name}' (known: {', '.join(DESIGNS)})")
     d = DESIGNS[name]
     if d.copied:
-        raise ValueError(f"design: '{name}' is a copy of docs/design/{name}.toml, not built")
+        raise ValueError(
+            f"design: '{name}' is a searched design (linear/data/designs/{name}.toml), not built"
+        )
     header = (f"Built-in design {name}: {d.claim}.", *d.built)
     if d.kind == "assemblies17":
         from . import assemblies

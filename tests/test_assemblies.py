@@ -284,7 +284,8 @@ def test_builtin_names_include_the_designs_folder(monkeypatch, tmp_path):
     assert p.file == "" and p.provenance()["file"] is None
     assert p.source == "converted from per-assembly 17-parameter file built-in 'my_special'"
     _assert_25_equal(load("assignment"), p, a)
-    with pytest.raises(ParameterError, match=r"built-ins: benchmark, assignment, typical, my_special\)"):
+    names = r"built-ins: benchmark, assignment, typical, my_special\)"
+    with pytest.raises(ParameterError, match=names):
         load("no_such_bike")
 
 

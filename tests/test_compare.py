@@ -5,7 +5,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import shutil
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -217,8 +216,8 @@ def test_accurate_profile_meets_the_must_show_numbers(tmp_path):
 
 
 def test_report_of_a_bicycle_without_capsize_speed(tmp_path):
-    # docs/design/benchmark_widened.toml: stable from its weave speed to all higher speeds.
-    p = load(Path(__file__).resolve().parents[1] / "docs" / "design" / "benchmark_widened.toml")
+    # Built-in benchmark_widened: stable from its weave speed to all higher speeds.
+    p = load("benchmark_widened")
     comp = _fast(p, np.array([5.0]), tmp_path, 3.0)
     data = write_report(comp, tmp_path)
     ms = data["mujoco"]
@@ -242,6 +241,5 @@ def test_mujoco_stable_range_only_where_its_crossings_set_the_ends():
     assert _mujoco_range({"weave": 6.1, "capsize": 6.0}, bench) is None  # reversed
     nowhere = dataclasses.replace(bench, stable_ranges=[], limiting_tests=[])
     assert _mujoco_range(ms, nowhere) is None
-    root = Path(__file__).resolve().parents[1]
-    widened = summary(load(root / "docs" / "design" / "benchmark_widened.toml"))
+    widened = summary(load("benchmark_widened"))
     assert _mujoco_range({"weave": 2.0, "capsize": None}, widened) == [2.0, None]

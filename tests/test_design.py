@@ -195,17 +195,17 @@ def test_cli_errors_name_the_option(tmp_path, capsys):
 @pytest.mark.parametrize(
     ("fname", "check"),
     [
-        ("gyro_free_stable.toml", "gyro"),
-        ("negative_trail_stable.toml", "trail"),
-        ("benchmark_widened.toml", "wide"),
+        ("gyro_free_stable", "gyro"),
+        ("negative_trail_stable", "trail"),
+        ("benchmark_widened", "wide"),
     ],
 )
 def test_special_designs_in_docs_are_self_stable(fname, check):
     # Section IV: Hand showed self-stability without gyroscopic effects and with
-    # negative trail; the searched designs are saved in docs/design/.
+    # negative trail; the searched designs are built-ins (linear/data/designs/).
     with warnings.catch_warnings():
         warnings.simplefilter("error", InertiaWarning)
-        p = load(DOCS / fname)
+        p = load(fname)
     e = range_ends(p)
     assert np.isfinite(e.low)
     q = pap.from_parameter_set(p)

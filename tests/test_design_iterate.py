@@ -212,9 +212,8 @@ def test_cli_sensitivity_text_csv_json_at_each_level(capsys, tmp_path, file17):
 
 
 def test_cli_sensitivity_no_upper_end_is_infinity_and_null(capsys):
-    from pathlib import Path
 
-    widened = Path(__file__).resolve().parents[1] / "docs" / "design" / "benchmark_widened.toml"
+    widened = "benchmark_widened"
     code, out, _ = run(capsys, "design", "sensitivity", "--bike", str(widened))
     assert code == 0 and "∞" in out and "nan" not in out and "inf" not in out
     code, out, _ = run(capsys, "design", "sensitivity", "--bike", str(widened), "--json")

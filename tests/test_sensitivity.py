@@ -13,7 +13,6 @@ import csv
 import io
 import json
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -234,8 +233,7 @@ def test_zero_parameter_has_no_elasticity_null_in_json_blank_in_csv():
 
 
 def test_no_upper_end_gives_no_high_or_width_derivatives():
-    docs = Path(__file__).resolve().parents[1] / "docs" / "design"
-    t = sensitivity_table(load(docs / "benchmark_widened.toml"))
+    t = sensitivity_table(load("benchmark_widened"))
     assert math.isinf(t.ends.high)
     d = t.as_dict()
     assert d["stable_range"]["high"] is None and d["stable_range"]["width"] is None

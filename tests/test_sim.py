@@ -314,9 +314,9 @@ def test_weave_from_rollouts_accurate(bench, speed: float) -> None:
 def test_critical_speeds_without_capsize() -> None:
     """A bicycle stable at all high speeds has a weave speed and no capsize speed.
 
-    docs/design/benchmark_widened.toml is the optimised benchmark (stable from about
-    2.01 m/s upwards, linear.stability); the MuJoCo weave speed is searched near the
-    theory's and the missing capsize speed is None, not an error.
+    The built-in benchmark_widened (linear/data/designs) is the optimised benchmark
+    (stable from about 2.01 m/s upwards, linear.stability); the MuJoCo weave speed is
+    searched near the theory's and the missing capsize speed is None, not an error.
     """
     from whipple.linear.stability import summary
 

@@ -69,8 +69,8 @@ def test_file_equals_builder(name):
     assert path.is_file(), path
     text = path.read_text("utf-8")
     if d.copied:
-        # Verbatim copy of the searched design in docs/design/, values those of the builder.
-        assert text == (ROOT / "docs" / "design" / f"{name}.toml").read_text("utf-8")
+        # A searched design kept as found: its values are the builder's.
+        assert "inf" not in text and "None" not in text
         assert load(str(path)).values == d.build()
         return
     assert text == sp.design_text(name)
@@ -87,7 +87,7 @@ def test_file_equals_builder(name):
 def test_design_text_refuses_unknown_and_copied():
     with pytest.raises(ValueError, match=r"^design: unknown special design 'nope'"):
         sp.design_text("nope")
-    with pytest.raises(ValueError, match=r"^design: 'gyro_free_stable' is a copy"):
+    with pytest.raises(ValueError, match=r"^design: 'gyro_free_stable' is a searched design"):
         sp.design_text("gyro_free_stable")
 
 

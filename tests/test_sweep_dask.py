@@ -126,10 +126,18 @@ def test_guided_chunks_keep_order_and_shrink():
     groups = _chunks(cases, None, 2)
     assert [c for g in groups for c in g] == cases  # consecutive, nothing lost
     sizes = [len(g) for g in groups]
-    # 400 linearisations of ~6 ms on 2 workers: a quarter of the work (100 cases, less
-    # rounding) first, each task no larger than the one before, down to ~0.1 s (16 cases).
-    assert sizes[0] in (99, 100) and sizes[-2] == 16 and len(groups) <= 12
+    # 400 linearisations (~6 ms) of 40 bicycles on 2 workers: a quarter of the work in
+    # whole bicycles first (90 cases), each task no larger than the one before, down to
+    # one bicycle (10 cases, ~0.06 s) a task; no bicycle split between tasks.
+    assert sizes[0] == 90 and sizes[-1] == 10 and len(groups) <= 16
     assert all(a >= b for a, b in itertools.pairwise(sizes))
+    assert all(len({c.values for c in g}) == len(g) // 10 for g in groups)
+    # One bicycle at 1000 speeds on 4 workers: split, no task above ~2 s (333 cases).
+    (one,) = random_bicycles(1, seed=1)
+    many = cases_for([one], list(np.linspace(1.0, 9.0, 1000)), ["linearise"])
+    pieces = _chunks(many, None, 4)
+    assert [c for g in pieces for c in g] == many
+    assert 1 < len(pieces) < 40 and max(map(len, pieces)) <= 334
     assert [len(g) for g in _chunks(cases[:7], 3, 2)] == [3, 3, 1]
 
 
