@@ -726,31 +726,57 @@ def _cost(case: Case) -> float:
 
 
 def _chunks(todo: Sequence[Case], chunk: int | None, workers: int) -> list[list[Case]]:
-    """Consecutive cases (one bicycle's speeds together) in tasks.
+    """Consecutive cases (one bicycle's cases together) in tasks.
 
     ``chunk``: that many cases a task. ``None``: guided self-scheduling — each task
     takes about ``1 / (2 workers)`` of the work still left, at most
     :data:`_FIRST_TASK` s and at least :data:`_MIN_TASK` s of it (estimated with
-    :data:`_CASE_COST`). The first tasks are large (few scheduler round trips per case)
-    and the last small (the workers finish together); Dask runs them in the order
-    submitted.
+    :data:`_CASE_COST`), in whole bicycles (runs of consecutive cases with the same
+    values) unless one bicycle alone is more than that. The first tasks are large (few
+    scheduler round trips per case) and the last small (the workers finish together;
+    Dask runs them in the order submitted); a bicycle is split between workers (its
+    model built and its theory solved twice) only where it must be.
     """
     if chunk is not None:
         return [list(todo[i : i + chunk]) for i in range(0, len(todo), chunk)]
-    costs = [_cost(c) for c in todo]
-    left = sum(costs)
+    units: list[list[Case]] = []  # one bicycle's consecutive cases
+    for c in todo:
+        if units and units[-1][0].values == c.values:
+            units[-1].append(c)
+        else:
+            units.append([c])
+    left = sum(_cost(c) for c in todo)
     share = 2 * max(workers, 1)
     out: list[list[Case]] = []
-    i = 0
-    while i < len(todo):
-        target = min(_FIRST_TASK, max(_MIN_TASK, left / share))
-        j, work = i, 0.0
-        while j < len(todo) and (j == i or work + costs[j] <= target):
-            work += costs[j]
-            j += 1
-        out.append(list(todo[i:j]))
-        left -= work
-        i = j
+    current: list[Case] = []
+    work = 0.0
+    target = min(_FIRST_TASK, max(_MIN_TASK, left / share))
+    for unit in units:
+        cost = sum(_cost(c) for c in unit)
+        if current and work + cost > target:  # close the task before this bicycle
+            out.append(current)
+            left -= work
+            current, work = [], 0.0
+            target = min(_FIRST_TASK, max(_MIN_TASK, left / share))
+        if not current and cost > target:  # one bicycle is more than a task: split it
+            k = 0
+            while k < len(unit):
+                piece, w = [], 0.0
+                while k < len(unit) and (not piece or w + _cost(unit[k]) <= target):
+                    piece.append(unit[k])
+                    w += _cost(unit[k])
+                    k += 1
+                if k < len(unit):
+                    out.append(piece)
+                    left -= w
+                    target = min(_FIRST_TASK, max(_MIN_TASK, left / share))
+                else:
+                    current, work = piece, w
+            continue
+        current.extend(unit)
+        work += cost
+    if current:
+        out.append(current)
     return out
 
 
