@@ -5,13 +5,15 @@ Subcommands (wire them in with :func:`add_design_parser`)::
     whipple design params --design F1.toml|typical --out F2.toml [--out17 F2_p17.toml]
     whipple design coefficients --bike NAME|FILE --out FCO.json|-
                                 [--steer-spring K] [--steer-damper C] [--speeds SPEC]
-    whipple design sensitivity --bike NAME|FILE [--out table.csv|-] [--plot bars.png|.svg|.pdf]
-    whipple design optimise --bike NAME|FILE --out best.toml|-
-                            [--objective widen|lower-weave] [--steps N]
+    whipple design sensitivity|optimise ...     (whipple/cli/design_iterate.py)
+    whipple design steady|response|sidewind|misalignment|tricycle|side-forces|lean-steer ...
+                                                (whipple/cli/design_studies.py)
+    whipple design mujoco-check ...             (whipple/cli/design_check.py)
 
-``--bike`` takes what :func:`linear.parameters.load` takes, or a 17-parameter TOML file
-with a ``[papadopoulos]`` table (``coefficients`` only: the others need the 25
-benchmark parameters). Bad input raises ``ValueError`` naming the option or parameter;
+``--bike`` takes what :func:`linear.parameters.load` takes (built-in names, benchmark
+files, Papadopoulos's per-assembly 17, F1 designs); ``coefficients`` also reads the
+whole-bicycle ``[papadopoulos]`` totals file.
+Bad input raises ``ValueError`` naming the option or parameter;
 every output path is checked before any work (:func:`whipple.cli.common.check_out`);
 ``-`` writes a one-stream output (JSON, CSV, TOML) to standard output, and the lines
 that would go there otherwise go to standard error.
