@@ -333,3 +333,23 @@ def test_sweep_command_draws_of_a_measured_bicycle(tmp_path, capsys):
     got = {r["bike"]: float(r["p_mH"]) for r in rows.values()}
     assert [got[f"RigidMeasured-draw-{i}"] for i in range(3)] == list(x["mH"])
     assert "3 cases (0 already done, 3 computed" in capsys.readouterr().out
+
+
+def test_a_chunk_the_backend_loses_is_lost_rows():
+    # A dead worker (Dask's KilledWorker, a broken process pool) arrives as Done.error:
+    # its chunk's cases are rows with status lost (recomputed by the next run).
+    from whipple.compare.sweep_dask import _run_on
+    from whipple.sim.executor import Done, Executor
+
+    class Losing(Executor):
+        name, workers = "fake", 2
+
+        def run(self, fn, items, *, keys=None):
+            return iter([Done(i, error=RuntimeError("worker died")) for i in range(len(items))])
+
+    cases = _cases(2, (3.0, 5.0))
+    rows: list[dict[str, str]] = []
+    _run_on(Losing(), cases, rows.append, chunk=3)
+    assert [r["case"] for r in rows] == [c.id for c in cases]
+    assert {r["status"] for r in rows} == {"lost"}
+    assert rows[0]["reason"] == "RuntimeError: worker died" and rows[0]["p_mB"] == "85.0"
