@@ -24,8 +24,6 @@ from whipple.linear.design import (
 from whipple.linear.parameters import InertiaWarning, ParameterError, load
 from whipple.linear.sensitivity import range_ends
 
-DOCS = Path(__file__).resolve().parents[1] / "docs" / "design"
-
 
 def benchmark_f1() -> dict:
     """An F1 description whose bodies are exactly the benchmark's (Meijaard 2007 Table 1)."""

@@ -22,8 +22,8 @@ from whipple.linear.canonical import canonical
 from whipple.linear.parameters import load, to_toml
 
 DATA = Path(__file__).parent / "data"
-TWO = str(DATA / "two_stable_ranges.toml")
-GYRO_FREE_STABLE = str(Path(__file__).parents[1] / "docs" / "design" / "gyro_free_stable.toml")
+TWO = "two_stable_ranges"  # built-in: linear/data/designs/two_stable_ranges.toml
+GYRO_FREE_STABLE = "gyro_free_stable"  # built-in: linear/data/designs/gyro_free_stable.toml
 FORBIDDEN = re.compile(r"\binf\b|\bInfinity\b|\bNone\b|\bnan\b|\bNaN\b|no upper end")
 
 

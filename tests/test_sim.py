@@ -320,7 +320,7 @@ def test_critical_speeds_without_capsize() -> None:
     """
     from whipple.linear.stability import summary
 
-    p = load(ROOT / "docs" / "design" / "benchmark_widened.toml")
+    p = load("benchmark_widened")
     th = summary(p)
     assert th.capsize_speed is None and th.stable_range[1] is None
     cs = critical_speeds(p, "fast")

@@ -118,7 +118,6 @@ def test_r_zero_with_two_real_roots_is_no_weave_speed():
     # are s and -s (their sum vanishes, no oscillation crosses the imaginary axis): both
     # stay in weave_speeds, neither is the weave speed; the bicycle is nowhere stable.
     import warnings
-    from pathlib import Path
 
     from whipple.linear.eigen import eigenvalues
     from whipple.linear.parameters import InertiaWarning
@@ -137,7 +136,7 @@ def test_r_zero_with_two_real_roots_is_no_weave_speed():
 
 # --- the general range finder (tests as polynomials in V) -----------------------------
 
-TWO_RANGES = Path(__file__).parent / "data" / "two_stable_ranges.toml"
+TWO_RANGES = "two_stable_ranges"  # built-in: linear/data/designs/two_stable_ranges.toml
 
 
 def _check_same(c, tol=1e-12):
@@ -183,7 +182,7 @@ def test_hurwitz_polynomial_is_v2_times_r():
 
 def test_two_stable_ranges_name_their_tests_per_range():
     # Appendix C footnote: "Theoretically it appears that two stable speed ranges might be
-    # possible." tests/data/two_stable_ranges.toml (a valid benchmark-form bicycle with a
+    # possible." linear/data/designs/two_stable_ranges.toml (a valid benchmark-form bicycle with a
     # forward-tilted steer axis): 3.27759-4.34553 m/s (E = 0 to RH = 0) and from
     # 6.41048 m/s (RH = 0) up; every end confirmed by LAPACK eigenvalues and bisection.
     from scipy.optimize import brentq
