@@ -11,7 +11,6 @@ from __future__ import annotations
 import json
 import math
 import re
-import warnings
 from pathlib import Path
 
 import numpy as np
@@ -449,32 +448,11 @@ def test_file_without_wheels_warns_and_the_cli_shows_one_line(capsys, tmp_path):
 
 
 def _skate_values() -> dict:
-    """The skate bicycle of Fig. 3a (tests/test_papadopoulos.py: two 40 kg lumps, massless
-    front, no gyros, lambda = 0.02 rad, c_f = 0.05 m, c_w = 1 m), per assembly."""
-    m1 = m2 = 40.0
-    (l1, h1), (l2, h2) = (0.25, 0.30), (0.50, 1.60)
-    k = 0.4
-    m = m1 + m2
-    lr, hr = (m1 * l1 + m2 * l2) / m, (m1 * h1 + m2 * h2) / m
-    return {
-        "m_r": m, "l_r": lr, "h_r": hr,
-        "R_yy": m1 * (h1 - hr) ** 2 + m2 * (h2 - hr) ** 2 + 2 * k,
-        "R_yz": -(m1 * (l1 - lr) * (h1 - hr) + m2 * (l2 - lr) * (h2 - hr)),
-        "R_zz": m1 * (l1 - lr) ** 2 + m2 * (l2 - lr) ** 2 + 2 * k,
-        "S_r": 0.0, "m_f": 0.0, "l_f": 0.0, "h_f": 0.0,
-        "F_yy": 0.0, "F_yz": 0.0, "F_zz": 0.0, "S_f": 0.0,
-        "lambda": 0.02, "c_f": 0.05, "c_w": 1.0,
-    }  # fmt: skip
+    """The skate bicycle of Fig. 3a per assembly (two 40 kg lumps, massless front, no
+    gyros, lambda = 0.02 rad, c_f = 0.05 m, c_w = 1 m): :func:`linear.special.skate_assemblies`."""
+    from whipple.linear.special import skate_assemblies
 
-
-def _canonical_takes_a_massless_front() -> bool:
-    a = A.Assemblies17(A.validate(_skate_values()))
-    with warnings.catch_warnings(), np.errstate(all="ignore"):
-        warnings.simplefilter("ignore")
-        try:
-            return bool(np.isfinite(canonical(A.to_parameter_set(a)).M).all())
-        except (ArithmeticError, ValueError):
-            return False
+    return skate_assemblies()
 
 
 def test_skate_bicycle_at_the_17_level():
@@ -492,10 +470,6 @@ def test_skate_bicycle_at_the_17_level():
         load("benchmark").replace(mF=0.0)  # the strict 25-level rule stands
 
 
-@pytest.mark.skipif(
-    not _canonical_takes_a_massless_front(),
-    reason="linear/canonical.py divides by the front mass mA (needs the guard of the report)",
-)
 def test_skate_bicycle_linear_commands(capsys, tmp_path):
     f = tmp_path / "skate17.toml"
     f.write_text(A.to_toml(A.Assemblies17(A.validate(_skate_values()), {"r_R": 0.3, "r_F": 0.3})))

@@ -286,19 +286,10 @@ def test_skate_bicycle_is_stable_up_to_infinite_speed():
 
 
 def skate_values() -> dict[str, float]:
-    """The skate bicycle of the docs (17-parameter level)."""
-    m1 = m2 = 40.0
-    (l1, h1), (l2, h2) = (0.25, 0.30), (0.50, 1.60)
-    k = 0.4  # kg m^2, small central inertia of each mass about every axis
-    mt = m1 + m2
-    return {
-        "m_t": mt, "h_t": (m1 * h1 + m2 * h2) / mt, "l_t": (m1 * l1 + m2 * l2) / mt,
-        "m_f": 0.0, "h_f": 0.0, "l_f": 0.0,
-        "T_yy": m1 * h1**2 + m2 * h2**2 + 2 * k, "T_yz": -(m1 * h1 * l1 + m2 * h2 * l2),
-        "T_zz": m1 * l1**2 + m2 * l2**2 + 2 * k,
-        "F_ll": 0.0, "F_ly": 0.0, "F_lz": 0.0, "S_f": 0.0, "S_r": 0.0,
-        "lambda": 0.02, "c_f": 0.05, "c_w": 1.0, "g": 9.81,
-    }  # fmt: skip
+    """The skate bicycle of the docs (17-parameter totals): :func:`linear.special.skate`."""
+    from whipple.linear.special import skate
+
+    return skate()
 
 
 def test_p17_toml_round_trip(tmp_path):
