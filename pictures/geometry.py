@@ -9,7 +9,8 @@ height ``-z``), from the 25 parameters of Meijaard et al. (2007) only:
   contact to it;
 * a schematic frame and fork (the fork runs from the front hub square to the steer axis,
   the head tube along it; the frame tubes join the rear hub to the head tube);
-* the four mass centres (rear frame ``B``, front frame ``H``, wheels ``R``, ``F``) with
+* the mass centres (rear frame ``B``, front frame ``H``, wheels ``R``, ``F``; a body of
+  zero mass has none and is not drawn) with
   their masses and *inertia ellipses*.
 
 Inertia ellipse
@@ -88,21 +89,28 @@ def inertia_ellipse(m: float, ixx: float, iyy: float, izz: float, ixz: float):
     (tuple of float or None, float)
         ``((a1, a2), angle)``: semi-axis ``a1`` along the in-plane direction at ``angle``
         (rad from ``x`` towards *up*), ``a2`` perpendicular; ``(None, angle)`` without an
-        equivalent ellipsoid.
+        equivalent ellipsoid (also for ``m <= 0``: no mass, no ellipsoid).
     """
     block = np.array([[ixx, ixz], [ixz, izz]])
     vals, vecs = np.linalg.eigh(block)
     i1, i2 = vals
-    sq = [5.0 * (i2 + iyy - i1) / (2.0 * m), 5.0 * (i1 + iyy - i2) / (2.0 * m)]
     e1 = vecs[:, 0]  # (x, z) with z down
     angle = math.atan2(-e1[1], e1[0])
-    if min(sq) <= 0.0 or m <= 0.0:
+    if not m > 0.0:  # a massless body (the skate's front assembly) has no ellipsoid
+        return None, angle
+    sq = [5.0 * (i2 + iyy - i1) / (2.0 * m), 5.0 * (i1 + iyy - i2) / (2.0 * m)]
+    if min(sq) <= 0.0:
         return None, angle
     return (math.sqrt(sq[0]), math.sqrt(sq[1])), angle
 
 
 def body_ellipses(p: Params) -> list[BodyEllipse]:
-    """Inertia ellipses of the four bodies (``B``, ``H``, ``R``, ``F``)."""
+    """Inertia ellipses of the bodies ``B``, ``H``, ``R``, ``F`` that have mass.
+
+    A body of zero mass (the front frame and wheels of the skate bicycle, Papadopoulos
+    1987 Fig. 3a) has no mass centre (its benchmark coordinates are placeholders), so it
+    is left out of the list: neither its mass centre nor an ellipse is drawn.
+    """
     q = _values(p)
     out = []
     for body, centre, tensor in (
@@ -112,6 +120,8 @@ def body_ellipses(p: Params) -> list[BodyEllipse]:
         ("F", (q["w"], q["rF"]), (q["IFxx"], q["IFyy"], q["IFxx"], 0.0)),
     ):
         m = q[f"m{body}"]
+        if not m > 0.0:
+            continue
         axes, angle = inertia_ellipse(m, *tensor)
         out.append(BodyEllipse(body, centre, m, axes, angle))
     return out
@@ -156,7 +166,7 @@ def plot_geometry(p: Params, ax=None, ellipses: bool = True, title: str | None =
     matplotlib.axes.Axes
         Artists carry ``gid`` for testing: ``rear_wheel``, ``front_wheel`` (circles),
         ``steer_axis`` and ``trail`` (lines), ``ellipse_B`` ... ``ellipse_F``,
-        ``com_B`` ... ``com_F``.
+        ``com_B`` ... ``com_F`` (none for a body of zero mass).
     """
     from matplotlib.patches import Arc, Circle, Ellipse
 
@@ -223,8 +233,9 @@ def plot_geometry(p: Params, ax=None, ellipses: bool = True, title: str | None =
                 color="tab:orange")  # fmt: skip
     ax.annotate("", (0.0, -0.1), (w, -0.1), arrowprops={"arrowstyle": "<->", "lw": 0.8})
     ax.text(0.5 * w, -0.115, f"wheelbase w = {w:.3g} m", ha="center", va="top", fontsize=8)
-    # Mass centres and inertia ellipses.
-    for e in body_ellipses(q):
+    # Mass centres and inertia ellipses (of the bodies with mass).
+    bodies = body_ellipses(q)
+    for e in bodies:
         col = _BODY_COLOURS[e.body]
         wheel = e.body in "RF"
         if ellipses and e.semi_axes is not None:
@@ -238,14 +249,17 @@ def plot_geometry(p: Params, ax=None, ellipses: bool = True, title: str | None =
         ax.annotate(f"{e.body}: {e.mass:.3g} kg", e.centre, xytext=off,
                     ha="right" if e.body in "RF" else "left", textcoords="offset points",
                     fontsize=8, color=col, zorder=7)  # fmt: skip
-    ax.plot([], [], "o", mfc="none", color="0.3", label="mass centres B, H, R, F")
+    names = ("mass centres " if len(bodies) > 1 else "mass centre ") + ", ".join(
+        e.body for e in bodies
+    )
+    ax.plot([], [], "o", mfc="none", color="0.3", label=names)
     if ellipses:
         ax.add_patch(Ellipse((0, 0), 0, 0, facecolor="0.5", alpha=0.2, edgecolor="0.5",
                              label="inertia ellipse: uniform solid with the\nbody's mass "
                              "and principal inertias"))  # fmt: skip
     ax.set_aspect("equal")
     xs, ys = [x0 - 0.3, x1 + 0.1], [-0.22, head_top[1] + 0.15]
-    for e in body_ellipses(q) if ellipses else ():
+    for e in bodies if ellipses else ():
         if e.semi_axes is not None:
             a, b = e.semi_axes
             cs, sn = math.cos(e.angle), math.sin(e.angle)
