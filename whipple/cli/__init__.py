@@ -95,9 +95,9 @@ def _json(obj: dict) -> None:
 
 
 def _devices(args: argparse.Namespace):
-    from whipple.linear.steer_devices import SteerDevices
+    from whipple.cli.design import device_arguments
 
-    return SteerDevices(args.steer_spring, args.steer_damper)
+    return device_arguments(args)
 
 
 def _cmd_stability(args: argparse.Namespace) -> int:

@@ -36,11 +36,13 @@ from whipple.cli.common import check_out, warn_line, write_text
 __all__ = [
     "DEFAULT_TABLE_SPEEDS",
     "HURWITZ_NAMES",
+    "NEGATIVE_DAMPER_WARNING",
     "add_design_parser",
     "add_device_arguments",
     "beyond_limit_warning",
     "coefficient_report",
     "coefficient_text",
+    "device_arguments",
     "range_lines",
 ]
 
@@ -378,7 +380,8 @@ def _cmd_coefficients(args: argparse.Namespace) -> int:
 
     out = check_out(args.out, suffixes=(".json",), stream_ok=True)
     speeds = parse_speeds(args.speeds)
-    report = coefficient_report(args.bike, args.steer_spring, args.steer_damper, speeds)
+    dev = device_arguments(args)
+    report = coefficient_report(args.bike, dev.spring, dev.damper, speeds)
     write_text(out, json.dumps(report, indent=2, allow_nan=False) + "\n")
     info = _info_stream(out)
     for line in coefficient_text(report):
@@ -406,6 +409,28 @@ def device_value(unit: str):
     return parse
 
 
+#: The warning line for a negative ``--steer-damper`` (accepted as mathematics).
+NEGATIVE_DAMPER_WARNING = (
+    "--steer-damper: negative (an active device feeding energy into the steering)"
+)
+
+
+def device_arguments(args: argparse.Namespace):
+    """The :class:`linear.steer_devices.SteerDevices` of ``--steer-spring``/``--steer-damper``.
+
+    A negative damper (N m s/rad) is accepted but warned about in one line
+    (:data:`NEGATIVE_DAMPER_WARNING`): it feeds energy into the steering, an active
+    device. A negative spring (N m/rad) is not: the report describes de-centring springs
+    (Appendix C, "making k negative").
+    """
+    from whipple.linear.steer_devices import SteerDevices
+
+    dev = SteerDevices(args.steer_spring, args.steer_damper)
+    if dev.damper < 0.0:
+        warn_line(NEGATIVE_DAMPER_WARNING)
+    return dev
+
+
 def add_device_arguments(p: argparse.ArgumentParser) -> None:
     """``--steer-spring K`` and ``--steer-damper C`` (used by coefficients, stability, eig)."""
     p.add_argument(
@@ -420,7 +445,8 @@ def add_device_arguments(p: argparse.ArgumentParser) -> None:
         type=device_value("N m s/rad"),
         default=0.0,
         metavar="C",
-        help="steer damper (N m s/rad): steer torque -C delta_dot",
+        help="steer damper (N m s/rad): steer torque -C delta_dot; negative (an active "
+        "device) is accepted with a warning",
     )
 
 
