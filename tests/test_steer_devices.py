@@ -209,3 +209,37 @@ def test_cli_devices(capsys):
                        "--steer-spring", "-10")  # fmt: skip
     d = json.loads(out)
     assert d["stable_ranges"][0] == pytest.approx([6.05176357, 9.36409023], abs=1e-7)
+
+
+def test_negative_damper_is_accepted_with_one_warning_line(capsys):
+    """A negative ``--steer-damper`` is an active device: accepted, warned about once.
+
+    Papadopoulos 1987, Appendix C footnote: a damper adds ``c T_yy`` to ``B``; with
+    ``c < 0`` it feeds energy into the steering. The range the CLI prints is checked
+    against bisection of LAPACK's largest real part (got 4.4535546 to 6.0242620 m/s for
+    ``C = -1`` N m s/rad on the benchmark; the capsize end is unchanged because a damper
+    leaves ``E`` alone). A negative spring (a de-centring spring, "making k negative")
+    gets no warning.
+    """
+    warning = (
+        "whipple: warning: --steer-damper: negative "
+        "(an active device feeding energy into the steering)\n"
+    )
+    for argv in (
+        ["stability", "--bike", "benchmark", "--json", "--steer-damper", "-1"],
+        ["eig", "--bike", "benchmark", "--speeds", "5", "--steer-damper", "-1"],
+        ["design", "coefficients", "--bike", "benchmark", "--out", "-", "--steer-damper", "-1"],
+    ):
+        code = main(argv)
+        out = capsys.readouterr()
+        assert code == 0 and out.err.startswith(warning) and out.err.count("warning") == 1
+        if argv[0] == "stability":
+            d = json.loads(out.out)
+    p, dev = load("benchmark"), sd.SteerDevices(0.0, -1.0)
+    lo = brentq(lambda x: _max_re(p, x, dev), 4.3, 5.0, xtol=1e-12)
+    hi = brentq(lambda x: _max_re(p, x, dev), 5.5, 6.5, xtol=1e-12)
+    assert d["steer_damper"] == -1.0 and d["limiting_tests"] == [["RH", "E"]]
+    assert d["stable_range"] == pytest.approx([lo, hi], rel=1e-8)
+    assert 4.45 < lo < 4.46 and 6.02 < hi < 6.03
+    code = main(["stability", "--bike", "benchmark", "--steer-spring", "-5"])
+    assert code == 0 and capsys.readouterr().err == ""
