@@ -113,8 +113,9 @@ def test_wheel_holds_one_top_level_name(wheel):
         assert z.read(top).decode().split() == ["whipple"]
     tops = {n.split("/")[0] for n in names}
     assert {t for t in tops if not t.endswith(".dist-info")} == {"whipple"}
-    for data in ("whipple/linear/data/benchmark.toml", "whipple/linear/data/template.toml"):
-        assert data in names
+    data = ("benchmark", "template", "template17", "typical_design", "designs/skate")
+    for name in data:
+        assert f"whipple/linear/data/{name}.toml" in names
     assert any(n.startswith("whipple/models/") and n.endswith(".xml") for n in names)
     assert "whipple/cli/__init__.py" in names and not any("tests/" in n for n in names)
 
@@ -158,6 +159,9 @@ print("ok", whipple.__version__)
     )  # fmt: skip
     assert proc.stdout.startswith("simulate: benchmark at 5 m/s") and (user / "run.mcap").is_file()
     assert _sh(script, "--version", cwd=user, env=_clean_env()).stdout.startswith("whipple ")
+    # The packaged designs are built-in names (Papadopoulos 1987 Fig. 3a: 0.5154 m/s to ∞).
+    out = _sh(script, "stability", "--bike", "skate", cwd=user, env=_clean_env()).stdout
+    assert "0.515386 m/s (limited by RH = 0) to ∞" in out
 
 
 def test_repository_folders_are_not_importable_after_install(venv, tmp_path):
