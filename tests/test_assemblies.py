@@ -289,9 +289,14 @@ def test_builtin_names_include_the_designs_folder(monkeypatch, tmp_path):
 
 
 def test_designs_folder_is_package_data():
-    text = (Path(__file__).parents[1] / "pyproject.toml").read_text()
-    assert '"designs/*.toml"' in text
-    assert (DATA / "designs").is_dir()
+    # The wheel itself is checked in tests/test_install.py (slow).
+    import tomllib
+
+    doc = tomllib.loads((Path(__file__).parents[1] / "pyproject.toml").read_text())
+    setup = doc["tool"]["setuptools"]
+    assert "whipple.linear.data.designs" in setup["packages"]
+    assert setup["package-data"]["whipple.linear.data.designs"] == ["*.toml"]
+    assert sorted((DATA / "designs").glob("*.toml"))
 
 
 # ------------------------------------------------------------------ editing alone
