@@ -13,8 +13,9 @@ F1 file (TOML; lengths m, masses kg, inertias kg m^2, angles in degrees)
 
     ``[frame]``: ``wheelbase``, ``head_angle`` (from the horizontal), ``fork_offset``
     (perpendicular distance of the front axle ahead of the steer axis), ``mass``,
-    ``cm``, and ``inertia = {xx, yy, zz, xz}`` (about the mass centre, Meijaard axes) or
-    ``gyration = [kx, ky, kz]`` (radii of gyration, m). Trail follows from the geometry:
+    ``cm``, and ``inertia = {xx, yy, zz, xz}`` (about the mass centre, Meijaard axes;
+    ``xz`` optional, default 0) or ``gyration = [kx, ky, kz]`` (radii of gyration, m),
+    not both. Trail follows from the geometry:
     ``c = (r_F sin(lambda) - offset) / cos(lambda)``.
 
     ``[fork]``: fork, stem and handlebar without the front wheel; ``mass``, ``cm`` and
@@ -22,25 +23,33 @@ F1 file (TOML; lengths m, masses kg, inertias kg m^2, angles in degrees)
 
     ``[wheels.rear]``, ``[wheels.front]``: ``radius`` and either ``mass`` with
     ``inertia = [diametral, spin]``, or a tyre/rim description ``tyre_mass``,
-    ``rim_mass``, ``spokes_mass``, ``hub_mass`` (optional ``tyre_section``, default 0.03 m;
-    ``hub_radius`` 0.02 m; ``hub_width`` 0.10 m): tyre and rim a thin ring at
-    ``radius - tyre_section / 2``, spokes uniform radial rods, hub a solid cylinder.
+    ``rim_mass``, ``spokes_mass``, ``hub_mass`` (each optional, default 0 kg, their sum
+    positive; optional ``tyre_section``, default 0.03 m; ``hub_radius`` 0.02 m;
+    ``hub_width`` 0.10 m): tyre and rim a thin ring at ``radius - tyre_section / 2``,
+    spokes uniform radial rods, hub a solid cylinder. The two descriptions do not mix.
 
-    ``[rider]``: ``mass`` and either a lumped body (``cm`` and ``inertia``) or a posture:
+    ``[rider]``: ``mass`` and either a lumped body (``cm`` and ``inertia`` or
+    ``gyration``, as for the frame) or a posture:
     ``height`` (m), ``hip = [x, h]`` (saddle contact), ``bottom_bracket = [x, h]``,
     ``torso_lean`` (deg forward of vertical). The posture model puts 68 % of the mass in
     head, trunk and arms (a uniform cylinder of radius 0.15 m and length ``0.40 height``
     from the hip along the torso) and 32 % in the legs (a uniform cylinder of radius
     0.07 m from the hip to the bottom bracket) -- orders of magnitude, not anthropometry.
-    A rider of ``mass = 0`` is no rider.
+    A rider of ``mass = 0`` is no rider. The lumped and posture descriptions do not mix.
 
     ``[[extra]]``: added masses (handlebar bag, luggage): ``mass``, ``cm``, ``assembly``
-    (``"front"`` or ``"rear"``), optional ``inertia``; a point mass otherwise.
+    (``"front"`` or ``"rear"``, default ``"rear"``), optional ``name`` (a label),
+    optional ``inertia`` or ``gyration``; a point mass otherwise.
 
     Top level: ``name``, ``source``, ``g`` (default 9.81 m/s^2).
 
 Every problem raises :class:`linear.parameters.ParameterError` whose message starts
-``parameter 'SECTION.KEY':``.
+``parameter 'SECTION.KEY':``. Every table's keys are checked (:func:`check_design_keys`):
+a key a table does not take (a misspelling such as ``rim_mas``) is refused as
+``parameter 'wheels.rear.rim_mas': unknown key (expected one of ...)``, and keys of two
+alternative descriptions given together (a wheel's ``mass`` with its ``tyre_mass``, a
+rider's ``cm`` with its ``height``, ``inertia`` with ``gyration``) are refused naming both,
+rather than one of them being silently ignored.
 """
 
 from __future__ import annotations
@@ -63,6 +72,7 @@ __all__ = [
     "wheel_inertia",
     "rider_body",
     "load_design",
+    "check_design_keys",
     "design_to_parameters",
     "design_from_file",
     "typical_design",
@@ -77,6 +87,110 @@ _LEG_RADIUS = 0.07
 
 def _fail(name: str, problem: str) -> ParameterError:
     return ParameterError(f"parameter '{name}': {problem}")
+
+
+#: The keys each F1 table takes (the alternatives of a table are in :data:`_WAYS`).
+_TOP_KEYS = ("name", "source", "g", "frame", "fork", "wheels", "rider", "extra")
+_BODY_INERTIA = ("inertia", "gyration")
+_FRAME_KEYS = ("wheelbase", "head_angle", "fork_offset", "mass", "cm", *_BODY_INERTIA)
+_FORK_KEYS = ("mass", "cm", *_BODY_INERTIA)
+_WHEELS_KEYS = ("rear", "front")
+_WHEEL_PARTS = ("tyre_mass", "rim_mass", "spokes_mass", "hub_mass")
+_WHEEL_RIM = (*_WHEEL_PARTS, "tyre_section", "hub_radius", "hub_width")
+_WHEEL_KEYS = ("radius", "mass", "inertia", *_WHEEL_RIM)
+_POSTURE = ("height", "hip", "bottom_bracket", "torso_lean")
+_RIDER_KEYS = ("mass", "cm", *_BODY_INERTIA, *_POSTURE)
+_EXTRA_KEYS = ("name", "mass", "cm", "assembly", *_BODY_INERTIA)
+_INERTIA_KEYS = ("xx", "yy", "zz", "xz")
+
+#: Alternative descriptions within a table: (keys of one, keys of the other, what they are).
+_WAYS: dict[str, tuple[tuple[str, ...], tuple[str, ...], str]] = {
+    "body": (("inertia",), ("gyration",), "give inertia or gyration, not both"),
+    "wheel": (
+        ("mass", "inertia"),
+        _WHEEL_RIM,
+        "a wheel is mass and inertia, or a tyre/rim/spoke/hub description, not both",
+    ),
+    "rider": (
+        ("cm", *_BODY_INERTIA),
+        _POSTURE,
+        "a rider is lumped (cm and inertia) or a posture (height, hip, ...), not both",
+    ),
+}
+
+
+def _check_keys(name: str, table: Mapping, allowed: tuple[str, ...]) -> None:
+    """Refuse a key of ``table`` that is not in ``allowed`` (``name``: the table's path)."""
+    for key in table:
+        if key not in allowed:
+            full = f"{name}.{key}" if name else str(key)
+            raise _fail(full, f"unknown key (expected one of {', '.join(allowed)})")
+
+
+def _check_one_way(name: str, table: Mapping, way: str) -> None:
+    """Refuse keys of two alternative descriptions (:data:`_WAYS`) in one table."""
+    first, second, what = _WAYS[way]
+    a = [k for k in first if k in table]
+    b = [k for k in second if k in table]
+    if a and b:
+        raise _fail(f"{name}.{b[0]}", f"cannot be combined with {name}.{a[0]} ({what})")
+
+
+def _check_body_keys(name: str, table: Mapping, allowed: tuple[str, ...]) -> None:
+    _check_keys(name, table, allowed)
+    _check_one_way(name, table, "body")
+    inertia = table.get("inertia")
+    if isinstance(inertia, dict):
+        _check_keys(f"{name}.inertia", inertia, _INERTIA_KEYS)
+
+
+def _check_wheel_keys(name: str, table: Mapping) -> None:
+    _check_keys(name, table, _WHEEL_KEYS)
+    _check_one_way(name, table, "wheel")
+
+
+def _check_rider_keys(name: str, table: Mapping) -> None:
+    _check_body_keys(name, table, _RIDER_KEYS)
+    _check_one_way(name, table, "rider")
+
+
+def check_design_keys(doc: Mapping) -> None:
+    """Check that every table of an F1 document has only keys that table takes.
+
+    Parameters
+    ----------
+    doc : mapping
+        A parsed F1 file (module docstring). Tables that are missing or of the wrong
+        type are left to :func:`design_to_parameters`, which names them.
+
+    Raises
+    ------
+    ParameterError
+        ``parameter 'TABLE.KEY': unknown key (expected one of ...)`` for a key the
+        table does not take (``wheels.rear.rim_mas``, ``frame.inertia.xy``,
+        ``extra[0].colour``), or ``parameter 'TABLE.KEY': cannot be combined with
+        TABLE.OTHER (...)`` for keys of two alternative descriptions in one table.
+    """
+    _check_keys("", doc, _TOP_KEYS)
+    for key, allowed in (("frame", _FRAME_KEYS), ("fork", _FORK_KEYS)):
+        t = doc.get(key)
+        if isinstance(t, dict):
+            _check_body_keys(key, t, allowed)
+    wheels = doc.get("wheels")
+    if isinstance(wheels, dict):
+        _check_keys("wheels", wheels, _WHEELS_KEYS)
+        for key in _WHEELS_KEYS:
+            t = wheels.get(key)
+            if isinstance(t, dict):
+                _check_wheel_keys(f"wheels.{key}", t)
+    rider = doc.get("rider")
+    if isinstance(rider, dict):
+        _check_rider_keys("rider", rider)
+    extras = doc.get("extra")
+    if isinstance(extras, list):
+        for i, ex in enumerate(extras):
+            if isinstance(ex, dict):
+                _check_body_keys(f"extra[{i}]", ex, _EXTRA_KEYS)
 
 
 @dataclass(frozen=True)
@@ -178,6 +292,7 @@ def _inertia(name: str, table: Mapping, mass: float) -> tuple[float, float, floa
         t = table["inertia"]
         if not isinstance(t, dict):
             raise _fail(f"{name}.inertia", "must be a table {xx, yy, zz, xz} in kg m^2")
+        _check_keys(f"{name}.inertia", t, _INERTIA_KEYS)
         vals = tuple(
             _number(f"{name}.inertia.{k}", t, k, 0.0 if k == "xz" else None)
             for k in ("xx", "yy", "zz", "xz")
@@ -209,11 +324,20 @@ def wheel_inertia(table: Mapping, name: str = "wheel") -> tuple[float, float, fl
     Returns
     -------
     (radius, mass, I_diametral, I_spin) : tuple of float
+
+    Raises
+    ------
+    ParameterError
+        Naming ``NAME.KEY`` for a missing, unknown or non-physical entry, or for keys of
+        both descriptions (``mass`` with ``tyre_mass``) in one table.
     """
+    _check_wheel_keys(name, table)
     r = _positive(f"{name}.radius", table, "radius")
-    if "inertia" in table:
+    if "mass" in table or "inertia" in table:
         m = _positive(f"{name}.mass", table, "mass")
-        v = table["inertia"]
+        v = table.get("inertia")
+        if v is None:
+            raise _fail(f"{name}.inertia", "missing (give inertia = [diametral, spin] in kg m^2)")
         if not isinstance(v, list) or len(v) != 2:
             raise _fail(f"{name}.inertia", "must be [diametral, spin] in kg m^2")
         dia = _positive(f"{name}.inertia", {"d": v[0]}, "d")
@@ -253,9 +377,6 @@ def wheel_inertia(table: Mapping, name: str = "wheel") -> tuple[float, float, fl
     return r, m, dia, spin
 
 
-_WHEEL_PARTS = ("tyre_mass", "rim_mass", "spokes_mass", "hub_mass")
-
-
 def rider_body(table: Mapping, name: str = "rider") -> Body | None:
     """The rider as a rigid body, from a lumped description or a posture.
 
@@ -271,13 +392,20 @@ def rider_body(table: Mapping, name: str = "rider") -> Body | None:
     -------
     Body or None
         ``None`` for ``mass = 0`` (no rider).
+
+    Raises
+    ------
+    ParameterError
+        Naming ``NAME.KEY`` for a missing, unknown or non-physical entry, or for keys of
+        both descriptions (``cm`` with ``height``) in one table.
     """
+    _check_rider_keys(name, table)
     m = _number(f"{name}.mass", table, "mass")
     if m < 0.0:
         raise _fail(f"{name}.mass", f"must not be negative, got {m!r} kg")
     if m == 0.0:
         return None
-    if "cm" in table:
+    if any(k in table for k in _WAYS["rider"][0]):
         x, h = _point(f"{name}.cm", table)
         return Body(m, x, -h, *_inertia(name, table, m))
     height = _positive(f"{name}.height", table, "height")
@@ -320,7 +448,9 @@ def load_design(spec: str | Path) -> dict:
     ------
     ParameterError
         ``design: ...`` when the file cannot be read or parsed, or is a file of another
-        kind (a benchmark parameter file, a 17-parameter file), named in the message.
+        kind (a benchmark parameter file, a 17-parameter file), named in the message;
+        ``parameter 'TABLE.KEY': ...`` for a key a table does not take
+        (:func:`check_design_keys`).
     """
     key = str(spec)
     if key == "typical":
@@ -341,6 +471,7 @@ def load_design(spec: str | Path) -> dict:
     from .parameters import check_file_kind
 
     check_file_kind(doc, key, "design", "design")
+    check_design_keys(doc)
     return doc
 
 
@@ -374,12 +505,10 @@ def design_to_parameters(doc: Mapping) -> ParameterSet:
         non-physical or unbuildable values: non-positive masses, radii or wheelbase,
         wheels that overlap (``wheelbase <= r_R + r_F``), a head angle outside
         (0, 180) deg, a fork offset not smaller than the front radius, a mass centre at
-        or below the ground, a rider whose legs do not reach the bottom bracket.
+        or below the ground, a rider whose legs do not reach the bottom bracket; and
+        for a key a table does not take (:func:`check_design_keys`).
     """
-    known = {"name", "source", "g", "frame", "fork", "wheels", "rider", "extra"}
-    for key in doc:
-        if key not in known:
-            raise _fail(key, f"unknown design entry (expected {', '.join(sorted(known))})")
+    check_design_keys(doc)
     g = _positive("g", doc, "g", 9.81)
     frame = _table(doc, "frame")
     fork = _table(doc, "fork")
@@ -428,7 +557,8 @@ def design_to_parameters(doc: Mapping) -> ParameterSet:
             raise _fail(label, "must be a table")
         m = _positive(f"{label}.mass", ex, "mass")
         x, h = _point(f"{label}.cm", ex)
-        inertia = _inertia(label, ex, m) if "inertia" in ex else (1e-9 * m,) * 3 + (0.0,)
+        given = any(k in ex for k in _BODY_INERTIA)
+        inertia = _inertia(label, ex, m) if given else (1e-9 * m,) * 3 + (0.0,)
         where = ex.get("assembly", "rear")
         if where not in ("front", "rear"):
             raise _fail(f"{label}.assembly", f"must be 'front' or 'rear', got {where!r}")

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 import math
+import re
+import tomllib
 import warnings
 from pathlib import Path
 
@@ -21,7 +23,7 @@ from whipple.linear.design import (
     typical_design,
     wheel_inertia,
 )
-from whipple.linear.parameters import InertiaWarning, ParameterError, load
+from whipple.linear.parameters import InertiaWarning, ParameterError, file_kind, load
 from whipple.linear.sensitivity import range_ends
 
 
@@ -214,3 +216,169 @@ def test_special_designs_in_docs_are_self_stable(fname, check):
         assert p["c"] < 0
     else:
         assert e.width > range_ends(load("benchmark")).width
+
+
+# --- Every table's keys are checked (issue 13 review): a misspelt key is refused, never
+# silently ignored. Before, `rim_mas = 0.55` in [wheels.rear] of the typical design gave
+# rc = 0 and moved the stable range from 6.158890-11.360985 to 6.170422-10.957501 m/s.
+
+TYPICAL_F1 = Path(__file__).parents[1] / "linear" / "data" / "typical_design.toml"
+
+_WHEEL_EXPECTED = (
+    "radius, mass, inertia, tyre_mass, rim_mass, spokes_mass, hub_mass, tyre_section, "
+    "hub_radius, hub_width"
+)
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "message"),
+    [
+        (  # [wheels.rear], a nested table of [wheels]
+            "rim_mass = 0.55",
+            "rim_mas = 0.55",
+            f"parameter 'wheels.rear.rim_mas': unknown key (expected one of {_WHEEL_EXPECTED})",
+        ),
+        (
+            "wheelbase = 1.05",
+            "wheelbse = 1.05",
+            "parameter 'frame.wheelbse': unknown key (expected one of wheelbase, head_angle, "
+            "fork_offset, mass, cm, inertia, gyration)",
+        ),
+        (
+            "[fork]",
+            '[fork]\ncolour = "red"',
+            "parameter 'fork.colour': unknown key (expected one of mass, cm, inertia, gyration)",
+        ),
+        (
+            "torso_lean = 20.0",
+            "torso_lean = 20.0\ntorso_angle = 20.0",
+            "parameter 'rider.torso_angle': unknown key (expected one of mass, cm, inertia, "
+            "gyration, height, hip, bottom_bracket, torso_lean)",
+        ),
+        (  # [[extra]]: the first entry is extra[0]
+            'assembly = "front"',
+            'assembly = "front"\ncolour = "black"',
+            "parameter 'extra[0].colour': unknown key (expected one of name, mass, cm, "
+            "assembly, inertia, gyration)",
+        ),
+        (  # the gyration list written as an inline table of the wrong name
+            "gyration = [0.15, 0.15, 0.08]",
+            "inertia = { xx = 0.08, yy = 0.08, zz = 0.02, xy = 0.0 }",
+            "parameter 'fork.inertia.xy': unknown key (expected one of xx, yy, zz, xz)",
+        ),
+        (
+            "[wheels.front]",
+            "[wheels.middle]\nradius = 0.3\n\n[wheels.front]",
+            "parameter 'wheels.middle': unknown key (expected one of rear, front)",
+        ),
+        (
+            "g = 9.81",
+            "g = 9.81\ngravity = 9.81",
+            "parameter 'gravity': unknown key (expected one of name, source, g, frame, fork, "
+            "wheels, rider, extra)",
+        ),
+    ],
+)
+def test_unknown_keys_in_every_table_are_refused(tmp_path, capsys, old, new, message):
+    from whipple.cli import main
+    from whipple.linear.design import load_design
+
+    text = TYPICAL_F1.read_text()
+    assert text.count(old) == 1
+    f = tmp_path / "bad.toml"
+    f.write_text(text.replace(old, new))
+    doc = tomllib.loads(f.read_text())
+    with pytest.raises(ParameterError) as exc:  # the library, on the parsed document
+        design_to_parameters(doc)
+    assert str(exc.value) == message
+    with pytest.raises(ParameterError) as exc:  # ... and on reading the file
+        load_design(f)
+    assert str(exc.value) == message
+    capsys.readouterr()
+    assert main(["stability", "--bike", str(f)]) == 2  # the CLI: exit 2, one line
+    out = capsys.readouterr()
+    assert out.out == ""
+    assert out.err == f"whipple: {message}\n"
+
+
+@pytest.mark.parametrize(
+    ("table", "add", "name", "other"),
+    [
+        # A wheel is mass + inertia or a tyre/rim description: not both.
+        (("wheels", "rear"), {"tyre_mass": 0.5}, "wheels.rear.tyre_mass", "wheels.rear.mass"),
+        # A rider is lumped or a posture: not both.
+        (("rider",), {"cm": [0.3, 1.2], "height": 1.8}, "rider.height", "rider.cm"),
+        # A body's inertia is a tensor or radii of gyration: not both.
+        (("frame",), {"gyration": [0.3, 0.35, 0.25]}, "frame.gyration", "frame.inertia"),
+        (
+            ("extra", 0),
+            {"inertia": {"xx": 1.0, "yy": 1.0, "zz": 1.0}, "gyration": [0.1, 0.1, 0.1]},
+            "extra[0].gyration",
+            "extra[0].inertia",
+        ),
+    ],
+)
+def test_two_descriptions_in_one_table_are_refused(table, add, name, other):
+    doc = benchmark_f1()
+    doc["extra"] = [{"mass": 1.0, "cm": [1.0, 1.0]}]
+    t = doc
+    for key in table:
+        t = t[key]
+    t.update(add)
+    start = f"parameter '{name}': cannot be combined with {other} ("
+    with pytest.raises(ParameterError, match="^" + re.escape(start)):
+        design_to_parameters(doc)
+
+
+def test_direct_table_readers_check_their_keys():
+    with pytest.raises(ParameterError, match=r"^parameter 'wheel.spoke_mass': unknown key"):
+        wheel_inertia({"radius": 0.35, "rim_mass": 0.5, "spoke_mass": 0.3})
+    with pytest.raises(ParameterError, match=r"^parameter 'wheel.inertia': missing"):
+        wheel_inertia({"radius": 0.35, "mass": 2.0})  # mass alone is not a tyre/rim wheel
+    from whipple.linear.design import rider_body
+
+    with pytest.raises(ParameterError, match=r"^parameter 'rider.hip_point': unknown key"):
+        rider_body({"mass": 70.0, "hip_point": [0.3, 1.0]})
+    # A rider of mass 0 is no rider, but a misspelt key is still refused.
+    assert rider_body({"mass": 0.0, "height": 1.8}) is None
+    with pytest.raises(ParameterError, match=r"^parameter 'rider.heigth': unknown key"):
+        rider_body({"mass": 0.0, "heigth": 1.8})
+
+
+def test_extra_gyration_is_used_not_ignored():
+    # An [[extra]] entry's radii of gyration were ignored (a point mass) unless `inertia`
+    # was given. 2 kg at radii 0.1, 0.2, 0.3 m adds m k^2 = 0.02, 0.08, 0.18 kg m^2 about
+    # its own centre, on top of the point-mass parallel-axis terms.
+    doc = benchmark_f1()
+    doc["extra"] = [{"mass": 2.0, "cm": [1.0, 1.0], "assembly": "front"}]
+    point = design_to_parameters(doc)
+    doc["extra"][0]["gyration"] = [0.1, 0.2, 0.3]
+    body = design_to_parameters(doc)
+    for k, add in (("IHxx", 0.02), ("IHyy", 0.08), ("IHzz", 0.18)):
+        assert body[k] - point[k] == pytest.approx(add, abs=1e-8), k
+    assert body["IHxz"] == pytest.approx(point["IHxz"], abs=1e-15)
+
+
+def _repo_f1_files() -> list[Path]:
+    root = Path(__file__).parents[1]
+    found = []
+    for sub in ("linear/data", "tests/data", "docs"):
+        for f in sorted((root / sub).rglob("*.toml")):
+            if file_kind(tomllib.loads(f.read_text())) == "design":
+                found.append(f)
+    return found
+
+
+def test_every_f1_file_in_the_repo_still_loads():
+    from whipple.linear.design import design_from_file
+
+    files = _repo_f1_files()
+    assert TYPICAL_F1 in files
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for f in files:
+            design_from_file(f)
+        p = design_from_file("typical")  # the built-in name
+    e = range_ends(p)
+    assert e.low == pytest.approx(6.158890, abs=5e-7)
+    assert e.high == pytest.approx(11.360985, abs=5e-7)
