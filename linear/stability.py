@@ -46,11 +46,13 @@ from .eigen import _discriminant, quartic_roots, structure
 from .polynomial import DeviceCoefficients, StabilityCoefficients, coefficients
 
 __all__ = [
+    "CROSSINGS",
     "GENERAL_TESTS",
     "PHYSICAL_SPEED_LIMIT",
     "TESTS",
     "StabilityRanges",
     "StabilitySummary",
+    "crossing",
     "general_ranges",
     "hurwitz_polynomials",
     "positive_roots",
@@ -387,12 +389,96 @@ def _crossing_speeds(u_roots: np.ndarray) -> list[float]:
     return sorted(float(np.sqrt(u)) for u in np.atleast_1d(u_roots) if np.isfinite(u) and u > 0)
 
 
-def _is_hopf(c: StabilityCoefficients, v: float) -> bool:
-    """Whether a complex pair lies on the imaginary axis at speed ``v`` (where ``R = 0``)."""
+def _is_hopf_numeric(c: StabilityCoefficients, v: float) -> bool:
+    """Whether the computed roots at ``v`` have a complex pair on the imaginary axis."""
     roots = quartic_roots(c.quartic(np.array([v])))[0]
     pair = roots[roots.imag != 0.0]
     scale = max(1.0, float(np.abs(roots).max()))
     return bool(pair.size) and float(np.abs(pair.real).min()) <= 1e-6 * scale
+
+
+def _is_hopf(c: StabilityCoefficients, v: float) -> bool:
+    """Whether a complex pair lies on the imaginary axis at speed ``v`` (where ``R = 0``).
+
+    Where ``H = B C D - A D^2 - B^2 E = 0`` (and ``B, D != 0``) the quartic factors
+    exactly as ``(s^2 + D/B) (A s^2 + B s + E B/D)``: the pair is ``±i sqrt(D/B)`` (a
+    complex pair on the imaginary axis) when ``D/B > 0``, and the real roots
+    ``±sqrt(-D/B)`` (``s`` and ``-s``, no oscillation) when ``D/B < 0``. This sign test
+    is scale-free (the gyro-free benchmark's pair at 1.44e6 m/s, of frequency
+    ``sqrt(D/B)`` tiny beside its large roots, is lost by a numerical root check); the
+    computed roots decide only where ``B`` or ``D`` vanishes.
+    """
+    sp = c.speed_poly()
+    b = float(npoly.polyval(v, np.asarray(sp["B"], dtype=float)))
+    d = float(npoly.polyval(v, np.asarray(sp["D"], dtype=float)))
+    bscale = float(np.max(np.abs(np.asarray(sp["B"], float) * v ** np.arange(len(sp["B"])))))
+    dscale = float(np.max(np.abs(np.asarray(sp["D"], float) * v ** np.arange(len(sp["D"])))))
+    if abs(b) > 1e-12 * bscale and abs(d) > 1e-12 * dscale:
+        return b * d > 0.0
+    return _is_hopf_numeric(c, v)
+
+
+#: What happens with rising speed at an end of a stable range where a test vanishes
+#: (the codes of :meth:`StabilitySummary.range_details`' ``low_crossing``,
+#: ``high_crossing``). Inside a range every test is positive, so at its low end the test
+#: turns positive and at its high end negative.
+CROSSINGS: dict[str, str] = {
+    "weave_stabilising": (
+        "RH turns positive: a complex pair (the weave) crosses the imaginary axis into "
+        "the left half-plane and becomes stable"
+    ),
+    "oscillation_destabilising": (
+        "RH turns negative: a complex pair crosses the imaginary axis into the right "
+        "half-plane and becomes unstable"
+    ),
+    "real_pair": (
+        "RH = 0 where two real roots s and -s sum to zero: no oscillation crosses the "
+        "imaginary axis there"
+    ),
+    "real_root_stabilising": (
+        "E turns positive: a real root crosses zero into the left half-plane and becomes stable"
+    ),
+    "capsize": (
+        "E turns negative: a real root crosses zero into the right half-plane and "
+        "becomes unstable (capsize)"
+    ),
+    "B_positive": "B turns positive",
+    "B_negative": "B turns negative",
+    "C_positive": "C turns positive",
+    "C_negative": "C turns negative",
+    "D_positive": "D turns positive",
+    "D_negative": "D turns negative",
+}
+
+
+def crossing(c: StabilityCoefficients, v: float, test: str | None, low: bool) -> str | None:
+    """What happens at an end of a stable range (a key of :data:`CROSSINGS`).
+
+    Parameters
+    ----------
+    c : StabilityCoefficients or DeviceCoefficients
+        One bicycle.
+    v : float
+        The end (m/s).
+    test : str or None
+        The test of :data:`TESTS` vanishing there (``None``: no end, e.g. ``∞``).
+    low : bool
+        Whether ``v`` is the range's low end (the test turns positive with rising
+        speed) or its high end (it turns negative).
+
+    Returns
+    -------
+    str or None
+    """
+    if test is None:
+        return None
+    if test == "RH":
+        if not _is_hopf(c, v):
+            return "real_pair"
+        return "weave_stabilising" if low else "oscillation_destabilising"
+    if test == "E":
+        return "real_root_stabilising" if low else "capsize"
+    return f"{test}_{'positive' if low else 'negative'}"
 
 
 def _bifurcation_speeds(c: StabilityCoefficients, vmax: float) -> list[float]:
@@ -446,6 +532,9 @@ class StabilitySummary:
         Those of ``capsize_speeds`` where ``E`` turns negative with rising speed.
     steer_spring, steer_damper : float
         The steer devices included (N m/rad, N m s/rad; :mod:`linear.steer_devices`).
+    end_crossings : list of (str or None, str or None)
+        What happens at each end of each stable range with rising speed (keys of
+        :data:`CROSSINGS`, :func:`crossing`; ``None`` for no end).
     """
 
     stable_ranges: list[tuple[float, float | None]]
@@ -458,6 +547,7 @@ class StabilitySummary:
     capsize_destabilising: list[float]
     steer_spring: float = 0.0
     steer_damper: float = 0.0
+    end_crossings: list[tuple[str | None, str | None]] = dataclasses.field(default_factory=list)
 
     @property
     def stable_range(self) -> tuple[float, float | None] | None:
@@ -485,7 +575,12 @@ class StabilitySummary:
         return any(_beyond(r) for r in self.stable_ranges)
 
     def range_details(self) -> list[dict]:
-        """Each stable range with its limiting tests and its physical-limit flag."""
+        """Each stable range with its limiting tests, crossings and physical-limit flag.
+
+        ``low_crossing``, ``high_crossing``: keys of :data:`CROSSINGS` (what happens at
+        the end with rising speed), ``null`` where there is no end.
+        """
+        crossings = self.end_crossings or [(None, None)] * len(self.stable_ranges)
         return [
             {
                 "low": lo,
@@ -493,8 +588,12 @@ class StabilitySummary:
                 "low_test": lt,
                 "high_test": ht,
                 "beyond_physical_limit": _beyond((lo, hi)),
+                "low_crossing": lc,
+                "high_crossing": hc,
             }
-            for (lo, hi), (lt, ht) in zip(self.stable_ranges, self.limiting_tests, strict=True)
+            for (lo, hi), (lt, ht), (lc, hc) in zip(
+                self.stable_ranges, self.limiting_tests, crossings, strict=True
+            )
         ]
 
     def as_dict(self) -> dict:
@@ -592,6 +691,10 @@ def summary(
 
 def _finish(c, ranges, tests, weave, capsize, weave_up, capsize_down, spring, damper):
     ends = [x for r in ranges for x in r if x is not None] + weave + capsize
+    crossings = [
+        (crossing(c, lo, lt, True), None if hi is None else crossing(c, hi, ht, False))
+        for (lo, hi), (lt, ht) in zip(ranges, tests, strict=True)
+    ]
     vmax = 10.0 * max([1.0, *ends])
     return StabilitySummary(
         stable_ranges=ranges,
@@ -604,4 +707,5 @@ def _finish(c, ranges, tests, weave, capsize, weave_up, capsize_down, spring, da
         capsize_destabilising=capsize_down,
         steer_spring=float(spring),
         steer_damper=float(damper),
+        end_crossings=crossings,
     )

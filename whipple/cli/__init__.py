@@ -100,6 +100,61 @@ def _devices(args: argparse.Namespace):
     return device_arguments(args)
 
 
+#: Labels of the single-speed lines of ``whipple stability``: what each speed is.
+_SPEED_LABELS = {
+    "weave": "weave speed (lowest speed where the weave pair becomes stable, RH turning positive)",
+    "capsize": "capsize speed (lowest speed where E turns negative, a real root becoming unstable)",
+    "bifurcation": "bifurcation speed (lowest speed where two real roots meet)",
+}
+
+
+def stability_lines(s) -> list[str]:
+    """The range and critical-speed lines of ``whipple stability`` for a summary.
+
+    Each range end where ``RH`` or ``E`` (or another test) vanishes but which is not the
+    weave or capsize speed gets a line saying what happens there
+    (:data:`linear.stability.CROSSINGS`), so the ranges and the single speeds agree.
+
+    Parameters
+    ----------
+    s : linear.stability.StabilitySummary
+
+    Returns
+    -------
+    list of str
+    """
+    from whipple.linear.stability import CROSSINGS
+
+    lines = []
+    for d in s.range_details():
+        upper = (
+            "∞" if d["high"] is None else f"{d['high']:.6f} m/s (limited by {d['high_test']} = 0)"
+        )
+        lower = f"{d['low']:.6f} m/s" + (
+            f" (limited by {d['low_test']} = 0)" if d["low_test"] else ""
+        )
+        flag = " [beyond the physical speed limit]" if d["beyond_physical_limit"] else ""
+        lines.append(f"self-stable range: {lower} to {upper}{flag}")
+        for end, code in ((d["low"], d["low_crossing"]), (d["high"], d["high_crossing"])):
+            if code is None:
+                continue
+            if end == s.weave_speed and code == "weave_stabilising":
+                continue
+            if end == s.capsize_speed and code == "capsize":
+                continue
+            what = CROSSINGS[code]
+            if code == "capsize":
+                what += "; not the capsize speed, which is the lowest such"
+            lines.append(f"  at {end:.6f} m/s: {what}")
+    for key, value in (
+        ("weave", s.weave_speed),
+        ("capsize", s.capsize_speed),
+        ("bifurcation", s.bifurcation_speed),
+    ):
+        lines.append(f"{_SPEED_LABELS[key]}: {_fmt(value)}")
+    return lines
+
+
 def _cmd_stability(args: argparse.Namespace) -> int:
     from whipple.linear.stability import PHYSICAL_SPEED_LIMIT, summary
 
@@ -115,20 +170,8 @@ def _cmd_stability(args: argparse.Namespace) -> int:
             print(f"steer devices: spring {dev.spring:g} N m/rad, damper {dev.damper:g} N m s/rad")
         if not s.stable_ranges:
             print("self-stable range: none (not self-stable at any forward speed)")
-        for d in s.range_details():
-            upper = (
-                "∞"
-                if d["high"] is None
-                else f"{d['high']:.6f} m/s (limited by {d['high_test']} = 0)"
-            )
-            lower = f"{d['low']:.6f} m/s" + (
-                f" (limited by {d['low_test']} = 0)" if d["low_test"] else ""
-            )
-            flag = " [beyond the physical speed limit]" if d["beyond_physical_limit"] else ""
-            print(f"self-stable range: {lower} to {upper}{flag}")
-        print(f"weave speed (RH = 0):   {_fmt(s.weave_speed)}")
-        print(f"capsize speed (E = 0):  {_fmt(s.capsize_speed)}")
-        print(f"bifurcation speed:      {_fmt(s.bifurcation_speed)}")
+        for line in stability_lines(s):
+            print(line)
         coeffs = ", ".join(f"{k} = {v:.6g}" for k, v in s.coefficients.items())
         print(f"coefficients: {coeffs}")
     if s.beyond_physical_limit:
