@@ -9,6 +9,7 @@ independent of the closed forms.
 
 from __future__ import annotations
 
+import itertools
 import json
 import re
 from pathlib import Path
@@ -205,3 +206,107 @@ def test_stability_json_keeps_its_old_keys(capsys):
     assert set(new) - set(old) == {
         "steer_spring", "steer_damper", "ranges", "physical_speed_limit", "beyond_physical_limit"
     }  # fmt: skip
+
+
+def _lapack(p, v: float) -> np.ndarray:
+    from whipple.linear import steer_devices as sd
+
+    return np.linalg.eigvals(sd.state_matrix(p, v, sd.SteerDevices()))
+
+
+def _routh_unstable_count(coeffs) -> int:
+    """Right-half-plane roots of ``A s^4 + B s^3 + C s^2 + D s + E``: exact Routh array.
+
+    Fractions throughout, so it holds at 1.4e6 m/s where the gyro-free benchmark's weave
+    pair (frequency sqrt(D/B)) is too slow beside its large roots for LAPACK. The first
+    column is ``A, B, (B C - A D)/B, (b D - B E)/b with b = (B C - A D)/B, E``; the count
+    is its number of sign changes (no zero entries at the speeds used).
+    """
+    a, b, c, d, e = coeffs
+    b1 = (b * c - a * d) / b
+    c1 = (b1 * d - b * e) / b1
+    first = [a, b, b1, c1, e]
+    assert all(x != 0 for x in first)
+    return sum((x > 0) != (y > 0) for x, y in itertools.pairwise(first))
+
+
+def test_single_speed_lines_agree_with_the_ranges(capsys):
+    # Papadopoulos 1987 section III (Routh-Hurwitz: E = 0 is a real root at zero, RH = 0 a
+    # pair on the imaginary axis) and Appendix C footnote (two stable ranges). Checked by
+    # LAPACK: two_stable_ranges has a positive real root just below 3.277590 m/s (E turns
+    # positive there: not a capsize), an unstable complex pair just above 4.345530 m/s
+    # (RH turns negative: not the weave speed) and just below 6.410484 m/s, the weave
+    # speed; E = e0 + e2 V^2 with e2 = 162.4 > 0 never turns negative: no capsize speed.
+    _, out, _ = run(capsys, "stability", "--bike", TWO)
+    lines = out.splitlines()
+    assert "  at 3.277590 m/s: E turns positive: a real root crosses zero into the left " \
+           "half-plane and becomes stable" in lines  # fmt: skip
+    assert "  at 4.345530 m/s: RH turns negative: a complex pair crosses the imaginary " \
+           "axis into the right half-plane and becomes unstable" in lines  # fmt: skip
+    assert "weave speed (lowest speed where the weave pair becomes stable, RH turning " \
+           "positive): 6.410484 m/s" in lines  # fmt: skip
+    assert "capsize speed (lowest speed where E turns negative, a real root becoming " \
+           "unstable): none" in lines  # fmt: skip
+    assert not any(ln.startswith("  at 6.410484") for ln in lines)  # it is the weave speed
+    p = load(TWO)
+    d = strict_json(_json_out(capsys, TWO))
+    (lo1, hi1), (lo2, _) = d["stable_ranges"]
+    assert [(r["low_crossing"], r["high_crossing"]) for r in d["ranges"]] == [
+        ("real_root_stabilising", "oscillation_destabilising"), ("weave_stabilising", None)
+    ]  # fmt: skip
+    below = _lapack(p, lo1 * (1 - 1e-4))
+    assert np.all(below[below.real > 0].imag == 0) and np.sum(below.real > 0) == 1
+    assert np.all(_lapack(p, lo1 * (1 + 1e-4)).real < 0)
+    for v in (hi1 * (1 + 1e-4), lo2 * (1 - 1e-4)):
+        lam = _lapack(p, v)
+        assert np.sum(lam.real > 0) == 2 and np.all(lam[lam.real > 0].imag != 0)
+    assert np.all(_lapack(p, lo2 * (1 + 1e-4)).real < 0)
+    assert d["capsize_speed"] is None and d["coefficients"]["e2"] > 0
+    assert d["weave_speed"] == lo2
+
+
+def _json_out(capsys, bike: str) -> str:
+    _, out, _ = run(capsys, "stability", "--bike", bike, "--json")
+    return out
+
+
+def test_gyro_free_weave_speed_is_its_range_start(capsys):
+    # Papadopoulos 1987 section IV, first special case (gyro-free benchmark, spin inertia
+    # 1e-12 kg m^2): stable from 1438404.925 to 3328823.298 m/s. The low end is a weave
+    # crossing: exact Routh counts (rational arithmetic) give 2 right-half-plane roots at
+    # V (1 - 1e-6) and 0 at V (1 + 1e-6), and E = 4560 > 0 there (no root at zero), so a
+    # complex pair crosses the imaginary axis. It is now the weave speed (it was 'none').
+    from fractions import Fraction
+
+    _, out, err = run(capsys, "stability", "--bike", "benchmark_gyro_free")
+    assert "weave speed (lowest speed where the weave pair becomes stable, RH turning " \
+           "positive): 1438404.925284 m/s" in out.splitlines()  # fmt: skip
+    assert err.count("whipple: warning:") == 1  # beyond the physical speed limit
+    d = strict_json(_json_out(capsys, "benchmark_gyro_free"))
+    lo, hi = d["stable_range"]
+    assert d["weave_speed"] == lo and d["capsize_speed"] == hi
+    assert d["ranges"][0]["low_crossing"] == "weave_stabilising"
+    k = {n: Fraction(x) for n, x in d["coefficients"].items()}
+
+    def quartic(v: Fraction) -> list[Fraction]:
+        u = v * v
+        return [k["a0"], k["b1"] * v, k["c0"] + k["c2"] * u,
+                (k["d1"] + k["d3"] * u) * v, k["e0"] + k["e2"] * u]  # fmt: skip
+
+    bench = load("benchmark")
+    kb = {
+        n: Fraction(x)
+        for n, x in strict_json(_json_out(capsys, "benchmark"))["coefficients"].items()
+    }
+    for vb in (1, 3, 5, 7):  # the exact count agrees with LAPACK where LAPACK is accurate
+        u = Fraction(vb * vb)
+        q = [kb["a0"], kb["b1"] * vb, kb["c0"] + kb["c2"] * u, (kb["d1"] + kb["d3"] * u) * vb,
+             kb["e0"] + kb["e2"] * u]  # fmt: skip
+        assert _routh_unstable_count(q) == np.sum(_lapack(bench, vb).real > 0)
+    v = Fraction(lo)
+    assert _routh_unstable_count(quartic(v * (1 - Fraction(1, 10**6)))) == 2
+    assert _routh_unstable_count(quartic(v * (1 + Fraction(1, 10**6)))) == 0
+    assert 4500 < float(quartic(v)[4]) < 4600
+    mid = Fraction(lo + hi) / 2
+    assert _routh_unstable_count(quartic(mid)) == 0
+    assert _routh_unstable_count(quartic(Fraction(hi) * (1 + Fraction(1, 10**6)))) == 1
