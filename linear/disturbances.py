@@ -32,7 +32,7 @@ import numpy as np
 
 from .papadopoulos import P17, appendix_a
 from .parameters import ParameterSet
-from .steady import _det, _p17, _speed_poly, assemblies, positive_intervals
+from .steady import _det, _p17, _speed_poly, assemblies, det_k_is_zero, positive_intervals
 
 __all__ = [
     "fixed_lines",
@@ -150,9 +150,10 @@ def sidewind(
     Returns
     -------
     dict of str to ndarray
-        ``M_chi``, ``M_psi`` (N m); ``chi``, ``psi`` (rad, steady; infinite where
-        ``det K = 0``); ``bike_ratio`` ``K_psichi / K_chichi`` and ``wind_ratio``
-        ``M_psi / M_chi`` (1; ``inf`` for ``M_chi = 0``); ``initial_ratio``
+        ``M_chi``, ``M_psi`` (N m); ``chi``, ``psi`` (rad, steady; NaN where
+        ``det K = 0``: no steady state); ``detK_zero`` (bool, see
+        :func:`linear.steady.det_k_is_zero`); ``bike_ratio`` ``K_psichi / K_chichi``
+        and ``wind_ratio`` ``M_psi / M_chi`` (1; ``inf`` for ``M_chi = 0``); ``initial_ratio``
         ``psi'' / chi''`` (1); ``chi_ddot0``, ``psi_ddot0`` (rad/s^2).
     """
     q = _p17(p)
@@ -161,7 +162,8 @@ def sidewind(
     xr, pr = point_force_moments(q, rear_force, rear_point, "rear")
     mx, mp = float(xf + xr), float(pf + pr)
     m, _, k = appendix_a(q, v)
-    det = _det(k)
+    zero = det_k_is_zero(k)
+    det = np.where(zero, np.nan, _det(k))
     with np.errstate(divide="ignore", invalid="ignore"):
         chi = (k[..., 1, 1] * mx - k[..., 0, 1] * mp) / det
         psi = (-k[..., 1, 0] * mx + k[..., 0, 0] * mp) / det
@@ -181,6 +183,7 @@ def sidewind(
         "initial_ratio": init + z,
         "chi_ddot0": chi_dd + z,
         "psi_ddot0": psi_dd + z,
+        "detK_zero": zero,
     }
 
 
@@ -225,8 +228,9 @@ def misalignment(
         steer moment, left positive) with its parts ``straight_M_psi_lean`` (from the
         lean, ``K_psichi chi + K_psipsi(0) psi``) and ``straight_M_psi_load`` (from the
         offset load, ``-e N_f sin(lambda)``); ``free_chi``, ``free_psi`` (rad): the steady
-        hands-off state (a turn; reached only where self-stable); ``free_curvature``
-        (1/m, left positive).
+        hands-off state (a turn; reached only where self-stable; NaN where ``det K = 0``:
+        no steady state); ``free_curvature`` (1/m, left positive); ``detK_zero`` (bool,
+        see :func:`linear.steady.det_k_is_zero`).
     """
     if not np.isfinite(offset):
         raise ValueError(f"offset: must be a finite number of metres, got {offset!r}")
@@ -241,7 +245,8 @@ def misalignment(
     _, _, k = appendix_a(q, v)
     shift = toe / cl
     f = load - (k - k0)[..., :, 1] * shift
-    det = _det(k)
+    zero = det_k_is_zero(k)
+    det = np.where(zero, np.nan, _det(k))
     with np.errstate(divide="ignore", invalid="ignore"):
         chi = (k[..., 1, 1] * f[..., 0] - k[..., 0, 1] * f[..., 1]) / det
         psi = (-k[..., 1, 0] * f[..., 0] + k[..., 0, 0] * f[..., 1]) / det
@@ -258,6 +263,7 @@ def misalignment(
         "free_chi": chi,
         "free_psi": psi,
         "free_curvature": (psi + shift) * cl / q["c_w"],
+        "detK_zero": zero,
     }
 
 

@@ -32,6 +32,7 @@ __all__ = [
     "eigenvalues",
     "steady_turning",
     "det_k_zero_speeds",
+    "det_k_is_zero",
     "positive_intervals",
     "MomentResponse",
     "constant_moment_response",
@@ -104,6 +105,34 @@ def _det(k: np.ndarray) -> np.ndarray:
     return k[..., 0, 0] * k[..., 1, 1] - k[..., 0, 1] * k[..., 1, 0]
 
 
+#: Relative size below which ``det K`` counts as zero (see :func:`det_k_is_zero`).
+DET_K_RTOL = 1e-9
+
+
+def det_k_is_zero(k: np.ndarray) -> np.ndarray:
+    """Where ``det K = 0`` to rounding: no steady state, and not asymptotically stable.
+
+    ``det K = K_chichi K_psipsi - K_chipsi K_psichi`` is taken as zero where
+    ``|det K| <= DET_K_RTOL (|K_chichi K_psipsi| + |K_chipsi K_psichi|)`` (both terms
+    in N^2 m^2/rad^2): at a computed capsize speed the two products cancel to
+    about 1e-14 of their size, and for designs such as ``primitive_1a`` they cancel at
+    every speed. ``K^-1 f`` is then undefined (the linear equations give no steady
+    state) and the zero eigenvalue means no asymptotic stability.
+
+    Parameters
+    ----------
+    k : ndarray, shape (..., 2, 2)
+        Stiffness matrices (N m/rad).
+
+    Returns
+    -------
+    ndarray of bool
+        One flag per matrix.
+    """
+    scale = np.abs(k[..., 0, 0] * k[..., 1, 1]) + np.abs(k[..., 0, 1] * k[..., 1, 0])
+    return np.abs(_det(k)) <= DET_K_RTOL * scale
+
+
 def steady_turning(p: P17 | ParameterSet, speed: float | np.ndarray) -> dict[str, np.ndarray]:
     """Steady turning against speed (section V, "Effect of steer torque" / "lean torque").
 
@@ -132,17 +161,22 @@ def steady_turning(p: P17 | ParameterSet, speed: float | np.ndarray) -> dict[str
     -------
     dict of str to ndarray
         ``K_chichi, K_chipsi, K_psichi, K_psipsi`` (N m/rad), ``detK`` (N^2 m^2/rad^2;
-        equal to ``E`` of the quartic), ``torque_per_steer`` (N m/rad),
+        equal to ``E`` of the quartic; exactly 0 where ``detK_zero``),
+        ``torque_per_steer`` (N m/rad),
         ``lean_per_steer`` (rad/rad), ``curvature_per_steer`` (1/(m rad)),
         ``torque_per_curvature`` (N m^2), ``lean_per_curvature`` (rad m),
         ``lean_per_lean_moment``, ``steer_per_lean_moment`` (rad/(N m)),
-        ``straight_steer_moment_per_lean_moment`` (1). Entries divided by ``det K`` are
-        infinite where ``det K = 0``.
+        ``straight_steer_moment_per_lean_moment`` (1); ``detK_zero`` (bool,
+        :func:`det_k_is_zero`). Entries divided by ``det K`` are NaN where ``det K = 0``
+        (no steady state).
     """
     q = _p17(p)
     v = np.asarray(speed, dtype=float)
     _, _, k = appendix_a(q, v)
     det = _det(k)
+    zero = det_k_is_zero(k)
+    det = np.where(zero, 0.0, det)
+    det_or_nan = np.where(zero, np.nan, det)
     kap = np.cos(q["lambda"]) / q["c_w"]
     with np.errstate(divide="ignore", invalid="ignore"):
         tps = det / k[..., 0, 0]
@@ -158,9 +192,10 @@ def steady_turning(p: P17 | ParameterSet, speed: float | np.ndarray) -> dict[str
             "curvature_per_steer": kap + 0 * v,
             "torque_per_curvature": tps / kap,
             "lean_per_curvature": lps / kap,
-            "lean_per_lean_moment": k[..., 1, 1] / det,
-            "steer_per_lean_moment": -k[..., 1, 0] / det,
+            "lean_per_lean_moment": k[..., 1, 1] / det_or_nan,
+            "steer_per_lean_moment": -k[..., 1, 0] / det_or_nan,
             "straight_steer_moment_per_lean_moment": k[..., 1, 0] / k[..., 0, 0] + 0 * v,
+            "detK_zero": zero,
         }
 
 
@@ -216,18 +251,24 @@ def det_k_zero_speeds(p: P17 | ParameterSet) -> dict[str, object]:
     -------
     dict
         ``poly``: ``[c0, c1, c2]`` of ``det K = c0 + c1 V + c2 V^2``
-        (N^2 m^2/rad^2, per m/s, per m^2/s^2); ``speeds``: the positive zeros (m/s),
-        ascending.
+        (N^2 m^2/rad^2, per m/s, per m^2/s^2), coefficients below rounding
+        (:data:`DET_K_RTOL` of the products at ``V = 0, +-1``) set to 0; ``speeds``: the
+        positive zeros (m/s), ascending; ``everywhere``: True where ``det K = 0`` at
+        every speed (then ``speeds`` is empty).
     """
     q = _p17(p)
+    ks = [np.asarray(appendix_a(q, v)[2], dtype=float) for v in (0.0, 1.0, -1.0)]
+    scale = max(abs(k[0, 0] * k[1, 1]) + abs(k[0, 1] * k[1, 0]) for k in ks)
     poly = _speed_poly(lambda v: float(_det(appendix_a(q, v)[2])))
+    poly = np.where(np.abs(poly) <= DET_K_RTOL * scale, 0.0, poly)
     c = np.trim_zeros(poly, "b")
+    everywhere = c.size == 0
     zeros = []
     if c.size > 1:
         zeros = sorted(
             float(r.real) for r in np.roots(c[::-1]) if abs(r.imag) < 1e-9 and r.real > 0
         )
-    return {"poly": poly, "speeds": zeros}
+    return {"poly": poly, "speeds": zeros, "everywhere": bool(everywhere)}
 
 
 def steady_turn_torque(p: P17 | ParameterSet, speed: float | np.ndarray) -> dict[str, np.ndarray]:
@@ -522,13 +563,17 @@ class MomentResponse:
     initial_chi_ddot, initial_psi_ddot : float
         Accelerations at ``t = 0+`` (rad/s^2): ``M^-1 f``.
     steady_chi, steady_psi : float
-        The steady prediction ``K^-1 f`` (rad); reached only if ``stable``.
+        The steady prediction ``K^-1 f`` (rad); reached only if ``stable``; NaN where
+        ``det K = 0`` (no steady state).
     psi_sign_changes, chi_sign_changes : list of float
         Times (s) where ``psi`` and ``chi`` change sign after ``t = 0``.
     eigenvalues : ndarray of complex
         Of the unforced equations at this speed (1/s).
     stable : bool
-        All eigenvalues with negative real part.
+        All eigenvalues with negative real part (False where ``det K = 0``: a zero
+        eigenvalue).
+    detK_zero : bool
+        ``det K = 0`` at this speed (:func:`det_k_is_zero`).
     """
 
     speed: float
@@ -543,6 +588,7 @@ class MomentResponse:
     chi_sign_changes: list[float]
     eigenvalues: np.ndarray
     stable: bool
+    detK_zero: bool = False
 
 
 def _crossings(sol, index: int, t: np.ndarray) -> list[float]:
@@ -610,8 +656,8 @@ def constant_moment_response(
     forces = contact_forces(q, float(speed), x[0], x[1], x[2], x[3], acc[0], acc[1])
     hist = ForcedResponse(t, x[0], x[1], x[2], x[3], acc[0], acc[1], np.full_like(t, f[1]), forces)
     eig = np.linalg.eigvals(a)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        final = np.linalg.solve(k, f) if abs(np.linalg.det(k)) > 0 else np.full(2, np.inf)
+    zero = bool(det_k_is_zero(k))
+    final = np.full(2, np.nan) if zero else np.linalg.solve(k, f)
     acc0 = minv @ f
     return MomentResponse(
         speed=float(speed),
@@ -625,7 +671,8 @@ def constant_moment_response(
         psi_sign_changes=_crossings(sol, 1, t),
         chi_sign_changes=_crossings(sol, 0, t),
         eigenvalues=eig[np.argsort(-eig.real)],
-        stable=bool(np.all(eig.real < 0)),
+        stable=bool(np.all(eig.real < 0)) and not zero,
+        detK_zero=zero,
     )
 
 

@@ -76,8 +76,9 @@ def plot_moment_response(resp, ax=None):
     h = resp.history
     ax.plot(h.t, h.chi, color="C0", label="lean χ (right)")
     ax.plot(h.t, h.psi, color="C1", label="steer ψ (left)")
-    ax.axhline(resp.steady_chi, color="C0", ls="--", lw=0.8, label="K⁻¹f: χ")
-    ax.axhline(resp.steady_psi, color="C1", ls="--", lw=0.8, label="K⁻¹f: ψ")
+    if np.isfinite(resp.steady_chi) and np.isfinite(resp.steady_psi):  # none at det K = 0
+        ax.axhline(resp.steady_chi, color="C0", ls="--", lw=0.8, label="K⁻¹f: χ")
+        ax.axhline(resp.steady_psi, color="C1", ls="--", lw=0.8, label="K⁻¹f: ψ")
     for t in resp.psi_sign_changes:
         ax.axvline(t, color="C1", ls=":", lw=0.8)
     ax.axhline(0.0, color="k", lw=0.5)

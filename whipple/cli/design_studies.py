@@ -32,7 +32,7 @@ from whipple.cli.common import (
     write_text,
 )
 
-__all__ = ["add_study_parsers", "clean"]
+__all__ = ["SMALL_ANGLE", "add_study_parsers", "beyond_small_angles", "clean"]
 
 _COORDS = "report senses: chi lean right, psi steer left, M_psi turns left, +X right"
 
@@ -59,20 +59,74 @@ def clean(x):
     return x
 
 
-def _num(x: float | None, fmt: str = ".5g") -> str:
+#: Steady angles above this (rad) are flagged: outside the linear equations' range.
+SMALL_ANGLE = 0.5
+BEYOND = "(beyond the small-angle range of the linear equations)"
+NO_STEADY = "none (det K = 0: no steady state)"
+
+
+def _fmt(x: float | None, fmt: str = ".5g", none: str = "none") -> str:
+    """Text of one number: ``none`` for a missing value, ``∞``/``-∞``, never ``-0``."""
     if x is None:
-        return "∞"
-    if isinstance(x, float) and math.isinf(x):
+        return none
+    x = float(x)
+    if math.isnan(x):
+        return none
+    if math.isinf(x):
         return "∞" if x > 0 else "-∞"
-    if isinstance(x, float) and math.isnan(x):
-        return "-"
-    return format(x, fmt)
+    text = format(x + 0.0, fmt)
+    if text.startswith("-") and float(text) == 0.0:
+        text = text[1:]
+    return text
 
 
-def _ranges_text(ranges) -> str:
-    if not ranges:
-        return "none"
-    return ", ".join(f"{_num(lo, '.4f')} to {_num(hi, '.4f')}" for lo, hi in ranges)
+def _cell(x: float | None, width: int, fmt: str = ".5g", none: str = "none") -> str:
+    """:func:`_fmt` right-aligned in ``width`` characters, whatever the value."""
+    return _fmt(x, fmt, none).rjust(width)
+
+
+def _num(x: float | None, fmt: str = ".5g") -> str:
+    return _fmt(x, fmt)
+
+
+def _ranges_text(ranges, digits: int = 6) -> str:
+    """``lo to hi, ...`` (``∞`` for no end); empty string for no interval."""
+    return ", ".join(f"{_fmt(lo, f'.{digits}f')} to {_fmt(hi, f'.{digits}f')}" for lo, hi in ranges)
+
+
+def _poly_text(coeffs, var: str = "V") -> str:
+    """``c0 + c1 V - c2 V^2`` with zero terms left out (``0`` when all are zero)."""
+    terms = []
+    for i, c in enumerate(coeffs):
+        c = float(c)
+        if c == 0.0:
+            continue
+        mag = _fmt(abs(c), ".6g")
+        body = mag if i == 0 else f"{mag} {var}" if i == 1 else f"{mag} {var}^{i}"
+        if not terms:
+            terms.append(("-" if c < 0 else "") + body)
+        else:
+            terms.append(("- " if c < 0 else "+ ") + body)
+    return " ".join(terms) or "0"
+
+
+def beyond_small_angles(*angles: float | None) -> bool:
+    """True where any finite angle (rad) exceeds :data:`SMALL_ANGLE` in size."""
+    return any(
+        a is not None and math.isfinite(float(a)) and abs(float(a)) > SMALL_ANGLE for a in angles
+    )
+
+
+def _det_zero_note(det_zero: np.ndarray) -> list[str]:
+    if np.all(det_zero):
+        return ["none: det K = 0 at every speed - no steady state (JSON null)"]
+    if np.any(det_zero):
+        return ["none: det K = 0 at that speed - no steady state (JSON null)"]
+    return []
+
+
+def _stable_text(stable: bool, det_zero: bool) -> str:
+    return "no (E = 0)" if det_zero else "yes" if stable else "no"
 
 
 def _load(spec: str):
@@ -174,17 +228,15 @@ def _stable_flags(p, v: np.ndarray) -> np.ndarray:
 
 
 def _cmd_steady(args) -> int:
-    from whipple.linear import papadopoulos as pap
-    from whipple.linear.steady import as_p17, det_k_zero_speeds, steady_turning
+    from whipple.linear.steady import det_k_zero_speeds, steady_turning
 
     out, plot, _ = _outputs(args)
     p = _load(args.bike)
     v = parse_speeds(args.speeds)
     st = steady_turning(p, v)
     zeros = det_k_zero_speeds(p)
-    c = pap.coefficients(as_p17(p))
-    e = c.e0 + c.e2 * v * v
-    stable = _stable_flags(p, v)
+    det_zero = np.asarray(st["detK_zero"], dtype=bool)
+    stable = _stable_flags(p, v) & ~det_zero
     keys = [
         "detK",
         "torque_per_steer",
@@ -196,7 +248,12 @@ def _cmd_steady(args) -> int:
     ]
     rows = []
     for i, vi in enumerate(v):
-        row = {"speed": float(vi), "E": float(e[i]), "self_stable": bool(stable[i])}
+        row = {
+            "speed": float(vi),
+            "E": float(st["detK"][i]),
+            "detK_zero": bool(det_zero[i]),
+            "self_stable": bool(stable[i]),
+        }
         row.update({k: float(st[k][i]) for k in keys})
         rows.append(row)
     report = {
@@ -210,34 +267,52 @@ def _cmd_steady(args) -> int:
         ),
         "detK_poly": [float(x) for x in zeros["poly"]],
         "detK_zero_speeds": zeros["speeds"],
+        "detK_zero_everywhere": zeros["everywhere"],
         "rows": rows,
     }
     kap = report["curvature_per_steer"]
+    if zeros["everywhere"]:
+        det_line = (
+            "det K = E = 0 at every speed (N^2 m^2/rad^2): K^-1 does not exist, so no "
+            "steady state under a lean moment, and the bicycle is never self-stable"
+        )
+    else:
+        det_line = (
+            f"det K = E = {_poly_text(zeros['poly'])} (N^2 m^2/rad^2, V in m/s); "
+            "det K = 0 (capsize, E = 0) at "
+            + (", ".join(f"{s:.6f} m/s" for s in zeros["speeds"]) or "no positive speed")
+        )
     lines = [
         f"bicycle: {_name(p)}",
         f"steady turning (Papadopoulos 1987, section V); {_COORDS}",
-        f"curvature per unit steer cos(lambda)/c_w = {kap:.6g} 1/(m rad); "
-        f"K_chichi = {report['K_chichi']:.6g} N m/rad; straight-running M_psi/M_chi = "
-        f"K_psichi/K_chichi = {report['straight_steer_moment_per_lean_moment']:.6g}",
-        "det K = E = "
-        + " + ".join(f"{x:.6g} V^{i}" for i, x in enumerate(zeros["poly"]) if x != 0.0)
-        + "; det K = 0 (capsize, E = 0) at "
-        + (", ".join(f"{s:.6f} m/s" for s in zeros["speeds"]) or "no positive speed"),
+        f"curvature per unit steer cos(lambda)/c_w = {_fmt(kap, '.6g')} 1/(m rad); "
+        f"K_chichi = {_fmt(report['K_chichi'], '.6g')} N m/rad; straight-running "
+        "M_psi/M_chi = K_psichi/K_chichi = "
+        f"{_fmt(report['straight_steer_moment_per_lean_moment'], '.6g')}",
+        det_line,
         f"{'V m/s':>7} {'detK N2m2':>11} {'Mpsi/psi Nm/rad':>15} {'chi/psi':>9} "
         f"{'Mpsi/curv Nm2':>13} {'chi/curv rad m':>14} {'chi/Mchi rad/Nm':>15} "
-        f"{'psi/Mchi rad/Nm':>15} {'stable':>6}",
+        f"{'psi/Mchi rad/Nm':>15} {'stable':>10}",
     ]
-    for i, r in enumerate(rows):
+    last_sign = 0.0
+    for r in rows:
         flip = ""
-        if i and np.sign(rows[i - 1]["detK"]) != np.sign(r["detK"]):
+        sign = float(np.sign(r["detK"]))
+        if sign and last_sign and sign != last_sign:
             flip = "  <- det K changed sign"
+        last_sign = sign or last_sign
         lines.append(
-            f"{r['speed']:7.3f} {_num(r['detK'], '11.5g')} {_num(r['torque_per_steer'], '15.5g')} "
-            f"{_num(r['lean_per_steer'], '9.4g')} {_num(r['torque_per_curvature'], '13.5g')} "
-            f"{_num(r['lean_per_curvature'], '14.5g')} "
-            f"{_num(r['lean_per_lean_moment'], '15.5g')} "
-            f"{_num(r['steer_per_lean_moment'], '15.5g')} {'yes' if r['self_stable'] else 'no':>6}"
-            + flip
+            f"{r['speed']:7.3f} {_cell(r['detK'], 11)} {_cell(r['torque_per_steer'], 15)} "
+            f"{_cell(r['lean_per_steer'], 9, '.4g')} {_cell(r['torque_per_curvature'], 13)} "
+            f"{_cell(r['lean_per_curvature'], 14)} {_cell(r['lean_per_lean_moment'], 15)} "
+            f"{_cell(r['steer_per_lean_moment'], 15)} "
+            f"{_stable_text(r['self_stable'], r['detK_zero']):>10}" + flip
+        )
+    if det_zero.any():
+        lines.append(
+            f"none: det K = 0 at {'every' if det_zero.all() else 'that'} speed - K^-1 does "
+            "not exist (no steady state under a lean moment; JSON null); E = 0 also means a "
+            "zero root, so not self-stable"
         )
     _emit(args, report, lines, out)
     if plot is not None:
@@ -274,6 +349,9 @@ def _response_report(p, args):
         "final_psi": float(h.psi[-1]),
         "steady_chi": r.steady_chi,
         "steady_psi": r.steady_psi,
+        "detK_zero": r.detK_zero,
+        "beyond_small_angles": beyond_small_angles(r.steady_chi, r.steady_psi),
+        "final_beyond_small_angles": beyond_small_angles(h.chi[-1], h.psi[-1]),
         "peak_lateral_front": float(np.max(np.abs(h.forces["lateral_f"]))),
         "peak_lateral_rear": float(np.max(np.abs(h.forces["lateral_r"]))),
     }
@@ -298,8 +376,16 @@ def _history_csv(target, r) -> None:
     )  # fmt: skip
 
 
-def _direction(x: float, left: str, right: str) -> str:
-    return left if x > 0 else right if x < 0 else "none"
+def _direction(x: float, positive: str, negative: str) -> str:
+    if not math.isfinite(x):
+        return "none"
+    return positive if x > 0 else negative if x < 0 else "neither"
+
+
+def _sign_changes(name: str, times: list[float]) -> str:
+    if not times:
+        return f"{name} does not change sign"
+    return f"{name} changes sign at t = " + ", ".join(f"{t:.4f}" for t in times) + " s"
 
 
 def _cmd_response(args) -> int:
@@ -308,32 +394,43 @@ def _cmd_response(args) -> int:
     r, rep = _response_report(p, args)
     if not r.stable:
         warn_line(
-            f"{_name(p)} is not self-stable at {r.speed:g} m/s: the motion does not settle "
-            "at K^-1 f"
+            f"{_name(p)} is not self-stable at {r.speed:g} m/s: "
+            + (
+                "det K = 0, so there is no steady state"
+                if r.detK_zero
+                else "the motion does not settle at K^-1 f"
+            )
         )
     what = "M_psi (steer, + turns left)" if r.moment == "steer" else "M_chi (lean, + tips right)"
-
-    def times(ts):
-        return ", ".join(f"{t:.4f}" for t in ts) or "none"
-
+    label = f"{'steady K^-1 f (rad)':<34}"
+    if r.detK_zero:
+        steady = [f"{label} {NO_STEADY}", f"{'final direction':<34} none (no steady state)"]
+    else:
+        steady = [
+            f"{label} {_cell(r.steady_chi, 15, '.6g')} {_cell(r.steady_psi, 15, '.6g')}"
+            + (f"  {BEYOND}" if rep["beyond_small_angles"] else ""),
+            f"{'final direction':<34} {_direction(r.steady_chi, 'right', 'left'):>15} "
+            f"{_direction(r.steady_psi, 'left', 'right'):>15}",
+        ]
     lines = [
         f"bicycle: {_name(p)}",
         f"constant {what} = {r.magnitude:g} N m from rest at {r.speed:g} m/s for "
         f"{args.duration:g} s (Papadopoulos 1987, section V); self-stable: "
-        f"{'yes' if r.stable else 'no'}",
+        f"{_stable_text(r.stable, r.detK_zero)}",
         f"{'quantity':<34} {'chi (lean) rad':>15} {'psi (steer) rad':>15}",
-        f"{'acceleration at t=0+ (rad/s^2)':<34} {r.initial_chi_ddot:15.6g} "
-        f"{r.initial_psi_ddot:15.6g}",
+        f"{'acceleration at t=0+ (rad/s^2)':<34} {_cell(r.initial_chi_ddot, 15, '.6g')} "
+        f"{_cell(r.initial_psi_ddot, 15, '.6g')}",
         f"{'initial direction':<34} {_direction(r.initial_chi_ddot, 'right', 'left'):>15} "
         f"{_direction(r.initial_psi_ddot, 'left', 'right'):>15}",
-        f"{'value at end of run (rad)':<34} {rep['final_chi']:15.6g} {rep['final_psi']:15.6g}",
-        f"{'steady K^-1 f (rad)':<34} {r.steady_chi:15.6g} {r.steady_psi:15.6g}",
-        f"{'final direction':<34} {_direction(r.steady_chi, 'right', 'left'):>15} "
-        f"{_direction(r.steady_psi, 'left', 'right'):>15}",
-        f"sign changes of psi at t = {times(r.psi_sign_changes)} s; of chi at t = "
-        f"{times(r.chi_sign_changes)} s",
-        f"peak side force perpendicular to the wheel: front {rep['peak_lateral_front']:.4g} N, "
-        f"rear {rep['peak_lateral_rear']:.4g} N",
+        f"{'value at end of run (rad)':<34} {_cell(rep['final_chi'], 15, '.6g')} "
+        f"{_cell(rep['final_psi'], 15, '.6g')}"
+        + (f"  {BEYOND}" if rep["final_beyond_small_angles"] else ""),
+        *steady,
+        f"sign changes: {_sign_changes('psi', r.psi_sign_changes)}; "
+        f"{_sign_changes('chi', r.chi_sign_changes)}",
+        "peak side force perpendicular to the wheel: front "
+        f"{_fmt(rep['peak_lateral_front'], '.4g')} N, rear "
+        f"{_fmt(rep['peak_lateral_rear'], '.4g')} N",
     ]
     _emit(args, rep, lines, out)
     if csv_out is not None:
@@ -368,7 +465,8 @@ def _cmd_sidewind(args) -> int:
     ay, az, a0 = lines_geo["front_line"]
     front_ahead = fp[0] - (a0 - az * fp[1]) / ay
     w = sidewind(p, v, args.front_force, fp, args.rear_force, rp)
-    stable = _stable_flags(p, v)
+    det_zero = np.asarray(w["detK_zero"], dtype=bool)
+    stable = _stable_flags(p, v) & ~det_zero
     parts = {
         "front": [float(x) for x in point_force_moments(p, args.front_force, fp, "front")],
         "rear": [float(x) for x in point_force_moments(p, args.rear_force, rp, "rear")],
@@ -401,7 +499,9 @@ def _cmd_sidewind(args) -> int:
                 "speed": float(vi),
                 "chi": float(w["chi"][i]),
                 "psi": float(w["psi"][i]),
+                "detK_zero": bool(det_zero[i]),
                 "self_stable": bool(stable[i]),
+                "beyond_small_angles": beyond_small_angles(w["chi"][i], w["psi"][i]),
             }
             for i, vi in enumerate(v)
         ],
@@ -411,26 +511,30 @@ def _cmd_sidewind(args) -> int:
         f"bicycle: {_name(p)}",
         f"side forces and 'fixed lines' (Papadopoulos 1987, section V, Fig. 4); {_COORDS}",
         "rear fixed line: vertical through P_r (y = 0); front fixed line: P_f = "
-        f"({lines_geo['P_f'][0]:.4f}, 0) to P'' = "
-        + ("none (vertical steer axis)" if pp is None else f"(0, {pp[1]:.4f}) m"),
-        f"front force {args.front_force:g} N at (y, z) = ({fp[0]:.4f}, {fp[1]:.4f}) m, "
-        f"{front_ahead:+.4f} m ahead of its fixed line: M_chi = {parts['front'][0]:.5g}, "
-        f"M_psi = {parts['front'][1]:.5g} N m",
-        f"rear force {args.rear_force:g} N at (y, z) = ({rp[0]:.4f}, {rp[1]:.4f}) m, "
-        f"{rp[0]:+.4f} m ahead of its fixed line: M_chi = {parts['rear'][0]:.5g}, "
-        f"M_psi = {parts['rear'][1] + 0.0:.5g} N m",
-        f"(M_chi)_w = {mx:.6g} N m, (M_psi)_w = {mp:.6g} N m",
-        f"steady psi = 0 needs K_psichi/K_chichi = (M_psi)_w/(M_chi)_w: {bike:.6g} vs "
-        f"{_num(wind, '.6g')} -> {'yes' if psi_zero else 'no'}",
-        f"initial psi''/chi'' = {report['initial_ratio']:.6g} (chi'' = "
-        f"{report['initial_chi_ddot']:.5g}, psi'' = {report['initial_psi_ddot']:.5g} rad/s^2)",
-        f"{'V m/s':>7} {'chi rad':>12} {'psi rad':>12} {'stable':>6}",
+        f"({_fmt(lines_geo['P_f'][0], '.4f')}, 0) to P'' = "
+        + ("none (vertical steer axis)" if pp is None else f"(0, {_fmt(pp[1], '.4f')}) m"),
+        f"front force {_fmt(args.front_force, 'g')} N at (y, z) = ({_fmt(fp[0], '.4f')}, "
+        f"{_fmt(fp[1], '.4f')}) m, {_fmt(front_ahead, '+.4f')} m ahead of its fixed line: "
+        f"M_chi = {_fmt(parts['front'][0])}, M_psi = {_fmt(parts['front'][1])} N m",
+        f"rear force {_fmt(args.rear_force, 'g')} N at (y, z) = ({_fmt(rp[0], '.4f')}, "
+        f"{_fmt(rp[1], '.4f')}) m, {_fmt(rp[0], '+.4f')} m ahead of its fixed line: "
+        f"M_chi = {_fmt(parts['rear'][0])}, M_psi = {_fmt(parts['rear'][1])} N m",
+        f"(M_chi)_w = {_fmt(mx, '.6g')} N m, (M_psi)_w = {_fmt(mp, '.6g')} N m",
+        f"steady psi = 0 needs K_psichi/K_chichi = (M_psi)_w/(M_chi)_w: {_fmt(bike, '.6g')} vs "
+        f"{_fmt(wind, '.6g')} -> {'yes' if psi_zero else 'no'}"
+        + (" (but det K = 0 at every speed: no steady state)" if np.all(det_zero) else ""),
+        f"initial psi''/chi'' = {_fmt(report['initial_ratio'], '.6g')} (chi'' = "
+        f"{_fmt(report['initial_chi_ddot'])}, psi'' = {_fmt(report['initial_psi_ddot'])} "
+        "rad/s^2)",
+        f"{'V m/s':>7} {'chi rad':>12} {'psi rad':>12} {'stable':>10}",
     ]
     for r in report["rows"]:
         lines.append(
-            f"{r['speed']:7.3f} {_num(r['chi'], '12.5g')} {_num(r['psi'], '12.5g')} "
-            f"{'yes' if r['self_stable'] else 'no':>6}"
+            f"{r['speed']:7.3f} {_cell(r['chi'], 12)} {_cell(r['psi'], 12)} "
+            f"{_stable_text(r['self_stable'], r['detK_zero']):>10}"
+            + (f"  {BEYOND}" if r["beyond_small_angles"] else "")
         )
+    lines += _det_zero_note(det_zero)
     _emit(args, report, lines, out)
     if plot is not None:
         from whipple.linear.steady_plotting import plot_fixed_lines
@@ -451,7 +555,8 @@ def _cmd_misalignment(args) -> int:
     p = _load(args.bike)
     v = parse_speeds(args.speeds)
     m = misalignment(p, v, offset=args.offset, toe=args.toe)
-    stable = _stable_flags(p, v)
+    det_zero = np.asarray(m["detK_zero"], dtype=bool)
+    stable = _stable_flags(p, v) & ~det_zero
     report = {
         "bike": _name(p),
         "conventions": _COORDS,
@@ -462,13 +567,18 @@ def _cmd_misalignment(args) -> int:
         "straight_M_psi": float(m["straight_M_psi"][0]),
         "straight_M_psi_lean": float(m["straight_M_psi_lean"][0]),
         "straight_M_psi_load": float(m["straight_M_psi_load"][0]),
+        "straight_beyond_small_angles": beyond_small_angles(
+            m["straight_psi"][0], m["straight_chi"][0]
+        ),
         "rows": [
             {
                 "speed": float(vi),
                 "free_chi": float(m["free_chi"][i]),
                 "free_psi": float(m["free_psi"][i]),
                 "free_curvature": float(m["free_curvature"][i]),
+                "detK_zero": bool(det_zero[i]),
                 "self_stable": bool(stable[i]),
+                "beyond_small_angles": beyond_small_angles(m["free_chi"][i], m["free_psi"][i]),
             }
             for i, vi in enumerate(v)
         ],
@@ -477,18 +587,23 @@ def _cmd_misalignment(args) -> int:
         f"bicycle: {_name(p)}",
         f"misalignment (Papadopoulos 1987, section V): front contact {args.offset:g} m to the "
         f"right, front wheel toe {args.toe:g} rad to the left; {_COORDS}",
-        f"ridden straight: (a) psi = {report['straight_psi']:.6g} rad, (b) chi = "
-        f"{report['straight_chi']:.6g} rad, (c) rider's M_psi = "
-        f"{report['straight_M_psi']:.6g} N m (from the lean {report['straight_M_psi_lean']:.5g},"
-        f" from the offset load {report['straight_M_psi_load']:.5g})",
+        f"ridden straight: (a) psi = {_fmt(report['straight_psi'], '.6g')} rad, (b) chi = "
+        f"{_fmt(report['straight_chi'], '.6g')} rad, (c) rider's M_psi = "
+        f"{_fmt(report['straight_M_psi'], '.6g')} N m (from the lean "
+        f"{_fmt(report['straight_M_psi_lean'], '.5g')}, from the offset load "
+        f"{_fmt(report['straight_M_psi_load'], '.5g')})"
+        + (f" {BEYOND}" if report["straight_beyond_small_angles"] else ""),
         "hands off, steady (reached only where self-stable):",
-        f"{'V m/s':>7} {'chi rad':>12} {'psi rad':>12} {'curv 1/m':>12} {'stable':>6}",
+        f"{'V m/s':>7} {'chi rad':>12} {'psi rad':>12} {'curv 1/m':>12} {'stable':>10}",
     ]
     for r in report["rows"]:
         lines.append(
-            f"{r['speed']:7.3f} {_num(r['free_chi'], '12.5g')} {_num(r['free_psi'], '12.5g')} "
-            f"{_num(r['free_curvature'], '12.5g')} {'yes' if r['self_stable'] else 'no':>6}"
+            f"{r['speed']:7.3f} {_cell(r['free_chi'], 12)} {_cell(r['free_psi'], 12)} "
+            f"{_cell(r['free_curvature'], 12)} "
+            f"{_stable_text(r['self_stable'], r['detK_zero']):>10}"
+            + (f"  {BEYOND}" if r["beyond_small_angles"] else "")
         )
+    lines += _det_zero_note(det_zero)
     _emit(args, report, lines, out)
     return 0
 
@@ -530,6 +645,13 @@ def _history(spec: str, t_end: float, n: int):
     if data.ndim != 2 or data.shape[0] < 4:
         raise ValueError(f"steer-history: {spec} needs at least 4 rows of t,psi")
     return (data[:, 0], *sampled_history(data[:, 0], data[:, 1]))
+
+
+def _root(z: complex) -> str:
+    """A complex root in 22 characters: real part, signed imaginary part, ``j``."""
+    im = _fmt(abs(z.imag), ".4g")
+    sign = "-" if z.imag < 0 and im != "0" else "+"
+    return f"{_cell(z.real, 10, '.4g')}{(sign + im).rjust(10)}j".rjust(22)
 
 
 def _isnum(s: str) -> bool:
@@ -584,25 +706,35 @@ def _cmd_tricycle(args) -> int:
     lines = [
         f"bicycle: {_name(p)}",
         f"tricycle: steer equation with chi = 0 (Papadopoulos 1987, Appendix B); {_COORDS}",
-        f"M_psipsi = {rng['M_psipsi']:.6g} kg m^2, C_psipsi = {rng['C_poly'][1]:.6g} V, "
-        f"K_psipsi = {rng['K_poly'][0]:.6g} + {rng['K_poly'][2]:.6g} V^2",
-        f"hands-off stable forward: {_ranges_text(rng['forward'])} m/s; backward "
-        f"(shopping cart): {_ranges_text(rng['backward'])} m/s of backward speed",
+        f"M_psipsi = {_fmt(rng['M_psipsi'], '.6g')} kg m^2, C_psipsi = "
+        f"{_poly_text(rng['C_poly'])} (N m s/rad), K_psipsi = {_poly_text(rng['K_poly'])} "
+        "(N m/rad; V in m/s)",
+        "hands-off stable forward: "
+        + (
+            f"{_ranges_text(rng['forward'])} m/s"
+            if rng["forward"]
+            else "stable at no forward speed"
+        )
+        + "; backward (shopping cart): "
+        + (
+            f"{_ranges_text(rng['backward'])} m/s of backward speed"
+            if rng["backward"]
+            else "stable at no backward speed"
+        ),
         f"{'V m/s':>8} {'C Nms/rad':>11} {'K Nm/rad':>11} {'root 1 1/s':>22} "
         f"{'root 2 1/s':>22} {'stable':>6}",
     ]
     for i, r in enumerate(report["rows"]):
         r1, r2 = tri.eigenvalues[i]
         lines.append(
-            f"{r['speed']:8.3f} {r['C_psipsi']:11.5g} {r['K_psipsi']:11.5g} "
-            f"{r1.real:10.4g}{r1.imag:+10.4g}j {r2.real:10.4g}{r2.imag:+10.4g}j "
-            f"{'yes' if r['stable'] else 'no':>6}"
+            f"{r['speed']:8.3f} {_cell(r['C_psipsi'], 11)} {_cell(r['K_psipsi'], 11)} "
+            f"{_root(r1)} {_root(r2)} {'yes' if r['stable'] else 'no':>6}"
         )
     lines.append(
         f"lean-free turn {args.steer_history} at {args.speed:g} m/s: peak |M_psi| = "
-        f"{hist['peak_M_psi']:.5g} N m, peak |M_chi| = {hist['peak_M_chi']:.5g} N m; at the "
-        f"end psi = {hist['final_psi']:.5g} rad, M_psi = {hist['final_M_psi']:.5g} N m, "
-        f"M_chi = {hist['final_M_chi']:.5g} N m"
+        f"{_fmt(hist['peak_M_psi'])} N m, peak |M_chi| = {_fmt(hist['peak_M_chi'])} N m; at "
+        f"the end psi = {_fmt(hist['final_psi'])} rad, M_psi = {_fmt(hist['final_M_psi'])} "
+        f"N m, M_chi = {_fmt(hist['final_M_chi'])} N m"
     )
     _emit(args, report, lines, out)
     if csv_out is not None:
@@ -635,7 +767,14 @@ def _cmd_side_forces(args) -> int:
     h = r.history
     keys = ["chi", "F_Xr", "F_Xf", "lateral_r", "lateral_f", "lateral_r_printed"]
     keys += ["lateral_f_printed", "total", "m_a"]
-    rows = [{"speed": float(vi), **{k: float(f[k][i]) for k in keys}} for i, vi in enumerate(v)]
+    rows = [
+        {
+            "speed": float(vi),
+            **{k: float(f[k][i]) for k in keys},
+            "beyond_small_angles": beyond_small_angles(f["chi"][i], args.steer),
+        }
+        for i, vi in enumerate(v)
+    ]
     peaks = {}
     for k in ("F_Xr", "F_Xf", "lateral_r", "lateral_f"):
         i = int(np.argmax(np.abs(h.forces[k])))
@@ -666,16 +805,18 @@ def _cmd_side_forces(args) -> int:
     ]
     for row in rows:
         lines.append(
-            f"{row['speed']:7.3f} {_num(row['chi'], '10.4g')} {_num(row['F_Xr'], '10.4g')} "
-            f"{_num(row['F_Xf'], '10.4g')} {_num(row['lateral_r'], '10.4g')} "
-            f"{_num(row['lateral_f'], '10.4g')} {_num(row['total'], '10.4g')} "
-            f"{_num(row['m_a'], '10.4g')}"
+            f"{row['speed']:7.3f} "
+            + " ".join(_cell(row[k], 10, ".4g") for k in ("chi", "F_Xr", "F_Xf"))
+            + " "
+            + " ".join(_cell(row[k], 10, ".4g") for k in ("lateral_r", "lateral_f", "total"))
+            + f" {_cell(row['m_a'], 10, '.4g')}"
+            + (f"  {BEYOND}" if row["beyond_small_angles"] else "")
         )
     what = "M_psi" if r.moment == "steer" else "M_chi"
     lines.append(
         f"transient: constant {what} = {r.magnitude:g} N m at {r.speed:g} m/s for "
         f"{args.duration:g} s; peaks: "
-        + ", ".join(f"{k} {d['value']:.4g} N at {d['t']:.3f} s" for k, d in peaks.items())
+        + ", ".join(f"{k} {_fmt(d['value'], '.4g')} N at {d['t']:.3f} s" for k, d in peaks.items())
     )
     _emit(args, report, lines, out)
     if csv_out is not None:
@@ -747,14 +888,15 @@ def _cmd_lean_steer(args) -> int:
         f"bicycle: {name}",
         f"steer law psi = -k0 chi with k0 = {args.gain:g} (Papadopoulos 1987, section IV, "
         "Appendix B): reduced lean equation a chi'' + b chi' + c chi = M_chi",
-        f"stable for V in {_ranges_text(ranges)} m/s",
+        f"stable for V in {_ranges_text(ranges)} m/s" if ranges else "stable at no speed",
         f"{'V m/s':>7} {'a kg m2':>10} {'b Nms/rad':>10} {'c Nm/rad':>10} {'stable':>6} "
         f"{'stabilising k0 (rad/rad)':>30}",
     ]
     for r in report["rows"]:
         lines.append(
-            f"{r['speed']:7.3f} {r['a']:10.5g} {r['b']:10.5g} {r['c']:10.5g} "
-            f"{'yes' if r['stable'] else 'no':>6} {_ranges_text(r['stable_gains']):>30}"
+            f"{r['speed']:7.3f} {_cell(r['a'], 10)} {_cell(r['b'], 10)} {_cell(r['c'], 10)} "
+            f"{'yes' if r['stable'] else 'no':>6} "
+            f"{_ranges_text(r['stable_gains'], 4) or 'no k0 stabilises':>30}"
         )
     _emit(args, report, lines, out)
     if plot is not None:
