@@ -45,7 +45,8 @@ from scipy.optimize import minimize
 from .eigen import eigenvalues
 from .parameterisation import Level, benchmark_level
 from .parameters import PARAMETER_NAMES, InertiaWarning, ParameterError, ParameterSet, from_mapping
-from .sensitivity import Ends, end_gradients, range_ends
+from .sensitivity import Ends, all_ranges, coincident_tests, end_gradients, range_ends
+from .stability import PHYSICAL_SPEED_LIMIT
 
 __all__ = [
     "OBJECTIVES",
@@ -137,6 +138,8 @@ class Step:
         Limiting tests.
     objective : float
         Objective value (minimised; unit in :data:`OBJECTIVES`).
+    method : str
+        ``L-BFGS-B``, or ``Nelder-Mead`` for the fallback after an abnormal end.
     """
 
     iteration: int
@@ -146,6 +149,7 @@ class Step:
     low_test: str | None
     high_test: str | None
     objective: float
+    method: str = "L-BFGS-B"
 
 
 @dataclass(frozen=True)
@@ -160,7 +164,9 @@ class OptimisationResult:
         Every iterate, the start first.
     objective : str
     message : str
-        SciPy's termination message.
+        What ended the search: SciPy's full L-BFGS-B message with its status and
+        counts, explained in words where it ended abnormally, and what the Nelder-Mead
+        fallback gave.
     level : Level or None
         The final design at the input's level (write it with :meth:`Level.to_toml`).
     bounds : dict of str to (float, float)
@@ -169,6 +175,20 @@ class OptimisationResult:
         Variables that ended on a bound: ``"lower"`` or ``"upper"``.
     start_level : Level or None
         The starting design.
+    scipy_message : str
+        SciPy's message, verbatim.
+    scipy_status : int
+        SciPy's status (0 converged, 1 iteration limit, 2 abnormal).
+    fallback : dict
+        The Nelder-Mead fallback (``used``, ``improvement`` of the objective,
+        ``evaluations``), ``used`` false when L-BFGS-B ended normally.
+    range_index : int
+        The stable interval optimised, lowest first (0-based), in every trial design.
+    ranges : list of Ends
+        Every stable interval of the starting design (m/s).
+    kinks : dict of str to tuple of str
+        Tests vanishing together at the final range's ``low``/``high`` end (one-sided
+        derivatives there), when more than one does.
     """
 
     best: ParameterSet
@@ -179,6 +199,21 @@ class OptimisationResult:
     bounds: dict[str, tuple[float, float]] = field(default_factory=dict)
     on_bound: dict[str, str] = field(default_factory=dict)
     start_level: Level | None = None
+    scipy_message: str = ""
+    scipy_status: int = 0
+    fallback: dict = field(default_factory=dict)
+    range_index: int = 0
+    ranges: list[Ends] = field(default_factory=list)
+    kinks: dict[str, tuple[str, ...]] = field(default_factory=dict)
+
+    @property
+    def beyond_physical_limit(self) -> bool:
+        """Whether an end of the start or final range exceeds ``PHYSICAL_SPEED_LIMIT``."""
+        return any(
+            math.isfinite(x) and x > PHYSICAL_SPEED_LIMIT
+            for s in (self.steps[0], self.final)
+            for x in (s.low, s.high)
+        )
 
     @property
     def final(self) -> Step:
@@ -198,6 +233,19 @@ class OptimisationResult:
                 "low_test": s.low_test,
                 "high_test": s.high_test,
                 "objective": _num(s.objective),
+                "beyond_physical_limit": any(
+                    math.isfinite(x) and x > PHYSICAL_SPEED_LIMIT for x in (s.low, s.high)
+                ),
+            }
+
+        def ends(i: int, e: Ends) -> dict:
+            return {
+                "index": i,
+                "number": i + 1,
+                "low": _num(e.low),
+                "high": _num(e.high),
+                "low_test": e.low_test,
+                "high_test": e.high_test,
             }
 
         return {
@@ -207,6 +255,17 @@ class OptimisationResult:
             "objective_description": OBJECTIVES[self.objective],
             "settings": {"min_width": min_width, "vcap": vcap},
             "message": self.message,
+            "scipy_message": self.scipy_message,
+            "scipy_status": self.scipy_status,
+            "fallback": self.fallback,
+            "range_used": {"index": self.range_index, "number": self.range_index + 1},
+            "start_ranges": [ends(i, e) for i, e in enumerate(self.ranges)],
+            "other_ranges": [
+                ends(i, e) for i, e in enumerate(self.ranges) if i != self.range_index
+            ],
+            "physical_speed_limit": PHYSICAL_SPEED_LIMIT,
+            "beyond_physical_limit": self.beyond_physical_limit,
+            "kinks": {k: list(v) for k, v in self.kinks.items()},
             "start": rng(start),
             "final": rng(final),
             "variables": {
@@ -221,7 +280,10 @@ class OptimisationResult:
                 for k, (lo, hi) in self.bounds.items()
             },
             "on_bound": sorted(self.on_bound),
-            "steps": [{"iteration": s.iteration, **rng(s), "values": s.values} for s in self.steps],
+            "steps": [
+                {"iteration": s.iteration, "method": s.method, **rng(s), "values": s.values}
+                for s in self.steps
+            ],
         }
 
 
@@ -473,6 +535,8 @@ def optimise(
     min_width: float = 0.5,
     target: tuple[float, float] | None = None,
     option: str = "bounds",
+    range_index: int = 0,
+    fallback: bool = True,
 ) -> OptimisationResult:
     """Iterate to a more stable design under physical constraints.
 
@@ -496,6 +560,15 @@ def optimise(
         Target speeds (m/s) of ``cover`` (required there).
     option : str
         Name of the variables' option in messages.
+    range_index : int
+        Which stable interval to improve, lowest first (0-based; default the lowest):
+        interval ``range_index`` of every trial design (a design with fewer intervals
+        gets the penalty).
+    fallback : bool
+        When L-BFGS-B ends abnormally (its line search fails, as it does at a kink of
+        the objective, where the test limiting an end changes), continue from the best
+        design with bounded Nelder-Mead (no gradients; at most ``40 * len(bounds)``
+        iterations) and keep the better design.
 
     Returns
     -------
@@ -505,8 +578,8 @@ def optimise(
     ------
     ValueError
         ``objective: ...``, ``steps: ...``, ``vcap: ...``, ``min_width: ...``,
-        ``target: ...``, ``<option>: variable 'NAME': ...`` or ``bike: ...`` (no stable
-        range to start from).
+        ``target: ...``, ``<option>: variable 'NAME': ...``, ``bike: ...`` (no stable
+        range to start from) or ``range_index: ...`` (no such range).
     """
     if objective not in OBJECTIVES:
         raise ValueError(f"objective: must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
@@ -526,8 +599,14 @@ def optimise(
     names = tuple(bnds)
     lo = np.array([bnds[k][0] for k in names])
     span = np.array([bnds[k][1] - bnds[k][0] for k in names])
-    if not np.isfinite(range_ends(level.benchmark_values()).low):
+    start_ranges = all_ranges(level.benchmark_values())
+    if not start_ranges:
         raise ValueError(f"bike: {level.name} is nowhere self-stable; nothing to improve")
+    if isinstance(range_index, bool) or not 0 <= range_index < len(start_ranges):
+        raise ValueError(
+            f"range_index: {level.name} has {len(start_ranges)} stable range(s) (index 0 "
+            f"to {len(start_ranges) - 1}), got {range_index!r}"
+        )
     direct = level.kind == "benchmark"
 
     def values_of(x: np.ndarray) -> dict[str, float]:
@@ -540,9 +619,9 @@ def optimise(
         except ParameterError:
             return None, _PENALTY, np.zeros_like(x)
         if direct:
-            ends, d_lo, d_hi = end_gradients(bench, names)
+            ends, d_lo, d_hi = end_gradients(bench, names, range_index)
         else:
-            ends, g_lo, g_hi = end_gradients(bench, PARAMETER_NAMES)
+            ends, g_lo, g_hi = end_gradients(bench, PARAMETER_NAMES, range_index)
             if grad and np.isfinite(ends.low):
                 try:
                     jac, _ = level.jacobian(names, values=vals)
@@ -556,7 +635,7 @@ def optimise(
 
     history: list[Step] = []
 
-    def record(x: np.ndarray) -> None:
+    def record(x: np.ndarray, method: str = "L-BFGS-B") -> None:
         ends, f, _ = evaluate(x, grad=False)
         nan = math.nan
         history.append(
@@ -568,6 +647,7 @@ def optimise(
                 ends.low_test if ends else None,
                 ends.high_test if ends else None,
                 f,
+                method,
             )
         )
 
@@ -584,6 +664,24 @@ def optimise(
     )
     if values_of(np.asarray(res.x)) != history[-1].values:
         record(np.asarray(res.x))
+    scipy_message, status = str(res.message), int(res.status)
+    message = (
+        f"L-BFGS-B: {scipy_message!r} (status {status}, {res.nit} iterations, "
+        f"{res.nfev} evaluations)"
+    )
+    fb: dict = {"used": False}
+    if status == 2:
+        message += (
+            ": ABNORMAL_TERMINATION_IN_LNSRCH, the line search found no lower objective "
+            "along the search direction, usually because the objective has a kink there "
+            "(the test limiting an end of the range changes, so the gradient jumps)"
+        )
+        if fallback:
+            fb = _nelder_mead(evaluate, record, history, lo, span)
+            message += (
+                f"; Nelder-Mead fallback ({fb['evaluations']} evaluations): objective "
+                f"{fb['before']:.6g} -> {fb['after']:.6g}"
+            )
     best_step = min(history, key=lambda s: s.objective)
     best_x = (np.array([best_step.values[k] for k in names]) - lo) / span
     final_level = level.with_values(best_step.values, name=f"{level.name}-{objective}")
@@ -595,6 +693,13 @@ def optimise(
         name=final_level.name,
         source=f"linear.optimise ({objective}, {len(history) - 1} steps) from {level.name}",
     )
+    final_bench = final_level.benchmark_values()
+    fe = range_ends(final_bench, range_index)
+    kinks = {}
+    for end, v in (("low", fe.low), ("high", fe.high)):
+        tests = coincident_tests(final_bench, v)
+        if len(tests) > 1:
+            kinks[end] = tests
     on_bound = {}
     for k, xk in zip(names, best_x, strict=True):
         if xk <= 1e-9:
@@ -605,12 +710,50 @@ def optimise(
         best=best,
         steps=history,
         objective=objective,
-        message=str(res.message),
+        message=message,
         level=final_level,
         bounds=bnds,
         on_bound=on_bound,
         start_level=level,
+        scipy_message=scipy_message,
+        scipy_status=status,
+        fallback=fb,
+        range_index=range_index,
+        ranges=start_ranges,
+        kinks=kinks,
     )
+
+
+def _nelder_mead(evaluate, record, history: list[Step], lo: np.ndarray, span: np.ndarray) -> dict:
+    """Bounded Nelder-Mead from the best step so far; improving iterates are recorded."""
+    best = min(history, key=lambda s: s.objective)
+    before = best.objective
+    f_best = [before]
+    count = [0]
+
+    def fun(x: np.ndarray) -> float:
+        count[0] += 1
+        return evaluate(np.clip(x, 0.0, 1.0), grad=False)[1]
+
+    def callback(xk: np.ndarray) -> None:
+        x = np.clip(np.asarray(xk), 0.0, 1.0)
+        f = fun(x)
+        if f < f_best[0] - 1e-12 * max(1.0, abs(f_best[0])):
+            f_best[0] = f
+            record(x, "Nelder-Mead")
+
+    n = len(lo)
+    x0 = np.clip((np.array(list(best.values.values())) - lo) / span, 0.0, 1.0)
+    minimize(
+        fun,
+        x0,
+        method="Nelder-Mead",
+        bounds=[(0.0, 1.0)] * n,
+        callback=callback,
+        options={"maxiter": 40 * n, "xatol": 1e-9, "fatol": 1e-10},
+    )
+    after = min(s.objective for s in history)
+    return {"used": True, "before": before, "after": after, "evaluations": count[0]}
 
 
 def _check_bounds(p: ParameterSet, bounds: dict[str, tuple[float, float]]) -> None:

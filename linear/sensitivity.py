@@ -43,11 +43,13 @@ from . import papadopoulos as pap
 from .parameterisation import Level, benchmark_level
 from .parameters import PARAMETER_NAMES, ParameterSet
 from .polynomial import StabilityCoefficients, coefficients
-from .stability import TESTS, stable_ranges
+from .stability import PHYSICAL_SPEED_LIMIT, TESTS, stable_ranges
 
 __all__ = [
     "Ends",
     "range_ends",
+    "all_ranges",
+    "coincident_tests",
     "SensitivityRow",
     "SensitivityTable",
     "sensitivity",
@@ -62,7 +64,7 @@ _COMPLEX_STEP = 1e-30
 
 @dataclass(frozen=True)
 class Ends:
-    """The lowest stable interval of one bicycle.
+    """One stable interval of one bicycle.
 
     Attributes
     ----------
@@ -83,12 +85,72 @@ class Ends:
         return self.high - self.low
 
 
-def range_ends(p: ParameterSet | dict) -> Ends:
-    """Lowest stable interval of one bicycle (benchmark parameters)."""
+def all_ranges(p: ParameterSet | dict) -> list[Ends]:
+    """Every stable interval of one bicycle, lowest first (benchmark parameters)."""
     r = stable_ranges(coefficients(p))
-    lo, hi = float(r.low[0]), float(r.high[0])
-    lt, ht = int(r.low_test[0]), int(r.high_test[0])
-    return Ends(lo, hi, TESTS[lt] if lt >= 0 else None, TESTS[ht] if ht >= 0 else None)
+    out = []
+    for i in range(r.low.shape[-1]):
+        lo, hi = float(r.low[i]), float(r.high[i])
+        if not math.isfinite(lo):
+            continue
+        lt, ht = int(r.low_test[i]), int(r.high_test[i])
+        out.append(Ends(lo, hi, TESTS[lt] if lt >= 0 else None, TESTS[ht] if ht >= 0 else None))
+    return out
+
+
+def range_ends(p: ParameterSet | dict, index: int = 0) -> Ends:
+    """Stable interval number ``index`` (0: the lowest) of one bicycle.
+
+    Parameters
+    ----------
+    p : ParameterSet or mapping of floats
+        Benchmark parameters.
+    index : int
+        Which interval, lowest first (0-based).
+
+    Returns
+    -------
+    Ends
+        NaN ends and no tests when the bicycle has no such interval.
+    """
+    ranges = all_ranges(p)
+    if 0 <= index < len(ranges):
+        return ranges[index]
+    return Ends(math.nan, math.nan, None, None)
+
+
+def coincident_tests(p: ParameterSet | dict, v: float, rtol: float = 1e-6) -> tuple[str, ...]:
+    """Tests (``C``, ``D``, ``E``, ``RH``) with a root at the speed ``v`` (m/s).
+
+    An end of a stable range where more than one test vanishes is a kink: the end is the
+    larger (or smaller) of several roots, each with its own derivative, so the end has
+    only one-sided derivatives there.
+
+    Parameters
+    ----------
+    p : ParameterSet or mapping of floats
+        Benchmark parameters.
+    v : float
+        Speed (m/s); non-finite gives ``()``.
+    rtol : float
+        Relative tolerance on the speed (dimensionless).
+    """
+    if not (math.isfinite(v) and v > 0):
+        return ()
+    c = coefficients(p)
+    roots: list[tuple[str, float]] = []
+    for name, a, b in (("C", c.c0, c.c2), ("D", c.d1, c.d3), ("E", c.e0, c.e2)):
+        if float(b) != 0.0:
+            roots.append((name, -float(a) / float(b)))
+    r0, r1, r2 = (float(x) for x in c.hurwitz_poly())
+    if r2 != 0.0:
+        for u in np.roots([r2, r1, r0]):
+            if abs(u.imag) <= 1e-12 * abs(u.real):
+                roots.append(("RH", float(u.real)))
+    elif r1 != 0.0:
+        roots.append(("RH", -r0 / r1))
+    hit = {n for n, u in roots if u > 0 and abs(math.sqrt(u) - v) <= rtol * v}
+    return tuple(t for t in ("C", "D", "E", "RH") if t in hit)
 
 
 def _test_value(test: str, c: StabilityCoefficients, u: float) -> np.ndarray:
@@ -115,9 +177,9 @@ def _test_du(test: str, c: StabilityCoefficients, u: float) -> float:
 
 
 def end_gradients(
-    p: ParameterSet | dict, names: tuple[str, ...] | None = None
+    p: ParameterSet | dict, names: tuple[str, ...] | None = None, index: int = 0
 ) -> tuple[Ends, np.ndarray, np.ndarray]:
-    """Analytic derivatives of the two ends of the lowest stable interval.
+    """Analytic derivatives of the two ends of one stable interval (the lowest by default).
 
     Parameters
     ----------
@@ -126,6 +188,8 @@ def end_gradients(
     names : tuple of str, optional
         Parameters to differentiate by (default all 26 of
         :data:`linear.parameters.PARAMETER_NAMES`, including ``g``).
+    index : int
+        Which stable interval, lowest first (0-based).
 
     Returns
     -------
@@ -136,7 +200,7 @@ def end_gradients(
     """
     base = dict(p.values if isinstance(p, ParameterSet) else p)
     names = tuple(names or PARAMETER_NAMES)
-    ends = range_ends(base)
+    ends = range_ends(base, index)
     n = len(names)
     steps = _COMPLEX_STEP * np.array([max(abs(base[k]), 1.0) for k in names])
     pert = {k: np.full(n, float(v), dtype=complex) for k, v in base.items()}
@@ -218,12 +282,19 @@ class SensitivityTable:
     bike, origin : str
         Name and source of the bicycle.
     ends : Ends
-        The lowest stable interval (m/s).
+        The stable interval differentiated (m/s).
     rows : list of SensitivityRow
     jacobian : str
         How the conversion to the benchmark parameters was differentiated.
     fd_step : float
         Relative step of the finite-difference check (absolute for a zero value).
+    range_index : int
+        Which stable interval ``ends`` is, lowest first (0-based).
+    ranges : list of Ends
+        Every stable interval of the bicycle (m/s), lowest first.
+    kinks : dict of str to tuple of str
+        ``"low"``/``"high"``: the tests vanishing together at that end when more than
+        one does (a kink: one-sided derivatives only); absent otherwise.
     """
 
     level: str
@@ -233,6 +304,36 @@ class SensitivityTable:
     rows: list[SensitivityRow] = field(default_factory=list)
     jacobian: str = "identity"
     fd_step: float = 1e-6
+    range_index: int = 0
+    ranges: list[Ends] = field(default_factory=list)
+    kinks: dict[str, tuple[str, ...]] = field(default_factory=dict)
+
+    @property
+    def beyond_physical_limit(self) -> bool:
+        """Whether a finite end of the interval used exceeds ``PHYSICAL_SPEED_LIMIT``."""
+        return _beyond(self.ends)
+
+    def fd_failures(self) -> list[str]:
+        """Parameters whose exact derivatives disagree with the central differences."""
+        return [r.name for r in self.rows if not r.fd_ok()]
+
+    def worst_fd(self) -> tuple[str, str, float]:
+        """``(parameter, end, relative difference)`` of the largest disagreement.
+
+        ``end`` is ``low``, ``high`` or ``width``; ``("", "", 0.0)`` without entries.
+        """
+        worst = ("", "", 0.0)
+        for r in self.rows:
+            for end, a, b in (
+                ("low", r.d_low, r.fd_low),
+                ("high", r.d_high, r.fd_high),
+                ("width", r.d_width, r.fd_width),
+            ):
+                if math.isfinite(a):
+                    err = abs(a - b) / max(abs(a), 1e-2)
+                    if err > worst[2]:
+                        worst = (r.name, end, err)
+        return worst
 
     def max_fd_error(self) -> float:
         """Largest ``|d - fd| / max(|d|, 1e-2)`` over all entries (dimensionless)."""
@@ -246,16 +347,29 @@ class SensitivityTable:
     def as_dict(self) -> dict:
         """JSON-ready content: no NaN or inf (``null`` for a missing end or elasticity)."""
         e = self.ends
+        worst = self.worst_fd()
+        failed = self.fd_failures()
         return {
             "bike": self.bike,
             "origin": self.origin,
             "level": self.level,
-            "stable_range": {
-                "low": _num(e.low),
-                "high": _num(e.high),
-                "width": _num(e.width),
-                "low_test": e.low_test,
-                "high_test": e.high_test,
+            "stable_range": _range_dict(e),
+            "range_used": {"index": self.range_index, "number": self.range_index + 1}
+            | _range_dict(e),
+            "other_ranges": [
+                {"index": i, "number": i + 1} | _range_dict(r)
+                for i, r in enumerate(self.ranges)
+                if i != self.range_index
+            ],
+            "physical_speed_limit": PHYSICAL_SPEED_LIMIT,
+            "beyond_physical_limit": self.beyond_physical_limit,
+            "kinks": {k: list(v) for k, v in self.kinks.items()},
+            "fd_check": {
+                "rows": len(self.rows),
+                "rows_failed": len(failed),
+                "failed": failed,
+                "max_relative_difference": worst[2],
+                "worst": {"parameter": worst[0], "end": worst[1]} if worst[0] else None,
             },
             "labels": {
                 "per_unit": "dv/dq: (m/s) per unit of the parameter q",
@@ -299,6 +413,21 @@ def _num(x: float) -> float | None:
     return float(x) if math.isfinite(x) else None
 
 
+def _beyond(e: Ends) -> bool:
+    return any(math.isfinite(x) and x > PHYSICAL_SPEED_LIMIT for x in (e.low, e.high))
+
+
+def _range_dict(e: Ends) -> dict:
+    return {
+        "low": _num(e.low),
+        "high": _num(e.high),
+        "width": _num(e.width),
+        "low_test": e.low_test,
+        "high_test": e.high_test,
+        "beyond_physical_limit": _beyond(e),
+    }
+
+
 def _elasticity(q: float, v: float, d: float) -> float:
     if q == 0.0 or not (math.isfinite(v) and math.isfinite(d)) or v == 0.0:
         return math.nan
@@ -309,8 +438,9 @@ def sensitivity_table(
     bike: ParameterSet | Level,
     names: tuple[str, ...] | None = None,
     rel_step: float = 1e-6,
+    range_index: int = 0,
 ) -> SensitivityTable:
-    """Sensitivity of the stable range to each parameter of the input's own level.
+    """Sensitivity of a stable range to each parameter of the input's own level.
 
     Parameters
     ----------
@@ -321,6 +451,9 @@ def sensitivity_table(
     rel_step : float
         Relative step of the finite-difference check and of a central-difference
         Jacobian (absolute for a zero value).
+    range_index : int
+        Which stable interval to differentiate, lowest first (0-based; default the
+        lowest). The table records every interval (``ranges``).
 
     Returns
     -------
@@ -329,8 +462,8 @@ def sensitivity_table(
     Raises
     ------
     ValueError
-        ``bike: ...`` when the bicycle is nowhere self-stable; ``names: ...`` for an
-        unknown parameter.
+        ``bike: ...`` when the bicycle is nowhere self-stable; ``range_index: ...`` when
+        it has no such interval; ``names: ...`` for an unknown parameter.
     """
     level = benchmark_level(bike) if isinstance(bike, ParameterSet) else bike
     names = tuple(level.canonical_name(k) for k in (names or level.names))
@@ -338,9 +471,20 @@ def sensitivity_table(
         if k not in level.values:
             raise ValueError(f"names: unknown parameter {k!r} of level {level.kind}")
     base26 = level.benchmark_values()
-    ends, g_lo, g_hi = end_gradients(base26, PARAMETER_NAMES)
-    if not math.isfinite(ends.low):
+    ranges = all_ranges(base26)
+    if not ranges:
         raise ValueError(f"bike: {level.name} is nowhere self-stable; no range to differentiate")
+    if isinstance(range_index, bool) or not 0 <= range_index < len(ranges):
+        raise ValueError(
+            f"range_index: {level.name} has {len(ranges)} stable range(s) (index 0 to "
+            f"{len(ranges) - 1}), got {range_index!r}"
+        )
+    ends, g_lo, g_hi = end_gradients(base26, PARAMETER_NAMES, range_index)
+    kinks = {}
+    for end, v in (("low", ends.low), ("high", ends.high)):
+        tests = coincident_tests(base26, v)
+        if len(tests) > 1:
+            kinks[end] = tests
     jac = np.full((len(PARAMETER_NAMES), len(names)), np.nan)
     notes: dict[str, str] = {}
     method = "identity"
@@ -361,11 +505,11 @@ def sensitivity_table(
             nan = math.nan
             rows.append(SensitivityRow(k, level.units[k], q, *(nan,) * 6, note=notes[k]))
             continue
-        eu = range_ends(level.unchecked_values({k: q + h}))
+        eu = range_ends(level.unchecked_values({k: q + h}), range_index)
         if q == 0.0:
             # A zero mass or spin is a boundary (the skate bicycle's m_f = S_f = 0): the
             # check is one-sided, second order, (-3 f(0) + 4 f(h) - f(2h)) / (2h).
-            e2 = range_ends(level.unchecked_values({k: q + 2 * h}))
+            e2 = range_ends(level.unchecked_values({k: q + 2 * h}), range_index)
 
             def fd(f0: float, f1: float, f2: float, h: float = h) -> float:
                 return (-3.0 * f0 + 4.0 * f1 - f2) / (2 * h)
@@ -377,7 +521,7 @@ def sensitivity_table(
             else:
                 fd_hi = fd_w = math.nan
         else:
-            ed = range_ends(level.unchecked_values({k: q - h}))
+            ed = range_ends(level.unchecked_values({k: q - h}), range_index)
             fd_lo = (eu.low - ed.low) / (2 * h)
             if math.isfinite(ends.high):
                 fd_hi = (eu.high - ed.high) / (2 * h)
@@ -402,11 +546,25 @@ def sensitivity_table(
                 el_width=_elasticity(q, ends.width, dw),
             )
         )
-    return SensitivityTable(level.kind, level.name, level.origin, ends, rows, method, rel_step)
+    return SensitivityTable(
+        level.kind,
+        level.name,
+        level.origin,
+        ends,
+        rows,
+        method,
+        rel_step,
+        range_index=range_index,
+        ranges=ranges,
+        kinks=kinks,
+    )
 
 
 def sensitivity(
-    p: ParameterSet | Level, names: tuple[str, ...] | None = None, rel_step: float = 1e-6
+    p: ParameterSet | Level,
+    names: tuple[str, ...] | None = None,
+    rel_step: float = 1e-6,
+    range_index: int = 0,
 ) -> tuple[Ends, list[SensitivityRow]]:
     """Sensitivity table of the stable range (analytic, checked by finite differences).
 
@@ -419,13 +577,15 @@ def sensitivity(
     rel_step : float
         Relative step of the central differences (absolute ``rel_step`` in the
         parameter's unit for a zero parameter).
+    range_index : int
+        Which stable interval, lowest first (0-based).
 
     Returns
     -------
     ends : Ends
     rows : list of SensitivityRow
     """
-    t = sensitivity_table(p, names, rel_step)
+    t = sensitivity_table(p, names, rel_step, range_index)
     return t.ends, t.rows
 
 

@@ -318,3 +318,140 @@ def test_builtin_designs_keep_their_level(capsys):
         capsys, "design", "sensitivity", "--bike", "benchmark", "--json", "--out", "-"
     )
     assert code == 2 and err.startswith("whipple: --json: ")
+
+
+# ----------------------------------------------------------- issue 13 review defects
+
+
+def _coeff_ranges(bike: str):
+    """Every stable range from ``linear.stability.stable_ranges`` directly (m/s)."""
+    from whipple.linear.polynomial import coefficients
+    from whipple.linear.stability import stable_ranges
+
+    r = stable_ranges(coefficients(resolve(bike, None).benchmark_values()))
+    return [(float(a), float(b)) for a, b in zip(r.low, r.high, strict=True) if math.isfinite(a)]
+
+
+def test_sensitivity_beyond_physical_limit_warns_flags_and_summarises_fd(capsys):
+    ranges = _coeff_ranges("benchmark_gyro_free")
+    assert ranges[0][0] > 100.0  # 1438404.93 m/s, far beyond PHYSICAL_SPEED_LIMIT
+    code, out, err = run(capsys, "design", "sensitivity", "--bike", "benchmark_gyro_free")
+    assert code == 0
+    assert "beyond the physical speed limit" in out
+    assert "physical speed limit of 100 m/s" in err and "warning" in err
+    n_no = sum(1 for line in out.splitlines() if line.rstrip().endswith("NO"))
+    assert n_no >= 10  # 18 of 26 measured
+    assert f"finite-difference check failed for {n_no} of 26 rows" in out
+    code, out, err = run(capsys, "design", "sensitivity", "--bike", "benchmark_gyro_free", "--json")
+    doc = json.loads(out)
+    assert doc["beyond_physical_limit"] is True and doc["physical_speed_limit"] == 100.0
+    assert doc["fd_check"]["rows_failed"] == n_no
+    assert doc["fd_check"]["max_relative_difference"] > 1.0
+    assert "finite-difference check failed" in err
+
+
+def test_gyro_free_derivatives_are_right_the_small_step_differences_are_noise():
+    # The exact d high/dq of w and c against central differences with growing steps:
+    # the 1e-6 step gives noise (d3, e2 ~ 1e-10 set the ends), 1e-2 agrees within 2 %.
+    from whipple.linear.sensitivity import sensitivity_table
+
+    lv = resolve("benchmark_gyro_free", None)
+    big = sensitivity_table(lv, names=("w", "c"), rel_step=1e-2)
+    for r in big.rows:
+        assert r.fd_high == pytest.approx(r.d_high, rel=0.02)
+    small = sensitivity_table(lv, names=("w", "c"), rel_step=1e-6)
+    assert small.max_fd_error() > 1.0
+
+
+def test_two_ranges_sensitivity_says_which_range_and_lets_the_user_choose(capsys):
+    ranges = _coeff_ranges("two_stable_ranges")
+    assert len(ranges) == 2
+    assert ranges[0] == pytest.approx((3.277590, 4.345530), abs=1e-6)
+    assert ranges[1][0] == pytest.approx(6.410484, abs=1e-6) and math.isinf(ranges[1][1])
+    code, out, _ = run(capsys, "design", "sensitivity", "--bike", "two_stable_ranges")
+    assert "range used: 1 of 2 stable ranges" in out and "2: 6.410484 m/s (RH)" in out
+    code, out, _ = run(
+        capsys, "design", "sensitivity", "--bike", "two_stable_ranges", "--json", "--range", "2"
+    )
+    doc = json.loads(out)
+    assert doc["range_used"]["number"] == 2 and doc["range_used"]["index"] == 1
+    assert doc["range_used"]["low"] == pytest.approx(ranges[1][0], rel=1e-12)
+    assert doc["range_used"]["high"] is None
+    assert doc["other_ranges"][0]["low"] == pytest.approx(ranges[0][0], rel=1e-12)
+    assert doc["fd_check"]["rows_failed"] == 0
+    # d low/d w of range 2 against central differences of stable_ranges (step 1e-6 m).
+    from whipple.linear.polynomial import coefficients
+    from whipple.linear.stability import stable_ranges
+
+    b = resolve("two_stable_ranges", None).benchmark_values()
+    h = 1e-6
+    lows = [float(stable_ranges(coefficients(b | {"w": b["w"] + s * h})).low[1]) for s in (1, -1)]
+    row = next(r for r in doc["rows"] if r["parameter"] == "w")
+    assert row["per_unit"]["low"] == pytest.approx((lows[0] - lows[1]) / (2 * h), rel=1e-4)
+    code, _, err = run(
+        capsys, "design", "sensitivity", "--bike", "two_stable_ranges", "--range", "3"
+    )
+    assert code == 2 and "--range" in err and "2 stable range" in err
+
+
+def test_optimise_abnormal_end_is_explained_and_the_fallback_improves(capsys, tmp_path):
+    t17 = tmp_path / "t17.toml"
+    assert main(["params", "--template", "--format", "17", "--out", str(t17)]) == 0
+    capsys.readouterr()
+    best = tmp_path / "best.toml"
+    code, out, _ = run(
+        capsys, "design", "optimise", "--bike", str(t17), "--out", str(best), "--json"
+    )
+    assert code == 0
+    doc = json.loads(out)
+    assert doc["scipy_status"] == 2 and doc["scipy_message"].startswith("ABNORMAL")
+    assert "line search" in doc["message"] and "kink" in doc["message"]
+    lb = [s["objective"] for s in doc["steps"] if s["method"] == "L-BFGS-B"]
+    assert doc["fallback"]["used"] is True
+    assert doc["final"]["objective"] < min(lb) - 0.05  # -8.2248 vs -8.1332 measured
+    # The written design's range, recomputed from the file, is the reported final one.
+    ends = range_ends(resolve(str(best), None).benchmark_values())
+    assert ends.low == pytest.approx(doc["final"]["low"], rel=1e-9)
+    assert doc["final"]["low"] < 1.80  # 1.775174 m/s; L-BFGS-B alone stopped at 1.866809
+
+
+def test_lbfgsb_stops_where_three_tests_vanish_together(capsys, tmp_path):
+    # Without the fallback, L-BFGS-B ends at a kink: D = d1 + d3 v^2, E = e0 + e2 v^2 and
+    # RH all vanish at the low end (1.866809 m/s), checked from the coefficients.
+    from whipple.linear.polynomial import coefficients
+
+    t17 = tmp_path / "t17.toml"
+    assert main(["params", "--template", "--format", "17", "--out", str(t17)]) == 0
+    capsys.readouterr()
+    res = optimise(resolve(str(t17), None), fallback=False)
+    assert res.scipy_status == 2 and res.fallback == {"used": False}
+    v = res.final.low
+    assert v == pytest.approx(1.866809, abs=1e-5)
+    c = coefficients(res.best)
+    assert math.sqrt(-c.d1 / c.d3) == pytest.approx(v, rel=1e-6)
+    assert math.sqrt(-c.e0 / c.e2) == pytest.approx(v, rel=1e-6)
+    assert c.hurwitz_factor(v * v) == pytest.approx(0.0, abs=1e-6 * abs(c.hurwitz_poly()[0]))
+    assert res.kinks == {"low": ("D", "E", "RH")}
+
+
+def test_optimise_two_ranges_range_choice_and_beyond_limit_flag(capsys, tmp_path):
+    ranges = _coeff_ranges("two_stable_ranges")
+    out_toml = tmp_path / "b.toml"
+    argv = ["design", "optimise", "--bike", "two_stable_ranges", "--out", str(out_toml)]
+    argv += ["--vary", "w=0.8:1.2", "--vary", "c=0.01:0.1", "--steps", "3", "--json"]
+    code, out, _ = run(capsys, *argv)
+    doc = json.loads(out)
+    assert doc["range_used"]["number"] == 1
+    assert doc["other_ranges"][0]["low"] == pytest.approx(ranges[1][0], rel=1e-12)
+    assert doc["start"]["low"] == pytest.approx(ranges[0][0], rel=1e-12)
+    code, out, _ = run(capsys, *argv, "--range", "2", "--objective", "lower-weave")
+    doc = json.loads(out)
+    assert doc["range_used"]["number"] == 2
+    assert doc["start"]["low"] == pytest.approx(ranges[1][0], rel=1e-12)
+    assert doc["final"]["low"] < doc["start"]["low"]
+    argv = ["design", "optimise", "--bike", "benchmark_gyro_free", "--out", str(out_toml)]
+    code, out, err = run(capsys, *argv, "--steps", "2", "--json")
+    assert code == 0
+    doc = json.loads(out)
+    assert doc["beyond_physical_limit"] is True and doc["start"]["beyond_physical_limit"]
+    assert "physical speed limit of 100 m/s" in err

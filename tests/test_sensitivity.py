@@ -284,3 +284,36 @@ def test_search_finds_negative_trail_self_stable_design():
     assert margin < 0
     assert best["c"] == -0.04
     assert np.isfinite(range_ends(best).low)
+
+
+def test_range_index_picks_each_stable_interval_and_rejects_a_missing_one():
+    # two_stable_ranges: 3.277590-4.345530 and 6.410484-inf m/s (stable_ranges directly).
+    from whipple.linear.polynomial import coefficients
+    from whipple.linear.sensitivity import all_ranges
+    from whipple.linear.stability import stable_ranges
+
+    lv = resolve("two_stable_ranges", None)
+    b = lv.benchmark_values()
+    r = stable_ranges(coefficients(b))
+    got = all_ranges(b)
+    assert [(e.low, e.high) for e in got] == [(float(r.low[i]), float(r.high[i])) for i in range(2)]
+    assert range_ends(b, 1).low == pytest.approx(6.410484, abs=1e-6)
+    assert math.isnan(range_ends(b, 2).low)
+    t = sensitivity_table(lv, names=("w", "c", "mB"), range_index=1)
+    assert t.ends == got[1] and t.ranges == got and t.range_index == 1
+    check_fd(t, rtol=1e-4)
+    with pytest.raises(ValueError, match="range_index"):
+        sensitivity_table(lv, range_index=2)
+
+
+def test_coincident_tests_finds_the_roots_at_an_end():
+    # Benchmark (Meijaard 2007): weave end 4.292383 m/s is a root of RH only, capsize
+    # end 6.024262 m/s of E only.
+    from whipple.linear.sensitivity import coincident_tests
+
+    b = load("benchmark").values
+    e = range_ends(b)
+    assert coincident_tests(b, e.low) == ("RH",)
+    assert coincident_tests(b, e.high) == ("E",)
+    assert coincident_tests(b, 5.0) == ()
+    assert sensitivity_table(load("benchmark")).kinks == {}

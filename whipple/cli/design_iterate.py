@@ -24,7 +24,7 @@ import json
 import math
 import sys
 
-from whipple.cli.common import check_figure_out, check_out, write_text
+from whipple.cli.common import check_figure_out, check_out, warn_line, write_text
 from whipple.cli.figures import save_figure
 
 __all__ = ["add_iterate_parsers"]
@@ -47,6 +47,51 @@ def _range_text(low: float, high: float, lt, ht) -> str:
     return f"{low:.6f} m/s ({lt}) to {top}"
 
 
+def _range_index(level, number: int | None) -> tuple[int, list]:
+    """0-based index of ``--range N`` (1-based; default 1, the lowest) and every range."""
+    from whipple.linear.sensitivity import all_ranges
+
+    ranges = all_ranges(level.benchmark_values())
+    if not ranges:
+        raise ValueError(f"--bike: {level.name} is nowhere self-stable; no stable range")
+    n = 1 if number is None else number
+    if n > len(ranges):
+        raise ValueError(
+            f"--range: {level.name} has {len(ranges)} stable range(s), got --range {n}"
+        )
+    return n - 1, ranges
+
+
+def _ranges_lines(index: int, ranges: list, chosen: bool) -> list[str]:
+    """Which stable range is used and the others (text output)."""
+    if len(ranges) == 1:
+        return []
+    how = "chosen by --range" if chosen else "the lowest; --range N chooses another"
+    others = "; ".join(
+        f"{i + 1}: {_range_text(r.low, r.high, r.low_test, r.high_test)}"
+        for i, r in enumerate(ranges)
+        if i != index
+    )
+    return [
+        f"range used: {index + 1} of {len(ranges)} stable ranges ({how}); other ranges: {others}"
+    ]
+
+
+def _beyond_warning(ends: list) -> None:
+    """``warn_line`` for range ends above ``PHYSICAL_SPEED_LIMIT`` (stability's wording)."""
+    from whipple.linear.stability import PHYSICAL_SPEED_LIMIT
+
+    big = sorted(
+        {x for e in ends for x in (e.low, e.high) if math.isfinite(x) and x > PHYSICAL_SPEED_LIMIT}
+    )
+    if big:
+        warn_line(
+            f"stable range end(s) {', '.join(f'{x:.4g}' for x in big)} m/s lie above the "
+            f"physical speed limit of {PHYSICAL_SPEED_LIMIT:g} m/s (no air drag, tyre slip "
+            "or frame flexibility in the model): true of the equations only"
+        )
+
+
 def _check_json_out(args: argparse.Namespace) -> None:
     if args.json and args.out == "-":
         raise ValueError("--json: prints to standard output; give --out a file, not '-'")
@@ -60,9 +105,31 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
     out = check_out(args.out, suffixes=(".csv",), stream_ok=True) if args.out else False
     plot = check_figure_out(args.plot, "--plot") if args.plot else None
     level = resolve(args.bike, args.level)
-    table = sensitivity_table(level)
+    index, _ = _range_index(level, args.range)
+    table = sensitivity_table(level, range_index=index)
     e, rows = table.ends, table.rows
     info = sys.stderr if (out is None or args.json) else sys.stdout
+    _beyond_warning([e])
+    failed = table.fd_failures()
+    fd_summary = None
+    if failed:
+        name, end, err = table.worst_fd()
+        fd_summary = (
+            f"finite-difference check failed for {len(failed)} of {len(rows)} rows "
+            f"(largest relative difference {err:.1e}, d {end}/d {name})"
+        )
+        if table.beyond_physical_limit:
+            fd_summary += (
+                "; the ends lie beyond the physical speed limit, where they are roots of "
+                "nearly cancelling coefficients and the central differences are rounding noise"
+            )
+        for end, tests in table.kinks.items():
+            fd_summary += (
+                f"; at the {end} end {', '.join(tests)} vanish together (a kink: one-sided "
+                "derivatives only)"
+            )
+        if args.json:
+            warn_line(fd_summary)
     if args.json:
         sys.stdout.write(json.dumps(table.as_dict(), indent=2, allow_nan=False) + "\n")
     else:
@@ -71,7 +138,9 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
             f"bicycle: {level.name} ({level.origin}); level {level.kind}: "
             f"{_LEVEL_WORDS[level.kind]}",
             f"stable range: {_range_text(e.low, e.high, e.low_test, e.high_test)}, width "
-            f"{_fmt(e.width, '.6f')} m/s",
+            f"{_fmt(e.width, '.6f')} m/s"
+            + (" [beyond the physical speed limit]" if table.beyond_physical_limit else ""),
+            *_ranges_lines(index, table.ranges, args.range is not None),
             "per unit: dv/dq in (m/s) per unit of q; elasticity: (q/v) dv/dq, dimensionless "
             "(v the end, or the width); '-': q = 0 or no such end",
             f"derivatives: exact (implicit differentiation, complex step) x conversion "
@@ -90,6 +159,8 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
                 f"{_fmt(r.el_high, '.3f'):>8} {_fmt(r.el_width, '.3f'):>8} | "
                 f"{'yes' if r.fd_ok() else 'NO':>5}"
             )
+        if fd_summary:
+            lines.append(fd_summary)
         print("\n".join(lines), file=info)
     if out is not False:
         where = write_text(out, to_csv(rows))
@@ -146,6 +217,7 @@ def _cmd_optimise(args: argparse.Namespace) -> int:
     if s["objective"] == "cover" and s["target"] is None:
         raise ValueError("--target: the cover objective needs --target LO:HI (m/s)")
     level = resolve(args.bike, args.level)
+    index, ranges = _range_index(level, args.range)
     res = optimise(
         level,
         objective=s["objective"],
@@ -155,6 +227,7 @@ def _cmd_optimise(args: argparse.Namespace) -> int:
         min_width=s["min_width"],
         target=s["target"],
         option=s["option"],
+        range_index=index,
     )
     names = list(res.bounds)
     first, final = res.steps[0], res.final
@@ -174,17 +247,28 @@ def _cmd_optimise(args: argparse.Namespace) -> int:
         "variables: "
         + ", ".join(f"{k} in [{lo!r}, {hi!r}] {units[k]}" for k, (lo, hi) in res.bounds.items()),
         f"scipy: {res.message}",
+        *_ranges_lines(index, ranges, args.range is not None),
         f"start: {_range_text(first.low, first.high, first.low_test, first.high_test)}",
-        f"final: {_range_text(final.low, final.high, final.low_test, final.high_test)}",
+        f"final: {_range_text(final.low, final.high, final.low_test, final.high_test)}"
+        + "".join(
+            f"; at the {end} end {', '.join(t)} vanish together (a kink of the objective)"
+            for end, t in res.kinks.items()
+        ),
         f"ended on a bound: {bound_txt or 'none'}",
-        "step  low(m/s) test  high(m/s) test  objective  " + "  ".join(names),
+        "step  low(m/s) test  high(m/s) test  objective  "
+        + "  ".join(names)
+        + ("  (NM: a Nelder-Mead step)" if res.fallback.get("used") else ""),
     ]
     for st in res.steps:
         vals = "  ".join(f"{st.values[k]:.6g}" for k in names)
         log.append(
             f"{st.iteration:4d}  {_fmt(st.low, '.6f')} {st.low_test}  {_fmt(st.high, '.6f')} "
             f"{st.high_test}  {st.objective:.6f}  {vals}"
+            + ("  NM" if st.method == "Nelder-Mead" else "")
         )
+    _beyond_warning(
+        [type(ranges[0])(x.low, x.high, x.low_test, x.high_test) for x in (first, final)]
+    )
     assert res.level is not None
     write_text(out, res.level.to_toml(log))
     info = sys.stderr if (out is None or args.json) else sys.stdout
@@ -228,6 +312,12 @@ _BIKE = (
 )
 
 
+_RANGE = (
+    "which stable range, 1 = the lowest (default); the text and JSON say which was used "
+    "and list the others"
+)
+
+
 def add_iterate_parsers(sub) -> None:
     """Register ``sensitivity`` and ``optimise`` on the ``design`` subparsers object."""
     from whipple.linear.optimise import OBJECTIVES
@@ -243,6 +333,7 @@ def add_iterate_parsers(sub) -> None:
         help="differentiate by the 26 benchmark parameters whatever the input level",
     )
     p.add_argument("--out", help="CSV table (.csv), or - for standard output")
+    p.add_argument("--range", type=_positive_int, metavar="N", help=_RANGE)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--plot", help="bar chart of the elasticities: .png, .svg or .pdf")
     p.set_defaults(func=_cmd_sensitivity)
@@ -291,5 +382,6 @@ def add_iterate_parsers(sub) -> None:
         choices=("benchmark",),
         help="optimise the 26 benchmark parameters whatever the input level",
     )
+    p.add_argument("--range", type=_positive_int, metavar="N", help=_RANGE)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_cmd_optimise)
