@@ -382,3 +382,37 @@ def test_every_f1_file_in_the_repo_still_loads():
     e = range_ends(p)
     assert e.low == pytest.approx(6.158890, abs=5e-7)
     assert e.high == pytest.approx(11.360985, abs=5e-7)
+
+
+def test_skate_sensitivity_fails_fd_only_for_s_f_and_the_fd_is_the_closed_form():
+    # docs/design_iteration.md, Limits. Papadopoulos (1987), section IV, Fig. 3: the skate
+    # bicycle (m_f = 0, S_f = S_r = 0), stable from 0.515386 m/s (RH) to infinity.
+    # Independent check: the report's closed-form coefficients (Appendix C) of the
+    # whole-bicycle totals, which do not depend on any wheel/frame split; the low end by
+    # central differences in S_f there is -0.4228415 (m/s)/(kg m).
+    from whipple.linear import assemblies as A
+    from whipple.linear.parameterisation import resolve
+    from whipple.linear.sensitivity import sensitivity_table
+    from whipple.linear.stability import stable_ranges
+
+    lv = resolve("skate")
+    base = dict(lv.values)
+
+    def low(s_f: float) -> float:
+        c = pap.coefficients(A.totals({**base, "S_f": s_f}))
+        return float(stable_ranges(c).low[0])
+
+    assert low(0.0) == pytest.approx(0.515386155, abs=1e-9)
+    h = 1e-5
+    closed = (low(h) - low(-h)) / (2 * h)
+    assert closed == pytest.approx(-0.4228415, abs=2e-7)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)  # the skate's default wheels
+        t = sensitivity_table(lv)
+    rows = {r.name: r for r in t.rows}
+    assert {r.name for r in t.rows if not r.fd_ok()} <= {"S_f"}  # m_f passes now
+    assert rows["m_f"].fd_ok()
+    # The one-sided finite difference is the closed-form derivative ...
+    assert rows["S_f"].fd_low == pytest.approx(closed, rel=1e-6)
+    # ... and the exact column agrees with it to 3 digits (6.5e-4 relative today).
+    assert rows["S_f"].d_low == pytest.approx(closed, rel=1e-3)
