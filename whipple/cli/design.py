@@ -36,6 +36,7 @@ from whipple.cli.common import check_out, warn_line, write_text
 __all__ = [
     "DEFAULT_TABLE_SPEEDS",
     "HURWITZ_NAMES",
+    "LEVEL_NAMES",
     "NEGATIVE_DAMPER_WARNING",
     "add_design_parser",
     "add_device_arguments",
@@ -90,6 +91,15 @@ HURWITZ_NAMES = {
 }
 
 
+#: What each input level of ``design coefficients`` is (its ``level``).
+LEVEL_NAMES = {
+    "benchmark": "benchmark parameters (Meijaard 2007)",
+    "assemblies17": "Papadopoulos's per-assembly 17 defining parameters",
+    "design": "F1 physical design",
+    "papadopoulos17": "whole-bicycle 17-parameter totals file ([papadopoulos])",
+}
+
+
 def _num(x) -> float | None:
     """A float for JSON, ``None`` (``null``) where not finite."""
     x = float(x)
@@ -111,7 +121,8 @@ def coefficient_report(
     Parameters
     ----------
     spec : str
-        Built-in name, benchmark-parameter file or 17-parameter file.
+        Built-in name, benchmark-parameter file, per-assembly 17-parameter file, F1
+        design file or whole-bicycle totals ``[papadopoulos]`` file.
     steer_spring : float, optional
         Steer-centring spring ``K`` (N m/rad), steer torque ``-K delta``.
     steer_damper : float, optional
@@ -123,8 +134,12 @@ def coefficient_report(
     -------
     dict
         JSON-ready (never NaN or inf: ``null`` instead, and ``null`` as the upper end of
-        a range with no upper limit). The original keys: ``bike``, ``level``
-        (``benchmark`` or ``papadopoulos17``), ``papadopoulos17``, ``coefficients``
+        a range with no upper limit). The original keys: ``bike``, ``level`` (the
+        input's level: ``benchmark`` for benchmark parameters, ``assemblies17`` for the
+        per-assembly 17, ``design`` for an F1 design, all as
+        :func:`linear.parameterisation.resolve` names them, or ``papadopoulos17`` for
+        the old whole-bicycle totals file), ``papadopoulos17`` (kept for compatibility:
+        the same content as ``totals17``), ``coefficients``
         (``a0 ... e2``, SI; with a damper also ``b0, c1, d0, d2``), ``hurwitz_poly``
         (``r0, r1, r2`` of the scaled ``R(u)``, see :data:`HURWITZ_NAMES`),
         ``characteristic_speeds`` (m/s), ``stable_ranges`` ([low, high] m/s) and
@@ -134,7 +149,11 @@ def coefficient_report(
         ``index_of_merit``, ``high_speed_condition``, ``sign_changes`` (exact zeros of
         each test with the signs either side) and ``table`` (per speed: ``A ... E``,
         ``RH``, ``R``, signs, ``stable``, the large root ``-B/A`` with its validity
-        ratios and the nearest exact eigenvalue).
+        ratios and the nearest exact eigenvalue), ``totals17`` (the report's
+        whole-bicycle form used by its coefficient formulas, :mod:`linear.papadopoulos`:
+        totals ``m_t, h_t, ...`` and front-assembly terms, 16 of them independent) and,
+        for every input but the totals file, ``assemblies17`` (the report's independent
+        per-assembly 17 defining parameters, :mod:`linear.assemblies`).
     """
     from whipple.cli.common import parse_speeds
     from whipple.linear import papadopoulos as pap
@@ -150,13 +169,21 @@ def coefficient_report(
     from whipple.linear.steer_devices import SteerDevices
 
     dev = SteerDevices(steer_spring, steer_damper)
+    per_assembly = None
     if _is_p17(spec):
         q = pap.load(spec)
         name, level = q.name, "papadopoulos17"
     else:
+        from whipple.linear import assemblies
+        from whipple.linear.parameterisation import resolve
+
         p = _load_bike(spec)
         q = pap.from_parameter_set(p)
-        name, level = p.name, "benchmark"
+        with warnings.catch_warnings():  # load has warned already; only the kind is wanted
+            warnings.simplefilter("ignore")
+            level = resolve(spec).kind
+        name = p.name
+        per_assembly = {k: float(x) for k, x in assemblies.from_parameter_set(p).values.items()}
     c = pap.coefficients(q, dev.spring, dev.damper)
     v = parse_speeds(DEFAULT_TABLE_SPEEDS) if speeds is None else np.asarray(speeds, float)
     rng = stable_ranges(c)
@@ -217,10 +244,14 @@ def coefficient_report(
         }
         table.append(row)
     v_min = ranges[0][0] if ranges else None
+    totals = {k: float(x) for k, x in q.values.items()}
+    extra = {"totals17": dict(totals)}
+    if per_assembly is not None:
+        extra["assemblies17"] = per_assembly
     return {
         "bike": name,
         "level": level,
-        "papadopoulos17": {k: float(v) for k, v in q.values.items()},
+        "papadopoulos17": totals,
         "coefficients": {k: float(v) for k, v in c.as_dict().items()},
         "hurwitz_poly": hpoly,
         "characteristic_speeds": {
@@ -238,6 +269,7 @@ def coefficient_report(
         "high_speed_condition": pap.high_speed_condition(c),
         "sign_changes": changes,
         "table": table,
+        **extra,
     }
 
 
@@ -260,7 +292,8 @@ def range_lines(report: dict, prefix: str = "stable range") -> list[str]:
 
 def coefficient_text(report: dict) -> list[str]:
     """The readable lines of ``whipple design coefficients`` for a :func:`coefficient_report`."""
-    lines = [f"bicycle: {report['bike']} ({report['level']})"]
+    level = report["level"]
+    lines = [f"bicycle: {report['bike']} (input level {level}: {LEVEL_NAMES.get(level, level)})"]
     if report["steer_spring"] or report["steer_damper"]:
         lines.append(
             f"steer devices: spring {report['steer_spring']:g} N m/rad, "
