@@ -611,3 +611,73 @@ def test_progress_redraws_only_on_a_terminal():
     lines = plain.text.splitlines()
     assert lines[0].startswith("work: 0/50 done") and lines[-1].startswith("work: 50/50 done")
     assert len(lines) == 2  # rate-limited: the start and the end
+
+
+def test_design_coefficients_reports_the_input_level_and_both_17_forms(capsys, tmp_path):
+    """``level`` is the input's; ``totals17`` = ``papadopoulos17``; ``assemblies17``.
+
+    Papadopoulos 1987, Appendix A footnote (the 17 defining parameters, per assembly).
+    Benchmark (Meijaard 2007 Table 1) by hand: rear assembly m_r = mR + mB = 87 kg,
+    l_r = 85 * 0.3 / 87 = 0.293103 m, h_r = (2 * 0.3 + 85 * 0.9) / 87 = 0.886207 m; front
+    m_f = 7 kg, l_f = (4 * 0.9 + 3 * 1.02) / 7 - 1.02 = -0.068571 m (from the front
+    contact), h_f = (4 * 0.7 + 3 * 0.35) / 7 = 0.55 m; S_r = 0.12/0.3 = 0.4,
+    S_f = 0.28/0.35 = 0.8 kg m; totals m_t = 94 kg, h_t = (77.1 + 3.85) / 94 = 0.861170 m.
+    """
+    import tomllib
+
+    from whipple.linear import papadopoulos as pap
+    from whipple.linear.parameters import load
+
+    def report(bike):
+        code, out, err = run(capsys, "design", "coefficients", "--bike", bike, "--out", "-")
+        assert code == 0
+        return json.loads(out), err.splitlines()[0]
+
+    d, first = report("benchmark")
+    assert d["level"] == "benchmark" and first.startswith("bicycle: benchmark (input level benchm")
+    assert d["totals17"] == d["papadopoulos17"]
+    want = {"m_r": 87.0, "l_r": 25.5 / 87, "h_r": 77.1 / 87, "m_f": 7.0,
+            "l_f": 6.66 / 7 - 1.02, "h_f": 3.85 / 7, "S_r": 0.4, "S_f": 0.8}  # fmt: skip
+    for k, v in want.items():
+        assert d["assemblies17"][k] == pytest.approx(v, rel=1e-12, abs=1e-15), k
+    assert d["totals17"]["m_t"] == pytest.approx(94.0, rel=1e-15)
+    assert d["totals17"]["h_t"] == pytest.approx(80.95 / 94, rel=1e-12)
+    # A per-assembly 17 file: its own values come back as assemblies17 (round trip).
+    f17 = tmp_path / "skate17.toml"
+    assert run(capsys, "params", "--bike", "skate", "--format", "17", "--out", str(f17))[0] == 0
+    doc = tomllib.loads(f17.read_text())
+    d, first = report(str(f17))
+    assert d["level"] == "assemblies17" and "input level assemblies17" in first
+    for table in ("rear", "front", "geometry"):
+        for k, v in doc[table].items():
+            assert d["assemblies17"][k] == pytest.approx(v, rel=1e-12, abs=1e-12), k
+    # An F1 design file, and the old whole-bicycle totals file (no per-assembly form).
+    d, first = report(str(Path(__file__).parents[1] / "linear" / "data" / "typical_design.toml"))
+    assert d["level"] == "design" and "input level design: F1 physical design" in first
+    assert d["totals17"] == d["papadopoulos17"] and len(d["assemblies17"]) >= 17
+    tot = tmp_path / "totals.toml"
+    tot.write_text(pap.to_toml(pap.from_parameter_set(load("benchmark"))))
+    d, first = report(str(tot))
+    assert d["level"] == "papadopoulos17" and "assemblies17" not in d
+    assert d["totals17"] == d["papadopoulos17"]
+    assert d["totals17"]["m_t"] == pytest.approx(94.0, rel=1e-15)
+
+
+def test_plot_geometry_of_a_massless_front_draws_no_front_mass_centre(capsys, tmp_path):
+    # Papadopoulos 1987 section IV, Fig. 3a: the skate bicycle's front assembly has no
+    # mass (m_f = 0), so it has no mass centre: no symbol, no ellipse, no warning.
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from whipple.linear.parameters import load
+    from whipple.pictures.geometry import body_ellipses, plot_geometry
+
+    out = tmp_path / "skate.png"
+    code, _, err = run(capsys, "plot", "geometry", "--bike", "skate", "--out", str(out))
+    assert code == 0 and err == "" and out.stat().st_size > 0
+    p = load("skate")
+    assert [e.body for e in body_ellipses(p)] == ["B"]  # mH = mF = mR = 0 in this design
+    ax = plot_geometry(p)
+    gids = {a.get_gid() for a in ax.patches}
+    assert {"com_B", "ellipse_B"} <= gids and not gids & {"com_H", "com_F", "ellipse_H"}
+    assert p.values["mH"] == 0.0 and p.values["mF"] == 0.0
