@@ -215,3 +215,38 @@ def test_gyro_free_benchmark_range_beyond_physical_limit():
     assert PHYSICAL_SPEED_LIMIT == 100.0
     assert s.beyond_physical_limit and s.as_dict()["ranges"][0]["beyond_physical_limit"]
     assert not summary(load("benchmark")).beyond_physical_limit
+
+
+def test_crossing_names_what_happens_at_a_zero():
+    # Papadopoulos 1987 section III: where RH = 0 the quartic is (s^2 + D/B)(A s^2 + B s
+    # + E B/D), a pair on the imaginary axis when D/B > 0 and real roots s, -s when
+    # D/B < 0. Checked by LAPACK eigenvalues (np.linalg.eigvals of the state matrix):
+    # benchmark at its weave speed 4.292383 m/s has a pair with |Re| < 1e-9 and
+    # Im = 3.4 1/s; variant_real_r0 at its R = 0 speeds (1.83, 2.63 m/s) has only real
+    # roots, two summing to zero (test above).
+    import warnings
+
+    from whipple.linear import steer_devices as sd
+    from whipple.linear.parameters import InertiaWarning
+    from whipple.linear.stability import CROSSINGS, crossing
+
+    p = load("benchmark")
+    s = summary(p)
+    c = coefficients(p)
+    v = s.weave_speed
+    lam = np.linalg.eigvals(sd.state_matrix(p, v, sd.SteerDevices()))
+    pair = lam[np.abs(lam.real) < 1e-9]
+    assert pair.size == 2 and 3.0 < abs(pair[0].imag) < 4.0
+    assert crossing(c, v, "RH", True) == "weave_stabilising"
+    assert crossing(c, v, "RH", False) == "oscillation_destabilising"
+    assert crossing(c, s.capsize_speed, "E", False) == "capsize"
+    assert crossing(c, s.capsize_speed, "E", True) == "real_root_stabilising"
+    assert crossing(c, 1.0, None, True) is None
+    assert s.end_crossings == [("weave_stabilising", "capsize")]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", InertiaWarning)
+        q = load(Path(__file__).parent / "data" / "variant_real_r0.toml")
+    sq = summary(q)
+    for vq in sq.weave_speeds:
+        assert crossing(coefficients(q), vq, "RH", True) == "real_pair"
+    assert set(CROSSINGS) >= {"weave_stabilising", "real_pair", "capsize"}
