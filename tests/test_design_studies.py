@@ -691,3 +691,261 @@ def test_skate_bicycle_needs_only_tiny_steer_torques():
     st = steady_turning(sk, np.array([1.0, 5.0, 20.0]))
     assert np.allclose(st["torque_per_steer"], ref, rtol=1e-9)
     assert ref == pytest.approx(-0.0038527, abs=1e-6)
+
+
+# ------------------------------------------- issue 13: text output of the study commands
+
+_BAD_WORDS = ("inf", "nan", "None")
+
+
+def _meijaard_k(p, v: float) -> np.ndarray:
+    """Stiffness g K0 + V^2 K2 from the canonical matrices (Meijaard senses, N m/rad)."""
+    c = canonical(p)
+    return c.g * np.asarray(c.K0) + v * v * np.asarray(c.K2)
+
+
+def _assert_clean(text: str) -> None:
+    """No inf/nan/None anywhere, and no negative zero as a value."""
+    import re
+
+    for word in _BAD_WORDS:
+        assert word not in text, f"{word!r} in the text output"
+    assert not re.search(r"(?<![\w.])-0(\.0*)?(?![\w.])", text), "negative zero in the text"
+
+
+def _table(out: str, header_start: str = "  V m/s") -> tuple[str, list[str]]:
+    lines = out.splitlines()
+    i = next(k for k, line in enumerate(lines) if line.startswith(header_start))
+    rows = []
+    for line in lines[i + 1 :]:
+        if not line[:8].strip().replace(".", "").replace("-", "").isdigit():
+            break
+        rows.append(line)
+    return lines[i], rows
+
+
+def _assert_aligned(header: str, rows: list[str]) -> None:
+    """Every row, without its trailing note, is exactly as wide as the header."""
+    for row in rows:
+        body = row.split("  <-")[0].split("  (beyond")[0]
+        assert len(body) == len(header), f"misaligned row {row!r} under {header!r}"
+
+
+@pytest.mark.parametrize("moment", ["steer", "lean"])
+def test_response_text_without_steady_state_when_det_k_is_zero(capsys, moment):
+    # primitive_1a: det K = K_chichi K_psipsi - K_chipsi K_psichi cancels at every speed
+    # (checked on Meijaard's canonical K at 5 m/s: |det| < 1e-12 of the products), so
+    # K^-1 f does not exist; the text says so and JSON has null (was "inf  inf").
+    p = load("primitive_1a")
+    k = _meijaard_k(p, 5.0)
+    assert abs(np.linalg.det(k)) <= 1e-12 * (abs(k[0, 0] * k[1, 1]) + abs(k[0, 1] * k[1, 0]))
+    argv = ["response", "--bike", "primitive_1a", "--moment", moment, "--duration", "3"]
+    code, out, err = _run(capsys, *argv)
+    assert code == 0 and "no steady state" in err
+    _assert_clean(out)
+    assert "steady K^-1 f (rad)                none (det K = 0: no steady state)" in out
+    assert "self-stable: no (E = 0)" in out
+    code, out, _ = _run(capsys, *argv, "--json")
+    d = _strict(out)
+    assert d["steady_chi"] is None and d["steady_psi"] is None
+    assert d["detK_zero"] is True and d["self_stable"] is False
+
+
+@pytest.mark.parametrize("bike", ["primitive_1a", "isolated_wheel"])
+def test_steady_text_when_det_k_is_zero_at_every_speed(capsys, bike):
+    # det K of the canonical K vanishes to rounding at 0, 3 and 7 m/s for these two
+    # designs (relative size < 1e-12); the header says so, rows keep their columns.
+    p = load(bike)
+    for v in (0.0, 3.0, 7.0):
+        k = _meijaard_k(p, v)
+        scale = abs(k[0, 0] * k[1, 1]) + abs(k[0, 1] * k[1, 0])
+        assert abs(np.linalg.det(k)) <= 1e-12 * scale
+    code, out, _ = _run(capsys, "steady", "--bike", bike, "--speeds", "0:3:4")
+    assert code == 0
+    _assert_clean(out)
+    assert "det K = E = 0 at every speed" in out
+    assert "det K = E = ;" not in out and "at no positive speed" not in out
+    header, rows = _table(out)
+    assert len(rows) == 4
+    _assert_aligned(header, rows)
+    for row in rows:
+        assert row.endswith("none            none no (E = 0)")
+    d = _strict(_run(capsys, "steady", "--bike", bike, "--speeds", "0:3:4", "--json")[1])
+    assert d["detK_zero_everywhere"] is True and d["detK_poly"] == [0.0, 0.0, 0.0]
+    assert all(r["lean_per_lean_moment"] is None and not r["self_stable"] for r in d["rows"])
+
+
+def test_steady_text_at_the_capsize_speed_is_not_stable(capsys, meijaard2007):
+    # At the capsize speed E = det K = 0: a zero root, so not asymptotically stable, and
+    # K^-1 does not exist. The speed is found here by brentq on det(g K0 + V^2 K2) of
+    # Meijaard's published matrices: 6.02426201538837 m/s (published 6.02426201538837).
+    ref = meijaard2007["canonical"]
+    k0, k2 = 9.81 * np.array(ref["K0"]), np.array(ref["K2"])
+    vc = brentq(lambda v: np.linalg.det(k0 + v * v * k2), 5.0, 7.0, xtol=1e-14)
+    assert vc == pytest.approx(meijaard2007["speeds"]["capsize"], rel=1e-9)
+    code, out, _ = _run(capsys, "steady", "--bike", "benchmark", "--speeds", f"{vc!r},5")
+    assert code == 0
+    _assert_clean(out)
+    header, rows = _table(out)
+    _assert_aligned(header, rows)
+    assert rows[0].startswith("  6.024           0") and rows[0].endswith("none no (E = 0)")
+    assert rows[1].endswith("yes")  # 5 m/s: inside the benchmark's stable range 4.29-6.02
+    d = _strict(_run(capsys, "steady", "--bike", "benchmark", "--speeds", repr(vc), "--json")[1])
+    row = d["rows"][0]
+    assert row["detK_zero"] and not row["self_stable"] and row["detK"] == 0.0
+    assert row["lean_per_lean_moment"] is None and row["steer_per_lean_moment"] is None
+
+
+@pytest.mark.parametrize(
+    ("argv", "ncols"),
+    [
+        (["sidewind", "--bike", "primitive_1a"], 2),
+        (["misalignment", "--bike", "primitive_1a"], 3),
+    ],
+)
+def test_sidewind_and_misalignment_rows_keep_their_columns_at_det_k_zero(capsys, argv, ncols):
+    code, out, _ = _run(capsys, *argv)
+    assert code == 0
+    _assert_clean(out)
+    header, rows = _table(out)
+    assert len(rows) == 6  # default speeds 3:8:6
+    _assert_aligned(header, rows)
+    for row in rows:
+        assert row.split()[1:] == ["none"] * ncols + ["no", "(E", "=", "0)"]
+    assert "det K = 0 at every speed" in out
+    d = _strict(_run(capsys, *argv, "--json")[1])
+    assert all(r["detK_zero"] and not r["self_stable"] for r in d["rows"])
+
+
+def test_every_study_command_prints_clean_aligned_text_on_the_builtins(capsys):
+    bikes = [
+        "benchmark", "primitive_1a", "isolated_wheel", "skate", "two_stable_ranges",
+        "benchmark_gyro_free", "gyro_free_stable",
+    ]  # fmt: skip
+    for bike in bikes:
+        for argv in (
+            ["steady", "--speeds", "0:10:6"],
+            ["sidewind"],
+            ["misalignment"],
+            ["lean-steer", "--gain", "0.3"],
+            ["response", "--duration", "2"],
+            ["tricycle"],
+        ):
+            code, out, _ = _run(capsys, *argv, "--bike", bike)
+            assert code == 0, (bike, argv)
+            _assert_clean(out)
+            if argv[0] not in ("response", "tricycle"):
+                header, rows = _table(out)
+                assert rows, (bike, argv)
+                _assert_aligned(header, rows)
+
+
+def test_response_sign_change_wording(capsys):
+    _, out, _ = _run(capsys, "response", "--bike", "primitive_1a", "--duration", "1", "--json")
+    d = _strict(out)
+    # the steer moment turns the bar left first (psi'' = +2.937 rad/s^2 at t = 0+) and the
+    # bar swings back once within 1 s; chi'' = 0 at t = 0+ and chi keeps its sign
+    assert len(d["psi_sign_changes"]) == 1 and d["chi_sign_changes"] == []
+    _, out, _ = _run(capsys, "response", "--bike", "primitive_1a", "--duration", "1")
+    assert f"psi changes sign at t = {d['psi_sign_changes'][0]:.4f} s" in out
+    assert "chi does not change sign" in out and "at t = none" not in out
+
+
+def test_tricycle_wording_with_no_backward_range(capsys, q):
+    # Appendix B: running backward flips the damping C_psipsi = c1 V; the benchmark's
+    # c1 = C1[1,1] of Meijaard (2007) in report senses is 1.6854 N m s/rad > 0, so no
+    # backward speed is stable hands-off (the shopping cart).
+    c1 = float(pap.appendix_a(q, 1.0)[1][1, 1])
+    assert c1 == pytest.approx(1.6854, abs=1e-4)
+    code, out, _ = _run(capsys, "tricycle", "--bike", "benchmark")
+    assert code == 0
+    assert "backward (shopping cart): stable at no backward speed" in out
+    assert "none m/s" not in out
+    assert "C_psipsi = 1.6854 V (N m s/rad), K_psipsi = -7.88032 + 2.65432 V^2" in out
+
+
+@pytest.mark.parametrize(
+    "who",
+    [["--bike", "benchmark", "--gain", "0"], ["--skateboard", "75,1,0.6", "--gain", "0.3"]],
+)
+def test_lean_steer_wording_when_never_stable(capsys, who):
+    # k0 = 0, or a skateboard with AHEAD = 0: the lean-steer coupling has no damping
+    # (b = -k0 C_chipsi = 0), so a chi'' + c chi = 0 is never asymptotically stable.
+    _, out, _ = _run(capsys, "lean-steer", *who, "--json")
+    d = _strict(out)
+    assert d["stable_ranges"] == [] and all(r["b"] == 0.0 for r in d["rows"])
+    _, out, _ = _run(capsys, "lean-steer", *who)
+    assert "stable at no speed" in out and "none m/s" not in out
+
+
+def test_lean_steer_speeds_in_six_decimals(capsys, q):
+    # With k0 = 0.3 the reduced stiffness c = K_chichi - k0 K_chipsi(V) turns positive at
+    # V = 5.906870 m/s (brentq here on the Appendix A K); damping b = -k0 C_chipsi > 0.
+    k0 = 0.3
+    vlow = brentq(lambda v: (lambda k: k[0, 0] - k0 * k[0, 1])(pap.appendix_a(q, v)[2]), 1.0, 10.0)
+    _, out, _ = _run(capsys, "lean-steer", "--bike", "benchmark", "--gain", "0.3")
+    assert f"stable for V in {vlow:.6f} to ∞ m/s" in out
+    assert vlow == pytest.approx(5.906870, abs=1e-6)
+
+
+def test_det_k_polynomial_text(capsys, meijaard2007):
+    # det(g K0 + V^2 K2) from Meijaard's matrices: c0 = det(g K0) = 5607.6 N^2 m^2/rad^2,
+    # c2 = det K(1) - det K(0) = -154.515 (K2 has a zero first row, so no V^4 term).
+    ref = meijaard2007["canonical"]
+    k0, k2 = 9.81 * np.array(ref["K0"]), np.array(ref["K2"])
+    c0 = np.linalg.det(k0)
+    c2 = np.linalg.det(k0 + k2) - c0
+    _, out, _ = _run(capsys, "steady", "--bike", "benchmark", "--speeds", "5")
+    assert f"det K = E = {c0:.6g} - {abs(c2):.6g} V^2 (N^2 m^2/rad^2, V in m/s)" in out
+    assert "V^0" not in out and "+ -" not in out
+
+
+@pytest.mark.parametrize("cmd", ["sidewind", "misalignment"])
+def test_steady_angles_beyond_the_small_angle_range_are_flagged(capsys, meijaard2007, cmd):
+    # Near the capsize speed (6.0243 m/s) det K -> 0 and K^-1 f grows without bound: at
+    # 6 m/s the benchmark's sidewind lean is chi = -33.74 rad and the misalignment lean
+    # 51.91 rad - far outside the linear equations. Recomputed here from Meijaard's K in
+    # report senses (K_rep = S K_M S, chi = phi, psi = -delta) and the command's moments.
+    ref = meijaard2007["canonical"]
+    _, out, _ = _run(capsys, cmd, "--bike", "benchmark", "--speeds", "3,6", "--json")
+    d = _strict(out)
+    k6 = S @ (9.81 * np.array(ref["K0"]) + 36.0 * np.array(ref["K2"])) @ S
+    if cmd == "sidewind":
+        chi, psi = np.linalg.solve(k6, [d["M_chi"], d["M_psi"]])
+        assert chi == pytest.approx(-33.741, abs=1e-3)
+        assert d["rows"][1]["chi"] == pytest.approx(chi, rel=1e-9)
+        assert d["rows"][1]["psi"] == pytest.approx(psi, rel=1e-9)
+    else:
+        assert d["rows"][1]["free_chi"] == pytest.approx(51.913, abs=1e-3)
+    for r in d["rows"]:
+        angles = [r.get("chi", r.get("free_chi")), r.get("psi", r.get("free_psi"))]
+        assert r["beyond_small_angles"] == (max(abs(a) for a in angles) > 0.5)
+    assert d["rows"][1]["beyond_small_angles"]
+    _, out, _ = _run(capsys, cmd, "--bike", "benchmark", "--speeds", "3,6")
+    header, rows = _table(out)
+    _assert_aligned(header, rows)
+    assert rows[1].endswith("(beyond the small-angle range of the linear equations)")
+    assert (
+        rows[0].endswith("(beyond the small-angle range of the linear equations)")
+        == (d["rows"][0]["beyond_small_angles"])
+    )
+
+
+def test_response_small_angle_flag(capsys, meijaard2007):
+    # benchmark, 5 m/s: K^-1 f from Meijaard's K in report senses. M_chi = 1 N m gives
+    # (0.0335, -0.0146) rad, small; M_chi = 40 N m gives chi = 1.34 rad, flagged.
+    ref = meijaard2007["canonical"]
+    k5 = S @ (9.81 * np.array(ref["K0"]) + 25.0 * np.array(ref["K2"])) @ S
+    base = ["response", "--bike", "benchmark", "--moment", "lean", "--duration", "2"]
+    for mag in (1.0, 40.0):
+        chi, psi = np.linalg.solve(k5, [mag, 0.0])
+        d = _strict(_run(capsys, *base, "--magnitude", f"{mag:g}", "--json")[1])
+        assert d["steady_chi"] == pytest.approx(chi, rel=1e-9)
+        assert d["steady_psi"] == pytest.approx(psi, rel=1e-9)
+        assert d["beyond_small_angles"] is bool(max(abs(chi), abs(psi)) > 0.5)
+        _, out, _ = _run(capsys, *base, "--magnitude", f"{mag:g}")
+        line = next(x for x in out.splitlines() if x.startswith("steady K^-1 f"))
+        assert line.endswith("(beyond the small-angle range of the linear equations)") is (
+            mag == 40.0
+        )
+    assert abs(np.linalg.solve(k5, [1.0, 0.0])[0]) == pytest.approx(0.033517, abs=1e-6)

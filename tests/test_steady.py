@@ -176,3 +176,50 @@ def test_json_clean_has_no_non_finite_numbers():
         "a": [1.0, None, None, None],
         "b": [2.0],
     }
+
+
+def test_det_k_zero_gives_no_steady_state_and_no_stability(bench, meijaard2007):
+    # Section V: det K = E; at E = 0 (the capsize speed, found here by brentq on
+    # det(g K0 + V^2 K2) of Meijaard's published matrices: 6.024262 m/s) the quartic has
+    # a zero root, so the bicycle is not asymptotically stable, and K^-1 does not exist.
+    from scipy.optimize import brentq
+
+    from whipple.linear.disturbances import misalignment, sidewind
+    from whipple.linear.steady import (
+        constant_moment_response,
+        det_k_is_zero,
+        det_k_zero_speeds,
+        steady_turning,
+    )
+
+    ref = meijaard2007["canonical"]
+    k0, k2 = 9.81 * np.array(ref["K0"]), np.array(ref["K2"])
+    vc = brentq(lambda v: np.linalg.det(k0 + v * v * k2), 5.0, 7.0, xtol=1e-14)
+    assert det_k_is_zero(k0 + vc * vc * k2) and not det_k_is_zero(k0 + 25.0 * k2)
+    v = np.array([5.0, vc])
+    st = steady_turning(bench, v)
+    assert list(st["detK_zero"]) == [False, True] and st["detK"][1] == 0.0
+    assert np.isfinite(st["lean_per_lean_moment"][0]) and np.isnan(st["lean_per_lean_moment"][1])
+    w = sidewind(bench, v, 10.0, (0.95, 0.55), 40.0, (0.29, 0.89))
+    assert np.isnan(w["chi"][1]) and np.isfinite(w["chi"][0])
+    m = misalignment(bench, v, offset=0.01)
+    assert np.isnan(m["free_chi"][1]) and np.isfinite(m["free_chi"][0])
+    r = constant_moment_response(bench, vc, "lean", 1.0, duration=1.0)
+    assert r.detK_zero and not r.stable and np.isnan(r.steady_chi)
+    # primitive_1a and isolated_wheel: det K = 0 at every speed (canonical K at 0, 4 m/s
+    # cancels to < 1e-12 of its products)
+    for name in ("primitive_1a", "isolated_wheel"):
+        z = det_k_zero_speeds(load(name))
+        assert z["everywhere"] and z["speeds"] == [] and list(z["poly"]) == [0.0, 0.0, 0.0]
+    assert not det_k_zero_speeds(bench)["everywhere"]
+
+
+def test_text_numbers_are_never_inf_nan_or_negative_zero():
+    from whipple.cli.design_studies import _cell, _fmt, _poly_text, beyond_small_angles
+
+    assert _fmt(-0.0) == "0" and _fmt(-1e-20, ".4f") == "0.0000" and _fmt(None) == "none"
+    assert _fmt(float("nan")) == "none" and _fmt(float("inf")) == "∞"
+    assert _cell(float("-inf"), 6) == "    -∞" and len(_cell(float("nan"), 12)) == 12
+    assert _poly_text([5607.6, 0.0, -154.515]) == "5607.6 - 154.515 V^2"
+    assert _poly_text([0.0, 1.6854, 0.0]) == "1.6854 V" and _poly_text([0.0, 0.0]) == "0"
+    assert beyond_small_angles(0.2, -0.51) and not beyond_small_angles(0.5, float("nan"))
