@@ -16,8 +16,9 @@ of the pure forms ``b1 V``, ``d1 V + d3 V^3`` (:class:`linear.polynomial.DeviceC
 stable ranges by :func:`linear.stability.general_ranges`).
 
 A negative ``K`` is a de-centring spring ("It appears possible to make E more positive by
-making k negative"). A negative ``C`` would be an active device; it is accepted as
-mathematics.
+making k negative"). A negative ``C`` would be an active device (feeding energy into
+the steering); it is accepted as mathematics, and the CLI says so in one warning line
+(:func:`whipple.cli.design.device_arguments`).
 
 The report's ``30 ft-lbf/rad`` spring (:data:`REPORT_SPRING`, 40.67 N m/rad) "makes
 no-hands riding nearly impossible": for the benchmark any spring above
