@@ -172,7 +172,8 @@ class OptimisationResult:
     bounds : dict of str to (float, float)
         The variables and their bounds (units of the level).
     on_bound : dict of str to str
-        Variables that ended on a bound: ``"lower"`` or ``"upper"``.
+        Variables that ended on a bound (within 1e-6 of their range): ``"lower"`` or
+        ``"upper"``.
     start_level : Level or None
         The starting design.
     scipy_message : str
@@ -567,7 +568,7 @@ def optimise(
     fallback : bool
         When L-BFGS-B ends abnormally (its line search fails, as it does at a kink of
         the objective, where the test limiting an end changes), continue from the best
-        design with bounded Nelder-Mead (no gradients; at most ``40 * len(bounds)``
+        design with bounded Nelder-Mead (no gradients; at most ``100 * len(bounds)``
         iterations) and keep the better design.
 
     Returns
@@ -702,9 +703,9 @@ def optimise(
             kinks[end] = tests
     on_bound = {}
     for k, xk in zip(names, best_x, strict=True):
-        if xk <= 1e-9:
+        if xk <= 1e-6:
             on_bound[k] = "lower"
-        elif xk >= 1.0 - 1e-9:
+        elif xk >= 1.0 - 1e-6:
             on_bound[k] = "upper"
     return OptimisationResult(
         best=best,
@@ -750,7 +751,7 @@ def _nelder_mead(evaluate, record, history: list[Step], lo: np.ndarray, span: np
         method="Nelder-Mead",
         bounds=[(0.0, 1.0)] * n,
         callback=callback,
-        options={"maxiter": 40 * n, "xatol": 1e-9, "fatol": 1e-10},
+        options={"maxiter": 100 * n, "xatol": 1e-9, "fatol": 1e-10},
     )
     after = min(s.objective for s in history)
     return {"used": True, "before": before, "after": after, "evaluations": count[0]}

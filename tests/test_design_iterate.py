@@ -15,6 +15,7 @@ import json
 import math
 import tomllib
 
+import numpy as np
 import pytest
 
 from whipple.cli import main
@@ -412,7 +413,26 @@ def test_optimise_abnormal_end_is_explained_and_the_fallback_improves(capsys, tm
     # The written design's range, recomputed from the file, is the reported final one.
     ends = range_ends(resolve(str(best), None).benchmark_values())
     assert ends.low == pytest.approx(doc["final"]["low"], rel=1e-9)
-    assert doc["final"]["low"] < 1.80  # 1.775174 m/s; L-BFGS-B alone stopped at 1.866809
+    assert doc["final"]["low"] < 1.80  # 1.774346 m/s; L-BFGS-B alone stopped at 1.866809
+    # Independent check: c_f, lambda, l_r, h_r end on (within 1e-5 of) bounds 0.14 m,
+    # 0.1 rad, 0.5 m, 0.8 m; scan c_r over its range with those fixed: the lowest low end
+    # is the fallback's, to 1e-4 m/s.
+    fixed = {"c_f": 0.14, "lambda": 0.1, "l_r": 0.5, "h_r": 0.8}
+    for k, b in fixed.items():
+        var = doc["variables"][k]
+        assert abs(var["final"] - b) <= 1e-5 * (var["upper"] - var["lower"]), k
+    lv = resolve(str(t17), None)
+    from scipy.optimize import minimize_scalar
+
+    def low(c: float) -> float:
+        return range_ends(lv.benchmark_values(fixed | {"c_r": float(c)})).low
+
+    grid = np.linspace(0.85, 1.25, 401)
+    c0 = grid[int(np.argmin([low(c) for c in grid]))]
+    one_d = minimize_scalar(
+        low, bounds=(c0 - 1e-3, c0 + 1e-3), method="bounded", options={"xatol": 1e-10}
+    )
+    assert doc["final"]["low"] == pytest.approx(one_d.fun, abs=1e-5)
 
 
 def test_lbfgsb_stops_where_three_tests_vanish_together(capsys, tmp_path):

@@ -125,8 +125,8 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
             )
         for end, tests in table.kinks.items():
             fd_summary += (
-                f"; at the {end} end {', '.join(tests)} vanish together (a kink: one-sided "
-                "derivatives only)"
+                f"; at the {end} end the roots of {', '.join(tests)} coincide to 1e-6 (at or "
+                "next to a kink, where the limiting test switches: one-sided derivatives)"
             )
         if args.json:
             warn_line(fd_summary)
@@ -251,7 +251,8 @@ def _cmd_optimise(args: argparse.Namespace) -> int:
         f"start: {_range_text(first.low, first.high, first.low_test, first.high_test)}",
         f"final: {_range_text(final.low, final.high, final.low_test, final.high_test)}"
         + "".join(
-            f"; at the {end} end {', '.join(t)} vanish together (a kink of the objective)"
+            f"; at the {end} end the roots of {', '.join(t)} coincide to 1e-6 (a kink of "
+            "the objective)"
             for end, t in res.kinks.items()
         ),
         f"ended on a bound: {bound_txt or 'none'}",
