@@ -342,7 +342,8 @@ def test_sensitivity_beyond_physical_limit_warns_flags_and_summarises_fd(capsys)
     assert "physical speed limit of 100 m/s" in err and "warning" in err
     n_no = sum(1 for line in out.splitlines() if line.rstrip().endswith("NO"))
     assert n_no >= 10  # 18 of 26 measured
-    assert f"finite-difference check failed for {n_no} of 26 rows" in out
+    assert f"warning: finite-difference check failed for {n_no} of 26 rows" in err
+    assert "beyond the physical speed limit" in err.splitlines()[-1]  # the cause, same line
     code, out, err = run(capsys, "design", "sensitivity", "--bike", "benchmark_gyro_free", "--json")
     doc = json.loads(out)
     assert doc["beyond_physical_limit"] is True and doc["physical_speed_limit"] == 100.0

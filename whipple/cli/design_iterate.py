@@ -128,8 +128,7 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
                 f"; at the {end} end the roots of {', '.join(tests)} coincide to 1e-6 (at or "
                 "next to a kink, where the limiting test switches: one-sided derivatives)"
             )
-        if args.json:
-            warn_line(fd_summary)
+        warn_line(fd_summary)
     if args.json:
         sys.stdout.write(json.dumps(table.as_dict(), indent=2, allow_nan=False) + "\n")
     else:
@@ -159,8 +158,6 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
                 f"{_fmt(r.el_high, '.3f'):>8} {_fmt(r.el_width, '.3f'):>8} | "
                 f"{'yes' if r.fd_ok() else 'NO':>5}"
             )
-        if fd_summary:
-            lines.append(fd_summary)
         print("\n".join(lines), file=info)
     if out is not False:
         where = write_text(out, to_csv(rows))
