@@ -52,6 +52,7 @@ from .canonical import CanonicalMatrices, Params, canonical
 from .polynomial import StabilityCoefficients, coefficients
 
 __all__ = [
+    "null_vectors",
     "MODE_NAMES",
     "Eigen",
     "quartic_roots",
@@ -502,6 +503,24 @@ def eigenvectors(m: CanonicalMatrices, speeds: np.ndarray, lam: np.ndarray) -> n
     s = lam[:, :, None, None]
     g = np.asarray(m.g)
     pm = m.M * s**2 + v * m.C1 * s + g * m.K0 + v**2 * m.K2  # (n, 4, 2, 2)
+    return null_vectors(pm, lam)
+
+
+def null_vectors(pm: np.ndarray, lam: np.ndarray) -> np.ndarray:
+    """Normalised state eigenvectors from the 2x2 pencils ``P(lam)`` at their roots.
+
+    Parameters
+    ----------
+    pm : ndarray of complex, shape (n, 4, 2, 2)
+        ``P(s) = M s^2 + C s + K`` evaluated at each eigenvalue (N m/rad).
+    lam : ndarray of complex, shape (n, 4)
+        The eigenvalues (1/s).
+
+    Returns
+    -------
+    ndarray of complex, shape (n, 4, 4)
+        As :func:`eigenvectors`.
+    """
     cand1 = np.stack([-pm[..., 0, 1], pm[..., 0, 0]], axis=-1)
     cand2 = np.stack([pm[..., 1, 1], -pm[..., 1, 0]], axis=-1)
     n1 = np.linalg.norm(cand1, axis=-1)

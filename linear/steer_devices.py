@@ -34,7 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .canonical import Params, canonical
-from .eigen import Eigen
+from .eigen import Eigen, null_vectors
 from .eigen import eigenvalues as _eigenvalues
 from .polynomial import StabilityCoefficients, coefficients
 
@@ -197,17 +197,7 @@ def eigenvectors(
     v = np.asarray(speeds, dtype=float)[:, None, None, None]
     s = lam[:, :, None, None]
     pm = m.M * s**2 + (v * m.C1 + cd) * s + np.asarray(m.g) * m.K0 + v**2 * m.K2 + kd
-    cand1 = np.stack([-pm[..., 0, 1], pm[..., 0, 0]], axis=-1)
-    cand2 = np.stack([pm[..., 1, 1], -pm[..., 1, 0]], axis=-1)
-    n1 = np.linalg.norm(cand1, axis=-1)
-    n2 = np.linalg.norm(cand2, axis=-1)
-    q = np.where((n1 >= n2)[..., None], cand1, cand2)
-    nrm = np.linalg.norm(q, axis=-1, keepdims=True)
-    q = q / np.where(nrm == 0, 1.0, nrm)
-    ref = np.where(np.abs(q[..., 0]) > 1e-14, q[..., 0], q[..., 1])
-    q = q * (np.abs(ref) / np.where(ref == 0, 1.0, ref))[..., None]
-    full = np.concatenate([q, lam[..., None] * q], axis=-1)
-    return np.swapaxes(full, -1, -2)
+    return null_vectors(pm, lam)
 
 
 def eigen(p: Params, speeds: float | np.ndarray, devices: SteerDevices = _NONE) -> Eigen:
