@@ -10,11 +10,15 @@ design); the tables and the design variables are in that input's own parameters
 ::
 
     whipple design sensitivity --bike B [--level benchmark] [--out table.csv|-] [--json]
-                               [--plot bars.png|.svg|.pdf]
+                               [--plot bars.png|.svg|.pdf] [--range N]
     whipple design optimise --bike B --out best.toml|- [--vary NAME[=LO:HI]]...
                             [--objective widen|lower-weave|raise-capsize|cover]
                             [--target LO:HI] [--steps N] [--min-width W] [--vcap V]
-                            [--config FILE] [--level benchmark] [--json]
+                            [--config FILE] [--level benchmark] [--json] [--range N]
+
+``--range N`` picks the stable range (1 = the lowest, the default); the text and JSON
+say which range was used and list the others. Range ends above the physical speed limit
+(100 m/s) and failed finite-difference checks are each one warning line on stderr.
 """
 
 from __future__ import annotations
