@@ -726,10 +726,14 @@ def optimise(
 
 
 def _nelder_mead(evaluate, record, history: list[Step], lo: np.ndarray, span: np.ndarray) -> dict:
-    """Bounded Nelder-Mead from the best step so far; improving iterates are recorded."""
+    """Bounded Nelder-Mead from the best step so far.
+
+    Iterates that lower the recorded objective by more than 1e-6 (relative, at least
+    1e-6 absolute) are recorded, and the best one at the end.
+    """
     best = min(history, key=lambda s: s.objective)
     before = best.objective
-    f_best = [before]
+    state = {"recorded": before, "f": before, "x": None}
     count = [0]
 
     def fun(x: np.ndarray) -> float:
@@ -739,9 +743,12 @@ def _nelder_mead(evaluate, record, history: list[Step], lo: np.ndarray, span: np
     def callback(xk: np.ndarray) -> None:
         x = np.clip(np.asarray(xk), 0.0, 1.0)
         f = fun(x)
-        if f < f_best[0] - 1e-12 * max(1.0, abs(f_best[0])):
-            f_best[0] = f
-            record(x, "Nelder-Mead")
+        if f < state["f"]:
+            state["f"], state["x"] = f, x
+            if f < state["recorded"] - 1e-6 * max(1.0, abs(state["recorded"])):
+                state["recorded"] = f
+                record(x, "Nelder-Mead")
+                state["x"] = None
 
     n = len(lo)
     x0 = np.clip((np.array(list(best.values.values())) - lo) / span, 0.0, 1.0)
@@ -753,6 +760,8 @@ def _nelder_mead(evaluate, record, history: list[Step], lo: np.ndarray, span: np
         callback=callback,
         options={"maxiter": 100 * n, "xatol": 1e-9, "fatol": 1e-10},
     )
+    if state["x"] is not None:
+        record(state["x"], "Nelder-Mead")
     after = min(s.objective for s in history)
     return {"used": True, "before": before, "after": after, "evaluations": count[0]}
 
