@@ -201,13 +201,29 @@ def end_gradients(
     base = dict(p.values if isinstance(p, ParameterSet) else p)
     names = tuple(names or PARAMETER_NAMES)
     ends = range_ends(base, index)
+    return ends, *_implicit_gradients(
+        ends, base, names, lambda q: pap.coefficients(pap.from_benchmark(q)), coefficients(base)
+    )
+
+
+def _implicit_gradients(
+    ends: Ends,
+    base: dict[str, float],
+    names: tuple[str, ...],
+    coefficients_of,
+    creal: StabilityCoefficients,
+) -> tuple[np.ndarray, np.ndarray]:
+    """``dv/dq`` of both ends by implicit differentiation, ``df/dq`` by complex step.
+
+    ``coefficients_of`` maps a mapping of complex arrays (keyed as ``base``) to the
+    closed-form :class:`StabilityCoefficients` without float casts.
+    """
     n = len(names)
     steps = _COMPLEX_STEP * np.array([max(abs(base[k]), 1.0) for k in names])
     pert = {k: np.full(n, float(v), dtype=complex) for k, v in base.items()}
     for i, k in enumerate(names):
         pert[k][i] += 1j * steps[i]
-    cc = pap.coefficients(pap.from_benchmark(pert))
-    creal = coefficients(base)
+    cc = coefficients_of(pert)
     out = []
     for v, test in ((ends.low, ends.low_test), (ends.high, ends.high_test)):
         if not np.isfinite(v) or test is None or test == "B":
@@ -216,7 +232,7 @@ def end_gradients(
         u = v * v
         dfdp = np.imag(_test_value(test, cc, u)) / steps
         out.append(-dfdp / _test_du(test, creal, u) / (2.0 * v))
-    return ends, out[0], out[1]
+    return out[0], out[1]
 
 
 @dataclass(frozen=True)
@@ -485,18 +501,37 @@ def sensitivity_table(
         tests = coincident_tests(base26, v)
         if len(tests) > 1:
             kinks[end] = tests
-    jac = np.full((len(PARAMETER_NAMES), len(names)), np.nan)
     notes: dict[str, str] = {}
-    method = "identity"
-    for i, k in enumerate(names):
-        try:
-            col, method = level.jacobian((k,), rel_step=rel_step)
-        except ValueError as exc:
-            notes[k] = f"not differentiable here: {exc}"
-            continue
-        jac[:, i] = col[:, 0]
-    d_lo = g_lo @ jac
-    d_hi = g_hi @ jac if np.all(np.isfinite(g_hi)) else np.full(len(names), np.nan)
+    if level.kind == "assemblies17":
+        # Directly through the whole-bicycle totals (linear.assemblies.totals, free of
+        # float casts): the 17 fix the linear equations, however an assembly is split
+        # into wheel and frame, so the derivative does not depend on that split (which
+        # has a corner at a massless front assembly, the skate bicycle).
+        from . import assemblies as asm
+
+        method = "complex step through the totals"
+        creal = pap.coefficients(asm.totals(level.values))
+        d_lo, d_hi = _implicit_gradients(
+            ends,
+            dict(level.values),
+            names,
+            lambda q: pap.coefficients(asm.totals(q)),
+            creal,
+        )
+        if not np.all(np.isfinite(d_hi)):
+            d_hi = np.full(len(names), np.nan)
+    else:
+        jac = np.full((len(PARAMETER_NAMES), len(names)), np.nan)
+        method = "identity"
+        for i, k in enumerate(names):
+            try:
+                col, method = level.jacobian((k,), rel_step=rel_step)
+            except ValueError as exc:
+                notes[k] = f"not differentiable here: {exc}"
+                continue
+            jac[:, i] = col[:, 0]
+        d_lo = g_lo @ jac
+        d_hi = g_hi @ jac if np.all(np.isfinite(g_hi)) else np.full(len(names), np.nan)
     rows = []
     for i, k in enumerate(names):
         q = level.values[k]

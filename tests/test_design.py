@@ -384,7 +384,7 @@ def test_every_f1_file_in_the_repo_still_loads():
     assert e.high == pytest.approx(11.360985, abs=5e-7)
 
 
-def test_skate_sensitivity_fails_fd_only_for_s_f_and_the_fd_is_the_closed_form():
+def test_skate_sensitivity_is_the_closed_form_derivative():
     # docs/design_iteration.md, Limits. Papadopoulos (1987), section IV, Fig. 3: the skate
     # bicycle (m_f = 0, S_f = S_r = 0), stable from 0.515386 m/s (RH) to infinity.
     # Independent check: the report's closed-form coefficients (Appendix C) of the
@@ -410,9 +410,10 @@ def test_skate_sensitivity_fails_fd_only_for_s_f_and_the_fd_is_the_closed_form()
         warnings.simplefilter("ignore", UserWarning)  # the skate's default wheels
         t = sensitivity_table(lv)
     rows = {r.name: r for r in t.rows}
-    assert {r.name for r in t.rows if not r.fd_ok()} <= {"S_f"}  # m_f passes now
+    assert not [r.name for r in t.rows if not r.fd_ok()]  # through the totals
     assert rows["m_f"].fd_ok()
     # The one-sided finite difference is the closed-form derivative ...
     assert rows["S_f"].fd_low == pytest.approx(closed, rel=1e-6)
-    # ... and the exact column agrees with it to 3 digits (6.5e-4 relative today).
-    assert rows["S_f"].d_low == pytest.approx(closed, rel=1e-3)
+    # ... and so is the exact column, taken through the totals (linear.assemblies.totals),
+    # which no wheel/frame split enters (it was 6.5e-4 off through the 25).
+    assert rows["S_f"].d_low == pytest.approx(closed, rel=1e-6)
