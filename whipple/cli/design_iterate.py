@@ -146,8 +146,14 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
             *_ranges_lines(index, table.ranges, args.range is not None),
             "per unit: dv/dq in (m/s) per unit of q; elasticity: (q/v) dv/dq, dimensionless "
             "(v the end, or the width); '-': q = 0 or no such end",
-            f"derivatives: exact (implicit differentiation, complex step) x conversion "
-            f"Jacobian ({table.jacobian}); 'fd ok': central differences agree "
+            (
+                "derivatives: exact (implicit differentiation, complex step through the "
+                "whole-bicycle totals)"
+                if level.kind == "assemblies17"
+                else "derivatives: exact (implicit differentiation, complex step) x "
+                f"conversion Jacobian ({table.jacobian})"
+            )
+            + "; 'fd ok': central differences agree "
             f"(largest relative difference {table.max_fd_error():.1e})",
             f"{'':>{width}} {'':>7} {'':>10} | {'per unit ((m/s)/unit)':^38} | "
             f"{'elasticity (-)':^26} |",
