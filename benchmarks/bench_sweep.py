@@ -10,6 +10,8 @@ each the same cases four ways:
   this process (no table, no Dask);
 * ``serial engine``: :func:`run_sweep` with ``scheduler="serial"`` (the table written
   row by row, no Dask);
+* ``processes, 2``: ``scheduler="processes"`` with 2 workers (:mod:`whipple.sim.executor`'s
+  process pool, no scheduler; its start-up, spawn and imports, inside the time);
 * ``dask, 1 worker`` and ``dask, 2 workers``: a ``LocalCluster`` of single-threaded
   worker processes as ``whipple sweep`` starts it (:class:`whipple.sim.executor.
   DaskExecutor`), started (and warmed up with one case per worker) before the clock
@@ -39,10 +41,10 @@ from timing import best_of
 from whipple.compare.sweep_dask import cases_for, random_bicycles, run_case, run_sweep
 
 
-def _timed_sweep(cases, scheduler) -> float:
+def _timed_sweep(cases, scheduler, workers=None) -> float:
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
-        s = run_sweep(cases, tmp, scheduler=scheduler, progress=False)
+        s = run_sweep(cases, tmp, scheduler=scheduler, workers=workers, progress=False)
         assert s.computed == len(cases) and s.lost == 0
         return time.perf_counter() - t0
 
@@ -103,6 +105,9 @@ def main(n_bikes: int = 8) -> None:
                 address = ex.cluster.scheduler_address
                 t = min(_timed_sweep(cases, address) for _ in range(2))
                 times[f"dask, {n} worker{'s' if n > 1 else ''}"] = (t, _load())
+            # The process pool (no scheduler): its start-up (spawn, imports) is inside.
+            t = min(_timed_sweep(cases, "processes", 2) for _ in range(2))
+            times["processes, 2"] = (t, _load())
             n_c = len(cases)
             for how, (t, load) in times.items():
                 per = (t - bare) / n_c * 1e3
@@ -111,8 +116,12 @@ def main(n_bikes: int = 8) -> None:
                     f"{per:18.2f} | {100 * (t / bare - 1):7.1f}% | {load} |"
                 )
             eff = times["dask, 1 worker"][0] / (2 * times["dask, 2 workers"][0])
-            effs.append(f"{eff:.2f} ({name})")
-        print(f"\nscaling efficiency at 2 workers, t(1) / (2 t(2)): {', '.join(effs)}")
+            eff_p = bare / (2 * times["processes, 2"][0])
+            effs.append(f"{eff:.2f} ({name}; process pool {eff_p:.2f})")
+        print(
+            "\nscaling efficiency at 2 workers, t(1) / (2 t(2)) (process pool: t(bare loop) / "
+            f"(2 t(2 processes)), its start-up included): {', '.join(effs)}"
+        )
         print(f"load average at the end: {_load()}")
     finally:
         for ex, _ in clusters.values():
