@@ -321,9 +321,7 @@ def build(p: ParameterSet, profile: str | Profile = "accurate", *, warn: bool = 
         model = mujoco.MjModel.from_xml_string(xml)
     except ValueError as exc:
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise ValueError(
-            f"bike: MuJoCo cannot compile the model of '{p.name}': {first}"
-        ) from None
+        raise ValueError(f"bike: MuJoCo cannot compile the model of '{p.name}': {first}") from None
     return BuiltModel(model=model, xml=xml, profile=prof, values=values, adjustments=changes)
 
 
