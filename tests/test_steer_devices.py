@@ -52,7 +52,7 @@ def test_device_polynomial_is_the_determinant(dev):
 
 def test_spring_is_added_to_k_psipsi_c_up_by_k_tyy_e_down_by_k_g_mt_ht():
     # Appendix C footnote: the spring "is simply added to K_psipsi ... increases C by
-    # k T_yy, and decreases E by k g m_t h_t"; benchmark T_yy = 47.39 kg m^2 ... exact.
+    # k T_yy, and decreases E by k g m_t h_t"; benchmark T_yy = 80.817 kg m^2 ... exact.
     q = pap.from_parameter_set(load("benchmark"))
     for k in (1.0, sd.REPORT_SPRING, -7.5):
         c0, c1 = pap.coefficients(q), pap.coefficients(q, steer_spring=k)

@@ -172,7 +172,7 @@ def _cmd_stability(args: argparse.Namespace) -> int:
             print("self-stable range: none (not self-stable at any forward speed)")
         for line in stability_lines(s):
             print(line)
-        coeffs = ", ".join(f"{k} = {v:.6g}" for k, v in s.coefficients.items())
+        coeffs = ", ".join(f"{k} = {v + 0.0:.6g}" for k, v in s.coefficients.items())
         print(f"coefficients: {coeffs}")
     if s.beyond_physical_limit:
         ends = [x for r in s.stable_ranges for x in r if x is not None and x > PHYSICAL_SPEED_LIMIT]

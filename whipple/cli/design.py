@@ -301,7 +301,7 @@ def coefficient_text(report: dict) -> list[str]:
         )
     lines.append(
         "coefficients (SI): "
-        + ", ".join(f"{k} = {v:.6g}" for k, v in report["coefficients"].items())
+        + ", ".join(f"{k} = {v + 0.0:.6g}" for k, v in report["coefficients"].items())
     )
     hp = report["hurwitz_poly"]
     if hp is None:
@@ -309,7 +309,7 @@ def coefficient_text(report: dict) -> list[str]:
     else:
         lines.append(
             "R(u) = (B C D - A D^2 - B^2 E)/V^2 = RH B D/V^2 (a scaled RH), u = V^2: "
-            f"r0 = {hp['r0']:.6g}, r1 = {hp['r1']:.6g}, r2 = {hp['r2']:.6g}"
+            f"r0 = {hp['r0'] + 0.0:.6g}, r1 = {hp['r1'] + 0.0:.6g}, r2 = {hp['r2'] + 0.0:.6g}"
         )
     lines += range_lines(report)
     im = report["index_of_merit"]
