@@ -10,7 +10,11 @@ benchmark gradients times the Jacobian of the level's conversion) and the step i
 by SciPy's bounded quasi-Newton method (L-BFGS-B) on variables scaled to [0, 1], every
 iterate recorded. Every trial design is validated by the level's conversion (positive
 masses, valid inertias, a buildable F1 design); one that fails, or that is nowhere
-stable, gets a penalty of 1000.
+stable (or lacks the range optimised), gets a penalty of ``1000 + 10 |f_0|`` (``f_0``
+the start's objective), so that it lies above the start even when the start's objective
+is large (a range beyond ``v_cap``, e.g. at 1.4e6 m/s); and whatever the penalty, a
+design with a stable range always beats one without: the result is the best step *that
+has the range*, so when the start has one the result has one too.
 
 Objectives (:data:`OBJECTIVES`; the value minimised, in the unit given)
     ``widen``: ``-(min(v_high, v_cap) - v_low)`` (m/s): widen the lowest stable interval
@@ -218,8 +222,12 @@ class OptimisationResult:
 
     @property
     def final(self) -> Step:
-        """The step with the lowest objective (the one returned)."""
-        return min(self.steps, key=lambda s: s.objective)
+        """The step returned: lowest objective among those with a stable range.
+
+        Lexicographic: a step with the range beats one without whatever the objectives
+        (the start has one, so the final step does).
+        """
+        return _best(self.steps)
 
     def as_dict(self, min_width: float | None = None, vcap: float | None = None) -> dict:
         """JSON-ready summary (no NaN or inf: ``null`` for no upper end)."""
@@ -290,6 +298,11 @@ class OptimisationResult:
 
 def _num(x: float) -> float | None:
     return float(x) if math.isfinite(x) else None
+
+
+def _best(steps: Sequence[Step]) -> Step:
+    """Lowest objective, a step with a stable range (finite ``low``) before any without."""
+    return min(steps, key=lambda s: (not math.isfinite(s.low), s.objective))
 
 
 # ------------------------------------------------------------------ variables and bounds
@@ -405,8 +418,8 @@ def resolve_bounds(
         if not lo <= v <= hi:
             hint = f"; give {name}=LO:HI" if source != "given" else ""
             raise ValueError(
-                f"{option}: variable {name!r}: {source} bounds [{lo!r}, {hi!r}] {unit} "
-                f"exclude its start value {v!r}{hint}"
+                f"{option}: variable {name!r}: {source} bounds [{lo:.6g}, {hi:.6g}] {unit} "
+                f"exclude its start value {v:.6g}{hint}"
             )
         out[name] = (lo, hi)
     return out
@@ -504,9 +517,10 @@ def _objective(
     vcap: float,
     min_width: float,
     target: tuple[float, float] | None,
+    penalty: float = _PENALTY,
 ) -> tuple[float, np.ndarray]:
     if not np.isfinite(ends.low):
-        return _PENALTY, np.zeros_like(d_lo)
+        return penalty, np.zeros_like(d_lo)
     hi_capped = min(ends.high, vcap)
     g_hi = np.nan_to_num(d_hi) if ends.high < vcap else np.zeros_like(d_lo)
     if kind == "widen":
@@ -609,6 +623,7 @@ def optimise(
             f"to {len(start_ranges) - 1}), got {range_index!r}"
         )
     direct = level.kind == "benchmark"
+    penalty = [_PENALTY]
 
     def values_of(x: np.ndarray) -> dict[str, float]:
         return {k: float(v) for k, v in zip(names, lo + span * x, strict=True)}
@@ -618,7 +633,7 @@ def optimise(
         try:
             bench = level.benchmark_values(vals)
         except ParameterError:
-            return None, _PENALTY, np.zeros_like(x)
+            return None, penalty[0], np.zeros_like(x)
         if direct:
             ends, d_lo, d_hi = end_gradients(bench, names, range_index)
         else:
@@ -631,7 +646,7 @@ def optimise(
                 d_lo, d_hi = g_lo @ jac, g_hi @ jac
             else:
                 d_lo = d_hi = np.zeros(len(names))
-        f, g = _objective(ends, d_lo, d_hi, objective, vcap, min_width, target)
+        f, g = _objective(ends, d_lo, d_hi, objective, vcap, min_width, target, penalty[0])
         return ends, float(f), g * span
 
     history: list[Step] = []
@@ -654,6 +669,9 @@ def optimise(
 
     x0 = (np.array([level.values[k] for k in names]) - lo) / span
     record(x0)
+    # Above any objective near the start, so that the search never prefers a design
+    # without the range (the start's range may lie far above vcap: objective ~1e6).
+    penalty[0] = _PENALTY + 10.0 * abs(history[0].objective)
     res = minimize(
         lambda x: evaluate(x, grad=True)[1:],
         x0,
@@ -683,7 +701,7 @@ def optimise(
                 f"; Nelder-Mead fallback ({fb['evaluations']} evaluations): objective "
                 f"{fb['before']:.6g} -> {fb['after']:.6g}"
             )
-    best_step = min(history, key=lambda s: s.objective)
+    best_step = _best(history)
     best_x = (np.array([best_step.values[k] for k in names]) - lo) / span
     final_level = level.with_values(best_step.values, name=f"{level.name}-{objective}")
     with warnings.catch_warnings():
@@ -731,7 +749,7 @@ def _nelder_mead(evaluate, record, history: list[Step], lo: np.ndarray, span: np
     Iterates that lower the recorded objective by more than 1e-6 (relative, at least
     1e-6 absolute) are recorded, and the best one at the end.
     """
-    best = min(history, key=lambda s: s.objective)
+    best = _best(history)
     before = best.objective
     state = {"recorded": before, "f": before, "x": None}
     count = [0]
@@ -762,7 +780,7 @@ def _nelder_mead(evaluate, record, history: list[Step], lo: np.ndarray, span: np
     )
     if state["x"] is not None:
         record(state["x"], "Nelder-Mead")
-    after = min(s.objective for s in history)
+    after = _best(history).objective
     return {"used": True, "before": before, "after": after, "evaluations": count[0]}
 
 

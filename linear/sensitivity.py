@@ -28,6 +28,14 @@ Per unit change and elasticity
     A parameter whose value is zero has no elasticity (NaN here, ``null`` in JSON,
     blank in CSV); without an upper end neither the high end nor the width has
     derivatives.
+
+Rounding noise (text only)
+    A derivative that is exactly zero in exact arithmetic (a parameter the end does not
+    depend on) comes out as rounding noise, e.g. 8.3e-18 (m/s)/kg. :func:`negligible`
+    marks an entry whose effect ``|dv/dq| s_q`` (m/s; ``s_q = |q|``, or 1 unit of ``q``
+    when ``q = 0``) is below :data:`NOISE_RTOL` (1e-12) times the largest effect in its
+    column; the text table prints such an entry, and its elasticity, as 0. The CSV and
+    JSON keep the full-precision values.
 """
 
 from __future__ import annotations
@@ -57,7 +65,12 @@ __all__ = [
     "end_gradients",
     "to_csv",
     "CSV_HEADER",
+    "NOISE_RTOL",
+    "negligible",
 ]
+
+#: Relative threshold of :func:`negligible` (dimensionless).
+NOISE_RTOL = 1e-12
 
 _COMPLEX_STEP = 1e-30
 
@@ -632,6 +645,42 @@ CSV_HEADER: tuple[str, ...] = (
     "fd_per_unit_dlow_dq", "fd_per_unit_dhigh_dq", "fd_per_unit_dwidth_dq",
     "elasticity_low", "elasticity_high", "elasticity_width",
 )  # fmt: skip
+
+
+def negligible(rows: list[SensitivityRow], rtol: float = NOISE_RTOL) -> list[frozenset[str]]:
+    """Entries that are rounding noise: per row, the columns shown as 0 in text.
+
+    The effect of an entry is ``|d| s_q`` (m/s), ``s_q = |q|`` or 1 unit of ``q`` when
+    ``q = 0``; an entry whose effect is below ``rtol`` times the largest effect in its
+    column (``d_low``, ``d_high``, ``d_width``) is negligible. A column whose effects are
+    all zero has no negligible entries (its zeros print as 0 anyway).
+
+    Parameters
+    ----------
+    rows : list of SensitivityRow
+    rtol : float
+        Relative threshold (dimensionless; default :data:`NOISE_RTOL`).
+
+    Returns
+    -------
+    list of frozenset of str
+        For each row, the negligible columns among ``d_low``, ``d_high``, ``d_width``.
+    """
+    cols = ("d_low", "d_high", "d_width")
+
+    def effect(r: SensitivityRow, c: str) -> float:
+        d = getattr(r, c)
+        return abs(d) * (abs(r.value) if r.value != 0.0 else 1.0) if math.isfinite(d) else math.nan
+
+    top = {c: max((e for r in rows if math.isfinite(e := effect(r, c))), default=0.0) for c in cols}
+    return [
+        frozenset(
+            c
+            for c in cols
+            if top[c] > 0.0 and math.isfinite(e := effect(r, c)) and e < rtol * top[c]
+        )
+        for r in rows
+    ]
 
 
 def _cell(x: float) -> str:

@@ -41,14 +41,27 @@ _LEVEL_WORDS = {
 
 
 def _fmt(x: float, spec: str = ".5g") -> str:
+    """``x`` in ``spec``; ``∞`` for +inf, ``-`` for NaN, and ``0`` never ``-0``."""
     if math.isinf(x) and x > 0:
         return "∞"
-    return format(x, spec) if math.isfinite(x) else "-"
+    if not math.isfinite(x):
+        return "-"
+    text = format(x + 0.0, spec)  # + 0.0 turns -0.0 into 0.0
+    if text.startswith("-") and float(text) == 0.0:
+        text = text[1:]  # a tiny negative number rounded to zero ("-0.000")
+    return text
+
+
+def _test(name: str | None) -> str:
+    """A limiting test's name, ``-`` where there is none (no such end)."""
+    return name or "-"
 
 
 def _range_text(low: float, high: float, lt, ht) -> str:
-    top = "∞ (no upper limit)" if math.isinf(high) else f"{high:.6f} m/s ({ht})"
-    return f"{low:.6f} m/s ({lt}) to {top}"
+    if not math.isfinite(low):
+        return "nowhere stable"
+    top = "∞ (no upper limit)" if math.isinf(high) else f"{high:.6f} m/s ({_test(ht)})"
+    return f"{low:.6f} m/s ({_test(lt)}) to {top}"
 
 
 def _range_index(level, number: int | None) -> tuple[int, list]:
@@ -103,7 +116,7 @@ def _check_json_out(args: argparse.Namespace) -> None:
 
 def _cmd_sensitivity(args: argparse.Namespace) -> int:
     from whipple.linear.parameterisation import resolve
-    from whipple.linear.sensitivity import sensitivity_table, to_csv
+    from whipple.linear.sensitivity import NOISE_RTOL, negligible, sensitivity_table, to_csv
 
     _check_json_out(args)
     out = check_out(args.out, suffixes=(".csv",), stream_ok=True) if args.out else False
@@ -153,19 +166,35 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
                 else "derivatives: exact (implicit differentiation, complex step) x "
                 f"conversion Jacobian ({table.jacobian})"
             )
-            + "; 'fd ok': central differences agree "
-            f"(largest relative difference {table.max_fd_error():.1e})",
+            + "; 'fd ok': whether central differences agree; largest relative difference "
+            f"{table.max_fd_error():.1e}"
+            + (f" ({len(failed)} of {len(rows)} rows disagree)" if failed else ""),
+            f"0: an entry whose effect |dv/dq| |q| (1 unit of q when q = 0) is below "
+            f"{NOISE_RTOL:g} of the largest in its column is rounding noise, shown as 0 "
+            "(CSV and JSON keep the full values)",
             f"{'':>{width}} {'':>7} {'':>10} | {'per unit ((m/s)/unit)':^38} | "
             f"{'elasticity (-)':^26} |",
             f"{'parameter':>{width}} {'unit':>7} {'value':>10} | {'d low/dq':>12} "
             f"{'d high/dq':>12} {'d width/dq':>12} | {'low':>8} {'high':>8} {'width':>8} | "
             f"{'fd ok':>5}",
         ]
-        for r in rows:
+        for r, noise in zip(rows, negligible(rows), strict=True):
+
+            def cell(
+                d: float, el: float, col: str, noise: frozenset[str] = noise
+            ) -> tuple[str, str]:
+                if col in noise:
+                    return "0", "0.000" if math.isfinite(el) else "-"
+                return _fmt(d), _fmt(el, ".3f")
+
+            (dl, el), (dh, eh), (dw, ew) = (
+                cell(r.d_low, r.el_low, "d_low"),
+                cell(r.d_high, r.el_high, "d_high"),
+                cell(r.d_width, r.el_width, "d_width"),
+            )
             lines.append(
-                f"{r.name:>{width}} {r.unit:>7} {r.value:10.4g} | {_fmt(r.d_low):>12} "
-                f"{_fmt(r.d_high):>12} {_fmt(r.d_width):>12} | {_fmt(r.el_low, '.3f'):>8} "
-                f"{_fmt(r.el_high, '.3f'):>8} {_fmt(r.el_width, '.3f'):>8} | "
+                f"{r.name:>{width}} {r.unit:>7} {_fmt(r.value, '10.4g')} | {dl:>12} "
+                f"{dh:>12} {dw:>12} | {el:>8} {eh:>8} {ew:>8} | "
                 f"{'yes' if r.fd_ok() else 'NO':>5}"
             )
         print("\n".join(lines), file=info)
@@ -270,8 +299,9 @@ def _cmd_optimise(args: argparse.Namespace) -> int:
     for st in res.steps:
         vals = "  ".join(f"{st.values[k]:.6g}" for k in names)
         log.append(
-            f"{st.iteration:4d}  {_fmt(st.low, '.6f')} {st.low_test}  {_fmt(st.high, '.6f')} "
-            f"{st.high_test}  {st.objective:.6f}  {vals}"
+            f"{st.iteration:4d}  {_fmt(st.low, '.6f')} {_test(st.low_test)}  "
+            f"{_fmt(st.high, '.6f')} {_test(st.high_test if math.isfinite(st.high) else None)}"
+            f"  {_fmt(st.objective, '.6f')}  {vals}"
             + ("  NM" if st.method == "Nelder-Mead" else "")
         )
     _beyond_warning(
