@@ -13,6 +13,7 @@ import csv
 import io
 import json
 import math
+import re
 import tomllib
 
 import numpy as np
@@ -476,3 +477,109 @@ def test_optimise_two_ranges_range_choice_and_beyond_limit_flag(capsys, tmp_path
     doc = json.loads(out)
     assert doc["beyond_physical_limit"] is True and doc["start"]["beyond_physical_limit"]
     assert "physical speed limit of 100 m/s" in err
+
+
+# ------------------------------------------------------------------ issue 13 review fixes
+
+_NEG_ZERO = r"(?<![\w.])-0(\.0*)?(?![\d.e])"  # "-0", "-0.000" as a whole token
+
+
+def test_optimise_never_returns_a_design_without_the_range_gyro_free(capsys, tmp_path):
+    # benchmark_gyro_free (Papadopoulos 1987, section IV, first special case: no
+    # gyroscopic effect) is stable only at 1.44e6-3.33e6 m/s, far above vcap = 10 m/s,
+    # so the start's widen objective is +1438394.9; the old fixed penalty 1000 for a
+    # design nowhere stable was lower, and the optimiser returned such a design. Now a
+    # design with the range always beats one without, and the search improves the start.
+    from whipple.linear.optimise import Step
+
+    start_low = _coeff_ranges("benchmark_gyro_free")[0][0]
+    assert start_low > 1e6
+    for objective in ("widen", "lower-weave"):
+        res = optimise(resolve("benchmark_gyro_free", None), objective, steps=30)
+        final = res.final
+        assert math.isfinite(final.low) and final.objective <= res.steps[0].objective
+        # The returned design, checked independently from its coefficients.
+        path = tmp_path / f"{objective}.toml"
+        path.write_text(res.level.to_toml([]))
+        ranges = _coeff_ranges(str(path))
+        assert ranges and ranges[0][0] == pytest.approx(final.low, rel=1e-9)
+        assert final.low < start_low
+    # Lexicographic choice: a lower objective without a range never wins.
+    s0 = Step(0, {"c": 0.08}, 5.0, 6.0, "RH", "E", 1e6)
+    s1 = Step(1, {"c": 0.1}, math.nan, math.nan, None, None, -1e9)
+    assert type(res)(best=res.best, steps=[s0, s1]).final is s0
+    # The CLI: the written design is stable somewhere; no nan/None in the text.
+    out_toml = tmp_path / "g.toml"
+    code, out, _ = run(
+        capsys, "design", "optimise", "--bike", "benchmark_gyro_free", "--out", str(out_toml)
+    )
+    assert code == 0
+    assert "nan" not in out and "None" not in out
+    lines = [line for line in out.splitlines() if line.startswith("final:")]
+    assert lines and "nowhere" not in lines[0]
+    written = _coeff_ranges(str(out_toml))
+    assert written and written[0][0] < 100.0  # 7.01 m/s measured
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["--bike", "benchmark", "--steps", "3"],
+        ["--bike", "assignment", "--steps", "3"],
+        ["--bike", "two_stable_ranges", "--range", "2", "--vary", "w=0.8:1.2", "--steps", "3"],
+    ],
+)
+def test_optimise_step_table_prints_dash_for_no_end_never_none(capsys, tmp_path, argv):
+    out_toml = tmp_path / "b.toml"
+    code, out, _ = run(capsys, "design", "optimise", *argv, "--out", str(out_toml))
+    assert code == 0
+    assert "None" not in out and "nan" not in out
+    assert not re.search(_NEG_ZERO, out)
+    rows = [line for line in out.splitlines() if re.match(r"^\s+\d+\s", line)]
+    assert rows
+    no_end = [line for line in rows if " ∞ " in line]
+    assert all(" ∞ -  " in line for line in no_end)
+    # The step table in the written file's comments too.
+    assert "None" not in out_toml.read_text()
+
+
+def test_optimise_bound_error_rounds_the_start_value():
+    lv = resolve("benchmark").with_values({"c": -0.008130847484616427})
+    with pytest.raises(
+        ValueError,
+        match=r"default bounds \[0, 0\.15\] m exclude its start value "
+        r"-0\.00813085; give c=LO:HI$",
+    ):
+        resolve_bounds(lv, {"c": None}, "--vary")
+
+
+def test_sensitivity_text_has_no_negative_zero_and_shows_noise_as_zero(capsys):
+    for bike in ("skate", "benchmark", "assignment", "benchmark_gyro_free"):
+        code, out, _ = run(capsys, "design", "sensitivity", "--bike", bike)
+        assert code == 0
+        assert not re.search(_NEG_ZERO, out), bike
+        assert "rounding noise, shown as 0" in out
+    code, out, _ = run(capsys, "design", "sensitivity", "--bike", "skate")
+    rows = {line.split()[0]: line.split() for line in out.splitlines() if "|" in line}
+    # The skate's front assembly is empty (m_f = l_f = h_f = 0): a 1 kg point mass at its
+    # front contact (h_f = 1e-12 m) moves the low end by < 1e-14 m/s (measured 5.6e-16),
+    # so d low/d m_f is 0; the complex step gives 8.3e-18 (m/s)/kg, rounding noise.
+    lv = resolve("skate", None)
+    e0 = range_ends(lv.benchmark_values()).low
+    e1 = range_ends(lv.benchmark_values({"m_f": 1.0, "h_f": 1e-12})).low
+    assert abs(e1 - e0) < 1e-14
+    for name in ("m_f", "l_f", "h_f"):
+        assert rows[name][4] == "0", rows[name]
+    code, out, _ = run(capsys, "design", "sensitivity", "--bike", "skate", "--json")
+    full = {r["parameter"]: r for r in json.loads(out)["rows"]}
+    assert 0 < abs(full["m_f"]["per_unit"]["low"]) < 1e-15  # JSON keeps the full value
+
+
+def test_sensitivity_fd_legend_does_not_claim_agreement_when_rows_fail(capsys):
+    code, out, _ = run(capsys, "design", "sensitivity", "--bike", "benchmark_gyro_free")
+    n_no = sum(1 for line in out.splitlines() if line.rstrip().endswith("NO"))
+    assert code == 0 and n_no > 0
+    assert "central differences agree (" not in out
+    assert f"({n_no} of 26 rows disagree)" in out
+    _, out, _ = run(capsys, "design", "sensitivity", "--bike", "benchmark")
+    assert "rows disagree" not in out and "whether central differences agree" in out

@@ -317,3 +317,28 @@ def test_coincident_tests_finds_the_roots_at_an_end():
     assert coincident_tests(b, e.high) == ("E",)
     assert coincident_tests(b, 5.0) == ()
     assert sensitivity_table(load("benchmark")).kinks == {}
+
+
+def test_negligible_marks_rounding_noise_relative_to_the_column():
+    # Effect |d| |q| (1 unit when q = 0) below NOISE_RTOL (1e-12) of the column's largest.
+    from whipple.linear.sensitivity import NOISE_RTOL, SensitivityRow, negligible
+
+    nan = math.nan
+
+    def row(name, value, d_low, d_high=nan):
+        return SensitivityRow(name, "m", value, d_low, d_high, d_low, d_high, nan, nan)
+
+    rows = [
+        row("a", 2.0, 5.0, 1.0),  # effects 10 m/s, 2 m/s: the largest of each column
+        row("b", 0.0, 8.3e-18, 1e-11),  # q = 0: effects 8.3e-18 (noise), 1e-11 (kept)
+        row("c", 1e-3, 1e-9, -0.0),  # effect 1e-12 m/s = 1e-13 of 10 m/s: noise
+        row("d", 0.5, 2e-11),  # effect 1e-11 = 1e-12 of 10: not below the threshold
+    ]
+    assert NOISE_RTOL == 1e-12
+    marks = negligible(rows)
+    assert marks[0] == frozenset()
+    assert marks[1] == {"d_low"}
+    assert marks[2] == {"d_low", "d_high"}
+    assert marks[3] == frozenset()
+    # Nothing but zeros in a column: nothing marked (the zeros print as 0 anyway).
+    assert negligible([row("z", 1.0, 0.0)]) == [frozenset()]

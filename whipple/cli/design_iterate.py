@@ -269,7 +269,7 @@ def _cmd_optimise(args: argparse.Namespace) -> int:
     first, final = res.steps[0], res.final
     units = level.units
     bound_txt = ", ".join(
-        f"{k} ({res.on_bound[k]} {res.bounds[k][0 if res.on_bound[k] == 'lower' else 1]!r} "
+        f"{k} ({res.on_bound[k]} {res.bounds[k][0 if res.on_bound[k] == 'lower' else 1]:.6g} "
         f"{units[k]})"
         for k in names
         if k in res.on_bound
@@ -281,7 +281,10 @@ def _cmd_optimise(args: argparse.Namespace) -> int:
         + (f"; target {s['target'][0]:g}-{s['target'][1]:g} m/s" if s["target"] else "")
         + f"; min_width {s['min_width']:g} m/s; vcap {s['vcap']:g} m/s",
         "variables: "
-        + ", ".join(f"{k} in [{lo!r}, {hi!r}] {units[k]}" for k, (lo, hi) in res.bounds.items()),
+        + ", ".join(
+            f"{k} in [{_fmt(lo, '.6g')}, {_fmt(hi, '.6g')}] {units[k]}"
+            for k, (lo, hi) in res.bounds.items()
+        ),
         f"scipy: {res.message}",
         *_ranges_lines(index, ranges, args.range is not None),
         f"start: {_range_text(first.low, first.high, first.low_test, first.high_test)}",
@@ -297,7 +300,7 @@ def _cmd_optimise(args: argparse.Namespace) -> int:
         + ("  (NM: a Nelder-Mead step)" if res.fallback.get("used") else ""),
     ]
     for st in res.steps:
-        vals = "  ".join(f"{st.values[k]:.6g}" for k in names)
+        vals = "  ".join(_fmt(st.values[k], ".6g") for k in names)
         log.append(
             f"{st.iteration:4d}  {_fmt(st.low, '.6f')} {_test(st.low_test)}  "
             f"{_fmt(st.high, '.6f')} {_test(st.high_test if math.isfinite(st.high) else None)}"
