@@ -241,34 +241,57 @@ def _speed_poly(f: Callable[[float], float]) -> np.ndarray:
     return np.array([f0, 0.5 * (f1 - fm), 0.5 * (f1 + fm) - f0])
 
 
+#: Relative size, against the terms that make it up, below which a closed-form ``det K``
+#: coefficient (``e0`` or ``e2``) counts as zero: rounding is ~1e-16 of those terms.
+DET_K_COEFF_RTOL = 1e-12
+
+
 def det_k_zero_speeds(p: P17 | ParameterSet) -> dict[str, object]:
     """Speeds where ``det K`` (= ``E``, section V) changes sign: the capsize speed.
 
-    ``det K`` is quadratic in ``V`` when the wheel momenta are ``H = S V``: its
-    coefficients are read off at ``V = 0, +-1`` m/s.
+    ``det K = e0 + e2 V^2`` when the wheel momenta are ``H = S V``, with the closed-form
+    ``e0, e2`` of :func:`linear.papadopoulos.coefficients` (the ones ``whipple
+    stability`` uses, so the capsize speed agrees with it). A coefficient counts as zero
+    only where it is below :data:`DET_K_COEFF_RTOL` of the terms that make it up
+    (``e0 = g^2 nu (m_t h_t sin(lambda) - nu)``, ``e2 = -g kappa (m_t h_t S_f sin(lambda)
+    - S_t nu)``): a small but genuine ``e2`` (``benchmark_gyro_free``, ``e2 = -5.06e-10``)
+    is kept and gives its zero, however far above
+    :data:`linear.stability.PHYSICAL_SPEED_LIMIT` it lies.
 
     Returns
     -------
     dict
         ``poly``: ``[c0, c1, c2]`` of ``det K = c0 + c1 V + c2 V^2``
-        (N^2 m^2/rad^2, per m/s, per m^2/s^2), coefficients below rounding
-        (:data:`DET_K_RTOL` of the products at ``V = 0, +-1``) set to 0; ``speeds``: the
-        positive zeros (m/s), ascending; ``everywhere``: True where ``det K = 0`` at
-        every speed (then ``speeds`` is empty).
+        (N^2 m^2/rad^2, per m/s, per m^2/s^2; ``c1 = 0``); ``speeds``: the positive
+        zeros (m/s), ascending; ``everywhere``: True where ``det K = 0`` at every speed
+        (then ``speeds`` is empty); ``beyond_physical_limit``: True where a zero lies
+        above :data:`linear.stability.PHYSICAL_SPEED_LIMIT` (100 m/s).
     """
+    from .papadopoulos import coefficients, nu
+    from .stability import PHYSICAL_SPEED_LIMIT
+
     q = _p17(p)
-    ks = [np.asarray(appendix_a(q, v)[2], dtype=float) for v in (0.0, 1.0, -1.0)]
-    scale = max(abs(k[0, 0] * k[1, 1]) + abs(k[0, 1] * k[1, 0]) for k in ks)
-    poly = _speed_poly(lambda v: float(_det(appendix_a(q, v)[2])))
-    poly = np.where(np.abs(poly) <= DET_K_RTOL * scale, 0.0, poly)
-    c = np.trim_zeros(poly, "b")
-    everywhere = c.size == 0
-    zeros = []
-    if c.size > 1:
-        zeros = sorted(
-            float(r.real) for r in np.roots(c[::-1]) if abs(r.imag) < 1e-9 and r.real > 0
-        )
-    return {"poly": poly, "speeds": zeros, "everywhere": bool(everywhere)}
+    c = coefficients(q)
+    g, lam, cw = float(q["g"]), float(q["lambda"]), float(q["c_w"])
+    mh = float(q["m_t"]) * float(q["h_t"])
+    sf, st = float(q["S_f"]), float(q["S_f"]) + float(q["S_r"])
+    n, sl, kap = float(nu(q)), np.sin(lam), np.cos(lam) / cw
+    e0, e2 = float(c.e0), float(c.e2)
+    size0 = g * g * abs(n) * (abs(mh * sl) + abs(n))
+    size2 = g * abs(kap) * (abs(mh * sf * sl) + abs(st * n))
+    e0 = 0.0 if abs(e0) <= DET_K_COEFF_RTOL * size0 else e0
+    e2 = 0.0 if abs(e2) <= DET_K_COEFF_RTOL * size2 else e2
+    poly = np.array([e0, 0.0, e2])
+    everywhere = e0 == 0.0 and e2 == 0.0
+    zeros: list[float] = []
+    if e2 != 0.0 and e0 != 0.0 and -e0 / e2 > 0.0:
+        zeros = [float(np.sqrt(-e0 / e2))]
+    return {
+        "poly": poly,
+        "speeds": zeros,
+        "everywhere": bool(everywhere),
+        "beyond_physical_limit": any(v > PHYSICAL_SPEED_LIMIT for v in zeros),
+    }
 
 
 def steady_turn_torque(p: P17 | ParameterSet, speed: float | np.ndarray) -> dict[str, np.ndarray]:
@@ -694,7 +717,13 @@ def tricycle_ranges(p: P17 | ParameterSet) -> dict[str, object]:
         ``C_poly``, ``K_poly``: ``[c0, c1, c2]`` in ``V`` (N m s/rad per (m/s)^i,
         N m/rad per (m/s)^i); ``M_psipsi`` (kg m^2); ``forward``: stable intervals of
         forward speed (m/s), ``backward``: of backward speed ``|V|`` (m/s); right ends
-        ``inf`` for none.
+        ``inf`` for none. The intervals are open: ``V = 0`` itself is never in one,
+        since ``C_psipsi = 0`` at rest. ``rest``: what the steer does at ``V = 0``
+        (``C_psipsi = 0``, roots ``+-sqrt(-K_psipsi / M_psipsi)``): ``"undamped
+        oscillation"`` (``K_psipsi / M_psipsi > 0``: stable, not asymptotically),
+        ``"neutral"`` (``K_psipsi = 0``: a double zero root, the steer drifts),
+        ``"unstable"`` (``K_psipsi / M_psipsi < 0``: the steer falls over);
+        ``rest_roots``: those two roots (1/s). Never asymptotically stable at rest.
     """
     q = _p17(p)
     cp = _speed_poly(lambda v: float(appendix_a(q, v)[1][1, 1]))
@@ -702,12 +731,19 @@ def tricycle_ranges(p: P17 | ParameterSet) -> dict[str, object]:
     mpp = float(appendix_a(q, 0.0)[0][1, 1])
     flip = np.array([1.0, -1.0, 1.0])
     sgn = 1.0 if mpp > 0 else -1.0
+    k0 = float(kp[0])
+    if abs(k0) <= 1e-12 * float(np.max(np.abs(kp))):
+        k0 = 0.0
+    rest = "neutral" if k0 == 0.0 else "undamped oscillation" if sgn * k0 > 0 else "unstable"
+    root = np.sqrt(complex(-k0 / mpp))
     return {
         "C_poly": cp,
         "K_poly": kp,
         "M_psipsi": mpp,
         "forward": positive_intervals([sgn * cp, sgn * kp]),
         "backward": positive_intervals([sgn * cp * flip, sgn * kp * flip]),
+        "rest": rest,
+        "rest_roots": [root + 0.0, -root + 0.0],
     }
 
 

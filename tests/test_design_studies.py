@@ -949,3 +949,152 @@ def test_response_small_angle_flag(capsys, meijaard2007):
             mag == 40.0
         )
     assert abs(np.linalg.solve(k5, [1.0, 0.0])[0]) == pytest.approx(0.033517, abs=1e-6)
+
+
+# ------------------------------------------------ issue 13, second review: wording and flags
+
+
+def _capsize(meijaard2007) -> float:
+    ref = meijaard2007["canonical"]
+    k0, k2 = 9.81 * np.array(ref["K0"]), np.array(ref["K2"])
+    return brentq(lambda v: np.linalg.det(k0 + v * v * k2), 5.0, 7.0, xtol=1e-14)
+
+
+@pytest.mark.parametrize("cmd", ["sidewind", "misalignment", "steady"])
+def test_det_k_zero_at_one_speed_says_that_speed(capsys, meijaard2007, cmd):
+    # Section V: det K = E vanishes only at the capsize speed (6.024262 m/s, brentq on
+    # det(g K0 + V^2 K2) of Meijaard's published matrices), not at every speed: asked at
+    # that one speed, the commands say "at that speed"; at two speeds both rounding to a
+    # zero det K, "at these speeds"; only primitive_1a (det K = 0 identically) says
+    # "every speed".
+    vc = _capsize(meijaard2007)
+    _, out, _ = _run(capsys, cmd, "--bike", "benchmark", "--speeds", repr(vc))
+    assert "det K = 0 at that speed" in out and "every speed" not in out
+    if cmd == "sidewind":
+        assert "(but det K = 0 at that speed: no steady state)" in out
+    _, out, _ = _run(capsys, cmd, "--bike", "benchmark", "--speeds", f"{vc!r},{vc + 2e-15!r}")
+    assert "det K = 0 at these speeds" in out and "every speed" not in out
+    _, out, _ = _run(capsys, cmd, "--bike", "primitive_1a", "--speeds", "3")
+    assert "det K = 0 at every speed" in out
+
+
+def _meijaard_history(m, speed: float, t_end: float, steer_torque: float):
+    """phi, delta (rad) from rest under a constant T_delta (N m), Meijaard's equations."""
+    mm, c, k = m.M, speed * m.C1, m.g * m.K0 + speed**2 * m.K2
+    minv = np.linalg.inv(mm)
+    f = np.array([0.0, steer_torque])
+
+    def rhs(_t, x):
+        return np.concatenate([x[2:], minv @ (f - c @ x[2:] - k @ x[:2])])
+
+    sol = solve_ivp(rhs, (0.0, t_end), np.zeros(4), method="DOP853", rtol=1e-11, atol=1e-13)
+    return (
+        sol.y[0, -1],
+        sol.y[1, -1],
+        np.linalg.eigvals(np.block([[np.zeros((2, 2)), np.eye(2)], [-minv @ k, -minv @ c]])),
+    )
+
+
+def test_side_forces_transient_is_flagged_and_warns(capsys):
+    # Section V ("Effect of steer torque") / Appendix B loads: a constant M_psi = 1 N m
+    # (T_delta = -1 N m) at 5 m/s for 5 s. Integrated here from Meijaard's canonical
+    # equations: the benchmark (self-stable at 5 m/s) reaches phi = chi = 0.8647 rad at
+    # 5 s - beyond the small-angle range; benchmark_gyro_free (roots with Re > 0 at 5 m/s)
+    # reaches chi = -7565 rad and a not-self-stable warning line.
+    base = ["side-forces", "--speeds", "5", "--speed", "5", "--duration", "5"]
+    for name, stable in (("benchmark", True), ("benchmark_gyro_free", False)):
+        phi, delta, ev = _meijaard_history(canonical(load(name)), 5.0, 5.0, -1.0)
+        assert bool(np.all(ev.real < 0)) is stable
+        _, out, err = _run(capsys, *base, "--bike", name, "--json")
+        tr = _strict(out)["transient"]
+        assert tr["peak_angles"]["chi"]["value"] == pytest.approx(phi, rel=1e-6)
+        assert tr["peak_angles"]["psi"]["value"] == pytest.approx(-delta, rel=1e-6)
+        assert tr["peak_angles"]["chi"]["t"] == pytest.approx(5.0)
+        assert tr["beyond_small_angles"] is True and tr["self_stable"] is stable
+        assert ("not self-stable at 5 m/s" in err) is (not stable)
+        _, out, err = _run(capsys, *base, "--bike", name)
+        line = next(x for x in out.splitlines() if x.startswith("transient: self-stable"))
+        assert line.endswith("(beyond the small-angle range of the linear equations)")
+        assert line.startswith(f"transient: self-stable: {'yes' if stable else 'no'}")
+        assert err.startswith("whipple: warning:") is (not stable)
+    assert phi == pytest.approx(-7565, rel=1e-3)
+    # a 0.01 N m steer moment stays at 0.0086 rad: no flag, no warning
+    _, out, err = _run(capsys, *base, "--bike", "benchmark", "--magnitude", "0.01", "--json")
+    tr = _strict(out)["transient"]
+    assert tr["beyond_small_angles"] is False and err == ""
+    assert abs(tr["peak_angles"]["chi"]["value"]) == pytest.approx(0.008647, abs=1e-6)
+
+
+def test_gyro_free_capsize_speed_agrees_with_stability(capsys):
+    # Section IV, first special case (S_f, S_r ~ 0; benchmark_gyro_free has wheel
+    # I_yy = 1e-12 kg m^2): E = e0 + e2 V^2 with e0 = 5607.6 and a tiny e2 = -5.0655e-10
+    # (closed form, Appendix C); `whipple stability` finds the capsize speed 3328823 m/s
+    # from Meijaard's canonical matrices (whose e2 cancels to 3-4 digits). `design steady`
+    # keeps the term: zero at 3327198 m/s (0.05 % apart), flagged beyond the 100 m/s limit.
+    from whipple.linear.stability import PHYSICAL_SPEED_LIMIT
+    from whipple.linear.steady import det_k_is_zero
+
+    p = load("benchmark_gyro_free")
+    _, out, _ = _run(
+        capsys, "steady", "--bike", "benchmark_gyro_free", "--speeds", "0:100:11", "--json"
+    )
+    d = _strict(out)
+    code = main(["stability", "--bike", "benchmark_gyro_free", "--json"])
+    s = _strict(capsys.readouterr().out)
+    assert code == 0
+    assert d["detK_zero_speeds"] == [pytest.approx(s["capsize_speed"], rel=1e-3)]
+    assert d["detK_poly"][2] == pytest.approx(s["coefficients"]["e2"], rel=2e-3)
+    assert d["detK_zero_beyond_physical_limit"] is True and s["beyond_physical_limit"] is True
+    # independently: det(g K0 + V^2 K2) changes sign across the zero
+    m = canonical(p)
+    vz = d["detK_zero_speeds"][0]
+    det = [np.linalg.det(m.g * m.K0 + (f * vz) ** 2 * m.K2) for f in (0.99, 1.01)]
+    assert det[0] > 0 > det[1]
+    # the det-K-zero rows: never at speeds up to the physical limit (nor at 1e4 m/s)
+    assert not any(r["detK_zero"] for r in d["rows"])
+    v = np.array([0.0, 1.0, 10.0, PHYSICAL_SPEED_LIMIT, 1e3, 1e4])
+    k = np.array([S @ (m.g * m.K0 + vi**2 * m.K2) @ S for vi in v])
+    assert not det_k_is_zero(k).any()
+    _, out, err = _run(capsys, "steady", "--bike", "benchmark_gyro_free", "--speeds", "5")
+    assert "det K = 0 (capsize, E = 0) at 3327197.98" in out
+    assert "[beyond the physical speed limit]" in out and "no positive speed" not in out
+    assert err.startswith("whipple: warning: det K = 0 (capsize) at 3.327e+06 m/s")
+    _, _, err = _run(capsys, "steady", "--bike", "benchmark", "--speeds", "5")
+    assert err == ""
+
+
+@pytest.mark.parametrize("name", ["primitive_1c", "two_stable_ranges"])
+def test_tricycle_stable_at_every_forward_speed_but_not_at_rest(capsys, name):
+    # Appendix B, tricycle (chi = 0): M_dd delta'' + V C1_dd delta' + (g K0_dd + V^2 K2_dd)
+    # delta = 0 from Meijaard's canonical matrices. Both designs: C > 0 and K > 0 for all
+    # V > 0, so stable at every forward speed; at V = 0 the damping vanishes:
+    # primitive_1c has K0_dd = 0 too (double zero root: neutral, drifts), two_stable_ranges
+    # g K0_dd = 2.4574 N m/rad (roots +-2.325j 1/s: undamped, not asymptotically stable).
+    m = canonical(load(name))
+    mdd, c1, k0, k2 = m.M[1, 1], m.C1[1, 1], m.g * m.K0[1, 1], m.K2[1, 1]
+    assert c1 > 0 and k2 > 0 and k0 >= -1e-12
+    _, out, _ = _run(capsys, "tricycle", "--bike", name)
+    assert "hands-off stable forward: stable at every forward speed (0 < |V| < ∞" in out
+    assert "not at V = 0 itself" in out and "0.000000 to" not in out
+    d = _strict(_run(capsys, "tricycle", "--bike", name, "--json")[1])
+    assert d["stable_every_forward_speed"] is True and d["rest_asymptotically_stable"] is False
+    root = np.sqrt(complex(-k0 / mdd))
+    assert d["rest_roots"][0]["im"] == pytest.approx(abs(root.imag), rel=1e-9, abs=1e-12)
+    assert d["rest_roots"][0]["re"] == pytest.approx(0.0, abs=1e-12)
+    if abs(k0) < 1e-12:
+        assert d["rest"] == "neutral" and "double zero root" in out
+    else:
+        assert k0 == pytest.approx(2.4574, abs=1e-4) and abs(root) == pytest.approx(2.325, abs=1e-3)
+        assert d["rest"] == "undamped oscillation" and "+-2.325j 1/s" in out
+    rows = _strict(_run(capsys, "tricycle", "--bike", name, "--speeds", "0,1", "--json")[1])
+    assert [r["stable"] for r in rows["rows"]] == [False, True]
+
+
+def test_tricycle_rest_wording_for_the_benchmark(capsys, meijaard2007):
+    # benchmark: g K0_dd = -7.88 N m/rad (K_psipsi < 0 at rest): roots +-sqrt(7.88/0.2978)
+    # = +-5.144 1/s, the steer falls over; forward range 1.723042 to ∞ m/s (unchanged).
+    ref = meijaard2007["canonical"]
+    k0, mdd = 9.81 * ref["K0"][1][1], ref["M"][1][1]
+    _, out, _ = _run(capsys, "tricycle", "--bike", "benchmark")
+    assert f"+-{math.sqrt(-k0 / mdd):.4g} 1/s" in out and "the steer falls over" in out
+    assert "hands-off stable forward: 1.723042 to ∞ m/s" in out

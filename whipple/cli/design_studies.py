@@ -117,12 +117,24 @@ def beyond_small_angles(*angles: float | None) -> bool:
     )
 
 
-def _det_zero_note(det_zero: np.ndarray) -> list[str]:
-    if np.all(det_zero):
-        return ["none: det K = 0 at every speed - no steady state (JSON null)"]
+def _where_det_zero(det_zero: np.ndarray, everywhere: bool) -> str:
+    """``every speed`` only where det K is identically zero, else ``that``/``these speeds``."""
+    if everywhere:
+        return "every speed"
+    return "these speeds" if int(np.count_nonzero(det_zero)) > 1 else "that speed"
+
+
+def _det_zero_note(det_zero: np.ndarray, everywhere: bool) -> list[str]:
     if np.any(det_zero):
-        return ["none: det K = 0 at that speed - no steady state (JSON null)"]
+        where = _where_det_zero(det_zero, everywhere)
+        return [f"none: det K = 0 at {where} - no steady state (JSON null)"]
     return []
+
+
+def _det_k_everywhere(p) -> bool:
+    from whipple.linear.steady import det_k_zero_speeds
+
+    return bool(det_k_zero_speeds(p)["everywhere"])
 
 
 def _stable_text(stable: bool, det_zero: bool) -> str:
@@ -268,6 +280,7 @@ def _cmd_steady(args) -> int:
         "detK_poly": [float(x) for x in zeros["poly"]],
         "detK_zero_speeds": zeros["speeds"],
         "detK_zero_everywhere": zeros["everywhere"],
+        "detK_zero_beyond_physical_limit": zeros["beyond_physical_limit"],
         "rows": rows,
     }
     kap = report["curvature_per_steer"]
@@ -281,6 +294,7 @@ def _cmd_steady(args) -> int:
             f"det K = E = {_poly_text(zeros['poly'])} (N^2 m^2/rad^2, V in m/s); "
             "det K = 0 (capsize, E = 0) at "
             + (", ".join(f"{s:.6f} m/s" for s in zeros["speeds"]) or "no positive speed")
+            + (" [beyond the physical speed limit]" if zeros["beyond_physical_limit"] else "")
         )
     lines = [
         f"bicycle: {_name(p)}",
@@ -310,11 +324,19 @@ def _cmd_steady(args) -> int:
         )
     if det_zero.any():
         lines.append(
-            f"none: det K = 0 at {'every' if det_zero.all() else 'that'} speed - K^-1 does "
+            f"none: det K = 0 at {_where_det_zero(det_zero, zeros['everywhere'])} - K^-1 does "
             "not exist (no steady state under a lean moment; JSON null); E = 0 also means a "
             "zero root, so not self-stable"
         )
     _emit(args, report, lines, out)
+    if zeros["beyond_physical_limit"]:
+        from whipple.linear.stability import PHYSICAL_SPEED_LIMIT
+
+        warn_line(
+            f"det K = 0 (capsize) at {', '.join(f'{x:.4g}' for x in zeros['speeds'])} m/s, "
+            f"above the physical speed limit of {PHYSICAL_SPEED_LIMIT:g} m/s (no air drag, "
+            "tyre slip or frame flexibility in the model): true of the equations only"
+        )
     if plot is not None:
         from whipple.linear.steady_plotting import plot_steady_turning
 
@@ -388,10 +410,8 @@ def _sign_changes(name: str, times: list[float]) -> str:
     return f"{name} changes sign at t = " + ", ".join(f"{t:.4f}" for t in times) + " s"
 
 
-def _cmd_response(args) -> int:
-    out, plot, csv_out = _outputs(args)
-    p = _load(args.bike)
-    r, rep = _response_report(p, args)
+def _warn_not_stable(p, r) -> None:
+    """The ``whipple: warning:`` line of a constant-moment run on a bicycle not self-stable."""
     if not r.stable:
         warn_line(
             f"{_name(p)} is not self-stable at {r.speed:g} m/s: "
@@ -401,6 +421,13 @@ def _cmd_response(args) -> int:
                 else "the motion does not settle at K^-1 f"
             )
         )
+
+
+def _cmd_response(args) -> int:
+    out, plot, csv_out = _outputs(args)
+    p = _load(args.bike)
+    r, rep = _response_report(p, args)
+    _warn_not_stable(p, r)
     what = "M_psi (steer, + turns left)" if r.moment == "steer" else "M_chi (lean, + tips right)"
     label = f"{'steady K^-1 f (rad)':<34}"
     if r.detK_zero:
@@ -466,6 +493,7 @@ def _cmd_sidewind(args) -> int:
     front_ahead = fp[0] - (a0 - az * fp[1]) / ay
     w = sidewind(p, v, args.front_force, fp, args.rear_force, rp)
     det_zero = np.asarray(w["detK_zero"], dtype=bool)
+    everywhere = _det_k_everywhere(p)
     stable = _stable_flags(p, v) & ~det_zero
     parts = {
         "front": [float(x) for x in point_force_moments(p, args.front_force, fp, "front")],
@@ -522,7 +550,11 @@ def _cmd_sidewind(args) -> int:
         f"(M_chi)_w = {_fmt(mx, '.6g')} N m, (M_psi)_w = {_fmt(mp, '.6g')} N m",
         f"steady psi = 0 needs K_psichi/K_chichi = (M_psi)_w/(M_chi)_w: {_fmt(bike, '.6g')} vs "
         f"{_fmt(wind, '.6g')} -> {'yes' if psi_zero else 'no'}"
-        + (" (but det K = 0 at every speed: no steady state)" if np.all(det_zero) else ""),
+        + (
+            f" (but det K = 0 at {_where_det_zero(det_zero, everywhere)}: no steady state)"
+            if np.all(det_zero)
+            else ""
+        ),
         f"initial psi''/chi'' = {_fmt(report['initial_ratio'], '.6g')} (chi'' = "
         f"{_fmt(report['initial_chi_ddot'])}, psi'' = {_fmt(report['initial_psi_ddot'])} "
         "rad/s^2)",
@@ -534,7 +566,7 @@ def _cmd_sidewind(args) -> int:
             f"{_stable_text(r['self_stable'], r['detK_zero']):>10}"
             + (f"  {BEYOND}" if r["beyond_small_angles"] else "")
         )
-    lines += _det_zero_note(det_zero)
+    lines += _det_zero_note(det_zero, everywhere)
     _emit(args, report, lines, out)
     if plot is not None:
         from whipple.linear.steady_plotting import plot_fixed_lines
@@ -603,7 +635,7 @@ def _cmd_misalignment(args) -> int:
             f"{_stable_text(r['self_stable'], r['detK_zero']):>10}"
             + (f"  {BEYOND}" if r["beyond_small_angles"] else "")
         )
-    lines += _det_zero_note(det_zero)
+    lines += _det_zero_note(det_zero, _det_k_everywhere(p))
     _emit(args, report, lines, out)
     return 0
 
@@ -662,6 +694,34 @@ def _isnum(s: str) -> bool:
     return True
 
 
+def _every_speed(ranges) -> bool:
+    """One open interval ``(0, ∞)``: stable at every (forward or backward) speed."""
+    return len(ranges) == 1 and ranges[0][0] == 0.0 and not math.isfinite(ranges[0][1])
+
+
+def _tricycle_ranges_text(ranges, word: str, unit: str) -> str:
+    if not ranges:
+        return f"stable at no {word} speed"
+    if _every_speed(ranges):
+        return f"stable at every {word} speed (0 < |V| < ∞; not at V = 0 itself)"
+    text = ", ".join(
+        f"{'above 0' if lo == 0.0 else _fmt(lo, '.6f')} to {_fmt(hi, '.6f')}" for lo, hi in ranges
+    )
+    return f"{text} {unit}"
+
+
+def _tricycle_rest_text(rng) -> str:
+    r = complex(rng["rest_roots"][0])
+    what = {
+        "undamped oscillation": f"the steer oscillates undamped (roots +-{abs(r):.4g}j 1/s): "
+        "stable but not asymptotically",
+        "neutral": "K_psipsi = 0 as well (a double zero root): the steer is neutral and drifts, "
+        "not stable",
+        "unstable": f"K_psipsi < 0 (roots +-{abs(r):.4g} 1/s): the steer falls over, unstable",
+    }[rng["rest"]]
+    return f"at rest (V = 0): C_psipsi = 0, no steer damping; {what}"
+
+
 def _cmd_tricycle(args) -> int:
     from whipple.linear.steady import tricycle, tricycle_ranges, tricycle_torque
 
@@ -682,6 +742,11 @@ def _cmd_tricycle(args) -> int:
         "K_psipsi_poly": rng["K_poly"],
         "forward_ranges": rng["forward"],
         "backward_ranges": rng["backward"],
+        "stable_every_forward_speed": _every_speed(rng["forward"]),
+        "stable_every_backward_speed": _every_speed(rng["backward"]),
+        "rest": rng["rest"],
+        "rest_roots": [complex(x) for x in rng["rest_roots"]],
+        "rest_asymptotically_stable": False,
         "rows": [
             {
                 "speed": float(vi),
@@ -710,17 +775,10 @@ def _cmd_tricycle(args) -> int:
         f"{_poly_text(rng['C_poly'])} (N m s/rad), K_psipsi = {_poly_text(rng['K_poly'])} "
         "(N m/rad; V in m/s)",
         "hands-off stable forward: "
-        + (
-            f"{_ranges_text(rng['forward'])} m/s"
-            if rng["forward"]
-            else "stable at no forward speed"
-        )
+        + _tricycle_ranges_text(rng["forward"], "forward", "m/s")
         + "; backward (shopping cart): "
-        + (
-            f"{_ranges_text(rng['backward'])} m/s of backward speed"
-            if rng["backward"]
-            else "stable at no backward speed"
-        ),
+        + _tricycle_ranges_text(rng["backward"], "backward", "m/s of backward speed"),
+        _tricycle_rest_text(rng),
         f"{'V m/s':>8} {'C Nms/rad':>11} {'K Nm/rad':>11} {'root 1 1/s':>22} "
         f"{'root 2 1/s':>22} {'stable':>6}",
     ]
@@ -779,6 +837,11 @@ def _cmd_side_forces(args) -> int:
     for k in ("F_Xr", "F_Xf", "lateral_r", "lateral_f"):
         i = int(np.argmax(np.abs(h.forces[k])))
         peaks[k] = {"value": float(h.forces[k][i]), "t": float(h.t[i])}
+    angles = {}
+    for k, x in (("chi", h.chi), ("psi", h.psi)):
+        i = int(np.argmax(np.abs(x)))
+        angles[k] = {"value": float(x[i]), "t": float(h.t[i])}
+    transient_beyond = beyond_small_angles(angles["chi"]["value"], angles["psi"]["value"])
     report = {
         "bike": _name(p),
         "conventions": _COORDS,
@@ -789,7 +852,11 @@ def _cmd_side_forces(args) -> int:
             "moment": r.moment,
             "magnitude": r.magnitude,
             "duration": args.duration,
+            "self_stable": r.stable,
+            "detK_zero": r.detK_zero,
             "peaks": peaks,
+            "peak_angles": angles,
+            "beyond_small_angles": transient_beyond,
             "final": {
                 k: float(h.forces[k][-1]) for k in ("F_Xr", "F_Xf", "lateral_r", "lateral_f")
             },
@@ -818,6 +885,14 @@ def _cmd_side_forces(args) -> int:
         f"{args.duration:g} s; peaks: "
         + ", ".join(f"{k} {_fmt(d['value'], '.4g')} N at {d['t']:.3f} s" for k, d in peaks.items())
     )
+    lines.append(
+        f"transient: self-stable: {_stable_text(r.stable, r.detK_zero)}; largest angles: "
+        + ", ".join(
+            f"{k} {_fmt(d['value'], '.4g')} rad at {d['t']:.3f} s" for k, d in angles.items()
+        )
+        + (f"  {BEYOND}" if transient_beyond else "")
+    )
+    _warn_not_stable(p, r)
     _emit(args, report, lines, out)
     if csv_out is not None:
         _history_csv(csv_out, r)
