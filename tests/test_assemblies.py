@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from whipple.cli import main
+from tests.cli_helpers import run
 from whipple.linear import assemblies as A
 from whipple.linear import papadopoulos as pap
 from whipple.linear.canonical import canonical
@@ -31,12 +31,6 @@ from whipple.linear.stability import stable_ranges
 DATA = Path(__file__).parents[1] / "linear" / "data"
 TEMPLATE17 = DATA / "template17.toml"
 TYPICAL = DATA / "typical_design.toml"
-
-
-def run(capsys, *argv):
-    code = main([str(a) for a in argv])
-    out = capsys.readouterr()
-    return code, out.out, out.err
 
 
 def _random(n: int, seed: int = 3):

@@ -11,13 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from tests.cli_helpers import run
 from whipple.cli import main, parse_speeds
-
-
-def run(capsys, *argv):
-    code = main(list(argv))
-    out = capsys.readouterr()
-    return code, out.out, out.err
 
 
 def test_stability_json_benchmark(capsys, meijaard2007):

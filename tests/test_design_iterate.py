@@ -19,6 +19,7 @@ import tomllib
 import numpy as np
 import pytest
 
+from tests.cli_helpers import run, strict_json
 from whipple.cli import main
 from whipple.linear.design import design_to_parameters, load_design
 from whipple.linear.optimise import (
@@ -33,19 +34,6 @@ from whipple.linear.parameters import file_kind, load
 from whipple.linear.sensitivity import range_ends
 
 BENCH_LOW, BENCH_HIGH = 4.29238253634111, 6.02426201538837
-
-
-def run(capsys, *argv):
-    code = main(list(argv))
-    out = capsys.readouterr()
-    return code, out.out, out.err
-
-
-def no_nan(text: str):
-    def bad(c):
-        raise AssertionError(f"JSON holds {c}")
-
-    return json.loads(text, parse_constant=bad)
 
 
 @pytest.fixture(scope="module")
@@ -203,14 +191,14 @@ def test_cli_sensitivity_text_csv_json_at_each_level(capsys, tmp_path, file17):
     assert [r["parameter"] for r in rows][:3] == ["m_r", "l_r", "h_r"] and len(rows) == 18
     assert {"per_unit_dwidth_dq", "elasticity_width"} <= set(rows[0])
     code, out, _ = run(capsys, "design", "sensitivity", "--bike", "benchmark", "--json")
-    d = no_nan(out)
+    d = strict_json(out)
     assert d["level"] == "benchmark" and len(d["rows"]) == 26
     assert set(d["rows"][0]) >= {"per_unit", "elasticity", "finite_difference"}
     assert "per unit" in d["labels"]["per_unit"] and "(q/v)" in d["labels"]["elasticity"]
     code, out, _ = run(
         capsys, "design", "sensitivity", "--bike", "typical", "--level", "benchmark", "--json"
     )
-    assert no_nan(out)["level"] == "benchmark"
+    assert strict_json(out)["level"] == "benchmark"
 
 
 def test_cli_sensitivity_no_upper_end_is_infinity_and_null(capsys):
@@ -219,7 +207,7 @@ def test_cli_sensitivity_no_upper_end_is_infinity_and_null(capsys):
     code, out, _ = run(capsys, "design", "sensitivity", "--bike", str(widened))
     assert code == 0 and "∞" in out and "nan" not in out and "inf" not in out
     code, out, _ = run(capsys, "design", "sensitivity", "--bike", str(widened), "--json")
-    assert no_nan(out)["stable_range"]["high"] is None
+    assert strict_json(out)["stable_range"]["high"] is None
 
 
 @pytest.mark.parametrize("level", ["benchmark", "assemblies17", "design"])
@@ -230,7 +218,7 @@ def test_cli_optimise_writes_its_level(capsys, tmp_path, file17, level):
         capsys, "design", "optimise", "--bike", bike, "--out", str(best), "--steps", "5", "--json"
     )
     assert code == 0, err
-    d = no_nan(out)
+    d = strict_json(out)
     assert d["level"] == level
     assert d["final"]["objective"] < d["start"]["objective"]
     assert sorted(k for k, v in d["variables"].items() if v["on_bound"]) == d["on_bound"]
@@ -253,7 +241,7 @@ def test_cli_optimise_writes_its_level(capsys, tmp_path, file17, level):
     assert e.low == pytest.approx(d["final"]["low"], rel=1e-9)
     # The written file is a valid --bike of the same level.
     code, out, _ = run(capsys, "design", "sensitivity", "--bike", str(best), "--json")
-    assert code == 0 and no_nan(out)["level"] == level
+    assert code == 0 and strict_json(out)["level"] == level
 
 
 def test_cli_optimise_vary_and_config(capsys, tmp_path):
@@ -263,12 +251,12 @@ def test_cli_optimise_vary_and_config(capsys, tmp_path):
     argv = ["design", "optimise", "--bike", "benchmark", "--out", str(best), "--json"]
     code, out, err = run(capsys, *argv, "--config", str(cfg), "--steps", "6")
     assert code == 0, err
-    d = no_nan(out)
+    d = strict_json(out)
     assert d["objective"] == "cover" and list(d["variables"]) == ["c"]
     assert d["settings"]["target"] == [3.0, 7.0] and d["settings"]["steps"] == 6
     # --vary overrides the config's vary.
     code, out, err = run(capsys, *argv, "--config", str(cfg), "--vary", "lambda=0.2:0.4")
-    assert code == 0 and list(no_nan(out)["variables"]) == ["lambda"]
+    assert code == 0 and list(strict_json(out)["variables"]) == ["lambda"]
 
 
 @pytest.mark.parametrize(

@@ -8,7 +8,6 @@ the 25 parameters), a matrix exponential, 3-D rigid-body kinematics, or an integ
 
 from __future__ import annotations
 
-import json
 import math
 
 import numpy as np
@@ -18,6 +17,7 @@ from scipy.linalg import expm
 from scipy.optimize import brentq
 from scipy.spatial.transform import Rotation
 
+from tests.cli_helpers import run, strict_json
 from whipple.cli import main
 from whipple.linear import papadopoulos as pap
 from whipple.linear.canonical import canonical
@@ -557,16 +557,7 @@ def test_skateboard_reading():
 
 
 def _run(capsys, *argv):
-    code = main(["design", *argv])
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
-def _strict(text: str) -> dict:
-    def bad(x):
-        raise AssertionError(f"non-finite JSON constant {x}")
-
-    return json.loads(text, parse_constant=bad)
+    return run(capsys, "design", *argv)
 
 
 @pytest.mark.parametrize(
@@ -587,15 +578,15 @@ def test_commands_print_a_table_and_strict_json(capsys, tmp_path, argv):
     assert code == 0 and "bicycle:" in out and "nan" not in out.lower()
     code, out, _ = _run(capsys, *argv, "--json", "--out", str(tmp_path / "r.json"))
     assert code == 0
-    data = _strict(out)
-    assert data == _strict((tmp_path / "r.json").read_text())
+    data = strict_json(out)
+    assert data == strict_json((tmp_path / "r.json").read_text())
     assert "bike" in data and "conventions" in data
 
 
 def test_steady_command_numbers(capsys):
     code, out, _ = _run(capsys, "steady", "--bike", "benchmark", "--speeds", "5,6.5", "--json")
     assert code == 0
-    d = _strict(out)
+    d = strict_json(out)
     assert d["detK_zero_speeds"] == [pytest.approx(6.024262, abs=1e-6)]
     assert d["rows"][0]["torque_per_steer"] == pytest.approx(-2.1971, abs=1e-4)
     assert d["rows"][0]["detK"] == pytest.approx(d["rows"][0]["E"], rel=1e-12)
@@ -612,7 +603,7 @@ def test_response_command_csv_and_plot(capsys, tmp_path):
         "--plot", str(png), "--csv", str(csv_path), "--json",
     )  # fmt: skip
     assert code == 0
-    d = _strict(out)
+    d = strict_json(out)
     assert d["psi_sign_changes"] == [pytest.approx(0.5371, abs=1e-3)]
     assert d["initial_psi_ddot"] < 0 < d["steady_psi"]
     assert png.stat().st_size > 1000
@@ -629,7 +620,7 @@ def test_tricycle_command_backward_and_csv_history(capsys, tmp_path):
         "--steer-history", str(hist), "--json",
     )  # fmt: skip
     assert code == 0
-    d = _strict(out)
+    d = strict_json(out)
     assert d["backward_ranges"] == [] and d["forward_ranges"][0][1] is None
     assert [r["stable"] for r in d["rows"]] == [False, True]
 
@@ -642,7 +633,7 @@ def test_sidewind_command_on_the_fixed_lines(capsys, bench):
         capsys, "sidewind", "--bike", "benchmark", "--front-point", f"0.5,{z}",
         "--rear-point", "0,1.2", "--json",
     )  # fmt: skip
-    d = _strict(out)
+    d = strict_json(out)
     assert d["M_psi"] == pytest.approx(0.0, abs=1e-12)
     assert d["M_chi"] == pytest.approx(10 * z + 40 * 1.2, rel=1e-12)
     assert d["front_point_ahead_of_fixed_line"] == pytest.approx(0.0, abs=1e-12)
@@ -746,7 +737,7 @@ def test_response_text_without_steady_state_when_det_k_is_zero(capsys, moment):
     assert "steady K^-1 f (rad)                none (det K = 0: no steady state)" in out
     assert "self-stable: no (E = 0)" in out
     code, out, _ = _run(capsys, *argv, "--json")
-    d = _strict(out)
+    d = strict_json(out)
     assert d["steady_chi"] is None and d["steady_psi"] is None
     assert d["detK_zero"] is True and d["self_stable"] is False
 
@@ -770,7 +761,7 @@ def test_steady_text_when_det_k_is_zero_at_every_speed(capsys, bike):
     _assert_aligned(header, rows)
     for row in rows:
         assert row.endswith("none            none no (E = 0)")
-    d = _strict(_run(capsys, "steady", "--bike", bike, "--speeds", "0:3:4", "--json")[1])
+    d = strict_json(_run(capsys, "steady", "--bike", bike, "--speeds", "0:3:4", "--json")[1])
     assert d["detK_zero_everywhere"] is True and d["detK_poly"] == [0.0, 0.0, 0.0]
     assert all(r["lean_per_lean_moment"] is None and not r["self_stable"] for r in d["rows"])
 
@@ -790,7 +781,8 @@ def test_steady_text_at_the_capsize_speed_is_not_stable(capsys, meijaard2007):
     _assert_aligned(header, rows)
     assert rows[0].startswith("  6.024           0") and rows[0].endswith("none no (E = 0)")
     assert rows[1].endswith("yes")  # 5 m/s: inside the benchmark's stable range 4.29-6.02
-    d = _strict(_run(capsys, "steady", "--bike", "benchmark", "--speeds", repr(vc), "--json")[1])
+    argv = ("steady", "--bike", "benchmark", "--speeds", repr(vc), "--json")
+    d = strict_json(_run(capsys, *argv)[1])
     row = d["rows"][0]
     assert row["detK_zero"] and not row["self_stable"] and row["detK"] == 0.0
     assert row["lean_per_lean_moment"] is None and row["steer_per_lean_moment"] is None
@@ -813,7 +805,7 @@ def test_sidewind_and_misalignment_rows_keep_their_columns_at_det_k_zero(capsys,
     for row in rows:
         assert row.split()[1:] == ["none"] * ncols + ["no", "(E", "=", "0)"]
     assert "det K = 0 at every speed" in out
-    d = _strict(_run(capsys, *argv, "--json")[1])
+    d = strict_json(_run(capsys, *argv, "--json")[1])
     assert all(r["detK_zero"] and not r["self_stable"] for r in d["rows"])
 
 
@@ -842,7 +834,7 @@ def test_every_study_command_prints_clean_aligned_text_on_the_builtins(capsys):
 
 def test_response_sign_change_wording(capsys):
     _, out, _ = _run(capsys, "response", "--bike", "primitive_1a", "--duration", "1", "--json")
-    d = _strict(out)
+    d = strict_json(out)
     # the steer moment turns the bar left first (psi'' = +2.937 rad/s^2 at t = 0+) and the
     # bar swings back once within 1 s; chi'' = 0 at t = 0+ and chi keeps its sign
     assert len(d["psi_sign_changes"]) == 1 and d["chi_sign_changes"] == []
@@ -872,7 +864,7 @@ def test_lean_steer_wording_when_never_stable(capsys, who):
     # k0 = 0, or a skateboard with AHEAD = 0: the lean-steer coupling has no damping
     # (b = -k0 C_chipsi = 0), so a chi'' + c chi = 0 is never asymptotically stable.
     _, out, _ = _run(capsys, "lean-steer", *who, "--json")
-    d = _strict(out)
+    d = strict_json(out)
     assert d["stable_ranges"] == [] and all(r["b"] == 0.0 for r in d["rows"])
     _, out, _ = _run(capsys, "lean-steer", *who)
     assert "stable at no speed" in out and "none m/s" not in out
@@ -908,7 +900,7 @@ def test_steady_angles_beyond_the_small_angle_range_are_flagged(capsys, meijaard
     # report senses (K_rep = S K_M S, chi = phi, psi = -delta) and the command's moments.
     ref = meijaard2007["canonical"]
     _, out, _ = _run(capsys, cmd, "--bike", "benchmark", "--speeds", "3,6", "--json")
-    d = _strict(out)
+    d = strict_json(out)
     k6 = S @ (9.81 * np.array(ref["K0"]) + 36.0 * np.array(ref["K2"])) @ S
     if cmd == "sidewind":
         chi, psi = np.linalg.solve(k6, [d["M_chi"], d["M_psi"]])
@@ -939,7 +931,7 @@ def test_response_small_angle_flag(capsys, meijaard2007):
     base = ["response", "--bike", "benchmark", "--moment", "lean", "--duration", "2"]
     for mag in (1.0, 40.0):
         chi, psi = np.linalg.solve(k5, [mag, 0.0])
-        d = _strict(_run(capsys, *base, "--magnitude", f"{mag:g}", "--json")[1])
+        d = strict_json(_run(capsys, *base, "--magnitude", f"{mag:g}", "--json")[1])
         assert d["steady_chi"] == pytest.approx(chi, rel=1e-9)
         assert d["steady_psi"] == pytest.approx(psi, rel=1e-9)
         assert d["beyond_small_angles"] is bool(max(abs(chi), abs(psi)) > 0.5)
@@ -1006,7 +998,7 @@ def test_side_forces_transient_is_flagged_and_warns(capsys):
         phi, delta, ev = _meijaard_history(canonical(load(name)), 5.0, 5.0, -1.0)
         assert bool(np.all(ev.real < 0)) is stable
         _, out, err = _run(capsys, *base, "--bike", name, "--json")
-        tr = _strict(out)["transient"]
+        tr = strict_json(out)["transient"]
         assert tr["peak_angles"]["chi"]["value"] == pytest.approx(phi, rel=1e-6)
         assert tr["peak_angles"]["psi"]["value"] == pytest.approx(-delta, rel=1e-6)
         assert tr["peak_angles"]["chi"]["t"] == pytest.approx(5.0)
@@ -1020,7 +1012,7 @@ def test_side_forces_transient_is_flagged_and_warns(capsys):
     assert phi == pytest.approx(-7565, rel=1e-3)
     # a 0.01 N m steer moment stays at 0.0086 rad: no flag, no warning
     _, out, err = _run(capsys, *base, "--bike", "benchmark", "--magnitude", "0.01", "--json")
-    tr = _strict(out)["transient"]
+    tr = strict_json(out)["transient"]
     assert tr["beyond_small_angles"] is False and err == ""
     assert abs(tr["peak_angles"]["chi"]["value"]) == pytest.approx(0.008647, abs=1e-6)
 
@@ -1038,9 +1030,9 @@ def test_gyro_free_capsize_speed_agrees_with_stability(capsys):
     _, out, _ = _run(
         capsys, "steady", "--bike", "benchmark_gyro_free", "--speeds", "0:100:11", "--json"
     )
-    d = _strict(out)
+    d = strict_json(out)
     code = main(["stability", "--bike", "benchmark_gyro_free", "--json"])
-    s = _strict(capsys.readouterr().out)
+    s = strict_json(capsys.readouterr().out)
     assert code == 0
     assert d["detK_zero_speeds"] == [pytest.approx(s["capsize_speed"], rel=1e-3)]
     assert d["detK_poly"][2] == pytest.approx(s["coefficients"]["e2"], rel=2e-3)
@@ -1076,7 +1068,7 @@ def test_tricycle_stable_at_every_forward_speed_but_not_at_rest(capsys, name):
     _, out, _ = _run(capsys, "tricycle", "--bike", name)
     assert "hands-off stable forward: stable at every forward speed (0 < |V| < ∞" in out
     assert "not at V = 0 itself" in out and "0.000000 to" not in out
-    d = _strict(_run(capsys, "tricycle", "--bike", name, "--json")[1])
+    d = strict_json(_run(capsys, "tricycle", "--bike", name, "--json")[1])
     assert d["stable_every_forward_speed"] is True and d["rest_asymptotically_stable"] is False
     root = np.sqrt(complex(-k0 / mdd))
     assert d["rest_roots"][0]["im"] == pytest.approx(abs(root.imag), rel=1e-9, abs=1e-12)
@@ -1086,7 +1078,7 @@ def test_tricycle_stable_at_every_forward_speed_but_not_at_rest(capsys, name):
     else:
         assert k0 == pytest.approx(2.4574, abs=1e-4) and abs(root) == pytest.approx(2.325, abs=1e-3)
         assert d["rest"] == "undamped oscillation" and "+-2.325j 1/s" in out
-    rows = _strict(_run(capsys, "tricycle", "--bike", name, "--speeds", "0,1", "--json")[1])
+    rows = strict_json(_run(capsys, "tricycle", "--bike", name, "--speeds", "0,1", "--json")[1])
     assert [r["stable"] for r in rows["rows"]] == [False, True]
 
 

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from whipple.cli import main
+from tests.cli_helpers import run, strict_json
 from whipple.linear import papadopoulos as pap
 from whipple.linear.canonical import canonical
 from whipple.linear.parameters import load, to_toml
@@ -26,19 +26,6 @@ DATA = Path(__file__).parent / "data"
 TWO = "two_stable_ranges"  # built-in: linear/data/designs/two_stable_ranges.toml
 GYRO_FREE_STABLE = "gyro_free_stable"  # built-in: linear/data/designs/gyro_free_stable.toml
 FORBIDDEN = re.compile(r"\binf\b|\bInfinity\b|\bNone\b|\bnan\b|\bNaN\b|no upper end")
-
-
-def run(capsys, *argv):
-    code = main(list(argv))
-    out = capsys.readouterr()
-    return code, out.out, out.err
-
-
-def strict_json(text: str):
-    def refuse(name):
-        raise AssertionError(f"non-finite JSON constant {name}")
-
-    return json.loads(text, parse_constant=refuse)
 
 
 def det_tests(p, v: float) -> dict[str, float]:
