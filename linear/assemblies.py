@@ -92,6 +92,7 @@ from .parameters import (
     ParameterSet,
     _as_float,
     _caller_level,
+    _fail,
     file_kind,
     from_mapping,
 )
@@ -211,10 +212,6 @@ _FRAME_PARTS = {"IBxx", "IBzz", "IBxz", "IByy", "IHxx", "IHzz", "IHxz", "IHyy", 
 
 class DefaultWheelsWarning(UserWarning):
     """A per-assembly file gives no wheel radii: defaults are used (module docstring)."""
-
-
-def _fail(name: str, problem: str) -> ParameterError:
-    return ParameterError(f"parameter '{name}': {problem}")
 
 
 @dataclass(frozen=True)

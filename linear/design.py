@@ -64,7 +64,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .parameters import InertiaWarning, ParameterError, ParameterSet, from_mapping
+from .parameters import InertiaWarning, ParameterError, ParameterSet, _fail, from_mapping
 
 __all__ = [
     "Body",
@@ -83,10 +83,6 @@ _UPPER_FRACTION = 0.68
 _UPPER_LENGTH = 0.40
 _UPPER_RADIUS = 0.15
 _LEG_RADIUS = 0.07
-
-
-def _fail(name: str, problem: str) -> ParameterError:
-    return ParameterError(f"parameter '{name}': {problem}")
 
 
 #: The keys each F1 table takes (the alternatives of a table are in :data:`_WAYS`).

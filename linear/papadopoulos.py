@@ -47,7 +47,7 @@ from pathlib import Path
 import numpy as np
 
 from .canonical import CanonicalMatrices, Params, assembly
-from .parameters import ParameterError, ParameterSet, _as_float
+from .parameters import ParameterError, ParameterSet, _as_float, _fail
 from .polynomial import DeviceCoefficients, StabilityCoefficients
 
 __all__ = [
@@ -92,10 +92,6 @@ UNITS: dict[str, str] = {
 IDENTITY_TOLERANCE = 1e-9
 
 _S = np.diag([1.0, -1.0])
-
-
-def _fail(name: str, problem: str) -> ParameterError:
-    return ParameterError(f"parameter '{name}': {problem}")
 
 
 @dataclass(frozen=True)
