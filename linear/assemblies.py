@@ -78,7 +78,6 @@ File (TOML; ``linear/data/template17.toml``, :func:`to_toml`)::
 from __future__ import annotations
 
 import math
-import tomllib
 import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -95,6 +94,7 @@ from .parameters import (
     _fail,
     file_kind,
     from_mapping,
+    read_toml,
 )
 
 __all__ = [
@@ -784,12 +784,7 @@ def load(spec: str | Path) -> Assemblies17:
     key = str(spec)
     path = Path(key)
     if key not in BUILTIN and path.suffix.lower() == ".toml" and path.is_file():
-        try:
-            doc = tomllib.loads(path.read_text("utf-8"))
-        except (OSError, UnicodeDecodeError) as exc:
-            raise ParameterError(f"bike: cannot read {key} ({exc})") from None
-        except tomllib.TOMLDecodeError as exc:
-            raise ParameterError(f"bike: {key} is not valid TOML ({exc})") from None
+        doc = read_toml(key)
         if file_kind(doc) == "assemblies17":
             return from_document(doc, key, path.stem)
     return from_parameter_set(load_parameters(spec))

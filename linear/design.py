@@ -55,7 +55,6 @@ rather than one of them being silently ignored.
 from __future__ import annotations
 
 import math
-import tomllib
 import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -64,7 +63,14 @@ from pathlib import Path
 
 import numpy as np
 
-from .parameters import InertiaWarning, ParameterError, ParameterSet, _fail, from_mapping
+from .parameters import (
+    InertiaWarning,
+    ParameterError,
+    ParameterSet,
+    _fail,
+    from_mapping,
+    parse_toml,
+)
 
 __all__ = [
     "Body",
@@ -460,10 +466,7 @@ def load_design(spec: str | Path) -> dict:
             text = Path(key).read_text("utf-8")
         except (OSError, UnicodeDecodeError) as exc:
             raise ParameterError(f"design: cannot read {key} ({exc})") from None
-    try:
-        doc = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ParameterError(f"design: {key} is not valid TOML ({exc})") from None
+    doc = parse_toml(text, key, "design")
     from .parameters import check_file_kind
 
     check_file_kind(doc, key, "design", "design")

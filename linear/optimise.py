@@ -37,7 +37,6 @@ smallest, over a grid of speeds, of the largest real part of the eigenvalues.
 from __future__ import annotations
 
 import math
-import tomllib
 import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -48,7 +47,14 @@ from scipy.optimize import minimize
 
 from .eigen import eigenvalues
 from .parameterisation import Level, benchmark_level
-from .parameters import PARAMETER_NAMES, InertiaWarning, ParameterError, ParameterSet, from_mapping
+from .parameters import (
+    PARAMETER_NAMES,
+    InertiaWarning,
+    ParameterError,
+    ParameterSet,
+    from_mapping,
+    read_toml,
+)
 from .sensitivity import Ends, all_ranges, coincident_tests, end_gradients, range_ends
 from .stability import PHYSICAL_SPEED_LIMIT
 
@@ -469,12 +475,7 @@ def load_config(path: str | Path) -> dict:
         key or a bad value (naming the variable).
     """
     key = str(path)
-    try:
-        doc = tomllib.loads(Path(key).read_text("utf-8"))
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ValueError(f"--config: cannot read {key} ({exc})") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ValueError(f"--config: {key} is not valid TOML ({exc})") from None
+    doc = read_toml(key, "--config")  # a ParameterError, i.e. a ValueError
     table = doc.get("optimise")
     if not isinstance(table, dict):
         raise ValueError(f"--config: {key} has no [optimise] table")

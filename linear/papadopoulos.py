@@ -39,7 +39,6 @@ A dependency the report does not state
 from __future__ import annotations
 
 import math
-import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -47,7 +46,7 @@ from pathlib import Path
 import numpy as np
 
 from .canonical import CanonicalMatrices, Params, assembly
-from .parameters import ParameterError, ParameterSet, _as_float, _fail
+from .parameters import ParameterError, ParameterSet, _as_float, _fail, read_toml
 from .polynomial import DeviceCoefficients, StabilityCoefficients
 
 __all__ = [
@@ -679,12 +678,7 @@ def load(spec: str | Path) -> Papadopoulos17:
         ``bike: ...`` for an unreadable file, ``parameter 'NAME': ...`` for bad values.
     """
     path = Path(spec)
-    try:
-        doc = tomllib.loads(path.read_text("utf-8"))
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ParameterError(f"bike: cannot read {spec} ({exc})") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ParameterError(f"bike: {spec} is not valid TOML ({exc})") from None
+    doc = read_toml(spec)
     table = doc.get("papadopoulos")
     if not isinstance(table, dict):
         raise ParameterError(f"bike: {spec} has no [papadopoulos] table")

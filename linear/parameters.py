@@ -494,11 +494,38 @@ def _with_provenance(p: ParameterSet, origin: str) -> ParameterSet:
     )
 
 
-def _from_toml_text(text: str, origin: str, default_name: str) -> ParameterSet:
+def parse_toml(text: str, origin: str, option: str = "bike") -> dict:
+    """Parse TOML text; invalid TOML is one :class:`ParameterError` line.
+
+    Raises
+    ------
+    ParameterError
+        ``"<option>: <origin> is not valid TOML (...)"``.
+    """
     try:
-        doc = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ParameterError(f"bike: {origin} is not valid TOML ({exc})") from None
+        raise ParameterError(f"{option}: {origin} is not valid TOML ({exc})") from None
+
+
+def read_toml(path: str | Path, option: str = "bike") -> dict:
+    """Read and parse a TOML file; unreadable or invalid is one :class:`ParameterError` line.
+
+    Raises
+    ------
+    ParameterError
+        ``"<option>: cannot read PATH (...)"`` or ``"<option>: PATH is not valid TOML (...)"``.
+    """
+    key = str(path)
+    try:
+        text = Path(key).read_text("utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ParameterError(f"{option}: cannot read {key} ({exc})") from None
+    return parse_toml(text, key, option)
+
+
+def _from_toml_text(text: str, origin: str, default_name: str) -> ParameterSet:
+    doc = parse_toml(text, origin)
     kind = file_kind(doc)
     if kind in CONVERTED_KINDS:
         return _converted(doc, kind, origin, default_name)
