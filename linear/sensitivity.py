@@ -463,6 +463,11 @@ def _elasticity(q: float, v: float, d: float) -> float:
     return d * q / v
 
 
+def _difference(stencil: tuple[tuple[Ends, float], ...], end: str, h: float) -> float:
+    """``sum(weight * end value) / (2 h)`` over a finite-difference stencil ((m/s)/unit)."""
+    return sum(w * getattr(e, end) for e, w in stencil) / (2 * h)
+
+
 def sensitivity_table(
     bike: ParameterSet | Level,
     names: tuple[str, ...] | None = None,
@@ -558,24 +563,15 @@ def sensitivity_table(
             # A zero mass or spin is a boundary (the skate bicycle's m_f = S_f = 0): the
             # check is one-sided, second order, (-3 f(0) + 4 f(h) - f(2h)) / (2h).
             e2 = range_ends(level.unchecked_values({k: q + 2 * h}), range_index)
-
-            def fd(f0: float, f1: float, f2: float, h: float = h) -> float:
-                return (-3.0 * f0 + 4.0 * f1 - f2) / (2 * h)
-
-            fd_lo = fd(ends.low, eu.low, e2.low)
-            if math.isfinite(ends.high):
-                fd_hi = fd(ends.high, eu.high, e2.high)
-                fd_w = fd(ends.width, eu.width, e2.width)
-            else:
-                fd_hi = fd_w = math.nan
+            stencil = ((ends, -3.0), (eu, 4.0), (e2, -1.0))
         else:
             ed = range_ends(level.unchecked_values({k: q - h}), range_index)
-            fd_lo = (eu.low - ed.low) / (2 * h)
-            if math.isfinite(ends.high):
-                fd_hi = (eu.high - ed.high) / (2 * h)
-                fd_w = (eu.width - ed.width) / (2 * h)
-            else:
-                fd_hi = fd_w = math.nan
+            stencil = ((eu, 1.0), (ed, -1.0))
+        fd_lo = _difference(stencil, "low", h)
+        if math.isfinite(ends.high):
+            fd_hi, fd_w = _difference(stencil, "high", h), _difference(stencil, "width", h)
+        else:
+            fd_hi = fd_w = math.nan
         dl, dh = float(d_lo[i]), float(d_hi[i])
         dw = dh - dl
         rows.append(
