@@ -55,7 +55,13 @@ from .parameters import (
     from_mapping,
     read_toml,
 )
-from .sensitivity import Ends, all_ranges, coincident_tests, end_gradients, range_ends
+from .sensitivity import (
+    Ends,
+    chosen_ranges,
+    coincident_tests,
+    end_gradients,
+    range_ends,
+)
 from .stability import PHYSICAL_SPEED_LIMIT
 
 __all__ = [
@@ -615,14 +621,9 @@ def optimise(
     names = tuple(bnds)
     lo = np.array([bnds[k][0] for k in names])
     span = np.array([bnds[k][1] - bnds[k][0] for k in names])
-    start_ranges = all_ranges(level.benchmark_values())
-    if not start_ranges:
-        raise ValueError(f"bike: {level.name} is nowhere self-stable; nothing to improve")
-    if isinstance(range_index, bool) or not 0 <= range_index < len(start_ranges):
-        raise ValueError(
-            f"range_index: {level.name} has {len(start_ranges)} stable range(s) (index 0 "
-            f"to {len(start_ranges) - 1}), got {range_index!r}"
-        )
+    start_ranges = chosen_ranges(
+        level.benchmark_values(), level.name, range_index, "nothing to improve"
+    )
     direct = level.kind == "benchmark"
     penalty = [_PENALTY]
 

@@ -57,6 +57,7 @@ __all__ = [
     "Ends",
     "range_ends",
     "all_ranges",
+    "chosen_ranges",
     "coincident_tests",
     "SensitivityRow",
     "SensitivityTable",
@@ -463,6 +464,36 @@ def _elasticity(q: float, v: float, d: float) -> float:
     return d * q / v
 
 
+def chosen_ranges(values, name: str, range_index: int, nothing: str) -> list[Ends]:
+    """All stable intervals of one bicycle, refusing none and a range index beyond them.
+
+    Parameters
+    ----------
+    values : mapping of floats
+        Benchmark parameters.
+    name : str
+        The bicycle's name, for the messages.
+    range_index : int
+        Which interval the caller works on (0-based).
+    nothing : str
+        What cannot be done without a stable interval (the message's end).
+
+    Raises
+    ------
+    ValueError
+        ``bike: NAME is nowhere self-stable; NOTHING`` or ``range_index: ...``.
+    """
+    ranges = all_ranges(values)
+    if not ranges:
+        raise ValueError(f"bike: {name} is nowhere self-stable; {nothing}")
+    if isinstance(range_index, bool) or not 0 <= range_index < len(ranges):
+        raise ValueError(
+            f"range_index: {name} has {len(ranges)} stable range(s) (index 0 to "
+            f"{len(ranges) - 1}), got {range_index!r}"
+        )
+    return ranges
+
+
 def _difference(stencil: tuple[tuple[Ends, float], ...], end: str, h: float) -> float:
     """``sum(weight * end value) / (2 h)`` over a finite-difference stencil ((m/s)/unit)."""
     return sum(w * getattr(e, end) for e, w in stencil) / (2 * h)
@@ -505,14 +536,7 @@ def sensitivity_table(
         if k not in level.values:
             raise ValueError(f"names: unknown parameter {k!r} of level {level.kind}")
     base26 = level.benchmark_values()
-    ranges = all_ranges(base26)
-    if not ranges:
-        raise ValueError(f"bike: {level.name} is nowhere self-stable; no range to differentiate")
-    if isinstance(range_index, bool) or not 0 <= range_index < len(ranges):
-        raise ValueError(
-            f"range_index: {level.name} has {len(ranges)} stable range(s) (index 0 to "
-            f"{len(ranges) - 1}), got {range_index!r}"
-        )
+    ranges = chosen_ranges(base26, level.name, range_index, "no range to differentiate")
     ends, g_lo, g_hi = end_gradients(base26, PARAMETER_NAMES, range_index)
     kinks = {}
     for end, v in (("low", ends.low), ("high", ends.high)):
