@@ -42,6 +42,7 @@ id.
 from __future__ import annotations
 
 import csv
+import functools
 import hashlib
 import io
 import json
@@ -124,7 +125,7 @@ class Case:
     profile: str = "fast"
     duration: float = 0.0
 
-    @property
+    @functools.cached_property
     def id(self) -> str:
         """16 hex digits of a SHA-256 of the inputs (values, task, speed, profile, duration).
 

@@ -68,10 +68,30 @@ BACKENDS: tuple[str, ...] = ("serial", "processes", "dask")
 #: were measured to slow small linear algebra down by an order of magnitude.
 _BLAS_THREAD_VARS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 
-#: Dask settings of the ``LocalCluster`` workers. The statistical profiler samples the
-#: running task's stack every 10 ms (it holds the GIL while it does), which is pure
-#: overhead for these CPU-bound tasks.
-DASK_CONFIG: dict[str, object] = {"distributed.worker.profile.enabled": False}
+#: Dask settings of a ``LocalCluster`` (the scheduler, nannies and workers), each pure
+#: overhead for these CPU-bound tasks, measured idle on 2 cores (2026-12-16): the main
+#: process (scheduler, client, nannies) used 3.3 % of a core and each worker 1.7-2.4 %
+#: with Dask's defaults, 1.3 % and 0.4-0.6 % with these.
+#:
+#: * the statistical profiler samples the running task's stack every 10 ms, holding the
+#:   GIL while it does: off;
+#: * the event-loop tick (a monitor of blocked loops) wakes every server's loop every
+#:   20 ms: 1 s (a blocked loop is still reported, at 1 s resolution);
+#: * the nannies' memory monitor polls the worker's memory every 100 ms: 500 ms (the
+#:   cases use tens of MB; a worker past its limit is stopped up to 0.4 s later);
+#: * the system monitor (dashboard plots of CPU and memory) samples every 500 ms: 2 s;
+#: * the nannies start workers with ``MALLOC_TRIM_THRESHOLD_=65536`` (glibc gives freed
+#:   memory back to the system above 64 kB, against fragmentation in long-lived workers
+#:   holding large data): unset, glibc's own default. With it, the same rollouts in a
+#:   plain process took 1.4-5.5 % longer (four alternating runs), the pages of every
+#:   large array being returned and faulted in again.
+DASK_CONFIG: dict[str, object] = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.worker.memory.monitor-interval": "500ms",
+    "distributed.admin.system-monitor.interval": "2s",
+}
 
 
 def default_workers() -> int:
@@ -359,6 +379,10 @@ class DaskExecutor(Executor):
                 "runs without it"
             ) from None
         self.cluster = None
+        # The nannies set their pre-spawn variables (BLAS threads, PYTHONHASHSEED, ...) in
+        # this process's environment before they spawn; close() puts them back.
+        spawn_env = [*dask.config.get("distributed.nanny.pre-spawn-environ", {}), "PYTHONHASHSEED"]
+        self._environ = {k: os.environ.get(k) for k in spawn_env}
         try:
             if scheduler is None:
                 with dask.config.set(DASK_CONFIG):
@@ -377,6 +401,7 @@ class DaskExecutor(Executor):
         except (OSError, TimeoutError) as exc:
             if self.cluster is not None:
                 self.cluster.close()
+            self._restore_environ()
             raise ValueError(f"--scheduler: cannot reach {scheduler!r} ({exc})") from None
         info = self.client.scheduler_info().get("workers", {})
         self.workers = sum(int(w.get("nthreads", 1)) for w in info.values()) or int(workers or 1)
@@ -386,31 +411,48 @@ class DaskExecutor(Executor):
         if keys is None:
             futures = self.client.map(fn, items, pure=False)
         else:
-            futures = self.client.map(fn, items, key=list(keys))
+            # pure=False: the keys are given, and a pure map would also tokenize
+            # every item (~0.06 s of the client's time for 400 cases).
+            futures = self.client.map(fn, items, key=list(keys), pure=False)
         return self._finished(futures)
 
     @staticmethod
     def _finished(futures) -> Iterator[Done]:
+        from asyncio import CancelledError
+
         from distributed import as_completed
 
+        # Each result is fetched here, once its task has finished, not by as_completed's
+        # with_results=True: that gathers in the background, and with several clients
+        # in one process (benchmarks/bench_sweep.py) it waited forever for finished
+        # tasks: a stress loop of 30 rounds of 10 sweeps hung in its 4th round with it
+        # and ran all 30 like this (2026-12-16, distributed 2026.11.0).
         index = {f.key: i for i, f in enumerate(futures)}
-        for fut, result in as_completed(futures, with_results=True, raise_errors=False):
-            i, status = index[fut.key], fut.status
+        for fut in as_completed(futures):
+            i = index[fut.key]
+            try:
+                done = Done(i, fut.result())
+            except (Exception, CancelledError) as exc:  # the task's, KilledWorker, cancelled
+                done = Done(i, error=exc)
             fut.release()
-            if status == "error":  # the task's error or KilledWorker: (type, value, tb)
-                exc = result[1] if isinstance(result, tuple) else result
-                yield Done(i, error=exc if isinstance(exc, BaseException) else RuntimeError(exc))
-            elif isinstance(result, BaseException):  # cancelled
-                yield Done(i, error=result)
+            yield done
+
+    def _restore_environ(self) -> None:
+        for k, v in self._environ.items():
+            if v is None:
+                os.environ.pop(k, None)
             else:
-                yield Done(i, result)
+                os.environ[k] = v
 
     def close(self) -> None:
         try:
             self.client.close()
         finally:
-            if self.cluster is not None:
-                self.cluster.close()
+            try:
+                if self.cluster is not None:
+                    self.cluster.close()
+            finally:
+                self._restore_environ()
 
 
 # ------------------------------------------------------------------------ choosing

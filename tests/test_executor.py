@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 import subprocess
 import sys
 import textwrap
@@ -130,15 +131,40 @@ def test_workers_die_with_a_killed_parent(tmp_path):
     assert not any(_alive(p) for p in pids)
 
 
+_SPAWN_VARS = ("MALLOC_TRIM_THRESHOLD_", "OPENBLAS_NUM_THREADS", "PYTHONHASHSEED")
+
+
+def _worker_settings() -> dict[str, object]:
+    import dask
+
+    return {
+        "env": {k: os.environ.get(k) for k in _SPAWN_VARS},
+        "profile": dask.config.get("distributed.worker.profile.enabled"),
+        "tick": dask.config.get("distributed.admin.tick.interval"),
+    }
+
+
 @pytest.mark.slow
-def test_dask_local_cluster_equals_serial_bitwise():
+def test_dask_local_cluster_equals_serial_bitwise(monkeypatch):
     pytest.importorskip("distributed")
+    for k in _SPAWN_VARS:
+        monkeypatch.delenv(k, raising=False)
     with open_executor("serial") as ex:
         ser = ex.map(_eig, range(6))
     with open_executor("dask", 2) as ex:
         assert ex.workers == 2
         par = ex.map(_eig, range(6))
         done = sorted(ex.run(_fail_on_three, [2, 3]), key=lambda d: d.index)
+        settings = list(ex.client.run(_worker_settings).values())
     assert all(np.array_equal(a, b) for a, b in zip(ser, par, strict=True))
     assert done[0].value == 4 and isinstance(done[1].error, ArithmeticError)
     assert math.isfinite(abs(par[0][0]))
+    # The workers run with DASK_CONFIG (no profiler, a 1 s tick, glibc's own memory
+    # trimming instead of Dask's 64 kB threshold) and single-threaded BLAS ...
+    assert len(settings) == 2
+    for s in settings:
+        assert s["profile"] is False and s["tick"] == "1s"
+        assert s["env"]["MALLOC_TRIM_THRESHOLD_"] is None
+        assert s["env"]["OPENBLAS_NUM_THREADS"] == "1"
+    # ... and the nannies' pre-spawn variables are gone from this process after close.
+    assert {k: os.environ.get(k) for k in _SPAWN_VARS} == dict.fromkeys(_SPAWN_VARS)
