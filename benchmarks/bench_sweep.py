@@ -1,30 +1,54 @@
 """Throughput of ``whipple sweep``: cases per second on 1 and 2 local Dask workers.
 
-Run with ``OPENBLAS_NUM_THREADS=1 python benchmarks/bench_sweep.py [BIKES]`` from the
-repository root (default 8 random bicycles; docs/atlas.md quotes 40) on an otherwise idle
-machine with at least 4 cores: the 1-minute load average is printed beside every row,
-and numbers taken under load measure the other jobs, not the engine. Three workloads,
-each the same cases four ways:
+Run with ``OPENBLAS_NUM_THREADS=1 python benchmarks/bench_sweep.py [BIKES [ROUNDS
+[WORKLOADS]]]`` from the repository root (default 8 random bicycles, 3 rounds, all
+workloads; docs/atlas.md quotes 40 and 7; WORKLOADS a comma-separated subset of the
+names below) on an otherwise idle machine: the 1-minute load average is printed beside
+every row. Three workloads, each the same cases six ways:
 
 * ``bare loop``: :func:`whipple.compare.sweep_dask.run_case` called in a plain loop in
   this process (no table, no Dask);
 * ``serial engine``: :func:`run_sweep` with ``scheduler="serial"`` (the table written
   row by row, no Dask);
-* ``processes, 2``: ``scheduler="processes"`` with 2 workers (:mod:`whipple.sim.executor`'s
-  process pool, no scheduler; its start-up, spawn and imports, inside the time);
 * ``dask, 1 worker`` and ``dask, 2 workers``: a ``LocalCluster`` of single-threaded
   worker processes as ``whipple sweep`` starts it (:class:`whipple.sim.executor.
   DaskExecutor`), started (and warmed up with one case per worker) before the clock
   starts, so the times are the sweep's, not the cluster's start-up (reported apart);
-  each sweep connects a client to it through its address, as ``--scheduler`` does.
+  each sweep connects a client to it through its address, as ``--scheduler`` does;
+* ``plain pool, 2``: the control, no Dask: the same chunks of cases sent to a warm
+  ``spawn`` pool of two processes (:class:`whipple.sim.executor.ProcessExecutor`,
+  started and warmed before the clock), rows taken as they arrive. Its efficiency
+  ``t(bare) / (2 t(pool))`` is what two processes reach on this machine at all: the
+  ceiling for Dask's;
+* ``processes, 2``: ``run_sweep(scheduler="processes")``, the pool started inside the
+  clock (spawn and imports, about 1 s), as ``--scheduler processes`` runs.
 
 Dask tasks carry the default chunks of :func:`run_sweep` (guided: large first, small
-last). Workloads: ``linearise`` (BIKES x 10 speeds, ~6 ms a case with the model kept
+last). Workloads: ``linearise`` (BIKES x 10 speeds, ~5 ms a case with the model kept
 between one bicycle's speeds: the per-case overhead shows), ``critical`` (BIKES cases of
-~0.05-0.1 s) and ``rollout`` (8 rollouts of 4 s with fits, ~0.5 s a case: a realistic
-load). Each time is the best of two runs. Overhead is the time per case beyond the bare
-loop's; scaling efficiency is ``t(1 worker) / (2 t(2 workers))``. The table is printed
-in Markdown.
+~0.05-0.1 s), ``rollout`` (8 of the bicycles x 2 speeds: 16 rollouts of 4 s with fits,
+~0.3 s a case: a realistic load) and ``long``: the linearisations of 5 x BIKES
+other bicycles, a sweep long enough (~10 s for 40) that its fixed costs (connecting,
+the first and the last tasks) weigh little, as in real sweeps of minutes (best of
+min(ROUNDS, 3)).
+
+Timing noise: on a shared virtual machine the same loop's time varies by up to ±25 %
+from one second to the next (measured on the 2-core machine of docs/atlas.md), which
+would swamp the 5-10 % effects measured here. So each round runs every way once, one
+after the other, and the table gives each way's best (minimum) time over ROUNDS rounds;
+the summary gives each ratio twice, from the best times and as the median over the
+rounds of the ratio within one round (its two times seconds apart), and the spread (max
+/ min - 1) of the bare loop over the rounds. Overhead is
+the time per case beyond the bare loop's; scaling efficiency is ``t(1 worker) / (2
+t(2 workers))``. ``granularity bound`` is the efficiency that the chunks allow at all:
+the bare loop's per-case times summed into the chunks, the chunks dealt in order to
+whichever of two workers is free first. Two columns are free of the computation's
+noise, both from the same chunks sent straight to the cluster with each task timing its
+own computation (best of three): ``Dask outside the cases``, the 1-worker wall time
+less the task's computing (scheduling, transfers, the gaps between tasks), per case and
+as a share of the 1-worker sweep; ``idle share``, on 2 workers the share of ``2 x
+wall`` not spent computing (the same, plus a worker waiting for the other at the end).
+The table is printed in Markdown.
 """
 
 from __future__ import annotations
@@ -36,9 +60,16 @@ import tempfile
 import time
 
 import numpy as np
-from timing import best_of
 
-from whipple.compare.sweep_dask import cases_for, random_bicycles, run_case, run_sweep
+from whipple.compare.sweep_dask import (
+    _chunks,
+    cases_for,
+    random_bicycles,
+    run_case,
+    run_cases,
+    run_sweep,
+)
+from whipple.sim.executor import DaskExecutor, ProcessExecutor
 
 
 def _timed_sweep(cases, scheduler, workers=None) -> float:
@@ -49,25 +80,85 @@ def _timed_sweep(cases, scheduler, workers=None) -> float:
         return time.perf_counter() - t0
 
 
-def _cluster(n: int, warm) -> tuple[object, float]:
-    """A warmed LocalCluster of ``n`` workers, as ``whipple sweep`` starts it."""
-    from whipple.sim.executor import DaskExecutor
+def _timed_pool(pool: ProcessExecutor, cases) -> float:
+    """The same chunks as the Dask sweep, on a warm plain process pool (the control)."""
+    groups = _chunks(cases, None, 2)
+    t0 = time.perf_counter()
+    n = sum(len(done.result()) for done in pool.run(run_cases, groups))
+    assert n == len(cases)
+    return time.perf_counter() - t0
 
+
+def _busy_cases(cases) -> tuple[list, float]:
+    """:func:`run_cases` in a worker, with the seconds it computed."""
+    t0 = time.perf_counter()
+    rows = run_cases(cases)
+    return rows, time.perf_counter() - t0
+
+
+def _outside(ex: DaskExecutor, cases) -> tuple[float, float]:
+    """Wall time of the default chunks on ``ex`` and the workers' time spent outside them.
+
+    Returns ``(wall, idle)`` (s): ``idle = workers * wall - sum of the tasks' own
+    compute times``, a difference of clocks read in the same run, so the noise of the
+    computation (the same in both terms) cancels: scheduling, transfers and the client
+    on the one hand, workers waiting at the end on the other.
+    """
+    groups = _chunks(cases, None, ex.workers)
+    t0 = time.perf_counter()
+    busy = sum(done.result()[1] for done in ex.run(_busy_cases, groups))
+    wall = time.perf_counter() - t0
+    return wall, ex.workers * wall - busy
+
+
+def _per_case(cases) -> np.ndarray:
+    """Wall time (s) of each case in a bare loop."""
+    out = np.empty(len(cases))
+    for i, c in enumerate(cases):
+        t0 = time.perf_counter()
+        run_case(c)
+        out[i] = time.perf_counter() - t0
+    return out
+
+
+def _granularity_bound(cases, per_case: np.ndarray, workers: int = 2) -> float:
+    """Efficiency the default chunks allow: chunks dealt in order to the first free worker."""
+    index = {c.id: i for i, c in enumerate(cases)}
+    free = np.zeros(workers)
+    for group in _chunks(cases, None, workers):
+        free[np.argmin(free)] += sum(per_case[index[c.id]] for c in group)
+    return float(per_case.sum() / (workers * free.max()))
+
+
+def _cluster(n: int, warm) -> tuple[DaskExecutor, float]:
+    """A warmed LocalCluster of ``n`` workers, as ``whipple sweep`` starts it."""
     t0 = time.perf_counter()
     ex = DaskExecutor(None, n)
     ex.map(run_case, warm[:n])  # imports, first model
     return ex, time.perf_counter() - t0
 
 
-def main(n_bikes: int = 8) -> None:
+def main(n_bikes: int = 8, rounds: int = 3, only: str = "") -> None:
     logging.getLogger("distributed").setLevel(logging.ERROR)
     bikes = random_bicycles(n_bikes, seed=0)
     loads = {
         "linearise": cases_for(bikes, list(np.linspace(1.0, 9.0, 10)), ["linearise"]),
         "critical": cases_for(bikes, [], ["critical"]),
-        "rollout": cases_for(bikes[:4], [4.0, 6.0], ["rollout"], duration=4.0),
+        "rollout": cases_for(bikes[:8], [4.0, 6.0], ["rollout"], duration=4.0),
+        "long": cases_for(
+            random_bicycles(5 * n_bikes, seed=1), list(np.linspace(1.0, 9.0, 10)), ["linearise"]
+        ),
     }
+    if only:
+        unknown = set(only.split(",")) - set(loads)
+        if unknown:
+            raise SystemExit(f"WORKLOADS: unknown {sorted(unknown)}; choose from {list(loads)}")
+        loads = {k: v for k, v in loads.items() if k in only.split(",")}
+    #: Rounds of each workload: the long one (~10 s a run for 40 bicycles) fewer.
+    n_rounds = {name: rounds for name in loads} | {"long": min(rounds, 3)}
     warm = cases_for(bikes[:2], [9.0], ["linearise"])
+    pool = ProcessExecutor(2)  # before the clusters, whose nannies set spawn variables
+    pool.map(run_case, warm)
     clusters = {n: _cluster(n, warm) for n in (1, 2)}
     for name in list(logging.root.manager.loggerDict):
         if name.startswith("distributed"):
@@ -75,55 +166,82 @@ def main(n_bikes: int = 8) -> None:
     try:
         print(
             f"sweep engine, {n_bikes} random bicycles, profile fast; {os.cpu_count()} cores "
-            f"({len(os.sched_getaffinity(0))} usable); load average {_load()} at the start"
+            f"({len(os.sched_getaffinity(0))} usable); best of {rounds} rounds; load "
+            f"average {_load()} at the start"
         )
         for n, (_, start) in clusters.items():
             print(f"LocalCluster start-up with {n} worker(s), warmed: {start:.2f} s")
         print(
-            "\nThe targets (scaling efficiency >= 0.9 at 2 workers, overhead <= 5 %) need "
-            "a machine whose load average stays below about cores - 2 during the run; "
-            "the load column is the 1-minute load average right after each row's runs.\n"
+            "\nTargets: scaling efficiency >= 0.9 at 2 workers, overhead <= 5 %. The load "
+            "column is the 1-minute load average after each row's last run.\n"
         )
         print(
-            f"| {'workload':<10} | {'how':<16} | {'cases':>5} | {'time (s)':>9} | "
+            f"| {'workload':<10} | {'how':<16} | {'cases':>5} | {'best (s)':>9} | "
             f"{'cases/s':>8} | {'overhead/case (ms)':>18} | {'overhead':>8} | load |"
         )
         print("|---|---|---:|---:|---:|---:|---:|---:|")
-        effs = []
+        summary = []
         for name, cases in loads.items():
-
-            def bare_loop(cases=cases) -> None:
-                for c in cases:
-                    run_case(c)
-
-            bare_loop()  # warm this process (theory speeds, imports)
-            bare = best_of(bare_loop, repeat=2)
-            times = {"bare loop": (bare, _load())}
-            t = min(_timed_sweep(cases, "serial") for _ in range(2))
-            times["serial engine"] = (t, _load())
-            for n, (ex, _) in clusters.items():
-                address = ex.cluster.scheduler_address
-                t = min(_timed_sweep(cases, address) for _ in range(2))
-                times[f"dask, {n} worker{'s' if n > 1 else ''}"] = (t, _load())
-            # The process pool (no scheduler): its start-up (spawn, imports) is inside.
-            t = min(_timed_sweep(cases, "processes", 2) for _ in range(2))
-            times["processes, 2"] = (t, _load())
+            per_case = _per_case(cases)  # also warms this process (theory, imports)
+            ways = {
+                "bare loop": lambda cases=cases: [run_case(c) for c in cases],
+                "serial engine": lambda cases=cases: _timed_sweep(cases, "serial"),
+                **{
+                    f"dask, {n} worker{'s' if n > 1 else ''}": (
+                        lambda cases=cases, a=ex.cluster.scheduler_address: _timed_sweep(cases, a)
+                    )
+                    for n, (ex, _) in clusters.items()
+                },
+                "plain pool, 2": lambda cases=cases: _timed_pool(pool, cases),
+                "processes, 2": lambda cases=cases: _timed_sweep(cases, "processes", 2),
+            }
+            times: dict[str, list[float]] = {how: [] for how in ways}
+            loads_after: dict[str, str] = {}
+            for _ in range(n_rounds[name]):
+                for how in ways:  # the ratios' terms side by side in time
+                    t0 = time.perf_counter()
+                    ways[how]()
+                    times[how].append(time.perf_counter() - t0)
+                    loads_after[how] = _load()
+            best = {how: min(ts) for how, ts in times.items()}
+            bare = best["bare loop"]
             n_c = len(cases)
-            for how, (t, load) in times.items():
+            for how, t in best.items():
                 per = (t - bare) / n_c * 1e3
                 print(
                     f"| {name:<10} | {how:<16} | {n_c:5d} | {t:9.3f} | {n_c / t:8.2f} | "
-                    f"{per:18.2f} | {100 * (t / bare - 1):7.1f}% | {load} |"
+                    f"{per:18.2f} | {100 * (t / bare - 1):7.1f}% | {loads_after[how]} |"
                 )
-            eff = times["dask, 1 worker"][0] / (2 * times["dask, 2 workers"][0])
-            eff_p = bare / (2 * times["processes, 2"][0])
-            effs.append(f"{eff:.2f} ({name}; process pool {eff_p:.2f})")
+            idle = {
+                n: min(_outside(ex, cases)[1] for _ in range(3)) for n, (ex, _) in clusters.items()
+            }
+            t = {how: np.array(ts) for how, ts in times.items()}
+            b1, b2 = best["dask, 1 worker"], best["dask, 2 workers"]
+            paired = {  # one value per round, from runs seconds apart
+                "eff": np.median(t["dask, 1 worker"] / (2 * t["dask, 2 workers"])),
+                "pool": np.median(t["bare loop"] / (2 * t["plain pool, 2"])),
+                "over": np.median(t["dask, 1 worker"] / t["bare loop"] - 1),
+            }
+            summary.append(
+                f"| {name} | {b1 / (2 * b2):.2f} ({paired['eff']:.2f}) | "
+                f"{bare / (2 * best['plain pool, 2']):.2f} ({paired['pool']:.2f}) | "
+                f"{_granularity_bound(cases, per_case):.2f} | "
+                f"{100 * (b1 / bare - 1):+.1f} % ({100 * paired['over']:+.1f} %) | "
+                f"{idle[1] / n_c * 1e3:.2f} ms ({100 * idle[1] / b1:.1f} %) | "
+                f"{100 * idle[2] / (2 * b2):.1f} % | "
+                f"{100 * (t['bare loop'].max() / bare - 1):.0f} % |"
+            )
         print(
-            "\nscaling efficiency at 2 workers, t(1) / (2 t(2)) (process pool: t(bare loop) / "
-            f"(2 t(2 processes)), its start-up included): {', '.join(effs)}"
+            "\nEach ratio from the best times, and in brackets the median over the rounds "
+            "of the ratio within a round.\n\n| workload | efficiency, Dask: t(1) / (2 t(2)) "
+            "| efficiency, plain pool: t(bare) / (2 t(pool)) | granularity bound | "
+            "overhead, Dask 1 worker | Dask outside the cases, 1 worker (per case) | "
+            "idle share, 2 workers | bare-loop spread |\n|---|---:|---:|---:|---:|---:|---:|---:|"
         )
-        print(f"load average at the end: {_load()}")
+        print("\n".join(summary))
+        print(f"\nload average at the end: {_load()}")
     finally:
+        pool.close()
         for ex, _ in clusters.values():
             ex.close()
 
@@ -134,4 +252,4 @@ def _load() -> str:
 
 
 if __name__ == "__main__":
-    main(int(sys.argv[1]) if len(sys.argv) > 1 else 8)
+    main(*(int(a) for a in sys.argv[1:3]), *sys.argv[3:4])
