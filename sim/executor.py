@@ -94,6 +94,20 @@ DASK_CONFIG: dict[str, object] = {
 }
 
 
+def _saved_environ(keys: Iterable[str]) -> dict[str, str | None]:
+    """The values of these environment variables now (``None`` where unset)."""
+    return {k: os.environ.get(k) for k in keys}
+
+
+def _restore_environ(saved: dict[str, str | None]) -> None:
+    """Put back what :func:`_saved_environ` saved (unsetting what was unset)."""
+    for k, v in saved.items():
+        if v is None:
+            os.environ.pop(k, None)
+        else:
+            os.environ[k] = v
+
+
 def default_workers() -> int:
     """CPUs this process may run on (``os.sched_getaffinity`` where available)."""
     try:
@@ -278,7 +292,7 @@ class ProcessExecutor(Executor):
 
     def __init__(self, workers: int | None = None) -> None:
         self.workers = int(workers or default_workers())
-        self._saved = {k: os.environ.get(k) for k in _BLAS_THREAD_VARS}
+        self._saved = _saved_environ(_BLAS_THREAD_VARS)
         for k in _BLAS_THREAD_VARS:  # inherited by the workers, which spawn on demand
             os.environ.setdefault(k, "1")
         try:
@@ -289,15 +303,8 @@ class ProcessExecutor(Executor):
                 initargs=(os.getpid(),),
             )
         except BaseException:
-            self._restore()
+            _restore_environ(self._saved)
             raise
-
-    def _restore(self) -> None:
-        for k, v in self._saved.items():
-            if v is None:
-                os.environ.pop(k, None)
-            else:
-                os.environ[k] = v
 
     def run(self, fn, items, *, keys=None) -> Iterator[Done]:
         futures = {self.pool.submit(fn, item): i for i, item in enumerate(items)}
@@ -313,13 +320,13 @@ class ProcessExecutor(Executor):
         try:
             self.pool.shutdown(wait=True)
         finally:
-            self._restore()
+            _restore_environ(self._saved)
 
     def abort(self) -> None:
         try:
             _stop_workers(self.pool)
         finally:
-            self._restore()
+            _restore_environ(self._saved)
 
 
 @contextmanager
@@ -382,7 +389,7 @@ class DaskExecutor(Executor):
         # The nannies set their pre-spawn variables (BLAS threads, PYTHONHASHSEED, ...) in
         # this process's environment before they spawn; close() puts them back.
         spawn_env = [*dask.config.get("distributed.nanny.pre-spawn-environ", {}), "PYTHONHASHSEED"]
-        self._environ = {k: os.environ.get(k) for k in spawn_env}
+        self._environ = _saved_environ(spawn_env)
         try:
             if scheduler is None:
                 with dask.config.set(DASK_CONFIG):
@@ -401,7 +408,7 @@ class DaskExecutor(Executor):
         except (OSError, TimeoutError) as exc:
             if self.cluster is not None:
                 self.cluster.close()
-            self._restore_environ()
+            _restore_environ(self._environ)
             raise ValueError(f"--scheduler: cannot reach {scheduler!r} ({exc})") from None
         info = self.client.scheduler_info().get("workers", {})
         self.workers = sum(int(w.get("nthreads", 1)) for w in info.values()) or int(workers or 1)
@@ -437,13 +444,6 @@ class DaskExecutor(Executor):
             fut.release()
             yield done
 
-    def _restore_environ(self) -> None:
-        for k, v in self._environ.items():
-            if v is None:
-                os.environ.pop(k, None)
-            else:
-                os.environ[k] = v
-
     def close(self) -> None:
         try:
             self.client.close()
@@ -452,7 +452,7 @@ class DaskExecutor(Executor):
                 if self.cluster is not None:
                     self.cluster.close()
             finally:
-                self._restore_environ()
+                _restore_environ(self._environ)
 
 
 # ------------------------------------------------------------------------ choosing
