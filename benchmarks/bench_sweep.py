@@ -69,7 +69,7 @@ from whipple.compare.sweep_dask import (
     run_cases,
     run_sweep,
 )
-from whipple.sim.executor import DaskExecutor, ProcessExecutor
+from whipple.sim.executor import DaskExecutor, Executor, ProcessExecutor
 
 
 def _timed_sweep(cases, scheduler, workers=None) -> float:
@@ -80,15 +80,6 @@ def _timed_sweep(cases, scheduler, workers=None) -> float:
         return time.perf_counter() - t0
 
 
-def _timed_pool(pool: ProcessExecutor, cases) -> float:
-    """The same chunks as the Dask sweep, on a warm plain process pool (the control)."""
-    groups = _chunks(cases, None, 2)
-    t0 = time.perf_counter()
-    n = sum(len(done.result()) for done in pool.run(run_cases, groups))
-    assert n == len(cases)
-    return time.perf_counter() - t0
-
-
 def _busy_cases(cases) -> tuple[list, float]:
     """:func:`run_cases` in a worker, with the seconds it computed."""
     t0 = time.perf_counter()
@@ -96,8 +87,8 @@ def _busy_cases(cases) -> tuple[list, float]:
     return rows, time.perf_counter() - t0
 
 
-def _outside(ex: DaskExecutor, cases) -> tuple[float, float]:
-    """Wall time of the default chunks on ``ex`` and the workers' time spent outside them.
+def _run_chunks(ex: Executor, cases) -> tuple[float, float]:
+    """The default chunks straight on ``ex`` (no table): wall time and the workers' idle time.
 
     Returns ``(wall, idle)`` (s): ``idle = workers * wall - sum of the tasks' own
     compute times``, a difference of clocks read in the same run, so the noise of the
@@ -106,9 +97,10 @@ def _outside(ex: DaskExecutor, cases) -> tuple[float, float]:
     """
     groups = _chunks(cases, None, ex.workers)
     t0 = time.perf_counter()
-    busy = sum(done.result()[1] for done in ex.run(_busy_cases, groups))
+    results = [done.result() for done in ex.run(_busy_cases, groups)]
     wall = time.perf_counter() - t0
-    return wall, ex.workers * wall - busy
+    assert sum(len(rows) for rows, _ in results) == len(cases)
+    return wall, ex.workers * wall - sum(busy for _, busy in results)
 
 
 def _per_case(cases) -> np.ndarray:
@@ -192,7 +184,7 @@ def main(n_bikes: int = 8, rounds: int = 3, only: str = "") -> None:
                     )
                     for n, (ex, _) in clusters.items()
                 },
-                "plain pool, 2": lambda cases=cases: _timed_pool(pool, cases),
+                "plain pool, 2": lambda cases=cases: _run_chunks(pool, cases),
                 "processes, 2": lambda cases=cases: _timed_sweep(cases, "processes", 2),
             }
             times: dict[str, list[float]] = {how: [] for how in ways}
@@ -213,7 +205,8 @@ def main(n_bikes: int = 8, rounds: int = 3, only: str = "") -> None:
                     f"{per:18.2f} | {100 * (t / bare - 1):7.1f}% | {loads_after[how]} |"
                 )
             idle = {
-                n: min(_outside(ex, cases)[1] for _ in range(3)) for n, (ex, _) in clusters.items()
+                n: min(_run_chunks(ex, cases)[1] for _ in range(3))
+                for n, (ex, _) in clusters.items()
             }
             t = {how: np.array(ts) for how, ts in times.items()}
             b1, b2 = best["dask, 1 worker"], best["dask, 2 workers"]
