@@ -28,7 +28,7 @@ import os
 import re
 import sys
 import tempfile
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TextIO
 
@@ -331,15 +331,38 @@ def parse_speeds(spec: str, *, allow_negative: bool = False) -> np.ndarray:
     return check_speeds(values, spec, allow_negative=allow_negative)
 
 
-def speed_value(text: str) -> float:
-    """``argparse`` type of one speed (m/s): finite, ``0 <= v <= MAX_SPEED``."""
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a speed in m/s, got {text!r}") from None
-    if not (math.isfinite(v) and 0.0 <= v <= MAX_SPEED):
-        raise argparse.ArgumentTypeError(f"must be a speed in [0, {MAX_SPEED:g}] m/s, got {text!r}")
-    return v
+def float_type(
+    not_a_number: str, invalid: str, valid: Callable[[float], bool] = math.isfinite
+) -> Callable[[str], float]:
+    """An ``argparse`` type: a float that ``valid`` accepts.
+
+    Parameters
+    ----------
+    not_a_number, invalid : str
+        The messages for text that is no float and for a float ``valid`` refuses; each
+        is followed by ``, got 'TEXT'``.
+    valid : callable
+        The check of the value (default: finite).
+    """
+
+    def parse(text: str) -> float:
+        try:
+            x = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{not_a_number}, got {text!r}") from None
+        if not valid(x):
+            raise argparse.ArgumentTypeError(f"{invalid}, got {text!r}")
+        return x
+
+    return parse
+
+
+#: ``argparse`` type of one speed (m/s): finite, ``0 <= v <= MAX_SPEED``.
+speed_value = float_type(
+    "expected a speed in m/s",
+    f"must be a speed in [0, {MAX_SPEED:g}] m/s",
+    lambda v: math.isfinite(v) and 0.0 <= v <= MAX_SPEED,
+)
 
 
 # -------------------------------------------------------------------------- warnings

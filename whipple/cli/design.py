@@ -31,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-from whipple.cli.common import check_out, warn_line, write_text
+from whipple.cli.common import check_out, float_type, warn_line, write_text
 
 __all__ = [
     "DEFAULT_TABLE_SPEEDS",
@@ -429,17 +429,7 @@ def _cmd_coefficients(args: argparse.Namespace) -> int:
 
 def device_value(unit: str):
     """An argparse ``type`` for a steer device: a finite float in ``unit``."""
-
-    def parse(text: str) -> float:
-        try:
-            x = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected a number ({unit}), got {text!r}") from None
-        if not math.isfinite(x):
-            raise argparse.ArgumentTypeError(f"must be finite ({unit}), got {text!r}")
-        return x
-
-    return parse
+    return float_type(f"expected a number ({unit})", f"must be finite ({unit})")
 
 
 #: The warning line for a negative ``--steer-damper`` (accepted as mathematics).

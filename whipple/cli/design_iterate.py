@@ -28,7 +28,7 @@ import json
 import math
 import sys
 
-from whipple.cli.common import check_figure_out, check_out, warn_line, write_text
+from whipple.cli.common import check_figure_out, check_out, float_type, warn_line, write_text
 from whipple.cli.figures import save_figure
 
 __all__ = ["add_iterate_parsers"]
@@ -337,14 +337,9 @@ def _positive_int(text: str) -> int:
     return n
 
 
-def _non_negative(text: str) -> float:
-    try:
-        x = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
-    if not (math.isfinite(x) and x >= 0):
-        raise argparse.ArgumentTypeError(f"must be a finite number >= 0, got {text!r}")
-    return x
+_non_negative = float_type(
+    "must be a number", "must be a finite number >= 0", lambda x: math.isfinite(x) and x >= 0
+)
 
 
 _BIKE = (

@@ -26,6 +26,7 @@ import numpy as np
 from whipple.cli.common import (
     check_figure_out,
     check_out,
+    float_type,
     parse_speeds,
     speed_value,
     warn_line,
@@ -213,14 +214,7 @@ def _point(text: str) -> tuple[float, float]:
     return y, z
 
 
-def _finite_float(text: str) -> float:
-    try:
-        x = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not math.isfinite(x):
-        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
-    return x
+_finite_float = float_type("expected a number", "expected a finite number")
 
 
 def _positive_float(text: str) -> float:
