@@ -423,19 +423,19 @@ class DaskExecutor(Executor):
             futures = self.client.map(fn, items, key=list(keys), pure=False)
         return self._finished(futures)
 
-    @staticmethod
-    def _finished(futures) -> Iterator[Done]:
+    def _finished(self, futures) -> Iterator[Done]:
         from asyncio import CancelledError
 
         from distributed import as_completed
 
-        # Each result is fetched here, once its task has finished, not by as_completed's
-        # with_results=True: that gathers in the background, and with several clients
-        # in one process (benchmarks/bench_sweep.py) it waited forever for finished
-        # tasks: a stress loop of 30 rounds of 10 sweeps hung in its 4th round with it
-        # and ran all 30 like this (2026-12-16, distributed 2026.11.0).
+        # as_completed must run on this client's event loop: by default it takes the
+        # *default* client's, which is another one as soon as a later Client exists in
+        # this process (a user's, a second cluster's), and then our results waited for
+        # that loop's next wake-up (10 tasks of abs(): 2.0 s instead of 0.03 s) or, with
+        # with_results=True, forever (a stress loop of 2 clusters hung in round 4 of 30;
+        # distributed 2026.11.0). Each result is fetched here, once its task finished.
         index = {f.key: i for i, f in enumerate(futures)}
-        for fut in as_completed(futures):
+        for fut in as_completed(futures, loop=self.client.loop):
             i = index[fut.key]
             try:
                 done = Done(i, fut.result())

@@ -168,3 +168,25 @@ def test_dask_local_cluster_equals_serial_bitwise(monkeypatch):
         assert s["env"]["OPENBLAS_NUM_THREADS"] == "1"
     # ... and the nannies' pre-spawn variables are gone from this process after close.
     assert {k: os.environ.get(k) for k in _SPAWN_VARS} == dict.fromkeys(_SPAWN_VARS)
+
+
+@pytest.mark.slow
+def test_dask_results_arrive_with_another_client_in_the_process():
+    # distributed.as_completed tracks futures on the *default* client's event loop
+    # unless told otherwise; another Client made later in the same process (a user's
+    # own, or a second cluster's) became the default and our results waited for its
+    # loop's next wake-up: 2.0 s for 10 tasks of abs() (distributed 2026.11.0), and
+    # forever in a stress loop of several clusters. DaskExecutor passes its own loop.
+    distributed = pytest.importorskip("distributed")
+    with open_executor("dask", 1) as ex:
+        other = distributed.Client(ex.cluster.scheduler_address, timeout="20s")
+        try:
+            assert distributed.default_client() is other
+            ex.map(abs, [-1])  # warm
+            t0 = time.perf_counter()
+            out = ex.map(abs, range(-10, 0))
+            elapsed = time.perf_counter() - t0
+        finally:
+            other.close()
+    assert out == list(range(10, 0, -1))
+    assert elapsed < 1.0, f"10 trivial tasks took {elapsed:.2f} s"
