@@ -47,14 +47,21 @@ noise, both from the same chunks sent straight to the cluster with each task tim
 own computation (best of three): ``Dask outside the cases``, the 1-worker wall time
 less the task's computing (scheduling, transfers, the gaps between tasks), per case and
 as a share of the 1-worker sweep; ``idle share``, on 2 workers the share of ``2 x
-wall`` not spent computing (the same, plus a worker waiting for the other at the end).
-The table is printed in Markdown.
+wall`` not spent computing (the same, plus a worker waiting for the other at the end);
+``useful CPU share``, the tasks' thread CPU seconds over ``workers x wall`` for Dask's 1
+and 2 workers and the plain pool of 2 (a compute thread that had no core, while the
+scheduler's process or the worker's event loop ran, counts as lost), and ``efficiency
+from CPU shares``, Dask's 2-worker share over its 1-worker share: the scaling efficiency
+with the machine's noise taken out (not its hardware limits: two processes on two cores
+that slow each other down still count their slower seconds as useful; the plain pool's
+wall-clock efficiency shows those). The table is printed in Markdown.
 """
 
 from __future__ import annotations
 
 import logging
 import os
+import pickle
 import sys
 import tempfile
 import time
@@ -63,10 +70,10 @@ import numpy as np
 
 from whipple.compare.sweep_dask import (
     _chunks,
+    _run_cases_packed,
     cases_for,
     random_bicycles,
     run_case,
-    run_cases,
     run_sweep,
 )
 from whipple.sim.executor import DaskExecutor, Executor, ProcessExecutor
@@ -80,27 +87,33 @@ def _timed_sweep(cases, scheduler, workers=None) -> float:
         return time.perf_counter() - t0
 
 
-def _busy_cases(cases) -> tuple[list, float]:
-    """:func:`run_cases` in a worker, with the seconds it computed."""
-    t0 = time.perf_counter()
-    rows = run_cases(cases)
-    return rows, time.perf_counter() - t0
+def _busy_cases(cases) -> tuple[bytes, float, float]:
+    """The sweep's task (rows packed as it packs them), its seconds and its thread's CPU seconds."""
+    t0, c0 = time.perf_counter(), time.thread_time()
+    packed = _run_cases_packed(cases)
+    return packed, time.perf_counter() - t0, time.thread_time() - c0
 
 
-def _run_chunks(ex: Executor, cases) -> tuple[float, float]:
-    """The default chunks straight on ``ex`` (no table): wall time and the workers' idle time.
+def _run_chunks(ex: Executor, cases) -> tuple[float, float, float]:
+    """The default chunks straight on ``ex`` (no table): wall, idle time, useful CPU share.
 
-    Returns ``(wall, idle)`` (s): ``idle = workers * wall - sum of the tasks' own
-    compute times``, a difference of clocks read in the same run, so the noise of the
-    computation (the same in both terms) cancels: scheduling, transfers and the client
-    on the one hand, workers waiting at the end on the other.
+    Returns ``(wall, idle, useful)``: ``wall`` (s); ``idle = workers * wall - sum of the
+    tasks' own compute times`` (s); ``useful = sum of the tasks' thread CPU times /
+    (workers * wall)``, the share of the workers' cores that computed cases. Both are
+    ratios or differences of clocks read in the same run, so the noise of the computation
+    (a slow spell of the machine lengthens both terms) cancels: what is left is
+    scheduling, transfers and the client on the one hand, workers waiting at the end on
+    the other, and, in ``useful``, a compute thread that was runnable but had no core
+    (the scheduler's process or the worker's own event loop had it).
     """
     groups = _chunks(cases, None, ex.workers)
     t0 = time.perf_counter()
     results = [done.result() for done in ex.run(_busy_cases, groups)]
     wall = time.perf_counter() - t0
-    assert sum(len(rows) for rows, _ in results) == len(cases)
-    return wall, ex.workers * wall - sum(busy for _, busy in results)
+    assert sum(len(pickle.loads(rows)) for rows, _, _ in results) == len(cases)
+    busy = sum(b for _, b, _ in results)
+    cpu = sum(c for _, _, c in results)
+    return wall, ex.workers * wall - busy, cpu / (ex.workers * wall)
 
 
 def _per_case(cases) -> np.ndarray:
@@ -204,10 +217,13 @@ def main(n_bikes: int = 8, rounds: int = 3, only: str = "") -> None:
                     f"| {name:<10} | {how:<16} | {n_c:5d} | {t:9.3f} | {n_c / t:8.2f} | "
                     f"{per:18.2f} | {100 * (t / bare - 1):7.1f}% | {loads_after[how]} |"
                 )
-            idle = {
-                n: min(_run_chunks(ex, cases)[1] for _ in range(3))
-                for n, (ex, _) in clusters.items()
+            # Three straight runs of each cluster and of the pool; the best of each.
+            straight = {
+                n: [_run_chunks(ex, cases) for _ in range(3)]
+                for n, ex in [*((n, ex) for n, (ex, _) in clusters.items()), ("pool", pool)]
             }
+            idle = {n: min(r[1] for r in runs) for n, runs in straight.items()}
+            useful = {n: max(r[2] for r in runs) for n, runs in straight.items()}
             t = {how: np.array(ts) for how, ts in times.items()}
             b1, b2 = best["dask, 1 worker"], best["dask, 2 workers"]
             paired = {  # one value per round, from runs seconds apart
@@ -222,6 +238,8 @@ def main(n_bikes: int = 8, rounds: int = 3, only: str = "") -> None:
                 f"{100 * (b1 / bare - 1):+.1f} % ({100 * paired['over']:+.1f} %) | "
                 f"{idle[1] / n_c * 1e3:.2f} ms ({100 * idle[1] / b1:.1f} %) | "
                 f"{100 * idle[2] / (2 * b2):.1f} % | "
+                f"{100 * useful[1]:.1f} / {100 * useful[2]:.1f} / {100 * useful['pool']:.1f} % "
+                f"| {useful[2] / useful[1]:.2f} | "
                 f"{100 * (t['bare loop'].max() / bare - 1):.0f} % |"
             )
         print(
@@ -229,7 +247,9 @@ def main(n_bikes: int = 8, rounds: int = 3, only: str = "") -> None:
             "of the ratio within a round.\n\n| workload | efficiency, Dask: t(1) / (2 t(2)) "
             "| efficiency, plain pool: t(bare) / (2 t(pool)) | granularity bound | "
             "overhead, Dask 1 worker | Dask outside the cases, 1 worker (per case) | "
-            "idle share, 2 workers | bare-loop spread |\n|---|---:|---:|---:|---:|---:|---:|---:|"
+            "idle share, 2 workers | useful CPU share: Dask 1 / Dask 2 / pool 2 | "
+            "efficiency from CPU shares, Dask | bare-loop spread |"
+            "\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
         )
         print("\n".join(summary))
         print(f"\nload average at the end: {_load()}")

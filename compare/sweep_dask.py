@@ -48,6 +48,7 @@ import io
 import json
 import math
 import os
+import pickle
 import sys
 import time
 import warnings
@@ -442,6 +443,16 @@ def run_cases(cases: Sequence[Case]) -> list[dict[str, str]]:
     return [run_case(c) for c in cases]
 
 
+def _run_cases_packed(cases: Sequence[Case]) -> bytes:
+    """:func:`run_cases`, its rows pickled into one ``bytes`` (a task's result).
+
+    Dask moves one ``bytes`` as a single frame, but serialises a list of dicts element by
+    element: for a chunk of 27 rows (32 kB) that cost 1.4 ms more of the worker's CPU and
+    0.5 ms more of the client's per task (200 tasks, 3 runs, distributed 2026.11.0).
+    """
+    return pickle.dumps(run_cases(cases), protocol=pickle.HIGHEST_PROTOCOL)
+
+
 # ------------------------------------------------------------------------ the table
 
 
@@ -791,11 +802,15 @@ def _run_on(ex, todo: Sequence[Case], take, chunk: int | None) -> None:
     A chunk that the backend loses (a dead worker: Dask's ``KilledWorker``, a broken
     process pool) gives rows ``status = lost`` (recomputed by the next run).
     """
-    groups = [[c] for c in todo] if ex.name == "serial" else _chunks(todo, chunk, ex.workers)
-    for done in ex.run(run_cases, groups, keys=[_task_key(g) for g in groups]):
-        rows = done.value
+    if ex.name == "serial":
+        groups, fn = [[c] for c in todo], run_cases
+    else:
+        groups, fn = _chunks(todo, chunk, ex.workers), _run_cases_packed
+    for done in ex.run(fn, groups, keys=[_task_key(g) for g in groups]):
         if done.error is not None:
             rows = [_lost_row(c, done.error) for c in groups[done.index]]
+        else:
+            rows = done.value if fn is run_cases else pickle.loads(done.value)
         for row in rows:
             take(row)
 
