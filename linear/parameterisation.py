@@ -50,6 +50,7 @@ from .parameters import (
     ParameterSet,
     file_kind,
     from_mapping,
+    read_toml,
     to_toml,
 )
 from .parameters import (
@@ -568,10 +569,7 @@ def resolve(spec: str | Path, level: str | None = None, option: str = "--bike") 
         else:
             out = benchmark_level(load_parameters(key), origin)
     elif path.is_file() and path.suffix.lower() == ".toml":
-        try:
-            doc = tomllib.loads(path.read_text("utf-8"))
-        except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
-            raise ParameterError(f"bike: cannot read {key} ({exc})") from None
+        doc = read_toml(key)  # the loaders' own messages for unreadable and invalid files
         kind = file_kind(doc)
         if kind == "design":
             from .design import load_design

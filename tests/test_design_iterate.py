@@ -287,6 +287,21 @@ def test_cli_refuses_the_whole_bicycle_17_file(capsys, tmp_path):
     assert code == 2 and "whole-bicycle 17-parameter file" in err
 
 
+def test_invalid_toml_is_the_same_one_line_as_for_every_other_command(capsys, tmp_path):
+    # resolve() used to parse the file itself and said "cannot read" where every
+    # load-based command says "is not valid TOML".
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[rear\n")
+    errs = []
+    optimise = ("design", "optimise", "--out", str(tmp_path / "x.toml"))
+    for argv in (("design", "sensitivity"), optimise, ("stability",)):
+        code, _, err = run(capsys, *argv, "--bike", str(bad))
+        assert code == 2 and err.count("\n") == 1, err
+        errs.append(err)
+    assert errs[0].startswith(f"whipple: bike: {bad} is not valid TOML (")
+    assert errs[0] == errs[1] == errs[2]
+
+
 def test_objectives_are_documented():
     from pathlib import Path
 
