@@ -35,7 +35,8 @@ min(ROUNDS, 3)).
 Timing noise: on a shared virtual machine the same loop's time varies by up to ±25 %
 from one second to the next (measured on the 2-core machine of docs/atlas.md), which
 would swamp the 5-10 % effects measured here. So each round runs every way once, one
-after the other, and the table gives each way's best (minimum) time over ROUNDS rounds;
+after the other (the terms of each ratio next to each other, every other round in the
+reverse order), and the table gives each way's best (minimum) time over ROUNDS rounds;
 the summary gives each ratio twice, from the best times and as the median over the
 rounds of the ratio within one round (its two times seconds apart), and the spread (max
 / min - 1) of the bare loop over the rounds. Overhead is
@@ -54,7 +55,10 @@ scheduler's process or the worker's event loop ran, counts as lost), and ``effic
 from CPU shares``, Dask's 2-worker share over its 1-worker share: the scaling efficiency
 with the machine's noise taken out (not its hardware limits: two processes on two cores
 that slow each other down still count their slower seconds as useful; the plain pool's
-wall-clock efficiency shows those). The table is printed in Markdown.
+wall-clock efficiency shows those); ``overhead from the CPU share``, ``1 / share - 1`` of
+one worker, the overhead against a bare loop (whose share is 1) with the noise taken
+out, but not the client's connection (~10 ms a sweep) nor the table (~8 ms per 400
+rows). The table is printed in Markdown.
 """
 
 from __future__ import annotations
@@ -190,20 +194,22 @@ def main(n_bikes: int = 8, rounds: int = 3, only: str = "") -> None:
             per_case = _per_case(cases)  # also warms this process (theory, imports)
             ways = {
                 "bare loop": lambda cases=cases: [run_case(c) for c in cases],
-                "serial engine": lambda cases=cases: _timed_sweep(cases, "serial"),
                 **{
                     f"dask, {n} worker{'s' if n > 1 else ''}": (
                         lambda cases=cases, a=ex.cluster.scheduler_address: _timed_sweep(cases, a)
                     )
                     for n, (ex, _) in clusters.items()
                 },
+                "serial engine": lambda cases=cases: _timed_sweep(cases, "serial"),
                 "plain pool, 2": lambda cases=cases: _run_chunks(pool, cases),
                 "processes, 2": lambda cases=cases: _timed_sweep(cases, "processes", 2),
             }
             times: dict[str, list[float]] = {how: [] for how in ways}
             loads_after: dict[str, str] = {}
-            for _ in range(n_rounds[name]):
-                for how in ways:  # the ratios' terms side by side in time
+            for r in range(n_rounds[name]):
+                # The ratios' terms side by side in time, and every other round in the
+                # reverse order, so that a drift of the machine's speed cancels.
+                for how in list(ways)[:: -1 if r % 2 else 1]:
                     t0 = time.perf_counter()
                     ways[how]()
                     times[how].append(time.perf_counter() - t0)
@@ -237,6 +243,7 @@ def main(n_bikes: int = 8, rounds: int = 3, only: str = "") -> None:
                 f"{_granularity_bound(cases, per_case):.2f} | "
                 f"{100 * (b1 / bare - 1):+.1f} % ({100 * paired['over']:+.1f} %) | "
                 f"{idle[1] / n_c * 1e3:.2f} ms ({100 * idle[1] / b1:.1f} %) | "
+                f"{100 * (1 / useful[1] - 1):+.1f} % | "
                 f"{100 * idle[2] / (2 * b2):.1f} % | "
                 f"{100 * useful[1]:.1f} / {100 * useful[2]:.1f} / {100 * useful['pool']:.1f} % "
                 f"| {useful[2] / useful[1]:.2f} | "
@@ -247,9 +254,10 @@ def main(n_bikes: int = 8, rounds: int = 3, only: str = "") -> None:
             "of the ratio within a round.\n\n| workload | efficiency, Dask: t(1) / (2 t(2)) "
             "| efficiency, plain pool: t(bare) / (2 t(pool)) | granularity bound | "
             "overhead, Dask 1 worker | Dask outside the cases, 1 worker (per case) | "
+            "overhead from the CPU share, 1 worker | "
             "idle share, 2 workers | useful CPU share: Dask 1 / Dask 2 / pool 2 | "
             "efficiency from CPU shares, Dask | bare-loop spread |"
-            "\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+            "\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
         )
         print("\n".join(summary))
         print(f"\nload average at the end: {_load()}")
