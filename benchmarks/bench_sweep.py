@@ -43,8 +43,8 @@ rounds of the ratio within one round (its two times seconds apart), and the spre
 the time per case beyond the bare loop's; scaling efficiency is ``t(1 worker) / (2
 t(2 workers))``. ``granularity bound`` is the efficiency that the chunks allow at all:
 the bare loop's per-case times summed into the chunks, the chunks dealt in order to
-whichever of two workers is free first. Two columns are free of the computation's
-noise, both from the same chunks sent straight to the cluster with each task timing its
+whichever of two workers is free first. Five columns are free of the computation's
+noise, all from the same chunks sent straight to the cluster with each task timing its
 own computation (best of three): ``Dask outside the cases``, the 1-worker wall time
 less the task's computing (scheduling, transfers, the gaps between tasks), per case and
 as a share of the 1-worker sweep; ``idle share``, on 2 workers the share of ``2 x
@@ -57,8 +57,9 @@ with the machine's noise taken out (not its hardware limits: two processes on tw
 that slow each other down still count their slower seconds as useful; the plain pool's
 wall-clock efficiency shows those); ``overhead from the CPU share``, ``1 / share - 1`` of
 one worker, the overhead against a bare loop (whose share is 1) with the noise taken
-out, but not the client's connection (~10 ms a sweep) nor the table (~8 ms per 400
-rows). The table is printed in Markdown.
+out, but not the sweep's fixed costs (connecting, the first task's start, the last
+result's return and closing: ~40 ms) nor the table (~8 ms per 400 rows). The table
+is printed in Markdown.
 """
 
 from __future__ import annotations
