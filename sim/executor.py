@@ -387,7 +387,9 @@ class DaskExecutor(Executor):
             ) from None
         self.cluster = None
         # The nannies set their pre-spawn variables (BLAS threads, PYTHONHASHSEED, ...) in
-        # this process's environment before they spawn; close() puts them back.
+        # this process's environment before each spawn and leave them there. They are put
+        # back once the workers have started, and again on close (a nanny that restarts
+        # a dead worker sets them anew).
         spawn_env = [*dask.config.get("distributed.nanny.pre-spawn-environ", {}), "PYTHONHASHSEED"]
         self._environ = _saved_environ(spawn_env)
         try:
@@ -400,6 +402,7 @@ class DaskExecutor(Executor):
                         dashboard_address="127.0.0.1:0",  # no fixed port (8787 may be taken)
                         silence_logs=40,
                     )
+                _restore_environ(self._environ)  # the workers have started
                 self.client = Client(self.cluster)
             elif Path(scheduler).is_file():
                 self.client = Client(scheduler_file=scheduler, timeout="20s")

@@ -153,6 +153,9 @@ def test_dask_local_cluster_equals_serial_bitwise(monkeypatch):
         ser = ex.map(_eig, range(6))
     with open_executor("dask", 2) as ex:
         assert ex.workers == 2
+        # The nannies' pre-spawn variables are out of this process's environment as
+        # soon as the workers have started ...
+        running_env = {k: os.environ.get(k) for k in _SPAWN_VARS}
         par = ex.map(_eig, range(6))
         done = sorted(ex.run(_fail_on_three, [2, 3]), key=lambda d: d.index)
         settings = list(ex.client.run(_worker_settings).values())
@@ -166,7 +169,8 @@ def test_dask_local_cluster_equals_serial_bitwise(monkeypatch):
         assert s["profile"] is False and s["tick"] == "1s"
         assert s["env"]["MALLOC_TRIM_THRESHOLD_"] is None
         assert s["env"]["OPENBLAS_NUM_THREADS"] == "1"
-    # ... and the nannies' pre-spawn variables are gone from this process after close.
+    # ... and after close.
+    assert running_env == dict.fromkeys(_SPAWN_VARS)
     assert {k: os.environ.get(k) for k in _SPAWN_VARS} == dict.fromkeys(_SPAWN_VARS)
 
 
