@@ -447,8 +447,9 @@ def _run_cases_packed(cases: Sequence[Case]) -> bytes:
     """:func:`run_cases`, its rows pickled into one ``bytes`` (a task's result).
 
     Dask moves one ``bytes`` as a single frame, but serialises a list of dicts element by
-    element: for a chunk of 27 rows (32 kB) that cost 1.4 ms more of the worker's CPU and
-    0.5 ms more of the client's per task (200 tasks, 3 runs, distributed 2026.11.0).
+    element: for a chunk of 27 rows (32 kB) that cost 1.3-2.4 ms more of the worker's CPU
+    and 0.25-1.1 ms more of the client's per task (3 paired runs of 200 tasks,
+    distributed 2026.11.0).
     """
     return pickle.dumps(run_cases(cases), protocol=pickle.HIGHEST_PROTOCOL)
 
