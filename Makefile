@@ -53,7 +53,7 @@ bench: setup
 	$(BIN)/python benchmarks/bench_nonlinear.py
 	$(BIN)/python benchmarks/bench_nonlinear_report.py
 	$(BIN)/python benchmarks/bench_uncertainty.py
-	$(BIN)/python benchmarks/bench_sweep.py
+	OPENBLAS_NUM_THREADS=1 $(BIN)/python benchmarks/bench_sweep.py
 
 clean:
 	rm -rf $(VENV) $(OUT) .pytest_cache .ruff_cache *.egg-info
