@@ -434,9 +434,11 @@ class DaskExecutor(Executor):
         # as_completed must run on this client's event loop: by default it takes the
         # *default* client's, which is another one as soon as a later Client exists in
         # this process (a user's, a second cluster's), and then our results waited for
-        # that loop's next wake-up (10 tasks of abs(): 2.0 s instead of 0.03 s) or, with
-        # with_results=True, forever (a stress loop of 2 clusters hung in round 4 of 30;
-        # distributed 2026.11.0). Each result is fetched here, once its task finished.
+        # that loop's next wake-up (10 tasks of abs(): 2.0 s instead of 0.03 s, with
+        # with_results=True too: 4.0 s; distributed 2026.11.0). Each result is fetched
+        # here, once its task finished: with with_results=True a stress loop of 2
+        # clusters once hung in its 4th round of 30 (not reproduced since, with or
+        # without the loop given).
         index = {f.key: i for i, f in enumerate(futures)}
         for fut in as_completed(futures, loop=self.client.loop):
             i = index[fut.key]

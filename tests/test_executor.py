@@ -179,8 +179,8 @@ def test_dask_results_arrive_with_another_client_in_the_process():
     # distributed.as_completed tracks futures on the *default* client's event loop
     # unless told otherwise; another Client made later in the same process (a user's
     # own, or a second cluster's) became the default and our results waited for its
-    # loop's next wake-up: 2.0 s for 10 tasks of abs() (distributed 2026.11.0), and
-    # forever in a stress loop of several clusters. DaskExecutor passes its own loop.
+    # loop's next wake-up: 2.0 s for 10 tasks of abs() (distributed 2026.11.0).
+    # DaskExecutor passes its own loop.
     distributed = pytest.importorskip("distributed")
     with open_executor("dask", 1) as ex:
         other = distributed.Client(ex.cluster.scheduler_address, timeout="20s")
