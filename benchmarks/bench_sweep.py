@@ -167,7 +167,7 @@ def main(n_bikes: int = 8, rounds: int = 3, only: str = "") -> None:
     #: Rounds of each workload: the long one (~10 s a run for 40 bicycles) fewer.
     n_rounds = {name: rounds for name in loads} | {"long": min(rounds, 3)}
     warm = cases_for(bikes[:2], [9.0], ["linearise"])
-    pool = ProcessExecutor(2)  # before the clusters, whose nannies set spawn variables
+    pool = ProcessExecutor(2)  # the control, warmed like the clusters
     pool.map(run_case, warm)
     clusters = {n: _cluster(n, warm) for n in (1, 2)}
     for name in list(logging.root.manager.loggerDict):
