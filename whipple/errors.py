@@ -1,0 +1,42 @@
+"""The rig's exceptions: one base, two families, and what the command line does with each.
+
+This module is a foundation: it imports nothing of the project, and every room
+(``linear``, ``design``, ``nonlinear``, ``models``, ``sim``, ``pictures``, ``compare``,
+the command line) may import it.
+
+==================  =========================================================  ==========
+class               what it means                                              exit code
+==================  =========================================================  ==========
+``WhippleError``    base of every error the rig raises on purpose              (family's)
+``InputError``      bad input: a parameter, option, file or output place is    2
+                    refused before or while it is read; also a ``ValueError``
+``RunError``        a failure while running on valid input (an unstable        3
+                    simulation, a solver that gives up); also a
+                    ``RuntimeError``
+anything else       a bug in the rig: the command line says "internal error"   70
+                    and how to see the traceback (``WHIPPLE_DEBUG=1``)
+==================  =========================================================  ==========
+
+The library raises the same classes as the command line reports, with the same one-line
+messages that name the parameter or option and the problem.
+"""
+
+from __future__ import annotations
+
+__all__ = ["InputError", "RunError", "WhippleError"]
+
+
+class WhippleError(Exception):
+    """Base of every error that whipple-rig raises on purpose."""
+
+
+class InputError(WhippleError, ValueError):
+    """Bad input: the message names the parameter, option or file and the problem.
+
+    A ``ValueError`` too, so that code written against the library's earlier
+    ``ValueError`` keeps working.
+    """
+
+
+class RunError(WhippleError, RuntimeError):
+    """A failure while running on valid input; the message says what failed and where."""
