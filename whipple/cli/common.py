@@ -54,6 +54,9 @@ __all__ = [
     "show_warning",
     "reset_warnings",
     "warn_line",
+    "BIKE_HELP",
+    "add_bike_argument",
+    "load_bike",
 ]
 
 #: Exit status: a check failed (``compare``: an eigenvalue outside the tolerance).
@@ -72,6 +75,12 @@ MAX_SPEEDS = 1_000_000
 #: leave the range where the eigenvalues are accurate.
 MAX_SPEED = 1e6
 STDOUT = "-"
+#: Help of every ``--bike`` option.
+BIKE_HELP = (
+    "built-in name (benchmark, assignment, a design of linear/data/designs) or a file: "
+    "benchmark parameters (.toml, BicycleParameters .txt), Papadopoulos's 17 per-assembly "
+    "parameters (.toml) or an F1 physical design (.toml)"
+)
 
 
 class UsageError(Exception):
@@ -119,6 +128,35 @@ class Parser(argparse.ArgumentParser):
 
 
 # --------------------------------------------------------------------------- outputs
+
+
+def add_bike_argument(
+    parser: argparse.ArgumentParser, *, required: bool = True, help: str | None = None
+) -> None:
+    """Add the one ``--bike NAME|FILE`` option every command shares (read by :func:`load_bike`)."""
+    parser.add_argument("--bike", required=required, help=help or BIKE_HELP)
+
+
+def load_bike(spec: str):
+    """The one loader of ``--bike`` for every command, with one set of checks.
+
+    Parameters
+    ----------
+    spec : str
+        A built-in name or a file (any kind :func:`whipple.linear.parameters.load` reads).
+
+    Returns
+    -------
+    whipple.linear.parameters.ParameterSet
+        Refused (``ValueError`` naming the parameter) where it is invalid or where its
+        eigenvalues cannot be computed accurately (:func:`whipple.linear.limits.check_computable`).
+    """
+    from whipple.linear.limits import check_computable
+    from whipple.linear.parameters import load
+
+    p = load(spec)
+    check_computable(p)
+    return p
 
 
 def _reason(exc: OSError) -> str:
