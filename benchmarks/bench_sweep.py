@@ -6,7 +6,7 @@ workloads; docs/atlas.md quotes 40 and 7; WORKLOADS a comma-separated subset of 
 names below) on an otherwise idle machine: the 1-minute load average is printed beside
 every row. Three workloads, each the same cases six ways:
 
-* ``bare loop``: :func:`whipple.compare.sweep_dask.run_case` called in a plain loop in
+* ``bare loop``: :func:`whipple.compare.sweep.run_case` called in a plain loop in
   this process (no table, no Dask);
 * ``serial engine``: :func:`run_sweep` with ``scheduler="serial"`` (the table written
   row by row, no Dask);
@@ -73,14 +73,9 @@ import time
 
 import numpy as np
 
-from whipple.compare.sweep_dask import (
-    _chunks,
-    _run_cases_packed,
-    cases_for,
-    random_bicycles,
-    run_case,
-    run_sweep,
-)
+from whipple.compare.sweep import cases_for, random_bicycles, run_case, run_sweep
+from whipple.compare.sweep.run import _run_cases_packed
+from whipple.compare.sweep.schedule import _chunks
 from whipple.sim.executor import DaskExecutor, Executor, ProcessExecutor
 
 

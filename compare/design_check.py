@@ -51,6 +51,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from whipple.jsonsafe import finite_or_none
 from whipple.linear.eigen import eigenvalues
 from whipple.linear.parameters import InertiaWarning, ParameterSet, load
 from whipple.linear.special import design_path
@@ -222,7 +223,7 @@ class SpeedCheck:
             "kick": self.kick,
             "status": self.status,
             "fall_time": self.fall_time,
-            "max_roll": self.max_roll if math.isfinite(self.max_roll) else None,
+            "max_roll": finite_or_none(self.max_roll),
             "fit": self.fit.as_dict(),
             "fitted_weave_re": self.fit.weave_re,
             "fitted_capsize_re": self.fit.capsize_re,

@@ -45,6 +45,8 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import minimize
 
+from whipple.jsonsafe import finite_or_none
+
 from .eigen import eigenvalues
 from .parameterisation import Level, benchmark_level
 from .parameters import (
@@ -248,12 +250,12 @@ class OptimisationResult:
 
         def rng(s: Step) -> dict:
             return {
-                "low": _num(s.low),
-                "high": _num(s.high),
-                "width": _num(s.high - s.low),
+                "low": finite_or_none(s.low),
+                "high": finite_or_none(s.high),
+                "width": finite_or_none(s.high - s.low),
                 "low_test": s.low_test,
                 "high_test": s.high_test,
-                "objective": _num(s.objective),
+                "objective": finite_or_none(s.objective),
                 "beyond_physical_limit": any(
                     math.isfinite(x) and x > PHYSICAL_SPEED_LIMIT for x in (s.low, s.high)
                 ),
@@ -263,8 +265,8 @@ class OptimisationResult:
             return {
                 "index": i,
                 "number": i + 1,
-                "low": _num(e.low),
-                "high": _num(e.high),
+                "low": finite_or_none(e.low),
+                "high": finite_or_none(e.high),
                 "low_test": e.low_test,
                 "high_test": e.high_test,
             }
@@ -306,10 +308,6 @@ class OptimisationResult:
                 for s in self.steps
             ],
         }
-
-
-def _num(x: float) -> float | None:
-    return float(x) if math.isfinite(x) else None
 
 
 def _best(steps: Sequence[Step]) -> Step:

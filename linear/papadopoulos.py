@@ -45,6 +45,8 @@ from pathlib import Path
 
 import numpy as np
 
+from whipple.jsonsafe import finite_or_none
+
 from .canonical import CanonicalMatrices, Params, assembly
 from .parameters import ParameterError, ParameterSet, _as_float, _fail, read_toml
 from .polynomial import DeviceCoefficients, StabilityCoefficients
@@ -546,7 +548,7 @@ def high_speed_condition(c: StabilityCoefficients) -> dict[str, float | bool]:
     positive = bool(min(a0, b1, c2, d3) > 0.0)
     return {
         "c2": c2,
-        "a0_d3_over_b1": rhs if math.isfinite(rhs) else None,
+        "a0_d3_over_b1": finite_or_none(rhs),
         "holds": holds,
         "coefficients_positive": positive,
         "stable_at_high_speed": holds and positive,

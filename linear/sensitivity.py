@@ -47,6 +47,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from whipple.jsonsafe import finite_or_none
+
 from . import papadopoulos as pap
 from .parameterisation import Level, benchmark_level
 from .parameters import PARAMETER_NAMES, ParameterSet
@@ -417,19 +419,19 @@ class SensitivityTable:
                     "unit": r.unit,
                     "value": r.value,
                     "per_unit": {
-                        "low": _num(r.d_low),
-                        "high": _num(r.d_high),
-                        "width": _num(r.d_width),
+                        "low": finite_or_none(r.d_low),
+                        "high": finite_or_none(r.d_high),
+                        "width": finite_or_none(r.d_width),
                     },
                     "elasticity": {
-                        "low": _num(r.el_low),
-                        "high": _num(r.el_high),
-                        "width": _num(r.el_width),
+                        "low": finite_or_none(r.el_low),
+                        "high": finite_or_none(r.el_high),
+                        "width": finite_or_none(r.el_width),
                     },
                     "finite_difference": {
-                        "low": _num(r.fd_low),
-                        "high": _num(r.fd_high),
-                        "width": _num(r.fd_width),
+                        "low": finite_or_none(r.fd_low),
+                        "high": finite_or_none(r.fd_high),
+                        "width": finite_or_none(r.fd_width),
                     },
                     "fd_ok": r.fd_ok(),
                     "note": r.note or None,
@@ -439,19 +441,15 @@ class SensitivityTable:
         }
 
 
-def _num(x: float) -> float | None:
-    return float(x) if math.isfinite(x) else None
-
-
 def _beyond(e: Ends) -> bool:
     return any(math.isfinite(x) and x > PHYSICAL_SPEED_LIMIT for x in (e.low, e.high))
 
 
 def _range_dict(e: Ends) -> dict:
     return {
-        "low": _num(e.low),
-        "high": _num(e.high),
-        "width": _num(e.width),
+        "low": finite_or_none(e.low),
+        "high": finite_or_none(e.high),
+        "width": finite_or_none(e.width),
         "low_test": e.low_test,
         "high_test": e.high_test,
         "beyond_physical_limit": _beyond(e),

@@ -49,6 +49,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from whipple.jsonsafe import finite_or_none
+
 from . import papadopoulos as pap
 from .bicycleparameters import MeasuredBicycle
 from .eigen import MODE_NAMES, eigenvalues, quartic_roots
@@ -101,11 +103,9 @@ class Estimate:
 
     def as_dict(self) -> dict[str, float | None]:
         """JSON-ready dict (NaN as ``None``)."""
-        return {k: _num(getattr(self, k)) for k in ("mean", "std", "low", "high", "defined")}
-
-
-def _num(x: float) -> float | None:
-    return float(x) if np.isfinite(x) else None
+        return {
+            k: finite_or_none(getattr(self, k)) for k in ("mean", "std", "low", "high", "defined")
+        }
 
 
 @dataclass(frozen=True)
@@ -180,7 +180,7 @@ class Uncertainty:
         """JSON-ready dict (the ``whipple uncertainty --json`` contract)."""
 
         def pairs(z: np.ndarray) -> list:
-            return [[[_num(c.real), _num(c.imag)] for c in row] for row in z]
+            return [[[finite_or_none(c.real), finite_or_none(c.imag)] for c in row] for row in z]
 
         return {
             "bike": self.bike.provenance(),
@@ -188,7 +188,7 @@ class Uncertainty:
             "samples": self.samples,
             "seed": self.seed,
             "sigmas": self.sigmas,
-            "nominal": {k: _num(v) for k, v in self.nominal.items()},
+            "nominal": {k: finite_or_none(v) for k, v in self.nominal.items()},
             "first_order": {k: v.as_dict() for k, v in self.first_order.items()},
             "monte_carlo": {k: v.as_dict() for k, v in self.monte_carlo.items()},
             "variance_shares": self.variance_shares,

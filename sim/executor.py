@@ -3,7 +3,7 @@
 Every parallel sweep of the package (:func:`whipple.sim.sweep.sweep`, the studies of
 :mod:`whipple.compare.convergence`, :mod:`whipple.compare.nonlinear` and
 :mod:`whipple.compare.pipeline`, and ``whipple sweep`` through
-:func:`whipple.compare.sweep_dask.run_sweep`) sends its work through an :class:`Executor`:
+:func:`whipple.compare.sweep.run_sweep`) sends its work through an :class:`Executor`:
 
 ``serial``
     In this process, in the order given. No extra dependency, no pickling.
@@ -64,27 +64,24 @@ __all__ = [
 BACKENDS: tuple[str, ...] = ("serial", "processes", "dask")
 
 #: Thread-count variables of the BLAS libraries numpy may use. Worker processes get 1:
-#: the workers already fill the cores, and nested BLAS threads on a loaded 2-core machine
-#: were measured to slow small linear algebra down by an order of magnitude.
+#: the workers already fill the cores, and nested BLAS threads slow small linear algebra
+#: down (docs/measurements.md).
 _BLAS_THREAD_VARS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 
-#: Dask settings of a ``LocalCluster`` (the scheduler, nannies and workers), each pure
-#: overhead for these CPU-bound tasks, measured idle on 2 cores (2026-12-16): the main
-#: process (scheduler, client, nannies) used 3.3 % of a core and each worker 1.7-2.4 %
-#: with Dask's defaults, 1.3 % and 0.4-0.6 % with these.
+#: Dask settings of a ``LocalCluster`` (the scheduler, nannies and workers) that turn
+#: off or slow down periodic work, each pure overhead for these CPU-bound tasks (what
+#: each saves: docs/measurements.md, "Dask settings"):
 #:
-#: * the statistical profiler samples the running task's stack every 10 ms, holding the
-#:   GIL while it does: off;
-#: * the event-loop tick (a monitor of blocked loops) wakes every server's loop every
-#:   20 ms: 1 s (a blocked loop is still reported, at 1 s resolution);
-#: * the nannies' memory monitor polls the worker's memory every 100 ms: 500 ms (the
-#:   cases use tens of MB; a worker past its limit is stopped up to 0.4 s later);
-#: * the system monitor (dashboard plots of CPU and memory) samples every 500 ms: 2 s;
-#: * the nannies start workers with ``MALLOC_TRIM_THRESHOLD_=65536`` (glibc gives freed
-#:   memory back to the system above 64 kB, against fragmentation in long-lived workers
-#:   holding large data): unset, glibc's own default. With it, the same rollouts in a
-#:   plain process took 1.4-5.5 % longer (four alternating runs), the pages of every
-#:   large array being returned and faulted in again.
+#: * the statistical profiler (samples the running task's stack every 10 ms, holding the
+#:   GIL while it does): off;
+#: * the event-loop tick (a monitor of blocked loops, 20 ms by default): 1 s (a blocked
+#:   loop is still reported, at 1 s resolution);
+#: * the nannies' memory monitor (100 ms by default): 500 ms (the cases use tens of MB;
+#:   a worker past its limit is stopped up to 0.4 s later);
+#: * the system monitor (dashboard plots of CPU and memory, 500 ms by default): 2 s;
+#: * ``MALLOC_TRIM_THRESHOLD_=65536``, which the nannies set for their workers (glibc
+#:   gives freed memory back to the system above 64 kB): unset, glibc's own default, so
+#:   the pages of large arrays are not returned and faulted in again.
 DASK_CONFIG: dict[str, object] = {
     "distributed.worker.profile.enabled": False,
     "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
@@ -422,7 +419,7 @@ class DaskExecutor(Executor):
             futures = self.client.map(fn, items, pure=False)
         else:
             # pure=False: the keys are given, and a pure map would also tokenize
-            # every item (~0.06 s of the client's time for 400 cases).
+            # every item (its cost: docs/measurements.md).
             futures = self.client.map(fn, items, key=list(keys), pure=False)
         return self._finished(futures)
 
@@ -433,12 +430,9 @@ class DaskExecutor(Executor):
 
         # as_completed must run on this client's event loop: by default it takes the
         # *default* client's, which is another one as soon as a later Client exists in
-        # this process (a user's, a second cluster's), and then our results waited for
-        # that loop's next wake-up (10 tasks of abs(): 2.0 s instead of 0.03 s, with
-        # with_results=True too: 4.0 s; distributed 2026.11.0). Each result is fetched
-        # here, once its task finished: with with_results=True a stress loop of 2
-        # clusters once hung in its 4th round of 30 (not reproduced since, with or
-        # without the loop given).
+        # this process (a user's, a second cluster's), and then our results wait for
+        # that loop's next wake-up. Each result is fetched here, once its task has
+        # finished, not gathered with with_results=True (docs/measurements.md).
         index = {f.key: i for i, f in enumerate(futures)}
         for fut in as_completed(futures, loop=self.client.loop):
             i = index[fut.key]

@@ -30,8 +30,8 @@ Crash safety
     ``block_duration`` simulated seconds (0.5 s by default), so a process killed with
     SIGKILL leaves every completed block on disk; only the summary section at the end and
     the block in progress are missing. :func:`read_log` reads such a file record by
-    record and reports ``complete = False``; :func:`recover` (``python -m whipple.sim.mcaplog
-    recover killed.mcap fixed.mcap``) rewrites it as a complete, indexed file for viewers.
+    record and reports ``complete = False``; :func:`recover` (``whipple log recover
+    killed.mcap fixed.mcap``) rewrites it as a complete, indexed file for viewers.
 """
 
 from __future__ import annotations
@@ -749,35 +749,3 @@ def describe_log(path: str | Path) -> list[str]:
             + ", ".join(f"{k} ({n} message{'' if n == 1 else 's'})" for k, n in log.topics.items())
         )
     return lines
-
-
-def _main(argv: list[str] | None = None) -> int:
-    import argparse
-
-    ap = argparse.ArgumentParser(
-        prog="python -m whipple.sim.mcaplog", description="Inspect or recover a rollout log."
-    )
-    sub = ap.add_subparsers(dest="cmd", required=True)
-    info = sub.add_parser("info", help="print what a log holds")
-    info.add_argument("path")
-    rec = sub.add_parser("recover", help="rewrite a killed log as a complete file")
-    rec.add_argument("src")
-    rec.add_argument("dst")
-    args = ap.parse_args(argv)
-    try:
-        if args.cmd == "recover":
-            log = recover(args.src, args.dst)
-            t_end = log.t[-1] if log.t.size else 0
-            print(f"recovered {log.t.size} records (t = 0 to {t_end:g} s) -> {args.dst}")
-            return 0
-        print("\n".join(describe_log(args.path)))
-    except (OSError, ValueError) as exc:
-        print(f"python -m whipple.sim.mcaplog: {exc}", file=__import__("sys").stderr)
-        return 2
-    return 0
-
-
-if __name__ == "__main__":
-    import sys
-
-    sys.exit(_main())

@@ -34,7 +34,7 @@ TYPICAL = DATA / "typical_design.toml"
 
 
 def _random(n: int, seed: int = 3):
-    from whipple.compare.sweep_dask import random_bicycles
+    from whipple.compare.sweep import random_bicycles
 
     return [p for _, p in random_bicycles(n, seed=seed)]
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from whipple.compare.sweep_dask import random_bicycles
+from whipple.compare.sweep import random_bicycles
 from whipple.linear.parameters import load
 from whipple.sim.linearize import critical_speeds, linearise
 from whipple.sim.rollout import Simulator

@@ -608,8 +608,8 @@ def test_recover_refuses_what_is_not_a_log(tmp_path, content) -> None:
     with pytest.raises(ValueError, match=r"bad\.mcap"):
         recover(src, dst)
     assert not dst.exists()
-    res = subprocess.run([sys.executable, "-m", "whipple.sim.mcaplog", "recover", str(src),
-                          str(dst)], env=_env(), capture_output=True, text=True)  # fmt: skip
+    res = subprocess.run([*CLI, "log", "recover", str(src), str(dst)], env=_env(),
+                         capture_output=True, text=True)  # fmt: skip
     assert res.returncode == 2 and "bad.mcap" in res.stderr
 
 

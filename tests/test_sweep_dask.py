@@ -16,9 +16,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from whipple.compare.sweep_dask import (
+from whipple.compare.sweep import (
     COLUMNS,
-    SweepProgress,
     cases_for,
     random_bicycles,
     read_results,
@@ -28,6 +27,7 @@ from whipple.compare.sweep_dask import (
     write_report,
 )
 from whipple.linear.parameters import PARAMETER_NAMES, load
+from whipple.sim.progress import Progress
 
 pytest.importorskip("distributed")
 DASK = Path(sys.executable).with_name("dask")
@@ -91,7 +91,7 @@ def test_resume_computes_only_what_is_missing_and_repairs_a_torn_line(tmp_path):
 
 def test_progress_plain_lines_without_a_terminal():
     buf = io.StringIO()
-    bar = SweepProgress(3, buf, line_interval=0.0)
+    bar = Progress(3, "sweep", buf, line_interval=0.0, rate="cases")
     bar.update()
     bar.update(failed=True)
     bar.update()
@@ -119,7 +119,7 @@ def test_backends_give_bitwise_the_rows_of_a_serial_run(tmp_path, backend):
 
 
 def test_guided_chunks_keep_order_and_shrink():
-    from whipple.compare.sweep_dask import _chunks
+    from whipple.compare.sweep.schedule import _chunks
 
     bikes = random_bicycles(40, seed=0)
     cases = cases_for(bikes, list(np.linspace(1.0, 9.0, 10)), ["linearise"])
@@ -257,13 +257,13 @@ def test_real_scheduler_two_workers_one_killed_mid_sweep(tmp_path, capsys):
 def test_rows_do_not_depend_on_the_order_of_cases():
     # Workers keep compiled models between cases (linearisations, critical-speed searches
     # and rollouts share one per bicycle); a row must not depend on what ran before.
-    from whipple.compare import sweep_dask
+    from whipple.compare.sweep import run as sweep_run
 
     cases = _cases(2, (2.0, 5.0, 8.0), ("linearise", "critical"))
     cases += cases_for([("benchmark", load("benchmark"))], (5.0,), ("rollout",), duration=3.0)
-    sweep_dask._MODELS.clear()
+    sweep_run._MODELS.clear()
     forward = {c.id: run_case(c) for c in cases}
-    sweep_dask._MODELS.clear()
+    sweep_run._MODELS.clear()
     backward = {c.id: run_case(c) for c in reversed(cases)}
     assert forward == backward
     bad = {(r["bike"], r["task"]) for r in forward.values() if r["status"] != "ok"}
@@ -291,7 +291,7 @@ def test_progress_redraws_in_place_on_a_terminal():
             return True
 
     buf = Tty()
-    bar = SweepProgress(2, buf)
+    bar = Progress(2, "sweep", buf, rate="cases")
     bar.update()
     bar.update(failed=True)
     text = buf.getvalue()
@@ -338,7 +338,7 @@ def test_sweep_command_draws_of_a_measured_bicycle(tmp_path, capsys):
 def test_a_chunk_the_backend_loses_is_lost_rows():
     # A dead worker (Dask's KilledWorker, a broken process pool) arrives as Done.error:
     # its chunk's cases are rows with status lost (recomputed by the next run).
-    from whipple.compare.sweep_dask import _run_on
+    from whipple.compare.sweep.schedule import _run_on
     from whipple.sim.executor import Done, Executor
 
     class Losing(Executor):

@@ -22,7 +22,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from scipy.stats import spearmanr
 
-from whipple.compare.sweep_dask import read_results
+from whipple.compare.sweep import read_results
 from whipple.linear.eigen import eigenvalues
 from whipple.linear.parameters import PARAMETER_NAMES
 

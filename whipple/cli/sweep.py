@@ -1,7 +1,7 @@
 """``whipple sweep``: many (bicycle, speed) cases through MuJoCo, on Dask or a process pool.
 
 Wired into the ``whipple`` command by :mod:`whipple.cli` through :func:`add_sweep_parser`
-and :func:`run_sweep_command`. The engine is :mod:`whipple.compare.sweep_dask` on an executor of
+and :func:`run_sweep_command`. The engine is :mod:`whipple.compare.sweep` on an executor of
 :mod:`whipple.sim.executor` (``--scheduler``: Dask, ``processes`` or ``serial``); bad input
 raises ``ValueError`` naming the option (exit 2, one line).
 
@@ -142,7 +142,7 @@ def bikes_of(args: argparse.Namespace) -> list[tuple[str, object]]:
             out.append((p.name, p))
         return out
     if args.random is not None:
-        from whipple.compare.sweep_dask import random_bicycles
+        from whipple.compare.sweep import random_bicycles
 
         if args.random < 1:
             raise ValueError(f"--random: must be >= 1, got {args.random}")
@@ -177,7 +177,7 @@ def run_sweep_command(args: argparse.Namespace) -> int:
         For bad input, naming the option.
     """
     from whipple.cli.common import check_out, parse_speeds
-    from whipple.compare.sweep_dask import TASKS, cases_for, run_sweep, write_report
+    from whipple.compare.sweep import TASKS, cases_for, run_sweep, write_report
     from whipple.sim.executor import parse_backend
 
     parse_backend(args.scheduler, "dask")

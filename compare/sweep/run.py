@@ -1,0 +1,204 @@
+"""Computing cases: :func:`run_case` and the rows of cases that could not run.
+
+:func:`run_case` computes one case from its inputs alone and never raises (a failure is a
+row with its reason). A worker process keeps the compiled models of its last four
+bicycles (:data:`_MODELS`).
+"""
+
+from __future__ import annotations
+
+import math
+import pickle
+import warnings
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from whipple.linear.parameters import ParameterSet
+
+from .cases import Case, _check_task
+from .table import _MODES, COLUMNS, _cell
+
+__all__ = ["run_case", "run_cases"]
+
+
+def _eig_cells(prefix: str, lam) -> dict[str, float]:
+    out = {}
+    for m, k in _MODES:
+        z = complex(lam[k])
+        out[f"{prefix}{m}_re"], out[f"{prefix}{m}_im"] = z.real, z.imag
+    return out
+
+
+def _first_line(exc: BaseException) -> str:
+    text = (str(exc).strip().splitlines() or [""])[0]
+    return f"{type(exc).__name__}: {text}"[:300]
+
+
+#: Models kept per process, keyed by (values digest, profile): the speeds of one bicycle
+#: reuse its compiled model. :func:`whipple.sim.linearize.linearise` resets the data
+#: (``mj_resetData``) before it steps, so a result does not depend on what the model
+#: computed before (tested: any order of speeds gives bitwise the same rows).
+_MODELS: dict[tuple[str, str], object] = {}
+_MODELS_KEPT = 4
+
+
+def _simulator(p: ParameterSet, profile: str):
+    from whipple.sim.rollout import Simulator
+
+    key = (p.digest, profile)
+    sim = _MODELS.pop(key, None)
+    if sim is None:
+        sim = Simulator(p, profile)
+    _MODELS[key] = sim  # most recently used last
+    while len(_MODELS) > _MODELS_KEPT:
+        _MODELS.pop(next(iter(_MODELS)))
+    return sim
+
+
+def _linearise(p: ParameterSet, case: Case, row: dict) -> None:
+    from whipple.sim.linearize import linearise
+    from whipple.sim.theory import linear_eigenvalues
+
+    lin = linearise(_simulator(p, case.profile), case.speed)
+    ref = linear_eigenvalues(p, case.speed)[0]
+    row.update(_eig_cells("lin_", ref))
+    row.update(_eig_cells("mj_", lin.eigenvalues))
+    err = np.asarray(lin.eigenvalues) - np.asarray(ref)
+    row.update(_eig_cells("err_", err))
+    row["max_abs_err"] = float(np.max(np.abs(err)))
+    row["weave_abs_err"] = float(abs(err[0]))
+    row["max_rel_err"] = float(np.max(np.abs(err) / np.maximum(np.abs(ref), 1.0)))
+
+
+def _critical(p: ParameterSet, case: Case, row: dict) -> None:
+    from whipple.sim.linearize import critical_speeds
+
+    cs = critical_speeds(p, case.profile, sim=_simulator(p, case.profile))
+    row["mj_weave_speed"], row["mj_capsize_speed"] = cs.weave, cs.capsize
+    for key, mj, th in (
+        ("weave", cs.weave, cs.weave_theory),
+        ("capsize", cs.capsize, cs.capsize_theory),
+    ):
+        row[f"err_{key}_speed"] = None if mj is None or th is None else mj - th
+
+
+def _rollout(p: ParameterSet, case: Case, row: dict) -> None:
+    from whipple.compare.modal import FitSettings, fit_traces
+    from whipple.compare.pipeline import kick_for
+    from whipple.sim.state import Perturbation
+    from whipple.sim.theory import linear_eigenvalues
+
+    settings = FitSettings()
+    kick = kick_for(p, case.speed, case.duration, settings.amplitude_limit)
+    r = _simulator(p, case.profile).run(
+        case.speed, case.duration, Perturbation.kick(kick), record_rate=200.0
+    )
+    ref = linear_eigenvalues(p, case.speed)[0]
+    row.update(_eig_cells("lin_", ref))
+    fit = fit_traces(r.t, r["roll"], r["steer"], ref, settings)
+    if fit.refused:
+        raise ValueError(f"fit refused: {fit.refused}")
+    weave = fit.mode("weave")
+    if weave.varpro is None:
+        raise ValueError(f"weave not fitted: {weave.reason}")
+    row["fit_weave_re"], row["fit_weave_im"] = weave.varpro.real, weave.varpro.imag
+    row["fit_err_weave_re"] = weave.varpro.real - weave.linear.real
+    row["fit_err_weave_im"] = weave.varpro.imag - weave.linear.imag
+    if r.status != "completed":
+        row["warnings"] = "; ".join([f"rollout {r.status}", *r.warnings])[:300]
+
+
+_THEORY: dict[str, tuple[float | None, float | None]] = {}
+
+
+def _theory_speeds(p: ParameterSet) -> tuple[float | None, float | None]:
+    """Weave and capsize speeds (m/s) of the linear theory, kept per bicycle digest."""
+    from whipple.linear.stability import summary
+
+    if p.digest not in _THEORY:
+        if len(_THEORY) > 64:
+            _THEORY.clear()
+        s = summary(p)
+        _THEORY[p.digest] = (s.weave_speed, s.capsize_speed)
+    return _THEORY[p.digest]
+
+
+_RUNNERS: dict[str, Callable[[ParameterSet, Case, dict], None]] = {
+    "linearise": _linearise,
+    "critical": _critical,
+    "rollout": _rollout,
+}
+
+
+def run_case(case: Case) -> dict[str, str]:
+    """Compute one case; never raises (a failure is a row with its reason).
+
+    Parameters
+    ----------
+    case : Case
+
+    Returns
+    -------
+    dict of str to str
+        One row of :data:`COLUMNS`, every value as text (floats as their shortest
+        round-trip ``repr``; empty where not applicable).
+    """
+    from whipple.linear.parameters import from_mapping
+
+    row: dict = dict.fromkeys(COLUMNS)
+    row.update(
+        case=case.id,
+        bike=case.bike,
+        task=case.task,
+        speed=None if math.isnan(case.speed) else case.speed,
+        profile=case.profile,
+        duration=case.duration,
+        status="ok",
+        **{f"p_{k}": v for k, v in case.mapping().items()},
+    )
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            _check_task(case.task)
+            p = from_mapping(case.mapping(), name=case.bike)
+            row["digest"] = p.digest
+            row["theory_weave_speed"], row["theory_capsize_speed"] = _theory_speeds(p)
+            _RUNNERS[case.task](p, case, row)
+        except Exception as exc:  # a failed case is a result, never a lost sweep
+            row["status"], row["reason"] = "failed", _first_line(exc)
+    notes = list(dict.fromkeys((str(w.message).splitlines() or [""])[0] for w in caught))
+    if notes:
+        row["warnings"] = " | ".join(filter(None, [row.get("warnings"), *notes]))[:500]
+    return {k: _cell(row[k]) for k in COLUMNS}
+
+
+def run_cases(cases: Sequence[Case]) -> list[dict[str, str]]:
+    """:func:`run_case` of each case, in order (one Dask task for a chunk of cases)."""
+    return [run_case(c) for c in cases]
+
+
+def _run_cases_packed(cases: Sequence[Case]) -> bytes:
+    """:func:`run_cases`, its rows pickled into one ``bytes`` (a task's result).
+
+    Dask moves one ``bytes`` as a single frame, but serialises a list of dicts element by
+    element, which costs the worker and the client more CPU per task
+    (docs/measurements.md).
+    """
+    return pickle.dumps(run_cases(cases), protocol=pickle.HIGHEST_PROTOCOL)
+
+
+def _lost_row(case: Case, exc: BaseException) -> dict[str, str]:
+    row = dict.fromkeys(COLUMNS, "")
+    row.update(
+        case=case.id,
+        bike=case.bike,
+        task=case.task,
+        speed=_cell(None if math.isnan(case.speed) else case.speed),
+        profile=case.profile,
+        duration=_cell(case.duration),
+        status="lost",
+        reason=_first_line(exc),
+        **{f"p_{k}": _cell(v) for k, v in case.mapping().items()},
+    )
+    return row
