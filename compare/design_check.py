@@ -55,6 +55,7 @@ from whipple.linear.eigen import eigenvalues
 from whipple.linear.parameters import InertiaWarning, ParameterSet, load
 from whipple.linear.special import design_path
 from whipple.linear.stability import summary
+from whipple.models.profiles import DEFAULT_PROFILE, VERDICT_PROFILE
 
 from .growth import CHECK_SETTINGS, FittedMode, GrowthFit, fit_rollout, max_real, named_modes
 from .modal import FitSettings
@@ -387,7 +388,7 @@ def check_design(
     speeds: Sequence[float],
     *,
     name: str | None = None,
-    profile: str = "fast",
+    profile: str = DEFAULT_PROFILE,
     duration: float = 8.0,
     settings: FitSettings = CHECK_SETTINGS,
     inertia_warnings: Sequence[str] = (),
@@ -446,7 +447,7 @@ def check_design(
     return base
 
 
-def run_all(profile: str = "accurate", progress: bool = True) -> dict:
+def run_all(profile: str = VERDICT_PROFILE, progress: bool = True) -> dict:
     """All checks of ``docs/design.md``: the widened pair, the special designs, the pulse.
 
     Parameters

@@ -41,6 +41,7 @@ import numpy as np
 
 from whipple.linear.eigen import eigenvalues
 from whipple.linear.parameters import ParameterSet
+from whipple.models.profiles import VERDICT_PROFILE
 
 from .modal import FitSettings, fit_traces
 from .pipeline import DEFAULT_RTOL, DEFAULT_TOLERANCE
@@ -388,7 +389,7 @@ def run_nonlinear_study(
     speeds,
     out: str | Path,
     *,
-    profile: str = "accurate",
+    profile: str = VERDICT_PROFILE,
     kicks=DEFAULT_KICKS,
     duration: float = DEFAULT_DURATION,
     tolerance: float = DEFAULT_TOLERANCE,

@@ -40,6 +40,7 @@ from whipple.linear.eigen import eigenvalues
 from whipple.linear.parameters import ParameterSet
 from whipple.linear.stability import StabilitySummary, summary
 from whipple.linear.statespace import state_matrices
+from whipple.models.profiles import VERDICT_PROFILE
 
 from .mcapfit import add_fit, read_fit
 from .modal import FitSettings, ModeResult, fit_traces
@@ -301,7 +302,7 @@ def run_comparison(
     speeds: np.ndarray,
     out: str | Path,
     *,
-    profile: str = "accurate",
+    profile: str = VERDICT_PROFILE,
     tolerance: float = DEFAULT_TOLERANCE,
     rtol: float = DEFAULT_RTOL,
     duration: float = 8.0,

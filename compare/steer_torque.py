@@ -21,6 +21,7 @@ from scipy.linalg import expm
 from whipple.linear.parameters import ParameterSet
 from whipple.linear.statespace import state_matrices
 from whipple.linear.steady import steer_torque_response
+from whipple.models.profiles import DEFAULT_PROFILE
 
 if TYPE_CHECKING:
     pass
@@ -199,7 +200,7 @@ def steer_torque_check(
     amplitude: float = 0.1,
     width: float = 0.5,
     duration: float = 5.0,
-    profile: str = "fast",
+    profile: str = DEFAULT_PROFILE,
     record_rate: float = 1000.0,
 ) -> SteerTorqueCheck:
     """Drive the linear model and the MuJoCo rollout with the same steer-torque pulse.

@@ -196,15 +196,17 @@ _TEMPLATE = """\
 """
 
 
-def build_mjcf(p: ParameterSet, profile: str | Profile = "accurate", *, warn: bool = True) -> str:
+def build_mjcf(p: ParameterSet, profile: Profile | str | None = None, *, warn: bool = True) -> str:
     """Return the MJCF text of the bicycle.
 
     Parameters
     ----------
     p : ParameterSet
         The bicycle (SI, Meijaard axes).
-    profile : str or Profile
-        Numerical settings (:data:`models.profiles.PROFILES`).
+    profile : Profile, str or None
+        Numerical settings: a profile object, a name resolved once by
+        :func:`models.profiles.get_profile`, or ``None`` for the one default
+        (:data:`models.profiles.DEFAULT_PROFILE`).
     warn : bool
         Warn (:class:`models.inertia.InertiaAdjustedWarning`) if inertias are adjusted.
 
@@ -288,15 +290,19 @@ def _build_xml(
     return _TEMPLATE.format(**fields), q, changes
 
 
-def build(p: ParameterSet, profile: str | Profile = "accurate", *, warn: bool = True) -> BuiltModel:
+def build(
+    p: ParameterSet, profile: Profile | str | None = None, *, warn: bool = True
+) -> BuiltModel:
     """Build and compile the model; keep the MJCF and any inertia adjustments.
 
     Parameters
     ----------
     p : ParameterSet
         The bicycle.
-    profile : str or Profile
-        Numerical settings.
+    profile : Profile, str or None
+        Numerical settings: a profile object, a name resolved once by
+        :func:`models.profiles.get_profile`, or ``None`` for the one default
+        (:data:`models.profiles.DEFAULT_PROFILE`).
     warn : bool
         Warn if inertias are adjusted.
 
@@ -325,7 +331,7 @@ def build(p: ParameterSet, profile: str | Profile = "accurate", *, warn: bool = 
     return BuiltModel(model=model, xml=xml, profile=prof, values=values, adjustments=changes)
 
 
-def build_from_xml(p: ParameterSet, xml: str, profile: str | Profile = "accurate") -> BuiltModel:
+def build_from_xml(p: ParameterSet, xml: str, profile: Profile | str | None = None) -> BuiltModel:
     """Compile a given MJCF text as the model of ``p`` (e.g. a deliberately altered copy).
 
     Parameters
@@ -334,7 +340,10 @@ def build_from_xml(p: ParameterSet, xml: str, profile: str | Profile = "accurate
         The bicycle the MJCF is meant to represent (for metadata).
     xml : str
         MJCF text, normally :func:`build_mjcf` output edited by hand or by a test.
-    profile : str or Profile
+    profile : Profile, str or None
+        Numerical settings: a profile object, a name resolved once by
+        :func:`models.profiles.get_profile`, or ``None`` for the one default
+        (:data:`models.profiles.DEFAULT_PROFILE`).
         The profile the text was generated with (for metadata).
 
     Raises
@@ -350,7 +359,7 @@ def build_from_xml(p: ParameterSet, xml: str, profile: str | Profile = "accurate
 
 
 def build_model(
-    p: ParameterSet, profile: str | Profile = "accurate", *, warn: bool = True
+    p: ParameterSet, profile: Profile | str | None = None, *, warn: bool = True
 ) -> mujoco.MjModel:
     """Build and compile the model (see :func:`build`)."""
     return build(p, profile, warn=warn).model

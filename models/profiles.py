@@ -20,7 +20,7 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass, replace
 
-__all__ = ["Profile", "PROFILES", "get_profile"]
+__all__ = ["DEFAULT_PROFILE", "VERDICT_PROFILE", "Profile", "PROFILES", "get_profile"]
 
 
 @dataclass(frozen=True)
@@ -144,14 +144,39 @@ PROFILES: dict[str, Profile] = {
 }
 
 
-def get_profile(profile: str | Profile) -> Profile:
+#: The one default profile of the library: every function that takes ``profile=None``
+#: uses it. The command line resolves ``--profile NAME`` once and passes the object in.
+DEFAULT_PROFILE = "fast"
+#: The profile a verdict is made with by default (``compare``'s gate, the nonlinear study,
+#: the MuJoCo check of the special designs): the reference, ``accurate``. Functions that
+#: record the profile's name in a report take the name and default to this.
+VERDICT_PROFILE = "accurate"
+
+
+def get_profile(profile: str | Profile | None = None) -> Profile:
     """Return a built-in profile by name, or check and return a given one.
+
+    This is the one place a profile name is resolved. Library functions take a
+    :class:`Profile` (or ``None`` for :data:`DEFAULT_PROFILE`); a name given to them is
+    resolved here once, at their edge, and the object is what travels inward.
+
+    Parameters
+    ----------
+    profile : str, Profile or None
+        A built-in name (:data:`PROFILES`), a profile object (validated and returned), or
+        ``None`` for :data:`DEFAULT_PROFILE`.
+
+    Returns
+    -------
+    Profile
 
     Raises
     ------
     ValueError
         For an unknown name or invalid settings; the message names ``profile``.
     """
+    if profile is None:
+        profile = DEFAULT_PROFILE
     if isinstance(profile, Profile):
         profile.validate()
         return profile

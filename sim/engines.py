@@ -113,15 +113,19 @@ class MujocoEngine:
     Parameters
     ----------
     p : ParameterSet
-    profile : str or Profile
-        :mod:`whipple.models.profiles` name or profile.
+    profile : Profile, str or None
+        Numerical settings: a profile object, a name resolved once by
+        :func:`models.profiles.get_profile`, or ``None`` for the one default
+        (:data:`models.profiles.DEFAULT_PROFILE`).
     mjcf : str, optional
         MJCF text to simulate instead of the generated model.
     """
 
     name = "mujoco"
 
-    def __init__(self, p: ParameterSet, profile: str | Profile = "fast", mjcf: str | None = None):
+    def __init__(
+        self, p: ParameterSet, profile: Profile | str | None = None, mjcf: str | None = None
+    ):
         from .rollout import Simulator
 
         self.params = p
@@ -242,7 +246,9 @@ class ExactEngine:
         return float(speed) + (float(speed) - r0) / (r1 - r0)
 
 
-def make_engine(name: str, p: ParameterSet, *, profile: str | Profile = "fast", **kwargs) -> Engine:
+def make_engine(
+    name: str, p: ParameterSet, *, profile: Profile | str | None = None, **kwargs
+) -> Engine:
     """The engine called ``name`` (``"mujoco"`` in ``profile``, or ``"exact"``).
 
     Raises

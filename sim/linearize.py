@@ -187,7 +187,7 @@ def _constant_sign(lam: np.ndarray) -> float:
 
 def critical_speeds(
     p: ParameterSet,
-    profile: str | Profile = "accurate",
+    profile: Profile | str | None = None,
     *,
     bracket_width: float = 0.3,
     xtol: float = 1e-6,
@@ -214,7 +214,10 @@ def critical_speeds(
     Parameters
     ----------
     p : ParameterSet
-    profile : str or Profile
+    profile : Profile, str or None
+        Numerical settings: a profile object, a name resolved once by
+        :func:`models.profiles.get_profile`, or ``None`` for the one default
+        (:data:`models.profiles.DEFAULT_PROFILE`).
     bracket_width : float
         Half-width ``w`` (m/s) of the search bracket around the linear-theory speed.
     xtol : float

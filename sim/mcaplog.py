@@ -373,7 +373,7 @@ def record(
     duration: float,
     perturbation: Perturbation | None = None,
     *,
-    profile: str | Profile = "fast",
+    profile: Profile | str | None = None,
     block_duration: float = 0.5,
     on_block: Callable[[dict[str, np.ndarray]], None] | None = None,
     **run_kwargs,
@@ -390,7 +390,10 @@ def record(
     speed, duration : float
         Initial speed (m/s) and simulated time (s).
     perturbation : Perturbation, optional
-    profile : str or Profile
+    profile : Profile, str or None
+        Numerical settings: a profile object, a name resolved once by
+        :func:`models.profiles.get_profile`, or ``None`` for the one default
+        (:data:`models.profiles.DEFAULT_PROFILE`).
     block_duration : float
         Simulated seconds between flushes (s); bounds what a killed run loses.
     on_block : callable, optional

@@ -87,7 +87,7 @@ def extrapolated_rollout(
     duration: float,
     perturbation: Perturbation | None = None,
     *,
-    profile: str | Profile = "coarse",
+    profile: Profile | str | None = None,
     factors=DEFAULT_FACTORS,
     **run_kwargs,
 ) -> Rollout:
@@ -99,8 +99,11 @@ def extrapolated_rollout(
     speed, duration : float
         As in :meth:`sim.rollout.Simulator.run` (m/s, s).
     perturbation : Perturbation, optional
-    profile : str or Profile
-        Base profile; its ``timeconst_friction`` is multiplied by each factor.
+    profile : Profile, str or None
+        Numerical settings: a profile object, a name resolved once by
+        :func:`models.profiles.get_profile`, or ``None`` for the one default
+        (:data:`models.profiles.DEFAULT_PROFILE`).
+        The base profile; its ``timeconst_friction`` is multiplied by each factor.
     factors : sequence of float
         Multiples of the base friction time constant (at least two, each >= 1 when the
         base is at MuJoCo's minimum of two time steps).

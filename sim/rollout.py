@@ -42,7 +42,7 @@ from whipple.linear.conventions import (
 )
 from whipple.linear.parameters import ParameterSet
 from whipple.models.mjcf import BuiltModel, build, build_from_xml
-from whipple.models.profiles import Profile
+from whipple.models.profiles import Profile, get_profile
 
 from .inputs import describe_input, sample_input
 from .kinematics import Geometry, contact_points, observe
@@ -231,8 +231,10 @@ class Simulator:
     ----------
     p : ParameterSet
         The bicycle.
-    profile : str or Profile
-        Numerical settings (:data:`models.profiles.PROFILES`).
+    profile : Profile, str or None
+        Numerical settings: a profile object, a name resolved once by
+        :func:`models.profiles.get_profile`, or ``None`` for the one default
+        (:data:`models.profiles.DEFAULT_PROFILE`).
     warn : bool
         Warn if inertias had to be adjusted for MuJoCo.
     mjcf : str, optional
@@ -243,12 +245,13 @@ class Simulator:
     def __init__(
         self,
         p: ParameterSet,
-        profile: str | Profile = "fast",
+        profile: Profile | str | None = None,
         *,
         warn: bool = True,
         mjcf: str | None = None,
     ):
         self.params = p
+        profile = get_profile(profile)  # a name is resolved here, once; objects go inward
         self.built = (
             build(p, profile, warn=warn) if mjcf is None else build_from_xml(p, mjcf, profile)
         )
@@ -718,7 +721,7 @@ def simulate(
     duration: float,
     perturbation: Perturbation | None = None,
     *,
-    profile: str | Profile = "fast",
+    profile: Profile | str | None = None,
     **kwargs,
 ) -> Rollout:
     """Build the model and run one rollout (see :meth:`Simulator.run`)."""

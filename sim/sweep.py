@@ -13,7 +13,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 from whipple.linear.parameters import ParameterSet
-from whipple.models.profiles import Profile
+from whipple.models.profiles import Profile, get_profile
 
 from .executor import default_workers, open_executor, worker_pool
 from .progress import Progress
@@ -60,7 +60,7 @@ def sweep(
     duration: float,
     start: Perturbation | Callable[[ParameterSet, float], Perturbation] | None = None,
     *,
-    profile: str | Profile = "fast",
+    profile: Profile | str | None = None,
     method: str = "single",
     jobs: int | None = None,
     backend: str | None = None,
@@ -79,7 +79,10 @@ def sweep(
     start : Perturbation or callable, optional
         The same perturbation for every speed, or ``start(p, speed)`` (picklable), e.g.
         :class:`EigenmodeStart`.
-    profile : str or Profile
+    profile : Profile, str or None
+        Numerical settings: a profile object, a name resolved once by
+        :func:`models.profiles.get_profile`, or ``None`` for the one default
+        (:data:`models.profiles.DEFAULT_PROFILE`).
     method : {'single', 'extrapolated'}
         One run per speed, or a Richardson-extrapolated pair (:mod:`sim.richardson`).
     jobs : int, optional
@@ -102,6 +105,7 @@ def sweep(
     """
     if method not in ("single", "extrapolated"):
         raise ValueError(f"method: unknown method {method!r} (single or extrapolated)")
+    profile = get_profile(profile)  # resolved once here; the object goes to every task
     speeds = [float(v) for v in speeds]
     jobs = jobs or default_workers()
     tasks = [(i, p, v, duration, start, profile, method, kwargs) for i, v in enumerate(speeds)]
