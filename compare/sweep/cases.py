@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from whipple.linear.parameters import PARAMETER_NAMES, ParameterSet
+from whipple.models.profiles import DEFAULT_PROFILE
 
 __all__ = ["TASKS", "Case", "cases_for", "random_bicycles"]
 
@@ -49,7 +50,7 @@ class Case:
     values: tuple[float, ...]
     task: str
     speed: float
-    profile: str = "fast"
+    profile: str = DEFAULT_PROFILE
     duration: float = 0.0
 
     @functools.cached_property
@@ -83,7 +84,7 @@ def cases_for(
     speeds: Sequence[float],
     tasks: Sequence[str] = ("linearise",),
     *,
-    profile: str = "fast",
+    profile: str = DEFAULT_PROFILE,
     duration: float = 6.0,
 ) -> list[Case]:
     """All cases of some bicycles at some speeds.
