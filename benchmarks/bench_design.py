@@ -20,7 +20,7 @@ import sys
 import numpy as np
 from timing import best_of
 
-from whipple.linear import papadopoulos as pap
+from whipple.design import papadopoulos as pap
 from whipple.linear.parameters import load
 from whipple.linear.polynomial import coefficients
 from whipple.linear.stability import stable_ranges

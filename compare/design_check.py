@@ -1,6 +1,6 @@
 """MuJoCo checks of optimised and special designs, and of a forced linear response.
 
-Three checks of the design toolkit (:mod:`linear.optimise`, :mod:`linear.steady`) against
+Three checks of the design toolkit (:mod:`design.optimise`, :mod:`design.steady`) against
 the MuJoCo model (:mod:`sim`):
 
 Stability at a speed (:func:`check_speed`)
@@ -27,7 +27,7 @@ Window settings (:data:`CHECK_SETTINGS`)
 
 Forced response (:func:`steer_torque_check`)
     A steer-torque pulse on a bicycle rolling upright; the linear response of
-    :func:`linear.steady.steer_torque_response` (the report's signs converted to
+    :func:`design.steady.steer_torque_response` (the report's signs converted to
     Meijaard's: ``phi = chi``, ``delta = -psi``, ``T_delta = -M_psi``), cross-checked
     by the exact zero-order-hold solution of the state-space form
     (:func:`linear.statespace.state_matrices`), beside the MuJoCo rollout driven by the
@@ -51,9 +51,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from whipple.design.loading import load
+from whipple.design.special import design_path
 from whipple.linear.eigen import eigenvalues
-from whipple.linear.parameters import InertiaWarning, ParameterSet, load
-from whipple.linear.special import design_path
+from whipple.linear.parameters import InertiaWarning, ParameterSet
 from whipple.linear.stability import summary
 
 from .growth import CHECK_SETTINGS, FittedMode, GrowthFit, fit_rollout, max_real, named_modes
@@ -80,9 +81,9 @@ __all__ = [
 
 DESIGN_DIR = Path(__file__).resolve().parents[1] / "docs" / "design"
 
-#: The checked bicycles: short name to a source of :func:`linear.parameters.load`. The
+#: The checked bicycles: short name to a source of :func:`whipple.design.loading.load`. The
 #: designs are the packaged files ``linear/data/designs/NAME.toml``
-#: (:func:`linear.special.design_path`, through importlib.resources), so the table holds
+#: (:func:`design.special.design_path`, through importlib.resources), so the table holds
 #: in an installed wheel as in the source tree.
 DESIGNS: dict[str, str] = {
     "benchmark": "benchmark",
@@ -109,7 +110,7 @@ def load_design(source: str | Path) -> tuple[ParameterSet, list[str]]:
     Parameters
     ----------
     source : str or Path
-        Built-in name or file (see :func:`linear.parameters.load`).
+        Built-in name or file (see :func:`whipple.design.loading.load`).
 
     Returns
     -------

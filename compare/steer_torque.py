@@ -1,7 +1,7 @@
 """Steer-torque response: the linear theory beside a MuJoCo rollout driven by a pulse.
 
 A steer-torque pulse on a bicycle rolling upright; the linear response of
-:func:`whipple.linear.steady.steer_torque_response` (the report's signs converted to
+:func:`whipple.design.steady.steer_torque_response` (the report's signs converted to
 Meijaard's: ``phi = chi``, ``delta = -psi``, ``T_delta = -M_psi``), cross-checked by the
 exact zero-order-hold solution of the state-space form
 (:func:`whipple.linear.statespace.state_matrices`), beside the MuJoCo rollout driven by
@@ -18,9 +18,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 from scipy.linalg import expm
 
+from whipple.design.steady import steer_torque_response
 from whipple.linear.parameters import ParameterSet
 from whipple.linear.statespace import state_matrices
-from whipple.linear.steady import steer_torque_response
 
 if TYPE_CHECKING:
     pass
@@ -67,7 +67,7 @@ def steer_pulse(amplitude: float, width: float, start: float = 0.0) -> Callable[
 def linear_steer_response(
     p: ParameterSet, speed: float, torque: Callable[[float], float], t: np.ndarray
 ) -> dict[str, np.ndarray]:
-    """Linear lean and steer under ``T_delta(t)`` from upright, by :mod:`linear.steady`.
+    """Linear lean and steer under ``T_delta(t)`` from upright, by :mod:`design.steady`.
 
     Parameters
     ----------

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .optimise import Step
-from .sensitivity import SensitivityRow
+from whipple.design.optimise import Step
+from whipple.design.sensitivity import SensitivityRow
 
 __all__ = ["plot_sensitivity", "plot_history", "plot_high_speed"]
 
@@ -17,7 +17,7 @@ def plot_sensitivity(ax, rows: list[SensitivityRow], elasticity: bool = True, ti
     ----------
     ax : matplotlib.axes.Axes
     rows : list of SensitivityRow
-        From :func:`linear.sensitivity.sensitivity` (any level).
+        From :func:`design.sensitivity.sensitivity` (any level).
     elasticity : bool
         Plot elasticities ``(q/v) dv/dq`` (dimensionless, comparable across units;
         missing for a zero parameter); otherwise ``dv/dq`` ((m/s) per unit).
@@ -56,7 +56,7 @@ def plot_history(ax, steps: list[Step], vcap: float | None = None, title: str = 
     ----------
     ax : matplotlib.axes.Axes
     steps : list of Step
-        From :class:`linear.optimise.OptimisationResult`.
+        From :class:`design.optimise.OptimisationResult`.
     vcap : float, optional
         Where to draw an unbounded upper end (m/s).
     title : str
@@ -89,7 +89,7 @@ def plot_high_speed(ax, speeds: np.ndarray, exact: np.ndarray, approx: np.ndarra
     exact : ndarray of complex, shape (n, 4)
         Exact eigenvalues (1/s).
     approx : ndarray of complex, shape (n, 4)
-        :func:`linear.papadopoulos.high_speed_roots` (1/s).
+        :func:`design.papadopoulos.high_speed_roots` (1/s).
     title : str
     """
     ax.plot(speeds, exact.real, "k-", lw=1.2)

@@ -11,8 +11,13 @@ Sources a parameter set can come from:
 * a built-in design: the stem of any ``linear/data/designs/*.toml`` (:func:`builtin_names`);
 * a TOML file with a ``[parameters]`` table and optional ``name``, ``source``, ``doi``;
 * a per-assembly 17-parameter TOML file (``[rear]``, ``[front]``, ``[geometry]``,
-  :mod:`linear.assemblies`) or an F1 physical design (:mod:`linear.design`), converted
-  to the 25 (``source`` says ``converted from ...``; :data:`FILE_KINDS`);
+  :mod:`whipple.design.assemblies`) or an F1 physical design
+  (:mod:`whipple.design.physical`), converted to the 25 (``source`` says
+  ``converted from ...``; :data:`FILE_KINDS`) by the design room's loader,
+  :func:`whipple.design.loading.load` (``whipple.load``), which passes its converter to
+  :func:`load`; :func:`load` alone refuses them with an
+  :class:`~whipple.errors.InputError` naming that loader (the linear theory imports
+  nothing of the design room);
 * a BicycleParameters ``*Benchmark.txt`` file (lines ``IBxx = 0.5296+/-0.0025``, ``lam``
   for lambda); the uncertainties are kept in :attr:`ParameterSet.uncertainties`.
 
@@ -38,12 +43,14 @@ import re
 import sys
 import tomllib
 import warnings
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
 import numpy as np
+
+from whipple.errors import InputError
 
 __all__ = [
     "PARAMETER_NAMES",
@@ -58,6 +65,7 @@ __all__ = [
     "validate",
     "is_massless",
     "file_kind",
+    "Converter",
     "builtin_names",
     "to_toml",
     "template_text",
@@ -84,7 +92,7 @@ UNITS: dict[str, str] = {
 BUILTIN: dict[str, str] = {
     "benchmark": "benchmark.toml",
     "assignment": "assignment.toml",
-    "typical": "typical_design.toml",  # an F1 physical design (linear/design.py)
+    "typical": "typical_design.toml",  # an F1 physical design (design/physical.py)
 }
 
 #: Largest accepted violation of the rigid-body triangle inequality of the rear and
@@ -255,10 +263,14 @@ def _check_body(values: Mapping[str, float], body: str, massless: bool = False) 
         )
 
 
+#: Module prefixes :func:`_caller_level` skips (the loaders of both rooms).
+_LIBRARY = ("whipple.linear.", "whipple.design.")
+
+
 def _caller_level() -> int:
-    """``stacklevel`` that points a warning at the first caller outside :mod:`whipple.linear`."""
+    """``stacklevel`` of a warning: the first caller outside whipple.linear and whipple.design."""
     level, frame = 2, sys._getframe(2)
-    while frame is not None and frame.f_globals.get("__name__", "").startswith("whipple.linear."):
+    while frame is not None and frame.f_globals.get("__name__", "").startswith(_LIBRARY):
         level += 1
         frame = frame.f_back
     return level
@@ -423,15 +435,36 @@ CONVERTED_KINDS: dict[str, str] = {
     "design": "F1 design file",
 }
 
+#: How :func:`load` reads a file of a :data:`CONVERTED_KINDS` kind:
+#: ``convert(doc, kind, origin, default_name) -> ParameterSet`` with ``doc`` the parsed
+#: TOML, ``origin`` the file (or ``built-in 'NAME'``) and ``default_name`` the name of a
+#: set whose file names none. :func:`whipple.design.loading.load` passes its converter.
+Converter = Callable[[dict, str, str, str], ParameterSet]
+
+
+def _refuse_converted(doc: dict, kind: str, origin: str, default_name: str) -> ParameterSet:
+    """The default :data:`Converter`: the linear theory alone reads no 17-parameter or F1 file.
+
+    Raises
+    ------
+    InputError
+        ``"bike: ORIGIN is <kind>; whipple.linear.parameters.load reads ..."``, naming
+        :func:`whipple.design.loading.load` (``whipple.load``).
+    """
+    raise InputError(
+        f"bike: {origin} is {FILE_KINDS[kind][0]}; whipple.linear.parameters.load reads "
+        "benchmark parameter files only: use whipple.design.loading.load (or whipple.load)"
+    )
+
 
 def file_kind(doc: Mapping[str, object]) -> str:
     """What a parsed TOML document is (see :data:`FILE_KINDS`).
 
     ``parameters`` (a ``[parameters]`` table), ``papadopoulos17`` (a ``[papadopoulos]``
-    table: the whole-bicycle totals form of :mod:`linear.papadopoulos`),
+    table: the whole-bicycle totals form of :mod:`design.papadopoulos`),
     ``assemblies17`` (a ``[rear]``, ``[front]`` or ``[geometry]`` table and none of the
-    F1 tables ``frame``, ``fork``, ``rider``, ``extra``: :mod:`linear.assemblies`; it may
-    carry a ``[wheels]`` table), ``design`` (an F1 table: :mod:`linear.design`) or
+    F1 tables ``frame``, ``fork``, ``rider``, ``extra``: :mod:`design.assemblies`; it may
+    carry a ``[wheels]`` table), ``design`` (an F1 table: :mod:`design.physical`) or
     ``unknown``.
     """
     if isinstance(doc.get("parameters"), dict):
@@ -460,21 +493,21 @@ def check_file_kind(doc: Mapping[str, object], origin: str, want: str, option: s
     raise ParameterError(f"{option}: {origin} is {what}, not {FILE_KINDS[want][0]}; {command}")
 
 
-def _builtin_values(name: str) -> dict[str, float] | None:
+def _builtin_values(name: str, convert: Converter) -> dict[str, float] | None:
     if name not in BUILTIN and name not in _design_files():
         return None
     with warnings.catch_warnings():  # the built-in's own warnings are not this file's
         warnings.simplefilter("ignore")
         try:
-            return _load_builtin(name).values
-        except ParameterError:
+            return _load_builtin(name, convert).values
+        except (ParameterError, InputError):  # InputError: a built-in convert refuses
             return None
 
 
-def _with_provenance(p: ParameterSet, origin: str) -> ParameterSet:
+def _with_provenance(p: ParameterSet, origin: str, convert: Converter) -> ParameterSet:
     """Mark a file's set with its file; a built-in's name on other values is marked."""
     source, name, doi = p.source, p.name, p.doi
-    builtin = _builtin_values(p.name)
+    builtin = _builtin_values(p.name, convert)
     if builtin is not None and builtin != p.values:
         name = f"{p.name} (modified)"
         differ = f"values differ from the built-in '{p.name}'"
@@ -524,11 +557,11 @@ def read_toml(path: str | Path, option: str = "bike") -> dict:
     return parse_toml(text, key, option)
 
 
-def _from_toml_text(text: str, origin: str, default_name: str) -> ParameterSet:
+def _from_toml_text(text: str, origin: str, default_name: str, convert: Converter) -> ParameterSet:
     doc = parse_toml(text, origin)
     kind = file_kind(doc)
     if kind in CONVERTED_KINDS:
-        return _converted(doc, kind, origin, default_name)
+        return convert(doc, kind, origin, default_name)
     check_file_kind(doc, origin, "parameters", "bike")
     table = doc.get("parameters")
     if not isinstance(table, dict):
@@ -545,34 +578,6 @@ def _from_toml_text(text: str, origin: str, default_name: str) -> ParameterSet:
         name=meta["name"] or default_name,
         source=meta["source"] or origin,
         doi=meta["doi"],
-    )
-
-
-def _converted(doc: dict, kind: str, origin: str, default_name: str) -> ParameterSet:
-    """The 25 parameters of a per-assembly 17-parameter file or an F1 design."""
-    level = CONVERTED_KINDS[kind]
-    if kind == "assemblies17":
-        from . import assemblies
-
-        a = assemblies.from_document(doc, origin, default_name)
-        p = assemblies.to_parameter_set(a, warn_defaults=True)
-        given = f": {a.source}" if a.source and a.source != origin else ""
-    else:
-        from .design import design_to_parameters
-
-        p = design_to_parameters(doc)
-        raw = doc.get("source")
-        given = f": {raw}" if isinstance(raw, str) and raw else ""
-        if not isinstance(doc.get("name"), str):
-            p = ParameterSet(
-                values=p.values, name=default_name, source=p.source, linear_only=p.linear_only
-            )
-    return ParameterSet(
-        values=p.values,
-        name=p.name,
-        source=f"converted from {level} {origin}{given}",
-        doi="",
-        linear_only=p.linear_only,
     )
 
 
@@ -643,15 +648,15 @@ def builtin_names() -> list[str]:
     return [*BUILTIN, *_design_files()]
 
 
-def _load_builtin(key: str) -> ParameterSet:
+def _load_builtin(key: str, convert: Converter = _refuse_converted) -> ParameterSet:
     if key in BUILTIN:
         text = resources.files("whipple.linear").joinpath("data", BUILTIN[key]).read_text("utf-8")
     else:
         text = _design_files()[key].read_text("utf-8")
-    return _from_toml_text(text, f"built-in '{key}'", key)
+    return _from_toml_text(text, f"built-in '{key}'", key, convert)
 
 
-def load(spec: str | Path) -> ParameterSet:
+def load(spec: str | Path, *, convert: Converter | None = None) -> ParameterSet:
     """Load a parameter set by built-in name or from a file.
 
     Parameters
@@ -660,9 +665,14 @@ def load(spec: str | Path) -> ParameterSet:
         A built-in name (:func:`builtin_names`: ``benchmark``, ``assignment`` and the
         stem of each file in ``linear/data/designs/``), a ``.toml`` file or a
         BicycleParameters ``.txt`` file. A ``.toml`` file may be a benchmark parameter
-        file, a per-assembly 17-parameter file (:mod:`linear.assemblies`) or an F1
-        physical design (:mod:`linear.design`); the last two are converted to the 25
-        parameters, and the set's ``source`` says from which level.
+        file or, with ``convert``, a per-assembly 17-parameter file
+        (:mod:`whipple.design.assemblies`) or an F1 physical design
+        (:mod:`whipple.design.physical`).
+    convert : Converter, optional
+        How to read a file (or built-in) of a :data:`CONVERTED_KINDS` kind. Left out,
+        such a file is refused; :func:`whipple.design.loading.load` (``whipple.load``)
+        passes the design room's converter, which converts it to the 25 parameters with
+        a ``source`` that says from which level.
 
     Returns
     -------
@@ -675,20 +685,22 @@ def load(spec: str | Path) -> ParameterSet:
         directory or a file of another kind (the whole-bicycle ``[papadopoulos]`` file,
         which only ``whipple design coefficients`` takes), the file cannot be read or
         parsed, or the parameters are invalid.
+    InputError
+        Without ``convert``, for a per-assembly 17-parameter file or an F1 design (the
+        message names :func:`whipple.design.loading.load`).
 
     Warns
     -----
     InertiaWarning
         For a frame inertia within the triangle-inequality tolerance.
-    linear.assemblies.DefaultWheelsWarning
-        For a per-assembly 17-parameter file without wheel radii (defaults used).
     """
+    convert = _refuse_converted if convert is None else convert
     key = str(spec)
     if key in BUILTIN:
-        return _load_builtin(key)
+        return _load_builtin(key, convert)
     path = Path(key)
     if key in _design_files() and not path.exists():
-        return _load_builtin(key)
+        return _load_builtin(key, convert)
     names = ", ".join(builtin_names())
     if path.is_dir():
         raise ParameterError(
@@ -704,9 +716,9 @@ def load(spec: str | Path) -> ParameterSet:
     except (OSError, UnicodeDecodeError) as exc:
         raise ParameterError(f"bike: cannot read {key} ({exc})") from None
     if path.suffix.lower() == ".toml":
-        return _with_provenance(_from_toml_text(text, key, path.stem), key)
+        return _with_provenance(_from_toml_text(text, key, path.stem, convert), key, convert)
     if path.suffix.lower() == ".txt":
-        return _with_provenance(_from_bp_text(text, key, path.stem), key)
+        return _with_provenance(_from_bp_text(text, key, path.stem), key, convert)
     raise ParameterError(f"bike: {key} must be a .toml file or a BicycleParameters .txt file")
 
 

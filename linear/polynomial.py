@@ -9,7 +9,7 @@
 The ``v^4`` term of ``E`` is ``det K2``, which vanishes identically because the first
 column of ``K2`` is zero (Meijaard 2007, eq. A28). All functions broadcast over bicycles.
 
-Steer devices (:mod:`linear.steer_devices`)
+Steer devices (:mod:`design.steer_devices`)
     A steer spring ``K`` (N m/rad) and damper ``C`` (N m s/rad) make the equations
     ``M q'' + (v C1 + Cd) q' + (g K0 + v^2 K2 + Kd) q = f`` with ``Kd = diag(0, K)``,
     ``Cd = diag(0, C)``. The spring keeps the forms above (it changes ``c0`` by

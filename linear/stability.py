@@ -14,7 +14,7 @@ crosses the imaginary axis); ``E = 0`` is a real root crossing zero (capsize at 
 upper end for a standard bicycle). Everything is vectorised over bicycles.
 
 General coefficients (steer damper)
-    With a steer damper (:mod:`linear.steer_devices`) ``B`` gains a constant term and
+    With a steer damper (:mod:`design.steer_devices`) ``B`` gains a constant term and
     ``D`` a constant (and in general ``C`` a linear, ``D`` a quadratic) term, so the tests
     are no polynomials in ``u``. :func:`general_ranges` treats ``A, B, C, D, E`` and
     ``H = B C D - A D^2 - B^2 E`` (``= RH B D``, zero where the report's ``RH`` is) as
@@ -531,7 +531,7 @@ class StabilitySummary:
     capsize_destabilising : list of float
         Those of ``capsize_speeds`` where ``E`` turns negative with rising speed.
     steer_spring, steer_damper : float
-        The steer devices included (N m/rad, N m s/rad; :mod:`linear.steer_devices`).
+        The steer devices included (N m/rad, N m s/rad; :mod:`design.steer_devices`).
     end_crossings : list of (str or None, str or None)
         What happens at each end of each stable range with rising speed (keys of
         :data:`CROSSINGS`, :func:`crossing`; ``None`` for no end).

@@ -1,7 +1,7 @@
 """Plots of the section V / Appendix B studies; each draws on a Matplotlib ``ax``.
 
-Every function takes the computed results (from :mod:`linear.steady` and
-:mod:`linear.disturbances`) and an optional ``ax`` (a new figure's axes when ``None``)
+Every function takes the computed results (from :mod:`design.steady` and
+:mod:`design.disturbances`) and an optional ``ax`` (a new figure's axes when ``None``)
 and returns the axes; none computes dynamics itself.
 """
 
@@ -49,7 +49,7 @@ def plot_steady_turning(
     speed : ndarray
         m/s.
     turning : mapping
-        From :func:`linear.steady.steady_turning`.
+        From :func:`design.steady.steady_turning`.
     capsize : sequence of float
         Speeds where ``det K = 0`` (m/s), drawn as dotted lines.
     """
@@ -70,7 +70,7 @@ def plot_moment_response(resp, ax=None):
 
     Parameters
     ----------
-    resp : linear.steady.MomentResponse
+    resp : design.steady.MomentResponse
     """
     ax = _ax(ax)
     h = resp.history
@@ -100,7 +100,7 @@ def plot_fixed_lines(
     Parameters
     ----------
     lines : mapping
-        From :func:`linear.disturbances.fixed_lines`.
+        From :func:`design.disturbances.fixed_lines`.
     points : mapping, optional
         ``{"front": (y, z), "rear": (y, z)}`` force points (m).
     """
@@ -216,7 +216,7 @@ def plot_lean_steer_gains(speed: np.ndarray, gains: Sequence, gain: float | None
     speed : ndarray
         m/s.
     gains : sequence
-        From :func:`linear.disturbances.lean_steer_gains`.
+        From :func:`design.disturbances.lean_steer_gains`.
     gain : float, optional
         The chosen gain, drawn as a line.
     """

@@ -9,10 +9,10 @@ First order (linear propagation)
     ``R`` vanishes) and the capsize speed (its upper end, where ``E`` vanishes) are roots
     of polynomials in ``u = v^2`` whose coefficients are closed-form functions of the
     parameters; their exact derivatives come from implicit differentiation
-    (:func:`linear.sensitivity.end_gradients`). An eigenvalue ``s`` is a simple root of
+    (:func:`design.sensitivity.end_gradients`). An eigenvalue ``s`` is a simple root of
     the characteristic polynomial ``P(s; p) = A s^4 + B s^3 + C s^2 + D s + E``, so
     ``ds/dp = -(dP/dp)(s) / P'(s)``, with the derivatives of the coefficients by
-    complex-step differentiation of :func:`linear.papadopoulos.coefficients` (exact to
+    complex-step differentiation of :func:`design.papadopoulos.coefficients` (exact to
     rounding). Then ``std = sqrt(g^T Sigma g)`` and the 95 % interval is
     ``nominal +- 1.96 std``. The real and imaginary parts of an eigenvalue get their own
     standard deviations; at a double root (the bifurcation, where two real roots meet)
@@ -49,12 +49,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import papadopoulos as pap
+from whipple.design import papadopoulos as pap
+from whipple.design.sensitivity import end_gradients
+
 from .bicycleparameters import MeasuredBicycle
 from .eigen import MODE_NAMES, eigenvalues, quartic_roots
 from .parameters import PARAMETER_NAMES, ParameterSet
 from .polynomial import StabilityCoefficients, coefficients
-from .sensitivity import end_gradients
 from .stability import TESTS, stable_ranges
 
 __all__ = [

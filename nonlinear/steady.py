@@ -8,7 +8,7 @@ Newton's method on the exact equations, with Jacobians by complex step:
 
 * :func:`steady_turn` - for a given speed and lean, the steer and the steer torque that
   hold the turn (no lean torque): the family that tends, at small lean, to the balanced
-  turn of linear theory (:func:`whipple.linear.steady.steady_turn_torque`).
+  turn of linear theory (:func:`whipple.design.steady.steady_turn_torque`).
 * :func:`hands_free_turn` - for a given lean, the speed and steer of a hands-free turn
   (both torques zero), the circular motions of Basu-Mandal et al. (2007); at small lean
   they tend to linear theory's zero-stiffness speed ``det(g K0 + v^2 K2) = 0``.
@@ -129,7 +129,7 @@ def linear_limit(p: ParameterSet, speed: float) -> dict[str, float]:
 
     From ``(g K0 + v^2 K2) [phi, delta] = [0, T_delta]``: ``phi / delta = -K_12 / K_11``
     and ``T_delta / delta = K_22 - K_21 K_12 / K_11``, which is
-    :func:`whipple.linear.steady.steady_turn_torque` with its steer-left sign undone.
+    :func:`whipple.design.steady.steady_turn_torque` with its steer-left sign undone.
 
     Returns
     -------

@@ -1,4 +1,4 @@
-"""Papadopoulos's per-assembly 17 defining parameters (linear/assemblies.py), issue 13.
+"""Papadopoulos's per-assembly 17 defining parameters (design/assemblies.py), issue 13.
 
 Report: Papadopoulos 1987, Appendix A, footnote ("Seventeen parameters are used to define
 the bicycle mechanically: The front and rear assemblies each need 7 quantities ... In
@@ -17,14 +17,14 @@ import numpy as np
 import pytest
 
 from tests.cli_helpers import run
-from whipple.linear import assemblies as A
-from whipple.linear import papadopoulos as pap
+from whipple.design import assemblies as A
+from whipple.design import papadopoulos as pap
+from whipple.design.loading import convert, load, load_assemblies
 from whipple.linear.canonical import canonical
 from whipple.linear.parameters import (
     PARAMETER_NAMES,
     ParameterError,
     file_kind,
-    load,
 )
 from whipple.linear.stability import stable_ranges
 
@@ -70,7 +70,7 @@ def test_25_file_25_round_trip(tmp_path, name):
     )
     _assert_25_equal(p, back, a)
     # The file is read back exactly (repr floats), wheels included.
-    again = A.load(f)
+    again = load_assemblies(f)
     assert again.values == a.values and again.wheels == a.wheels
     # Measured (benchmark): max plain relative error 2.8e-15 on IHzz = 0.00708 kg m^2,
     # i.e. 1.2e-16 of the front assembly's F_zz = 0.172 kg m^2 it is taken from.
@@ -136,7 +136,7 @@ def test_canonical_matrices_do_not_depend_on_the_wheel_split(name):
     p = load(name)
     a = A.from_parameter_set(p)
     ref = _matrices(p)
-    # Independent: the report's Appendix A equations (linear.papadopoulos) of the totals.
+    # Independent: the report's Appendix A equations (design.papadopoulos) of the totals.
     appendix = pap.to_canonical(A.to_papadopoulos17(a))
     for x, y in zip(ref, (appendix.M, appendix.C1, appendix.K0, appendix.K2), strict=True):
         assert np.allclose(x, y, rtol=0, atol=1e-12 * np.abs(x).max())
@@ -239,10 +239,32 @@ def test_file_kinds_are_told_apart(tmp_path):
     # An F1 design reader refuses it, saying what it is and what takes it.
     f = tmp_path / "b17.toml"
     f.write_text(A.to_toml(a))
-    from whipple.linear.design import load_design
+    from whipple.design.physical import load_design
 
     with pytest.raises(ParameterError, match=r"is a per-assembly 17-parameter .* --bike takes"):
         load_design(f)
+
+
+def test_linear_loader_refuses_17_and_f1_naming_the_design_loader():
+    """The linear theory imports nothing of the design room: its loader reads the 25 only."""
+    import whipple
+    from whipple.errors import InputError
+    from whipple.linear import parameters as P
+
+    for spec, what in (
+        (TEMPLATE17, "a per-assembly 17-parameter"),
+        (TYPICAL, "an F1 physical design"),
+        ("skate", "a per-assembly 17-parameter"),
+        ("typical", "an F1 physical design"),
+    ):
+        with pytest.raises(InputError) as info:
+            P.load(spec)
+        message = str(info.value)
+        assert "\n" not in message and f"is {what}" in message
+        assert "use whipple.design.loading.load (or whipple.load)" in message
+        assert load(spec).values == whipple.load(spec).values  # the design room reads it
+    assert P.load("benchmark").values == load("benchmark").values
+    assert P.load(TEMPLATE17, convert=convert).values == load(TEMPLATE17).values
 
 
 def test_design_params_refuses_a_17_file_in_one_line(capsys, tmp_path):
@@ -320,7 +342,7 @@ def test_editing_one_entry_alone_is_accepted_and_moves_the_range(capsys, tmp_pat
     f = tmp_path / "edited.toml"
     f.write_text(_edit(TEMPLATE17.read_text(), key, value))
     new = _range(capsys, f)
-    a = A.load(f)
+    a = load_assemblies(f)
     assert a[key] == value
     # Independent: the report's closed-form coefficients (Appendix C) of the totals.
     r = stable_ranges(pap.coefficients(A.to_papadopoulos17(a)))
@@ -340,7 +362,7 @@ def test_editing_one_entry_alone_is_accepted_and_moves_the_range(capsys, tmp_pat
 @pytest.fixture
 def sources(tmp_path):
     """(17 file, its 25 source) and (F1 file, its 25 source), as files."""
-    from whipple.linear.design import design_from_file, parameters_to_toml
+    from whipple.design.physical import design_from_file, parameters_to_toml
 
     bench = load("benchmark")
     f17 = tmp_path / "bench17.toml"
@@ -448,8 +470,8 @@ def test_file_without_wheels_warns_and_the_cli_shows_one_line(capsys, tmp_path):
 
 def _skate_values() -> dict:
     """The skate bicycle of Fig. 3a per assembly (two 40 kg lumps, massless front, no
-    gyros, lambda = 0.02 rad, c_f = 0.05 m, c_w = 1 m): :func:`linear.special.skate_assemblies`."""
-    from whipple.linear.special import skate_assemblies
+    gyros, lambda = 0.02 rad, c_f = 0.05 m, c_w = 1 m): :func:`design.special.skate_assemblies`."""
+    from whipple.design.special import skate_assemblies
 
     return skate_assemblies()
 

@@ -25,7 +25,7 @@ def test_stability_json_benchmark(capsys, meijaard2007):
 
 
 def test_stability_json_nowhere_stable(capsys, tmp_path):
-    from whipple.linear.parameters import load
+    from whipple.design.loading import load
 
     f = tmp_path / "neg.toml"
     lines = ["[parameters]"] + [f"{k} = {v!r}" for k, v in load("benchmark").values.items()]
@@ -395,8 +395,8 @@ def test_all_missing_and_unknown_keys_in_one_line(capsys, tmp_path):
     ],
 )
 def test_wrong_kind_of_file_says_what_it_is(capsys, tmp_path, monkeypatch, argv, message):
-    from whipple.linear import papadopoulos as pap
-    from whipple.linear.parameters import load
+    from whipple.design import papadopoulos as pap
+    from whipple.design.loading import load
 
     p17 = tmp_path / "q.toml"
     p17.write_text(pap.to_toml(pap.from_parameter_set(load("benchmark"))))
@@ -436,7 +436,7 @@ def test_template_is_complete_commented_and_loads_back(capsys, tmp_path):
 
 
 def test_modified_builtin_gets_provenance_from_its_file(capsys, tmp_path):
-    from whipple.linear.parameters import load
+    from whipple.design.loading import load
 
     f = _bike_file(tmp_path, "mine.toml", mB=90.0)  # keeps name = "benchmark"
     p = load(f)
@@ -475,8 +475,8 @@ def test_negative_speeds_refused(capsys, tmp_path, monkeypatch, argv):
 
 
 def test_matrices_json_and_text(capsys, meijaard2007):
+    from whipple.design.loading import load
     from whipple.linear.canonical import canonical
-    from whipple.linear.parameters import load
     from whipple.linear.statespace import state_matrices
 
     code, out, _ = run(capsys, "matrices", "--bike", "benchmark", "--speed", "5", "--json")
@@ -494,7 +494,7 @@ def test_matrices_json_and_text(capsys, meijaard2007):
 
 
 def test_eig_json_eigenvectors(capsys):
-    from whipple.linear.parameters import load
+    from whipple.design.loading import load
     from whipple.linear.statespace import state_matrices
 
     _, out, _ = run(capsys, "eig", "--bike", "benchmark", "--speeds", "0:10:6", "--json")
@@ -620,8 +620,8 @@ def test_design_coefficients_reports_the_input_level_and_both_17_forms(capsys, t
     """
     import tomllib
 
-    from whipple.linear import papadopoulos as pap
-    from whipple.linear.parameters import load
+    from whipple.design import papadopoulos as pap
+    from whipple.design.loading import load
 
     def report(bike):
         code, out, err = run(capsys, "design", "coefficients", "--bike", bike, "--out", "-")
@@ -664,7 +664,7 @@ def test_plot_geometry_of_a_massless_front_draws_no_front_mass_centre(capsys, tm
     import matplotlib
 
     matplotlib.use("Agg")
-    from whipple.linear.parameters import load
+    from whipple.design.loading import load
     from whipple.pictures.geometry import body_ellipses, plot_geometry
 
     out = tmp_path / "skate.png"

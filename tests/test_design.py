@@ -14,17 +14,17 @@ import pytest
 
 from whipple.cli import _Parser
 from whipple.cli.design import add_design_parser
-from whipple.linear import assemblies
-from whipple.linear import papadopoulos as pap
-from whipple.linear.design import (
+from whipple.design import papadopoulos as pap
+from whipple.design.loading import load, load_assemblies
+from whipple.design.physical import (
     Body,
     combine,
     design_to_parameters,
     typical_design,
     wheel_inertia,
 )
-from whipple.linear.parameters import InertiaWarning, ParameterError, file_kind, load
-from whipple.linear.sensitivity import range_ends
+from whipple.design.sensitivity import range_ends
+from whipple.linear.parameters import InertiaWarning, ParameterError, file_kind
 
 
 def benchmark_f1() -> dict:
@@ -127,7 +127,7 @@ def test_cli_chain_f1_f2_fco(tmp_path, capsys):
     assert run(["design", "params", "--design", "typical", "--out", str(f2)]) == 0
     p = load(f2)  # readable by linear.parameters.load
     assert p.values == typical_design().values
-    q = assemblies.load(tmp_path / "F2_p17.toml")  # the per-assembly 17 (report, App. A)
+    q = load_assemblies(tmp_path / "F2_p17.toml")  # the per-assembly 17 (report, App. A)
     assert q.values["m_r"] + q.values["m_f"] == pytest.approx(
         p["mR"] + p["mB"] + p["mH"] + p["mF"], rel=1e-13
     )
@@ -281,7 +281,7 @@ _WHEEL_EXPECTED = (
 )
 def test_unknown_keys_in_every_table_are_refused(tmp_path, capsys, old, new, message):
     from whipple.cli import main
-    from whipple.linear.design import load_design
+    from whipple.design.physical import load_design
 
     text = TYPICAL_F1.read_text()
     assert text.count(old) == 1
@@ -335,7 +335,7 @@ def test_direct_table_readers_check_their_keys():
         wheel_inertia({"radius": 0.35, "rim_mass": 0.5, "spoke_mass": 0.3})
     with pytest.raises(ParameterError, match=r"^parameter 'wheel.inertia': missing"):
         wheel_inertia({"radius": 0.35, "mass": 2.0})  # mass alone is not a tyre/rim wheel
-    from whipple.linear.design import rider_body
+    from whipple.design.physical import rider_body
 
     with pytest.raises(ParameterError, match=r"^parameter 'rider.hip_point': unknown key"):
         rider_body({"mass": 70.0, "hip_point": [0.3, 1.0]})
@@ -370,7 +370,7 @@ def _repo_f1_files() -> list[Path]:
 
 
 def test_every_f1_file_in_the_repo_still_loads():
-    from whipple.linear.design import design_from_file
+    from whipple.design.physical import design_from_file
 
     files = _repo_f1_files()
     assert TYPICAL_F1 in files
@@ -390,9 +390,9 @@ def test_skate_sensitivity_is_the_closed_form_derivative():
     # Independent check: the report's closed-form coefficients (Appendix C) of the
     # whole-bicycle totals, which do not depend on any wheel/frame split; the low end by
     # central differences in S_f there is -0.4228415 (m/s)/(kg m).
-    from whipple.linear import assemblies as A
-    from whipple.linear.parameterisation import resolve
-    from whipple.linear.sensitivity import sensitivity_table
+    from whipple.design import assemblies as A
+    from whipple.design.parameterisation import resolve
+    from whipple.design.sensitivity import sensitivity_table
     from whipple.linear.stability import stable_ranges
 
     lv = resolve("skate")
@@ -414,6 +414,6 @@ def test_skate_sensitivity_is_the_closed_form_derivative():
     assert rows["m_f"].fd_ok()
     # The one-sided finite difference is the closed-form derivative ...
     assert rows["S_f"].fd_low == pytest.approx(closed, rel=1e-6)
-    # ... and so is the exact column, taken through the totals (linear.assemblies.totals),
+    # ... and so is the exact column, taken through the totals (design.assemblies.totals),
     # which no wheel/frame split enters (it was 6.5e-4 off through the 25).
     assert rows["S_f"].d_low == pytest.approx(closed, rel=1e-6)

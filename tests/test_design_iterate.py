@@ -21,24 +21,25 @@ import pytest
 
 from tests.cli_helpers import run, strict_json
 from whipple.cli import main
-from whipple.linear.design import design_to_parameters, load_design
-from whipple.linear.optimise import (
+from whipple.design.loading import load, load_assemblies
+from whipple.design.optimise import (
     OBJECTIVES,
     load_config,
     optimise,
     parse_vary,
     resolve_bounds,
 )
-from whipple.linear.parameterisation import design_to_toml, resolve
-from whipple.linear.parameters import file_kind, load
-from whipple.linear.sensitivity import range_ends
+from whipple.design.parameterisation import design_to_toml, resolve
+from whipple.design.physical import design_to_parameters, load_design
+from whipple.design.sensitivity import range_ends
+from whipple.linear.parameters import file_kind
 
 BENCH_LOW, BENCH_HIGH = 4.29238253634111, 6.02426201538837
 
 
 @pytest.fixture(scope="module")
 def file17(tmp_path_factory):
-    from whipple.linear import assemblies as asm
+    from whipple.design import assemblies as asm
 
     path = tmp_path_factory.mktemp("p17") / "bench17.toml"
     path.write_text(asm.to_toml(asm.from_parameter_set(load("benchmark"))))
@@ -230,10 +231,10 @@ def test_cli_optimise_writes_its_level(capsys, tmp_path, file17, level):
         assert kind == "parameters"
         p = load(best)
     elif level == "assemblies17":
-        from whipple.linear import assemblies as asm
+        from whipple.design import assemblies as asm
 
         assert kind == "assemblies17"
-        p = asm.to_parameter_set(asm.load(best))
+        p = asm.to_parameter_set(load_assemblies(best))
     else:
         assert kind == "design"
         p = design_to_parameters(load_design(best))
@@ -279,7 +280,7 @@ def test_cli_optimise_bad_input_is_one_line_exit_2(capsys, tmp_path, extra, mess
 
 
 def test_cli_refuses_the_whole_bicycle_17_file(capsys, tmp_path):
-    from whipple.linear import papadopoulos as pap
+    from whipple.design import papadopoulos as pap
 
     old = tmp_path / "old17.toml"
     old.write_text(pap.to_toml(pap.from_parameter_set(load("benchmark"))))
@@ -359,7 +360,7 @@ def test_sensitivity_beyond_physical_limit_warns_flags_and_summarises_fd(capsys)
 def test_gyro_free_derivatives_are_right_the_small_step_differences_are_noise():
     # The exact d high/dq of w and c against central differences with growing steps:
     # the 1e-6 step gives noise (d3, e2 ~ 1e-10 set the ends), 1e-2 agrees within 2 %.
-    from whipple.linear.sensitivity import sensitivity_table
+    from whipple.design.sensitivity import sensitivity_table
 
     lv = resolve("benchmark_gyro_free", None)
     big = sensitivity_table(lv, names=("w", "c"), rel_step=1e-2)
@@ -493,7 +494,7 @@ def test_optimise_never_returns_a_design_without_the_range_gyro_free(capsys, tmp
     # so the start's widen objective is +1438394.9; the old fixed penalty 1000 for a
     # design nowhere stable was lower, and the optimiser returned such a design. Now a
     # design with the range always beats one without, and the search improves the start.
-    from whipple.linear.optimise import Step
+    from whipple.design.optimise import Step
 
     start_low = _coeff_ranges("benchmark_gyro_free")[0][0]
     assert start_low > 1e6

@@ -89,7 +89,7 @@ def test_steer_torque_pulse_matches_the_linear_response(pair) -> None:
     st = steer_torque_check(bench, 5.0, amplitude=0.1, width=0.5, duration=4.0, profile="fast")
     # The torque MuJoCo applied is the pulse.
     assert np.all(st.torque[st.t < 0.499] == 0.1) and np.all(st.torque[st.t > 0.501] == 0.0)
-    # linear.steady (DOP853) and the exact zero-order-hold state-space solution agree.
+    # design.steady (DOP853) and the exact zero-order-hold state-space solution agree.
     for ch in ("roll", "steer"):
         assert st.relative_difference(ch, "zoh") < 1e-6
     # Counter-steering: a right steer torque steers right first and leans the bicycle left.

@@ -19,9 +19,8 @@ from scipy.spatial.transform import Rotation
 
 from tests.cli_helpers import run, strict_json
 from whipple.cli import main
-from whipple.linear import papadopoulos as pap
-from whipple.linear.canonical import canonical
-from whipple.linear.disturbances import (
+from whipple.design import papadopoulos as pap
+from whipple.design.disturbances import (
     default_points,
     fixed_lines,
     lean_steer,
@@ -32,8 +31,8 @@ from whipple.linear.disturbances import (
     sidewind,
     skateboard,
 )
-from whipple.linear.parameters import load
-from whipple.linear.steady import (
+from whipple.design.loading import load
+from whipple.design.steady import (
     as_p17,
     assemblies,
     constant_moment_response,
@@ -46,6 +45,7 @@ from whipple.linear.steady import (
     tricycle_ranges,
     tricycle_torque,
 )
+from whipple.linear.canonical import canonical
 
 S = np.diag([1.0, -1.0])
 
@@ -1023,8 +1023,8 @@ def test_gyro_free_capsize_speed_agrees_with_stability(capsys):
     # (closed form, Appendix C); `whipple stability` finds the capsize speed 3328823 m/s
     # from Meijaard's canonical matrices (whose e2 cancels to 3-4 digits). `design steady`
     # keeps the term: zero at 3327198 m/s (0.05 % apart), flagged beyond the 100 m/s limit.
+    from whipple.design.steady import det_k_is_zero
     from whipple.linear.stability import PHYSICAL_SPEED_LIMIT
-    from whipple.linear.steady import det_k_is_zero
 
     p = load("benchmark_gyro_free")
     _, out, _ = _run(

@@ -762,7 +762,7 @@ def test_accurate_start_has_no_transient(bench) -> None:
 
 def test_massless_bicycle_is_refused_by_the_nonlinear_models_in_one_line():
     """The skate bicycle (Papadopoulos 1987 Fig. 3a: m_f = 0, no spin) is linear only."""
-    from whipple.linear.parameters import load
+    from whipple.design.loading import load
     from whipple.models.mjcf import build
     from whipple.nonlinear.model import Whipple
 

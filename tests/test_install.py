@@ -32,7 +32,7 @@ import pytest
 pytestmark = pytest.mark.slow
 
 ROOT = Path(__file__).parents[1]
-FOLDERS = ("linear", "sim", "models", "compare", "pictures", "nonlinear")
+FOLDERS = ("linear", "design", "sim", "models", "compare", "pictures", "nonlinear")
 USER_MODULES = ("models", "linear", "sim", "compare")
 # Lines of a build log that come from the project's own configuration.
 _CONFIG_WARNING = re.compile(
@@ -171,6 +171,6 @@ def test_repository_folders_are_not_importable_after_install(venv, tmp_path):
         f"found = [n for n in {FOLDERS!r} if importlib.util.find_spec(n) is not None]\n"
         "assert not found, found\n"
         "import whipple.linear, whipple.sim, whipple.models, whipple.compare\n"
-        "import whipple.pictures, whipple.nonlinear, whipple.cli\n"
+        "import whipple.pictures, whipple.nonlinear, whipple.design, whipple.cli\n"
     )
     _sh(py, "-c", code, cwd=tmp_path, env=_clean_env())

@@ -20,9 +20,9 @@ import pytest
 
 from tests.conftest import load_reference
 from whipple.compare.fit import fit_weave
+from whipple.design.steady import steady_turn_torque
 from whipple.linear.canonical import canonical
 from whipple.linear.parameters import InertiaWarning, ParameterError, from_mapping, load
-from whipple.linear.steady import steady_turn_torque
 from whipple.nonlinear import ConstraintError, SolverError, Whipple, simulate
 from whipple.nonlinear import basu_mandal as bm
 from whipple.nonlinear.linearize import canonical_matrices, state_matrix
@@ -326,7 +326,7 @@ def test_small_rollouts_fit_the_linear_weave(bench, speed):
 def test_steady_turns_tend_to_the_linear_balanced_turn(bench):
     # The steer-torque family at 5 m/s (Basu-Mandal et al. 2007's steady circular
     # motions with a steer torque): lean per steer, steer torque per steer and yaw rate
-    # per steer tend to linear theory (whipple.linear.steady, steer-left sign undone) with
+    # per steer tend to linear theory (whipple.design.steady, steer-left sign undone) with
     # an error of order 6 roll^2: within 1e-6 relative at 1e-4 rad, 1e-3 at 0.01 rad.
     v = 5.0
     lim = linear_limit(bench, v)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from whipple.linear import papadopoulos as pap
+from whipple.design import papadopoulos as pap
 from whipple.linear.canonical import CanonicalMatrices, canonical
 from whipple.linear.eigen import eigenvalues
 from whipple.linear.parameters import ParameterError, load
@@ -286,8 +286,8 @@ def test_skate_bicycle_is_stable_up_to_infinite_speed():
 
 
 def skate_values() -> dict[str, float]:
-    """The skate bicycle of the docs (17-parameter totals): :func:`linear.special.skate`."""
-    from whipple.linear.special import skate
+    """The skate bicycle of the docs (17-parameter totals): :func:`design.special.skate`."""
+    from whipple.design.special import skate
 
     return skate()
 

@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from tests.cli_helpers import run, strict_json
-from whipple.linear import papadopoulos as pap
+from whipple.design import papadopoulos as pap
 from whipple.linear.canonical import canonical
 from whipple.linear.parameters import load, to_toml
 
@@ -196,7 +196,7 @@ def test_stability_json_keeps_its_old_keys(capsys):
 
 
 def _lapack(p, v: float) -> np.ndarray:
-    from whipple.linear import steer_devices as sd
+    from whipple.design import steer_devices as sd
 
     return np.linalg.eigvals(sd.state_matrix(p, v, sd.SteerDevices()))
 

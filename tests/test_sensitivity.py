@@ -18,10 +18,10 @@ import numpy as np
 import pytest
 
 from tests.test_design import benchmark_f1
-from whipple.linear.optimise import DEFAULT_BOUNDS, optimise, search_self_stable
-from whipple.linear.parameterisation import benchmark_level, design_level, resolve
+from whipple.design.optimise import DEFAULT_BOUNDS, optimise, search_self_stable
+from whipple.design.parameterisation import benchmark_level, design_level, resolve
+from whipple.design.sensitivity import range_ends, sensitivity, sensitivity_table, to_csv
 from whipple.linear.parameters import PARAMETER_NAMES, load
-from whipple.linear.sensitivity import range_ends, sensitivity, sensitivity_table, to_csv
 
 LENGTHS = ("w", "c", "rR", "rF", "xB", "zB", "xH", "zH")
 MASSES = ("mR", "mB", "mH", "mF")
@@ -29,13 +29,13 @@ ENDS = ("low", "high", "width")
 
 
 def assemblies(name: str = "benchmark"):
-    from whipple.linear import assemblies as asm
+    from whipple.design import assemblies as asm
 
     return asm.from_parameter_set(load(name))
 
 
 def level17(name: str = "benchmark"):
-    from whipple.linear.parameterisation import assemblies_level
+    from whipple.design.parameterisation import assemblies_level
 
     return assemblies_level(assemblies(name))
 
@@ -288,8 +288,8 @@ def test_search_finds_negative_trail_self_stable_design():
 
 def test_range_index_picks_each_stable_interval_and_rejects_a_missing_one():
     # two_stable_ranges: 3.277590-4.345530 and 6.410484-inf m/s (stable_ranges directly).
+    from whipple.design.sensitivity import all_ranges
     from whipple.linear.polynomial import coefficients
-    from whipple.linear.sensitivity import all_ranges
     from whipple.linear.stability import stable_ranges
 
     lv = resolve("two_stable_ranges", None)
@@ -309,7 +309,7 @@ def test_range_index_picks_each_stable_interval_and_rejects_a_missing_one():
 def test_coincident_tests_finds_the_roots_at_an_end():
     # Benchmark (Meijaard 2007): weave end 4.292383 m/s is a root of RH only, capsize
     # end 6.024262 m/s of E only.
-    from whipple.linear.sensitivity import coincident_tests
+    from whipple.design.sensitivity import coincident_tests
 
     b = load("benchmark").values
     e = range_ends(b)
@@ -321,7 +321,7 @@ def test_coincident_tests_finds_the_roots_at_an_end():
 
 def test_negligible_marks_rounding_noise_relative_to_the_column():
     # Effect |d| |q| (1 unit when q = 0) below NOISE_RTOL (1e-12) of the column's largest.
-    from whipple.linear.sensitivity import NOISE_RTOL, SensitivityRow, negligible
+    from whipple.design.sensitivity import NOISE_RTOL, SensitivityRow, negligible
 
     nan = math.nan
 

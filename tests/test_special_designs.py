@@ -1,7 +1,7 @@
 """The special designs of Papadopoulos (1987), section IV (Figs. 1-3), and their claims.
 
 Each built-in design in ``linear/data/designs/`` is checked against its builder in
-:mod:`linear.special`, and the report's sentence about it is tested. Eigenvalues are
+:mod:`design.special`, and the report's sentence about it is tested. Eigenvalues are
 computed independently of the Routh-Hurwitz polynomials: LAPACK on the first-order
 system built from the canonical matrices.
 """
@@ -17,11 +17,11 @@ import pytest
 from scipy.optimize import brentq
 
 from whipple.cli import main
-from whipple.linear import assemblies
-from whipple.linear import papadopoulos as pap
-from whipple.linear import special as sp
+from whipple.design import assemblies
+from whipple.design import papadopoulos as pap
+from whipple.design import special as sp
+from whipple.design.loading import load, load_assemblies
 from whipple.linear.canonical import assembly, canonical
-from whipple.linear.parameters import load
 from whipple.linear.polynomial import coefficients
 from whipple.linear.stability import stable_ranges
 
@@ -75,7 +75,7 @@ def test_file_equals_builder(name):
         return
     assert text == sp.design_text(name)
     if d.kind == "assemblies17":
-        a = assemblies.load(path)
+        a = load_assemblies(path)
         assert a.values == assemblies.validate(d.build())
     else:
         p = load(str(path))
@@ -388,7 +388,7 @@ def test_skate_stable_from_a_slow_speed_to_infinity():
     # 0 (no gyroscopic effect). U (line P_r-m_t on the steer axis) is 0.63 mm behind P_f;
     # the rider line leans 10.9 deg forward, less than the 21.5 deg of the line P_r-m_t.
     # The file (per-assembly 17) gives the whole-bicycle values of the builder.
-    q = assemblies.to_papadopoulos17(assemblies.load(sp.design_path("skate"))).values
+    q = assemblies.to_papadopoulos17(load_assemblies(sp.design_path("skate"))).values
     ref = sp.skate()
     assert all(q[k] == pytest.approx(ref[k], rel=1e-12, abs=1e-12) for k in ref)
     c = pap.coefficients(q)

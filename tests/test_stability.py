@@ -187,7 +187,7 @@ def test_two_stable_ranges_name_their_tests_per_range():
     # 6.41048 m/s (RH = 0) up; every end confirmed by LAPACK eigenvalues and bisection.
     from scipy.optimize import brentq
 
-    from whipple.linear.steer_devices import state_matrix
+    from whipple.design.steer_devices import state_matrix
 
     p = load(TWO_RANGES)
     s = summary(p)
@@ -226,7 +226,7 @@ def test_crossing_names_what_happens_at_a_zero():
     # roots, two summing to zero (test above).
     import warnings
 
-    from whipple.linear import steer_devices as sd
+    from whipple.design import steer_devices as sd
     from whipple.linear.parameters import InertiaWarning
     from whipple.linear.stability import CROSSINGS, crossing
 

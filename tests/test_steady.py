@@ -6,17 +6,17 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from whipple.linear import papadopoulos as pap
-from whipple.linear.parameters import load
-from whipple.linear.polynomial import coefficients
-from whipple.linear.statespace import state_matrices
-from whipple.linear.steady import (
+from whipple.design import papadopoulos as pap
+from whipple.design.steady import (
     contact_forces,
     steady_response,
     steady_turn_torque,
     steer_torque_response,
     tricycle,
 )
+from whipple.linear.parameters import load
+from whipple.linear.polynomial import coefficients
+from whipple.linear.statespace import state_matrices
 
 
 @pytest.fixture(scope="module")
@@ -137,7 +137,7 @@ def test_forced_response_matches_meijaard_state_space_and_equation_3(bench):
 
 def test_positive_intervals_of_polynomials():
     # (x - 1)(x - 3) > 0 and x - 2 > 0 on (0, inf): (3, inf); 2 - x > 0 alone: (0, 2).
-    from whipple.linear.steady import positive_intervals
+    from whipple.design.steady import positive_intervals
 
     assert positive_intervals([np.array([3.0, -4.0, 1.0]), np.array([-2.0, 1.0])]) == [
         (pytest.approx(3.0), np.inf)
@@ -153,7 +153,7 @@ def test_positive_intervals_of_polynomials():
 def test_steady_turning_per_curvature_and_lean_moment(bench):
     # Section V: per unit path curvature = per unit steer / (cos(lambda) / c_w), the
     # curvature of a steady turn from Appendix A's constraint theta' = V cos(lambda) psi / c_w.
-    from whipple.linear.steady import steady_turning
+    from whipple.design.steady import steady_turning
 
     v = np.array([2.0, 5.0])
     st = steady_turning(bench, v)
@@ -184,8 +184,8 @@ def test_det_k_zero_gives_no_steady_state_and_no_stability(bench, meijaard2007):
     # a zero root, so the bicycle is not asymptotically stable, and K^-1 does not exist.
     from scipy.optimize import brentq
 
-    from whipple.linear.disturbances import misalignment, sidewind
-    from whipple.linear.steady import (
+    from whipple.design.disturbances import misalignment, sidewind
+    from whipple.design.steady import (
         constant_moment_response,
         det_k_is_zero,
         det_k_zero_speeds,

@@ -15,8 +15,8 @@ import pytest
 from scipy.optimize import brentq
 
 from whipple.cli import main
-from whipple.linear import papadopoulos as pap
-from whipple.linear import steer_devices as sd
+from whipple.design import papadopoulos as pap
+from whipple.design import steer_devices as sd
 from whipple.linear.canonical import canonical
 from whipple.linear.parameters import load
 from whipple.linear.polynomial import DeviceCoefficients, coefficients

@@ -3,7 +3,8 @@
 Everything is installed under this one namespace:
 
 ========================  ==============================================================
-``whipple.linear``        parameter sets, canonical matrices, eigenvalues, stability, design
+``whipple.linear``        parameter sets, canonical matrices, eigenvalues, stability
+``whipple.design``        Papadopoulos's design toolkit; the loader of every bicycle file
 ``whipple.nonlinear``     the exact nonlinear Whipple bicycle (rolling without slip)
 ``whipple.models``        the MJCF model generated from a parameter set
 ``whipple.sim``           rollouts (MuJoCo), linearisation, MCAP logs
@@ -16,7 +17,7 @@ The short public API below is imported lazily, so ``import whipple`` costs nothi
 ``whipple.eigenvalues`` does not load MuJoCo::
 
     import whipple
-    bike = whipple.load("benchmark")               # or a .toml / BicycleParameters file
+    bike = whipple.load("benchmark")               # or a .toml (25, 17, F1) / .txt file
     whipple.stability(bike).stable_range           # (4.2924, 6.0243) m/s
     whipple.eigenvalues(bike, [3.0, 5.0])          # (2, 4) complex, 1/s
     whipple.canonical(bike).M                      # kg m^2
@@ -37,7 +38,7 @@ except PackageNotFoundError:  # pragma: no cover - running from an uninstalled t
 
 #: Public name -> (module, attribute).
 _API: dict[str, tuple[str, str]] = {
-    "load": ("whipple.linear.parameters", "load"),
+    "load": ("whipple.design.loading", "load"),
     "from_mapping": ("whipple.linear.parameters", "from_mapping"),
     "ParameterSet": ("whipple.linear.parameters", "ParameterSet"),
     "ParameterError": ("whipple.linear.parameters", "ParameterError"),

@@ -67,8 +67,8 @@ _BIKE_HELP = (
 
 def _load(spec: str):
     """Load a bicycle and refuse one whose eigenvalues cannot be computed accurately."""
+    from whipple.design.loading import load
     from whipple.linear.limits import check_computable
-    from whipple.linear.parameters import load
 
     p = load(spec)
     check_computable(p)
@@ -214,7 +214,7 @@ def _eig_json(p, speeds: np.ndarray, dev=None) -> dict:
         e = eigen(p, speeds)
         extra = {}
     else:
-        from whipple.linear import steer_devices
+        from whipple.design import steer_devices
 
         e = steer_devices.eigen(p, speeds, dev)
         extra = dev.as_dict()
@@ -258,7 +258,7 @@ def _cmd_eig(args: argparse.Namespace) -> int:
     if dev.none:
         lam = eigenvalues(p, speeds)
     else:
-        from whipple.linear import steer_devices
+        from whipple.design import steer_devices
 
         lam = steer_devices.eigenvalues(p, speeds, dev)
     if args.csv:
@@ -312,7 +312,7 @@ def _cmd_params(args: argparse.Namespace) -> int:
     if args.template == (args.bike is not None):
         raise ValueError("params: give either --template or --bike")
     out = check_out(args.out, suffixes=(".toml",), stream_ok=True)
-    from whipple.linear import assemblies
+    from whipple.design import assemblies
 
     header = "Parameters of {}; written by whipple params."
     if args.format == "17":

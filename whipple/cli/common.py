@@ -143,7 +143,7 @@ def load_bike(spec: str):
     Parameters
     ----------
     spec : str
-        A built-in name or a file (any kind :func:`whipple.linear.parameters.load` reads).
+        A built-in name or a file (any kind :func:`whipple.design.loading.load` reads).
 
     Returns
     -------
@@ -151,8 +151,8 @@ def load_bike(spec: str):
         Refused (``ValueError`` naming the parameter) where it is invalid or where its
         eigenvalues cannot be computed accurately (:func:`whipple.linear.limits.check_computable`).
     """
+    from whipple.design.loading import load
     from whipple.linear.limits import check_computable
-    from whipple.linear.parameters import load
 
     p = load(spec)
     check_computable(p)

@@ -80,7 +80,7 @@ def run_compare(args: argparse.Namespace) -> int:
     from whipple.compare.modal import FitSettings
     from whipple.compare.pipeline import run_comparison
     from whipple.compare.report import write_report
-    from whipple.linear.parameters import load
+    from whipple.design.loading import load
     from whipple.models.profiles import get_profile
 
     p = load(args.bike)

@@ -10,7 +10,7 @@ Subcommands (wire them in with :func:`add_design_parser`)::
                                                 (whipple/cli/design_studies.py)
     whipple design mujoco-check ...             (whipple/cli/design_check.py)
 
-``--bike`` takes what :func:`linear.parameters.load` takes (built-in names, benchmark
+``--bike`` takes what :func:`whipple.design.loading.load` takes (built-in names, benchmark
 files, Papadopoulos's per-assembly 17, F1 designs); ``coefficients`` also reads the
 whole-bicycle ``[papadopoulos]`` totals file.
 Bad input raises ``ValueError`` naming the option or parameter;
@@ -64,7 +64,7 @@ def _is_p17(spec: str) -> bool:
 
 
 def _load_bike(spec: str):
-    from whipple.linear.parameters import load
+    from whipple.design.loading import load
 
     return load(spec)
 
@@ -137,7 +137,7 @@ def coefficient_report(
         a range with no upper limit). The original keys: ``bike``, ``level`` (the
         input's level: ``benchmark`` for benchmark parameters, ``assemblies17`` for the
         per-assembly 17, ``design`` for an F1 design, all as
-        :func:`linear.parameterisation.resolve` names them, or ``papadopoulos17`` for
+        :func:`design.parameterisation.resolve` names them, or ``papadopoulos17`` for
         the old whole-bicycle totals file), ``papadopoulos17`` (kept for compatibility:
         the same content as ``totals17``), ``coefficients``
         (``a0 ... e2``, SI; with a damper also ``b0, c1, d0, d2``), ``hurwitz_poly``
@@ -150,13 +150,14 @@ def coefficient_report(
         each test with the signs either side) and ``table`` (per speed: ``A ... E``,
         ``RH``, ``R``, signs, ``stable``, the large root ``-B/A`` with its validity
         ratios and the nearest exact eigenvalue), ``totals17`` (the report's
-        whole-bicycle form used by its coefficient formulas, :mod:`linear.papadopoulos`:
+        whole-bicycle form used by its coefficient formulas, :mod:`design.papadopoulos`:
         totals ``m_t, h_t, ...`` and front-assembly terms, 16 of them independent) and,
         for every input but the totals file, ``assemblies17`` (the report's independent
-        per-assembly 17 defining parameters, :mod:`linear.assemblies`).
+        per-assembly 17 defining parameters, :mod:`design.assemblies`).
     """
     from whipple.cli.common import parse_speeds
-    from whipple.linear import papadopoulos as pap
+    from whipple.design import papadopoulos as pap
+    from whipple.design.steer_devices import SteerDevices
     from whipple.linear.polynomial import DeviceCoefficients
     from whipple.linear.stability import (
         GENERAL_TESTS,
@@ -166,7 +167,6 @@ def coefficient_report(
         positive_roots,
         stable_ranges,
     )
-    from whipple.linear.steer_devices import SteerDevices
 
     dev = SteerDevices(steer_spring, steer_damper)
     per_assembly = None
@@ -174,8 +174,8 @@ def coefficient_report(
         q = pap.load(spec)
         name, level = q.name, "papadopoulos17"
     else:
-        from whipple.linear import assemblies
-        from whipple.linear.parameterisation import resolve
+        from whipple.design import assemblies
+        from whipple.design.parameterisation import resolve
 
         p = _load_bike(spec)
         q = pap.from_parameter_set(p)
@@ -380,9 +380,9 @@ def beyond_limit_warning(report: dict) -> str | None:
 
 
 def _cmd_params(args: argparse.Namespace) -> int:
-    from whipple.linear import assemblies
-    from whipple.linear import papadopoulos as pap
-    from whipple.linear.design import design_from_file, parameters_to_toml
+    from whipple.design import assemblies
+    from whipple.design import papadopoulos as pap
+    from whipple.design.physical import design_from_file, parameters_to_toml
     from whipple.linear.parameters import InertiaWarning
 
     out = check_out(args.out, suffixes=(".toml",))
@@ -439,14 +439,14 @@ NEGATIVE_DAMPER_WARNING = (
 
 
 def device_arguments(args: argparse.Namespace):
-    """The :class:`linear.steer_devices.SteerDevices` of ``--steer-spring``/``--steer-damper``.
+    """The :class:`design.steer_devices.SteerDevices` of ``--steer-spring``/``--steer-damper``.
 
     A negative damper (N m s/rad) is accepted but warned about in one line
     (:data:`NEGATIVE_DAMPER_WARNING`): it feeds energy into the steering, an active
     device. A negative spring (N m/rad) is not: the report describes de-centring springs
     (Appendix C, "making k negative").
     """
-    from whipple.linear.steer_devices import SteerDevices
+    from whipple.design.steer_devices import SteerDevices
 
     dev = SteerDevices(args.steer_spring, args.steer_damper)
     if dev.damper < 0.0:

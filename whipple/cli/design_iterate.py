@@ -5,7 +5,7 @@ each input value, and iteration to a more stable design, "starting with an initi
 at the F1 level or the F2 level". ``--bike`` takes a built-in name, a benchmark
 parameter file, a 17 per-assembly file or an F1 design (``typical`` is the default F1
 design); the tables and the design variables are in that input's own parameters
-(:mod:`linear.parameterisation`), or the 26 benchmark ones with ``--level benchmark``.
+(:mod:`design.parameterisation`), or the 26 benchmark ones with ``--level benchmark``.
 
 ::
 
@@ -66,7 +66,7 @@ def _range_text(low: float, high: float, lt, ht) -> str:
 
 def _range_index(level, number: int | None) -> tuple[int, list]:
     """0-based index of ``--range N`` (1-based; default 1, the lowest) and every range."""
-    from whipple.linear.sensitivity import all_ranges
+    from whipple.design.sensitivity import all_ranges
 
     ranges = all_ranges(level.benchmark_values())
     if not ranges:
@@ -115,8 +115,8 @@ def _check_json_out(args: argparse.Namespace) -> None:
 
 
 def _cmd_sensitivity(args: argparse.Namespace) -> int:
-    from whipple.linear.parameterisation import resolve
-    from whipple.linear.sensitivity import NOISE_RTOL, negligible, sensitivity_table, to_csv
+    from whipple.design.parameterisation import resolve
+    from whipple.design.sensitivity import NOISE_RTOL, negligible, sensitivity_table, to_csv
 
     _check_json_out(args)
     out = check_out(args.out, suffixes=(".csv",), stream_ok=True) if args.out else False
@@ -222,7 +222,7 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
 
 def _settings(args: argparse.Namespace) -> dict:
     """Options over the ``--config`` file's ``[optimise]`` table over the defaults."""
-    from whipple.linear.optimise import load_config, parse_range, parse_vary
+    from whipple.design.optimise import load_config, parse_range, parse_vary
 
     cfg = load_config(args.config) if args.config else {}
     option = f"--config: {args.config} [optimise] vary" if args.config else "--vary"
@@ -244,8 +244,8 @@ def _settings(args: argparse.Namespace) -> dict:
 
 
 def _cmd_optimise(args: argparse.Namespace) -> int:
-    from whipple.linear.optimise import optimise
-    from whipple.linear.parameterisation import resolve
+    from whipple.design.optimise import optimise
+    from whipple.design.parameterisation import resolve
 
     _check_json_out(args)
     out = check_out(args.out, suffixes=(".toml",), stream_ok=True)
@@ -356,7 +356,7 @@ _RANGE = (
 
 def add_iterate_parsers(sub) -> None:
     """Register ``sensitivity`` and ``optimise`` on the ``design`` subparsers object."""
-    from whipple.linear.optimise import OBJECTIVES
+    from whipple.design.optimise import OBJECTIVES
 
     p = sub.add_parser(
         "sensitivity",

@@ -133,7 +133,7 @@ def _det_zero_note(det_zero: np.ndarray, everywhere: bool) -> list[str]:
 
 
 def _det_k_everywhere(p) -> bool:
-    from whipple.linear.steady import det_k_zero_speeds
+    from whipple.design.steady import det_k_zero_speeds
 
     return bool(det_k_zero_speeds(p)["everywhere"])
 
@@ -143,7 +143,7 @@ def _stable_text(stable: bool, det_zero: bool) -> str:
 
 
 def _load(spec: str):
-    from whipple.linear.parameters import load
+    from whipple.design.loading import load
 
     return load(spec)
 
@@ -225,7 +225,7 @@ def _positive_float(text: str) -> float:
 
 
 def _stable_flags(p, v: np.ndarray) -> np.ndarray:
-    from whipple.linear.steady import eigenvalues
+    from whipple.design.steady import eigenvalues
 
     return np.all(eigenvalues(p, v).real < 0, axis=-1)
 
@@ -234,7 +234,7 @@ def _stable_flags(p, v: np.ndarray) -> np.ndarray:
 
 
 def _cmd_steady(args) -> int:
-    from whipple.linear.steady import det_k_zero_speeds, steady_turning
+    from whipple.design.steady import det_k_zero_speeds, steady_turning
 
     out, plot, _ = _outputs(args)
     p = _load(args.bike)
@@ -344,7 +344,7 @@ def _cmd_steady(args) -> int:
 
 
 def _response_report(p, args):
-    from whipple.linear.steady import constant_moment_response
+    from whipple.design.steady import constant_moment_response
 
     r = constant_moment_response(p, args.speed, args.moment, args.magnitude, args.duration)
     h = r.history
@@ -469,7 +469,7 @@ def _cmd_response(args) -> int:
 
 
 def _cmd_sidewind(args) -> int:
-    from whipple.linear.disturbances import (
+    from whipple.design.disturbances import (
         default_points,
         fixed_lines,
         point_force_moments,
@@ -575,7 +575,7 @@ def _cmd_sidewind(args) -> int:
 
 
 def _cmd_misalignment(args) -> int:
-    from whipple.linear.disturbances import misalignment
+    from whipple.design.disturbances import misalignment
 
     out, _, _ = _outputs(args)
     p = _load(args.bike)
@@ -638,7 +638,7 @@ def _cmd_misalignment(args) -> int:
 
 
 def _history(spec: str, t_end: float, n: int):
-    from whipple.linear.steady import sampled_history, sine_history, smooth_ramp
+    from whipple.design.steady import sampled_history, sine_history, smooth_ramp
 
     kind, _, rest = spec.partition(":")
     if kind in ("ramp", "sine"):
@@ -717,7 +717,7 @@ def _tricycle_rest_text(rng) -> str:
 
 
 def _cmd_tricycle(args) -> int:
-    from whipple.linear.steady import tricycle, tricycle_ranges, tricycle_torque
+    from whipple.design.steady import tricycle, tricycle_ranges, tricycle_torque
 
     out, plot, csv_out = _outputs(args)
     p = _load(args.bike)
@@ -809,7 +809,7 @@ def _cmd_tricycle(args) -> int:
 
 
 def _cmd_side_forces(args) -> int:
-    from whipple.linear.steady import steady_side_forces
+    from whipple.design.steady import steady_side_forces
 
     out, plot, csv_out = _outputs(args)
     p = _load(args.bike)
@@ -905,7 +905,7 @@ def _cmd_side_forces(args) -> int:
 
 
 def _skate(text: str):
-    from whipple.linear.disturbances import skateboard
+    from whipple.design.disturbances import skateboard
 
     try:
         vals = [float(x) for x in text.split(",")]
@@ -922,7 +922,7 @@ def _skate(text: str):
 
 
 def _cmd_lean_steer(args) -> int:
-    from whipple.linear.disturbances import lean_steer, lean_steer_gains, lean_steer_ranges
+    from whipple.design.disturbances import lean_steer, lean_steer_gains, lean_steer_ranges
 
     out, plot, _ = _outputs(args)
     if args.skateboard:

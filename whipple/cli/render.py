@@ -212,7 +212,7 @@ def render_outputs(
 
 
 def _cmd_render(args: argparse.Namespace) -> int:
-    from whipple.linear.parameters import load
+    from whipple.design.loading import load
     from whipple.pictures.render import RenderUnavailableError
 
     check_out(args.out, kind="dir")

@@ -14,7 +14,7 @@ import sys
 from pathlib import Path
 
 from whipple.cli.common import check_out
-from whipple.linear.parameters import load
+from whipple.design.loading import load
 from whipple.models.profiles import PROFILES
 from whipple.sim.inputs import TorquePulse
 from whipple.sim.mcaplog import record

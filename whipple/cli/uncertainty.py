@@ -86,8 +86,9 @@ def load_uncertain(spec: str, *, front: str = "parts", relative: float | None = 
     -------
     ParameterSet
     """
+    from whipple.design.loading import load
     from whipple.linear.bicycleparameters import read
-    from whipple.linear.parameters import ParameterSet, load
+    from whipple.linear.parameters import ParameterSet
 
     p = read(spec, front=front) if str(spec).lower().endswith(".txt") else load(spec)
     if relative is None:

@@ -6,7 +6,7 @@ handlebar-bag mass, head angle and fork rake; it writes ``F2``, the defining par
 the next program writes ``F_CO``, the coefficients of the powers of speed in the
 Routh-Hurwitz tests. Here ``F2`` is both the 25 benchmark parameters of Meijaard 2007
 (:mod:`linear.parameters`) and the report's 17-parameter form
-(:mod:`linear.papadopoulos`); ``F_CO`` is :func:`coefficient_report`.
+(:mod:`design.papadopoulos`); ``F_CO`` is :func:`coefficient_report`.
 
 F1 file (TOML; lengths m, masses kg, inertias kg m^2, angles in degrees)
     Positions are ``[x, h]``: forward of the rear contact and *height above the ground*.
@@ -63,7 +63,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .parameters import (
+from whipple.linear.parameters import (
     InertiaWarning,
     ParameterError,
     ParameterSet,
@@ -467,7 +467,7 @@ def load_design(spec: str | Path) -> dict:
         except (OSError, UnicodeDecodeError) as exc:
             raise ParameterError(f"design: cannot read {key} ({exc})") from None
     doc = parse_toml(text, key, "design")
-    from .parameters import check_file_kind
+    from whipple.linear.parameters import check_file_kind
 
     check_file_kind(doc, key, "design", "design")
     check_design_keys(doc)
@@ -603,7 +603,7 @@ def parameters_to_toml(p: ParameterSet, comments: list[str] | None = None) -> st
         Lines written as ``#`` comments at the top (e.g. the 17-parameter form or an
         optimisation log).
     """
-    from .parameters import PARAMETER_NAMES, UNITS
+    from whipple.linear.parameters import PARAMETER_NAMES, UNITS
 
     lines = [f"# {c}" if c else "#" for c in (comments or [])]
     lines += [

@@ -11,16 +11,16 @@ Levels (:data:`LEVELS`)
     conversion is the identity.
 
     ``assemblies17``: Papadopoulos's 17 per-assembly defining parameters
-    (:mod:`linear.assemblies`: ``[rear]``, ``[front]``, ``[geometry]`` tables); the
-    conversion is :func:`linear.assemblies.to_parameter_set`.
+    (:mod:`design.assemblies`: ``[rear]``, ``[front]``, ``[geometry]`` tables); the
+    conversion is :func:`design.assemblies.to_parameter_set`.
 
-    ``design``: a physical design, F1 (:mod:`linear.design`); its parameters are the
+    ``design``: a physical design, F1 (:mod:`design.physical`); its parameters are the
     numeric entries of the TOML file, named by their dotted path (``frame.head_angle``,
     ``wheels.rear.rim_mass``, ``extra[0].mass``, ``g``). The two-element positions are
     named ``.x`` and ``.h`` (``frame.cm.x``, ``rider.hip.h``), radii of gyration ``.kx,
     .ky, .kz``, a wheel's ``inertia = [diametral, spin]`` ``.diametral`` and ``.spin``;
     other lists by index (``key[0]``). ``extra.0.mass`` is accepted for
-    ``extra[0].mass``. The conversion is :func:`linear.design.design_to_parameters`.
+    ``extra[0].mass``. The conversion is :func:`design.physical.design_to_parameters`.
 
 Jacobian of the conversion (:meth:`Level.jacobian`)
     The identity for ``benchmark``; otherwise central differences with relative step
@@ -43,7 +43,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .parameters import (
+from whipple.linear.parameters import (
     PARAMETER_NAMES,
     UNITS,
     ParameterError,
@@ -53,7 +53,7 @@ from .parameters import (
     read_toml,
     to_toml,
 )
-from .parameters import (
+from whipple.linear.parameters import (
     load as load_parameters,
 )
 
@@ -358,7 +358,7 @@ def design_with_values(doc: Mapping, values: Mapping[str, float]) -> dict:
 
 
 def design_units(names: Sequence[str]) -> dict[str, str]:
-    """SI unit of each F1 entry, from the name (angles ``deg``; see :mod:`linear.design`)."""
+    """SI unit of each F1 entry, from the name (angles ``deg``; see :mod:`design.physical`)."""
     units = {}
     for n in names:
         leaf = n.rsplit(".", 1)[-1]
@@ -403,7 +403,7 @@ def _is_table_array(v: object) -> bool:
 
 
 def design_to_toml(doc: Mapping, comments: Sequence[str] = ()) -> str:
-    """TOML text of an F1 document (readable by :func:`linear.design.load_design`).
+    """TOML text of an F1 document (readable by :func:`design.physical.load_design`).
 
     The original file's comments are not kept; ``comments`` are written first.
     """
@@ -429,8 +429,8 @@ def design_to_toml(doc: Mapping, comments: Sequence[str] = ()) -> str:
 
 def design_level(doc: Mapping, origin: str = "design") -> Level:
     """An F1 document as a level: its numeric entries, converted by
-    :func:`linear.design.design_to_parameters`."""
-    from .design import design_to_parameters
+    :func:`design.physical.design_to_parameters`."""
+    from .physical import design_to_parameters
 
     values = flatten_design(doc)
 
@@ -459,18 +459,18 @@ def design_level(doc: Mapping, origin: str = "design") -> Level:
 
 
 def assemblies_level(a, origin: str = "") -> Level:
-    """Papadopoulos's 17 per-assembly parameters (:mod:`linear.assemblies`) as a level.
+    """Papadopoulos's 17 per-assembly parameters (:mod:`design.assemblies`) as a level.
 
     Parameters
     ----------
-    a : linear.assemblies.Assemblies17
+    a : design.assemblies.Assemblies17
         The bicycle; its ``[wheels]`` entries are kept fixed (they do not change the
         linear equations).
     origin : str
         Where it came from.
 
-    The conversion is :func:`linear.assemblies.to_parameter_set`; its Jacobian comes by
-    complex step through :func:`linear.assemblies.benchmark_values`.
+    The conversion is :func:`design.assemblies.to_parameter_set`; its Jacobian comes by
+    complex step through :func:`design.assemblies.benchmark_values`.
     """
     from . import assemblies as asm
 
@@ -572,13 +572,13 @@ def resolve(spec: str | Path, level: str | None = None, option: str = "--bike") 
         doc = read_toml(key)  # the loaders' own messages for unreadable and invalid files
         kind = file_kind(doc)
         if kind == "design":
-            from .design import load_design
+            from .physical import load_design
 
             out = design_level(load_design(key), key)
         elif _is_assemblies(doc):
             from . import assemblies as asm
 
-            out = assemblies_level(asm.load(key), key)
+            out = assemblies_level(asm.from_document(doc, key, path.stem), key)
         elif kind == "papadopoulos17":
             raise ValueError(
                 f"{option}: {key} is a whole-bicycle 17-parameter file ([papadopoulos]), whose "
@@ -589,7 +589,7 @@ def resolve(spec: str | Path, level: str | None = None, option: str = "--bike") 
         else:
             out = benchmark_level(load_parameters(key))
     elif key == "typical" and not path.exists():
-        from .design import load_design
+        from .physical import load_design
 
         out = design_level(load_design("typical"), "built-in F1 design 'typical'")
     else:

@@ -3,9 +3,9 @@
 The report's program changes each input in turn, notes how the stable range widens or
 narrows, and steps to a slightly altered, more stable design -- "starting with an
 initial file at the F1 level or the F2 level". Here the input may be at any of the
-three levels of :mod:`linear.parameterisation` (25 benchmark parameters, the 17
+three levels of :mod:`design.parameterisation` (25 benchmark parameters, the 17
 per-assembly parameters, an F1 physical design) and the design variables are named in
-that level. The changes per unit change come from :mod:`linear.sensitivity` (exact
+that level. The changes per unit change come from :mod:`design.sensitivity` (exact
 benchmark gradients times the Jacobian of the level's conversion) and the step is taken
 by SciPy's bounded quasi-Newton method (L-BFGS-B) on variables scaled to [0, 1], every
 iterate recorded. Every trial design is validated by the level's conversion (positive
@@ -45,9 +45,8 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import minimize
 
-from .eigen import eigenvalues
-from .parameterisation import Level, benchmark_level
-from .parameters import (
+from whipple.linear.eigen import eigenvalues
+from whipple.linear.parameters import (
     PARAMETER_NAMES,
     InertiaWarning,
     ParameterError,
@@ -55,6 +54,9 @@ from .parameters import (
     from_mapping,
     read_toml,
 )
+from whipple.linear.stability import PHYSICAL_SPEED_LIMIT
+
+from .parameterisation import Level, benchmark_level
 from .sensitivity import (
     Ends,
     chosen_ranges,
@@ -62,7 +64,6 @@ from .sensitivity import (
     end_gradients,
     range_ends,
 )
-from .stability import PHYSICAL_SPEED_LIMIT
 
 __all__ = [
     "OBJECTIVES",
@@ -712,7 +713,7 @@ def optimise(
     best = ParameterSet(
         best.values,
         name=final_level.name,
-        source=f"linear.optimise ({objective}, {len(history) - 1} steps) from {level.name}",
+        source=f"design.optimise ({objective}, {len(history) - 1} steps) from {level.name}",
     )
     final_bench = final_level.benchmark_values()
     fe = range_ends(final_bench, range_index)

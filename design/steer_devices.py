@@ -33,10 +33,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .canonical import Params, canonical
-from .eigen import Eigen, null_vectors
-from .eigen import eigenvalues as _eigenvalues
-from .polynomial import StabilityCoefficients, coefficients
+from whipple.linear.canonical import Params, canonical
+from whipple.linear.eigen import Eigen, null_vectors
+from whipple.linear.eigen import eigenvalues as _eigenvalues
+from whipple.linear.polynomial import StabilityCoefficients, coefficients
 
 __all__ = [
     "FT_LBF",

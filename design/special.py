@@ -11,7 +11,7 @@ Designs (:data:`DESIGNS`)
     (Fig. 1), ``isolated_wheel`` (Fig. 2a), ``tilted_bar_wheel`` (Fig. 2b), ``skate``
     (Fig. 3a), ``benchmark_gyro_free`` (section IV, first special case),
     ``gyro_free_stable`` and ``negative_trail_stable`` (S. Hand's remark; found by
-    :func:`linear.optimise.search_self_stable`, values in ``linear/data/designs/``, not rebuilt) and
+    :func:`design.optimise.search_self_stable`, values in ``linear/data/designs/``, not rebuilt) and
     ``benchmark_widened`` (the optimiser's widened benchmark, kept in
     ``linear/data/designs/`` for :mod:`compare.design_check`).
 
@@ -19,7 +19,7 @@ File formats
     The benchmark's 25 parameters (``[parameters]`` table, :func:`linear.parameters.load`)
     wherever the design has positive masses and inertias. The skate bicycle (massless
     front assembly, no spin) is written in the per-assembly 17-parameter form of
-    :mod:`linear.assemblies` (``[rear]``, ``[front]``, ``[geometry]``, ``[wheels]``).
+    :mod:`design.assemblies` (``[rear]``, ``[front]``, ``[geometry]``, ``[wheels]``).
     The isolated wheel and the wheel with a bar have a massless rear assembly, which no
     format accepts (``m_r > 0``, ``mB > 0``): their files give every massless
     body :data:`EPS_MASS` kg and :data:`EPS_INERTIA` kg m^2 (the exact designs are
@@ -29,7 +29,7 @@ Report coordinates
     ``lambda`` is the steer-axis tilt back from vertical (``lambda = 0``: vertical axis),
     ``c`` the ground trail (Meijaard 2007; the report's mechanical trail is ``c_f = c
     cos(lambda)``), ``d`` the perpendicular distance of the front-assembly mass centre
-    ahead of the steer axis (:func:`linear.papadopoulos.front_distance`).
+    ahead of the steer axis (:func:`design.papadopoulos.front_distance`).
 """
 
 from __future__ import annotations
@@ -40,8 +40,8 @@ from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
-from .canonical import assembly
-from .parameters import ParameterSet, from_mapping, to_toml
+from whipple.linear.canonical import assembly
+from whipple.linear.parameters import ParameterSet, from_mapping, to_toml
 
 __all__ = [
     "EPS_MASS",
@@ -205,7 +205,7 @@ def primitive_rh_margin(p: dict[str, float]) -> float:
 
     For ``lambda = c = d = 0`` with a vertical front principal axis, ``E = 0`` and
     ``RH = C - A D / B = V^2 (c2 - w d3) = V^2 S_f (ITxz / w - mT hT - S_r)`` (derived
-    from the closed forms of :func:`linear.papadopoulos.coefficients`: ``a0 = w b1``,
+    from the closed forms of :func:`design.papadopoulos.coefficients`: ``a0 = w b1``,
     ``c0 = w d1``, ``c2 = S_f^2 + S_f ITxz / w``, ``d3 = (mT hT + S_t) S_f / w``), so RH
     has the sign of this margin at every speed. ``ITxz = sum m x h`` (plus the central
     products) is the "high-up mass in front of the steering axis" of section IV.
@@ -315,7 +315,7 @@ SKATE_LUMPS = ((40.0, 0.25, 0.30), (40.0, 0.50, 1.60))
 def skate() -> dict[str, float]:
     """Fig. 3a: massless front assembly, no gyroscopic effect, small tilt and trail.
 
-    Whole-bicycle 17-parameter values (:mod:`linear.papadopoulos`) of
+    Whole-bicycle 17-parameter values (:mod:`design.papadopoulos`) of
     :func:`skate_assemblies`: rider :data:`SKATE_LUMPS`, ``m_f = 0``, ``S_f = S_r = 0``,
     ``lambda = 0.02`` rad backwards, mechanical trail ``c_f = 0.05`` m, wheelbase 1 m
     (the design of docs/design.md and tests/test_papadopoulos.py).
@@ -339,7 +339,7 @@ SKATE_WHEELS = {"r_R": 0.35, "r_F": 0.35}
 
 
 def skate_assemblies() -> dict[str, float]:
-    """The skate bicycle in the per-assembly 17 parameters of :mod:`linear.assemblies`.
+    """The skate bicycle in the per-assembly 17 parameters of :mod:`design.assemblies`.
 
     Rear assembly = the two rider lumps of :data:`SKATE_LUMPS` (0.4 kg m^2 each about
     every axis of their own), centre-of-mass inertia as tensor components; front
@@ -396,7 +396,7 @@ def benchmark_gyro_free(spin: float = GYRO_FREE_SPIN) -> dict[str, float]:
     return dict(BENCHMARK, IRyy=spin, IFyy=spin)
 
 
-#: Values found by :func:`linear.optimise.search_self_stable` (docs/design.md), as
+#: Values found by :func:`design.optimise.search_self_stable` (docs/design.md), as
 #: changes to the benchmark.
 GYRO_FREE_STABLE = {
     "c": -0.008130847484616427, "lambda": -0.393724264062736,
@@ -445,7 +445,7 @@ class SpecialDesign:
         File stem in ``linear/data/designs/``.
     build : callable
         Returns the values (26 benchmark parameters, or the per-assembly 17 of
-        :mod:`linear.assemblies` for ``kind = "assemblies17"``).
+        :mod:`design.assemblies` for ``kind = "assemblies17"``).
     source : str
         The report's section and figure.
     claim : str
@@ -454,7 +454,7 @@ class SpecialDesign:
         How it was built (comment lines of the file).
     kind : str
         ``"parameters"`` (25-parameter file) or ``"assemblies17"`` (per-assembly
-        17-parameter file, :mod:`linear.assemblies`).
+        17-parameter file, :mod:`design.assemblies`).
     copied : bool
         The file is a searched design kept as found in ``linear/data/designs/NAME.toml``:
         only its values are checked against :attr:`build`.
@@ -480,7 +480,7 @@ DESIGNS: dict[str, SpecialDesign] = {
             f"{_REPORT}, section IV, Fig. 1a",
             "slightly unstable: E = 0, and RH < 0",
             (
-                "linear.special.primitive_1a: lambda = 0, c = 0, front-assembly mass centre",
+                "design.special.primitive_1a: lambda = 0, c = 0, front-assembly mass centre",
                 "on the steer axis with a vertical principal axis (front frame 4 kg at 0.7 m,",
                 "IHxx, IHyy, IHzz = 0.3, 0.4, 0.2 kg m^2, IHxz = 0); benchmark wheels,",
                 "wheelbase and rear frame (upright rider, all of it behind the steer axis).",
@@ -493,7 +493,7 @@ DESIGNS: dict[str, SpecialDesign] = {
             "rear mass high and forward of the steering axis cures weaving (RH > 0), "
             "but the bicycle won't straighten up from a turn (E = 0)",
             (
-                "linear.special.primitive_1b: primitive_1a with the rider leaned forward:",
+                "design.special.primitive_1b: primitive_1a with the rider leaned forward:",
                 "rear frame of 60 kg at (x, h) = (1.20, 1.40) m and 25 kg at (0.10, 0.30) m",
                 "(radius of gyration 0.15 m each).",
             ),
@@ -504,7 +504,7 @@ DESIGNS: dict[str, SpecialDesign] = {
             f"{_REPORT}, section IV, Fig. 1c",
             "stabilised by a positive trail and/or a front c.m. ahead of the steering axis",
             (
-                "linear.special.primitive_1c: primitive_1a with trail c = 0.02 m and the",
+                "design.special.primitive_1c: primitive_1a with trail c = 0.02 m and the",
                 "front-assembly mass centre 0.05 m ahead of the steer axis (IHxz keeps its",
                 "principal axis vertical).",
             ),
@@ -515,7 +515,7 @@ DESIGNS: dict[str, SpecialDesign] = {
             f"{_REPORT}, section IV, Fig. 1c",
             "a sufficiently forward c.m. can compensate for a slightly negative trail",
             (
-                "linear.special.primitive_1c_negative_trail: primitive_1a with trail",
+                "design.special.primitive_1c_negative_trail: primitive_1a with trail",
                 "c = -0.02 m and the front-assembly mass centre 0.10 m ahead of the axis.",
             ),
         ),
@@ -525,7 +525,7 @@ DESIGNS: dict[str, SpecialDesign] = {
             f"{_REPORT}, section IV, Fig. 2a",
             "not quite stable: never stops wobbling and never straightens up",
             (
-                "linear.special.isolated_wheel: the benchmark front wheel with a vertical",
+                "design.special.isolated_wheel: the benchmark front wheel with a vertical",
                 "steer axis through its centre (lambda = c = 0), wheelbase 1.02 m; rear wheel,",
                 "rear frame and front frame massless, written as 1e-6 kg and 1e-8 kg m^2.",
             ),
@@ -536,7 +536,7 @@ DESIGNS: dict[str, SpecialDesign] = {
             f"{_REPORT}, section IV, Fig. 2b",
             "does stop oscillating above a certain speed; without gyroscopic effects D is negative",
             (
-                "linear.special.tilted_bar_wheel: isolated_wheel with a 1 kg, 0.6 m bar",
+                "design.special.tilted_bar_wheel: isolated_wheel with a 1 kg, 0.6 m bar",
                 "centred at the front axle, its front end tilted 30 degrees down (front",
                 "frame; radius of gyration 0.01 m about its own axis).",
             ),
@@ -547,7 +547,7 @@ DESIGNS: dict[str, SpecialDesign] = {
             f"{_REPORT}, section IV, Fig. 3a",
             "stable from a very slow velocity up to infinity",
             (
-                "linear.special.skate_assemblies: massless front (m_f = 0), no gyroscopic",
+                "design.special.skate_assemblies: massless front (m_f = 0), no gyroscopic",
                 "effect (S_f = S_r = 0), lambda = 0.02 rad, c_f = 0.05 m, c_w = 1 m; rider of two",
                 "40 kg lumps at (l, h) = (0.25, 0.30) and (0.50, 1.60) m, 0.4 kg m^2 each.",
             ),
@@ -560,7 +560,7 @@ DESIGNS: dict[str, SpecialDesign] = {
             "a bicycle with standard dimensions can never be self-stable if the gyroscopic "
             "effects are cancelled (d3 vanishes, D has the sign of d1)",
             (
-                "linear.special.benchmark_gyro_free: the benchmark with IRyy = IFyy = 1e-12",
+                "design.special.benchmark_gyro_free: the benchmark with IRyy = IFyy = 1e-12",
                 "kg m^2 (a file needs positive spin inertias; exactly 0 with spin=0).",
             ),
         ),
@@ -569,7 +569,7 @@ DESIGNS: dict[str, SpecialDesign] = {
             gyro_free_stable,
             f"{_REPORT}, section IV (S. Hand: stability without gyroscopic effects)",
             "stability is possible for a gyro-free bicycle",
-            ("searched by linear.optimise.search_self_stable (docs/design.md)",),
+            ("searched by design.optimise.search_self_stable (docs/design.md)",),
             copied=True,
         ),
         SpecialDesign(
@@ -577,7 +577,7 @@ DESIGNS: dict[str, SpecialDesign] = {
             negative_trail_stable,
             f"{_REPORT}, section IV (S. Hand: stability with negative trail)",
             "stability is possible for a negative-trail bicycle",
-            ("searched by linear.optimise.search_self_stable (docs/design.md)",),
+            ("searched by design.optimise.search_self_stable (docs/design.md)",),
             copied=True,
         ),
         SpecialDesign(

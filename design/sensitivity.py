@@ -10,11 +10,11 @@ end, ``E`` for the capsize end, or ``C``, ``D``), so by implicit differentiation
 
 ``df/du`` is the derivative of a polynomial in ``u``; ``df/dp`` is obtained by
 complex-step differentiation of the closed-form coefficients
-(:func:`linear.papadopoulos.coefficients` of :func:`linear.papadopoulos.from_benchmark`),
+(:func:`design.papadopoulos.coefficients` of :func:`design.papadopoulos.from_benchmark`),
 exact to rounding (no subtractive cancellation, step 1e-30). Central finite differences
 of :func:`linear.stability.stable_ranges` check every entry.
 
-Three input levels (:mod:`linear.parameterisation`): the 26 benchmark values, the 17
+Three input levels (:mod:`design.parameterisation`): the 26 benchmark values, the 17
 per-assembly parameters and an F1 physical design. The table is always in the input's
 own parameters ``q``: ``dv/dq = (dv/dp) (dp/dq)``, the exact benchmark gradient times the
 Jacobian of the level's conversion to the 25 (:meth:`Level.jacobian`: the identity, or
@@ -47,11 +47,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from whipple.linear.parameters import PARAMETER_NAMES, ParameterSet
+from whipple.linear.polynomial import StabilityCoefficients, coefficients
+from whipple.linear.stability import PHYSICAL_SPEED_LIMIT, TESTS, stable_ranges
+
 from . import papadopoulos as pap
 from .parameterisation import Level, benchmark_level
-from .parameters import PARAMETER_NAMES, ParameterSet
-from .polynomial import StabilityCoefficients, coefficients
-from .stability import PHYSICAL_SPEED_LIMIT, TESTS, stable_ranges
 
 __all__ = [
     "Ends",
@@ -510,7 +511,7 @@ def sensitivity_table(
     Parameters
     ----------
     bike : ParameterSet or Level
-        A benchmark parameter set, or any :class:`linear.parameterisation.Level`.
+        A benchmark parameter set, or any :class:`design.parameterisation.Level`.
     names : tuple of str, optional
         Parameters (default all the level's).
     rel_step : float
@@ -545,7 +546,7 @@ def sensitivity_table(
             kinks[end] = tests
     notes: dict[str, str] = {}
     if level.kind == "assemblies17":
-        # Directly through the whole-bicycle totals (linear.assemblies.totals, free of
+        # Directly through the whole-bicycle totals (design.assemblies.totals, free of
         # float casts): the 17 fix the linear equations, however an assembly is split
         # into wheel and frame, so the derivative does not depend on that split (which
         # has a corner at a massless front assembly, the skate bicycle).

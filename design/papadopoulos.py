@@ -45,9 +45,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .canonical import CanonicalMatrices, Params, assembly
-from .parameters import ParameterError, ParameterSet, _as_float, _fail, read_toml
-from .polynomial import DeviceCoefficients, StabilityCoefficients
+from whipple.linear.canonical import CanonicalMatrices, Params, assembly
+from whipple.linear.parameters import ParameterError, ParameterSet, _as_float, _fail, read_toml
+from whipple.linear.polynomial import DeviceCoefficients, StabilityCoefficients
 
 __all__ = [
     "NAMES",
@@ -580,7 +580,7 @@ def large_root(c: StabilityCoefficients, speed: float | np.ndarray) -> dict[str,
         validity); ``valid`` (all below :data:`VALIDITY_RATIO`); ``nearest`` (the exact
         eigenvalue nearest ``-B/A``, complex, 1/s).
     """
-    from .eigen import quartic_roots
+    from whipple.linear.eigen import quartic_roots
 
     v = np.atleast_1d(np.asarray(speed, dtype=float))
     quart = c.quartic(v)
@@ -693,7 +693,7 @@ def to_toml(p: Papadopoulos17) -> str:
     """TOML text of a 17-parameter bicycle (readable by :func:`load`)."""
     lines = [
         "# Papadopoulos (1987) 17-parameter form: report axes y forward, z up, at the rear",
-        "# contact; chi lean right, psi steer left. SI units (see linear.papadopoulos.UNITS).",
+        "# contact; chi lean right, psi steer left. SI units (see design.papadopoulos.UNITS).",
         f"name = {_toml_str(p.name)}",
         f"source = {_toml_str(p.source)}",
         "",

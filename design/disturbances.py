@@ -30,8 +30,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from whipple.linear.parameters import ParameterSet
+
 from .papadopoulos import P17, appendix_a
-from .parameters import ParameterSet
 from .steady import _det, _p17, _speed_poly, assemblies, det_k_is_zero, positive_intervals
 
 __all__ = [
@@ -152,7 +153,7 @@ def sidewind(
     dict of str to ndarray
         ``M_chi``, ``M_psi`` (N m); ``chi``, ``psi`` (rad, steady; NaN where
         ``det K = 0``: no steady state); ``detK_zero`` (bool, see
-        :func:`linear.steady.det_k_is_zero`); ``bike_ratio`` ``K_psichi / K_chichi``
+        :func:`design.steady.det_k_is_zero`); ``bike_ratio`` ``K_psichi / K_chichi``
         and ``wind_ratio`` ``M_psi / M_chi`` (1; ``inf`` for ``M_chi = 0``); ``initial_ratio``
         ``psi'' / chi''`` (1); ``chi_ddot0``, ``psi_ddot0`` (rad/s^2).
     """
@@ -230,7 +231,7 @@ def misalignment(
         offset load, ``-e N_f sin(lambda)``); ``free_chi``, ``free_psi`` (rad): the steady
         hands-off state (a turn; reached only where self-stable; NaN where ``det K = 0``:
         no steady state); ``free_curvature`` (1/m, left positive); ``detK_zero`` (bool,
-        see :func:`linear.steady.det_k_is_zero`).
+        see :func:`design.steady.det_k_is_zero`).
     """
     if not np.isfinite(offset):
         raise ValueError(f"offset: must be a finite number of metres, got {offset!r}")

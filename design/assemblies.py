@@ -6,7 +6,7 @@ mechanically: The front and rear assemblies each need 7 quantities: their mass, 
 center-of-mass inertia tensor components, two center-of-mass co-ordinates relative to the
 wheel contact point, and the ratio of spin angular velocity to forward speed. In addition
 to these 14, we need the head angle, and the distances from the steering axis to each
-contact." Unlike the whole-bicycle totals of :mod:`linear.papadopoulos` (where three front
+contact." Unlike the whole-bicycle totals of :mod:`design.papadopoulos` (where three front
 inertias are tied by an identity), each of these 17 can be edited alone.
 
 Axes (the report's, Fig. A4): ``y`` forward along the ground, ``z`` up, in the plane of
@@ -52,7 +52,7 @@ What the 17 do not fix: the ``[wheels]`` table (:data:`WHEEL_NAMES`)
     on the assemblies, the spins and the geometry; tests/test_assemblies.py checks it to
     1e-12 over different splits). The nonlinear models (MuJoCo, the exact model) do
     depend on the radii (and a little on the pitch inertias): :func:`to_parameter_set`
-    with ``warn_defaults=True`` (what :func:`linear.parameters.load` uses) warns with a
+    with ``warn_defaults=True`` (what :func:`whipple.design.loading.load` uses) warns with a
     :class:`DefaultWheelsWarning` when ``r_R`` or ``r_F`` is not given.
 
 Massless parts
@@ -62,7 +62,8 @@ Massless parts
     ``linear.parameters.validate(..., allow_massless=True)`` and marked
     :attr:`linear.parameters.ParameterSet.linear_only`.
 
-File (TOML; ``linear/data/template17.toml``, :func:`to_toml`)::
+File (TOML; ``linear/data/template17.toml``, :func:`to_toml`; read by
+:func:`whipple.design.loading.load_assemblies` and :func:`whipple.design.loading.load`)::
 
     name = "..."        # optional
     source = "..."      # optional
@@ -81,20 +82,17 @@ import math
 import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
-from .parameters import (
+from whipple.linear.parameters import (
     PARAMETER_NAMES,
     ParameterError,
     ParameterSet,
     _as_float,
     _caller_level,
     _fail,
-    file_kind,
     from_mapping,
-    read_toml,
 )
 
 __all__ = [
@@ -117,7 +115,6 @@ __all__ = [
     "to_parameter_set",
     "to_papadopoulos17",
     "from_document",
-    "load",
     "to_toml",
     "template_text",
 ]
@@ -553,7 +550,7 @@ def from_benchmark(
 
 
 def totals(values: Mapping[str, float | np.ndarray]) -> dict[str, float | np.ndarray]:
-    """The whole-bicycle form of :mod:`linear.papadopoulos` (``m_t ... c_w, g``).
+    """The whole-bicycle form of :mod:`design.papadopoulos` (``m_t ... c_w, g``).
 
     Vectorised and free of float casts. With ``y`` forward and ``z`` up from ``P_r`` the
     front mass centre is at ``(c_w + l_f, h_f)``; the steer-axis terms are those of
@@ -571,7 +568,7 @@ def totals(values: Mapping[str, float | np.ndarray]) -> dict[str, float | np.nda
     Returns
     -------
     dict
-        Keyed by :data:`linear.papadopoulos.NAMES` (not validated).
+        Keyed by :data:`design.papadopoulos.NAMES` (not validated).
     """
     q = values
     lam = q["lambda"]
@@ -695,10 +692,10 @@ def _as_17_error(exc: ParameterError, wheels: Mapping[str, float]) -> ParameterE
 
 
 def to_papadopoulos17(a: Assemblies17):
-    """The whole-bicycle form (:class:`linear.papadopoulos.Papadopoulos17`), validated.
+    """The whole-bicycle form (:class:`design.papadopoulos.Papadopoulos17`), validated.
 
-    Use it with :func:`linear.papadopoulos.coefficients`; it equals
-    :func:`linear.papadopoulos.from_parameter_set` of :func:`to_parameter_set`.
+    Use it with :func:`design.papadopoulos.coefficients`; it equals
+    :func:`design.papadopoulos.from_parameter_set` of :func:`to_parameter_set`.
     """
     from . import papadopoulos as pap
 
@@ -762,40 +759,12 @@ def from_document(doc: Mapping[str, object], origin: str, default_name: str) -> 
     )
 
 
-def load(spec: str | Path) -> Assemblies17:
-    """Read a per-assembly 17-parameter bicycle.
-
-    Parameters
-    ----------
-    spec : str or Path
-        A per-assembly ``.toml`` file (read as it is: its values and the ``[wheels]``
-        entries it gives), or anything else :func:`linear.parameters.load` takes (a
-        built-in name, a benchmark parameter file, an F1 design...), converted with
-        :func:`from_parameter_set` (all wheels given).
-
-    Raises
-    ------
-    ParameterError
-        As :func:`linear.parameters.load`, naming the parameter.
-    """
-    from .parameters import BUILTIN
-    from .parameters import load as load_parameters
-
-    key = str(spec)
-    path = Path(key)
-    if key not in BUILTIN and path.suffix.lower() == ".toml" and path.is_file():
-        doc = read_toml(key)
-        if file_kind(doc) == "assemblies17":
-            return from_document(doc, key, path.stem)
-    return from_parameter_set(load_parameters(spec))
-
-
 def _toml_str(s: str) -> str:
     return '"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
 def to_toml(a: Assemblies17, header: tuple[str, ...] = ()) -> str:
-    """TOML text of a per-assembly bicycle, readable by :func:`load` and ``--bike``.
+    """TOML text of a per-assembly bicycle, readable by ``--bike`` (``loading.load_assemblies``).
 
     Parameters
     ----------
@@ -815,7 +784,7 @@ def to_toml(a: Assemblies17, header: tuple[str, ...] = ()) -> str:
         "# Papadopoulos (1987) per-assembly 17 defining parameters (Appendix A footnote):",
         "# report axes y forward, z up, each assembly's mass centre from its own wheel contact;",
         "# inertias about the assembly's mass centre, products as tensor components",
-        "# (-sum m dy dz). SI units. See docs/design_parameters17.md and linear/assemblies.py.",
+        "# (-sum m dy dz). SI units. See docs/design_parameters17.md and design/assemblies.py.",
         f"name = {_toml_str(a.name)}",
         f"source = {_toml_str(a.source)}",
         f"g = {float(a.values['g'])!r}  # m/s^2; {DESCRIPTIONS['g']}",
@@ -853,7 +822,7 @@ def template_text() -> str:
     It loads back (``--bike``) to the benchmark's 25 values to a few ulp, under the name
     ``my bicycle``.
     """
-    from .parameters import load as load_parameters
+    from whipple.linear.parameters import load as load_parameters
 
     bench = from_parameter_set(load_parameters("benchmark"))
     mine = Assemblies17(bench.values, bench.wheels, name="my bicycle", source="")

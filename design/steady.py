@@ -1,6 +1,6 @@
 """Steady states and forced responses (Papadopoulos 1987, section V and Appendix B).
 
-All functions take the report's 17-parameter form (:mod:`linear.papadopoulos`, or a
+All functions take the report's 17-parameter form (:mod:`design.papadopoulos`, or a
 benchmark :class:`~linear.parameters.ParameterSet`, converted) and work in the report's
 coordinates: ``chi`` lean right, ``psi`` steer *left* (rad), ``M_chi`` lean moment tipping
 right, ``M_psi`` steer moment turning the handlebar *left* (N m). Meijaard's steer
@@ -23,8 +23,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from whipple.linear.parameters import ParameterSet
+
 from .papadopoulos import P17, Papadopoulos17, appendix_a, from_benchmark, front_distance
-from .parameters import ParameterSet
 
 __all__ = [
     "as_p17",
@@ -250,7 +251,7 @@ def det_k_zero_speeds(p: P17 | ParameterSet) -> dict[str, object]:
     """Speeds where ``det K`` (= ``E``, section V) changes sign: the capsize speed.
 
     ``det K = e0 + e2 V^2`` when the wheel momenta are ``H = S V``, with the closed-form
-    ``e0, e2`` of :func:`linear.papadopoulos.coefficients` (the ones ``whipple
+    ``e0, e2`` of :func:`design.papadopoulos.coefficients` (the ones ``whipple
     stability`` uses, so the capsize speed agrees with it). A coefficient counts as zero
     only where it is below :data:`DET_K_COEFF_RTOL` of the terms that make it up
     (``e0 = g^2 nu (m_t h_t sin(lambda) - nu)``, ``e2 = -g kappa (m_t h_t S_f sin(lambda)
@@ -267,8 +268,9 @@ def det_k_zero_speeds(p: P17 | ParameterSet) -> dict[str, object]:
         (then ``speeds`` is empty); ``beyond_physical_limit``: True where a zero lies
         above :data:`linear.stability.PHYSICAL_SPEED_LIMIT` (100 m/s).
     """
+    from whipple.linear.stability import PHYSICAL_SPEED_LIMIT
+
     from .papadopoulos import coefficients, nu
-    from .stability import PHYSICAL_SPEED_LIMIT
 
     q = _p17(p)
     c = coefficients(q)
