@@ -493,7 +493,8 @@ def check_file_kind(doc: Mapping[str, object], origin: str, want: str, option: s
     raise ParameterError(f"{option}: {origin} is {what}, not {FILE_KINDS[want][0]}; {command}")
 
 
-def _builtin_values(name: str, convert: Converter) -> dict[str, float] | None:
+def _builtin_values(name: str, convert: Converter | None) -> dict[str, float] | None:
+    convert = convert or _refuse_converted
     if name not in BUILTIN and name not in _design_files():
         return None
     with warnings.catch_warnings():  # the built-in's own warnings are not this file's
@@ -504,7 +505,9 @@ def _builtin_values(name: str, convert: Converter) -> dict[str, float] | None:
             return None
 
 
-def _with_provenance(p: ParameterSet, origin: str, convert: Converter) -> ParameterSet:
+def _with_provenance(
+    p: ParameterSet, origin: str, convert: Converter | None = None
+) -> ParameterSet:
     """Mark a file's set with its file; a built-in's name on other values is marked."""
     source, name, doi = p.source, p.name, p.doi
     builtin = _builtin_values(p.name, convert)
