@@ -33,7 +33,7 @@ Forced response (:func:`steer_torque_check`)
     (:func:`linear.statespace.state_matrices`), beside the MuJoCo rollout driven by the
     same torque.
 
-Every function computes only; the plots are in :mod:`whipple.compare.design_plots`.
+Every function computes only; the plots are in :mod:`whipple.pictures.design_plots`.
 ``whipple design mujoco-check`` writes ``docs/design/mujoco_check.json`` and the
 figures ``docs/design/mujoco_widened.png``, ``mujoco_special.png`` and
 ``mujoco_steer_torque.png``.

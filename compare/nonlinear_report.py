@@ -14,9 +14,9 @@ from pathlib import Path
 import numpy as np
 
 from .nonlinear import NonlinearStudy
-from .report import _save_figure, atomic_write_text
+from .report import atomic_write_text
 
-__all__ = ["nonlinear_markdown", "logs_markdown", "plot_split", "add_to_report", "PLOTS"]
+__all__ = ["nonlinear_markdown", "logs_markdown", "add_to_report", "PLOTS"]
 
 #: Plots written by :func:`add_to_report`.
 PLOTS = ("split.png", "iftomm.png")
@@ -187,42 +187,6 @@ def logs_markdown(comparisons: list) -> str:
     return "\n".join([*lines, ""])
 
 
-def plot_split(ax, s: NonlinearStudy) -> None:
-    """|exact − linear| and |MuJoCo − exact| of the weave against amplitude, per speed."""
-    colours = ["C0", "C1", "C2", "C3", "C4"]
-    for i, v in enumerate(s.speeds):
-        cs = [c for c in s.cases if c.kind == "kick" and c.speed == v]
-        col = colours[i % len(colours)]
-        a = np.array([c.amplitude for c in cs])
-        nl = np.array([np.nan if c.nonlinearity is None else abs(c.nonlinearity) for c in cs])
-        so = np.array([np.nan if c.softness is None else abs(c.softness) for c in cs])
-        ax.loglog(a, nl, "o-", color=col, label=f"{v:g} m/s: exact − linear")
-        ax.loglog(a, so, "s--", color=col, mfc="none", label=f"{v:g} m/s: MuJoCo − exact")
-        bound = s.tolerance + s.rtol * abs(cs[0].linear)
-        ax.axhline(bound, color=col, lw=0.6, ls=":")
-        if s.gate.get(v):
-            ax.axvline(s.gate[v], color=col, lw=0.6, ls=":")
-    ax.set_xlabel("amplitude: largest |roll|, |steer| in the fit window (rad)")
-    ax.set_ylabel("|weave difference| (1/s)")
-    ax.set_title(f"nonlinearity vs contact softness ({s.profile}); dotted: gate")
-    ax.legend(fontsize=7)
-    ax.grid(True, which="both", alpha=0.3)
-
-
-def _plot_iftomm(axes, s: NonlinearStudy) -> None:
-    ift = [c for c in s.cases if c.kind == "iftomm"]
-    for ax, c in zip(axes, ift, strict=False):
-        for name, style in (("exact", "-"), ("mujoco", "--")):
-            tr = c.traces[name]
-            ax.plot(tr["t"], tr["roll"], style, color="C0", label=f"roll ({name})")
-            ax.plot(tr["t"], tr["steer"], style, color="C1", label=f"steer ({name})")
-        ax.set_title(f"{c.label}: {c.speed:g} m/s, {c.kick:g} rad/s")
-        ax.set_xlabel("t (s)")
-        ax.set_ylabel("rad")
-        ax.legend(fontsize=7)
-        ax.grid(True, alpha=0.3)
-
-
 def add_to_report(out: str | Path, study: NonlinearStudy | None, logs: list | None = None) -> dict:
     """Append the nonlinear and log sections to ``out/report.md`` and ``report.json``.
 
@@ -244,6 +208,9 @@ def add_to_report(out: str | Path, study: NonlinearStudy | None, logs: list | No
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from whipple.pictures.report_plots import plot_iftomm, plot_split
+    from whipple.pictures.save import save_figure
+
     out = Path(out)
     md_path, js_path = out / "report.md", out / "report.json"
     md = md_path.read_text() if md_path.exists() else "# whipple-rig comparison\n"
@@ -252,14 +219,12 @@ def add_to_report(out: str | Path, study: NonlinearStudy | None, logs: list | No
         fig, ax = plt.subplots(figsize=(8, 5), dpi=110)
         plot_split(ax, study)
         fig.tight_layout()
-        _save_figure(fig, out / "split.png")
-        plt.close(fig)
+        save_figure(fig, out / "split.png", None, atomic=True)
         n = max(1, sum(c.kind == "iftomm" for c in study.cases))
         fig, axes = plt.subplots(1, n, figsize=(4.2 * n, 3.6), dpi=100, squeeze=False)
-        _plot_iftomm(axes[0], study)
+        plot_iftomm(axes[0], study)
         fig.tight_layout()
-        _save_figure(fig, out / "iftomm.png")
-        plt.close(fig)
+        save_figure(fig, out / "iftomm.png", None, atomic=True)
         md = md.rstrip("\n") + "\n\n" + nonlinear_markdown(study)
         data["nonlinear"] = study.as_dict()
         data["passed"] = bool(data.get("passed", True)) and study.passed

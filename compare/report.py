@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import json
 import math
-import os
 from pathlib import Path
 
 import numpy as np
 
 from whipple.linear.eigen import eigenvalues
+from whipple.pictures.save import atomic_write, save_figure
 
 from .pipeline import Comparison, within
 
@@ -221,7 +221,7 @@ def write_report(c: Comparison, out: str | Path, convergence=None) -> dict:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .report_plots import (
+    from whipple.pictures.report_plots import (
         plot_convergence,
         plot_errors,
         plot_fitted_over_theory,
@@ -235,14 +235,12 @@ def write_report(c: Comparison, out: str | Path, convergence=None) -> dict:
     fig, ax = plt.subplots(figsize=(8, 5), dpi=110)
     plot_fitted_over_theory(ax, c, dense, eigenvalues(c.bike, dense))
     fig.tight_layout()
-    _save_figure(fig, out / "eigenvalues.png")
-    plt.close(fig)
+    save_figure(fig, out / "eigenvalues.png", None, atomic=True)
 
     fig, ax = plt.subplots(figsize=(6, 4), dpi=110)
     plot_errors(ax, c)
     fig.tight_layout()
-    _save_figure(fig, out / "errors.png")
-    plt.close(fig)
+    save_figure(fig, out / "errors.png", None, atomic=True)
 
     n = len(c.speeds)
     fig, axes = plt.subplots(
@@ -257,8 +255,7 @@ def write_report(c: Comparison, out: str | Path, convergence=None) -> dict:
     for j, s in enumerate(c.speeds):
         plot_trace_fit(axes[0, j], axes[1, j], s)
     fig.tight_layout()
-    _save_figure(fig, out / "traces.png")
-    plt.close(fig)
+    save_figure(fig, out / "traces.png", None, atomic=True)
 
     plots = ["eigenvalues.png", "errors.png", "traces.png"]
     data = report_dict(c)
@@ -267,8 +264,7 @@ def write_report(c: Comparison, out: str | Path, convergence=None) -> dict:
         fig, axes = plt.subplots(1, 2, figsize=(11, 4), dpi=110)
         plot_convergence(axes[0], axes[1], convergence)
         fig.tight_layout()
-        _save_figure(fig, out / "convergence.png")
-        plt.close(fig)
+        save_figure(fig, out / "convergence.png", None, atomic=True)
         data["convergence"] = convergence.as_dict()
         md += _convergence_markdown(convergence)
     # The verdict files last, each complete under its final name or not there at all.
@@ -282,30 +278,7 @@ def atomic_write_text(path: Path, text: str) -> None:
 
     A failure (a full disk) leaves no partial file; the error names ``path``.
     """
-    _atomic(path, lambda f: f.write(text.encode("utf-8")))
-
-
-def _save_figure(fig, path: Path) -> None:
-    _atomic(path, lambda f: fig.savefig(f, format="png"))
-
-
-def _atomic(path: Path, write) -> None:
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp")
-    try:
-        with open(tmp, "wb") as f:
-            write(f)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except OSError as exc:
-        tmp.unlink(missing_ok=True)
-        if exc.filename is None:
-            raise type(exc)(exc.errno, exc.strerror or str(exc), str(path)) from None
-        raise
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+    atomic_write(path, lambda f: f.write(text.encode("utf-8")))
 
 
 def _convergence_markdown(s) -> str:

@@ -21,7 +21,7 @@ import numpy as np
 
 from whipple.linear.canonical import Params
 from whipple.linear.parameters import ParameterSet
-from whipple.linear.plotting import MODE_COLOURS
+from whipple.pictures.linear_plots import MODE_COLOURS
 
 from .modeshapes import DISPLAY_MODES, Eigenmotion, ModeShape, front_contact
 
@@ -227,7 +227,7 @@ def _weave_breaks(ax, v: np.ndarray, y: np.ndarray, breaks: Sequence[float]):
     The marker takes the value of the first sample above each break (a sample just above
     it, as :func:`pictures.figures.figure_shape_curves` adds, gives the double root).
     """
-    from whipple.linear.plotting import BREAK_GAP
+    from whipple.pictures.linear_plots import BREAK_GAP
 
     y = np.array(y, dtype=float)
     gap = BREAK_GAP * float(np.ptp(v)) if v.size > 1 else 0.0
@@ -247,7 +247,7 @@ def _weave_breaks(ax, v: np.ndarray, y: np.ndarray, breaks: Sequence[float]):
 
 
 def _label_breaks(ax, breaks: Sequence[float]) -> None:
-    from whipple.linear.plotting import _labels_above
+    from whipple.pictures.linear_plots import _labels_above
 
     lo, hi = ax.get_xlim()
     items = [(b, f"$v_b$ = {b:.3f}", "k") for b in breaks if lo < b < hi]
@@ -267,7 +267,7 @@ def draw_shape_ratio(ax, curves: dict, marks: Sequence[float] = (), breaks: Sequ
         Speeds (m/s) to mark with faint vertical lines (the rendered speeds).
     breaks : sequence of float
         Speeds (m/s) where the number of real roots changes
-        (:func:`linear.plotting.real_root_breaks`): the weave curve is broken there with
+        (:func:`pictures.linear_plots.real_root_breaks`): the weave curve is broken there with
         an open marker, since below it "weave" names one of two real roots.
 
     Returns

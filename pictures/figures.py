@@ -93,15 +93,15 @@ def figure_shape_curves(p, speeds: np.ndarray, marks: Sequence[float] = ()):
     """Amplitude ratio and phase of the modes against speed.
 
     The weave curves are broken, with an open marker, where the number of real roots
-    changes (:func:`linear.plotting.real_root_breaks`: the bifurcation), since below it
+    changes (:func:`pictures.linear_plots.real_root_breaks`: the bifurcation), since below it
     "weave" names one of two real roots; the phase line is broken where it wraps.
 
     Returns
     -------
     matplotlib.figure.Figure
     """
-    from whipple.linear.plotting import real_root_breaks
     from whipple.pictures import draw as pictures
+    from whipple.pictures.linear_plots import real_root_breaks
     from whipple.pictures.modeshapes import shape_curves
 
     speeds = np.asarray(speeds, dtype=float)

@@ -21,15 +21,15 @@ from matplotlib.figure import Figure
 
 from whipple.linear.eigen import eigenvalues
 from whipple.linear.parameters import load
-from whipple.linear.plotting import (
+from whipple.linear.stability import summary
+from whipple.pictures.geometry import body_ellipses, inertia_ellipse, plot_geometry
+from whipple.pictures.linear_plots import (
     data_ylim,
     plot_eigenvalue_figure,
     plot_eigenvalues,
     plot_locus,
     real_root_breaks,
 )
-from whipple.linear.stability import summary
-from whipple.pictures.geometry import body_ellipses, inertia_ellipse, plot_geometry
 
 REF = json.loads((Path(__file__).parent / "reference" / "benchmark_meijaard2007.json").read_text())
 V_B = REF["speeds"]["bifurcation"]
@@ -195,7 +195,7 @@ def test_inertia_ellipse_is_the_equivalent_uniform_ellipsoid(bench):
 
 
 def test_trace_panels_scaled_by_the_fit_window():
-    from whipple.compare.report_plots import plot_trace_fit
+    from whipple.pictures.report_plots import plot_trace_fit
 
     t = np.linspace(0.0, 8.0, 801)
     roll = 1e-3 * np.sin(3 * t) * np.exp(0.1 * t)

@@ -263,7 +263,7 @@ def test_plots_draw_on_given_axes():
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from whipple.linear.uncertainty import (
+    from whipple.pictures.uncertainty_plots import (
         plot_bands,
         plot_speed_histograms,
         plot_stability_probability,

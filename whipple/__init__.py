@@ -8,7 +8,7 @@ Everything is installed under this one namespace:
 ``whipple.models``        the MJCF model generated from a parameter set
 ``whipple.sim``           rollouts (MuJoCo), linearisation, MCAP logs
 ``whipple.compare``       modal fits, comparisons, reports
-``whipple.pictures``      mode shapes, eigenmotion stills and movies, drawings
+``whipple.pictures``      every plot, mode shapes and movies; one figure-save helper
 ``whipple.cli``           the ``whipple`` command (nothing else imports it)
 ========================  ==============================================================
 

@@ -13,9 +13,14 @@ import time
 import warnings
 from pathlib import Path
 
-from whipple.cli.uncertainty import figure
+import matplotlib
+
 from whipple.linear.bicycleparameters import read
 from whipple.linear.uncertainty import uncertainty
+from whipple.pictures.save import save_figure
+from whipple.pictures.uncertainty_plots import figure_uncertainty
+
+matplotlib.use("Agg")
 
 DATA = Path("tests/data/bicycleparameters")
 NAMES = {
@@ -68,7 +73,9 @@ def main() -> None:
         row += [f"{100 * u.nowhere_stable:.2f} %", f"{u.p_stable.max():.3f}", shares or "–"]
         print("| " + " | ".join(row) + f" |  <!-- {dt:.2f} s -->")
         if label in ("Rigid", "Browser"):
-            figure(u).savefig(f"docs/uncertainty/{label.lower()}.png", dpi=90)
+            save_figure(
+                figure_uncertainty(u), f"docs/uncertainty/{label.lower()}.png", None, dpi=90
+            )
 
 
 if __name__ == "__main__":

@@ -49,7 +49,7 @@ from whipple.cli.common import (
     write_text,
 )
 from whipple.cli.design import add_device_arguments
-from whipple.cli.figures import save_figure
+from whipple.pictures.save import save_figure
 
 __all__ = ["main", "parse_speeds", "build_parser", "EXIT_FAILURE"]
 
@@ -365,7 +365,7 @@ def _cmd_plot_eig(args: argparse.Namespace) -> int:
     speeds = _plot_speeds(args.speeds)
     ylim = _limits(args.ylim, "--ylim")
     _agg()
-    from whipple.linear.plotting import plot_eigenvalue_figure
+    from whipple.pictures.linear_plots import plot_eigenvalue_figure
 
     ax = plot_eigenvalue_figure(p, speeds, ylim=ylim)
     save_figure(ax.figure, out, "--out")
@@ -379,7 +379,7 @@ def _cmd_plot_locus(args: argparse.Namespace) -> int:
     speeds = _plot_speeds(args.speeds)
     xlim, ylim = _limits(args.xlim, "--xlim"), _limits(args.ylim, "--ylim")
     _agg()
-    from whipple.linear.plotting import plot_locus
+    from whipple.pictures.linear_plots import plot_locus
 
     ax = plot_locus(p, speeds, xlim=xlim, ylim=ylim)
     save_figure(ax.figure, out, "--out")

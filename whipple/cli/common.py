@@ -34,6 +34,7 @@ from typing import TextIO
 
 import numpy as np
 
+from whipple.pictures.save import FIGURE_SUFFIXES
 from whipple.sim.progress import Progress
 
 __all__ = [
@@ -67,8 +68,6 @@ EXIT_BAD_INPUT = 2
 EXIT_FAILURE = 3
 #: Exit status: interrupted (Ctrl-C).
 EXIT_INTERRUPTED = 130
-#: Figure formats every plot option accepts (matplotlib picks the format by suffix).
-FIGURE_SUFFIXES: tuple[str, ...] = (".png", ".svg", ".pdf")
 #: Largest number of speeds in one list.
 MAX_SPEEDS = 1_000_000
 #: Largest speed (m/s) the commands accept; beyond it the quartic's coefficients (v^4)

@@ -43,7 +43,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import numpy as np
 
 from whipple.cli.common import Progress, check_out, parse_speeds
-from whipple.cli.figures import FIGURE_SUFFIXES, save_figure
+from whipple.pictures.save import FIGURE_SUFFIXES, save_figure
 
 __all__ = [
     "add_render_parser",
@@ -87,10 +87,6 @@ from whipple.pictures.figures import (  # noqa: E402
     figure_shape_curves,
     figure_stills,
 )
-
-
-def _save(fig, path: Path, written: list[Path]) -> None:
-    written.append(save_figure(fig, path, "--out", close=False))
 
 
 def render_outputs(
@@ -167,7 +163,7 @@ def render_outputs(
     ):
         for v in speeds:
             fig = figure_modeshapes(p, v, modes)
-            _save(fig, outdir / f"modeshape_{_tag(v)}.{fmt}", written)
+            written.append(save_figure(fig, outdir / f"modeshape_{_tag(v)}.{fmt}", close=False))
             log(str(written[-1]))
             rows = []
             for mode in modes:
@@ -200,13 +196,15 @@ def render_outputs(
                     log(str(path))
                 bar.update()
             name = f"eigenmotion_{_tag(v)}" + (f"_{modes[0]}" if len(modes) == 1 else "")
-            _save(figure_stills(p, v, rows), outdir / f"{name}.{fmt}", written)
+            fig = figure_stills(p, v, rows)
+            written.append(save_figure(fig, outdir / f"{name}.{fmt}", close=False))
             log(str(written[-1]))
     grid = np.linspace(min(0.0, *speeds), max(10.0, *speeds), 401)
-    _save(figure_shape_curves(p, grid, speeds), outdir / f"modeshapes_vs_speed.{fmt}", written)
+    fig = figure_shape_curves(p, grid, speeds)
+    written.append(save_figure(fig, outdir / f"modeshapes_vs_speed.{fmt}", close=False))
     log(str(written[-1]))
     sheet = figure_contact_sheet(p, thumbs, speeds, modes)
-    _save(sheet, outdir / f"contact_sheet.{fmt}", written)
+    written.append(save_figure(sheet, outdir / f"contact_sheet.{fmt}", close=False))
     log(str(written[-1]))
     return {"files": written, "frames": nframes, "render_s": render_s, "encoder": encoder}
 

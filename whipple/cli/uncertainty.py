@@ -171,30 +171,11 @@ def run_uncertainty(args: argparse.Namespace) -> int:
     else:
         print(_text(u))
     if plot is not None:
-        from whipple.cli.figures import save_figure
+        import matplotlib
 
-        save_figure(figure(u), plot)
+        matplotlib.use("Agg")
+        from whipple.pictures.save import save_figure
+        from whipple.pictures.uncertainty_plots import figure_uncertainty
+
+        save_figure(figure_uncertainty(u), plot)
     return 0
-
-
-def figure(u):
-    """Three panels: eigenvalue bands, P(self-stable), weave and capsize histograms."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from whipple.linear.uncertainty import (
-        plot_bands,
-        plot_speed_histograms,
-        plot_stability_probability,
-    )
-
-    fig, axes = plt.subplots(
-        3, 1, figsize=(9, 10), height_ratios=(3, 1.3, 1.3), layout="constrained"
-    )
-    plot_bands(u, axes[0])
-    plot_stability_probability(u, axes[1])
-    axes[1].set_xlim(axes[0].get_xlim())
-    plot_speed_histograms(u, axes[2])
-    return fig

@@ -1,12 +1,29 @@
-"""Plots of a comparison; every function draws on a given Matplotlib ``ax``."""
+"""Plots of a comparison report; every function draws on a given Matplotlib ``ax``.
+
+The results are passed in and read by attribute only (this room does not import
+:mod:`whipple.compare`): a :class:`whipple.compare.pipeline.Comparison` and its
+``SpeedResult`` objects (:func:`plot_fitted_over_theory`, :func:`plot_trace_fit`,
+:func:`plot_errors`), a :class:`whipple.compare.convergence.ConvergenceStudy`
+(:func:`plot_convergence`) and a :class:`whipple.compare.nonlinear.NonlinearStudy`
+(:func:`plot_split`, :func:`plot_iftomm`). :func:`whipple.compare.report.write_report`
+and :func:`whipple.compare.nonlinear_report.add_to_report` lay the figures out and save
+them.
+"""
 
 from __future__ import annotations
 
 import numpy as np
 
-from whipple.linear.plotting import MODE_COLOURS, plot_eigenvalues
+from whipple.pictures.linear_plots import MODE_COLOURS, plot_eigenvalues
 
-__all__ = ["plot_fitted_over_theory", "plot_trace_fit", "plot_errors", "plot_convergence"]
+__all__ = [
+    "plot_fitted_over_theory",
+    "plot_trace_fit",
+    "plot_errors",
+    "plot_convergence",
+    "plot_split",
+    "plot_iftomm",
+]
 
 
 def plot_fitted_over_theory(ax, comparison, speeds: np.ndarray, lam: np.ndarray):
@@ -196,3 +213,67 @@ def plot_convergence(ax_amp, ax_tau, study):
     ax_tau.legend(fontsize=7)
     ax_tau.grid(alpha=0.3)
     return ax_amp, ax_tau
+
+
+def plot_split(ax, s):
+    """|exact − linear| and |MuJoCo − exact| of the weave against amplitude, per speed.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+    s : compare.nonlinear.NonlinearStudy
+        Uses ``speeds``, ``cases`` (``kind``, ``speed``, ``amplitude``, ``nonlinearity``,
+        ``softness``, ``linear``), ``tolerance``, ``rtol``, ``gate`` and ``profile``.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+    """
+    colours = ["C0", "C1", "C2", "C3", "C4"]
+    for i, v in enumerate(s.speeds):
+        cs = [c for c in s.cases if c.kind == "kick" and c.speed == v]
+        col = colours[i % len(colours)]
+        a = np.array([c.amplitude for c in cs])
+        nl = np.array([np.nan if c.nonlinearity is None else abs(c.nonlinearity) for c in cs])
+        so = np.array([np.nan if c.softness is None else abs(c.softness) for c in cs])
+        ax.loglog(a, nl, "o-", color=col, label=f"{v:g} m/s: exact − linear")
+        ax.loglog(a, so, "s--", color=col, mfc="none", label=f"{v:g} m/s: MuJoCo − exact")
+        bound = s.tolerance + s.rtol * abs(cs[0].linear)
+        ax.axhline(bound, color=col, lw=0.6, ls=":")
+        if s.gate.get(v):
+            ax.axvline(s.gate[v], color=col, lw=0.6, ls=":")
+    ax.set_xlabel("amplitude: largest |roll|, |steer| in the fit window (rad)")
+    ax.set_ylabel("|weave difference| (1/s)")
+    ax.set_title(f"nonlinearity vs contact softness ({s.profile}); dotted: gate")
+    ax.legend(fontsize=7)
+    ax.grid(True, which="both", alpha=0.3)
+    return ax
+
+
+def plot_iftomm(axes, s):
+    """Roll and steer (rad) of the exact model and MuJoCo in each IFToMM case, one per axes.
+
+    Parameters
+    ----------
+    axes : sequence of matplotlib.axes.Axes
+        One per ``iftomm`` case of ``s`` (extra axes are left empty).
+    s : compare.nonlinear.NonlinearStudy
+        Uses ``cases`` (``kind``, ``traces``, ``label``, ``speed``, ``kick``).
+
+    Returns
+    -------
+    sequence of matplotlib.axes.Axes
+        ``axes``.
+    """
+    ift = [c for c in s.cases if c.kind == "iftomm"]
+    for ax, c in zip(axes, ift, strict=False):
+        for name, style in (("exact", "-"), ("mujoco", "--")):
+            tr = c.traces[name]
+            ax.plot(tr["t"], tr["roll"], style, color="C0", label=f"roll ({name})")
+            ax.plot(tr["t"], tr["steer"], style, color="C1", label=f"steer ({name})")
+        ax.set_title(f"{c.label}: {c.speed:g} m/s, {c.kick:g} rad/s")
+        ax.set_xlabel("t (s)")
+        ax.set_ylabel("rad")
+        ax.legend(fontsize=7)
+        ax.grid(True, alpha=0.3)
+    return axes

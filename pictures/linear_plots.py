@@ -25,8 +25,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .eigen import MODE_NAMES, structure
-from .stability import StabilitySummary
+from whipple.linear.eigen import MODE_NAMES, structure
+from whipple.linear.stability import StabilitySummary
 
 __all__ = [
     "MODE_COLOURS",
@@ -46,7 +46,7 @@ BREAK_GAP = 0.008
 
 
 def _coefficients(p):
-    from .polynomial import StabilityCoefficients, coefficients
+    from whipple.linear.polynomial import StabilityCoefficients, coefficients
 
     return p if isinstance(p, StabilityCoefficients) else coefficients(p)
 
@@ -321,8 +321,8 @@ def plot_eigenvalue_figure(
     -------
     matplotlib.axes.Axes
     """
-    from .eigen import eigenvalues
-    from .stability import summary
+    from whipple.linear.eigen import eigenvalues
+    from whipple.linear.stability import summary
 
     ax = _new_axes(ax)
     speeds = np.asarray(speeds, dtype=float)
@@ -377,8 +377,8 @@ def plot_locus(
     """
     from matplotlib.colors import Normalize
 
-    from .eigen import eigenvalues
-    from .stability import summary
+    from whipple.linear.eigen import eigenvalues
+    from whipple.linear.stability import summary
 
     ax = _new_axes(ax, (8.0, 6.0))
     v = np.sort(np.asarray(speeds, dtype=float))
