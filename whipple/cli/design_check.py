@@ -43,7 +43,7 @@ def run(args: argparse.Namespace) -> int:
 
     from whipple.cli.common import check_out
     from whipple.compare.design_check import CHECK_SETTINGS, DESIGN_DIR, markdown_table, run_all
-    from whipple.compare.design_plots import (
+    from whipple.pictures.design_plots import (
         plot_max_re,
         plot_steer_torque,
         plot_steer_torque_difference,

@@ -29,7 +29,7 @@ import math
 import sys
 
 from whipple.cli.common import check_figure_out, check_out, float_type, warn_line, write_text
-from whipple.cli.figures import save_figure
+from whipple.pictures.save import save_figure
 
 __all__ = ["add_iterate_parsers"]
 
@@ -208,7 +208,7 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
 
-        from whipple.linear.design_plotting import plot_sensitivity
+        from whipple.pictures.design_plots import plot_sensitivity
 
         fig, ax = plt.subplots(figsize=(7, max(4.0, 0.27 * len(rows) + 1.5)), dpi=110)
         plot_sensitivity(

@@ -189,7 +189,7 @@ def _figure(nrows: int = 1, height: float = 4.0):
 
 
 def _save(fig, plot) -> None:
-    from whipple.cli.figures import save_figure
+    from whipple.pictures.save import save_figure
 
     fig.tight_layout()
     save_figure(fig, plot, "--plot")
@@ -332,7 +332,7 @@ def _cmd_steady(args) -> int:
             "tyre slip or frame flexibility in the model): true of the equations only"
         )
     if plot is not None:
-        from whipple.linear.steady_plotting import plot_steady_turning
+        from whipple.pictures.steady_plots import plot_steady_turning
 
         fig, (ax,) = _figure()
         plot_steady_turning(v, st, zeros["speeds"], ax=ax)
@@ -457,7 +457,7 @@ def _cmd_response(args) -> int:
     if csv_out is not None:
         _history_csv(csv_out, r)
     if plot is not None:
-        from whipple.linear.steady_plotting import plot_moment_response
+        from whipple.pictures.steady_plots import plot_moment_response
 
         fig, (ax,) = _figure()
         plot_moment_response(r, ax=ax)
@@ -563,7 +563,7 @@ def _cmd_sidewind(args) -> int:
     lines += _det_zero_note(det_zero, everywhere)
     _emit(args, report, lines, out)
     if plot is not None:
-        from whipple.linear.steady_plotting import plot_fixed_lines
+        from whipple.pictures.steady_plots import plot_fixed_lines
 
         fig, (ax,) = _figure(height=5.0)
         plot_fixed_lines(lines_geo, {"front": fp, "rear": rp}, ax=ax)
@@ -796,7 +796,7 @@ def _cmd_tricycle(args) -> int:
             [t, psi, dpsi, ddpsi, mom["M_psi"], mom["M_chi"]],
         )
     if plot is not None:
-        from whipple.linear.steady_plotting import plot_tricycle_roots, plot_tricycle_torque
+        from whipple.pictures.steady_plots import plot_tricycle_roots, plot_tricycle_torque
 
         fig, (a1, a2) = _figure(2)
         plot_tricycle_roots(v, tri.eigenvalues, ax=a1)
@@ -891,7 +891,7 @@ def _cmd_side_forces(args) -> int:
     if csv_out is not None:
         _history_csv(csv_out, r)
     if plot is not None:
-        from whipple.linear.steady_plotting import plot_side_force_history, plot_side_forces
+        from whipple.pictures.steady_plots import plot_side_force_history, plot_side_forces
 
         fig, (a1, a2) = _figure(2)
         plot_side_forces(v, f, args.steer, ax=a1)
@@ -969,7 +969,7 @@ def _cmd_lean_steer(args) -> int:
         )
     _emit(args, report, lines, out)
     if plot is not None:
-        from whipple.linear.steady_plotting import plot_lean_steer_gains
+        from whipple.pictures.steady_plots import plot_lean_steer_gains
 
         fig, (ax,) = _figure()
         plot_lean_steer_gains(v, gains, args.gain, ax=ax)
