@@ -7,7 +7,13 @@ import numpy as np
 from .optimise import Step
 from .sensitivity import SensitivityRow
 
-__all__ = ["plot_sensitivity", "plot_history", "plot_high_speed"]
+__all__ = [
+    "plot_sensitivity",
+    "plot_history",
+    "plot_high_speed",
+    "sensitivity_figure",
+    "study_figure",
+]
 
 
 def plot_sensitivity(ax, rows: list[SensitivityRow], elasticity: bool = True, title: str = ""):
@@ -105,3 +111,96 @@ def plot_high_speed(ax, speeds: np.ndarray, exact: np.ndarray, approx: np.ndarra
     if title:
         ax.set_title(title)
     return ax
+
+
+# ----------------------------------------------------------- the commands' figures
+
+
+def _figure(nrows: int = 1, height: float = 4.0, width: float = 7.5, dpi: float | None = None):
+    """A new figure (no pyplot, no backend change) with ``nrows`` axes in one column.
+
+    Parameters
+    ----------
+    nrows : int
+        Number of axes.
+    height : float
+        Height of each axes' row (inches).
+    width : float
+        Figure width (inches).
+    dpi : float, optional
+        Dots per inch (Matplotlib's default where ``None``).
+    """
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(width, height * nrows), dpi=dpi)
+    axes = fig.subplots(nrows, 1, squeeze=False)
+    return fig, list(axes[:, 0])
+
+
+def study_figure(report):
+    """The figure of one section V / Appendix B study report (``--plot``).
+
+    Parameters
+    ----------
+    report : SteadyTurningReport, ResponseReport, SidewindReport, TricycleReport,
+             SideForcesReport or LeanSteerReport
+        From :mod:`linear.studies` (a misalignment report has no figure).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Laid out (``tight_layout``), not saved.
+    """
+    from . import steady_plotting as sp
+    from . import studies as s
+
+    if isinstance(report, s.SteadyTurningReport):
+        fig, (ax,) = _figure()
+        sp.plot_steady_turning(report.speeds, report.turning, report.det_k_zeros["speeds"], ax=ax)
+    elif isinstance(report, s.ResponseReport):
+        fig, (ax,) = _figure()
+        sp.plot_moment_response(report.response, ax=ax)
+    elif isinstance(report, s.SidewindReport):
+        fig, (ax,) = _figure(height=5.0)
+        sp.plot_fixed_lines(
+            report.fixed_lines, {"front": report.front_point, "rear": report.rear_point}, ax=ax
+        )
+    elif isinstance(report, s.TricycleReport):
+        fig, (a1, a2) = _figure(2)
+        sp.plot_tricycle_roots(report.speeds, report.tricycle.eigenvalues, ax=a1)
+        sp.plot_tricycle_torque(report.t, report.psi, report.moments, ax=a2)
+    elif isinstance(report, s.SideForcesReport):
+        fig, (a1, a2) = _figure(2)
+        r = report.transient.response
+        sp.plot_side_forces(report.speeds, report.forces, report.steer, ax=a1)
+        sp.plot_side_force_history(r.history.t, r.history.forces, ax=a2)
+        a2.set_title(
+            f"Transient: constant {report.moment_name} = {r.magnitude:g} N m at {r.speed:g} m/s"
+        )
+    elif isinstance(report, s.LeanSteerReport):
+        fig, (ax,) = _figure()
+        sp.plot_lean_steer_gains(report.speeds, report.stable_gains, report.gain, ax=ax)
+    else:
+        raise TypeError(f"no study figure for {type(report).__name__}")
+    fig.tight_layout()
+    return fig
+
+
+def sensitivity_figure(rows: list[SensitivityRow], title: str = ""):
+    """The bar chart of ``whipple design sensitivity --plot``: elasticities per parameter.
+
+    Parameters
+    ----------
+    rows : list of SensitivityRow
+        From :func:`linear.sensitivity.sensitivity_table`.
+    title : str
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Laid out (``tight_layout``), not saved.
+    """
+    fig, (ax,) = _figure(height=max(4.0, 0.27 * len(rows) + 1.5), width=7.0, dpi=110)
+    plot_sensitivity(ax, rows, title=title)
+    fig.tight_layout()
+    return fig

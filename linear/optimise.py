@@ -46,6 +46,7 @@ import numpy as np
 from scipy.optimize import minimize
 
 from .eigen import eigenvalues
+from .objectives import OBJECTIVES
 from .parameterisation import Level, benchmark_level
 from .parameters import (
     PARAMETER_NAMES,
@@ -78,16 +79,6 @@ __all__ = [
     "load_config",
     "search_self_stable",
 ]
-
-#: The objectives and what each minimises (module docstring).
-OBJECTIVES: dict[str, str] = {
-    "widen": "widen the stable range: minimise -(min(v_high, v_cap) - v_low) (m/s)",
-    "lower-weave": "lower the weave (low) end: minimise v_low (m/s), width >= min_width",
-    "raise-capsize": "raise the capsize (high) end: minimise -min(v_high, v_cap) (m/s), "
-    "width >= min_width",
-    "cover": "make the target speeds stable: minimise max(0, v_low - t_low)^2 + "
-    "max(0, t_high - v_high)^2 (m^2/s^2)",
-}
 
 #: Default design variables and bounds (SI) of the 25-parameter level: wheelbase, trail,
 #: steer tilt and the mass centres of the rear and front frames -- geometry a builder
