@@ -22,10 +22,10 @@ from pathlib import Path
 
 from timing import best_of
 
+from whipple.design.uncertainty import critical_speeds, draw, uncertainty
 from whipple.linear.bicycleparameters import read
 from whipple.linear.polynomial import coefficients
 from whipple.linear.stability import stable_ranges
-from whipple.linear.uncertainty import critical_speeds, draw, uncertainty
 
 DATA = Path(__file__).resolve().parent.parent / "tests" / "data" / "bicycleparameters"
 

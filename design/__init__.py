@@ -28,6 +28,16 @@ module                     what it holds
                            control
 :mod:`.steer_devices`      steer springs and dampers in the equations and coefficients
 :mod:`.special`            the report's special designs (``linear/data/designs/*.toml``)
+:mod:`.uncertainty`        uncertainty of the stable range and eigenvalues of a measured
+                           bicycle (first order through the exact sensitivities, and
+                           Monte Carlo)
+:mod:`.studies`            the section V / Appendix B study reports behind ``whipple design
+                           steady|response|sidewind|misalignment|tricycle|side-forces|
+                           lean-steer`` (objects with ``to_json()`` and ``lines()``)
+:mod:`.coefficients`       the report behind ``whipple design coefficients``
+:mod:`.iteration_reports`  the reports behind ``whipple design sensitivity|optimise``
+:mod:`.design_chain`       the report behind ``whipple design params`` (F1 -> 25 and 17)
+:mod:`.objectives`         the optimiser's objectives by name (no numerics imported)
 =========================  =================================================================
 
 The data files (built-in bicycles, templates) stay in ``linear/data`` (package

@@ -17,6 +17,7 @@ Computing only: no plots (:mod:`whipple.pictures`) and no design toolkit
 * :mod:`.polynomial` - the characteristic polynomial as polynomials in speed.
 * :mod:`.limits` - parameter sets whose results cannot be computed accurately, refused.
 * :mod:`.conventions` - axes, signs and the MuJoCo frame of the rig, stated once.
-* :mod:`.uncertainty` - uncertainty of the stable range and eigenvalues of a measured
-  bicycle (first order and Monte Carlo).
+
+The uncertainty of a measured bicycle's results is in :mod:`whipple.design.uncertainty`
+(it uses the design room's exact sensitivities).
 """

@@ -19,7 +19,7 @@ uncertainty of each parameter:
   whose values are ``uncertainties`` numbers (:func:`from_mapping`): the nominal values
   and standard deviations are taken from them and, because BicycleParameters derives
   every parameter from shared raw measurements, also their covariance matrix (the
-  correlations the text files drop), for :func:`linear.uncertainty.uncertainty`.
+  correlations the text files drop), for :func:`design.uncertainty.uncertainty`.
 
 A file that lists both the parts and ``H`` uses the parts by default (``front="parts"``,
 what BicycleParameters' calculation does) and warns (:class:`FrontAssemblyWarning`) when

@@ -1,6 +1,6 @@
-"""Plots of the uncertainty of a measured bicycle (:mod:`whipple.linear.uncertainty`).
+"""Plots of the uncertainty of a measured bicycle (:mod:`whipple.design.uncertainty`).
 
-Each ``plot_*`` function takes a :class:`whipple.linear.uncertainty.Uncertainty` and an
+Each ``plot_*`` function takes a :class:`whipple.design.uncertainty.Uncertainty` and an
 optional ``ax`` (a new figure's axes when ``None``) and returns the axes:
 :func:`plot_bands` (eigenvalues against speed with their 95 % bands),
 :func:`plot_stability_probability` (probability of self-stability against speed),
@@ -15,8 +15,8 @@ import math
 
 import numpy as np
 
+from whipple.design.uncertainty import Z95, Uncertainty, critical_speeds, draw
 from whipple.linear.eigen import MODE_NAMES
-from whipple.linear.uncertainty import Z95, Uncertainty, critical_speeds, draw
 from whipple.pictures.linear_plots import MODE_COLOURS, data_ylim, plot_eigenvalues
 
 __all__ = [

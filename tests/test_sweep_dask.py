@@ -327,7 +327,7 @@ def test_sweep_command_draws_of_a_measured_bicycle(tmp_path, capsys):
     rows = read_results(tmp_path)
     assert sorted(r["bike"] for r in rows.values()) == [f"RigidMeasured-draw-{i}" for i in range(3)]
     from whipple.cli.uncertainty import load_uncertain
-    from whipple.linear.uncertainty import draw
+    from whipple.design.uncertainty import draw
 
     x = draw(load_uncertain(str(bike)), 3, seed=0)  # the draws of whipple uncertainty
     got = {r["bike"]: float(r["p_mH"]) for r in rows.values()}

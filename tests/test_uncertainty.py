@@ -11,6 +11,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from whipple.design.uncertainty import (
+    covariance_of,
+    critical_speeds,
+    draw,
+    eigenvalue_gradients,
+    uncertainty,
+)
 from whipple.linear.bicycleparameters import (
     FRONT_KEYS,
     FrontAssemblyWarning,
@@ -22,13 +29,6 @@ from whipple.linear.bicycleparameters import (
 from whipple.linear.eigen import quartic_roots
 from whipple.linear.parameters import PARAMETER_NAMES, InertiaWarning, ParameterSet, load
 from whipple.linear.polynomial import coefficients
-from whipple.linear.uncertainty import (
-    covariance_of,
-    critical_speeds,
-    draw,
-    eigenvalue_gradients,
-    uncertainty,
-)
 
 DATA = Path(__file__).parent / "data" / "bicycleparameters"
 # Rigid: the full-precision file of BicycleParameters' data/ (the app-data copy has a

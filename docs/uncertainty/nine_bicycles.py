@@ -15,8 +15,8 @@ from pathlib import Path
 
 import matplotlib
 
+from whipple.design.uncertainty import uncertainty
 from whipple.linear.bicycleparameters import read
-from whipple.linear.uncertainty import uncertainty
 from whipple.pictures.save import save_figure
 from whipple.pictures.uncertainty_plots import figure_uncertainty
 

@@ -154,7 +154,7 @@ def bikes_of(args: argparse.Namespace) -> list[tuple[str, object]]:
         raise ValueError(f"--samples: must be >= 1, got {args.samples}")
     if not any(p.uncertainties.values()):
         raise ValueError(f"--samples: {args.bike!r} gives no uncertainties to draw from")
-    from whipple.linear.uncertainty import draw
+    from whipple.design.uncertainty import draw
 
     x = draw(p, args.samples, seed=args.seed)
     return [

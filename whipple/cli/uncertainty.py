@@ -2,7 +2,7 @@
 
 Wired into the ``whipple`` command by :mod:`whipple.cli` through
 :func:`add_uncertainty_parser` and :func:`run_uncertainty`. First-order propagation and
-Monte Carlo of :func:`whipple.linear.uncertainty.uncertainty`; bad input raises
+Monte Carlo of :func:`whipple.design.uncertainty.uncertainty`; bad input raises
 ``ValueError`` naming the option (exit 2, one line).
 """
 
@@ -151,7 +151,7 @@ def run_uncertainty(args: argparse.Namespace) -> int:
         For bad input, naming the option or parameter.
     """
     from whipple.cli.common import check_figure_out, parse_speeds
-    from whipple.linear.uncertainty import uncertainty
+    from whipple.design.uncertainty import uncertainty
 
     if args.samples < 2:
         raise ValueError(f"--samples: must be at least 2, got {args.samples}")

@@ -54,12 +54,11 @@ import numpy as np
 from whipple.design import papadopoulos as pap
 from whipple.design.sensitivity import end_gradients
 from whipple.jsonsafe import finite_or_none
-
-from .bicycleparameters import MeasuredBicycle
-from .eigen import MODE_NAMES, eigenvalues, quartic_roots
-from .parameters import PARAMETER_NAMES, ParameterSet
-from .polynomial import StabilityCoefficients, coefficients
-from .stability import TESTS, stable_ranges
+from whipple.linear.bicycleparameters import MeasuredBicycle
+from whipple.linear.eigen import MODE_NAMES, eigenvalues, quartic_roots
+from whipple.linear.parameters import PARAMETER_NAMES, ParameterSet
+from whipple.linear.polynomial import StabilityCoefficients, coefficients
+from whipple.linear.stability import TESTS, stable_ranges
 
 __all__ = [
     "Z95",
