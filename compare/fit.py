@@ -25,6 +25,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import least_squares
 
+from whipple.errors import RunError
+
 __all__ = [
     "ModalFit",
     "FitRefused",
@@ -36,7 +38,7 @@ __all__ = [
 ]
 
 
-class FitRefused(ValueError):
+class FitRefused(RunError):
     """The data cannot support the requested fit; the message says why."""
 
 

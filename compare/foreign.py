@@ -38,6 +38,8 @@ from pathlib import Path
 
 import numpy as np
 
+from whipple.errors import InputError
+
 __all__ = [
     "REQUIRED",
     "OPTIONAL",
@@ -58,7 +60,7 @@ OPTIONAL: tuple[str, ...] = ("speed", "roll_rate", "steer_rate", "yaw", "x", "y"
 _MIN_SAMPLES = 10
 
 
-class LogError(ValueError):
+class LogError(InputError):
     """A log that cannot be compared; the message names the file, problem and column."""
 
 

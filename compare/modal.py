@@ -32,6 +32,7 @@ import numpy as np
 
 from whipple.linear.eigen import MODE_NAMES
 
+from .defaults import DEFAULT_AMPLITUDE_LIMIT
 from .fit import FitRefused, ModalFit, fit_pencil, fit_varpro
 
 __all__ = [
@@ -75,7 +76,7 @@ class FitSettings:
     """
 
     t_start: float = 0.05
-    amplitude_limit: float = 0.02
+    amplitude_limit: float = DEFAULT_AMPLITUDE_LIMIT
     min_samples: int = 200
     min_periods: float = 1.5
     noise_floor: float = 1e-7

@@ -39,11 +39,12 @@ from pathlib import Path
 
 import numpy as np
 
+from whipple.errors import InputError
 from whipple.linear.eigen import eigenvalues
 from whipple.linear.parameters import ParameterSet
 
+from .defaults import DEFAULT_KICKS, DEFAULT_RTOL, DEFAULT_TOLERANCE, DEFAULT_TRAJECTORY_TOLERANCE
 from .modal import FitSettings, fit_traces
-from .pipeline import DEFAULT_RTOL, DEFAULT_TOLERANCE
 from .trajectory import TrajectoryError, richardson_traces, trajectory_errors
 
 __all__ = [
@@ -58,12 +59,6 @@ __all__ = [
     "gate_amplitude",
 ]
 
-#: Roll-rate kicks (rad/s) of the trajectory and error-split cases.
-DEFAULT_KICKS: tuple[float, ...] = (0.001, 0.01, 0.1, 0.5, 1.0)
-#: Largest roll or steer error relative to the motion's peak that passes. The accurate
-#: profile errs by at most about 6e-4 on the benchmark (5 s kicks at 4-6 m/s, M1-M3), the
-#: fast profile by about 5e-3 (its friction time constant is 10 times longer).
-DEFAULT_TRAJECTORY_TOLERANCE = 1e-2
 #: Amplitude limit (rad) of the error-split fits: large motions are the point.
 SPLIT_AMPLITUDE_LIMIT = 0.6
 #: Duration (s) of the kick cases and of the IFToMM manoeuvres.
@@ -447,11 +442,11 @@ def run_nonlinear_study(
     speeds = [float(v) for v in np.atleast_1d(np.asarray(speeds, dtype=float))]
     kicks = [float(k) for k in kicks]
     if not kicks or not all(math.isfinite(k) and k > 0 for k in kicks):
-        raise ValueError(f"kicks: must be positive roll rates (rad/s), got {kicks!r}")
+        raise InputError(f"kicks: must be positive roll rates (rad/s), got {kicks!r}")
     if not (math.isfinite(trajectory_tolerance) and trajectory_tolerance > 0):
-        raise ValueError(f"trajectory-tolerance: must be positive, got {trajectory_tolerance!r}")
+        raise InputError(f"trajectory-tolerance: must be positive, got {trajectory_tolerance!r}")
     if not all(math.isfinite(v) and v > 0 for v in speeds):
-        raise ValueError("speeds: the nonlinear comparison needs positive speeds")
+        raise InputError("speeds: the nonlinear comparison needs positive speeds")
     logdir = Path(out) / "nonlinear"
     logdir.mkdir(parents=True, exist_ok=True)
     tasks = []

@@ -36,11 +36,13 @@ from pathlib import Path
 import numpy as np
 from scipy.linalg import expm
 
+from whipple.errors import InputError, RunError
 from whipple.linear.eigen import eigenvalues
 from whipple.linear.parameters import ParameterSet
 from whipple.linear.stability import StabilitySummary, summary
 from whipple.linear.statespace import state_matrices
 
+from .defaults import DEFAULT_RTOL, DEFAULT_TOLERANCE
 from .mcapfit import add_fit, read_fit
 from .modal import FitSettings, ModeResult, fit_traces
 
@@ -55,16 +57,7 @@ __all__ = [
     "log_path",
 ]
 
-#: Default pass/fail tolerance: an eigenvalue passes when both ``|Re error|`` and
-#: ``|Im error|`` are at most ``DEFAULT_TOLERANCE + DEFAULT_RTOL * |lambda|`` (1/s), as
-#: ``numpy.isclose``. The soft contact of the accurate profile errs by up to about 3e-4
-#: 1/s on the benchmark's weave and capsize at 3-7 m/s and by about 1e-4 |lambda| on the
-#: fast castor (docs/sim.md, and the measured report in the README), so a correct model
-#: passes with a margin of several times, while an inertia 10 % off (weave errors of
-#: order 1e-2 1/s) fails.
-DEFAULT_TOLERANCE = 2e-3
-DEFAULT_RTOL = 1e-4
-
+# DEFAULT_TOLERANCE and DEFAULT_RTOL: see whipple.compare.defaults (re-exported here).
 _KICK_MAX = 1e-2
 _KICK_MIN = 1e-5
 _PEAK_FRACTION = 0.2
@@ -352,17 +345,17 @@ def run_comparison(
     t_start = time.perf_counter()
     speeds = np.asarray(speeds, dtype=float)
     if np.any(~np.isfinite(speeds)) or np.any(speeds <= 0):
-        raise ValueError("speeds: the comparison needs positive finite speeds")
+        raise InputError("speeds: the comparison needs positive finite speeds")
     if not (np.isfinite(tolerance) and tolerance > 0):
-        raise ValueError(f"tolerance: must be a positive number, got {tolerance!r}")
+        raise InputError(f"tolerance: must be a positive number, got {tolerance!r}")
     if not (np.isfinite(rtol) and rtol >= 0):
-        raise ValueError(f"rtol: must be a non-negative number, got {rtol!r}")
+        raise InputError(f"rtol: must be a non-negative number, got {rtol!r}")
     if not (np.isfinite(duration) and duration > 0):
-        raise ValueError(f"duration: must be a positive number, got {duration!r}")
+        raise InputError(f"duration: must be a positive number, got {duration!r}")
     lin = eigenvalues(p, speeds)
     real_weave = speeds[np.abs(lin[:, 0].imag) == 0.0]
     if real_weave.size:
-        raise ValueError(
+        raise InputError(
             f"speeds: at {real_weave[0]:g} m/s the linear weave is not oscillatory (two real "
             "roots, below the bifurcation speed); the comparison fits the oscillatory weave, "
             "so choose speeds where it is complex"
@@ -370,15 +363,15 @@ def run_comparison(
     names = [log_path(Path(), float(v)).name for v in speeds]
     if len(set(names)) < len(names):
         dup = next(float(v) for v, n in zip(speeds, names, strict=True) if names.count(n) > 1)
-        raise ValueError(f"speeds: {dup:.10g} m/s is given twice (speeds must differ in 10 digits)")
+        raise InputError(f"speeds: {dup:.10g} m/s is given twice (speeds must differ in 10 digits)")
     from whipple.models.mjcf import build_mjcf
     from whipple.sim.rollout import mjcf_digest
 
     if engine not in ("mujoco", "exact"):
-        raise ValueError(f"engine: must be mujoco or exact, got {engine!r}")
+        raise InputError(f"engine: must be mujoco or exact, got {engine!r}")
     if engine == "exact":
         if mjcf is not None:
-            raise ValueError("mjcf: only for the MuJoCo engine")
+            raise InputError("mjcf: only for the MuJoCo engine")
         profile, digest = "exact", "exact"
     else:
         digest = mjcf_digest(mjcf if mjcf is not None else build_mjcf(p, profile, warn=False))
@@ -421,7 +414,7 @@ def run_comparison(
         path = log_path(out, v)
         log = logs.get(v) or read_log(path)
         if not log.verified:
-            raise RuntimeError(f"{path}: the log just written fails its check: {log.problem}")
+            raise RunError(f"{path}: the log just written fails its check: {log.problem}")
         lam = eigenvalues(p, v)[0]
         tr = log.traces
         fit = fit_traces(tr["t"], tr["roll"], tr["steer"], lam, settings)

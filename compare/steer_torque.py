@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from scipy.linalg import expm
 
+from whipple.errors import InputError
 from whipple.linear.parameters import ParameterSet
 from whipple.linear.statespace import state_matrices
 from whipple.linear.steady import steer_torque_response
@@ -55,7 +56,7 @@ def steer_pulse(amplitude: float, width: float, start: float = 0.0) -> Callable[
         step that divides them switches at the intended sample despite rounding.
     """
     if not (math.isfinite(width) and width > 0):
-        raise ValueError(f"width: must be a positive number, got {width!r}")
+        raise InputError(f"width: must be a positive number, got {width!r}")
     lo, hi = start - 1e-9, start + width - 1e-9
 
     def torque(t: float) -> float:

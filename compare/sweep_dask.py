@@ -59,6 +59,7 @@ from typing import TextIO
 
 import numpy as np
 
+from whipple.errors import InputError
 from whipple.linear.parameters import PARAMETER_NAMES, ParameterSet
 
 __all__ = [
@@ -157,7 +158,7 @@ def _values_of(p: ParameterSet) -> tuple[float, ...]:
 
 def _check_task(task: str) -> None:
     if task not in TASKS:
-        raise ValueError(f"tasks: unknown task {task!r} (choose from {', '.join(TASKS)})")
+        raise InputError(f"tasks: unknown task {task!r} (choose from {', '.join(TASKS)})")
 
 
 def cases_for(
@@ -196,26 +197,26 @@ def cases_for(
     from whipple.models.profiles import PROFILES
 
     if profile not in PROFILES:
-        raise ValueError(f"profile: unknown profile {profile!r} (choose from {sorted(PROFILES)})")
+        raise InputError(f"profile: unknown profile {profile!r} (choose from {sorted(PROFILES)})")
     if not tasks:
-        raise ValueError("tasks: give at least one task")
+        raise InputError("tasks: give at least one task")
     for t in tasks:
         _check_task(t)
     sp = [float(v) for v in speeds]
     if any(t != "critical" for t in tasks):
         if not sp:
-            raise ValueError("speeds: give at least one speed")
+            raise InputError("speeds: give at least one speed")
         bad = [v for v in sp if not (math.isfinite(v) and v > 0)]
         if bad:
-            raise ValueError(f"speeds: must be > 0 m/s (linearisation and rollouts), got {bad[0]}")
+            raise InputError(f"speeds: must be > 0 m/s (linearisation and rollouts), got {bad[0]}")
     if "rollout" in tasks and not (math.isfinite(duration) and duration > 0):
-        raise ValueError(f"duration: must be positive, got {duration!r}")
+        raise InputError(f"duration: must be positive, got {duration!r}")
     out: list[Case] = []
     seen: set[str] = set()
     for name, vals in bikes:
         values = _values_of(vals) if isinstance(vals, ParameterSet) else tuple(map(float, vals))
         if len(values) != len(PARAMETER_NAMES):
-            raise ValueError(f"bike: {name!r} has {len(values)} values, need 26")
+            raise InputError(f"bike: {name!r} has {len(values)} values, need 26")
         for task in tasks:
             for v in [math.nan] if task == "critical" else sp:
                 c = Case(name, values, task, v, profile, duration if task == "rollout" else 0.0)
@@ -252,9 +253,9 @@ def random_bicycles(n: int, seed: int = 0, spread: float = 0.4) -> list[tuple[st
     from whipple.linear.parameters import InertiaWarning, ParameterError, from_mapping, load
 
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
-        raise ValueError(f"random: must be an integer >= 1, got {n!r}")
+        raise InputError(f"random: must be an integer >= 1, got {n!r}")
     if not 0 < spread < 1:
-        raise ValueError(f"spread: must lie in (0, 1), got {spread!r}")
+        raise InputError(f"spread: must lie in (0, 1), got {spread!r}")
     base = load("benchmark").as_dict()
     rng = np.random.default_rng(seed)
     out: list[tuple[str, ParameterSet]] = []
@@ -363,10 +364,10 @@ def _rollout(p: ParameterSet, case: Case, row: dict) -> None:
     row.update(_eig_cells("lin_", ref))
     fit = fit_traces(r.t, r["roll"], r["steer"], ref, settings)
     if fit.refused:
-        raise ValueError(f"fit refused: {fit.refused}")
+        raise InputError(f"fit refused: {fit.refused}")
     weave = fit.mode("weave")
     if weave.varpro is None:
-        raise ValueError(f"weave not fitted: {weave.reason}")
+        raise InputError(f"weave not fitted: {weave.reason}")
     row["fit_weave_re"], row["fit_weave_im"] = weave.varpro.real, weave.varpro.imag
     row["fit_err_weave_re"] = weave.varpro.real - weave.linear.real
     row["fit_err_weave_im"] = weave.varpro.imag - weave.linear.imag
@@ -475,7 +476,7 @@ def read_results(out: str | os.PathLike) -> dict[str, dict[str, str]]:
     if header is None:
         return {}
     if tuple(header) != COLUMNS:
-        raise ValueError(
+        raise InputError(
             f"--out: {path} has other columns than this version writes; use another --out"
         )
     for cells in reader:
@@ -669,9 +670,9 @@ def run_sweep(
     t0 = time.perf_counter()
     out = Path(out)
     if workers is not None and (isinstance(workers, bool) or workers < 1):
-        raise ValueError(f"workers: must be >= 1, got {workers!r}")
+        raise InputError(f"workers: must be >= 1, got {workers!r}")
     if chunk is not None and (isinstance(chunk, bool) or chunk < 1):
-        raise ValueError(f"chunk: must be >= 1, got {chunk!r}")
+        raise InputError(f"chunk: must be >= 1, got {chunk!r}")
     from whipple.sim.executor import open_executor, parse_backend
 
     parse_backend(scheduler, "dask")  # an unknown backend is refused before any work

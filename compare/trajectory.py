@@ -31,6 +31,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from whipple.errors import InputError
+
 __all__ = ["CHANNELS", "TrajectoryError", "trajectory_errors", "richardson_traces"]
 
 #: Channels of :func:`trajectory_errors`.
@@ -140,7 +142,7 @@ def trajectory_errors(
     t_test = np.asarray(test["t"], dtype=float)
     n = _common(t_ref, t_test)
     if n < 2:
-        raise ValueError("t: the two traces share no record times")
+        raise InputError("t: the two traces share no record times")
     err, absolute, scales = {}, {}, {}
     tiny = np.finfo(float).tiny
     nan = float("nan")

@@ -38,8 +38,10 @@ Speed
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING, Any
 
-import numpy as np
+if TYPE_CHECKING:
+    import numpy as np
 
 __all__ = [
     "STATE_NAMES",
@@ -108,18 +110,39 @@ class TraceAccess:
         return self.traces[name]
 
 
-#: Rotation taking Meijaard coordinates to MuJoCo's z-up coordinates.
-MEIJAARD_TO_MUJOCO = np.diag([1.0, -1.0, -1.0])
+#: Rotation taking Meijaard coordinates to MuJoCo's z-up coordinates (built on first use,
+#: so that importing this module does not import numpy).
+MEIJAARD_TO_MUJOCO: np.ndarray
+
+
+def __getattr__(name: str) -> Any:
+    if name == "MEIJAARD_TO_MUJOCO":
+        import numpy as np
+
+        value = np.diag([1.0, -1.0, -1.0])
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def _rotation() -> np.ndarray:
+    """:data:`MEIJAARD_TO_MUJOCO` (a global name lookup does not call ``__getattr__``)."""
+    r = globals().get("MEIJAARD_TO_MUJOCO")
+    return r if r is not None else __getattr__("MEIJAARD_TO_MUJOCO")
 
 
 def vector_to_mujoco(v: np.ndarray) -> np.ndarray:
     """Express a vector (or array of vectors, last axis 3) of Meijaard axes in MuJoCo axes."""
-    return np.asarray(v, dtype=float) @ MEIJAARD_TO_MUJOCO.T
+    import numpy as np
+
+    return np.asarray(v, dtype=float) @ _rotation().T
 
 
 def inertia_to_mujoco(inertia: np.ndarray) -> np.ndarray:
     """Express a 3x3 inertia tensor (kg m^2) of Meijaard axes in MuJoCo axes."""
-    r = MEIJAARD_TO_MUJOCO
+    import numpy as np
+
+    r = _rotation()
     return r @ np.asarray(inertia, dtype=float) @ r.T
 
 
@@ -131,4 +154,6 @@ def steer_axis_mujoco(lam: float) -> np.ndarray:
     lam : float
         Steer-axis tilt ``lambda`` (rad).
     """
+    import numpy as np
+
     return vector_to_mujoco(np.array([np.sin(lam), 0.0, np.cos(lam)]))

@@ -30,6 +30,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from whipple.errors import InputError
+
 from .papadopoulos import P17, appendix_a
 from .parameters import ParameterSet
 from .steady import _det, _p17, _speed_poly, assemblies, det_k_is_zero, positive_intervals
@@ -93,7 +95,7 @@ def point_force_moments(
         Which body the force acts on.
     """
     if assembly not in ("front", "rear"):
-        raise ValueError(f"assembly: must be 'front' or 'rear', got {assembly!r}")
+        raise InputError(f"assembly: must be 'front' or 'rear', got {assembly!r}")
     q = _p17(p)
     y, z = point
     lam, cf, cw = q["lambda"], q["c_f"], q["c_w"]
@@ -233,9 +235,9 @@ def misalignment(
         see :func:`linear.steady.det_k_is_zero`).
     """
     if not np.isfinite(offset):
-        raise ValueError(f"offset: must be a finite number of metres, got {offset!r}")
+        raise InputError(f"offset: must be a finite number of metres, got {offset!r}")
     if not (np.isfinite(toe) and abs(toe) < 0.5):
-        raise ValueError(f"toe: must be a small angle in rad (|toe| < 0.5), got {toe!r}")
+        raise InputError(f"toe: must be a small angle in rad (|toe| < 0.5), got {toe!r}")
     q = _p17(p)
     v = np.asarray(speed, dtype=float)
     a = assemblies(q)
@@ -318,7 +320,7 @@ def lean_steer(p: P17 | ParameterSet, speed: float | np.ndarray, gain: float) ->
         ``k0`` (rad/rad).
     """
     if not np.isfinite(gain):
-        raise ValueError(f"gain: must be a finite number (rad/rad), got {gain!r}")
+        raise InputError(f"gain: must be a finite number (rad/rad), got {gain!r}")
     q = _p17(p)
     v = np.atleast_1d(np.asarray(speed, dtype=float))
     m, c, k = appendix_a(q, v)
@@ -430,7 +432,7 @@ def skateboard(
     """
     for name, x in (("mass", mass), ("height", height), ("spacing", spacing)):
         if not (np.isfinite(x) and x > 0):
-            raise ValueError(f"skateboard {name}: must be positive, got {x!r}")
+            raise InputError(f"skateboard {name}: must be positive, got {x!r}")
     m, h, l = float(mass), float(height), float(ahead)
     return {
         "m_t": m,

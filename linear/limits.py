@@ -24,6 +24,7 @@ import warnings
 import numpy as np
 from scipy.linalg import eig
 
+from whipple.errors import InputError
 from whipple.linear.parameters import UNITS, ParameterSet
 
 __all__ = ["RTOL", "check_computable", "check_simulable"]
@@ -97,7 +98,7 @@ def check_computable(p: ParameterSet) -> None:
     if worst > RTOL:
         key = _farthest(p)
         how = "not finite" if math.isinf(worst) else f"uncertain by {worst:.0e} relative"
-        raise ValueError(
+        raise InputError(
             f"parameter '{key}': {p.values[key]:g} {UNITS.get(key, '')}".rstrip()
             + f": too extreme to compute accurately (the eigenvalues are {how}, limit "
             f"{RTOL:g}); scale the bicycle's values closer together"
@@ -122,7 +123,7 @@ def check_simulable(p: ParameterSet) -> None:
         return
     zeros = [k for k, v in p.values.items() if k[0] in "mI" and k[-2:] != "xz" and v == 0.0]
     zero = zeros[0] if zeros else "mH"
-    raise ValueError(
+    raise InputError(
         f"parameter '{zero}': 0 {UNITS.get(zero, '')}: '{p.name}' has a massless or "
         "spinless body, which the linear equations take but a nonlinear model (MuJoCo, "
         "the exact model) cannot simulate; give it a positive value"

@@ -45,6 +45,8 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import minimize
 
+from whipple.errors import InputError
+
 from .eigen import eigenvalues
 from .parameterisation import Level, benchmark_level
 from .parameters import (
@@ -334,11 +336,11 @@ def parse_range(text: str, option: str, what: str = "LO:HI") -> tuple[float, flo
             raise ValueError
         lo, hi = float(lo_s), float(hi_s)
     except ValueError:
-        raise ValueError(f"{option}: {text!r} must be {what} (two numbers)") from None
+        raise InputError(f"{option}: {text!r} must be {what} (two numbers)") from None
     if not (math.isfinite(lo) and math.isfinite(hi)):
-        raise ValueError(f"{option}: {text!r}: bounds must be finite")
+        raise InputError(f"{option}: {text!r}: bounds must be finite")
     if not lo < hi:
-        raise ValueError(f"{option}: {text!r}: LO {lo!r} must be below HI {hi!r}")
+        raise InputError(f"{option}: {text!r}: LO {lo!r} must be below HI {hi!r}")
     return lo, hi
 
 
@@ -358,9 +360,9 @@ def parse_vary(
         name, sep, rng = spec.partition("=")
         name = name.strip()
         if not name:
-            raise ValueError(f"{option}: {spec!r} must be NAME or NAME=LO:HI")
+            raise InputError(f"{option}: {spec!r} must be NAME or NAME=LO:HI")
         if name in out:
-            raise ValueError(f"{option}: variable {name!r} given twice")
+            raise InputError(f"{option}: variable {name!r} given twice")
         out[name] = parse_range(rng, f"{option}: variable {name!r}") if sep else None
     return out
 
@@ -393,7 +395,7 @@ def resolve_bounds(
     if not vary:
         vary = {k: None for k in defaults if k in level.values}
         if not vary:
-            raise ValueError(
+            raise InputError(
                 f"{option}: none of the default variables ({', '.join(defaults)}) is in "
                 f"{level.origin}; name the variables"
             )
@@ -402,7 +404,7 @@ def resolve_bounds(
         name = level.canonical_name(raw_name)
         if name not in level.values:
             known = ", ".join(level.names)
-            raise ValueError(
+            raise InputError(
                 f"{option}: variable {raw_name!r}: not a parameter of the {level.kind} level "
                 f"of {level.origin} (its parameters: {known})"
             )
@@ -416,20 +418,20 @@ def resolve_bounds(
                 d = RELATIVE_DEFAULT * abs(v)
                 bounds, source = (v - d, v + d), "default (+-10 %)"
             else:
-                raise ValueError(
+                raise InputError(
                     f"{option}: variable {name!r} is 0 {unit} and has no default bounds; "
                     f"give {name}=LO:HI"
                 )
         lo, hi = (float(b) for b in bounds)
         if not (math.isfinite(lo) and math.isfinite(hi)):
-            raise ValueError(f"{option}: variable {name!r}: bounds must be finite")
+            raise InputError(f"{option}: variable {name!r}: bounds must be finite")
         if not lo < hi:
-            raise ValueError(
+            raise InputError(
                 f"{option}: variable {name!r}: LO {lo!r} must be below HI {hi!r} {unit}"
             )
         if not lo <= v <= hi:
             hint = f"; give {name}=LO:HI" if source != "given" else ""
-            raise ValueError(
+            raise InputError(
                 f"{option}: variable {name!r}: {source} bounds [{lo:.6g}, {hi:.6g}] {unit} "
                 f"exclude its start value {v:.6g}{hint}"
             )
@@ -455,7 +457,7 @@ def _flatten_vary(table: Mapping, prefix: str, option: str) -> dict:
         ):
             out[name] = (float(v[0]), float(v[1]))
         else:
-            raise ValueError(
+            raise InputError(
                 f"{option}: variable {name!r} must be [LO, HI] (numbers) or true (default "
                 f"bounds), got {v!r}"
             )
@@ -484,31 +486,31 @@ def load_config(path: str | Path) -> dict:
     doc = read_toml(key, "--config")  # a ParameterError, i.e. a ValueError
     table = doc.get("optimise")
     if not isinstance(table, dict):
-        raise ValueError(f"--config: {key} has no [optimise] table")
+        raise InputError(f"--config: {key} has no [optimise] table")
     option = f"--config: {key} [optimise]"
     out: dict = {}
     for k, v in table.items():
         if k not in _CONFIG_KEYS:
-            raise ValueError(f"{option}: unknown key {k!r} (expected {', '.join(_CONFIG_KEYS)})")
+            raise InputError(f"{option}: unknown key {k!r} (expected {', '.join(_CONFIG_KEYS)})")
         if k == "vary":
             if not isinstance(v, dict):
-                raise ValueError(f"{option} vary: must be a table {{NAME = [LO, HI]}}")
+                raise InputError(f"{option} vary: must be a table {{NAME = [LO, HI]}}")
             out[k] = _flatten_vary(v, "", f"{option} vary")
         elif k == "objective":
             if v not in OBJECTIVES:
-                raise ValueError(f"{option} objective: must be one of {', '.join(OBJECTIVES)}")
+                raise InputError(f"{option} objective: must be one of {', '.join(OBJECTIVES)}")
             out[k] = v
         elif k == "steps":
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-                raise ValueError(f"{option} steps: must be a positive integer, got {v!r}")
+                raise InputError(f"{option} steps: must be a positive integer, got {v!r}")
             out[k] = v
         elif k == "target":
             if not (isinstance(v, list) and len(v) == 2):
-                raise ValueError(f"{option} target: must be [LO, HI] in m/s")
+                raise InputError(f"{option} target: must be [LO, HI] in m/s")
             out[k] = parse_range(f"{v[0]}:{v[1]}", f"{option} target")
         else:
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not v >= 0:
-                raise ValueError(f"{option} {k}: must be a non-negative number (m/s)")
+                raise InputError(f"{option} {k}: must be a non-negative number (m/s)")
             out[k] = float(v)
     return out
 
@@ -604,18 +606,18 @@ def optimise(
         range to start from) or ``range_index: ...`` (no such range).
     """
     if objective not in OBJECTIVES:
-        raise ValueError(f"objective: must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
+        raise InputError(f"objective: must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
     if isinstance(steps, bool) or not isinstance(steps, int) or steps < 1:
-        raise ValueError(f"steps: must be a positive integer, got {steps!r}")
+        raise InputError(f"steps: must be a positive integer, got {steps!r}")
     if not vcap > 0:
-        raise ValueError(f"vcap: must be positive, got {vcap!r}")
+        raise InputError(f"vcap: must be positive, got {vcap!r}")
     if not min_width >= 0:
-        raise ValueError(f"min_width: must be non-negative, got {min_width!r}")
+        raise InputError(f"min_width: must be non-negative, got {min_width!r}")
     if objective == "cover":
         if target is None:
-            raise ValueError("target: the cover objective needs target speeds LO:HI (m/s)")
+            raise InputError("target: the cover objective needs target speeds LO:HI (m/s)")
         if not 0 <= target[0] < target[1]:
-            raise ValueError(f"target: must be 0 <= LO < HI (m/s), got {target!r}")
+            raise InputError(f"target: must be 0 <= LO < HI (m/s), got {target!r}")
     level = benchmark_level(p) if isinstance(p, ParameterSet) else p
     bnds = resolve_bounds(level, bounds, option)
     names = tuple(bnds)

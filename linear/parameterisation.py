@@ -43,6 +43,8 @@ from pathlib import Path
 
 import numpy as np
 
+from whipple.errors import InputError
+
 from .parameters import (
     PARAMETER_NAMES,
     UNITS,
@@ -221,12 +223,12 @@ class Level:
             try:
                 vu, vd = self.benchmark_values(up), self.benchmark_values(dn)
             except ParameterError as exc:
-                raise ValueError(
+                raise InputError(
                     f"{k}: the conversion to the benchmark parameters fails within "
                     f"+-{h:.3g} {self.units[k]} of {at[k]!r} ({exc})"
                 ) from None
             except ValueError as exc:  # e.g. the complex-safe path of another level
-                raise ValueError(f"{k}: {exc}") from None
+                raise InputError(f"{k}: {exc}") from None
             jac[:, j] = [(vu[p] - vd[p]) / (2.0 * h) for p in PARAMETER_NAMES]
         return jac, f"central differences, relative step {rel_step:g}"
 
@@ -235,7 +237,7 @@ class Level:
         merged = dict(self.values)
         for k, v in values.items():
             if k not in merged:
-                raise ValueError(f"{k}: not a parameter of level {self.kind}")
+                raise InputError(f"{k}: not a parameter of level {self.kind}")
             merged[k] = float(v)
         self.parameter_set(merged)
         return Level(
@@ -348,7 +350,7 @@ def design_with_values(doc: Mapping, values: Mapping[str, float]) -> dict:
     new = copy.deepcopy(dict(doc))
     for name, v in values.items():
         if name not in paths:
-            raise ValueError(f"{name}: not a numeric entry of the design")
+            raise InputError(f"{name}: not a numeric entry of the design")
         node = new
         path = paths[name]
         for k in path[:-1]:
@@ -395,7 +397,7 @@ def _toml_value(v: object) -> str:
         return json.dumps(v, ensure_ascii=False)
     if isinstance(v, list):
         return "[" + ", ".join(_toml_value(x) for x in v) + "]"
-    raise ValueError(f"design: cannot write {v!r} as TOML")
+    raise InputError(f"design: cannot write {v!r} as TOML")
 
 
 def _is_table_array(v: object) -> bool:
@@ -553,7 +555,7 @@ def resolve(spec: str | Path, level: str | None = None, option: str = "--bike") 
         varied one at a time); the loaders' errors otherwise.
     """
     if level not in (None, "benchmark"):
-        raise ValueError(f"--level: must be 'benchmark' (or left out), got {level!r}")
+        raise InputError(f"--level: must be 'benchmark' (or left out), got {level!r}")
     key = str(spec)
     path = Path(key)
     out: Level
@@ -580,7 +582,7 @@ def resolve(spec: str | Path, level: str | None = None, option: str = "--bike") 
 
             out = assemblies_level(asm.load(key), key)
         elif kind == "papadopoulos17":
-            raise ValueError(
+            raise InputError(
                 f"{option}: {key} is a whole-bicycle 17-parameter file ([papadopoulos]), whose "
                 "front inertias are tied by an identity and cannot be varied one at a time; "
                 "give the per-assembly 17-parameter file ([rear], [front], [geometry]), an F1 "

@@ -45,6 +45,8 @@ from pathlib import Path
 
 import numpy as np
 
+from whipple.errors import InputError
+
 __all__ = [
     "PARAMETER_NAMES",
     "UNITS",
@@ -111,7 +113,7 @@ _BP_REDUNDANT: dict[str, str | float] = {
 }
 
 
-class ParameterError(ValueError):
+class ParameterError(InputError):
     """A parameter set is invalid; the message names the parameter and the problem."""
 
 

@@ -25,6 +25,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from whipple.errors import InputError
+
 from .canonical import CanonicalMatrices, Params, canonical
 
 __all__ = ["DeviceCoefficients", "StabilityCoefficients", "coefficients", "mixed_det"]
@@ -187,7 +189,7 @@ class DeviceCoefficients(StabilityCoefficients):
 
     def hurwitz_poly(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Not defined with a damper (raises ``ValueError``)."""
-        raise ValueError(
+        raise InputError(
             "steer damper: the Hurwitz quantity is no polynomial in v^2; "
             "use linear.stability.general_ranges"
         )

@@ -47,6 +47,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from whipple.errors import InputError
+
 from . import papadopoulos as pap
 from .parameterisation import Level, benchmark_level
 from .parameters import PARAMETER_NAMES, ParameterSet
@@ -176,7 +178,7 @@ def _test_value(test: str, c: StabilityCoefficients, u: float) -> np.ndarray:
         return c.e0 + c.e2 * u
     if test == "RH":
         return c.hurwitz_factor(u)
-    raise ValueError(f"test: no derivative for test {test!r}")
+    raise InputError(f"test: no derivative for test {test!r}")
 
 
 def _test_du(test: str, c: StabilityCoefficients, u: float) -> float:
@@ -485,9 +487,9 @@ def chosen_ranges(values, name: str, range_index: int, nothing: str) -> list[End
     """
     ranges = all_ranges(values)
     if not ranges:
-        raise ValueError(f"bike: {name} is nowhere self-stable; {nothing}")
+        raise InputError(f"bike: {name} is nowhere self-stable; {nothing}")
     if isinstance(range_index, bool) or not 0 <= range_index < len(ranges):
-        raise ValueError(
+        raise InputError(
             f"range_index: {name} has {len(ranges)} stable range(s) (index 0 to "
             f"{len(ranges) - 1}), got {range_index!r}"
         )
@@ -534,7 +536,7 @@ def sensitivity_table(
     names = tuple(level.canonical_name(k) for k in (names or level.names))
     for k in names:
         if k not in level.values:
-            raise ValueError(f"names: unknown parameter {k!r} of level {level.kind}")
+            raise InputError(f"names: unknown parameter {k!r} of level {level.kind}")
     base26 = level.benchmark_values()
     ranges = chosen_ranges(base26, level.name, range_index, "no range to differentiate")
     ends, g_lo, g_hi = end_gradients(base26, PARAMETER_NAMES, range_index)

@@ -40,6 +40,8 @@ from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
+from whipple.errors import InputError
+
 from .canonical import assembly
 from .parameters import ParameterSet, from_mapping, to_toml
 
@@ -601,10 +603,10 @@ def design_text(name: str) -> str:
         For an unknown name or a copied design.
     """
     if name not in DESIGNS:
-        raise ValueError(f"design: unknown special design '{name}' (known: {', '.join(DESIGNS)})")
+        raise InputError(f"design: unknown special design '{name}' (known: {', '.join(DESIGNS)})")
     d = DESIGNS[name]
     if d.copied:
-        raise ValueError(
+        raise InputError(
             f"design: '{name}' is a searched design (linear/data/designs/{name}.toml), not built"
         )
     header = (f"Built-in design {name}: {d.claim}.", *d.built)

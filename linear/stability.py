@@ -41,6 +41,8 @@ import numpy as np
 from numpy.polynomial import polynomial as npoly
 from scipy.optimize import brentq
 
+from whipple.errors import InputError
+
 from .canonical import Params
 from .eigen import _discriminant, quartic_roots, structure
 from .polynomial import DeviceCoefficients, StabilityCoefficients, coefficients
@@ -247,7 +249,7 @@ def hurwitz_polynomials(c: StabilityCoefficients) -> dict[str, np.ndarray]:
     """
     sp = {k: np.asarray(v, dtype=float) for k, v in c.speed_poly().items()}
     if any(v.ndim != 1 for v in sp.values()):
-        raise ValueError("coefficients: hurwitz_polynomials takes one bicycle")
+        raise InputError("coefficients: hurwitz_polynomials takes one bicycle")
     a, b, cc, d, e = (sp[k] for k in "ABCDE")
     h = npoly.polysub(
         npoly.polysub(
@@ -650,7 +652,7 @@ def summary(
     """
     if isinstance(p, StabilityCoefficients):
         if steer_spring or steer_damper:
-            raise ValueError("steer_spring: give devices with parameters, not coefficients")
+            raise InputError("steer_spring: give devices with parameters, not coefficients")
         c = p
     else:
         c = coefficients(p, steer_spring, steer_damper)

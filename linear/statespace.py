@@ -17,6 +17,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from whipple.errors import InputError
+
 from .canonical import CanonicalMatrices, Params, canonical, kinematic_coefficients
 from .conventions import EIGENMOTION_STATE_NAMES, STATE_NAMES
 
@@ -128,7 +130,7 @@ def eigenmotion(
     """
     s = complex(eigenvalue)
     if s == 0:
-        raise ValueError("eigenvalue: must be non-zero for an eigenmotion")
+        raise InputError("eigenvalue: must be non-zero for an eigenmotion")
     ak, bk = kinematic_coefficients(p)
     t = np.asarray(t, dtype=float)
     e = amplitude * np.exp(s * t)

@@ -23,6 +23,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from whipple.errors import InputError
+
 from .papadopoulos import P17, Papadopoulos17, appendix_a, from_benchmark, front_distance
 from .parameters import ParameterSet
 
@@ -546,7 +548,7 @@ def steer_torque_response(
     ForcedResponse
     """
     if not t_end > 0:
-        raise ValueError(f"t_end: must be positive, got {t_end!r}")
+        raise InputError(f"t_end: must be positive, got {t_end!r}")
     q = _p17(p)
     m, c, k = (np.asarray(x, dtype=float) for x in appendix_a(q, float(speed)))
     minv = np.linalg.inv(m)
@@ -656,13 +658,13 @@ def constant_moment_response(
     MomentResponse
     """
     if moment not in ("steer", "lean"):
-        raise ValueError(f"moment: must be 'steer' or 'lean', got {moment!r}")
+        raise InputError(f"moment: must be 'steer' or 'lean', got {moment!r}")
     if not (np.isfinite(magnitude)):
-        raise ValueError(f"magnitude: must be a finite number of N m, got {magnitude!r}")
+        raise InputError(f"magnitude: must be a finite number of N m, got {magnitude!r}")
     if not (np.isfinite(duration) and duration > 0):
-        raise ValueError(f"duration: must be a positive number of seconds, got {duration!r}")
+        raise InputError(f"duration: must be a positive number of seconds, got {duration!r}")
     if n < 3:
-        raise ValueError(f"n: need at least 3 output times, got {n}")
+        raise InputError(f"n: need at least 3 output times, got {n}")
     q = _p17(p)
     m, c, k = (np.asarray(x, dtype=float) for x in appendix_a(q, float(speed)))
     f = np.array([magnitude, 0.0]) if moment == "lean" else np.array([0.0, magnitude])
@@ -801,7 +803,7 @@ def smooth_ramp(t: np.ndarray, amplitude: float, rise: float) -> tuple[np.ndarra
         rad, rad/s, rad/s^2.
     """
     if not (np.isfinite(rise) and rise > 0):
-        raise ValueError(f"steer-history: ramp time must be positive, got {rise!r} s")
+        raise InputError(f"steer-history: ramp time must be positive, got {rise!r} s")
     t = np.asarray(t, dtype=float)
     s = np.clip(t / rise, 0.0, 1.0)
     on = (t >= 0) & (t < rise)
@@ -814,7 +816,7 @@ def smooth_ramp(t: np.ndarray, amplitude: float, rise: float) -> tuple[np.ndarra
 def sine_history(t: np.ndarray, amplitude: float, frequency: float) -> tuple[np.ndarray, ...]:
     """``psi = A sin(2 pi f t)``: steer (rad), rate (rad/s) and acceleration (rad/s^2)."""
     if not (np.isfinite(frequency) and frequency > 0):
-        raise ValueError(f"steer-history: frequency must be positive, got {frequency!r} Hz")
+        raise InputError(f"steer-history: frequency must be positive, got {frequency!r} Hz")
     w = 2 * np.pi * frequency
     t = np.asarray(t, dtype=float)
     return (
@@ -837,11 +839,11 @@ def sampled_history(t: np.ndarray, psi: np.ndarray) -> tuple[np.ndarray, ...]:
     t = np.asarray(t, dtype=float)
     psi = np.asarray(psi, dtype=float)
     if t.size < 4 or t.shape != psi.shape:
-        raise ValueError("steer-history: need at least 4 samples of t,psi")
+        raise InputError("steer-history: need at least 4 samples of t,psi")
     if not (np.all(np.isfinite(t)) and np.all(np.isfinite(psi))):
-        raise ValueError("steer-history: samples must be finite numbers")
+        raise InputError("steer-history: samples must be finite numbers")
     if np.any(np.diff(t) <= 0):
-        raise ValueError("steer-history: times must increase strictly")
+        raise InputError("steer-history: times must increase strictly")
     s = CubicSpline(t, psi)
     return psi, s(t, 1), s(t, 2)
 

@@ -33,6 +33,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from whipple.errors import InputError
+
 from .canonical import Params, canonical
 from .eigen import Eigen, null_vectors
 from .eigen import eigenvalues as _eigenvalues
@@ -84,11 +86,11 @@ class SteerDevices:
             try:
                 x = float(value)
             except (TypeError, ValueError):
-                raise ValueError(
+                raise InputError(
                     f"steer_{name}: expected a number ({unit}), got {value!r}"
                 ) from None
             if not math.isfinite(x):
-                raise ValueError(f"steer_{name}: must be finite ({unit}), got {value!r}")
+                raise InputError(f"steer_{name}: must be finite ({unit}), got {value!r}")
             object.__setattr__(self, name, x)
 
     @property

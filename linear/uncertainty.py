@@ -49,6 +49,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from whipple.errors import InputError
+
 from . import papadopoulos as pap
 from .bicycleparameters import MeasuredBicycle
 from .eigen import MODE_NAMES, eigenvalues, quartic_roots
@@ -210,7 +212,7 @@ def _split(bike: ParameterSet | MeasuredBicycle) -> tuple[ParameterSet, np.ndarr
         return bike.params, bike.covariance
     if isinstance(bike, ParameterSet):
         return bike, None
-    raise ValueError(f"bike: expected a ParameterSet or MeasuredBicycle, got {type(bike)!r}")
+    raise InputError(f"bike: expected a ParameterSet or MeasuredBicycle, got {type(bike)!r}")
 
 
 def covariance_of(
@@ -234,27 +236,27 @@ def covariance_of(
     if covariance is None:
         for k, s in p.uncertainties.items():
             if k not in PARAMETER_NAMES:
-                raise ValueError(f"parameter '{k}': unknown parameter with an uncertainty")
+                raise InputError(f"parameter '{k}': unknown parameter with an uncertainty")
             if not (math.isfinite(s) and s >= 0.0):
-                raise ValueError(f"parameter '{k}': uncertainty must be >= 0, got {s!r}")
+                raise InputError(f"parameter '{k}': uncertainty must be >= 0, got {s!r}")
         sig = np.array([float(p.uncertainties.get(k, 0.0)) for k in PARAMETER_NAMES])
         return np.diag(sig * sig)
     cov = np.asarray(covariance, dtype=float)
     if cov.shape != (n, n):
-        raise ValueError(f"covariance: must have shape ({n}, {n}), got {cov.shape}")
+        raise InputError(f"covariance: must have shape ({n}, {n}), got {cov.shape}")
     if not np.all(np.isfinite(cov)):
-        raise ValueError("covariance: must be finite")
+        raise InputError("covariance: must be finite")
     if not np.allclose(cov, cov.T, rtol=1e-10, atol=1e-300):
-        raise ValueError("covariance: must be symmetric")
+        raise InputError("covariance: must be symmetric")
     if np.any(np.diag(cov) < 0):
         k = PARAMETER_NAMES[int(np.argmin(np.diag(cov)))]
-        raise ValueError(f"covariance: negative variance of '{k}'")
+        raise InputError(f"covariance: negative variance of '{k}'")
     return 0.5 * (cov + cov.T)
 
 
 def _check_count(name: str, n: object, minimum: int) -> int:
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < minimum:
-        raise ValueError(f"{name}: must be an integer >= {minimum}, got {n!r}")
+        raise InputError(f"{name}: must be an integer >= {minimum}, got {n!r}")
     return int(n)
 
 
@@ -480,10 +482,10 @@ def uncertainty(
     n = _check_count("samples", samples, 2)
     nb = min(_check_count("band_samples", band_samples, 2), n)
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"seed: must be an integer >= 0, got {seed!r}")
+        raise InputError(f"seed: must be an integer >= 0, got {seed!r}")
     v = np.linspace(0.0, 10.0, 101) if speeds is None else np.atleast_1d(speeds).astype(float)
     if v.ndim != 1 or v.size == 0 or not np.all(np.isfinite(v)) or np.any(v < 0):
-        raise ValueError("speeds: must be a non-empty list of finite speeds >= 0 m/s")
+        raise InputError("speeds: must be a non-empty list of finite speeds >= 0 m/s")
     p, _ = _split(bike)
     cov = covariance_of(bike, covariance)
     correlated = bool(np.any(cov - np.diag(np.diag(cov))))

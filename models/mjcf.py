@@ -33,6 +33,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
+from whipple.errors import InputError
 from whipple.linear.conventions import inertia_to_mujoco, steer_axis_mujoco, vector_to_mujoco
 from whipple.linear.parameters import ParameterSet
 
@@ -321,7 +322,7 @@ def build(p: ParameterSet, profile: str | Profile = "accurate", *, warn: bool = 
         model = mujoco.MjModel.from_xml_string(xml)
     except ValueError as exc:
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise ValueError(f"bike: MuJoCo cannot compile the model of '{p.name}': {first}") from None
+        raise InputError(f"bike: MuJoCo cannot compile the model of '{p.name}': {first}") from None
     return BuiltModel(model=model, xml=xml, profile=prof, values=values, adjustments=changes)
 
 
@@ -345,7 +346,7 @@ def build_from_xml(p: ParameterSet, xml: str, profile: str | Profile = "accurate
     try:
         model = mujoco.MjModel.from_xml_string(xml)
     except ValueError as exc:
-        raise ValueError(f"mjcf: MuJoCo cannot compile the given model: {exc}") from None
+        raise InputError(f"mjcf: MuJoCo cannot compile the given model: {exc}") from None
     return BuiltModel(model=model, xml=xml, profile=get_profile(profile), values=dict(p.values))
 
 

@@ -20,6 +20,8 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass, replace
 
+from whipple.errors import InputError
+
 __all__ = ["Profile", "PROFILES", "get_profile"]
 
 
@@ -96,26 +98,26 @@ class Profile:
     def validate(self) -> None:
         """Check the settings; raise ValueError naming the bad one."""
         if not self.timestep > 0.0:
-            raise ValueError(f"profile '{self.name}': timestep must be positive")
+            raise InputError(f"profile '{self.name}': timestep must be positive")
         for key in ("timeconst", "timeconst_friction"):
             val = getattr(self, key)
             if val is not None and not val >= 2.0 * self.timestep * (1.0 - 1e-12):
-                raise ValueError(
+                raise InputError(
                     f"profile '{self.name}': {key} {val:g} s must be at least twice the "
                     f"timestep {self.timestep:g} s (MuJoCo clamps it otherwise)"
                 )
         for key in ("dmin", "dmax"):
             val = getattr(self, key)
             if not 0.0 < val < 1.0:
-                raise ValueError(f"profile '{self.name}': {key} must lie in (0, 1), got {val}")
+                raise InputError(f"profile '{self.name}': {key} must lie in (0, 1), got {val}")
         if self.integrator not in ("Euler", "implicitfast", "implicit", "RK4"):
-            raise ValueError(f"profile '{self.name}': unknown integrator {self.integrator!r}")
+            raise InputError(f"profile '{self.name}': unknown integrator {self.integrator!r}")
         if self.cone not in ("elliptic", "pyramidal"):
-            raise ValueError(f"profile '{self.name}': unknown cone {self.cone!r}")
+            raise InputError(f"profile '{self.name}': unknown cone {self.cone!r}")
         if self.solver not in ("Newton", "CG", "PGS"):
-            raise ValueError(f"profile '{self.name}': unknown solver {self.solver!r}")
+            raise InputError(f"profile '{self.name}': unknown solver {self.solver!r}")
         if not self.tyre_half_width > 0.0:
-            raise ValueError(f"profile '{self.name}': tyre_half_width must be positive")
+            raise InputError(f"profile '{self.name}': tyre_half_width must be positive")
 
 
 #: Built-in profiles, keyed by name. Errors and costs: docs/sim.md.
@@ -158,7 +160,7 @@ def get_profile(profile: str | Profile) -> Profile:
     try:
         prof = PROFILES[profile]
     except KeyError:
-        raise ValueError(
+        raise InputError(
             f"profile: unknown profile {profile!r} (choose from {', '.join(PROFILES)})"
         ) from None
     prof.validate()

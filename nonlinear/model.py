@@ -48,6 +48,7 @@ from typing import Any
 
 import numpy as np
 
+from whipple.errors import InputError
 from whipple.linear.parameters import ParameterSet, validate
 
 __all__ = [
@@ -74,7 +75,7 @@ STATE_UNITS: tuple[str, ...] = ("m", "m", *("rad",) * 6, *("rad/s",) * 3)
 X, Y, YAW, ROLL, PITCH, STEER, THR, THF = range(8)
 
 
-class ConstraintError(ValueError):
+class ConstraintError(InputError):
     """The front wheel cannot touch the ground in the requested configuration."""
 
 
@@ -690,7 +691,7 @@ class Whipple:
                 "steer_rate": steer_rate, "speed": speed, "x": x, "y": y, "yaw": yaw}  # fmt: skip
         for name, v in vals.items():
             if not math.isfinite(float(v)):
-                raise ValueError(f"{name}: must be finite, got {v!r}")
+                raise InputError(f"{name}: must be finite, got {v!r}")
         th = float(self.pitch(float(roll), float(steer)))
         base = [x, y, yaw, roll, th, steer, 0.0, 0.0, roll_rate, steer_rate, 0.0]
         base = [float(b) for b in base]

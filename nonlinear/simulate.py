@@ -33,6 +33,7 @@ from typing import Any
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from whipple.errors import InputError, RunError
 from whipple.linear.conventions import (
     DEFAULT_FALL_ANGLE,
     TRACE_NAMES,
@@ -79,7 +80,7 @@ EXTRA_TRACE_UNITS: dict[str, str] = {
 Torque = Callable[[float], float] | float | None
 
 
-class SolverError(RuntimeError):
+class SolverError(RunError):
     """The integrator failed (step size underflow, non-finite state)."""
 
 
@@ -97,7 +98,7 @@ class SingularConfiguration(SolverError):
         self.rollout = rollout
 
 
-class _NonFinite(ArithmeticError):
+class _NonFinite(RunError, ArithmeticError):
     """Raised inside the right-hand side to stop ``solve_ivp`` at a non-finite derivative."""
 
 
@@ -156,7 +157,7 @@ def _as_function(torque: Torque, name: str) -> Callable[[float], float] | None:
         return torque
     value = float(torque)
     if not math.isfinite(value):
-        raise ValueError(f"{name}: must be finite, got {torque!r}")
+        raise InputError(f"{name}: must be finite, got {torque!r}")
     return lambda _t: value
 
 
@@ -307,14 +308,14 @@ def simulate(
                         ("fall_angle", fall_angle), ("rtol", rtol), ("atol", atol),
                         ("max_step", max_step)):  # fmt: skip
         if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
-            raise ValueError(f"{name}: must be a positive finite number, got {value!r}")
+            raise InputError(f"{name}: must be a positive finite number, got {value!r}")
     if not math.isfinite(float(speed)):
-        raise ValueError(f"speed: must be finite, got {speed!r}")
+        raise InputError(f"speed: must be finite, got {speed!r}")
     if on_singular not in ("raise", "stop"):
-        raise ValueError(f"on_singular: must be 'raise' or 'stop', got {on_singular!r}")
+        raise InputError(f"on_singular: must be 'raise' or 'stop', got {on_singular!r}")
     if perturbation is not None:
         if roll or steer or roll_rate or steer_rate:
-            raise ValueError("perturbation: give either a perturbation or roll/steer keywords")
+            raise InputError("perturbation: give either a perturbation or roll/steer keywords")
         roll, steer = float(perturbation.roll), float(perturbation.steer)
         roll_rate, steer_rate = float(perturbation.roll_rate), float(perturbation.steer_rate)
     lt = _as_function(lean_torque, "lean_torque")
@@ -324,14 +325,14 @@ def simulate(
     else:
         y0 = np.asarray(state, dtype=float)
         if y0.shape != (len(STATE_NAMES),) or not np.all(np.isfinite(y0)):
-            raise ValueError(f"state: must be {len(STATE_NAMES)} finite numbers")
+            raise InputError(f"state: must be {len(STATE_NAMES)} finite numbers")
         res = model.holonomic(y0[3], y0[4], y0[5])
         if abs(res) > 1e-9:
-            raise ValueError(
+            raise InputError(
                 f"state: the front wheel is {res:.3g} m from the ground (pitch inconsistent)"
             )
     if abs(y0[ROLL]) >= fall_angle:
-        raise ValueError(f"roll: initial |roll| {abs(y0[ROLL]):.6g} rad is past fall_angle")
+        raise InputError(f"roll: initial |roll| {abs(y0[ROLL]):.6g} rad is past fall_angle")
 
     deriv = model.derivative
     lt_ = lt or (lambda _t: 0.0)

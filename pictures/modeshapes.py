@@ -33,6 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from whipple.errors import InputError
 from whipple.linear.canonical import Params
 from whipple.linear.eigen import MODE_NAMES, eigen
 from whipple.linear.parameters import ParameterSet
@@ -175,7 +176,7 @@ def mode_shapes(
     """
     for name in modes:
         if name not in DISPLAY_MODES:
-            raise ValueError(f"mode: unknown eigenmode {name!r} (choose weave, capsize, castor)")
+            raise InputError(f"mode: unknown eigenmode {name!r} (choose weave, capsize, castor)")
     e = eigen(p, speeds)
     out = []
     for i, v in enumerate(e.speeds):
@@ -254,7 +255,7 @@ def phase_poses(shape: ModeShape, n: int = 8, amplitude: float = 0.2) -> dict[st
         largest pose has the display amplitude.
     """
     if n < 1:
-        raise ValueError(f"n: need at least one pose, got {n}")
+        raise InputError(f"n: need at least one pose, got {n}")
     scale = amplitude / max(abs(shape.phi0), abs(shape.delta0))
     if shape.oscillatory:
         theta = 2.0 * np.pi * np.arange(n) / n
@@ -384,7 +385,7 @@ def complete_eigenmotion(
     if max_angle is None:
         max_angle = MODE_MAX_ANGLE.get(shape.mode, 0.15)
     if not (duration > 0.0 and fps > 0.0):
-        raise ValueError(f"duration: clip length and fps must be positive, got {duration}, {fps}")
+        raise InputError(f"duration: clip length and fps must be positive, got {duration}, {fps}")
     n = round(duration * fps) + 1
     t = np.linspace(0.0, duration, n)
     v = shape.speed

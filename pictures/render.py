@@ -33,6 +33,8 @@ import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+from whipple.errors import InputError, RunError
+
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 import itertools
@@ -83,7 +85,7 @@ _MJ_CONTACT = (0.85, 0.1, 0.1, 1.0)
 STROBE_ALPHA = (0.45, 0.35, 0.26, 0.18)
 
 
-class RenderUnavailableError(RuntimeError):
+class RenderUnavailableError(RunError):
     """No usable OpenGL for offscreen rendering; the message says what to install."""
 
 
@@ -214,7 +216,7 @@ class OffscreenRenderer:
         max_geom: int = 4000,
     ):
         if not (16 <= width <= 4096 and 16 <= height <= 4096):
-            raise ValueError(
+            raise InputError(
                 f"size: width and height must be 16..4096 pixels, got {width}x{height}"
             )
         mj = _mujoco()
@@ -311,7 +313,7 @@ class OffscreenRenderer:
         camera = 0.5 * (np.asarray(scn.camera[0].pos, float) + np.asarray(scn.camera[1].pos, float))
         for prim in prims:
             if scn.ngeom >= scn.maxgeom:
-                raise ValueError(f"overlay: more than {scn.maxgeom} geoms in the scene")
+                raise InputError(f"overlay: more than {scn.maxgeom} geoms in the scene")
             g = scn.geoms[scn.ngeom]
             rgba = np.asarray(prim.rgba, dtype=np.float32)
             size = np.array([prim.radius, prim.radius, prim.radius])
@@ -966,13 +968,13 @@ def write_movie(path, frames: np.ndarray, fps: float = 25.0) -> str:
     fmt = path.suffix.lower().lstrip(".")
     enc = movie_encoders()
     if fmt not in ("gif", "mp4"):
-        raise ValueError(f"movie: format must be gif or mp4, got {path.name!r}")
+        raise InputError(f"movie: format must be gif or mp4, got {path.name!r}")
     if fmt not in enc:
         have = ", ".join(enc) or "none"
-        raise ValueError(f"movie: no {fmt} encoder here (available: {have})")
+        raise InputError(f"movie: no {fmt} encoder here (available: {have})")
     frames = np.asarray(frames, dtype=np.uint8)
     if frames.ndim != 4 or frames.shape[0] == 0 or frames.shape[-1] != 3:
-        raise ValueError(f"movie: need frames of shape (n, h, w, 3), got {frames.shape}")
+        raise InputError(f"movie: need frames of shape (n, h, w, 3), got {frames.shape}")
     if fmt == "gif":
         from PIL import Image
 
@@ -995,5 +997,5 @@ def write_movie(path, frames: np.ndarray, fps: float = 25.0) -> str:
     res = subprocess.run(cmd, input=frames.tobytes(), capture_output=True, check=False)
     if res.returncode != 0:
         msg = " ".join(res.stderr.decode(errors="replace").split())[:200]
-        raise ValueError(f"movie: ffmpeg failed for {path.name!r} ({msg})")
+        raise InputError(f"movie: ffmpeg failed for {path.name!r} ({msg})")
     return enc["mp4"]

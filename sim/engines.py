@@ -26,6 +26,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from whipple.errors import InputError
 from whipple.linear.parameters import ParameterSet
 from whipple.models.profiles import Profile
 
@@ -181,9 +182,9 @@ class ExactEngine:
 
         kwargs.pop("block_duration", None)
         if kwargs.pop("control_rate", None) is not None:
-            raise ValueError("control_rate: the exact engine applies inputs continuously")
+            raise InputError("control_rate: the exact engine applies inputs continuously")
         if kwargs:
-            raise ValueError(f"{next(iter(kwargs))}: not an option of the exact engine")
+            raise InputError(f"{next(iter(kwargs))}: not an option of the exact engine")
         torque = None
         if steer_torque is not None:
             fn = steer_torque
@@ -254,7 +255,7 @@ def make_engine(name: str, p: ParameterSet, *, profile: str | Profile = "fast", 
         return MujocoEngine(p, profile, **kwargs)
     if name == "exact":
         return ExactEngine(p, **kwargs)
-    raise ValueError(f"engine: must be one of {', '.join(ENGINES)}, got {name!r}")
+    raise InputError(f"engine: must be one of {', '.join(ENGINES)}, got {name!r}")
 
 
 def exact_metadata(engine: ExactEngine) -> dict:

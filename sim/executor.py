@@ -47,6 +47,8 @@ from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
+from whipple.errors import InputError
+
 __all__ = [
     "BACKENDS",
     "Done",
@@ -380,7 +382,7 @@ class DaskExecutor(Executor):
             import dask
             from distributed import Client, LocalCluster
         except ImportError:
-            raise ValueError(
+            raise InputError(
                 "--scheduler: Dask distributed is not installed "
                 "(pip install 'whipple-rig[cluster]'); --scheduler serial or processes "
                 "runs without it"
@@ -412,7 +414,7 @@ class DaskExecutor(Executor):
             if self.cluster is not None:
                 self.cluster.close()
             _restore_environ(self._environ)
-            raise ValueError(f"--scheduler: cannot reach {scheduler!r} ({exc})") from None
+            raise InputError(f"--scheduler: cannot reach {scheduler!r} ({exc})") from None
         info = self.client.scheduler_info().get("workers", {})
         self.workers = sum(int(w.get("nthreads", 1)) for w in info.values()) or int(workers or 1)
 
@@ -496,7 +498,7 @@ def parse_backend(spec: str | None, default: str = "processes") -> tuple[str, st
         return "dask", None
     if "://" in spec or Path(spec).is_file():
         return "dask", spec
-    raise ValueError(
+    raise InputError(
         f"--scheduler: {spec!r} is not serial, processes, local, a Dask scheduler address "
         "(tcp://host:port) or an existing scheduler file"
     )
@@ -533,7 +535,7 @@ def open_executor(
     if workers is not None and (
         isinstance(workers, bool) or int(workers) != workers or workers < 1
     ):
-        raise ValueError(f"workers: must be an integer >= 1, got {workers!r}")
+        raise InputError(f"workers: must be an integer >= 1, got {workers!r}")
     name, scheduler = parse_backend(backend, default)
     if name == "serial" or (name == "processes" and (workers or default_workers()) <= 1):
         return SerialExecutor()

@@ -14,6 +14,8 @@ import math
 
 import numpy as np
 
+from whipple.errors import InputError
+
 __all__ = ["TorquePulse", "describe_input", "sample_input"]
 
 
@@ -32,9 +34,9 @@ class TorquePulse:
     def __init__(self, torque: float, start: float, duration: float):
         self.torque, self.start, self.duration = float(torque), float(start), float(duration)
         if not all(math.isfinite(x) for x in (self.torque, self.start, self.duration)):
-            raise ValueError("steer_torque: pulse torque, start and duration must be finite")
+            raise InputError("steer_torque: pulse torque, start and duration must be finite")
         if self.duration <= 0.0:
-            raise ValueError(f"steer_torque: pulse duration must be positive, got {duration!r}")
+            raise InputError(f"steer_torque: pulse duration must be positive, got {duration!r}")
 
     def __call__(self, t):
         on = (np.asarray(t) >= self.start) & (np.asarray(t) < self.start + self.duration)
@@ -85,5 +87,5 @@ def sample_input(fn, times: np.ndarray) -> np.ndarray:
         out = np.fromiter((float(fn(float(t))) for t in times), dtype=float, count=times.size)
     if not np.isfinite(out).all():
         bad = times[~np.isfinite(out)][0]
-        raise ValueError(f"steer_torque: non-finite torque at t = {bad:g} s")
+        raise InputError(f"steer_torque: non-finite torque at t = {bad:g} s")
     return out

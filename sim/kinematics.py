@@ -18,6 +18,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from whipple.errors import InputError
+
 __all__ = [
     "Geometry",
     "quat_to_mat",
@@ -148,7 +150,7 @@ class Geometry:
             if np.abs(m.body_ipos[bodies[k]]).max() > 0.0 or not np.allclose(
                 spin_free, np.trace(spin_free) / 2 * (np.eye(3) - np.outer(ax, ax)), atol=1e-14
             ):
-                raise ValueError(f"bike: {axle} must be axisymmetric about its axle")
+                raise InputError(f"bike: {axle} must be axisymmetric about its axle")
         rear_tyre = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "rear_tyre")
         front_tyre = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "front_tyre")
         return cls(

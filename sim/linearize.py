@@ -34,6 +34,7 @@ import mujoco
 import numpy as np
 from scipy.optimize import brentq
 
+from whipple.errors import InputError
 from whipple.linear.parameters import ParameterSet
 from whipple.models.profiles import Profile
 
@@ -95,7 +96,7 @@ def linearise(
     """
     m, d = sim.model, sim.data
     if not speed > 0.0:
-        raise ValueError(f"speed: must be positive, got {speed!r}")
+        raise InputError(f"speed: must be positive, got {speed!r}")
     sim.reset(*sim.initial_state(speed))
     mujoco.mj_step(m, d, max(1, round(settle / m.opt.timestep)))
     sim._check()
@@ -239,7 +240,7 @@ def critical_speeds(
     th = summary(p)
     vw, vc = th.weave_speed, th.capsize_speed
     if vw is None and vc is None:
-        raise ValueError(f"bike: '{p.name}' has neither a weave nor a capsize speed")
+        raise InputError(f"bike: '{p.name}' has neither a weave nor a capsize speed")
     if sim is None:
         sim = Simulator(p, profile)
 
@@ -261,7 +262,7 @@ def critical_speeds(
                 return hi
             if (f(lo) < 0) != (f(hi) < 0):
                 return brentq(f, lo, hi, xtol=xtol)
-        raise ValueError(
+        raise InputError(
             f"profile: the MuJoCo model has no {name} speed within {bracket_width} m/s of "
             f"the theory ({v0:.4f} m/s)"
         )
@@ -272,7 +273,7 @@ def critical_speeds(
         pair = lam[np.abs(lam.imag) > 1e-9 * np.maximum(1.0, np.abs(lam))]
         scale = max(1.0, float(np.abs(lam).max()))
         if not pair.size or float(np.abs(pair.real).min()) > 1e-3 * scale:
-            raise ValueError(
+            raise InputError(
                 f"profile: the MuJoCo model's zero of the Hurwitz test near the theory's "
                 f"weave speed ({vw:.4f} m/s) is at {weave:.4f} m/s, where no complex pair "
                 "is on the imaginary axis"

@@ -52,6 +52,7 @@ import numpy as np
 from mcap.reader import StreamReader
 from mcap.records import Channel, Message, Metadata
 
+from whipple.errors import InputError
 from whipple.linear.parameters import ParameterSet
 from whipple.models.profiles import Profile
 
@@ -85,7 +86,7 @@ __all__ = [
 FINISHED_STATUSES = ("completed", "fallen", "suspect")
 
 
-class LogIntegrityError(ValueError):
+class LogIntegrityError(InputError):
     """A log's bytes are not what its writer wrote (bad CRC, magic, footer or record)."""
 
 
@@ -683,12 +684,12 @@ def recover(src: str | Path, dst: str | Path) -> McapLog:
     """
     data = Path(src).read_bytes()
     if not data:
-        raise ValueError(f"{src}: empty file, nothing to recover")
+        raise InputError(f"{src}: empty file, nothing to recover")
     if data[: len(MAGIC)] != MAGIC:
-        raise ValueError(f"{src}: not an MCAP file (no MCAP magic at the start)")
+        raise InputError(f"{src}: not an MCAP file (no MCAP magic at the start)")
     log = read_log(src)
     if "run" not in log.metadata:
-        raise ValueError(f"{src}: no run metadata: not a rollout log of whipple-rig")
+        raise InputError(f"{src}: no run metadata: not a rollout log of whipple-rig")
     result = dict(
         log.metadata.get("result")
         or {"status": "recovered", "n_records": int(log.t.size), "source": str(src)}

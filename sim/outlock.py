@@ -16,10 +16,12 @@ import fcntl
 import os
 from pathlib import Path
 
+from whipple.errors import InputError
+
 __all__ = ["OutputLocked", "lock_output", "lock_path"]
 
 
-class OutputLocked(ValueError):
+class OutputLocked(InputError):
     """Another process is writing the same output."""
 
 

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from whipple.errors import InputError
 from whipple.linear.parameters import ParameterSet
 from whipple.models.profiles import Profile, get_profile
 
@@ -34,7 +35,7 @@ def lagrange_weights(taus) -> np.ndarray:
     """Weights of the values at ``taus`` that extrapolate their interpolating polynomial to 0."""
     taus = np.asarray(taus, dtype=float)
     if len(set(taus.tolist())) != taus.size:
-        raise ValueError("factors: the time constants must be distinct")
+        raise InputError("factors: the time constants must be distinct")
     w = np.ones_like(taus)
     for i in range(taus.size):
         for j in range(taus.size):
@@ -115,7 +116,7 @@ def extrapolated_rollout(
     base = get_profile(profile)
     factors = tuple(float(f) for f in factors)
     if len(factors) < 2:
-        raise ValueError("factors: need at least two time constants to extrapolate")
+        raise InputError("factors: need at least two time constants to extrapolate")
     tau0 = base.timeconst_friction or base.timeconst
     taus = [tau0 * f for f in factors]
     runs = []

@@ -34,6 +34,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
+from whipple.errors import InputError, RunError
 from whipple.linear.conventions import (
     DEFAULT_FALL_ANGLE,
     TRACE_NAMES,
@@ -67,7 +68,7 @@ __all__ = [
 _WARNINGS = tuple(mujoco.mjtWarning(i).name for i in range(int(mujoco.mjtWarning.mjNWARNING)))
 
 
-class SimulationError(RuntimeError):
+class SimulationError(RunError):
     """MuJoCo reported a warning or the state became non-finite: the result would be wrong."""
 
 
@@ -376,20 +377,20 @@ class Simulator:
         _check_positive("duration", duration)
         _check_positive("record_rate", record_rate)
         if not 0.0 < fall_angle < math.pi / 2:
-            raise ValueError(f"fall_angle: must lie in (0, pi/2) rad, got {fall_angle!r}")
+            raise InputError(f"fall_angle: must lie in (0, pi/2) rad, got {fall_angle!r}")
         if perturbation is not None and abs(perturbation.roll) >= fall_angle:
-            raise ValueError(
+            raise InputError(
                 f"roll: the start lean {perturbation.roll!r} rad is not below the fall "
                 f"angle {fall_angle!r} rad"
             )
         if record_rate * dt > 1.0 + 1e-9:
-            raise ValueError(
+            raise InputError(
                 f"record_rate: at most one record per time step ({1.0 / dt:g} Hz for profile "
                 f"{self.profile.name!r}), got {record_rate:g} Hz"
             )
         n_steps = round(duration / dt)
         if n_steps < 1 or abs(n_steps * dt - duration) > 1e-6 * dt + 1e-12 * duration:
-            raise ValueError(
+            raise InputError(
                 f"duration: {duration!r} s is not a whole number of time steps "
                 f"(dt = {dt:g} s for profile {self.profile.name!r})"
             )
@@ -397,7 +398,7 @@ class Simulator:
         n_records = n_steps // n_rec + 1 + (n_steps % n_rec != 0)
         size = n_records * record_bytes(m.nq, m.nv)
         if size > _MAX_TRACE_BYTES:
-            raise ValueError(
+            raise InputError(
                 f"duration: {duration:g} s at {1.0 / (n_rec * dt):g} Hz would hold "
                 f"{size / 2**30:.1f} GiB of records (limit {_MAX_TRACE_BYTES / 2**30:g} GiB); "
                 "lower duration or record_rate"
@@ -405,7 +406,7 @@ class Simulator:
         n_ctl = 0
         if steer_torque is not None:
             if not callable(steer_torque):
-                raise ValueError("steer_torque: must be a function of time (s)")
+                raise InputError("steer_torque: must be a function of time (s)")
             if control_rate is None:
                 n_ctl = 1
             else:
@@ -413,7 +414,7 @@ class Simulator:
                 n_ctl = max(1, round(1.0 / (control_rate * dt)))
             short = getattr(steer_torque, "duration", None)
             if isinstance(short, float) and short < dt * n_ctl:
-                raise ValueError(
+                raise InputError(
                     f"steer_torque: a pulse of {short:g} s is shorter than one control "
                     f"interval ({dt * n_ctl:g} s) and would not be applied"
                 )
@@ -709,7 +710,7 @@ class _Checks:
 
 def _check_positive(name: str, value: float) -> None:
     if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0.0):
-        raise ValueError(f"{name}: must be a positive finite number, got {value!r}")
+        raise InputError(f"{name}: must be a positive finite number, got {value!r}")
 
 
 def simulate(

@@ -17,6 +17,7 @@ import mujoco
 import numpy as np
 from scipy.optimize import brentq, newton
 
+from whipple.errors import InputError
 from whipple.linear.parameters import ParameterSet
 
 from .kinematics import Geometry, contact_points, contact_velocities, observe
@@ -49,11 +50,11 @@ class Perturbation:
         for key in ("roll", "steer", "roll_rate", "steer_rate"):
             val = getattr(self, key)
             if not math.isfinite(val):
-                raise ValueError(f"{key}: must be finite, got {val!r}")
+                raise InputError(f"{key}: must be finite, got {val!r}")
         if abs(self.roll) >= 1.2:
-            raise ValueError(f"roll: initial lean {self.roll!r} rad is not below 1.2 rad")
+            raise InputError(f"roll: initial lean {self.roll!r} rad is not below 1.2 rad")
         if abs(self.steer) >= 1.2:
-            raise ValueError(f"steer: initial steer {self.steer!r} rad is not below 1.2 rad")
+            raise InputError(f"steer: initial steer {self.steer!r} rad is not below 1.2 rad")
 
     @classmethod
     def kick(cls, roll_rate: float) -> Perturbation:
@@ -90,7 +91,7 @@ class Perturbation:
             :func:`sim.theory.linear_modes`.
         """
         if mode not in MODE_NAMES:
-            raise ValueError(f"mode: unknown eigenmode {mode!r} (choose weave, capsize, castor)")
+            raise InputError(f"mode: unknown eigenmode {mode!r} (choose weave, capsize, castor)")
         _, vec = linear_modes(p, speed)
         x = amplitude * np.real(np.exp(1j * phase) * vec[:, MODE_NAMES.index(mode)])
         return cls(*(float(v) for v in x), label=f"eigenmode {mode} {amplitude:g} rad")
@@ -162,7 +163,7 @@ def initial_state(
         except RuntimeError:
             pitch = brentq(front_height, -0.6, 0.6, xtol=1e-15, rtol=1e-15, maxiter=200)
     except ValueError:
-        raise ValueError(
+        raise InputError(
             f"roll: no configuration with both wheels on the ground for lean {pert.roll!r} "
             f"rad and steer {pert.steer!r} rad"
         ) from None
@@ -177,5 +178,5 @@ def initial_state(
     b[6:9] = [pert.roll_rate, pert.steer_rate, speed]
     qvel, *_ = np.linalg.lstsq(a, b, rcond=None)
     if np.linalg.norm(a @ qvel - b) > 1e-9 * max(1.0, abs(speed)):
-        raise ValueError("speed: cannot satisfy the rolling conditions for this start")
+        raise InputError("speed: cannot satisfy the rolling conditions for this start")
     return qpos, qvel

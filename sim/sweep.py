@@ -12,6 +12,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
+from whipple.errors import InputError
 from whipple.linear.parameters import ParameterSet
 from whipple.models.profiles import Profile
 
@@ -101,7 +102,7 @@ def sweep(
         In the order of ``speeds``.
     """
     if method not in ("single", "extrapolated"):
-        raise ValueError(f"method: unknown method {method!r} (single or extrapolated)")
+        raise InputError(f"method: unknown method {method!r} (single or extrapolated)")
     speeds = [float(v) for v in speeds]
     jobs = jobs or default_workers()
     tasks = [(i, p, v, duration, start, profile, method, kwargs) for i, v in enumerate(speeds)]

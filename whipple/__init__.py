@@ -51,6 +51,9 @@ _API: dict[str, tuple[str, str]] = {
     "Simulator": ("whipple.sim.rollout", "Simulator"),
     "simulate": ("whipple.sim.rollout", "simulate"),
     "compare": ("whipple.compare.pipeline", "run_comparison"),
+    "WhippleError": ("whipple.errors", "WhippleError"),
+    "InputError": ("whipple.errors", "InputError"),
+    "RunError": ("whipple.errors", "RunError"),
 }
 
 __all__ = ["__version__", *_API]

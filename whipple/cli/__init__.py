@@ -11,31 +11,48 @@ Subcommands (each with ``--help``, which shows defaults and units)::
     whipple uncertainty --bike FILE [--samples N] [--json] [--plot PATH]
     whipple simulate | compare | render | design | log | sweep ...
 
-Exit status: 0 success; 1 a check failed (``compare``: an eigenvalue outside the
-tolerance); 2 bad input, with one line on standard error that names the parameter or
-option and the problem (also an ``--out`` that cannot be written, checked before any
-work); 3 a failure while running (e.g. an unstable simulation), one line; 130
-interrupted, 143 terminated (SIGTERM). Output cut short by its reader
-(``whipple eig ... | head -1``) is not an error. Python warnings are shown as one line
-each, ``whipple: warning: ...``.
+Exit status (:mod:`whipple.errors`):
+
+===  ==========================================================================
+0    success
+1    a check failed (``compare``: an eigenvalue outside the tolerance)
+2    bad input (:class:`~whipple.errors.InputError`): one line on standard error,
+     ``whipple: MESSAGE``, naming the parameter, option or file and the problem (also
+     an ``--out`` that cannot be written, checked before any work)
+3    a failure while running on valid input (:class:`~whipple.errors.RunError`, e.g.
+     an unstable simulation; or the machine's: a full disk, no memory left): one line,
+     ``whipple: TYPE: MESSAGE (WHIPPLE_DEBUG=1 shows the traceback)``
+70   an internal error, a bug in whipple (any other exception): one line,
+     ``whipple: internal error: TYPE: MESSAGE (a bug in whipple; WHIPPLE_DEBUG=1 shows
+     the traceback)``
+130  interrupted (Ctrl-C), at any moment, start-up included
+143  terminated (SIGTERM)
+===  ==========================================================================
+
+``WHIPPLE_DEBUG=1`` lets the exceptions of exit status 3 and 70 through, with their
+traceback. Output cut short by its reader (``whipple eig ... | head -1``) is not an
+error. Python warnings are shown as one line each, ``whipple: warning: ...``.
+
+Start-up: this package imports only the standard library, :mod:`whipple.cli.common` and
+:mod:`whipple.errors`; :func:`build_parser` builds the sub-parser of the command being
+run only, so ``whipple --help`` and ``whipple CMD --help`` load no numerics.
 """
 
 from __future__ import annotations
 
 import argparse
-import importlib
 import json
 import math
 import os
 import sys
 import warnings
 from collections.abc import Sequence
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from whipple.cli.common import (
     EXIT_BAD_INPUT,
     EXIT_FAILURE,
+    EXIT_INTERNAL,
     EXIT_INTERRUPTED,
     Parser,
     UsageError,
@@ -48,8 +65,11 @@ from whipple.cli.common import (
     warn_line,
     write_text,
 )
-from whipple.cli.design import add_device_arguments
 from whipple.cli.figures import save_figure
+from whipple.errors import InputError, RunError
+
+if TYPE_CHECKING:
+    import numpy as np
 
 __all__ = ["main", "parse_speeds", "build_parser", "EXIT_FAILURE"]
 
@@ -82,11 +102,13 @@ def _fmt(x: float | None) -> str:
 def _finite_or_none(x):
     if isinstance(x, list):
         return [_finite_or_none(y) for y in x]
-    return x if np.isfinite(x) else None
+    return x if math.isfinite(x) else None
 
 
 def _pairs(z: np.ndarray) -> list:
     """Complex array -> nested lists ending in ``[re, im]`` (non-finite -> ``null``)."""
+    import numpy as np
+
     return _finite_or_none(np.stack([z.real, z.imag], axis=-1).tolist())
 
 
@@ -207,6 +229,8 @@ def _eig_csv(speeds: np.ndarray, lam: np.ndarray) -> str:
 
 
 def _eig_json(p, speeds: np.ndarray, dev=None) -> dict:
+    import numpy as np
+
     from whipple.linear.conventions import STATE_NAMES
     from whipple.linear.eigen import MODE_NAMES, eigen
 
@@ -248,7 +272,7 @@ def _cmd_eig(args: argparse.Namespace) -> int:
     from whipple.linear.eigen import eigenvalues
 
     if args.json and args.csv:
-        raise ValueError("--csv: cannot be combined with --json")
+        raise InputError("--csv: cannot be combined with --json")
     p = _load(args.bike)
     dev = _devices(args)
     speeds = parse_speeds(args.speeds)
@@ -269,12 +293,16 @@ def _cmd_eig(args: argparse.Namespace) -> int:
 
 
 def _matrix_text(name: str, unit: str, a: np.ndarray) -> list[str]:
+    import numpy as np
+
     lines = [f"{name} ({unit}):"]
     lines += ["  " + " ".join(f"{x:>16.10g}" for x in row) for row in np.asarray(a)]
     return lines
 
 
 def _cmd_matrices(args: argparse.Namespace) -> int:
+    import numpy as np
+
     from whipple.linear.canonical import canonical
     from whipple.linear.conventions import STATE_NAMES
     from whipple.linear.statespace import state_matrices
@@ -310,7 +338,7 @@ def _cmd_params(args: argparse.Namespace) -> int:
     from whipple.linear.parameters import template_text, to_toml
 
     if args.template == (args.bike is not None):
-        raise ValueError("params: give either --template or --bike")
+        raise InputError("params: give either --template or --bike")
     out = check_out(args.out, suffixes=(".toml",), stream_ok=True)
     from whipple.linear import assemblies
 
@@ -340,16 +368,18 @@ def _limits(text: str | None, option: str) -> tuple[float, float] | None:
     try:
         lo, hi = (float(x) for x in text.split(","))
     except ValueError:
-        raise ValueError(f"{option}: expected LO,HI with LO < HI, got {text!r}") from None
+        raise InputError(f"{option}: expected LO,HI with LO < HI, got {text!r}") from None
     if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-        raise ValueError(f"{option}: expected LO,HI with LO < HI, got {text!r}")
+        raise InputError(f"{option}: expected LO,HI with LO < HI, got {text!r}")
     return lo, hi
 
 
 def _plot_speeds(spec: str) -> np.ndarray:
+    import numpy as np
+
     speeds = parse_speeds(spec)
     if np.unique(speeds).size < 2:
-        raise ValueError(f"speeds: a plot needs at least two different speeds, got {spec!r}")
+        raise InputError(f"speeds: a plot needs at least two different speeds, got {spec!r}")
     return speeds
 
 
@@ -403,14 +433,20 @@ def _bike(p: argparse.ArgumentParser) -> None:
     p.add_argument("--bike", required=True, help=_BIKE_HELP)
 
 
-def _add_linear_parsers(sub) -> None:
-    p = sub.add_parser("stability", help="self-stable speed range and critical speeds")
+def _add_stability_parser(sub) -> None:
+    from whipple.cli.design import add_device_arguments
+
+    p = sub.add_parser("stability", help=_COMMAND_HELP["stability"])
     _bike(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     add_device_arguments(p)
     p.set_defaults(func=_cmd_stability)
 
-    p = sub.add_parser("eig", help="eigenvalues (1/s) at given speeds")
+
+def _add_eig_parser(sub) -> None:
+    from whipple.cli.design import add_device_arguments
+
+    p = sub.add_parser("eig", help=_COMMAND_HELP["eig"])
     _bike(p)
     p.add_argument(
         "--speeds", required=True, help="comma list or start:stop:count (m/s, >= 0), e.g. 0:10:101"
@@ -424,13 +460,17 @@ def _add_linear_parsers(sub) -> None:
     add_device_arguments(p)
     p.set_defaults(func=_cmd_eig)
 
-    p = sub.add_parser("matrices", help="canonical matrices M, C1, K0, K2 and state space A, B")
+
+def _add_matrices_parser(sub) -> None:
+    p = sub.add_parser("matrices", help=_COMMAND_HELP["matrices"])
     _bike(p)
     p.add_argument("--speed", type=speed_value, help="speed (m/s) of the state matrix A")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_cmd_matrices)
 
-    p = sub.add_parser("params", help="write a complete, commented parameter file")
+
+def _add_params_parser(sub) -> None:
+    p = sub.add_parser("params", help=_COMMAND_HELP["params"])
     p.add_argument("--template", action="store_true", help="the template (the benchmark's values)")
     p.add_argument("--bike", help=f"write this bicycle's file instead: {_BIKE_HELP}")
     p.add_argument(
@@ -442,7 +482,9 @@ def _add_linear_parsers(sub) -> None:
     p.add_argument("--out", default="-", help="output .toml file, or - for standard output")
     p.set_defaults(func=_cmd_params)
 
-    p = sub.add_parser("plot", help="figures")
+
+def _add_plot_parser(sub) -> None:
+    p = sub.add_parser("plot", help=_COMMAND_HELP["plot"])
     psub = p.add_subparsers(dest="figure", required=True, parser_class=Parser)
     q = psub.add_parser("eig", help="eigenvalues against speed (assignment figure b)")
     _bike(q)
@@ -468,36 +510,91 @@ def _add_linear_parsers(sub) -> None:
     q.set_defaults(func=_cmd_plot_geometry)
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of the ``whipple`` command."""
+#: The commands, in the order ``whipple --help`` lists them: (name, module, function that
+#: registers the command's sub-parser). Only the command being run is built (its module
+#: imported); the others are listed by name and :data:`_COMMAND_HELP` alone, so that
+#: ``whipple --help`` and ``whipple CMD --help`` import no numerics.
+_COMMANDS: tuple[tuple[str, str, str], ...] = (
+    ("stability", "whipple.cli", "_add_stability_parser"),
+    ("eig", "whipple.cli", "_add_eig_parser"),
+    ("matrices", "whipple.cli", "_add_matrices_parser"),
+    ("params", "whipple.cli", "_add_params_parser"),
+    ("plot", "whipple.cli", "_add_plot_parser"),
+    ("design", "whipple.cli.design", "add_design_parser"),
+    ("uncertainty", "whipple.cli.uncertainty", "add_uncertainty_parser"),
+    ("simulate", "whipple.cli.simulate", "add_simulate_parser"),
+    ("render", "whipple.cli.render", "add_render_parser"),
+    ("compare", "whipple.cli.compare", "add_compare_parser"),
+    ("sweep", "whipple.cli.sweep", "add_sweep_parser"),
+    ("log", "whipple.cli.log", "add_log_parser"),
+)
+#: One line per command, as each module's parser gives it (a test checks they agree).
+_COMMAND_HELP: dict[str, str] = {
+    "stability": "self-stable speed range and critical speeds",
+    "eig": "eigenvalues (1/s) at given speeds",
+    "matrices": "canonical matrices M, C1, K0, K2 and state space A, B",
+    "params": "write a complete, commented parameter file",
+    "plot": "figures",
+    "design": "design chain F1 -> F2 -> F_CO and studies",
+    "uncertainty": "weave and capsize speeds with 95 %% intervals from parameter uncertainties",
+    "simulate": "coast the MuJoCo bicycle from a perturbed upright start and log it to MCAP",
+    "render": "mode-shape pictures and eigenmotion stills/movies (assignment tasks d, e)",
+    "compare": "fit eigenvalues from MuJoCo rollouts and compare with linear theory",
+    "sweep": "many (bicycle, speed) cases through MuJoCo (Dask, processes); resumable table",
+    "log": "inspect or recover a rollout log (.mcap)",
+}
+#: Commands that need MuJoCo: importing it can fail (not installed, or a MUJOCO_GL it
+#: cannot load); the linear commands keep working, and these say why they cannot run
+#: when they are run (not when ``--help`` is asked for).
+_MUJOCO_COMMANDS = frozenset({"simulate", "render", "compare", "sweep"})
+_ALL = "*"
+
+
+def _command_of(argv: Sequence[str]) -> str | None:
+    """The command named in ``argv`` (the first word that is not an option), or None."""
+    for word in argv:
+        if word == "--":
+            return None
+        if not word.startswith("-"):
+            return word
+    return None
+
+
+def build_parser(only: str | None = _ALL) -> argparse.ArgumentParser:
+    """The argument parser of the ``whipple`` command.
+
+    Parameters
+    ----------
+    only : str or None
+        Build the sub-parser of this command only; the others are listed by name and
+        help line (``None``: none is built, enough for ``--help`` and ``--version``).
+        By default every command is built (importing every command's module).
+    """
+    import importlib
+
     from whipple import __version__
 
     parser = Parser(prog="whipple", description="Whipple bicycle validation rig")
     parser.add_argument("--version", action="version", version=f"whipple {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
-    _add_linear_parsers(sub)
-
-    from whipple.cli.design import add_design_parser
-    from whipple.cli.log import add_log_parser
-    from whipple.cli.uncertainty import add_uncertainty_parser
-
-    add_design_parser(sub)
-    add_uncertainty_parser(sub)
-    # The MuJoCo layers: importing mujoco can fail (not installed, or a MUJOCO_GL it
-    # cannot load); the linear commands must keep working, and the MuJoCo commands say
-    # why they are missing.
-    for module, adder in (
-        ("whipple.cli.simulate", "add_simulate_parser"),
-        ("whipple.cli.render", "add_render_parser"),
-        ("whipple.cli.compare", "add_compare_parser"),
-        ("whipple.cli.sweep", "add_sweep_parser"),
-    ):
-        try:
+    for name, module, adder in _COMMANDS:
+        if only in (_ALL, name):
             getattr(importlib.import_module(module), adder)(sub)
-        except Exception as exc:
-            _MISSING[module] = f"{type(exc).__name__}: {exc}".splitlines()[0]
-    add_log_parser(sub)
+        else:
+            sub.add_parser(name, help=_COMMAND_HELP[name], add_help=False)
     return parser
+
+
+def _check_mujoco(command: str) -> None:
+    """Refuse a MuJoCo command where MuJoCo cannot be imported, saying why."""
+    if command not in _MUJOCO_COMMANDS:
+        return
+    try:
+        import mujoco  # noqa: F401
+    except Exception as exc:
+        why = " ".join(f"{type(exc).__name__}: {exc}".split())
+        _MISSING[f"whipple.cli.{command}"] = why
+        raise InputError(f"{command}: unavailable: MuJoCo cannot be imported ({why})") from None
 
 
 def _quiet_stdout() -> None:
@@ -522,29 +619,66 @@ def _run(args: argparse.Namespace) -> int:
     return code
 
 
+def _first_line(exc: BaseException) -> str:
+    return (str(exc).strip().splitlines() or [""])[0]
+
+
+def _is_run_failure(exc: BaseException) -> bool:
+    """A failure while running on valid input that is not a :class:`RunError`: exit 3.
+
+    The machine's or the environment's: a file system that is full or gone, no memory
+    left, a pool of worker processes that died, a Python warning the user made an error
+    (``-W error``).
+    """
+    if isinstance(exc, (OSError, MemoryError, Warning)):
+        return True
+    from concurrent.futures import BrokenExecutor
+
+    return isinstance(exc, BrokenExecutor)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command; return the exit status."""
-    parser = build_parser()
+    """Run the command; return the exit status (see the module docstring)."""
     try:
+        argv = list(sys.argv[1:] if argv is None else argv)
         try:
-            args = parser.parse_args(argv)
-        except SystemExit as exc:  # --help, --version
-            return exc.code if isinstance(exc.code, int) else 0
-        return _run(args)
-    except BrokenPipeError:  # the reader went away (| head): not an error
-        _quiet_stdout()
-        return 0
-    except UsageError as exc:
-        why = "; ".join(f"{m} unavailable ({e})" for m, e in _MISSING.items())
-        print(
-            f"whipple: {exc}" + (f" [{why}]" if why and "invalid choice" in str(exc) else ""),
-            file=sys.stderr,
-        )
-        return EXIT_BAD_INPUT
-    except ValueError as exc:  # ParameterError and option errors
-        print(f"whipple: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except KeyboardInterrupt as exc:
+            parser = build_parser(_command_of(argv))
+            try:
+                args = parser.parse_args(argv)
+            except SystemExit as exc:  # --help, --version
+                return exc.code if isinstance(exc.code, int) else 0
+            _check_mujoco(args.command)
+            return _run(args)
+        except BrokenPipeError:  # the reader went away (| head): not an error
+            _quiet_stdout()
+            return 0
+        except UsageError as exc:
+            why = "; ".join(f"{m} unavailable ({e})" for m, e in _MISSING.items())
+            print(
+                f"whipple: {exc}" + (f" [{why}]" if why and "invalid choice" in str(exc) else ""),
+                file=sys.stderr,
+            )
+            return EXIT_BAD_INPUT
+        except InputError as exc:  # ParameterError, option errors, unreadable logs, ...
+            print(f"whipple: {exc}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        except Exception as exc:
+            if os.environ.get("WHIPPLE_DEBUG"):
+                raise
+            name = type(exc).__name__
+            if isinstance(exc, RunError) or _is_run_failure(exc):  # e.g. an unstable simulation
+                print(
+                    f"whipple: {name}: {_first_line(exc)} (WHIPPLE_DEBUG=1 shows the traceback)",
+                    file=sys.stderr,
+                )
+                return EXIT_FAILURE
+            print(  # anything else is a bug: a plain ValueError from numpy, a TypeError, ...
+                f"whipple: internal error: {name}: {_first_line(exc)} "
+                "(a bug in whipple; WHIPPLE_DEBUG=1 shows the traceback)",
+                file=sys.stderr,
+            )
+            return EXIT_INTERNAL
+    except KeyboardInterrupt as exc:  # at any moment, imports included
         from whipple.sim.signals import EXIT_TERMINATED, Terminated
 
         if isinstance(exc, Terminated):  # SIGTERM, turned into an interruption by sim.signals
@@ -552,15 +686,6 @@ def main(argv: Sequence[str] | None = None) -> int:
             return EXIT_TERMINATED
         print("whipple: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
-    except Exception as exc:  # a failure while running (e.g. an unstable simulation)
-        if os.environ.get("WHIPPLE_DEBUG"):
-            raise
-        first = (str(exc).strip().splitlines() or [""])[0]
-        print(
-            f"whipple: {type(exc).__name__}: {first} (WHIPPLE_DEBUG=1 shows the traceback)",
-            file=sys.stderr,
-        )
-        return EXIT_FAILURE
 
 
 if __name__ == "__main__":  # pragma: no cover

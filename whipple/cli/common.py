@@ -16,8 +16,13 @@
 * :class:`Progress`: progress on standard error, ``\\r`` redraws only on a terminal,
   plain rate-limited lines otherwise (CI logs).
 
-Every refusal is a ``ValueError`` whose message starts with the option (``--out: ...``,
-``speeds: ...``); :func:`whipple.cli.main` prints it as ``whipple: MESSAGE`` and exits 2.
+Every refusal is a :class:`whipple.errors.InputError` (a ``ValueError``) whose message
+starts with the option (``--out: ...``, ``speeds: ...``); :func:`whipple.cli.main` prints
+it as ``whipple: MESSAGE`` and exits 2.
+
+This module imports only the standard library and :mod:`whipple.errors` (numpy where a
+function needs it, :class:`Progress` when first used), so that ``whipple --help`` starts
+at once.
 """
 
 from __future__ import annotations
@@ -30,16 +35,20 @@ import sys
 import tempfile
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import TextIO
+from typing import TYPE_CHECKING, Any, TextIO
 
-import numpy as np
+from whipple.errors import InputError
 
-from whipple.sim.progress import Progress
+if TYPE_CHECKING:
+    import numpy as np
+
+    from whipple.sim.progress import Progress
 
 __all__ = [
     "EXIT_CHECK_FAILED",
     "EXIT_BAD_INPUT",
     "EXIT_FAILURE",
+    "EXIT_INTERNAL",
     "EXIT_INTERRUPTED",
     "FIGURE_SUFFIXES",
     "HelpFormatter",
@@ -65,6 +74,8 @@ EXIT_CHECK_FAILED = 1
 EXIT_BAD_INPUT = 2
 #: Exit status: a failure while running (e.g. a simulation that blew up).
 EXIT_FAILURE = 3
+#: Exit status: an internal error, a bug in whipple (``EX_SOFTWARE`` of ``sysexits.h``).
+EXIT_INTERNAL = 70
 #: Exit status: interrupted (Ctrl-C).
 EXIT_INTERRUPTED = 130
 #: Figure formats every plot option accepts (matplotlib picks the format by suffix).
@@ -83,7 +94,7 @@ BIKE_HELP = (
 )
 
 
-class UsageError(Exception):
+class UsageError(InputError):
     """A command-line usage error (argparse's message, exit status 2)."""
 
 
@@ -148,7 +159,7 @@ def load_bike(spec: str):
     Returns
     -------
     whipple.linear.parameters.ParameterSet
-        Refused (``ValueError`` naming the parameter) where it is invalid or where its
+        Refused (``InputError`` naming the parameter) where it is invalid or where its
         eigenvalues cannot be computed accurately (:func:`whipple.linear.limits.check_computable`).
     """
     from whipple.linear.limits import check_computable
@@ -171,7 +182,7 @@ def _probe_dir(folder: Path, option: str, shown: str) -> None:
     try:
         fd, name = tempfile.mkstemp(prefix=".whipple-probe-", dir=folder)
     except OSError as exc:
-        raise ValueError(f"{option}: cannot write into {shown!r} ({_reason(exc)})") from None
+        raise InputError(f"{option}: cannot write into {shown!r} ({_reason(exc)})") from None
     os.close(fd)
     os.unlink(name)
 
@@ -179,9 +190,9 @@ def _probe_dir(folder: Path, option: str, shown: str) -> None:
 def _check_parent(path: Path, option: str, text: str) -> None:
     parent = path.parent
     if not parent.exists():
-        raise ValueError(f"{option}: directory {str(parent)!r} does not exist (for {text!r})")
+        raise InputError(f"{option}: directory {str(parent)!r} does not exist (for {text!r})")
     if not parent.is_dir():
-        raise ValueError(f"{option}: {str(parent)!r} is not a directory (for {text!r})")
+        raise InputError(f"{option}: {str(parent)!r} is not a directory (for {text!r})")
     _probe_dir(parent, option, str(parent))
 
 
@@ -216,7 +227,7 @@ def check_out(
 
     Raises
     ------
-    ValueError
+    InputError
         One line starting ``"<option>: "``: standard output where it is not accepted, a
         wrong suffix, a directory where a file is wanted (or the reverse), a missing or
         unwritable parent, or a file that cannot be opened for writing.
@@ -226,25 +237,25 @@ def check_out(
         if stream_ok:
             return None
         what = "a directory" if kind == "dir" else "a file"
-        raise ValueError(f"{option}: '-' (standard output) is not possible here; give {what}")
+        raise InputError(f"{option}: '-' (standard output) is not possible here; give {what}")
     if not text:
-        raise ValueError(f"{option}: empty path")
+        raise InputError(f"{option}: empty path")
     p = Path(text)
     if kind == "dir":
         _check_dir(p, option, text)
         return p
     if kind != "file":
-        raise ValueError(f"kind: must be 'file' or 'dir', got {kind!r}")
+        raise InputError(f"kind: must be 'file' or 'dir', got {kind!r}")
     if suffixes and p.suffix.lower() not in suffixes:
-        raise ValueError(f"{option}: must end in {_or(suffixes)}, got {text!r}")
+        raise InputError(f"{option}: must end in {_or(suffixes)}, got {text!r}")
     if p.is_dir():
-        raise ValueError(f"{option}: {text!r} is a directory; give a file name")
+        raise InputError(f"{option}: {text!r} is a directory; give a file name")
     if p.exists():
         try:
             with open(p, "ab"):
                 pass
         except OSError as exc:
-            raise ValueError(f"{option}: cannot write {text!r} ({_reason(exc)})") from None
+            raise InputError(f"{option}: cannot write {text!r} ({_reason(exc)})") from None
         return p
     _check_parent(p, option, text)
     return p
@@ -253,7 +264,7 @@ def check_out(
 def _check_dir(p: Path, option: str, text: str) -> None:
     if p.exists():
         if not p.is_dir():
-            raise ValueError(f"{option}: {text!r} exists and is not a directory")
+            raise InputError(f"{option}: {text!r} exists and is not a directory")
         _probe_dir(p, option, text)
         return
     _check_parent(p, option, text)
@@ -289,7 +300,7 @@ def write_text(path: Path | None, text: str, option: str = "--out") -> str:
 
     Raises
     ------
-    ValueError
+    InputError
         ``"<option>: cannot write ..."`` when the file cannot be written after all.
     """
     if path is None:
@@ -298,7 +309,7 @@ def write_text(path: Path | None, text: str, option: str = "--out") -> str:
     try:
         Path(path).write_text(text, "utf-8")
     except OSError as exc:
-        raise ValueError(f"{option}: cannot write {str(path)!r} ({_reason(exc)})") from None
+        raise InputError(f"{option}: cannot write {str(path)!r} ({_reason(exc)})") from None
     return str(path)
 
 
@@ -310,17 +321,19 @@ def check_speeds(values: np.ndarray, spec: str, *, allow_negative: bool = False)
 
     Raises
     ------
-    ValueError
+    InputError
         ``speeds: ...`` naming the problem.
     """
+    import numpy as np
+
     if values.size == 0 or not np.all(np.isfinite(values)):
-        raise ValueError(f"speeds: all speeds must be finite numbers, got {spec!r}")
+        raise InputError(f"speeds: all speeds must be finite numbers, got {spec!r}")
     if np.max(np.abs(values)) > MAX_SPEED:
-        raise ValueError(
+        raise InputError(
             f"speeds: |v| must be at most {MAX_SPEED:g} m/s, got {np.max(np.abs(values)):g}"
         )
     if not allow_negative and np.min(values) < 0.0:
-        raise ValueError(
+        raise InputError(
             f"speeds: must be >= 0 m/s (the modes are those of forward running; backward "
             f"running is not modelled), got {np.min(values):g}"
         )
@@ -344,9 +357,11 @@ def parse_speeds(spec: str, *, allow_negative: bool = False) -> np.ndarray:
 
     Raises
     ------
-    ValueError
+    InputError
         ``speeds: ...`` naming the problem.
     """
+    import numpy as np
+
     text = spec.strip()
     try:
         if ":" in text:
@@ -356,14 +371,14 @@ def parse_speeds(spec: str, *, allow_negative: bool = False) -> np.ndarray:
             start, stop = float(parts[0]), float(parts[1])
             count = int(parts[2])
             if count < 1 or count > MAX_SPEEDS:
-                raise ValueError(f"speeds: count must be between 1 and {MAX_SPEEDS}, got {count}")
+                raise InputError(f"speeds: count must be between 1 and {MAX_SPEEDS}, got {count}")
             values = np.linspace(start, stop, count)
         else:
             values = np.array([float(x) for x in text.split(",")])
     except ValueError as exc:
         if str(exc).startswith("speeds:"):
             raise
-        raise ValueError(
+        raise InputError(
             f"speeds: expected a comma list like 1,2,3 or start:stop:count, got {spec!r}"
         ) from None
     return check_speeds(values, spec, allow_negative=allow_negative)
@@ -434,3 +449,13 @@ def show_warning(message, category, filename, lineno, file=None, line=None) -> N
 def reset_warnings() -> None:
     """Forget the warnings shown (a new command starts)."""
     _SHOWN.clear()
+
+
+def __getattr__(name: str) -> Any:
+    """``Progress`` (:class:`whipple.sim.progress.Progress`), imported when first used."""
+    if name == "Progress":
+        from whipple.sim.progress import Progress
+
+        globals()["Progress"] = Progress
+        return Progress
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

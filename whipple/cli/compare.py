@@ -14,13 +14,14 @@ import argparse
 import sys
 from pathlib import Path
 
+from whipple.errors import InputError
+
 __all__ = ["add_compare_parser", "run_compare"]
 
 
 def add_compare_parser(subparsers) -> argparse.ArgumentParser:
     """Register the ``compare`` subcommand."""
-    from whipple.compare.modal import FitSettings
-    from whipple.compare.pipeline import DEFAULT_RTOL, DEFAULT_TOLERANCE
+    from whipple.compare.defaults import DEFAULT_AMPLITUDE_LIMIT, DEFAULT_RTOL, DEFAULT_TOLERANCE
 
     p = subparsers.add_parser(
         "compare", help="fit eigenvalues from MuJoCo rollouts and compare with linear theory"
@@ -47,7 +48,7 @@ def add_compare_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument(
         "--amplitude-limit",
         type=float,
-        default=FitSettings.amplitude_limit,
+        default=DEFAULT_AMPLITUDE_LIMIT,
         help="largest |roll| or |steer| in the fit window (rad)",
     )
     p.add_argument("--jobs", type=int, default=None, help="worker processes (default: CPUs)")
@@ -85,30 +86,30 @@ def run_compare(args: argparse.Namespace) -> int:
 
     p = load(args.bike)
     if args.log is not None and args.speeds is not None:
-        raise ValueError("--log: cannot be combined with --speeds (a log brings its own speed)")
+        raise InputError("--log: cannot be combined with --speeds (a log brings its own speed)")
     if args.log is None and args.speeds is None:
-        raise ValueError("--speeds: required (or --log FILE to compare logs from elsewhere)")
+        raise InputError("--speeds: required (or --log FILE to compare logs from elsewhere)")
     speeds = parse_speeds(args.speeds) if args.log is None else None
     get_profile(args.profile)  # validates the name
     if args.engine == "exact" and args.mjcf is not None:
-        raise ValueError("--mjcf: only with --engine mujoco")
+        raise InputError("--mjcf: only with --engine mujoco")
     if not args.amplitude_limit > 0:
-        raise ValueError(f"amplitude-limit: must be positive, got {args.amplitude_limit!r}")
+        raise InputError(f"amplitude-limit: must be positive, got {args.amplitude_limit!r}")
     if args.jobs is not None and args.jobs < 1:
-        raise ValueError(f"jobs: must be at least 1, got {args.jobs!r}")
+        raise InputError(f"jobs: must be at least 1, got {args.jobs!r}")
     mjcf = None
     if args.mjcf is not None:
         try:
             mjcf = Path(args.mjcf).read_text()
         except OSError as exc:
-            raise ValueError(f"mjcf: cannot read {args.mjcf!r} ({exc.strerror})") from None
+            raise InputError(f"mjcf: cannot read {args.mjcf!r} ({exc.strerror})") from None
     if args.convergence is not None and not args.convergence > 0:
-        raise ValueError(f"convergence: speed must be positive, got {args.convergence!r}")
+        raise InputError(f"convergence: speed must be positive, got {args.convergence!r}")
     settings = FitSettings(amplitude_limit=args.amplitude_limit)
     try:
         out.mkdir(exist_ok=True)
     except OSError as exc:
-        raise ValueError(f"--out: cannot create {args.out!r} ({exc.strerror})") from None
+        raise InputError(f"--out: cannot create {args.out!r} ({exc.strerror})") from None
     from whipple.sim.outlock import lock_output
     from whipple.sim.signals import terminate_as_interrupt
 

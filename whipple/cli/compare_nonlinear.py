@@ -15,13 +15,15 @@ import math
 import sys
 from pathlib import Path
 
+from whipple.errors import InputError
+
 __all__ = ["add_nonlinear_arguments", "parse_kicks", "run_logs", "run_reference"]
 
 
 def add_nonlinear_arguments(p: argparse.ArgumentParser) -> None:
     """Add ``--engine``, ``--reference``, ``--kicks``, ``--trajectory-tolerance``, ``--log``
     and ``--speed`` to the ``compare`` parser."""
-    from whipple.compare.nonlinear import DEFAULT_KICKS, DEFAULT_TRAJECTORY_TOLERANCE
+    from whipple.compare.defaults import DEFAULT_KICKS, DEFAULT_TRAJECTORY_TOLERANCE
 
     g = p.add_argument_group("nonlinear comparison and logs from elsewhere")
     g.add_argument(
@@ -72,16 +74,16 @@ def parse_kicks(text: str) -> list[float]:
     try:
         kicks = [float(x) for x in text.split(",") if x.strip()]
     except ValueError:
-        raise ValueError(f"kicks: need a comma list of numbers (rad/s), got {text!r}") from None
+        raise InputError(f"kicks: need a comma list of numbers (rad/s), got {text!r}") from None
     if not kicks or not all(math.isfinite(k) and k > 0 for k in kicks):
-        raise ValueError(f"kicks: must be positive roll rates (rad/s), got {text!r}")
+        raise InputError(f"kicks: must be positive roll rates (rad/s), got {text!r}")
     return kicks
 
 
 def _tolerance(args) -> float:
     tt = args.trajectory_tolerance
     if not (math.isfinite(tt) and tt > 0):
-        raise ValueError(f"trajectory-tolerance: must be positive, got {tt!r}")
+        raise InputError(f"trajectory-tolerance: must be positive, got {tt!r}")
     return tt
 
 
@@ -100,7 +102,7 @@ def run_logs(args: argparse.Namespace, p, out: Path) -> int:
 
     ttol = _tolerance(args)
     if args.speed is not None and not (math.isfinite(args.speed) and args.speed > 0):
-        raise ValueError(f"speed: must be positive (m/s), got {args.speed!r}")
+        raise InputError(f"speed: must be positive (m/s), got {args.speed!r}")
     settings = FitSettings(amplitude_limit=args.amplitude_limit)
     logs = [read_foreign(path, args.speed) for path in args.log]  # all checked first
     results = [

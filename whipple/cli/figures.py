@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from whipple.cli.common import FIGURE_SUFFIXES
+from whipple.errors import InputError
 
 __all__ = ["save_figure", "FIGURE_SUFFIXES"]
 
@@ -37,14 +38,14 @@ def save_figure(fig, path: str | Path, name: str = "--out", *, close: bool = Tru
     try:
         suffix = path.suffix.lower()
         if suffix not in FIGURE_SUFFIXES:
-            raise ValueError(
+            raise InputError(
                 f"{name}: must end in {', '.join(FIGURE_SUFFIXES[:-1])} or "
                 f"{FIGURE_SUFFIXES[-1]}, got {str(path)!r}"
             )
         try:
             fig.savefig(path, format=suffix[1:])
         except OSError as exc:
-            raise ValueError(
+            raise InputError(
                 f"{name}: cannot write {str(path)!r} ({exc.strerror or exc})"
             ) from None
     finally:

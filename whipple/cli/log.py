@@ -13,6 +13,7 @@ import argparse
 from pathlib import Path
 
 from whipple.cli.common import check_out
+from whipple.errors import InputError
 
 __all__ = ["add_log_parser", "run_info", "run_recover"]
 
@@ -20,9 +21,9 @@ __all__ = ["add_log_parser", "run_info", "run_recover"]
 def _existing(path: str, option: str) -> Path:
     p = Path(path)
     if p.is_dir():
-        raise ValueError(f"{option}: {path!r} is a directory; give an .mcap file")
+        raise InputError(f"{option}: {path!r} is a directory; give an .mcap file")
     if not p.is_file():
-        raise ValueError(f"{option}: no such file {path!r}")
+        raise InputError(f"{option}: no such file {path!r}")
     return p
 
 
@@ -34,7 +35,7 @@ def run_info(args: argparse.Namespace) -> int:
     try:
         lines = describe_log(path)
     except OSError as exc:
-        raise ValueError(f"FILE: cannot read {args.file!r} ({exc.strerror or exc})") from None
+        raise InputError(f"FILE: cannot read {args.file!r} ({exc.strerror or exc})") from None
     print("\n".join(lines))
     return 0
 
@@ -46,7 +47,7 @@ def run_recover(args: argparse.Namespace) -> int:
     src = _existing(args.src, "IN")
     dst = check_out(args.dst, suffixes=(".mcap",), option="OUT")
     if dst is not None and dst.resolve() == src.resolve():
-        raise ValueError("OUT: must differ from IN")
+        raise InputError("OUT: must differ from IN")
     log = recover(src, dst)
     t_end = f"{log.t[-1]:g}" if log.t.size else "0"
     print(f"recovered {log.t.size} records (t = 0 to {t_end} s) -> {dst}")

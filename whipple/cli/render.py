@@ -38,12 +38,24 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
+from whipple.errors import InputError
+
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-import numpy as np
+from typing import TYPE_CHECKING, Any
 
-from whipple.cli.common import Progress, check_out, parse_speeds
+from whipple.cli.common import check_out, parse_speeds
 from whipple.cli.figures import FIGURE_SUFFIXES, save_figure
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from whipple.pictures.figures import (
+        figure_contact_sheet,
+        figure_modeshapes,
+        figure_shape_curves,
+        figure_stills,
+    )
 
 __all__ = [
     "add_render_parser",
@@ -70,9 +82,9 @@ def parse_size(spec: str) -> tuple[int, int]:
     try:
         w, h = (int(x) for x in spec.lower().split("x"))
     except ValueError:
-        raise ValueError(f"size: expected WIDTHxHEIGHT like 640x480, got {spec!r}") from None
+        raise InputError(f"size: expected WIDTHxHEIGHT like 640x480, got {spec!r}") from None
     if not (16 <= w <= 4096 and 16 <= h <= 4096):
-        raise ValueError(f"size: width and height must be 16..4096 pixels, got {spec!r}")
+        raise InputError(f"size: width and height must be 16..4096 pixels, got {spec!r}")
     return w, h
 
 
@@ -80,13 +92,17 @@ def _tag(v: float) -> str:
     return f"v{v:05.2f}"
 
 
-# The figure builders live in the library (whipple.pictures.figures); re-exported here.
-from whipple.pictures.figures import (  # noqa: E402
-    figure_contact_sheet,
-    figure_modeshapes,
-    figure_shape_curves,
-    figure_stills,
-)
+#: The figure builders live in the library (whipple.pictures.figures); re-exported here,
+#: imported when first used.
+_FIGURES = ("figure_contact_sheet", "figure_modeshapes", "figure_shape_curves", "figure_stills")
+
+
+def __getattr__(name: str) -> Any:
+    if name in _FIGURES:
+        from whipple.pictures import figures
+
+        return getattr(figures, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def _save(fig, path: Path, written: list[Path]) -> None:
@@ -136,20 +152,29 @@ def render_outputs(
         ``files`` (list of Path), ``frames`` rendered, ``render_s`` seconds spent in
         rendering, ``encoder`` of the movies (or None).
     """
+    import numpy as np
+
+    from whipple.cli.common import Progress
     from whipple.pictures import render as R
+    from whipple.pictures.figures import (
+        figure_contact_sheet,
+        figure_modeshapes,
+        figure_shape_curves,
+        figure_stills,
+    )
     from whipple.pictures.modeshapes import complete_eigenmotion, mode_shape
 
     if f".{fmt}" not in FIGURE_SUFFIXES:
-        raise ValueError(f"--format: must be png, svg or pdf, got {fmt!r}")
+        raise InputError(f"--format: must be png, svg or pdf, got {fmt!r}")
     outdir = check_out(out, kind="dir")
     try:
         outdir.mkdir(exist_ok=True)
     except OSError as exc:
-        raise ValueError(f"--out: cannot create {str(out)!r} ({exc.strerror or exc})") from None
+        raise InputError(f"--out: cannot create {str(out)!r} ({exc.strerror or exc})") from None
     if movie:
         enc = R.movie_encoders()
         if movie_format not in enc:
-            raise ValueError(
+            raise InputError(
                 f"movie: no {movie_format} encoder here (available: {', '.join(enc) or 'none'})"
             )
     log = log or (lambda line: None)
@@ -219,10 +244,10 @@ def _cmd_render(args: argparse.Namespace) -> int:
     p = load(args.bike)
     speeds = parse_speeds(args.speeds)
     if speeds.size > 50:
-        raise ValueError(f"speeds: at most 50 speeds can be rendered, got {speeds.size}")
+        raise InputError(f"speeds: at most 50 speeds can be rendered, got {speeds.size}")
     size = parse_size(args.size)
     if not 1 <= args.stills <= 12:
-        raise ValueError(f"stills: must be 1..12, got {args.stills}")
+        raise InputError(f"stills: must be 1..12, got {args.stills}")
     modes = (args.mode,) if args.mode else MODES
     try:
         res = render_outputs(
@@ -239,7 +264,7 @@ def _cmd_render(args: argparse.Namespace) -> int:
             progress=not args.quiet,
         )
     except RenderUnavailableError as exc:
-        raise ValueError(str(exc)) from None
+        raise InputError(str(exc)) from None
     ms = 1000.0 * res["render_s"] / max(res["frames"], 1)
     enc = f"; movies encoded with {res['encoder']}" if res["encoder"] else ""
     print(

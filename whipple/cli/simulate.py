@@ -1,8 +1,8 @@
 """The ``simulate`` subcommand: one rollout of the MuJoCo bicycle to an MCAP file.
 
 Wired into the ``whipple`` command by :mod:`whipple.cli` through
-:func:`add_simulate_parser` and :func:`run_simulate`. Bad input raises ``ValueError``
-with a message naming the option.
+:func:`add_simulate_parser` and :func:`run_simulate`. Bad input raises
+:class:`whipple.errors.InputError` with a message naming the option.
 """
 
 from __future__ import annotations
@@ -12,16 +12,29 @@ import math
 import os
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from whipple.cli.common import check_out
-from whipple.linear.parameters import load
-from whipple.models.profiles import PROFILES
-from whipple.sim.inputs import TorquePulse
-from whipple.sim.mcaplog import record
-from whipple.sim.rollout import DEFAULT_FALL_ANGLE
-from whipple.sim.state import Perturbation
+from whipple.errors import InputError
+
+if TYPE_CHECKING:
+    from whipple.sim.inputs import TorquePulse
+    from whipple.sim.state import Perturbation
 
 __all__ = ["add_simulate_parser", "run_simulate", "TorquePulse"]
+
+#: Lean (rad) at which the bicycle counts as fallen: the default of ``--fall-angle``,
+#: :data:`whipple.linear.conventions.DEFAULT_FALL_ANGLE` (a test checks they agree).
+_DEFAULT_FALL_ANGLE = math.radians(60.0)
+
+
+def __getattr__(name: str) -> Any:
+    """``TorquePulse`` (:class:`whipple.sim.inputs.TorquePulse`), imported when first used."""
+    if name == "TorquePulse":
+        from whipple.sim.inputs import TorquePulse
+
+        return TorquePulse
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def add_simulate_parser(subparsers) -> argparse.ArgumentParser:
@@ -32,6 +45,8 @@ def add_simulate_parser(subparsers) -> argparse.ArgumentParser:
     argparse.ArgumentParser
         The new subparser (its ``func`` default is :func:`run_simulate`).
     """
+    from whipple.models.profiles import PROFILES
+
     ps = subparsers.add_parser(
         "simulate",
         help="coast the MuJoCo bicycle from a perturbed upright start and log it to MCAP",
@@ -63,7 +78,7 @@ def add_simulate_parser(subparsers) -> argparse.ArgumentParser:
     ps.add_argument(
         "--fall-angle",
         type=float,
-        default=DEFAULT_FALL_ANGLE,
+        default=_DEFAULT_FALL_ANGLE,
         help="lean (rad, like --roll; default pi/3) at which the bicycle counts as fallen "
         "and the run stops; checked at every time step",
     )
@@ -91,21 +106,23 @@ def add_simulate_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def _perturbation(args, p, speed: float) -> Perturbation:
+    from whipple.sim.state import Perturbation
+
     explicit = {k: getattr(args, k) for k in ("roll", "steer", "roll_rate", "steer_rate")}
     given = [k for k, v in explicit.items() if v is not None]
     flag = {k: "--" + k.replace("_", "-") for k in explicit}
     if args.mode is not None:
         if given or args.kick is not None:
             other = flag[given[0]] if given else "--kick"
-            raise ValueError(f"--mode: cannot be combined with {other}")
+            raise InputError(f"--mode: cannot be combined with {other}")
         if not (math.isfinite(args.amplitude) and 0.0 < abs(args.amplitude) < 1.0):
-            raise ValueError(f"--amplitude: must be in (0, 1) rad, got {args.amplitude!r}")
+            raise InputError(f"--amplitude: must be in (0, 1) rad, got {args.amplitude!r}")
         return Perturbation.eigenmode(p, speed, args.mode, args.amplitude)
     if args.kick is not None:
         if given:
-            raise ValueError(f"--kick: cannot be combined with {flag[given[0]]}")
+            raise InputError(f"--kick: cannot be combined with {flag[given[0]]}")
         if not math.isfinite(args.kick):
-            raise ValueError("--kick: must be finite")
+            raise InputError("--kick: must be finite")
         return Perturbation.kick(args.kick)
     if given:
         vals = {k: (v or 0.0) for k, v in explicit.items()}
@@ -113,7 +130,7 @@ def _perturbation(args, p, speed: float) -> Perturbation:
             return Perturbation(**vals, label="explicit")
         except ValueError as exc:
             key, _, problem = str(exc).partition(":")
-            raise ValueError(f"{flag.get(key, '--' + key)}: {problem.strip()}") from None
+            raise InputError(f"{flag.get(key, '--' + key)}: {problem.strip()}") from None
     return Perturbation.kick(0.5)
 
 
@@ -136,19 +153,23 @@ def run_simulate(args: argparse.Namespace) -> int:
         When the integration breaks down (a MuJoCo warning, a non-finite state, a
         "fall" within the first steps): exit status 3.
     """
+    from whipple.linear.parameters import load
+    from whipple.sim.inputs import TorquePulse
+    from whipple.sim.mcaplog import record
+
     out = check_out(args.out, suffixes=(".mcap",))
     p = load(args.bike)
     if math.isfinite(args.speed) and args.speed <= 0.0:
-        raise ValueError(
+        raise InputError(
             f"--speed: must be positive, got {args.speed!r} (the rollouts coast forward; "
             "for backward running mirror the bicycle instead)"
         )
     for name in ("speed", "duration", "record_rate"):
         val = getattr(args, name)
         if not (math.isfinite(val) and val > 0.0):
-            raise ValueError(f"--{name.replace('_', '-')}: must be positive, got {val!r}")
+            raise InputError(f"--{name.replace('_', '-')}: must be positive, got {val!r}")
     if not 0.0 < args.fall_angle < math.pi / 2:
-        raise ValueError(
+        raise InputError(
             f"--fall-angle: must lie in (0, pi/2) rad, got {args.fall_angle!r} "
             "(radians, like --roll)"
         )
@@ -157,7 +178,7 @@ def run_simulate(args: argparse.Namespace) -> int:
     if args.torque_pulse is not None:
         amp, start, dur = args.torque_pulse
         if not all(math.isfinite(x) for x in (amp, start, dur)) or dur <= 0.0:
-            raise ValueError("--torque-pulse: need finite TORQUE, START and positive DURATION")
+            raise InputError("--torque-pulse: need finite TORQUE, START and positive DURATION")
         torque = TorquePulse(amp, start, dur)
     from whipple.sim.outlock import lock_output
     from whipple.sim.rollout import Simulator

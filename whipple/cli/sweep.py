@@ -18,6 +18,8 @@ import math
 import sys
 from pathlib import Path
 
+from whipple.errors import InputError
+
 __all__ = ["add_sweep_parser", "run_sweep_command", "bikes_of"]
 
 
@@ -114,18 +116,18 @@ def bikes_of(args: argparse.Namespace) -> list[tuple[str, object]]:
     given = [o for o, v in (("--bikes", args.bikes), ("--bike", args.bike),
                             ("--random", args.random)) if v is not None]  # fmt: skip
     if len(given) != 1:
-        raise ValueError(
+        raise InputError(
             "--bikes: give exactly one of --bikes DIR, --bike FILE [--samples N], --random N"
             + (f" (got {', '.join(given)})" if given else "")
         )
     if args.samples is not None and args.bike is None:
-        raise ValueError("--samples: only with --bike FILE")
+        raise InputError("--samples: only with --bike FILE")
     if args.seed < 0:
-        raise ValueError(f"--seed: must be >= 0, got {args.seed}")
+        raise InputError(f"--seed: must be >= 0, got {args.seed}")
     if args.bikes is not None:
         folder = Path(args.bikes)
         if not folder.is_dir():
-            raise ValueError(f"--bikes: {args.bikes!r} is not a directory")
+            raise InputError(f"--bikes: {args.bikes!r} is not a directory")
         files = sorted(
             f
             for f in folder.iterdir()
@@ -133,7 +135,7 @@ def bikes_of(args: argparse.Namespace) -> list[tuple[str, object]]:
             and (f.suffix.lower() == ".toml" or f.name.lower().endswith("benchmark.txt"))
         )
         if not files:
-            raise ValueError(
+            raise InputError(
                 f"--bikes: no .toml or *Benchmark.txt parameter files in {args.bikes!r}"
             )
         out = []
@@ -145,15 +147,15 @@ def bikes_of(args: argparse.Namespace) -> list[tuple[str, object]]:
         from whipple.compare.sweep_dask import random_bicycles
 
         if args.random < 1:
-            raise ValueError(f"--random: must be >= 1, got {args.random}")
+            raise InputError(f"--random: must be >= 1, got {args.random}")
         return random_bicycles(args.random, seed=args.seed)
     p = load_uncertain(args.bike)
     if args.samples is None:
         return [(p.name, p)]
     if args.samples < 1:
-        raise ValueError(f"--samples: must be >= 1, got {args.samples}")
+        raise InputError(f"--samples: must be >= 1, got {args.samples}")
     if not any(p.uncertainties.values()):
-        raise ValueError(f"--samples: {args.bike!r} gives no uncertainties to draw from")
+        raise InputError(f"--samples: {args.bike!r} gives no uncertainties to draw from")
     from whipple.linear.uncertainty import draw
 
     x = draw(p, args.samples, seed=args.seed)
@@ -185,22 +187,22 @@ def run_sweep_command(args: argparse.Namespace) -> int:
     tasks = [t.strip() for t in args.tasks.split(",") if t.strip()]
     for t in tasks:
         if t not in TASKS:
-            raise ValueError(f"--tasks: unknown task {t!r} (choose from {', '.join(TASKS)})")
+            raise InputError(f"--tasks: unknown task {t!r} (choose from {', '.join(TASKS)})")
     if not tasks:
-        raise ValueError("--tasks: give at least one task")
+        raise InputError("--tasks: give at least one task")
     speeds = parse_speeds(args.speeds)
     if tasks != ["critical"] and float(speeds.min()) <= 0.0:
-        raise ValueError(f"--speeds: must be > 0 m/s, got {float(speeds.min()):g}")
+        raise InputError(f"--speeds: must be > 0 m/s, got {float(speeds.min()):g}")
     if not (math.isfinite(args.duration) and args.duration > 0):
-        raise ValueError(f"--duration: must be positive, got {args.duration!r}")
+        raise InputError(f"--duration: must be positive, got {args.duration!r}")
     if args.workers is not None and args.workers < 1:
-        raise ValueError(f"--workers: must be >= 1, got {args.workers}")
+        raise InputError(f"--workers: must be >= 1, got {args.workers}")
     if args.chunk is not None and args.chunk < 1:
-        raise ValueError(f"--chunk: must be >= 1, got {args.chunk}")
+        raise InputError(f"--chunk: must be >= 1, got {args.chunk}")
     from whipple.models.profiles import PROFILES
 
     if args.profile not in PROFILES:
-        raise ValueError(
+        raise InputError(
             f"--profile: unknown profile {args.profile!r} "
             f"(choose from {', '.join(sorted(PROFILES))})"
         )

@@ -12,6 +12,8 @@ import argparse
 import json
 import math
 
+from whipple.errors import InputError
+
 __all__ = ["add_uncertainty_parser", "run_uncertainty", "load_uncertain"]
 
 
@@ -93,7 +95,7 @@ def load_uncertain(spec: str, *, front: str = "parts", relative: float | None = 
     if relative is None:
         return p
     if not (math.isfinite(relative) and 0.0 <= relative < 1.0):
-        raise ValueError(f"--relative-uncertainty: must be in [0, 1), got {relative!r}")
+        raise InputError(f"--relative-uncertainty: must be in [0, 1), got {relative!r}")
     sig = dict(p.uncertainties)
     for k, v in p.values.items():
         if sig.get(k, 0.0) == 0.0 and relative > 0.0:
@@ -153,13 +155,13 @@ def run_uncertainty(args: argparse.Namespace) -> int:
     from whipple.linear.uncertainty import uncertainty
 
     if args.samples < 2:
-        raise ValueError(f"--samples: must be at least 2, got {args.samples}")
+        raise InputError(f"--samples: must be at least 2, got {args.samples}")
     if args.samples > 10_000_000:
-        raise ValueError(f"--samples: at most 10000000 (memory), got {args.samples}")
+        raise InputError(f"--samples: at most 10000000 (memory), got {args.samples}")
     if args.band_samples < 2:
-        raise ValueError(f"--band-samples: must be at least 2, got {args.band_samples}")
+        raise InputError(f"--band-samples: must be at least 2, got {args.band_samples}")
     if args.seed < 0:
-        raise ValueError(f"--seed: must be >= 0, got {args.seed}")
+        raise InputError(f"--seed: must be >= 0, got {args.seed}")
     plot = check_figure_out(args.plot, "--plot") if args.plot else None
     speeds = parse_speeds(args.speeds)
     p = load_uncertain(args.bike, front=args.front, relative=args.relative_uncertainty)

@@ -1,0 +1,112 @@
+"""Start-up (issue 21): ``whipple --help`` and ``whipple CMD --help`` import no numerics.
+
+Each case runs :func:`whipple.cli.main` in a fresh interpreter and lists the heavy
+packages it imported. (No wall-clock assertions: ``benchmarks/bench_startup.py`` measures
+the times.)
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import subprocess
+import sys
+
+import pytest
+
+HEAVY = ("numpy", "scipy", "matplotlib", "mujoco")
+COMMANDS = (
+    "stability",
+    "eig",
+    "matrices",
+    "params",
+    "plot",
+    "uncertainty",
+    "simulate",
+    "compare",
+    "render",
+    "design",
+    "log",
+    "sweep",
+)
+
+_PROBE = """
+import contextlib, io, json, sys
+from whipple.cli import main
+with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+    code = main(json.loads(sys.argv[1]))
+print(json.dumps({"code": code, "heavy": [m for m in %r if m in sys.modules]}))
+""" % (HEAVY,)  # noqa: UP031
+
+
+def _imported(argv: list[str], code: str = _PROBE) -> dict:
+    proc = subprocess.run(
+        [sys.executable, "-c", code, json.dumps(argv)],
+        capture_output=True,
+        text=True,
+        check=True,
+        timeout=120,
+    )
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+@functools.cache
+def _design_cli_is_heavy() -> bool:
+    """Whether ``whipple.cli.design`` (another change of issue 21) still imports numpy.
+
+    ``stability`` and ``eig`` take their ``--steer-spring`` options from it.
+    """
+    code = "import sys, whipple.cli.design; print(int('numpy' in sys.modules))"
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    return proc.stdout.strip() == "1"
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [["--version"], ["--help"], *([c, "--help"] for c in COMMANDS)],
+    ids=lambda a: " ".join(a),
+)
+def test_help_imports_no_numerics(argv):
+    if argv[0] in ("stability", "eig", "design") and _design_cli_is_heavy():
+        pytest.xfail("whipple/cli/design*.py still import numpy at the top (made light apart)")
+    got = _imported(argv)
+    assert got == {"code": 0, "heavy": []}
+
+
+def test_stability_imports_neither_matplotlib_nor_mujoco():
+    got = _imported(["stability", "--bike", "benchmark"])
+    assert got["code"] == 0
+    assert "matplotlib" not in got["heavy"] and "mujoco" not in got["heavy"]
+
+
+def test_the_listed_help_lines_are_the_commands_own():
+    # whipple --help lists every command without building it; the lines must be the
+    # ones each command's module registers.
+    import argparse
+
+    from whipple import cli
+
+    parser = cli.build_parser()  # every command built
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    own = {a.dest: a.help for a in sub._choices_actions}
+    assert own == cli._COMMAND_HELP
+    assert list(sub.choices) == [name for name, _, _ in cli._COMMANDS]
+
+
+def test_fall_angle_default_is_the_engines():
+    from whipple.cli.simulate import _DEFAULT_FALL_ANGLE
+    from whipple.linear.conventions import DEFAULT_FALL_ANGLE
+
+    assert _DEFAULT_FALL_ANGLE == DEFAULT_FALL_ANGLE
+
+
+def test_lazy_names_still_resolve():
+    from whipple.cli import common, render, simulate
+    from whipple.pictures import figures
+    from whipple.sim.inputs import TorquePulse
+    from whipple.sim.progress import Progress
+
+    assert common.Progress is Progress and simulate.TorquePulse is TorquePulse
+    assert render.figure_stills is figures.figure_stills
+    with pytest.raises(AttributeError):
+        _ = common.nothing_here
