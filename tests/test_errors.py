@@ -10,6 +10,9 @@ from __future__ import annotations
 
 import importlib
 import pkgutil
+import signal
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -89,7 +92,7 @@ def test_library_errors_keep_their_exit_status(monkeypatch, capsys, no_debug):
 
 
 def test_a_mujoco_command_says_why_it_cannot_run(monkeypatch, capsys, tmp_path):
-    monkeypatch.setitem(__import__("sys").modules, "mujoco", None)  # import mujoco fails
+    monkeypatch.setitem(sys.modules, "mujoco", None)  # import mujoco fails
     code, _, err = run(capsys, "simulate", "--speed", "5", "--out", tmp_path / "s.mcap")
     assert code == 2
     assert err.startswith("whipple: simulate: unavailable: MuJoCo cannot be imported (")
@@ -181,3 +184,57 @@ def test_family_of_each_class(dotted, family):
 def test_public_api_names_the_errors():
     assert whipple.InputError is InputError and whipple.RunError is RunError
     assert whipple.WhippleError is WhippleError
+
+
+# ------------------------------------------------- Ctrl-C at start-up, no command given
+
+
+def test_interrupt_while_starting_exits_130_with_one_line(monkeypatch, capsys):
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr("whipple.cli.build_parser", interrupted)
+    code, _, err = run(capsys, "stability", "--bike", "benchmark")
+    assert (code, err) == (130, "whipple: interrupted\n")
+
+
+def test_ctrl_c_during_the_imports_of_a_command(tmp_path):
+    # SIGINT arrives while the command imports numpy: no traceback, status 130
+    code = (
+        "import builtins, os, signal, sys\n"
+        "real = builtins.__import__\n"
+        "def hook(name, *args, **kwargs):\n"
+        "    if name == 'numpy':\n"
+        "        builtins.__import__ = real\n"
+        "        os.kill(os.getpid(), signal.SIGINT)\n"
+        "    return real(name, *args, **kwargs)\n"
+        "from whipple.cli import main\n"
+        "builtins.__import__ = hook\n"
+        "sys.exit(main(['stability', '--bike', 'benchmark']))\n"
+    )
+    res = subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
+    assert (res.returncode, res.stderr) == (130, "whipple: interrupted\n")
+
+
+@pytest.mark.parametrize(
+    ("argv", "line"),
+    [
+        ([], "whipple: no command given; choose one of stability, eig, matrices, params, plot, "),
+        (["log"], "whipple: log: no command given; choose one of info, recover "),
+        (["design"], "whipple: design: no command given; choose one of params, coefficients, "),
+        (["plot"], "whipple: plot: no command given; choose one of eig, locus, geometry "),
+    ],
+)
+def test_no_command_lists_the_commands(capsys, argv, line):
+    code, out, err = run(capsys, *argv)
+    assert code == 2 and out == "" and err.count("\n") == 1
+    assert err.startswith(line)
+    prog = " ".join(["whipple", *argv])
+    assert err.endswith(f"('{prog} --help' describes each)\n")
+    assert "_command" not in err and "arguments are required" not in err

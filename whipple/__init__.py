@@ -27,13 +27,21 @@ The short public API below is imported lazily, so ``import whipple`` costs nothi
 from __future__ import annotations
 
 import importlib
-from importlib.metadata import PackageNotFoundError, version
 from typing import Any
 
-try:
-    __version__ = version("whipple-rig")
-except PackageNotFoundError:  # pragma: no cover - running from an uninstalled tree
-    __version__ = "0+unknown"
+#: The installed distribution's version (``__version__``), read when first asked for:
+#: ``importlib.metadata`` costs more than the rest of ``whipple --help``.
+__version__: str
+
+
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("whipple-rig")
+    except PackageNotFoundError:  # pragma: no cover - running from an uninstalled tree
+        return "0+unknown"
+
 
 #: Public name -> (module, attribute).
 _API: dict[str, tuple[str, str]] = {
@@ -60,6 +68,9 @@ __all__ = ["__version__", *_API]
 
 
 def __getattr__(name: str) -> Any:
+    if name == "__version__":
+        value = globals()["__version__"] = _version()
+        return value
     try:
         module, attr = _API[name]
     except KeyError:

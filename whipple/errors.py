@@ -18,7 +18,20 @@ anything else       a bug in the rig: the command line says "internal error"   7
 ==================  =========================================================  ==========
 
 The library raises the same classes as the command line reports, with the same one-line
-messages that name the parameter or option and the problem.
+messages that name the parameter or option and the problem. The project's own classes:
+
+* ``InputError``: ``cli.common.UsageError`` (argparse's refusals),
+  ``linear.parameters.ParameterError``, ``nonlinear.model.ConstraintError`` (a start
+  where the front wheel cannot touch the ground), ``sim.mcaplog.LogIntegrityError`` (a
+  damaged log), ``compare.foreign.LogError`` (a log that cannot be compared),
+  ``sim.outlock.OutputLocked`` (an ``--out`` another run is writing);
+* ``RunError``: ``sim.rollout.SimulationError``, ``nonlinear.simulate.SolverError`` and
+  its ``SingularConfiguration``, ``nonlinear.steady.NoSteadyTurn``,
+  ``compare.fit.FitRefused`` and its ``compare.modal.ResidualTooLarge`` (the data cannot
+  support the fit), ``pictures.render.RenderUnavailableError`` (no usable OpenGL).
+
+``tests/test_errors.py`` checks that every exception class of the project is one of the
+two families.
 """
 
 from __future__ import annotations

@@ -550,6 +550,20 @@ _MUJOCO_COMMANDS = frozenset({"simulate", "render", "compare", "sweep"})
 _ALL = "*"
 
 
+class _Version(argparse.Action):
+    """``--version``, which reads the installed version only when it is asked for."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS):
+        super().__init__(option_strings, dest, nargs=0, default=default,
+                         help="show program's version number and exit")  # fmt: skip
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        import whipple
+
+        print(f"whipple {whipple.__version__}")
+        parser.exit()
+
+
 def _command_of(argv: Sequence[str]) -> str | None:
     """The command named in ``argv`` (the first word that is not an option), or None."""
     for word in argv:
@@ -572,10 +586,8 @@ def build_parser(only: str | None = _ALL) -> argparse.ArgumentParser:
     """
     import importlib
 
-    from whipple import __version__
-
     parser = Parser(prog="whipple", description="Whipple bicycle validation rig")
-    parser.add_argument("--version", action="version", version=f"whipple {__version__}")
+    parser.add_argument("--version", action=_Version)
     sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
     for name, module, adder in _COMMANDS:
         if only in (_ALL, name):

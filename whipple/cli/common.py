@@ -135,7 +135,30 @@ class Parser(argparse.ArgumentParser):
         self._negative_number_matcher = re.compile(r"^-\.?\d")
 
     def error(self, message: str) -> None:  # type: ignore[override]
-        raise UsageError(message)
+        raise UsageError(self._no_command(message) or message)
+
+    def _no_command(self, message: str) -> str | None:
+        """For a missing command: the commands to choose from and where they are described.
+
+        ``whipple``, ``whipple log`` or ``whipple design`` alone would otherwise say
+        ``the following arguments are required: command`` (or ``log_command``).
+        """
+        head = "the following arguments are required: "
+        if not message.startswith(head):
+            return None
+        missing = {m.strip() for m in message[len(head) :].split(",")}
+        for action in self._actions:
+            if not isinstance(action, argparse._SubParsersAction):
+                continue
+            # argparse names it by its metavar, its dest or "{a,b,...}" (by version)
+            names = {action.metavar, action.dest, "{" + ",".join(action.choices) + "}"}
+            if names & missing:
+                where = self.prog.partition(" ")[2]
+                return (
+                    f"{where + ': ' if where else ''}no command given; choose one of "
+                    f"{', '.join(action.choices)} ('{self.prog} --help' describes each)"
+                )
+        return None
 
 
 # --------------------------------------------------------------------------- outputs
