@@ -25,7 +25,7 @@ Exit status (:mod:`whipple.errors`):
 70   an internal error, a bug in whipple (any other exception): one line,
      ``whipple: internal error: TYPE: MESSAGE (a bug in whipple; WHIPPLE_DEBUG=1 shows
      the traceback)``
-130  interrupted (Ctrl-C), at any moment, start-up included
+130  interrupted (Ctrl-C), also while the command's modules are loading
 143  terminated (SIGTERM)
 ===  ==========================================================================
 
@@ -76,7 +76,7 @@ __all__ = ["main", "parse_speeds", "build_parser", "EXIT_FAILURE"]
 # Old names, kept for the modules and tests that import them from here.
 _Parser = Parser
 _UsageError = UsageError
-# Subcommand modules that could not be imported, and why (shown on invalid choice).
+# MuJoCo commands found unable to run, and why (filled by _check_mujoco when one is run).
 _MISSING: dict[str, str] = {}
 _BIKE_HELP = (
     "built-in name (benchmark, assignment, a design of linear/data/designs) or a file: "
@@ -664,14 +664,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         except BrokenPipeError:  # the reader went away (| head): not an error
             _quiet_stdout()
             return 0
-        except UsageError as exc:
-            why = "; ".join(f"{m} unavailable ({e})" for m, e in _MISSING.items())
-            print(
-                f"whipple: {exc}" + (f" [{why}]" if why and "invalid choice" in str(exc) else ""),
-                file=sys.stderr,
-            )
-            return EXIT_BAD_INPUT
-        except InputError as exc:  # ParameterError, option errors, unreadable logs, ...
+        except InputError as exc:  # UsageError, ParameterError, option errors, bad logs, ...
             print(f"whipple: {exc}", file=sys.stderr)
             return EXIT_BAD_INPUT
         except Exception as exc:
