@@ -119,7 +119,7 @@ _BP_REDUNDANT: dict[str, str | float] = {
 }
 
 
-class ParameterError(ValueError):
+class ParameterError(InputError):
     """A parameter set is invalid; the message names the parameter and the problem."""
 
 

@@ -14,6 +14,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import IO
 
+from whipple.errors import InputError
+
 __all__ = ["save_figure", "atomic_write", "FIGURE_SUFFIXES"]
 
 #: Figure formats every plot option accepts (matplotlib picks the format by suffix).
@@ -64,7 +66,7 @@ def save_figure(
     try:
         suffix = path.suffix.lower()
         if suffix not in FIGURE_SUFFIXES:
-            raise ValueError(
+            raise InputError(
                 ("" if option is None else f"{option}: ")
                 + f"must end in {', '.join(FIGURE_SUFFIXES[:-1])} or "
                 f"{FIGURE_SUFFIXES[-1]}, got {str(path)!r}"
@@ -78,7 +80,7 @@ def save_figure(
         except OSError as exc:
             if option is None:
                 raise
-            raise ValueError(
+            raise InputError(
                 f"{option}: cannot write {str(path)!r} ({exc.strerror or exc})"
             ) from None
     finally:

@@ -12,6 +12,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
+from whipple.errors import InputError
 from whipple.linear.parameters import ParameterSet
 from whipple.models.profiles import Profile, get_profile
 
@@ -104,7 +105,7 @@ def sweep(
         In the order of ``speeds``.
     """
     if method not in ("single", "extrapolated"):
-        raise ValueError(f"method: unknown method {method!r} (single or extrapolated)")
+        raise InputError(f"method: unknown method {method!r} (single or extrapolated)")
     profile = get_profile(profile)  # resolved once here; the object goes to every task
     speeds = [float(v) for v in speeds]
     jobs = jobs or default_workers()

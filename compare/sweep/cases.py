@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from whipple.errors import InputError
 from whipple.linear.parameters import PARAMETER_NAMES, ParameterSet
 from whipple.models.profiles import DEFAULT_PROFILE
 
@@ -76,7 +77,7 @@ def _values_of(p: ParameterSet) -> tuple[float, ...]:
 
 def _check_task(task: str) -> None:
     if task not in TASKS:
-        raise ValueError(f"tasks: unknown task {task!r} (choose from {', '.join(TASKS)})")
+        raise InputError(f"tasks: unknown task {task!r} (choose from {', '.join(TASKS)})")
 
 
 def cases_for(
@@ -115,26 +116,26 @@ def cases_for(
     from whipple.models.profiles import PROFILES
 
     if profile not in PROFILES:
-        raise ValueError(f"profile: unknown profile {profile!r} (choose from {sorted(PROFILES)})")
+        raise InputError(f"profile: unknown profile {profile!r} (choose from {sorted(PROFILES)})")
     if not tasks:
-        raise ValueError("tasks: give at least one task")
+        raise InputError("tasks: give at least one task")
     for t in tasks:
         _check_task(t)
     sp = [float(v) for v in speeds]
     if any(t != "critical" for t in tasks):
         if not sp:
-            raise ValueError("speeds: give at least one speed")
+            raise InputError("speeds: give at least one speed")
         bad = [v for v in sp if not (math.isfinite(v) and v > 0)]
         if bad:
-            raise ValueError(f"speeds: must be > 0 m/s (linearisation and rollouts), got {bad[0]}")
+            raise InputError(f"speeds: must be > 0 m/s (linearisation and rollouts), got {bad[0]}")
     if "rollout" in tasks and not (math.isfinite(duration) and duration > 0):
-        raise ValueError(f"duration: must be positive, got {duration!r}")
+        raise InputError(f"duration: must be positive, got {duration!r}")
     out: list[Case] = []
     seen: set[str] = set()
     for name, vals in bikes:
         values = _values_of(vals) if isinstance(vals, ParameterSet) else tuple(map(float, vals))
         if len(values) != len(PARAMETER_NAMES):
-            raise ValueError(f"bike: {name!r} has {len(values)} values, need 26")
+            raise InputError(f"bike: {name!r} has {len(values)} values, need 26")
         for task in tasks:
             for v in [math.nan] if task == "critical" else sp:
                 c = Case(name, values, task, v, profile, duration if task == "rollout" else 0.0)
@@ -171,9 +172,9 @@ def random_bicycles(n: int, seed: int = 0, spread: float = 0.4) -> list[tuple[st
     from whipple.linear.parameters import InertiaWarning, ParameterError, from_mapping, load
 
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
-        raise ValueError(f"random: must be an integer >= 1, got {n!r}")
+        raise InputError(f"random: must be an integer >= 1, got {n!r}")
     if not 0 < spread < 1:
-        raise ValueError(f"spread: must lie in (0, 1), got {spread!r}")
+        raise InputError(f"spread: must lie in (0, 1), got {spread!r}")
     base = load("benchmark").as_dict()
     rng = np.random.default_rng(seed)
     out: list[tuple[str, ParameterSet]] = []

@@ -14,6 +14,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
+from whipple.errors import RunError
 from whipple.linear.parameters import ParameterSet
 
 from .cases import Case, _check_task
@@ -98,10 +99,10 @@ def _rollout(p: ParameterSet, case: Case, row: dict) -> None:
     row.update(_eig_cells("lin_", ref))
     fit = fit_traces(r.t, r["roll"], r["steer"], ref, settings)
     if fit.refused:
-        raise ValueError(f"fit refused: {fit.refused}")
+        raise RunError(f"fit refused: {fit.refused}")
     weave = fit.mode("weave")
     if weave.varpro is None:
-        raise ValueError(f"weave not fitted: {weave.reason}")
+        raise RunError(f"weave not fitted: {weave.reason}")
     row["fit_weave_re"], row["fit_weave_im"] = weave.varpro.real, weave.varpro.imag
     row["fit_err_weave_re"] = weave.varpro.real - weave.linear.real
     row["fit_err_weave_im"] = weave.varpro.imag - weave.linear.imag

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TextIO
 
+from whipple.errors import InputError
 from whipple.sim.progress import Progress
 
 from .cases import Case
@@ -110,9 +111,9 @@ def run_sweep(
     t0 = time.perf_counter()
     out = Path(out)
     if workers is not None and (isinstance(workers, bool) or workers < 1):
-        raise ValueError(f"workers: must be >= 1, got {workers!r}")
+        raise InputError(f"workers: must be >= 1, got {workers!r}")
     if chunk is not None and (isinstance(chunk, bool) or chunk < 1):
-        raise ValueError(f"chunk: must be >= 1, got {chunk!r}")
+        raise InputError(f"chunk: must be >= 1, got {chunk!r}")
     from whipple.sim.executor import open_executor, parse_backend
 
     parse_backend(scheduler, "dask")  # an unknown backend is refused before any work

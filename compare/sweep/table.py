@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from whipple.errors import InputError
 from whipple.linear.parameters import PARAMETER_NAMES
 
 __all__ = ["COLUMNS", "RESULTS", "read_results", "results_path"]
@@ -70,7 +71,7 @@ def read_results(out: str | os.PathLike) -> dict[str, dict[str, str]]:
     if header is None:
         return {}
     if tuple(header) != COLUMNS:
-        raise ValueError(
+        raise InputError(
             f"--out: {path} has other columns than this version writes; use another --out"
         )
     for cells in reader:
