@@ -11,6 +11,30 @@ Subcommands (each with ``--help``, which shows defaults and units)::
     whipple uncertainty --bike FILE [--samples N] [--json] [--plot PATH]
     whipple simulate | compare | render | design | log | sweep ...
 
+Modules (one per command or group; each parses, calls the library, prints):
+
+* :mod:`whipple.cli` (this module) - :func:`main`, the parser, exit codes, and the
+  linear-theory commands ``stability``, ``eig``, ``matrices``, ``params``, ``plot``.
+* :mod:`.common` - conventions every subcommand shares: exit codes, ``--out`` checks,
+  the one ``--bike`` option and loader, :class:`Progress`.
+* :mod:`.simulate` - ``whipple simulate``: one MuJoCo rollout to an MCAP file.
+* :mod:`.log` - ``whipple log info|recover``: rollout logs (MCAP).
+* :mod:`.compare` - ``whipple compare``: rollouts against linear theory, a report CI
+  can gate on.
+* :mod:`.compare_nonlinear` - ``compare``'s nonlinear options (``--reference exact``,
+  ``--kicks``, ``--engine``, ``--log FILE``).
+* :mod:`.render` - ``whipple render``: mode-shape pictures and eigenmotion movies.
+* :mod:`.sweep` - ``whipple sweep``: many (bicycle, speed) cases on Dask or a process
+  pool (:mod:`whipple.compare.sweep`).
+* :mod:`.uncertainty` - ``whipple uncertainty``: how sure a measured bicycle's stable
+  range is.
+* :mod:`.design` - ``whipple design ...``: Papadopoulos's chain F1 -> F2 -> F_CO
+  (reports built by :mod:`whipple.design`).
+* :mod:`.design_iterate` - ``whipple design sensitivity|optimise``.
+* :mod:`.design_studies` - ``whipple design steady|response|sidewind|misalignment|
+  tricycle|side-forces|lean-steer``.
+* :mod:`.design_check` - ``whipple design mujoco-check``.
+
 Exit status (:mod:`whipple.errors`):
 
 ===  ==========================================================================
