@@ -74,14 +74,17 @@ from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
 from whipple.cli.common import (
+    BIKE_HELP,
     EXIT_BAD_INPUT,
     EXIT_FAILURE,
     EXIT_INTERNAL,
     EXIT_INTERRUPTED,
     Parser,
     UsageError,
+    add_bike_argument,
     check_figure_out,
     check_out,
+    load_bike,
     parse_speeds,
     reset_warnings,
     show_warning,
@@ -102,21 +105,9 @@ _Parser = Parser
 _UsageError = UsageError
 # MuJoCo commands found unable to run, and why (filled by _check_mujoco when one is run).
 _MISSING: dict[str, str] = {}
-_BIKE_HELP = (
-    "built-in name (benchmark, assignment, a design of linear/data/designs) or a file: "
-    "benchmark parameters (.toml, BicycleParameters .txt), Papadopoulos's 17 per-assembly "
-    "parameters (.toml) or an F1 physical design (.toml)"
-)
-
-
-def _load(spec: str):
-    """Load a bicycle and refuse one whose eigenvalues cannot be computed accurately."""
-    from whipple.design.loading import load
-    from whipple.linear.limits import check_computable
-
-    p = load(spec)
-    check_computable(p)
-    return p
+_BIKE_HELP = BIKE_HELP
+#: The one ``--bike`` loader (:func:`whipple.cli.common.load_bike`), under its old name.
+_load = load_bike
 
 
 def _fmt(x: float | None) -> str:
@@ -454,7 +445,7 @@ def _cmd_plot_geometry(args: argparse.Namespace) -> int:
 
 
 def _bike(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--bike", required=True, help=_BIKE_HELP)
+    add_bike_argument(p)
 
 
 def _add_stability_parser(sub) -> None:

@@ -164,10 +164,31 @@ class Parser(argparse.ArgumentParser):
 
 
 def add_bike_argument(
-    parser: argparse.ArgumentParser, *, required: bool = True, help: str | None = None
+    parser: argparse.ArgumentParser,
+    *,
+    required: bool = True,
+    help: str | None = None,
+    default: str | None = None,
 ) -> None:
-    """Add the one ``--bike NAME|FILE`` option every command shares (read by :func:`load_bike`)."""
-    parser.add_argument("--bike", required=required, help=help or BIKE_HELP)
+    """Add the one ``--bike NAME|FILE`` option every command shares (read by :func:`load_bike`).
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The command's parser.
+    required : bool
+        Whether the option must be given (not with a ``default``).
+    help : str, optional
+        Help text; :data:`BIKE_HELP` by default.
+    default : str, optional
+        The bicycle used when the option is not given (then it is not required).
+    """
+    parser.add_argument(
+        "--bike",
+        required=required and default is None,
+        default=default,
+        help=help or BIKE_HELP,
+    )
 
 
 def load_bike(spec: str):

@@ -21,12 +21,13 @@ __all__ = ["add_compare_parser", "run_compare"]
 
 def add_compare_parser(subparsers) -> argparse.ArgumentParser:
     """Register the ``compare`` subcommand."""
+    from whipple.cli.common import add_bike_argument
     from whipple.compare.defaults import DEFAULT_AMPLITUDE_LIMIT, DEFAULT_RTOL, DEFAULT_TOLERANCE
 
     p = subparsers.add_parser(
         "compare", help="fit eigenvalues from MuJoCo rollouts and compare with linear theory"
     )
-    p.add_argument("--bike", required=True, help="built-in name or parameter file")
+    add_bike_argument(p)
     p.add_argument(
         "--speeds", default=None, help="comma list or start:stop:count (m/s); not with --log"
     )
@@ -75,16 +76,15 @@ def add_compare_parser(subparsers) -> argparse.ArgumentParser:
 def run_compare(args: argparse.Namespace) -> int:
     """Run the comparison and write the report; return the exit status."""
     from whipple.cli import parse_speeds
-    from whipple.cli.common import check_out
+    from whipple.cli.common import check_out, load_bike
 
     out = check_out(args.out, kind="dir")
     from whipple.compare.modal import FitSettings
     from whipple.compare.pipeline import run_comparison
     from whipple.compare.report import write_report
-    from whipple.design.loading import load
     from whipple.models.profiles import get_profile
 
-    p = load(args.bike)
+    p = load_bike(args.bike)
     if args.log is not None and args.speeds is not None:
         raise InputError("--log: cannot be combined with --speeds (a log brings its own speed)")
     if args.log is None and args.speeds is None:

@@ -44,7 +44,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 from typing import TYPE_CHECKING, Any
 
-from whipple.cli.common import check_out, parse_speeds
+from whipple.cli.common import add_bike_argument, check_out, load_bike, parse_speeds
 from whipple.pictures.save import FIGURE_SUFFIXES, save_figure
 
 if TYPE_CHECKING:
@@ -235,11 +235,10 @@ def render_outputs(
 
 
 def _cmd_render(args: argparse.Namespace) -> int:
-    from whipple.design.loading import load
     from whipple.pictures.render import RenderUnavailableError
 
     check_out(args.out, kind="dir")
-    p = load(args.bike)
+    p = load_bike(args.bike)
     speeds = parse_speeds(args.speeds)
     if speeds.size > 50:
         raise InputError(f"speeds: at most 50 speeds can be rendered, got {speeds.size}")
@@ -291,9 +290,7 @@ def add_render_parser(subparsers) -> argparse.ArgumentParser:
         help="mode-shape pictures and eigenmotion stills/movies (assignment tasks d, e)",
         description=(__doc__ or "").split("\n\n")[0],
     )
-    p.add_argument(
-        "--bike", required=True, help="built-in name (benchmark, assignment) or a .toml / .txt file"
-    )
+    add_bike_argument(p)
     p.add_argument(
         "--speeds",
         required=True,

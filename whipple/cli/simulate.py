@@ -14,7 +14,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from whipple.cli.common import check_out
+from whipple.cli.common import add_bike_argument, check_out, load_bike
 from whipple.errors import InputError
 
 if TYPE_CHECKING:
@@ -58,7 +58,7 @@ def add_simulate_parser(subparsers) -> argparse.ArgumentParser:
             "file (topics /sim/state and /linear/eigenvalues, JSON) that Foxglove opens."
         ),
     )
-    ps.add_argument("--bike", default="benchmark", help="built-in name or parameter file")
+    add_bike_argument(ps, default="benchmark")
     ps.add_argument(
         "--speed", type=float, required=True, help="initial forward speed (m/s), positive"
     )
@@ -153,12 +153,11 @@ def run_simulate(args: argparse.Namespace) -> int:
         When the integration breaks down (a MuJoCo warning, a non-finite state, a
         "fall" within the first steps): exit status 3.
     """
-    from whipple.design.loading import load
     from whipple.sim.inputs import TorquePulse
     from whipple.sim.mcaplog import record
 
     out = check_out(args.out, suffixes=(".mcap",))
-    p = load(args.bike)
+    p = load_bike(args.bike)
     if math.isfinite(args.speed) and args.speed <= 0.0:
         raise InputError(
             f"--speed: must be positive, got {args.speed!r} (the rollouts coast forward; "
