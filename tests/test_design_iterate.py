@@ -418,7 +418,7 @@ def test_optimise_abnormal_end_is_explained_and_the_fallback_improves(capsys, tm
     # The written design's range, recomputed from the file, is the reported final one.
     ends = range_ends(resolve(str(best), None).benchmark_values())
     assert ends.low == pytest.approx(doc["final"]["low"], rel=1e-9)
-    assert doc["final"]["low"] < 1.80  # 1.774346 m/s; L-BFGS-B alone stopped at 1.866809
+    assert doc["final"]["low"] < 1.80  # 1.774346 m/s; L-BFGS-B alone stops near 1.87
     # Independent check: c_f, lambda, l_r, h_r end on (within 1e-5 of) bounds 0.14 m,
     # 0.1 rad, 0.5 m, 0.8 m; scan c_r over its range with those fixed: the lowest low end
     # is the fallback's, to 1e-4 m/s.
@@ -441,8 +441,15 @@ def test_optimise_abnormal_end_is_explained_and_the_fallback_improves(capsys, tm
 
 
 def test_lbfgsb_stops_where_three_tests_vanish_together(capsys, tmp_path):
-    # Without the fallback, L-BFGS-B ends at a kink: D = d1 + d3 v^2, E = e0 + e2 v^2 and
-    # RH all vanish at the low end (1.866809 m/s), checked from the coefficients.
+    # Without the fallback, L-BFGS-B ends (status 2) at a kink: D = d1 + d3 v^2,
+    # E = e0 + e2 v^2 and RH all vanish at the low end, checked from the coefficients.
+    # With c_f, l_r, h_r on their bounds the kinks form a curve in (c_r, lambda) along
+    # which the low end falls to 1.774343 m/s (lambda on its bound 0.1; the fallback
+    # test's 1-D scan). WHERE on that curve L-BFGS-B stops is not determined by the code:
+    # rounding in the last bit of the BLAS kernel changes its third iterate, and it ends
+    # at 1.866809 m/s with OpenBLAS's kernels without FMA (OPENBLAS_CORETYPE=Sandybridge,
+    # Nehalem, Prescott, Core2) and at 1.878755 m/s with the FMA kernels (Haswell, Zen:
+    # the default on AVX2 machines). So the test asserts the kink and a band, not a value.
     from whipple.linear.polynomial import coefficients
 
     t17 = tmp_path / "t17.toml"
@@ -451,7 +458,10 @@ def test_lbfgsb_stops_where_three_tests_vanish_together(capsys, tmp_path):
     res = optimise(resolve(str(t17), None), fallback=False)
     assert res.scipy_status == 2 and res.fallback == {"used": False}
     v = res.final.low
-    assert v == pytest.approx(1.866809, abs=1e-5)
+    # Well below the start (BENCH_LOW) and short of the curve's lowest point (what the
+    # fallback is for): 1.80 is the fallback test's bound.
+    assert 1.80 < v < 1.90
+    assert res.final.objective < res.steps[0].objective - 6.0  # -8.13 or -8.12 vs -1.73
     c = coefficients(res.best)
     assert math.sqrt(-c.d1 / c.d3) == pytest.approx(v, rel=1e-6)
     assert math.sqrt(-c.e0 / c.e2) == pytest.approx(v, rel=1e-6)
