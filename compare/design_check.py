@@ -362,7 +362,13 @@ class DesignCheck:
         return self.refused is None and all(s.verdict == "agree" for s in self.speeds)
 
     def at(self, speed: float) -> SpeedCheck:
-        """The check at ``speed`` (m/s)."""
+        """The check at ``speed`` (m/s).
+
+        Parameters
+        ----------
+        speed : float
+            One of the checked speeds (m/s).
+        """
         return next(s for s in self.speeds if abs(s.speed - speed) < 1e-9)
 
     def as_dict(self) -> dict:
@@ -481,7 +487,13 @@ def _fmt(x: float | None, digits: int = 4) -> str:
 
 
 def markdown_table(check: DesignCheck) -> str:
-    """The table of ``docs/design.md`` for one bicycle (speed, max Re, verdict)."""
+    """The table of ``docs/design.md`` for one bicycle (speed, max Re, verdict).
+
+    Parameters
+    ----------
+    check : DesignCheck
+        The bicycle's check.
+    """
     rows = [
         "| v (m/s) | theory max Re | FD max Re | fitted weave Re | fitted capsize Re | "
         "rollout | verdict |",

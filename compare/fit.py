@@ -103,7 +103,15 @@ def _amplitudes(coef: np.ndarray, s: np.ndarray) -> np.ndarray:
 
 
 def model_signal(t: np.ndarray, fit: ModalFit) -> np.ndarray:
-    """Evaluate a fit at times ``t`` (s); returns shape (channels, len(t))."""
+    """Evaluate a fit at times ``t`` (s); returns shape (channels, len(t)).
+
+    Parameters
+    ----------
+    t : ndarray
+        Times (s).
+    fit : ModalFit
+        The fit.
+    """
     tt = np.asarray(t, dtype=float) - fit.t0
     e = np.exp(np.outer(fit.eigenvalues, tt))  # (k, n)
     return (fit.amplitudes @ e).real

@@ -261,7 +261,15 @@ def _is_float(text: str) -> bool:
 
 def write_csv(path: str | Path, traces: dict[str, np.ndarray]) -> None:
     """Write traces as a CSV log (columns of :data:`REQUIRED` and :data:`OPTIONAL` present;
-    ``%.17g``, which round-trips every double)."""
+    ``%.17g``, which round-trips every double).
+
+    Parameters
+    ----------
+    path : str or Path
+        The output file.
+    traces : dict of str to ndarray
+        Columns by name (units as :data:`REQUIRED` and :data:`OPTIONAL` say).
+    """
     names = [c for c in (*REQUIRED, *OPTIONAL) if c in traces]
     cols = [np.asarray(traces[c], dtype=float) for c in names]
     lines = [",".join(names)]
@@ -315,7 +323,13 @@ def check_signs(log: ForeignLog, fit, p) -> float | None:
 
 def initial_perturbation(log: ForeignLog):
     """The first sample as a :class:`whipple.sim.state.Perturbation` (rates from columns or
-    the second-order one-sided difference of the first three samples)."""
+    the second-order one-sided difference of the first three samples).
+
+    Parameters
+    ----------
+    log : ForeignLog
+        The log.
+    """
     from whipple.sim.state import Perturbation
 
     tr = log.traces

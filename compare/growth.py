@@ -41,7 +41,15 @@ _IMAG_TOL = 1e-9
 
 
 def max_real(p: ParameterSet, speeds: float | np.ndarray) -> np.ndarray:
-    """Largest real part of the linear eigenvalues (1/s) at each speed (m/s)."""
+    """Largest real part of the linear eigenvalues (1/s) at each speed (m/s).
+
+    Parameters
+    ----------
+    p : ParameterSet
+        The bicycle.
+    speeds : float or ndarray
+        Forward speeds (m/s).
+    """
     return eigenvalues(p, np.atleast_1d(np.asarray(speeds, dtype=float))).real.max(axis=-1)
 
 
@@ -135,7 +143,13 @@ class GrowthFit:
 
 
 def named_modes(linear: np.ndarray) -> list[tuple[str, complex]]:
-    """One entry per mode (pairs once, ``Im > 0``), named as :class:`FittedMode`."""
+    """One entry per mode (pairs once, ``Im > 0``), named as :class:`FittedMode`.
+
+    Parameters
+    ----------
+    linear : ndarray of complex, shape (4,)
+        Linear eigenvalues (1/s), columns as :data:`linear.eigen.MODE_NAMES`.
+    """
     lam = np.asarray(linear, dtype=complex)
     is_c = np.abs(lam.imag) > _IMAG_TOL * np.maximum(1.0, np.abs(lam))
     if not is_c[0]:  # four real roots: the two weave branches
@@ -233,7 +247,19 @@ def fit_growth(
 def fit_rollout(
     t: np.ndarray, roll: np.ndarray, steer: np.ndarray, linear: np.ndarray, settings: FitSettings
 ) -> GrowthFit:
-    """:func:`compare.modal.fit_traces` for the usual structure, else :func:`fit_growth`."""
+    """:func:`compare.modal.fit_traces` for the usual structure, else :func:`fit_growth`.
+
+    Parameters
+    ----------
+    t : ndarray
+        Times (s).
+    roll, steer : ndarray
+        Roll and steer angles (rad) at those times.
+    linear : ndarray of complex, shape (4,)
+        Linear eigenvalues (1/s).
+    settings : FitSettings
+        The fit settings.
+    """
     if not _is_standard(linear):
         return fit_growth(t, roll, steer, linear, settings)
     tf = fit_traces(t, roll, steer, linear, settings)

@@ -130,7 +130,13 @@ def _rewrite(src, tmp: Path, fit: dict) -> None:
 
 
 def read_fit(path: str | Path) -> dict | None:
-    """The ``/compare/fit`` message of a log, or ``None`` if it has none or is unreadable."""
+    """The ``/compare/fit`` message of a log, or ``None`` if it has none or is unreadable.
+
+    Parameters
+    ----------
+    path : str or Path
+        The log.
+    """
     try:
         with open(path, "rb") as f:
             for _, _, message in make_reader(f).iter_messages(topics=[FIT_TOPIC]):

@@ -146,14 +146,30 @@ class TraceFit:
     fits: dict[str, ModalFit] = field(default_factory=dict)
 
     def mode(self, name: str) -> ModeResult:
-        """The result of the mode called ``name``."""
+        """The result of the mode called ``name``.
+
+        Parameters
+        ----------
+        name : str
+            The mode's name (``weave``, ``capsize``, ``castor``).
+        """
         return next(m for m in self.modes if m.name == name)
 
 
 def choose_window(
     t: np.ndarray, roll: np.ndarray, steer: np.ndarray, settings: FitSettings
 ) -> slice:
-    """Indices of the fit window; raises :class:`FitRefused` with the reason."""
+    """Indices of the fit window; raises :class:`FitRefused` with the reason.
+
+    Parameters
+    ----------
+    t : ndarray
+        Times (s).
+    roll, steer : ndarray
+        Roll and steer angles (rad) at those times.
+    settings : FitSettings
+        The fit settings.
+    """
     start = int(np.searchsorted(t, settings.t_start))
     big = (np.abs(roll) > settings.amplitude_limit) | (np.abs(steer) > settings.amplitude_limit)
     big[:start] = False
@@ -179,7 +195,17 @@ def _linear_modes(linear: np.ndarray) -> list[tuple[str, complex]]:
 
 
 class ResidualTooLarge(FitRefused):
-    """The fitted model leaves too large a residual; carries the fits for plotting."""
+    """The fitted model leaves too large a residual; carries the fits for plotting.
+
+    Parameters
+    ----------
+    message : str
+        What was refused and why.
+    window : (float, float)
+        The fit window (s).
+    varpro, pencil : ModalFit
+        The two methods' fits.
+    """
 
     def __init__(self, message: str, window, varpro: ModalFit, pencil: ModalFit):
         super().__init__(message)

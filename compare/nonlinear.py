@@ -79,7 +79,13 @@ DEFAULT_FALL = (2.5, 0.5, 10.0)
 
 
 class ConstantTorque:
-    """A constant steer torque (N m), as a picklable input for both engines."""
+    """A constant steer torque (N m), as a picklable input for both engines.
+
+    Parameters
+    ----------
+    torque : float
+        The steer torque (N m).
+    """
 
     def __init__(self, torque: float):
         self.torque = float(torque)
@@ -127,6 +133,9 @@ class CaseResult:
         Log paths per engine.
     passed : bool
         Roll and steer errors within the trajectory tolerance.
+    traces : dict of str to dict of str to ndarray
+        The kept traces of each engine's run (``t`` in s, angles in rad, ``speed`` in m/s,
+        ``energy`` in J), for the plots.
     """
 
     label: str

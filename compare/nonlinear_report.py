@@ -35,7 +35,15 @@ def _z(z: complex | None) -> str:
 
 
 def nonlinear_markdown(s: NonlinearStudy, plots: bool = True) -> str:
-    """The nonlinear sections of ``report.md``."""
+    """The nonlinear sections of ``report.md``.
+
+    Parameters
+    ----------
+    s : NonlinearStudy
+        The study.
+    plots : bool
+        Refer to the plots.
+    """
     verdict = "PASS" if s.passed else "FAIL"
     n_ok = sum(c.passed for c in s.cases)
     lines = [
@@ -161,7 +169,13 @@ def nonlinear_markdown(s: NonlinearStudy, plots: bool = True) -> str:
 
 
 def logs_markdown(comparisons: list) -> str:
-    """The section on logs given with ``--log``."""
+    """The section on logs given with ``--log``.
+
+    Parameters
+    ----------
+    comparisons : list of LogComparison
+        The logs compared.
+    """
     lines = [
         "## Logs",
         "",
@@ -188,7 +202,15 @@ def logs_markdown(comparisons: list) -> str:
 
 
 def plot_split(ax, s: NonlinearStudy) -> None:
-    """|exact − linear| and |MuJoCo − exact| of the weave against amplitude, per speed."""
+    """|exact − linear| and |MuJoCo − exact| of the weave against amplitude, per speed.
+
+    Parameters
+    ----------
+    ax : matplotlib Axes
+        Axes to draw on.
+    s : NonlinearStudy
+        The study.
+    """
     colours = ["C0", "C1", "C2", "C3", "C4"]
     for i, v in enumerate(s.speeds):
         cs = [c for c in s.cases if c.kind == "kick" and c.speed == v]

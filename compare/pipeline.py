@@ -95,10 +95,21 @@ def kick_for(p: ParameterSet, speed: float, duration: float, limit: float) -> fl
 
 
 def log_path(out: Path, speed: float) -> Path:
-    """Path of the log of one speed (m/s) under ``out``.
+    """Path of the log of one speed under ``out``.
 
     The name holds the speed to 10 significant digits (``v5.mcap``, ``v4.25.mcap``);
     :func:`run_comparison` refuses two speeds that would share a name.
+
+    Parameters
+    ----------
+    out : Path
+        The comparison's output folder.
+    speed : float
+        The speed (m/s).
+
+    Returns
+    -------
+    Path
     """
     return Path(out) / "rollouts" / f"v{speed:.10g}.mcap"
 
@@ -131,6 +142,10 @@ class SpeedResult:
     drift : dict of str to float
         ``speed_change`` (m/s) over the fit window, ``energy_change`` (J) and
         ``max_slip`` (m/s) over the whole run.
+    traces : dict of str to ndarray
+        The recorded traces (units in :data:`sim.rollout.TRACE_UNITS`), for the plots.
+    fit_curves : dict of str to ndarray
+        The fitted curves over the fit window (rad), for the plots.
     """
 
     speed: float
@@ -164,6 +179,10 @@ class Comparison:
         ``weave`` and ``capsize`` speeds of the MuJoCo model (m/s), or ``error``.
     wall_time : float
         Seconds for the whole run.
+    settings : FitSettings
+        The fit settings used.
+    rtol : float
+        Relative pass/fail tolerance (of ``|lambda|``, dimensionless).
     """
 
     bike: ParameterSet
@@ -221,7 +240,13 @@ REPORT_FILES = (
 
 
 def clear_report(out: Path) -> None:
-    """Remove the report files of an earlier run from ``out``."""
+    """Remove the report files of an earlier run from ``out``.
+
+    Parameters
+    ----------
+    out : Path
+        The comparison's output folder.
+    """
     for name in REPORT_FILES:
         (Path(out) / name).unlink(missing_ok=True)
 
@@ -245,7 +270,21 @@ def _matches(
 
 
 def within(m: ModeResult, tol: float, rtol: float) -> bool:
-    """Whether a compared mode's error is inside ``tol + rtol |lambda|`` (1/s)."""
+    """Whether a compared mode's error is inside ``tol + rtol |lambda|`` (1/s).
+
+    Parameters
+    ----------
+    m : ModeResult
+        The compared mode.
+    tol : float
+        Absolute tolerance (1/s).
+    rtol : float
+        Relative tolerance (of ``|lambda|``, dimensionless).
+
+    Returns
+    -------
+    bool
+    """
     bound = tol + rtol * abs(m.linear)
     return m.error is not None and abs(m.error.real) <= bound and abs(m.error.imag) <= bound
 

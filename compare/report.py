@@ -68,7 +68,13 @@ def _mujoco_range(ms: dict, th) -> list | None:
 
 
 def report_dict(c: Comparison) -> dict:
-    """The machine-readable report (``report.json``)."""
+    """The machine-readable report (``report.json``).
+
+    Parameters
+    ----------
+    c : Comparison
+        The comparison.
+    """
     th = c.theory
     ms = c.mujoco_speeds or {}
     sim_range = _mujoco_range(ms, th)
@@ -281,6 +287,13 @@ def atomic_write_text(path: Path, text: str) -> None:
     """Write ``text`` to a temporary file beside ``path``, then rename it over ``path``.
 
     A failure (a full disk) leaves no partial file; the error names ``path``.
+
+    Parameters
+    ----------
+    path : Path
+        The file.
+    text : str
+        Its text.
     """
     _atomic(path, lambda f: f.write(text.encode("utf-8")))
 

@@ -119,7 +119,15 @@ def plot_trace_fit(ax_trace, ax_resid, result):
 
 
 def plot_errors(ax, comparison):
-    """Absolute errors of the fitted eigenvalues against speed, with the tolerance."""
+    """Absolute errors of the fitted eigenvalues against speed, with the tolerance.
+
+    Parameters
+    ----------
+    ax : matplotlib Axes
+        Axes to draw on.
+    comparison : Comparison
+        The comparison.
+    """
     for name, marker in (("weave", "o"), ("capsize", "s"), ("castor", "^")):
         v, re, im = [], [], []
         for s in comparison.speeds:

@@ -161,11 +161,25 @@ class SteerTorqueCheck:
     speed_change: float
 
     def peak(self, channel: str) -> float:
-        """Largest ``|linear response|`` of ``roll`` or ``steer`` (rad)."""
+        """Largest ``|linear response|`` of ``roll`` or ``steer`` (rad).
+
+        Parameters
+        ----------
+        channel : str
+            ``roll`` or ``steer``.
+        """
         return float(np.max(np.abs(self.linear[channel])))
 
     def relative_difference(self, channel: str, other: str = "mujoco") -> float:
-        """Largest ``|other - linear|`` relative to the linear peak of a channel."""
+        """Largest ``|other - linear|`` relative to the linear peak of a channel.
+
+        Parameters
+        ----------
+        channel : str
+            ``roll`` or ``steer``.
+        other : str
+            The response compared with the linear one: ``mujoco`` or ``zoh``.
+        """
         ref = self.linear[channel]
         return float(np.max(np.abs(getattr(self, other)[channel] - ref)) / self.peak(channel))
 

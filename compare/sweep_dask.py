@@ -144,7 +144,13 @@ class Case:
 
 
 def results_path(out: str | os.PathLike) -> Path:
-    """``out/results.csv``."""
+    """``out/results.csv``.
+
+    Parameters
+    ----------
+    out : str or PathLike
+        The sweep's output folder.
+    """
     return Path(out) / RESULTS
 
 
@@ -439,7 +445,13 @@ def run_case(case: Case) -> dict[str, str]:
 
 
 def run_cases(cases: Sequence[Case]) -> list[dict[str, str]]:
-    """:func:`run_case` of each case, in order (one Dask task for a chunk of cases)."""
+    """:func:`run_case` of each case, in order (one Dask task for a chunk of cases).
+
+    Parameters
+    ----------
+    cases : sequence of Case
+        The cases.
+    """
     return [run_case(c) for c in cases]
 
 
@@ -459,6 +471,11 @@ def _run_cases_packed(cases: Sequence[Case]) -> bytes:
 
 def read_results(out: str | os.PathLike) -> dict[str, dict[str, str]]:
     """Rows of ``out/results.csv`` keyed by case id (complete lines only).
+
+    Parameters
+    ----------
+    out : str or PathLike
+        The sweep's output folder.
 
     Raises
     ------
@@ -532,6 +549,19 @@ class SweepProgress:
 
     Redrawn in place (``\\r``) on a terminal at most 10 times a second; elsewhere plain
     lines at most one every ``line_interval`` seconds, and the last.
+
+    Parameters
+    ----------
+    total : int
+        Number of cases.
+    stream : file, optional
+        Default standard error.
+    enabled : bool
+        ``False`` writes nothing.
+    line_interval : float
+        Seconds between plain lines.
+    label : str
+        What is counted.
     """
 
     def __init__(
@@ -556,7 +586,13 @@ class SweepProgress:
         self._draw(force=True)
 
     def update(self, failed: bool = False) -> None:
-        """One more case finished (``failed``: with status failed or lost)."""
+        """One more case finished (``failed``: with status failed or lost).
+
+        Parameters
+        ----------
+        failed : bool
+            The case ended with status failed or lost.
+        """
         self.done += 1
         self.failed += bool(failed)
         self._draw(force=self.done >= self.total)
@@ -654,6 +690,8 @@ def run_sweep(
         it, shrinking to ~0.1 s at the end (:func:`_chunks`), so that scheduling costs
         little per case and the workers finish together. A dead worker loses its
         chunk's work (recomputed elsewhere). ``serial`` runs case by case.
+    stream : file, optional
+        Where the progress goes (default standard error).
 
     Returns
     -------
@@ -869,6 +907,13 @@ def write_report(out: str | os.PathLike, *, title: str = "Sweep") -> Path:
     lists the worst cases and the failures' reasons, and summarises the critical-speed
     errors and rollout fits where present. The figure
     plots that normalised weave error against the six parameters of largest ``|rho|``.
+
+    Parameters
+    ----------
+    out : str or PathLike
+        The sweep's output folder.
+    title : str
+        The report's title.
 
     Returns
     -------

@@ -61,6 +61,8 @@ class TrajectoryError:
         Energy change over each run (J).
     energy_offset : float
         Test minus reference energy at the start (J).
+    extra : dict
+        Further entries of :meth:`as_dict`.
     """
 
     errors: dict[str, float]

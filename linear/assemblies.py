@@ -608,6 +608,11 @@ def from_parameter_set(p: ParameterSet) -> Assemblies17:
     """The per-assembly form of a benchmark :class:`ParameterSet`, with all its wheels.
 
     Exact: :func:`to_parameter_set` gives the 25 back to a few ulp (module tests).
+
+    Parameters
+    ----------
+    p : ParameterSet
+        The bicycle (25 benchmark parameters).
     """
     raw, wheels = from_benchmark(p)
     values = validate({k: float(v) for k, v in raw.items()})
@@ -699,6 +704,11 @@ def to_papadopoulos17(a: Assemblies17):
 
     Use it with :func:`linear.papadopoulos.coefficients`; it equals
     :func:`linear.papadopoulos.from_parameter_set` of :func:`to_parameter_set`.
+
+    Parameters
+    ----------
+    a : Assemblies17
+        The bicycle.
     """
     from . import papadopoulos as pap
 
@@ -710,6 +720,15 @@ def to_papadopoulos17(a: Assemblies17):
 
 def from_document(doc: Mapping[str, object], origin: str, default_name: str) -> Assemblies17:
     """An :class:`Assemblies17` from a parsed TOML document (module docstring).
+
+    Parameters
+    ----------
+    doc : mapping
+        The parsed TOML document.
+    origin : str
+        Where it came from (a path), for messages.
+    default_name : str
+        The bicycle's name when the document gives none.
 
     Raises
     ------

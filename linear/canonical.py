@@ -49,12 +49,24 @@ class CanonicalMatrices:
     g: float | np.ndarray
 
     def stiffness(self, v: float | np.ndarray) -> np.ndarray:
-        """Total stiffness ``g K0 + v^2 K2`` (N m/rad) at speed ``v`` (m/s)."""
+        """Total stiffness ``g K0 + v^2 K2`` (N m/rad) at speed ``v`` (m/s).
+
+        Parameters
+        ----------
+        v : float or ndarray
+            Forward speed (m/s).
+        """
         v = np.asarray(v, dtype=float)[..., None, None]
         return np.asarray(self.g)[..., None, None] * self.K0 + v**2 * self.K2
 
     def damping(self, v: float | np.ndarray) -> np.ndarray:
-        """Total damping ``v C1`` (N m s/rad) at speed ``v`` (m/s)."""
+        """Total damping ``v C1`` (N m s/rad) at speed ``v`` (m/s).
+
+        Parameters
+        ----------
+        v : float or ndarray
+            Forward speed (m/s).
+        """
         return np.asarray(v, dtype=float)[..., None, None] * self.C1
 
 

@@ -113,12 +113,24 @@ MEIJAARD_TO_MUJOCO = np.diag([1.0, -1.0, -1.0])
 
 
 def vector_to_mujoco(v: np.ndarray) -> np.ndarray:
-    """Express a vector (or array of vectors, last axis 3) of Meijaard axes in MuJoCo axes."""
+    """Express a vector (or array of vectors, last axis 3) of Meijaard axes in MuJoCo axes.
+
+    Parameters
+    ----------
+    v : ndarray, shape (..., 3)
+        Vector in Meijaard's axes (any unit, kept: the rotation is dimensionless).
+    """
     return np.asarray(v, dtype=float) @ MEIJAARD_TO_MUJOCO.T
 
 
 def inertia_to_mujoco(inertia: np.ndarray) -> np.ndarray:
-    """Express a 3x3 inertia tensor (kg m^2) of Meijaard axes in MuJoCo axes."""
+    """Express a 3x3 inertia tensor (kg m^2) of Meijaard axes in MuJoCo axes.
+
+    Parameters
+    ----------
+    inertia : ndarray, shape (..., 3, 3)
+        Inertia tensor (kg m^2) in Meijaard's axes.
+    """
     r = MEIJAARD_TO_MUJOCO
     return r @ np.asarray(inertia, dtype=float) @ r.T
 

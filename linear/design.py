@@ -446,6 +446,11 @@ def rider_body(table: Mapping, name: str = "rider") -> Body | None:
 def load_design(spec: str | Path) -> dict:
     """Read an F1 design file (TOML) into a dictionary.
 
+    Parameters
+    ----------
+    spec : str or Path
+        The F1 design file (TOML), or ``typical`` for the built-in design.
+
     Raises
     ------
     ParameterError
@@ -579,7 +584,13 @@ def design_to_parameters(doc: Mapping) -> ParameterSet:
 
 
 def design_from_file(spec: str | Path) -> ParameterSet:
-    """Read an F1 file (or ``typical``) and return its benchmark parameters."""
+    """Read an F1 file (or ``typical``) and return its benchmark parameters.
+
+    Parameters
+    ----------
+    spec : str or Path
+        An F1 design file (TOML) or ``typical``.
+    """
     return design_to_parameters(load_design(spec))
 
 
@@ -622,7 +633,13 @@ def _q(s: str) -> str:
 
 
 def geometry(p: ParameterSet) -> dict[str, float]:
-    """Readable geometry of a parameter set: head angle (deg), trail (m), fork offset (m)."""
+    """Readable geometry of a parameter set: head angle (deg), trail (m), fork offset (m).
+
+    Parameters
+    ----------
+    p : ParameterSet
+        The bicycle.
+    """
     lam, c, rF = p["lambda"], p["c"], p["rF"]
     return {
         "head_angle_deg": 90.0 - math.degrees(lam),
@@ -634,5 +651,11 @@ def geometry(p: ParameterSet) -> dict[str, float]:
 
 
 def as_array_mapping(ps: list[ParameterSet]) -> dict[str, np.ndarray]:
-    """Stack parameter sets into one mapping of arrays (for vectorised functions)."""
+    """Stack parameter sets into one mapping of arrays (for vectorised functions).
+
+    Parameters
+    ----------
+    ps : list of ParameterSet
+        The sets, one per element of the arrays.
+    """
     return {k: np.array([p.values[k] for p in ps]) for k in ps[0].values}

@@ -51,6 +51,11 @@ __all__ = [
 def fixed_lines(p: P17 | ParameterSet) -> dict[str, object]:
     """The front and rear 'fixed lines' of section V (Fig. 4).
 
+    Parameters
+    ----------
+    p : Papadopoulos17 or ParameterSet
+        The bicycle.
+
     Returns
     -------
     dict
@@ -111,6 +116,11 @@ def default_points(p: P17 | ParameterSet) -> dict[str, tuple[float, float]]:
 
     A massless front assembly has no mass centre: its point is then ``(c_w, h_t / 2)``,
     above the front contact.
+
+    Parameters
+    ----------
+    p : Papadopoulos17 or ParameterSet
+        The bicycle.
     """
     q = _p17(p)
     a = assemblies(q)
@@ -347,7 +357,15 @@ def lean_steer(p: P17 | ParameterSet, speed: float | np.ndarray, gain: float) ->
 def lean_steer_ranges(p: P17 | ParameterSet, gain: float) -> list[tuple[float, float]]:
     """Forward speeds (m/s) where the law ``psi = -k0 chi`` is stable: open intervals,
     right end ``inf`` for none. ``a``, ``b``, ``c`` of :class:`LeanSteer` are
-    polynomials of degree <= 2 in ``V`` (read off at ``V = 0, +-1``)."""
+    polynomials of degree <= 2 in ``V`` (read off at ``V = 0, +-1``).
+
+    Parameters
+    ----------
+    p : Papadopoulos17 or ParameterSet
+        The bicycle.
+    gain : float
+        The gain ``k0`` of ``psi = -k0 chi`` (rad of steer per rad of lean).
+    """
     q = _p17(p)
     polys = [
         _speed_poly(lambda v, f=f: float(getattr(lean_steer(q, v, gain), f)[0]))
@@ -361,6 +379,13 @@ def lean_steer_gains(p: P17 | ParameterSet, speed: float | np.ndarray) -> list[l
 
     Each of ``a, b, c`` is ``alpha + beta k0``; the stable gains are where all three are
     positive or all negative: at most two open intervals (ends ``-inf``/``inf``).
+
+    Parameters
+    ----------
+    p : Papadopoulos17 or ParameterSet
+        The bicycle.
+    speed : float or ndarray
+        Forward speeds (m/s).
 
     Returns
     -------

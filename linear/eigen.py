@@ -98,6 +98,11 @@ def structure(coef: np.ndarray) -> np.ndarray:
     From the signs of the discriminant and of Ferrari's ``P = 8AC - 3B^2`` and
     ``D0 = 64A^3E - 16A^2C^2 + 16AB^2C - 16A^2BD - 3B^4``. A double root (discriminant
     exactly zero) counts as two real roots.
+
+    Parameters
+    ----------
+    coef : ndarray, shape (..., 5)
+        Quartic coefficients ``[A, B, C, D, E]``, highest power first.
     """
     a, b, c, d, e = np.moveaxis(np.asarray(coef, dtype=float), -1, 0)
     disc = _discriminant(a, b, c, d, e)
@@ -548,6 +553,8 @@ class Eigen:
         State eigenvectors, ``vectors[i, :, k]`` for ``values[i, k]``.
     nreal : ndarray of int, shape (n,)
         Number of real eigenvalues at each speed.
+    modes : tuple of str
+        Mode name of each column of ``values`` (:data:`MODE_NAMES`).
     """
 
     speeds: np.ndarray

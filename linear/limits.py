@@ -65,6 +65,11 @@ def _farthest(p: ParameterSet) -> str:
 def check_computable(p: ParameterSet) -> None:
     """Refuse a parameter set whose eigenvalues cannot be computed accurately.
 
+    Parameters
+    ----------
+    p : ParameterSet
+        The bicycle.
+
     Raises
     ------
     ValueError
@@ -110,6 +115,11 @@ def check_simulable(p: ParameterSet) -> None:
     :func:`linear.parameters.validate` with ``allow_massless=True`` admits a zero front
     mass or a zero wheel inertia (the report's skate bicycle, Papadopoulos 1987 Fig. 3a);
     MuJoCo and the exact model need positive masses and inertias.
+
+    Parameters
+    ----------
+    p : ParameterSet
+        The bicycle.
 
     Raises
     ------

@@ -242,7 +242,15 @@ class OptimisationResult:
         return _best(self.steps)
 
     def as_dict(self, min_width: float | None = None, vcap: float | None = None) -> dict:
-        """JSON-ready summary (no NaN or inf: ``null`` for no upper end)."""
+        """JSON-ready summary (no NaN or inf: ``null`` for no upper end).
+
+        Parameters
+        ----------
+        min_width : float, optional
+            The smallest stable width kept (m/s), recorded in ``settings``.
+        vcap : float, optional
+            The cap on the upper end (m/s), recorded in ``settings``.
+        """
         lv = self.level
         start, final = self.steps[0], self.final
 
@@ -323,6 +331,15 @@ def _best(steps: Sequence[Step]) -> Step:
 def parse_range(text: str, option: str, what: str = "LO:HI") -> tuple[float, float]:
     """``"LO:HI"`` as two finite floats with ``LO < HI``.
 
+    Parameters
+    ----------
+    text : str
+        The text, ``LO:HI``.
+    option : str
+        The option, for messages.
+    what : str
+        What the text must be, for messages.
+
     Raises
     ------
     ValueError
@@ -346,6 +363,13 @@ def parse_vary(
     specs: Sequence[str], option: str = "--vary"
 ) -> dict[str, tuple[float, float] | None]:
     """Parse ``NAME`` or ``NAME=LO:HI`` items (``None``: default bounds).
+
+    Parameters
+    ----------
+    specs : sequence of str
+        The items.
+    option : str
+        The option, for messages.
 
     Raises
     ------
@@ -468,6 +492,11 @@ def load_config(path: str | Path) -> dict:
     Keys: ``vary = {NAME = [LO, HI], ...}`` (``true`` for default bounds; dotted F1 names
     may be quoted or nested), ``objective``, ``steps``, ``target = [LO, HI]`` (m/s, for
     ``cover``), ``min_width`` (m/s), ``vcap`` (m/s).
+
+    Parameters
+    ----------
+    path : str or Path
+        The TOML file.
 
     Returns
     -------

@@ -117,7 +117,13 @@ class Papadopoulos17:
         return dict(self.values)
 
     def replace(self, **changes: float) -> Papadopoulos17:
-        """A validated copy with some values changed (``lam`` accepted for ``lambda``)."""
+        """A validated copy with some values changed (``lam`` accepted for ``lambda``).
+
+        Parameters
+        ----------
+        **changes
+            New values by name (SI, as the fields).
+        """
         values = self.as_dict()
         for key, value in changes.items():
             values["lambda" if key == "lam" else key] = value
@@ -132,13 +138,25 @@ def _vals(p: P17) -> Mapping[str, float | np.ndarray]:
 
 
 def front_distance(p: P17) -> float | np.ndarray:
-    """``d``: perpendicular distance (m) of the front mass centre ahead of the steer axis."""
+    """``d``: perpendicular distance (m) of the front mass centre ahead of the steer axis.
+
+    Parameters
+    ----------
+    p : Papadopoulos17
+        The bicycle.
+    """
     q = _vals(p)
     return q["l_f"] * np.cos(q["lambda"]) + q["h_f"] * np.sin(q["lambda"]) - q["c_f"]
 
 
 def nu(p: P17) -> float | np.ndarray:
-    """``nu = m_f d + m_t l_t c_f / c_w`` (kg m), the report's eq. (2a)."""
+    """``nu = m_f d + m_t l_t c_f / c_w`` (kg m), the report's eq. (2a).
+
+    Parameters
+    ----------
+    p : Papadopoulos17
+        The bicycle.
+    """
     q = _vals(p)
     return q["m_f"] * front_distance(q) + q["m_t"] * q["l_t"] * q["c_f"] / q["c_w"]
 
@@ -469,6 +487,11 @@ def routh_hurwitz(c: StabilityCoefficients, speed: float | np.ndarray) -> dict[s
 def characteristic_speeds(c: StabilityCoefficients) -> dict[str, np.ndarray]:
     """The special speeds of Appendix C, "approximate solutions for large velocities".
 
+    Parameters
+    ----------
+    c : StabilityCoefficients
+        The coefficients of the bicycle's characteristic polynomial.
+
     Returns
     -------
     dict of str to ndarray
@@ -690,7 +713,13 @@ def load(spec: str | Path) -> Papadopoulos17:
 
 
 def to_toml(p: Papadopoulos17) -> str:
-    """TOML text of a 17-parameter bicycle (readable by :func:`load`)."""
+    """TOML text of a 17-parameter bicycle (readable by :func:`load`).
+
+    Parameters
+    ----------
+    p : Papadopoulos17
+        The bicycle.
+    """
     lines = [
         "# Papadopoulos (1987) 17-parameter form: report axes y forward, z up, at the rear",
         "# contact; chi lean right, psi steer left. SI units (see linear.papadopoulos.UNITS).",
@@ -709,6 +738,12 @@ def _toml_str(s: str) -> str:
 
 
 def from_parameter_set(p: ParameterSet) -> Papadopoulos17:
-    """The validated 17-parameter form of a benchmark :class:`ParameterSet`."""
+    """The validated 17-parameter form of a benchmark :class:`ParameterSet`.
+
+    Parameters
+    ----------
+    p : ParameterSet
+        The bicycle (25 benchmark parameters).
+    """
     raw = {k: float(v) for k, v in from_benchmark(p).items()}
     return Papadopoulos17(validate(raw), name=p.name, source=f"17-parameter form of {p.source}")

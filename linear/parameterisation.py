@@ -133,7 +133,13 @@ class Level:
         return tuple(self.values)
 
     def benchmark_values(self, values: Mapping[str, float] | None = None) -> dict[str, float]:
-        """The 26 benchmark values of ``values`` (default: this bicycle's)."""
+        """The 26 benchmark values of ``values`` (default: this bicycle's).
+
+        Parameters
+        ----------
+        values : mapping of str to float, optional
+            Values in the level's names and units, replacing this bicycle's.
+        """
         return dict(self.parameter_set(values).values)
 
     def unchecked_values(self, values: Mapping[str, float] | None = None) -> dict[str, float]:
@@ -142,6 +148,11 @@ class Level:
 
         For finite differences next to a validity limit (a wheel with ``I_yy = 2 I_xx``
         exactly, where a step down in ``I_xx`` is invalid but the equations are smooth).
+
+        Parameters
+        ----------
+        values : mapping of str to float, optional
+            Values in the level's names and units, replacing this bicycle's.
         """
         if self.raw is None:
             return self.benchmark_values(values)
@@ -155,6 +166,11 @@ class Level:
 
         Warnings of the conversion (inertias within the triangle tolerance, default
         wheels of a 17-parameter file) are not repeated here.
+
+        Parameters
+        ----------
+        values : mapping of str to float, optional
+            Values in the level's names and units, replacing this bicycle's.
         """
         merged = dict(self.values)
         if values is not None:
@@ -165,7 +181,15 @@ class Level:
 
     def step(self, name: str, rel_step: float = JACOBIAN_STEP) -> float:
         """Central-difference step of one parameter (its unit): ``rel_step |p|``, or
-        ``rel_step`` for ``p = 0``."""
+        ``rel_step`` for ``p = 0``.
+
+        Parameters
+        ----------
+        name : str
+            The parameter.
+        rel_step : float
+            Relative step (dimensionless), the absolute step at zero (its unit).
+        """
         v = self.values[name]
         return rel_step * abs(v) if v != 0.0 else rel_step
 
@@ -231,7 +255,15 @@ class Level:
         return jac, f"central differences, relative step {rel_step:g}"
 
     def with_values(self, values: Mapping[str, float], name: str | None = None) -> Level:
-        """A copy with some values changed (checked by the conversion)."""
+        """A copy with some values changed (checked by the conversion).
+
+        Parameters
+        ----------
+        values : mapping of str to float
+            New values in the level's names and units.
+        name : str, optional
+            Name of the copy (default this bicycle's).
+        """
         merged = dict(self.values)
         for k, v in values.items():
             if k not in merged:
@@ -250,12 +282,24 @@ class Level:
         )
 
     def to_toml(self, comments: Sequence[str] = ()) -> str:
-        """TOML text of this bicycle at its own level."""
+        """TOML text of this bicycle at its own level.
+
+        Parameters
+        ----------
+        comments : sequence of str
+            Comment lines written first.
+        """
         return self.write(self.values, comments, self.name)
 
     def canonical_name(self, name: str) -> str:
         """The level's spelling of a parameter name (``extra.0.mass`` -> ``extra[0].mass``,
-        ``lam`` -> ``lambda``); unchanged when not known."""
+        ``lam`` -> ``lambda``); unchanged when not known.
+
+        Parameters
+        ----------
+        name : str
+            A parameter name, as a user may spell it.
+        """
         if name in self.values:
             return name
         alt = re.sub(r"\.(\d+)(?=\.|$)", r"[\1]", name)
@@ -273,6 +317,13 @@ def benchmark_level(p: ParameterSet, origin: str = "") -> Level:
     """The 26 benchmark parameters of ``p`` as a level (conversion: the identity).
 
     ``origin``: where it came from (default: its file, or ``built-in 'NAME'``).
+
+    Parameters
+    ----------
+    p : ParameterSet
+        The bicycle.
+    origin : str
+        Where it came from (default: its file, or ``built-in 'NAME'``).
     """
 
     def to_set(values: Mapping[str, float]) -> ParameterSet:
@@ -326,7 +377,13 @@ def _flat_paths(doc: Mapping, prefix: str = "") -> dict[str, tuple]:
 
 
 def flatten_design(doc: Mapping) -> dict[str, float]:
-    """The numeric entries of an F1 document, keyed by dotted name (module docstring)."""
+    """The numeric entries of an F1 document, keyed by dotted name (module docstring).
+
+    Parameters
+    ----------
+    doc : mapping
+        The F1 document.
+    """
     out = {}
     for name, path in _flat_paths(doc).items():
         node = doc
@@ -338,6 +395,13 @@ def flatten_design(doc: Mapping) -> dict[str, float]:
 
 def design_with_values(doc: Mapping, values: Mapping[str, float]) -> dict:
     """A deep copy of an F1 document with some numeric entries replaced.
+
+    Parameters
+    ----------
+    doc : mapping
+        The F1 document.
+    values : mapping of str to float
+        New values by dotted name (units of :func:`design_units`).
 
     Raises
     ------
@@ -358,7 +422,13 @@ def design_with_values(doc: Mapping, values: Mapping[str, float]) -> dict:
 
 
 def design_units(names: Sequence[str]) -> dict[str, str]:
-    """SI unit of each F1 entry, from the name (angles ``deg``; see :mod:`linear.design`)."""
+    """SI unit of each F1 entry, from the name (angles ``deg``; see :mod:`linear.design`).
+
+    Parameters
+    ----------
+    names : sequence of str
+        Dotted F1 entry names.
+    """
     units = {}
     for n in names:
         leaf = n.rsplit(".", 1)[-1]
@@ -406,6 +476,13 @@ def design_to_toml(doc: Mapping, comments: Sequence[str] = ()) -> str:
     """TOML text of an F1 document (readable by :func:`linear.design.load_design`).
 
     The original file's comments are not kept; ``comments`` are written first.
+
+    Parameters
+    ----------
+    doc : mapping
+        The F1 document.
+    comments : sequence of str
+        Comment lines written first.
     """
     lines = [f"# {c}".rstrip() for c in comments]
 
@@ -429,7 +506,15 @@ def design_to_toml(doc: Mapping, comments: Sequence[str] = ()) -> str:
 
 def design_level(doc: Mapping, origin: str = "design") -> Level:
     """An F1 document as a level: its numeric entries, converted by
-    :func:`linear.design.design_to_parameters`."""
+    :func:`linear.design.design_to_parameters`.
+
+    Parameters
+    ----------
+    doc : mapping
+        The F1 document (parsed TOML).
+    origin : str
+        Where it came from, for messages.
+    """
     from .design import design_to_parameters
 
     values = flatten_design(doc)
@@ -469,6 +554,12 @@ def assemblies_level(a, origin: str = "") -> Level:
     origin : str
         Where it came from.
 
+    Returns
+    -------
+    Level
+
+    Notes
+    -----
     The conversion is :func:`linear.assemblies.to_parameter_set`; its Jacobian comes by
     complex step through :func:`linear.assemblies.benchmark_values`.
     """

@@ -352,7 +352,13 @@ def validate(values: Mapping[str, object], *, allow_massless: bool = False) -> d
 
 
 def is_massless(values: Mapping[str, float]) -> bool:
-    """Whether a validated set has a zero mass or a zero wheel or frame inertia."""
+    """Whether a validated set has a zero mass or a zero wheel or frame inertia.
+
+    Parameters
+    ----------
+    values : mapping of str to float
+        A validated set of the 25 parameters (SI).
+    """
     keys = (*_MASSES, "IRxx", "IRyy", "IFxx", "IFyy", "IBxx", "IByy", "IBzz")
     keys += ("IHxx", "IHyy", "IHzz")
     bodies = (values["IBxx"] * values["IBzz"] - values["IBxz"] ** 2,)
@@ -433,6 +439,11 @@ def file_kind(doc: Mapping[str, object]) -> str:
     F1 tables ``frame``, ``fork``, ``rider``, ``extra``: :mod:`linear.assemblies`; it may
     carry a ``[wheels]`` table), ``design`` (an F1 table: :mod:`linear.design`) or
     ``unknown``.
+
+    Parameters
+    ----------
+    doc : mapping
+        The parsed TOML document.
     """
     if isinstance(doc.get("parameters"), dict):
         return "parameters"
@@ -447,6 +458,17 @@ def file_kind(doc: Mapping[str, object]) -> str:
 
 def check_file_kind(doc: Mapping[str, object], origin: str, want: str, option: str) -> None:
     """Refuse a TOML document of another kind than ``want``, saying what it is.
+
+    Parameters
+    ----------
+    doc : mapping
+        The parsed TOML document.
+    origin : str
+        Where it came from (a path), for the message.
+    want : str
+        The kind wanted (one of :data:`FILE_KINDS`).
+    option : str
+        The option, for the message (``bike``, ``--config``).
 
     Raises
     ------
@@ -497,6 +519,15 @@ def _with_provenance(p: ParameterSet, origin: str) -> ParameterSet:
 def parse_toml(text: str, origin: str, option: str = "bike") -> dict:
     """Parse TOML text; invalid TOML is one :class:`ParameterError` line.
 
+    Parameters
+    ----------
+    text : str
+        The TOML text.
+    origin : str
+        Where it came from (a path), for the message.
+    option : str
+        The option, for the message.
+
     Raises
     ------
     ParameterError
@@ -510,6 +541,13 @@ def parse_toml(text: str, origin: str, option: str = "bike") -> dict:
 
 def read_toml(path: str | Path, option: str = "bike") -> dict:
     """Read and parse a TOML file; unreadable or invalid is one :class:`ParameterError` line.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    option : str
+        The option, for the message.
 
     Raises
     ------

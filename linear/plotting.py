@@ -97,6 +97,13 @@ def data_ylim(speeds: np.ndarray, eigenvalues: np.ndarray) -> tuple[float, float
     castor root at the lowest speed, with 6 % margins. The castor curve is held whole
     when that widens the range by at most half of it; otherwise it leaves the plot (it
     falls like ``-v`` and would flatten the others) and the legend says how far it goes.
+
+    Parameters
+    ----------
+    speeds : ndarray, shape (n,)
+        Forward speeds (m/s).
+    eigenvalues : ndarray of complex, shape (n, 4)
+        Eigenvalues (1/s), columns as :data:`linear.eigen.MODE_NAMES`.
     """
     lam = np.asarray(eigenvalues)
     speeds = np.asarray(speeds, dtype=float)

@@ -31,7 +31,13 @@ __all__ = ["DeviceCoefficients", "StabilityCoefficients", "coefficients", "mixed
 
 
 def mixed_det(x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """Mixed determinant of 2x2 matrices: ``det(X + Y) - det X - det Y``."""
+    """Mixed determinant of 2x2 matrices: ``det(X + Y) - det X - det Y``.
+
+    Parameters
+    ----------
+    x, y : ndarray, shape (..., 2, 2)
+        The matrices.
+    """
     return (
         x[..., 0, 0] * y[..., 1, 1]
         + x[..., 1, 1] * y[..., 0, 0]
@@ -77,7 +83,13 @@ class StabilityCoefficients:
     e2: np.ndarray
 
     def quartic(self, v: float | np.ndarray) -> np.ndarray:
-        """Coefficients ``[A, B, C, D, E]`` at speed ``v`` (m/s), stacked on the last axis."""
+        """Coefficients ``[A, B, C, D, E]`` at speed ``v`` (m/s), stacked on the last axis.
+
+        Parameters
+        ----------
+        v : float or ndarray
+            Forward speed (m/s).
+        """
         v = np.asarray(v, dtype=float)
         u = v * v
         a = np.broadcast_to(self.a0, np.broadcast_shapes(np.shape(self.a0), v.shape))
@@ -97,6 +109,11 @@ class StabilityCoefficients:
 
         ``R`` vanishes where a complex pair crosses the imaginary axis (the weave
         speed); with all coefficients positive, ``R > 0`` is the remaining Hurwitz test.
+
+        Parameters
+        ----------
+        u : float or ndarray
+            Square of the forward speed, ``u = v^2`` (m^2/s^2).
         """
         r0, r1, r2 = self.hurwitz_poly()
         u = np.asarray(u, dtype=float)
@@ -157,6 +174,8 @@ class DeviceCoefficients(StabilityCoefficients):
     ----------
     b0, c1, d0, d2 : ndarray
         The extra coefficients (SI units of ``det``, as the others).
+    a0, b1, c0, c2, d1, d3, e0, e2 : ndarray
+        As in :class:`StabilityCoefficients`.
 
     Notes
     -----
@@ -170,7 +189,13 @@ class DeviceCoefficients(StabilityCoefficients):
     d2: np.ndarray = 0.0
 
     def quartic(self, v: float | np.ndarray) -> np.ndarray:
-        """Coefficients ``[A, B, C, D, E]`` at speed ``v`` (m/s), stacked on the last axis."""
+        """Coefficients ``[A, B, C, D, E]`` at speed ``v`` (m/s), stacked on the last axis.
+
+        Parameters
+        ----------
+        v : float or ndarray
+            Forward speed (m/s).
+        """
         v = np.asarray(v, dtype=float)
         u = v * v
         a = np.broadcast_to(self.a0, np.broadcast_shapes(np.shape(self.a0), v.shape))

@@ -100,7 +100,13 @@ class Ends:
 
 
 def all_ranges(p: ParameterSet | dict) -> list[Ends]:
-    """Every stable interval of one bicycle, lowest first (benchmark parameters)."""
+    """Every stable interval of one bicycle, lowest first (benchmark parameters).
+
+    Parameters
+    ----------
+    p : ParameterSet or dict
+        The bicycle (benchmark parameters, SI).
+    """
     r = stable_ranges(coefficients(p))
     out = []
     for i in range(r.low.shape[-1]):
@@ -290,6 +296,13 @@ class SensitivityRow:
         """Whether each exact derivative matches its finite difference.
 
         ``|d - fd| <= rtol |d| + atol`` ((m/s) per unit) for every existing end.
+
+        Parameters
+        ----------
+        rtol : float
+            Relative tolerance (dimensionless).
+        atol : float
+            Absolute tolerance ((m/s) per unit of the parameter).
         """
         return all(
             (not math.isfinite(a)) or abs(a - b) <= rtol * abs(a) + atol
@@ -711,6 +724,11 @@ def to_csv(rows: list[SensitivityRow]) -> str:
     """CSV text of a sensitivity table (header :data:`CSV_HEADER`, full precision).
 
     A missing value (no upper end; elasticity of a zero parameter) is an empty cell.
+
+    Parameters
+    ----------
+    rows : list of SensitivityRow
+        The table's rows.
     """
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")

@@ -209,6 +209,11 @@ def primitive_rh_margin(p: dict[str, float]) -> float:
     ``c0 = w d1``, ``c2 = S_f^2 + S_f ITxz / w``, ``d3 = (mT hT + S_t) S_f / w``), so RH
     has the sign of this margin at every speed. ``ITxz = sum m x h`` (plus the central
     products) is the "high-up mass in front of the steering axis" of section IV.
+
+    Parameters
+    ----------
+    p : dict of str to float
+        The benchmark parameters (SI) of a primitive bicycle.
     """
     a = assembly(p)
     return float(a["ITxz"] - p["w"] * (-a["mT"] * a["zT"] + a["SR"]))
@@ -281,6 +286,14 @@ def tilted_bar_wheel(eps: float = EPS_MASS, **bar: float) -> dict[str, float]:
     centre stays on the vertical steer axis), its front end ``tilt`` (rad) below
     horizontal: central inertia ``m L^2 / 12 (1 - e e^T) + m k^2`` with ``e = (cos tilt,
     0, sin tilt)`` (z down) and ``k = radius``. Defaults :data:`BAR`.
+
+    Parameters
+    ----------
+    eps : float
+        Mass (kg) of each massless body, as in :func:`isolated_wheel`.
+    **bar : float
+        Bar properties replacing :data:`BAR`: ``mass`` (kg), ``length`` (m), ``tilt`` (rad),
+        ``radius`` (m).
 
     Returns
     -------
@@ -392,7 +405,13 @@ GYRO_FREE_SPIN = 1e-12
 
 
 def benchmark_gyro_free(spin: float = GYRO_FREE_SPIN) -> dict[str, float]:
-    """The benchmark with both wheels' spin inertias ``spin`` (kg m^2); 0 is exact."""
+    """The benchmark with both wheels' spin inertias ``spin`` (kg m^2); 0 is exact.
+
+    Parameters
+    ----------
+    spin : float
+        Spin inertia ``I_yy`` of each wheel (kg m^2).
+    """
     return dict(BENCHMARK, IRyy=spin, IFyy=spin)
 
 
@@ -595,6 +614,11 @@ DESIGNS: dict[str, SpecialDesign] = {
 def design_text(name: str) -> str:
     """The file text of a design of :data:`DESIGNS` (not for the copied ones).
 
+    Parameters
+    ----------
+    name : str
+        The design's name (:data:`DESIGNS`).
+
     Raises
     ------
     ValueError
@@ -621,12 +645,24 @@ def design_text(name: str) -> str:
 
 
 def design_path(name: str) -> Path:
-    """Path of the packaged file ``designs/NAME.toml`` (``whipple.linear.data``)."""
+    """Path of the packaged file ``designs/NAME.toml`` (``whipple.linear.data``).
+
+    Parameters
+    ----------
+    name : str
+        The design's name (:data:`DESIGNS`).
+    """
     return Path(str(resources.files("whipple.linear").joinpath("data", "designs", f"{name}.toml")))
 
 
 def write_designs(folder: str | Path) -> list[Path]:
-    """Write the file of every built (not copied) design into ``folder``."""
+    """Write the file of every built (not copied) design into ``folder``.
+
+    Parameters
+    ----------
+    folder : str or Path
+        The output folder.
+    """
     out = []
     for name, d in DESIGNS.items():
         if d.copied:

@@ -266,7 +266,8 @@ def positive_roots(poly: np.ndarray, vmax: float = np.inf) -> np.ndarray:
     poly : ndarray, shape (n,)
         Ascending coefficients.
     vmax : float, optional
-        Upper limit (exclusive).
+        Upper limit (exclusive), in the unit of the polynomial's variable (m/s for the
+        stability polynomials in the speed).
 
     Returns
     -------

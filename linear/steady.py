@@ -58,12 +58,23 @@ def _p17(p: P17 | ParameterSet):
 
 
 def as_p17(p: P17 | ParameterSet) -> dict[str, float]:
-    """The 17 parameters (and ``g``) of a bicycle as a plain dict of floats."""
+    """The 17 parameters (and ``g``) of a bicycle as a plain dict of floats.
+
+    Parameters
+    ----------
+    p : Papadopoulos17 or ParameterSet
+        The bicycle.
+    """
     return {k: float(v) for k, v in _p17(p).items()}
 
 
 def assemblies(p: P17 | ParameterSet) -> dict[str, float]:
     """Per-assembly quantities derived from the 17 parameters (Fig. A1, A4, A7).
+
+    Parameters
+    ----------
+    p : Papadopoulos17 or ParameterSet
+        The bicycle.
 
     Returns
     -------
@@ -91,7 +102,15 @@ def assemblies(p: P17 | ParameterSet) -> dict[str, float]:
 
 def eigenvalues(p: P17 | ParameterSet, speed: float | np.ndarray) -> np.ndarray:
     """Eigenvalues (1/s) of the unforced lean and steer equations, shape ``(..., 4)``,
-    sorted by decreasing real part."""
+    sorted by decreasing real part.
+
+    Parameters
+    ----------
+    p : Papadopoulos17 or ParameterSet
+        The bicycle.
+    speed : float or ndarray
+        Forward speeds (m/s).
+    """
     m, c, k = appendix_a(_p17(p), np.asarray(speed, dtype=float))
     m = np.broadcast_to(m, k.shape)
     minv = np.linalg.inv(m)
@@ -257,6 +276,11 @@ def det_k_zero_speeds(p: P17 | ParameterSet) -> dict[str, object]:
     - S_t nu)``): a small but genuine ``e2`` (``benchmark_gyro_free``, ``e2 = -5.06e-10``)
     is kept and gives its zero, however far above
     :data:`linear.stability.PHYSICAL_SPEED_LIMIT` it lies.
+
+    Parameters
+    ----------
+    p : Papadopoulos17 or ParameterSet
+        The bicycle.
 
     Returns
     -------
@@ -711,6 +735,11 @@ def tricycle_ranges(p: P17 | ParameterSet) -> dict[str, object]:
     (``M_psipsi > 0``). Running backward (``V < 0``, the shopping cart of Appendix B)
     flips the sign of the damping only.
 
+    Parameters
+    ----------
+    p : Papadopoulos17 or ParameterSet
+        The bicycle.
+
     Returns
     -------
     dict
@@ -812,7 +841,17 @@ def smooth_ramp(t: np.ndarray, amplitude: float, rise: float) -> tuple[np.ndarra
 
 
 def sine_history(t: np.ndarray, amplitude: float, frequency: float) -> tuple[np.ndarray, ...]:
-    """``psi = A sin(2 pi f t)``: steer (rad), rate (rad/s) and acceleration (rad/s^2)."""
+    """``psi = A sin(2 pi f t)``: steer (rad), rate (rad/s) and acceleration (rad/s^2).
+
+    Parameters
+    ----------
+    t : ndarray
+        Times (s).
+    amplitude : float
+        Steer amplitude ``A`` (rad).
+    frequency : float
+        Frequency ``f`` (Hz).
+    """
     if not (np.isfinite(frequency) and frequency > 0):
         raise ValueError(f"steer-history: frequency must be positive, got {frequency!r} Hz")
     w = 2 * np.pi * frequency
@@ -826,6 +865,13 @@ def sine_history(t: np.ndarray, amplitude: float, frequency: float) -> tuple[np.
 
 def sampled_history(t: np.ndarray, psi: np.ndarray) -> tuple[np.ndarray, ...]:
     """Rates of a sampled steer history by a cubic spline (not-a-knot) through the samples.
+
+    Parameters
+    ----------
+    t : ndarray, shape (n,)
+        Sample times (s), increasing.
+    psi : ndarray, shape (n,)
+        Steer angle at those times (rad).
 
     Raises
     ------

@@ -52,6 +52,8 @@ def plot_steady_turning(
         From :func:`linear.steady.steady_turning`.
     capsize : sequence of float
         Speeds where ``det K = 0`` (m/s), drawn as dotted lines.
+    ax : matplotlib Axes, optional
+        Axes to draw on (default a new figure's).
     """
     ax = _ax(ax)
     ax.plot(speed, turning["torque_per_steer"], color="C0", label="det K / K_χχ (N m/rad)")
@@ -71,6 +73,8 @@ def plot_moment_response(resp, ax=None):
     Parameters
     ----------
     resp : linear.steady.MomentResponse
+    ax : matplotlib Axes, optional
+        Axes to draw on (default a new figure's).
     """
     ax = _ax(ax)
     h = resp.history
@@ -103,6 +107,8 @@ def plot_fixed_lines(
         From :func:`linear.disturbances.fixed_lines`.
     points : mapping, optional
         ``{"front": (y, z), "rear": (y, z)}`` force points (m).
+    ax : matplotlib Axes, optional
+        Axes to draw on (default a new figure's).
     """
     ax = _ax(ax)
     cw = lines["P_f"][0]
@@ -144,6 +150,8 @@ def plot_tricycle_roots(speed: np.ndarray, roots: np.ndarray, ax=None):
         m/s (negative for backward running).
     roots : ndarray of complex, shape (n, 2)
         1/s.
+    ax : matplotlib Axes, optional
+        Axes to draw on (default a new figure's).
     """
     ax = _ax(ax)
     order = np.argsort(speed)
@@ -162,7 +170,20 @@ def plot_tricycle_roots(speed: np.ndarray, roots: np.ndarray, ax=None):
 
 
 def plot_tricycle_torque(t: np.ndarray, psi: np.ndarray, moments: Mapping, ax=None):
-    """Steer history and the steer and supporting moments it needs (Appendix B)."""
+    """Steer history and the steer and supporting moments it needs (Appendix B).
+
+    Parameters
+    ----------
+    t : ndarray
+        Times (s).
+    psi : ndarray
+        Steer angle (rad) at those times.
+    moments : mapping
+        Steer and supporting moments (N m) by name, as :func:`linear.steady.tricycle_torque` gives
+        them.
+    ax : matplotlib Axes, optional
+        Axes to draw on (default a new figure's).
+    """
     ax = _ax(ax)
     ax.plot(t, moments["M_psi"], color="C0", label="M_ψ steer (N m)")
     ax.plot(t, moments["M_chi"], color="C1", label="M_χ support (N m)")
@@ -179,7 +200,19 @@ def plot_tricycle_torque(t: np.ndarray, psi: np.ndarray, moments: Mapping, ax=No
 
 
 def plot_side_forces(speed: np.ndarray, forces: Mapping[str, np.ndarray], steer: float, ax=None):
-    """Wheel side forces in a steady turn against speed (Appendix B)."""
+    """Wheel side forces in a steady turn against speed (Appendix B).
+
+    Parameters
+    ----------
+    speed : ndarray
+        Forward speeds (m/s).
+    forces : mapping of str to ndarray
+        Side forces (N) by name (``F_Xr``, ``F_Xf``, ``lateral_r``, ``lateral_f``, ``m_a``).
+    steer : float
+        Steer angle of the turn (rad), for the title.
+    ax : matplotlib Axes, optional
+        Axes to draw on (default a new figure's).
+    """
     ax = _ax(ax)
     ax.plot(speed, forces["F_Xr"], color="C0", label="F_Xr horizontal, rear")
     ax.plot(speed, forces["F_Xf"], color="C1", label="F_Xf horizontal, front")
@@ -195,7 +228,17 @@ def plot_side_forces(speed: np.ndarray, forces: Mapping[str, np.ndarray], steer:
 
 
 def plot_side_force_history(t: np.ndarray, forces: Mapping[str, np.ndarray], ax=None):
-    """Wheel side forces along a transient."""
+    """Wheel side forces along a transient.
+
+    Parameters
+    ----------
+    t : ndarray
+        Times (s).
+    forces : mapping of str to ndarray
+        Side forces (N) by name (``F_Xr``, ``F_Xf``, ...), as :mod:`linear.steady` gives them.
+    ax : matplotlib Axes, optional
+        Axes to draw on (default a new figure's).
+    """
     ax = _ax(ax)
     ax.plot(t, forces["F_Xr"], color="C0", label="F_Xr")
     ax.plot(t, forces["F_Xf"], color="C1", label="F_Xf")
@@ -219,6 +262,8 @@ def plot_lean_steer_gains(speed: np.ndarray, gains: Sequence, gain: float | None
         From :func:`linear.disturbances.lean_steer_gains`.
     gain : float, optional
         The chosen gain, drawn as a line.
+    ax : matplotlib Axes, optional
+        Axes to draw on (default a new figure's).
     """
     ax = _ax(ax)
     finite = [x for g in gains for iv in g for x in iv if np.isfinite(x)]

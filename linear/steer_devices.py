@@ -105,7 +105,13 @@ _NONE = SteerDevices()
 
 
 def device_matrices(devices: SteerDevices) -> tuple[np.ndarray, np.ndarray]:
-    """``Kd = diag(0, K)`` (N m/rad) and ``Cd = diag(0, C)`` (N m s/rad), Meijaard order."""
+    """``Kd = diag(0, K)`` (N m/rad) and ``Cd = diag(0, C)`` (N m s/rad), Meijaard order.
+
+    Parameters
+    ----------
+    devices : SteerDevices
+        The steer spring (N m/rad) and damper (N m s/rad).
+    """
     return np.diag([0.0, devices.spring]), np.diag([0.0, devices.damper])
 
 
@@ -131,6 +137,11 @@ def spring_for_zero_e0(p: Params) -> float | np.ndarray:
 
     A stiffer centring spring makes ``E(0) < 0``; with ``e2 <= 0`` (a standard bicycle)
     ``E < 0`` then holds at every speed and the bicycle is nowhere self-stable.
+
+    Parameters
+    ----------
+    p : ParameterSet or mapping
+        The bicycle.
     """
     m = canonical(p)
     c = coefficients(m)
@@ -173,6 +184,15 @@ def eigenvalues(p: Params, speeds: float | np.ndarray, devices: SteerDevices = _
     The roots of the device quartic, by :func:`linear.eigen.eigenvalues` (closed form,
     polished, the same column rules).
 
+    Parameters
+    ----------
+    p : ParameterSet or mapping
+        The bicycle.
+    speeds : float or ndarray
+        Forward speeds (m/s).
+    devices : SteerDevices
+        The steer spring (N m/rad) and damper (N m s/rad).
+
     Returns
     -------
     ndarray of complex, shape (n_speeds, 4)
@@ -186,6 +206,17 @@ def eigenvectors(
     """State eigenvectors with the devices, normalised as :func:`linear.eigen.eigenvectors`.
 
     Null vectors of ``P(s) = M s^2 + (v C1 + Cd) s + g K0 + v^2 K2 + Kd``.
+
+    Parameters
+    ----------
+    p : ParameterSet or mapping
+        The bicycle.
+    speeds : ndarray
+        Forward speeds (m/s).
+    lam : ndarray of complex
+        Eigenvalues (1/s) at those speeds, from :func:`eigenvalues`.
+    devices : SteerDevices
+        The steer spring (N m/rad) and damper (N m s/rad).
 
     Returns
     -------
@@ -201,7 +232,17 @@ def eigenvectors(
 
 
 def eigen(p: Params, speeds: float | np.ndarray, devices: SteerDevices = _NONE) -> Eigen:
-    """Eigenvalues and eigenvectors with the devices (as :func:`linear.eigen.eigen`)."""
+    """Eigenvalues and eigenvectors with the devices (as :func:`linear.eigen.eigen`).
+
+    Parameters
+    ----------
+    p : ParameterSet or mapping
+        The bicycle.
+    speeds : float or ndarray
+        Forward speeds (m/s).
+    devices : SteerDevices
+        The steer spring (N m/rad) and damper (N m s/rad).
+    """
     v = np.atleast_1d(np.asarray(speeds, dtype=float))
     lam = eigenvalues(p, v, devices)
     nreal = np.sum(lam.imag == 0, axis=-1)

@@ -221,6 +221,13 @@ def covariance_of(
     ``covariance`` if given, else the bicycle's own (``MeasuredBicycle``), else the
     diagonal of its squared standard uncertainties (independent errors).
 
+    Parameters
+    ----------
+    bike : ParameterSet or MeasuredBicycle
+        The bicycle.
+    covariance : ndarray, shape (26, 26), optional
+        Covariance of the parameters' errors (SI units squared).
+
     Raises
     ------
     ValueError

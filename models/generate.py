@@ -36,7 +36,13 @@ def expected() -> dict[Path, str]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Write (or with ``--check`` compare) the generated files; return the exit status."""
+    """Write (or with ``--check`` compare) the generated files; return the exit status.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Command-line arguments (default sys.argv[1:]).
+    """
     ap = argparse.ArgumentParser(prog="python -m whipple.models.generate", description=__doc__)
     ap.add_argument("--check", action="store_true", help="only check that files are current")
     args = ap.parse_args(argv)

@@ -352,5 +352,15 @@ def build_from_xml(p: ParameterSet, xml: str, profile: str | Profile = "accurate
 def build_model(
     p: ParameterSet, profile: str | Profile = "accurate", *, warn: bool = True
 ) -> mujoco.MjModel:
-    """Build and compile the model (see :func:`build`)."""
+    """Build and compile the model (see :func:`build`).
+
+    Parameters
+    ----------
+    p : ParameterSet
+        The bicycle.
+    profile : str or Profile
+        Numerical settings (:data:`models.profiles.PROFILES`).
+    warn : bool
+        Warn if inertias had to be adjusted for MuJoCo.
+    """
     return build(p, profile, warn=warn).model

@@ -88,7 +88,13 @@ class Profile:
         return asdict(self)
 
     def with_(self, **changes: object) -> Profile:
-        """Return a copy with some settings changed (``name`` gets a ``*`` suffix)."""
+        """Return a copy with some settings changed (``name`` gets a ``*`` suffix).
+
+        Parameters
+        ----------
+        **changes
+            New values of the profile's fields (their units: s, m, ...).
+        """
         if "name" not in changes:
             changes["name"] = self.name if self.name.endswith("*") else self.name + "*"
         return replace(self, **changes)
@@ -146,6 +152,11 @@ PROFILES: dict[str, Profile] = {
 
 def get_profile(profile: str | Profile) -> Profile:
     """Return a built-in profile by name, or check and return a given one.
+
+    Parameters
+    ----------
+    profile : str or Profile
+        A name of :data:`PROFILES`, or a profile.
 
     Raises
     ------

@@ -97,7 +97,13 @@ def jacobian(p: ParameterSet | Whipple, speed: float) -> np.ndarray:
 
 
 def canonical_matrices(p: ParameterSet | Whipple) -> LinearisedMatrices:
-    """M, C1, K0, K2 of the exact model's linearisation (see the module docstring)."""
+    """M, C1, K0, K2 of the exact model's linearisation (see the module docstring).
+
+    Parameters
+    ----------
+    p : ParameterSet or Whipple
+        The bicycle.
+    """
     model = _model(p)
     j0 = jacobian(model, 0.0)
     j1 = jacobian(model, 1.0)

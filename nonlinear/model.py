@@ -468,7 +468,13 @@ class Whipple:
         return 0.5 * (a + b)
 
     def rates(self, y: Any) -> tuple:
-        """All eight coordinate rates of a state (x', y' in m/s; the others rad/s)."""
+        """All eight coordinate rates of a state (x', y' in m/s; the others rad/s).
+
+        Parameters
+        ----------
+        y : sequence of 11 floats, complex numbers or ndarrays
+            State, ordered as :data:`STATE_NAMES` (m, rad, m/s, rad/s).
+        """
         ns = _ns(*y)
         g = self._geometry(y[YAW], y[ROLL], y[PITCH], y[STEER], ns)
         cols_d, cols_i = self._columns(g)
@@ -573,6 +579,13 @@ class Whipple:
     def accelerations(self, y: Any, lean_torque: Any = 0.0, steer_torque: Any = 0.0):
         """Coordinate rates and accelerations of all eight coordinates.
 
+        Parameters
+        ----------
+        y : sequence of 11 floats, complex numbers or ndarrays
+            State, ordered as :data:`STATE_NAMES` (m, rad, m/s, rad/s).
+        lean_torque, steer_torque : float, complex or ndarray
+            Torques ``T_phi`` and ``T_delta`` (N m), as in :meth:`derivative`.
+
         Returns
         -------
         qd, qdd : tuple of 8
@@ -586,6 +599,13 @@ class Whipple:
         self, y: Any, lean_torque: Any = 0.0, steer_torque: Any = 0.0
     ) -> dict[str, Vec]:
         """Accelerations (m/s^2) of the four mass centres (world axes).
+
+        Parameters
+        ----------
+        y : sequence of 11 floats, complex numbers or ndarrays
+            State, ordered as :data:`STATE_NAMES` (m, rad, m/s, rad/s).
+        lean_torque, steer_torque : float, complex or ndarray
+            Torques ``T_phi`` and ``T_delta`` (N m), as in :meth:`derivative`.
 
         Returns
         -------
@@ -604,6 +624,11 @@ class Whipple:
 
     def points(self, y: Any) -> dict[str, Vec]:
         """World positions (m) of the mass centres, wheel centres and contact points.
+
+        Parameters
+        ----------
+        y : sequence of 11 floats, complex numbers or ndarrays
+            State, ordered as :data:`STATE_NAMES` (m, rad, m/s, rad/s).
 
         Returns
         -------
@@ -626,7 +651,13 @@ class Whipple:
         }
 
     def energy(self, y: Any) -> Any:
-        """Total mechanical energy (J): kinetic plus gravitational, zero at ground level."""
+        """Total mechanical energy (J): kinetic plus gravitational, zero at ground level.
+
+        Parameters
+        ----------
+        y : sequence of 11 floats, complex numbers or ndarrays
+            State, ordered as :data:`STATE_NAMES` (m, rad, m/s, rad/s).
+        """
         ns = _ns(*y)
         g = self._geometry(y[YAW], y[ROLL], y[PITCH], y[STEER], ns)
         kin = self._velocities(g, self.rates(y))
@@ -642,7 +673,13 @@ class Whipple:
         return e
 
     def front_contact_velocity(self, y: Any) -> Vec:
-        """Velocity (m/s) of the front wheel's material point at the contact: zero."""
+        """Velocity (m/s) of the front wheel's material point at the contact: zero.
+
+        Parameters
+        ----------
+        y : sequence of 11 floats, complex numbers or ndarrays
+            State, ordered as :data:`STATE_NAMES` (m, rad, m/s, rad/s).
+        """
         ns = _ns(*y)
         g = self._geometry(y[YAW], y[ROLL], y[PITCH], y[STEER], ns)
         kin = self._velocities(g, self.rates(y))
@@ -710,6 +747,11 @@ class Whipple:
         |c|)`` of its columns ``a, b, c``: 1 for orthogonal columns, 0 where the rates are
         undetermined (e.g. the front wheel turned across the rear frame, steer near
         +-90 degrees, where the yaw rate grows without bound).
+
+        Parameters
+        ----------
+        y : sequence of 11 floats, complex numbers or ndarrays
+            State, ordered as :data:`STATE_NAMES` (m, rad, m/s, rad/s).
         """
         ns = _ns(*y[:6])
         g = self._geometry(y[YAW], y[ROLL], y[PITCH], y[STEER], ns)
@@ -723,7 +765,13 @@ class Whipple:
         return -self.rR * (qd[PITCH] + qd[THR])
 
     def speed(self, y: Any) -> Any:
-        """Forward speed (m/s) of the rear contact point, ``-rR (theta_B' + theta_R')``."""
+        """Forward speed (m/s) of the rear contact point, ``-rR (theta_B' + theta_R')``.
+
+        Parameters
+        ----------
+        y : sequence of 11 floats, complex numbers or ndarrays
+            State, ordered as :data:`STATE_NAMES` (m, rad, m/s, rad/s).
+        """
         return self._speed(y)
 
 

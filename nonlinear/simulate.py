@@ -86,6 +86,13 @@ class SolverError(RuntimeError):
 class SingularConfiguration(SolverError):
     """The motion reached a configuration where the contact constraints are singular.
 
+    Parameters
+    ----------
+    message : str
+        What happened, where.
+    rollout : ExactRollout
+        The records up to the singular configuration.
+
     Attributes
     ----------
     rollout : ExactRollout

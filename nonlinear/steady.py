@@ -131,6 +131,13 @@ def linear_limit(p: ParameterSet, speed: float) -> dict[str, float]:
     and ``T_delta / delta = K_22 - K_21 K_12 / K_11``, which is
     :func:`whipple.linear.steady.steady_turn_torque` with its steer-left sign undone.
 
+    Parameters
+    ----------
+    p : ParameterSet
+        The bicycle.
+    speed : float
+        Forward speed (m/s).
+
     Returns
     -------
     dict of str to float

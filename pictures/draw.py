@@ -44,7 +44,15 @@ def _values(p: Params) -> dict[str, float]:
 
 
 def pose_colours(n: int, cmap: str = "viridis") -> list:
-    """``n`` colours for successive poses (dark first)."""
+    """``n`` colours for successive poses (dark first).
+
+    Parameters
+    ----------
+    n : int
+        Number of poses.
+    cmap : str
+        Matplotlib colour map.
+    """
     import matplotlib
 
     cm = matplotlib.colormaps[cmap]
@@ -139,6 +147,13 @@ def draw_phasors(ax, shape: ModeShape):
 
     The vector is normalised as in :mod:`pictures.modeshapes` (unit norm, ``phi0`` real);
     the angle between the arrows is the phase of the steer relative to the lean.
+
+    Parameters
+    ----------
+    ax : matplotlib Axes
+        Axes to draw on.
+    shape : ModeShape
+        The mode shape.
 
     Returns
     -------
@@ -298,6 +313,17 @@ def draw_shape_phase(ax, curves: dict, marks: Sequence[float] = (), breaks: Sequ
     the phase wraps between +180 and -180 deg (the same angle: no jump) and at the
     mode-name switches ``breaks`` (open marker, as in :func:`draw_shape_ratio`).
 
+    Parameters
+    ----------
+    ax : matplotlib Axes
+        Axes to draw on.
+    curves : dict
+        From :func:`pictures.modeshapes.shape_curves`.
+    marks : sequence of float
+        Speeds (m/s) to mark with faint vertical lines.
+    breaks : sequence of float
+        Speeds (m/s) where the number of real roots changes (the weave line is broken there).
+
     Returns
     -------
     matplotlib.axes.Axes
@@ -328,6 +354,15 @@ def draw_shape_phase(ax, curves: dict, marks: Sequence[float] = (), breaks: Sequ
 
 def draw_image(ax, image: np.ndarray, title: str | None = None):
     """Show a rendered frame without axes.
+
+    Parameters
+    ----------
+    ax : matplotlib Axes
+        Axes to draw on.
+    image : ndarray, shape (height, width, 3)
+        The frame.
+    title : str, optional
+        Its title.
 
     Returns
     -------

@@ -47,6 +47,17 @@ def figure_modeshapes(p, speed: float, modes: Sequence[str] = MODES, n_poses: in
     Columns: eigenvector phasors, rear view (lean), top view (steer), lean and steer
     over one period (or time constant). Poses are coloured dark to light in phase order.
 
+    Parameters
+    ----------
+    p : ParameterSet
+        The bicycle.
+    speed : float
+        Forward speed (m/s).
+    modes : sequence of str
+        Modes, one row each.
+    n_poses : int
+        Poses drawn per mode.
+
     Returns
     -------
     matplotlib.figure.Figure
@@ -95,6 +106,15 @@ def figure_shape_curves(p, speeds: np.ndarray, marks: Sequence[float] = ()):
     The weave curves are broken, with an open marker, where the number of real roots
     changes (:func:`linear.plotting.real_root_breaks`: the bifurcation), since below it
     "weave" names one of two real roots; the phase line is broken where it wraps.
+
+    Parameters
+    ----------
+    p : ParameterSet
+        The bicycle.
+    speeds : ndarray
+        Forward speeds (m/s).
+    marks : sequence of float
+        Speeds (m/s) to mark with faint vertical lines.
 
     Returns
     -------
@@ -191,6 +211,17 @@ def figure_stills(p, speed: float, rows: list[dict]):
 
 def figure_contact_sheet(p, cells: dict[tuple[float, str], np.ndarray], speeds, modes):
     """One still per speed (rows) and mode (columns), each titled with its eigenvalue.
+
+    Parameters
+    ----------
+    p : ParameterSet
+        The bicycle.
+    cells : dict of (float, str) to ndarray
+        The still of each (speed in m/s, mode).
+    speeds : sequence of float
+        Speeds of the rows (m/s).
+    modes : sequence of str
+        Modes of the columns.
 
     Returns
     -------

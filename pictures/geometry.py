@@ -110,6 +110,11 @@ def body_ellipses(p: Params) -> list[BodyEllipse]:
     A body of zero mass (the front frame and wheels of the skate bicycle, Papadopoulos
     1987 Fig. 3a) has no mass centre (its benchmark coordinates are placeholders), so it
     is left out of the list: neither its mass centre nor an ellipse is drawn.
+
+    Parameters
+    ----------
+    p : ParameterSet or mapping
+        The bicycle.
     """
     q = _values(p)
     out = []

@@ -199,7 +199,17 @@ def mode_shapes(
 
 
 def mode_shape(p: Params, speed: float, mode: str) -> ModeShape:
-    """Mode shape of one mode at one speed (see :func:`mode_shapes`)."""
+    """Mode shape of one mode at one speed (see :func:`mode_shapes`).
+
+    Parameters
+    ----------
+    p : ParameterSet or mapping
+        The bicycle.
+    speed : float
+        Forward speed (m/s).
+    mode : str
+        weave, capsize or castor.
+    """
     return mode_shapes(p, float(speed), (mode,))[0][0]
 
 
@@ -415,6 +425,13 @@ def front_contact(p: Params, motion: Eigenmotion) -> tuple[np.ndarray, np.ndarra
     ``x_F = x + w``, ``y_F = y + w psi - c cos(lambda) delta``: the first-order lateral
     position of the front contact (lean moves the front hub and the contact below it by
     the same amount).
+
+    Parameters
+    ----------
+    p : ParameterSet or mapping
+        The bicycle.
+    motion : Eigenmotion
+        The linear eigenmotion.
     """
     q = _values(p)
     xf = motion.x + q["w"]

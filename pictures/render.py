@@ -401,6 +401,15 @@ class OffscreenRenderer:
     def segment(self, qpos: np.ndarray, lookat: np.ndarray, view: View = View()) -> np.ndarray:
         """Model geom id seen at each pixel (-1 for none), without overlays.
 
+        Parameters
+        ----------
+        qpos : ndarray
+            The model's positions to draw.
+        lookat : ndarray, shape (3,)
+            Point the camera looks at (m).
+        view : View
+            The camera's distance, angles and offsets.
+
         Returns
         -------
         ndarray, shape (height, width), int
@@ -429,6 +438,11 @@ class OffscreenRenderer:
 
 def check_gl(width: int = 32, height: int = 32) -> str:
     """Make (and free) a GL context; return the backend name.
+
+    Parameters
+    ----------
+    width, height : int
+        Size of the test context (pixels).
 
     Raises
     ------
@@ -526,6 +540,11 @@ def render_mjcf(p: ParameterSet) -> str:
     :func:`build_render_model`). Bodies,
     joints, inertias and the tyre geoms are unchanged, so :mod:`sim.kinematics` reads the
     same geometry from it.
+
+    Parameters
+    ----------
+    p : ParameterSet
+        The bicycle.
     """
     import xml.etree.ElementTree as ET
 
@@ -604,6 +623,11 @@ def render_mjcf(p: ParameterSet) -> str:
 def build_render_model(p: ParameterSet):
     """The render copy of the MuJoCo model (:func:`render_mjcf`), compiled.
 
+    Parameters
+    ----------
+    p : ParameterSet
+        The bicycle.
+
     Raises
     ------
     RenderUnavailableError
@@ -619,7 +643,15 @@ def build_render_model(p: ParameterSet):
 
 
 def bicycle_mask(model, seg: np.ndarray) -> np.ndarray:
-    """Pixels of a segmentation (:meth:`OffscreenRenderer.segment`) showing the bicycle."""
+    """Pixels of a segmentation (:meth:`OffscreenRenderer.segment`) showing the bicycle.
+
+    Parameters
+    ----------
+    model : mujoco.MjModel
+        The render model.
+    seg : ndarray
+        Geom id at each pixel, from :meth:`OffscreenRenderer.segment`.
+    """
     body = np.append(np.asarray(model.geom_bodyid), 0)
     return body[np.where(seg >= 0, seg, model.ngeom)] > 0
 
@@ -705,6 +737,13 @@ def eigenmotion_qpos(model, motion: Eigenmotion, pitch: bool = True) -> np.ndarr
 def follow_lookat(motion: Eigenmotion, view: View = View()) -> np.ndarray:
     """Camera look-at points moving forward at the constant speed ``v`` (m, MuJoCo axes).
 
+    Parameters
+    ----------
+    motion : Eigenmotion
+        The linear eigenmotion.
+    view : View
+        The camera's distance, angles and offsets (m, deg).
+
     Returns
     -------
     ndarray, shape (n, 3)
@@ -784,6 +823,19 @@ def carried_forward(model, motion: Eigenmotion, qpos: np.ndarray, index, k: int)
     They are the poses seen from a frame that moves straight ahead with the bicycle's
     speed (the strobe): what stays is the eigenmotion itself, the lean, steer, yaw and
     sideways drift.
+
+    Parameters
+    ----------
+    model : mujoco.MjModel
+        The render model.
+    motion : Eigenmotion
+        The linear eigenmotion.
+    qpos : ndarray, shape (n, nq)
+        Its configurations.
+    index : sequence of int
+        The samples to move.
+    k : int
+        The sample of the frame drawn.
     """
     mj = _mujoco()
     f = int(model.jnt_qposadr[mj.mj_name2id(model, mj.mjtObj.mjOBJ_JOINT, "rear_frame")])
@@ -802,6 +854,15 @@ def strobe_indices(n: int, k: int, count: int = len(STROBE_ALPHA)) -> list[int]:
     early poses of a decaying mode, the small early poses of a growing one; the spacing
     ``k / 5`` does not divide a weave clip's two periods, so the poses fall at different
     phases of the swing.
+
+    Parameters
+    ----------
+    n : int
+        Number of samples of the clip.
+    k : int
+        The frame drawn.
+    count : int
+        Number of strobe poses.
     """
     if k <= 0 or count <= 0:
         return []
@@ -896,7 +957,15 @@ def render_eigenmotion(
 
 
 def sample_frames(n: int, count: int) -> list[int]:
-    """``count`` indices spread evenly over ``0 .. n-1`` (first and last included)."""
+    """``count`` indices spread evenly over ``0 .. n-1`` (first and last included).
+
+    Parameters
+    ----------
+    n : int
+        Number of samples.
+    count : int
+        Number of indices wanted.
+    """
     if count <= 1:
         return [0]
     return sorted({round(i * (n - 1) / (count - 1)) for i in range(count)})
@@ -907,6 +976,11 @@ def pitch_of(qpos: np.ndarray) -> np.ndarray:
 
     From the third row ``(-cos(roll) sin(pitch), sin(roll), cos(roll) cos(pitch))`` of
     ``Rz Rx Ry``. Assumes the free joint's quaternion at ``qpos[:, 3:7]``.
+
+    Parameters
+    ----------
+    qpos : ndarray, shape (n, nq)
+        Configurations.
     """
     from whipple.sim.kinematics import quat_to_mat
 

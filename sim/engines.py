@@ -77,7 +77,25 @@ class Engine(Protocol):
         duration: float,
         perturbation: Perturbation | None = None,
         **kwargs: Any,
-    ) -> Trace: ...
+    ) -> Trace:
+        """Run from upright at ``speed`` with a perturbation.
+
+        Parameters
+        ----------
+        speed : float
+            Initial forward speed (m/s).
+        duration : float
+            Simulated time (s).
+        perturbation : Perturbation, optional
+            Start deviation; ``None`` is exactly upright.
+        **kwargs
+            Engine options (``record_rate`` in Hz, ``fall_angle`` in rad, ...).
+
+        Returns
+        -------
+        Trace
+        """
+        ...
 
 
 def wheel_angles(sim, qpos: np.ndarray) -> dict[str, np.ndarray]:
@@ -134,7 +152,20 @@ class MujocoEngine:
         perturbation: Perturbation | None = None,
         **kwargs: Any,
     ) -> Trace:
-        """One rollout (keywords of :meth:`whipple.sim.rollout.Simulator.run`)."""
+        """One rollout (keywords of :meth:`whipple.sim.rollout.Simulator.run`).
+
+        Parameters
+        ----------
+        speed : float
+            Initial rolling speed (m/s).
+        duration : float
+            Simulated time (s), a whole number of time steps.
+        perturbation : Perturbation, optional
+            Start deviation; ``None`` is exactly upright.
+        **kwargs
+            Keywords of :meth:`whipple.sim.rollout.Simulator.run` (``record_rate`` in Hz,
+            ``steer_torque`` in N m, ...).
+        """
         return self.simulator.run(speed, duration, perturbation, **kwargs)
 
 
@@ -175,6 +206,25 @@ class ExactEngine:
 
         ``control_rate`` and ``block_duration`` of the MuJoCo engine are not used (the
         torque is a function of time, evaluated by the integrator); others are refused.
+
+        Parameters
+        ----------
+        speed : float
+            Initial rolling speed (m/s).
+        duration : float
+            Simulated time (s).
+        perturbation : Perturbation, optional
+            Start deviation; ``None`` is exactly upright.
+        record_rate : float
+            Records per second (Hz).
+        fall_angle : float, optional
+            Fall lean (rad); default that of :mod:`whipple.nonlinear.simulate`.
+        steer_torque : callable or float, optional
+            Steer torque (N m), constant or a function of time (s).
+        on_singular : str
+            What to do where the equations become singular (as :func:`whipple.nonlinear.simulate`).
+        **kwargs
+            Further keywords of :func:`whipple.nonlinear.simulate`.
         """
         from whipple.nonlinear import simulate
         from whipple.nonlinear.simulate import DEFAULT_FALL_ANGLE
@@ -214,6 +264,11 @@ class ExactEngine:
         velocity about its axle, ``-rR (pitch' + theta_R' + yaw' sin(roll))``; the exact
         model's is the rear contact's forward speed ``-rR (pitch' + theta_R')``. The
         latter is kept as ``contact_speed`` (m/s).
+
+        Parameters
+        ----------
+        traces : dict of str to ndarray
+            The run's traces; ``speed`` (m/s) is replaced.
         """
         if "contact_speed" in traces:
             return
@@ -227,6 +282,13 @@ class ExactEngine:
 
         They differ only when the start leans and turns; the yaw rate is linear in the
         speeds, so two consistent states give the answer exactly.
+
+        Parameters
+        ----------
+        speed : float
+            Rolling speed of the start (m/s).
+        pert : Perturbation
+            The start deviation.
         """
         if pert.roll == 0.0:
             return float(speed)
@@ -245,6 +307,17 @@ class ExactEngine:
 def make_engine(name: str, p: ParameterSet, *, profile: str | Profile = "fast", **kwargs) -> Engine:
     """The engine called ``name`` (``"mujoco"`` in ``profile``, or ``"exact"``).
 
+    Parameters
+    ----------
+    name : str
+        ``"mujoco"`` or ``"exact"`` (:data:`ENGINES`).
+    p : ParameterSet
+        The bicycle.
+    profile : str or Profile
+        MuJoCo's numerical settings (not used by ``"exact"``).
+    **kwargs
+        Options of the engine's constructor.
+
     Raises
     ------
     ValueError
@@ -258,7 +331,13 @@ def make_engine(name: str, p: ParameterSet, *, profile: str | Profile = "fast", 
 
 
 def exact_metadata(engine: ExactEngine) -> dict:
-    """``run`` metadata of an exact-model log (the keys the MuJoCo logs carry)."""
+    """``run`` metadata of an exact-model log (the keys the MuJoCo logs carry).
+
+    Parameters
+    ----------
+    engine : ExactEngine
+        The engine of the run.
+    """
     from .provenance import git_revision
 
     p = engine.params

@@ -186,6 +186,10 @@ class Executor:
         ----------
         on_done : callable, optional
             Called with no argument after each task finishes (a progress bar).
+        fn : callable
+            A module-level function (picklable) of one argument.
+        items : iterable
+            Its arguments (picklable).
 
         Raises
         ------

@@ -94,6 +94,22 @@ class BikeGeometry:
     (from the rear wheel centre) and front frame (from the front wheel centre);
     ``head_top``/``head_low``: ends of the drawn fork (front frame) and frame tube (rear
     frame).
+
+    Attributes
+    ----------
+    rR, rF : float
+        Rear and front wheel radii (m).
+    front_pos : ndarray, shape (3,)
+        Front wheel centre minus rear wheel centre, upright (m).
+    anchor : ndarray, shape (3,)
+        Point of the steer axis nearest the front wheel centre, relative to it (m).
+    axis : ndarray, shape (3,)
+        Unit steer axis, pointing down.
+    b_com, h_com : ndarray, shape (3,)
+        Mass centres of the rear frame (from the rear wheel centre) and of the front frame (from the
+        front wheel centre) (m).
+    head_top, head_low : ndarray, shape (3,)
+        Ends of the drawn fork and frame tube (m).
     """
 
     rR: float
@@ -108,7 +124,13 @@ class BikeGeometry:
 
     @classmethod
     def from_values(cls, q: Mapping[str, float]) -> BikeGeometry:
-        """From a parameter mapping (``w``, ``c``, ``lambda``, ``rR``, ``rF``, ``xB``...)."""
+        """From a parameter mapping (``w``, ``c``, ``lambda``, ``rR``, ``rF``, ``xB``...).
+
+        Parameters
+        ----------
+        q : mapping of str to float
+            Benchmark parameters (SI).
+        """
         w, c, lam, rR, rF = (float(q[k]) for k in ("w", "c", "lambda", "rR", "rF"))
         rear_centre = _mj([0.0, 0.0, -rR])
         front_centre = _mj([w, 0.0, -rF])
@@ -168,7 +190,15 @@ _EX, _EY, _EZ = np.eye(3)
 
 
 def poses(g: BikeGeometry, traces: Mapping[str, np.ndarray]) -> dict[str, tuple]:
-    """World poses ``(position (N, 3), quaternion (N, 4))`` of :data:`FRAMES` per record."""
+    """World poses ``(position (N, 3), quaternion (N, 4))`` of :data:`FRAMES` per record.
+
+    Parameters
+    ----------
+    g : BikeGeometry
+        The bicycle's drawing geometry.
+    traces : mapping of str to ndarray
+        The run's traces (units in :data:`sim.rollout.TRACE_UNITS`).
+    """
     roll = np.asarray(traces["roll"], dtype=float)
     yaw_mj = -np.asarray(traces["yaw"], dtype=float)
     q_yr = _q_mul(_q_axis(_EZ, yaw_mj), _q_axis(_EX, roll))
@@ -191,7 +221,15 @@ def poses(g: BikeGeometry, traces: Mapping[str, np.ndarray]) -> dict[str, tuple]
 
 
 def contact_paths(g: BikeGeometry, pose: Mapping[str, tuple]) -> tuple[np.ndarray, np.ndarray]:
-    """Knife-edge contact points (N, 3) of the rear and front wheels in ``world``."""
+    """Knife-edge contact points (N, 3) of the rear and front wheels in ``world``.
+
+    Parameters
+    ----------
+    g : BikeGeometry
+        The bicycle's drawing geometry.
+    pose : mapping of str to tuple
+        World poses from :func:`poses`.
+    """
     out = []
     for frame, radius in (("rear_frame", g.rR), ("front_frame", g.rF)):
         centre, q = pose[frame]
@@ -241,6 +279,13 @@ def transforms_payloads(pose: Mapping[str, tuple], traces: Mapping[str, np.ndarr
     the wheels relative to their frames (the wheel angle about the axle). Numbers to 9
     significant digits (``%.9g``: 0.1 um at 1 km; three times faster to format than the
     17 digits of ``/sim/state``, which stays exact).
+
+    Parameters
+    ----------
+    pose : mapping of str to tuple
+        World poses from :func:`poses`.
+    traces : mapping of str to ndarray
+        The run's traces (units in :data:`sim.rollout.TRACE_UNITS`).
     """
     half_r = -0.5 * np.asarray(traces["rear_wheel"], dtype=float)
     half_f = -0.5 * np.asarray(traces["front_wheel"], dtype=float)
@@ -305,7 +350,13 @@ _WHEEL_Q = (-np.sqrt(0.5), 0.0, 0.0, np.sqrt(0.5))
 
 
 def scene_bodies(g: BikeGeometry) -> bytes:
-    """``foxglove.SceneUpdate``: the four bodies, each attached to its frame."""
+    """``foxglove.SceneUpdate``: the four bodies, each attached to its frame.
+
+    Parameters
+    ----------
+    g : BikeGeometry
+        The bicycle's drawing geometry.
+    """
     tyre = _color(0.15, 0.15, 0.15, 0.9)
     frame = _color(0.8, 0.3, 0.2)
     fork = _color(0.2, 0.4, 0.8)
@@ -370,6 +421,20 @@ def linear_ghost(
     repeated) from ``[roll, steer, roll_rate, steer_rate, yaw, y]`` of ``start``, with
     ``x = x0 + v t``. Returns the contact path and the point ``1 m`` up the leaning
     rear frame above it, both ``(n, 3)``.
+
+    Parameters
+    ----------
+    values : mapping of str to float
+        Benchmark parameters (SI).
+    speed : float
+        Forward speed (m/s).
+    start : mapping of str to float
+        Start state: ``roll``, ``steer`` (rad), ``roll_rate``, ``steer_rate`` (rad/s), ``yaw``
+        (rad), ``y`` (m).
+    duration : float
+        Time span (s).
+    n : int
+        Number of points.
     """
     from scipy.linalg import expm
 
@@ -393,7 +458,15 @@ def linear_ghost(
 
 
 def scene_ghost(path: np.ndarray, lean: np.ndarray) -> bytes:
-    """``foxglove.SceneUpdate``: the linear prediction's path and lean marker, in world."""
+    """``foxglove.SceneUpdate``: the linear prediction's path and lean marker, in world.
+
+    Parameters
+    ----------
+    path : ndarray, shape (n, 3)
+        Rear contact path of the linear model (m, world).
+    lean : ndarray, shape (n, 3)
+        The point 1 m up the leaning rear frame above it (m, world).
+    """
     ghost = _color(0.3, 0.8, 0.3, 0.8)
     e = _entity(
         WORLD, "linear_ghost",
@@ -406,7 +479,17 @@ def scene_ghost(path: np.ndarray, lean: np.ndarray) -> bytes:
 
 
 def scene_paths(rear: np.ndarray, front: np.ndarray, block: int, step: int = 1) -> bytes:
-    """``foxglove.SceneUpdate``: one block's contact path segments (world, ids per block)."""
+    """``foxglove.SceneUpdate``: one block's contact path segments (world, ids per block).
+
+    Parameters
+    ----------
+    rear, front : ndarray, shape (n, 3)
+        Rear and front contact points of the block (m, world).
+    block : int
+        Block number (for the entity ids).
+    step : int
+        Keep every ``step``-th point (and the last).
+    """
     sel = np.unique(np.r_[np.arange(0, len(rear), step), len(rear) - 1])
     entities = [
         _entity(WORLD, f"{name}_path/{block}", lines=[_line(pts[sel], color, 0.015)])

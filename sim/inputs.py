@@ -56,7 +56,13 @@ class TorquePulse:
 
 
 def describe_input(fn) -> dict | str | None:
-    """Metadata description of an input function (``None`` for no input)."""
+    """Metadata description of an input function (``None`` for no input).
+
+    Parameters
+    ----------
+    fn : callable or None
+        The input function (:mod:`sim.inputs`).
+    """
     if fn is None:
         return None
     as_dict = getattr(fn, "as_dict", None)
@@ -67,6 +73,13 @@ def describe_input(fn) -> dict | str | None:
 
 def sample_input(fn, times: np.ndarray) -> np.ndarray:
     """``fn`` at each of ``times`` (s), vectorised where ``fn`` allows it.
+
+    Parameters
+    ----------
+    fn : callable
+        The input function, of time (s).
+    times : ndarray
+        Times (s).
 
     Raises
     ------

@@ -57,7 +57,15 @@ def quat_to_mat(quat: np.ndarray) -> np.ndarray:
 
 
 def axis_angle_mat(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
-    """Rotation matrices about a fixed unit ``axis`` (3,) by ``angle`` (N,) rad (Rodrigues)."""
+    """Rotation matrices about a fixed unit ``axis`` (3,) by ``angle`` (N,) rad (Rodrigues).
+
+    Parameters
+    ----------
+    axis : ndarray, shape (3,)
+        Unit rotation axis.
+    angle : ndarray, shape (N,)
+        Rotation angles (rad).
+    """
     k = np.asarray(axis, dtype=float)
     kx = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
     a = np.asarray(angle, dtype=float)[..., None, None]
@@ -126,7 +134,13 @@ class Geometry:
 
     @classmethod
     def from_model(cls, m: mujoco.MjModel) -> Geometry:
-        """Read the geometry from a model built by :func:`models.mjcf.build`."""
+        """Read the geometry from a model built by :func:`models.mjcf.build`.
+
+        Parameters
+        ----------
+        m : mujoco.MjModel
+            The model.
+        """
 
         def bid(name: str) -> int:
             return mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, name)

@@ -150,6 +150,13 @@ class CriticalSpeeds:
 
     A field is ``None`` where the theory has no such crossing (e.g. no capsize speed for
     a bicycle that is stable at all high speeds).
+
+    Attributes
+    ----------
+    weave, capsize : float or None
+        Weave and capsize speeds of the MuJoCo model (m/s).
+    weave_theory, capsize_theory : float or None
+        The same of the linear theory (m/s).
     """
 
     weave: float | None

@@ -166,6 +166,8 @@ class LogWriter:
         Also write ``/tf`` and ``/scene`` (needs the geometry in
         ``metadata["parameters_used"]`` or ``metadata["parameters"]``; left out without).
 
+    Notes
+    -----
     Use :meth:`write_eigenvalues`, then :meth:`write_block` for each block of traces
     (each call ends the chunks of the block and flushes), then :meth:`close`.
     """
@@ -235,7 +237,15 @@ class LogWriter:
         self._scene_seq += 1
 
     def write_eigenvalues(self, speed: float, eigenvalues: np.ndarray) -> None:
-        """Write the linear prediction (eigenvalues in 1/s, order MODE_NAMES) at ``t = 0``."""
+        """Write the linear prediction (eigenvalues in 1/s, order MODE_NAMES) at ``t = 0``.
+
+        Parameters
+        ----------
+        speed : float
+            The forward speed (m/s).
+        eigenvalues : ndarray of complex, shape (4,)
+            The linear eigenvalues (1/s), in the order of :data:`linear.eigen.MODE_NAMES`.
+        """
         lam = np.asarray(eigenvalues, dtype=complex)
         msg = {
             "speed": float(speed),
@@ -250,7 +260,14 @@ class LogWriter:
         self._writer.write_block(self._eigen, self._stamps([0.0]), [json.dumps(msg).encode()])
 
     def write_block(self, traces: dict[str, np.ndarray]) -> None:
-        """Write one block of traces (``/sim/state``, ``/tf``, ``/scene``), and flush."""
+        """Write one block of traces (``/sim/state``, ``/tf``, ``/scene``), and flush.
+
+        Parameters
+        ----------
+        traces : dict of str to ndarray
+            One array per trace of the rollout (units in :data:`sim.rollout.TRACE_UNITS`),
+            all of one length, ``t`` (s) among them.
+        """
         cols = [np.asarray(traces[k], dtype=float).tolist() for k in STATE_FIELDS]
         stamps = self._stamps(traces["t"])
         template = _STATE_TEMPLATE
@@ -292,7 +309,14 @@ class LogWriter:
         return _parameter_values(self._meta) or {}
 
     def close(self, result: dict | None = None) -> None:
-        """Write the ``result`` metadata and the summary, and close the file."""
+        """Write the ``result`` metadata and the summary, and close the file.
+
+        Parameters
+        ----------
+        result : dict, optional
+            What the run ended with (status, fall time, ...); values that are not
+            strings are stored as JSON.
+        """
         try:
             if result is not None:
                 self._writer.add_metadata("result", _stringify(result))
@@ -567,6 +591,11 @@ def verify_log(path: str | Path) -> bytes:
     A log written by :class:`LogWriter` carries CRC-32s over the data section, each
     chunk and the summary, so any change to any byte after it was written is found.
 
+    Parameters
+    ----------
+    path : str or Path
+        The log.
+
     Raises
     ------
     LogIntegrityError
@@ -714,7 +743,13 @@ def recover(src: str | Path, dst: str | Path) -> McapLog:
 
 
 def describe_log(path: str | Path) -> list[str]:
-    """Lines saying what a log holds and whether it is complete, for ``info``."""
+    """Lines saying what a log holds and whether it is complete, for ``info``.
+
+    Parameters
+    ----------
+    path : str or Path
+        The log.
+    """
     log = read_log(path)
     run = log.metadata.get("run", {})
     result = log.metadata.get("result")

@@ -113,14 +113,34 @@ class BlockWriter:
         return offset, len(data)
 
     def register_schema(self, name: str, encoding: str, data: bytes) -> int:
-        """Add a schema; return its id (1, 2, ...)."""
+        """Add a schema; return its id (1, 2, ...).
+
+        Parameters
+        ----------
+        name : str
+            The schema's name.
+        encoding : str
+            Its encoding (``jsonschema``, ...).
+        data : bytes
+            The schema.
+        """
         schema = Schema(id=len(self._schemas) + 1, name=name, encoding=encoding, data=data)
         self._schemas.append(schema)
         self._write(schema)
         return schema.id
 
     def register_channel(self, topic: str, message_encoding: str, schema_id: int) -> int:
-        """Add a channel; return its id (1, 2, ...)."""
+        """Add a channel; return its id (1, 2, ...).
+
+        Parameters
+        ----------
+        topic : str
+            The channel's topic.
+        message_encoding : str
+            Encoding of its messages (``json``, ...).
+        schema_id : int
+            Id of its schema (:meth:`register_schema`; 0 for none).
+        """
         channel = Channel(
             id=len(self._channels) + 1,
             topic=topic,
@@ -134,7 +154,15 @@ class BlockWriter:
         return channel.id
 
     def add_metadata(self, name: str, data: dict[str, str]) -> None:
-        """Add a metadata record (string keys and values)."""
+        """Add a metadata record (string keys and values).
+
+        Parameters
+        ----------
+        name : str
+            The record's name.
+        data : dict of str to str
+            Its keys and values.
+        """
         offset, length = self._write(Metadata(name=name, metadata=data))
         self._metadata_index.append(MetadataIndex(offset=offset, length=length, name=name))
 

@@ -24,7 +24,13 @@ class OutputLocked(ValueError):
 
 
 def lock_path(out: str | Path) -> Path:
-    """The lock file of an output path (a directory or a file)."""
+    """The lock file of an output path (a directory or a file).
+
+    Parameters
+    ----------
+    out : str or Path
+        The output path.
+    """
     out = Path(out)
     if out.is_dir():
         return out / ".whipple.lock"

@@ -32,6 +32,8 @@ class Progress:
         ``False`` writes nothing.
     line_interval : float
         Seconds between plain lines.
+    min_interval : float
+        Seconds between redraws on a terminal.
     """
 
     def __init__(
@@ -62,7 +64,13 @@ class Progress:
             return False
 
     def update(self, n: int = 1) -> None:
-        """Advance by ``n`` items; the last one ends the line."""
+        """Advance by ``n`` items; the last one ends the line.
+
+        Parameters
+        ----------
+        n : int
+            Items done since the last update.
+        """
         self.done = min(self.done + n, self.total) if self.total else self.done + n
         self._draw(force=self.done >= self.total)
 

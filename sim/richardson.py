@@ -31,7 +31,13 @@ DEFAULT_FACTORS: tuple[float, ...] = (1.0, 2.0)
 
 
 def lagrange_weights(taus) -> np.ndarray:
-    """Weights of the values at ``taus`` that extrapolate their interpolating polynomial to 0."""
+    """Weights of the values at ``taus`` that extrapolate their interpolating polynomial to 0.
+
+    Parameters
+    ----------
+    taus : sequence of float
+        Friction time constants (s).
+    """
     taus = np.asarray(taus, dtype=float)
     if len(set(taus.tolist())) != taus.size:
         raise ValueError("factors: the time constants must be distinct")
@@ -48,6 +54,13 @@ def extrapolate(runs: list[Rollout], taus) -> Rollout:
 
     The runs must share time step, start and record times; a run that fell shortens the
     result to the common length, and the result is ``fallen`` if any run fell.
+
+    Parameters
+    ----------
+    runs : list of Rollout
+        Rollouts made at the time constants ``taus``.
+    taus : sequence of float
+        Friction time constants (s) of the runs.
     """
     w = lagrange_weights(taus)
     n = min(len(r.t) for r in runs)

@@ -127,7 +127,9 @@ class Rollout(TraceAccess):
     duration : float
         Requested duration (s).
     perturbation : Perturbation
+        The start deviation.
     profile : Profile
+        The numerical settings.
     record_rate : float
         Records per second (Hz).
     n_steps : int
@@ -182,17 +184,49 @@ _FIXED_BYTES = 64 * 2**20
 
 
 def record_bytes(nq: int, nv: int) -> int:
-    """Memory (bytes) one record of a rollout holds: ``qpos``, ``qvel``, step and traces."""
+    """Memory (bytes) one record of a rollout holds: ``qpos``, ``qvel``, step and traces.
+
+    Parameters
+    ----------
+    nq, nv : int
+        Sizes of the model's ``qpos`` and ``qvel``.
+
+    Returns
+    -------
+    int
+    """
     return (nq + nv + 1 + len(TRACE_NAMES)) * 8
 
 
 def mjcf_digest(xml: str) -> str:
-    """SHA-256 (hex) of an MJCF text: identifies the model a run simulated."""
+    """SHA-256 (hex) of an MJCF text: identifies the model a run simulated.
+
+    Parameters
+    ----------
+    xml : str
+        The MJCF text.
+
+    Returns
+    -------
+    str
+    """
     return hashlib.sha256(xml.encode("utf-8")).hexdigest()
 
 
 def run_metadata(built: BuiltModel, p: ParameterSet) -> dict:
-    """Metadata of a run: bicycle, profile, inertia adjustments, MuJoCo version, git revision."""
+    """Metadata of a run: bicycle, profile, inertia adjustments, MuJoCo version, git revision.
+
+    Parameters
+    ----------
+    built : BuiltModel
+        The model simulated (its MJCF, values used, adjustments and profile).
+    p : ParameterSet
+        The bicycle it was built from.
+
+    Returns
+    -------
+    dict
+    """
     from .provenance import git_revision
 
     return {
@@ -215,7 +249,21 @@ MEASURED_MUJOCO_VERSIONS = ("4.0.1", "4.1.0")
 
 @dataclass(frozen=True)
 class Plan:
-    """Steps and records of a run, from :meth:`Simulator.plan`."""
+    """Steps and records of a run, from :meth:`Simulator.plan`.
+
+    Attributes
+    ----------
+    n_steps : int
+        MuJoCo steps of the run.
+    n_rec : int
+        Steps per record.
+    n_ctl : int
+        Steps per control update (1: every step; 0 without a steer torque).
+    n_records : int
+        Number of records.
+    bytes : int
+        Memory the records take (bytes).
+    """
 
     n_steps: int
     n_rec: int
@@ -318,6 +366,18 @@ class Simulator:
         """Contact-consistent start (see :func:`sim.state.initial_state`).
 
         Lowered by :attr:`contact_depth` so that both contacts act from the first step.
+
+        Parameters
+        ----------
+        speed : float
+            Initial rolling speed of the rear wheel (m/s).
+        perturbation : Perturbation, optional
+            Start deviation; ``None`` is exactly upright.
+
+        Returns
+        -------
+        qpos, qvel : ndarray
+            Raw MuJoCo state.
         """
         m = self.model
         qpos, qvel = initial_state(self.geometry, m.nq, m.nv, speed, perturbation)
@@ -326,7 +386,14 @@ class Simulator:
 
     @_collecting
     def reset(self, qpos: np.ndarray, qvel: np.ndarray) -> None:
-        """Reset the data to a state at ``t = 0`` (clears warm start and warnings)."""
+        """Reset the data to a state at ``t = 0`` (clears warm start and warnings).
+
+        Parameters
+        ----------
+        qpos, qvel : ndarray
+            Raw MuJoCo state (positions in m and rad or quaternions, velocities in m/s
+            and rad/s).
+        """
         mujoco.mj_resetData(self.model, self.data)
         _warning_text.clear()
         self.data.qpos[:] = qpos
@@ -358,6 +425,27 @@ class Simulator:
         **_ignored,
     ) -> Plan:
         """Check the arguments of :meth:`run` (same names) before anything is written.
+
+        Parameters
+        ----------
+        speed : float
+            Initial rolling speed (m/s), as for :meth:`run`.
+        duration : float
+            Simulated time (s), a whole number of time steps.
+        record_rate : float
+            Records per second (Hz).
+        steer_torque : callable, optional
+            Steer torque (N m) as a function of time (s).
+        control_rate : float, optional
+            Control updates per second (Hz).
+        fall_angle : float
+            Fall lean (rad), in (0, pi/2).
+        block_duration : float
+            Simulated seconds per block (s).
+        perturbation : Perturbation, optional
+            Start deviation; its roll (rad) must be below ``fall_angle``.
+        **_ignored
+            The other arguments of :meth:`run`, not checked here.
 
         Returns
         -------
@@ -721,5 +809,26 @@ def simulate(
     profile: str | Profile = "fast",
     **kwargs,
 ) -> Rollout:
-    """Build the model and run one rollout (see :meth:`Simulator.run`)."""
+    """Build the model and run one rollout (see :meth:`Simulator.run`).
+
+    Parameters
+    ----------
+    p : ParameterSet
+        The bicycle.
+    speed : float
+        Initial rolling speed of the rear wheel (m/s).
+    duration : float
+        Simulated time (s), a whole number of time steps.
+    perturbation : Perturbation, optional
+        Start deviation; ``None`` is exactly upright.
+    profile : str or Profile
+        Numerical settings (:data:`models.profiles.PROFILES`).
+    **kwargs
+        The keyword arguments of :meth:`Simulator.run` (``record_rate`` in Hz,
+        ``steer_torque`` in N m, ``fall_angle`` in rad, ...).
+
+    Returns
+    -------
+    Rollout
+    """
     return Simulator(p, profile).run(speed, duration, perturbation, **kwargs)

@@ -57,7 +57,17 @@ class Perturbation:
 
     @classmethod
     def kick(cls, roll_rate: float) -> Perturbation:
-        """A roll-rate kick (rad/s) from upright."""
+        """A roll-rate kick from upright.
+
+        Parameters
+        ----------
+        roll_rate : float
+            Initial roll rate (rad/s).
+
+        Returns
+        -------
+        Perturbation
+        """
         return cls(roll_rate=roll_rate, label=f"kick {roll_rate:g} rad/s")
 
     @classmethod

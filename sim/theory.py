@@ -21,7 +21,15 @@ __all__ = ["MODE_NAMES", "state_matrix", "linear_modes", "linear_eigenvalues"]
 
 
 def state_matrix(p: ParameterSet, speed: float) -> np.ndarray:
-    """First-order state matrix (1/s) of the linear Whipple model at ``speed`` (m/s)."""
+    """First-order state matrix (1/s) of the linear Whipple model at ``speed`` (m/s).
+
+    Parameters
+    ----------
+    p : ParameterSet
+        The bicycle.
+    speed : float
+        Forward speed (m/s).
+    """
     return state_matrices(p, speed)[0]
 
 
@@ -62,6 +70,14 @@ def linear_modes(p: ParameterSet, speed: float) -> tuple[np.ndarray, np.ndarray]
 
 
 def linear_eigenvalues(p: ParameterSet, speeds) -> np.ndarray:
-    """Eigenvalues (1/s) at several speeds, shape ``(n_speeds, 4)``, order :data:`MODE_NAMES`."""
+    """Eigenvalues (1/s) at several speeds, shape ``(n_speeds, 4)``, order :data:`MODE_NAMES`.
+
+    Parameters
+    ----------
+    p : ParameterSet
+        The bicycle.
+    speeds : sequence of float
+        Forward speeds (m/s).
+    """
     speeds = np.atleast_1d(np.asarray(speeds, dtype=float))
     return eigenvalues(p, speeds)
