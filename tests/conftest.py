@@ -9,7 +9,14 @@ the shared folder is present beside the checkout.
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
+
+# One BLAS thread, as ``make test`` and CI run (the Makefile exports it): the suite's
+# matrices are small, and on a busy 2-core machine OpenBLAS's threads wait on each other
+# (the matrix pencil's SVDs of test_fit took 49 s of wall time for 3 s of work). Set
+# before any test module imports NumPy; an explicit setting is kept.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import pytest
 

@@ -86,21 +86,37 @@ def small_log(tmp_path_factory, bench) -> bytes:
     return path.read_bytes()
 
 
-def test_every_bit_flip_of_a_finished_log_is_detected(small_log, tmp_path) -> None:
+def _undetected_flips(small_log: bytes, bits) -> list[int]:
     from whipple.sim.mcaplog import _integrity
 
     data = bytearray(small_log)
     assert _integrity(bytes(data)) is None
-    n_bits = 8 * len(data)
     missed = []
-    for bit in range(n_bits):  # every single-bit flip of the file
+    for bit in bits:
         data[bit >> 3] ^= 1 << (bit & 7)
         if _integrity(bytes(data)) is None:
-            missed.append(bit)
+            missed.append(int(bit))
         data[bit >> 3] ^= 1 << (bit & 7)
+    return missed
+
+
+@pytest.mark.slow
+def test_every_bit_flip_of_a_finished_log_is_detected(small_log) -> None:
+    n_bits = 8 * len(small_log)
+    missed = _undetected_flips(small_log, range(n_bits))  # every single-bit flip
     assert not missed, f"{len(missed)} of {n_bits} flips undetected, first at bit {missed[0]}"
-    # ... and through the reader every consumer uses: a sample of flips over the file.
+
+
+def test_sampled_bit_flips_of_a_finished_log_are_detected(small_log, tmp_path) -> None:
+    # The default set's share of the exhaustive test above (slow): every bit of the
+    # first and last 64 bytes (magic, header, summary offsets, footer) and 2000 more.
+    data = bytearray(small_log)
+    n_bits = 8 * len(data)
     rng = np.random.default_rng(7)
+    bits = np.r_[np.arange(512), np.arange(n_bits - 512, n_bits), rng.choice(n_bits, 2000)]
+    missed = _undetected_flips(small_log, bits)
+    assert not missed, f"{len(missed)} of {bits.size} flips undetected, first at bit {missed[0]}"
+    # ... and through the reader every consumer uses: a sample of flips over the file.
     path = tmp_path / "flipped.mcap"
     for bit in rng.choice(n_bits, size=150, replace=False):
         data[bit >> 3] ^= 1 << (bit & 7)

@@ -39,6 +39,20 @@ def test_noise_free_linear_traces_recover_all_modes(v):
         assert m.methods_agree
 
 
+def test_noisy_trace_error_within_a_few_stated_sigmas():
+    # The default set's share of the statistical test below (slow): one noisy fit.
+    rng = np.random.default_rng(5)
+    t, roll, steer = linear_rollout(5.0)
+    lam = eigenvalues(load("benchmark"), 5.0)[0]
+    noisy_roll = roll + 2e-5 * rng.normal(size=roll.size)
+    noisy_steer = steer + 2e-5 * rng.normal(size=steer.size)
+    w = fit_traces(t, noisy_roll, noisy_steer, lam).mode("weave")
+    assert w.varpro_sigma.real > 0 and w.varpro_sigma.imag > 0
+    assert abs(w.error.real / w.varpro_sigma.real) < 5.0
+    assert abs(w.error.imag / w.varpro_sigma.imag) < 5.0
+
+
+@pytest.mark.slow  # 20 fits: 10 CPU-s (180 s of wall time with threaded BLAS, loaded)
 def test_noisy_traces_errors_within_stated_uncertainty():
     rng = np.random.default_rng(5)
     t, roll, steer = linear_rollout(5.0)

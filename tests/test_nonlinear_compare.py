@@ -94,6 +94,7 @@ def _whipple(*args, cwd):
     )
 
 
+@pytest.mark.slow  # 16 CPU-s; exit 1 of a failed gate: test_compare (eigenvalue gate)
 def test_cli_trajectory_gate_fails_with_exit_1(tmp_path):
     # the fast profile errs by about 1.6e-3 of peak at 5 m/s: a 1e-4 tolerance must fail
     res = _whipple(

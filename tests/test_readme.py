@@ -94,16 +94,22 @@ def test_readme_has_runnable_blocks_and_marks_the_others():
             assert not re.search(r"\S\|\S", cmd), f"README.md:{b.line}: a|b notation {cmd!r}"
 
 
-def test_readme_commands_run(tmp_path):
-    """The fast blocks, in order."""
-    _run_blocks(tmp_path, [b for b in BLOCKS if b.marker == ""], timeout=300)
+def test_readme_quick_start_runs(tmp_path):
+    """The first runnable block (the quick start), the default set's share of the next.
+
+    Each README command is a fresh interpreter (about 1 CPU-s each, 93 CPU-s for the
+    ~50 commands of the runnable blocks), so the default set runs the first block only;
+    the others run in the slow set (:func:`test_readme_slow_commands_run`).
+    """
+    _run_blocks(tmp_path, [next(b for b in BLOCKS if b.marker == "")], timeout=300)
     assert (tmp_path / "eig.svg").read_bytes().startswith(b"<?xml")
-    assert (tmp_path / "run.mcap").stat().st_size > 1000
 
 
 @pytest.mark.slow
 def test_readme_slow_commands_run(tmp_path):
     """Every block that is run, fast and slow, in the README's order."""
     _run_blocks(tmp_path, [b for b in BLOCKS if b.marker != "not run"], timeout=1800)
+    assert (tmp_path / "eig.svg").read_bytes().startswith(b"<?xml")
+    assert (tmp_path / "run.mcap").stat().st_size > 1000
     assert (tmp_path / "report" / "report.md").is_file()
     assert (tmp_path / "pictures" / "contact_sheet.png").is_file()

@@ -152,6 +152,7 @@ def test_movie_frame_count_and_size(bench, renderer, tmp_path):
         R.write_movie(tmp_path / "x.avi", frames)
 
 
+@pytest.mark.slow  # 17 CPU-s; frames, stills and movies are checked by the tests above
 def test_render_command(tmp_path, renderer):
     from whipple.cli.render import main
 
