@@ -132,14 +132,26 @@ def _rotation() -> np.ndarray:
 
 
 def vector_to_mujoco(v: np.ndarray) -> np.ndarray:
-    """Express a vector (or array of vectors, last axis 3) of Meijaard axes in MuJoCo axes."""
+    """Express a vector (or array of vectors, last axis 3) of Meijaard axes in MuJoCo axes.
+
+    Parameters
+    ----------
+    v : ndarray, shape (..., 3)
+        Vector in Meijaard's axes (any unit, kept: the rotation is dimensionless).
+    """
     import numpy as np
 
     return np.asarray(v, dtype=float) @ _rotation().T
 
 
 def inertia_to_mujoco(inertia: np.ndarray) -> np.ndarray:
-    """Express a 3x3 inertia tensor (kg m^2) of Meijaard axes in MuJoCo axes."""
+    """Express a 3x3 inertia tensor (kg m^2) of Meijaard axes in MuJoCo axes.
+
+    Parameters
+    ----------
+    inertia : ndarray, shape (..., 3, 3)
+        Inertia tensor (kg m^2) in Meijaard's axes.
+    """
     import numpy as np
 
     r = _rotation()

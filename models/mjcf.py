@@ -362,5 +362,15 @@ def build_from_xml(p: ParameterSet, xml: str, profile: Profile | str | None = No
 def build_model(
     p: ParameterSet, profile: Profile | str | None = None, *, warn: bool = True
 ) -> mujoco.MjModel:
-    """Build and compile the model (see :func:`build`)."""
+    """Build and compile the model (see :func:`build`).
+
+    Parameters
+    ----------
+    p : ParameterSet
+        The bicycle.
+    profile : str or Profile
+        Numerical settings (:data:`models.profiles.PROFILES`).
+    warn : bool
+        Warn if inertias had to be adjusted for MuJoCo.
+    """
     return build(p, profile, warn=warn).model

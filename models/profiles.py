@@ -89,7 +89,13 @@ class Profile:
         return asdict(self)
 
     def with_(self, **changes: object) -> Profile:
-        """Return a copy with some settings changed (``name`` gets a ``*`` suffix)."""
+        """Return a copy with some settings changed (``name`` gets a ``*`` suffix).
+
+        Parameters
+        ----------
+        **changes
+            New values of the profile's fields (their units: s, m, ...).
+        """
         if "name" not in changes:
             changes["name"] = self.name if self.name.endswith("*") else self.name + "*"
         return replace(self, **changes)

@@ -26,7 +26,13 @@ class OutputLocked(InputError):
 
 
 def lock_path(out: str | Path) -> Path:
-    """The lock file of an output path (a directory or a file)."""
+    """The lock file of an output path (a directory or a file).
+
+    Parameters
+    ----------
+    out : str or Path
+        The output path.
+    """
     out = Path(out)
     if out.is_dir():
         return out / ".whipple.lock"

@@ -75,7 +75,15 @@ class Progress:
             return False
 
     def update(self, n: int = 1, *, failed: int = 0) -> None:
-        """Advance by ``n`` items, ``failed`` of them failed; the last one ends the line."""
+        """Advance by ``n`` items, ``failed`` of them failed; the last one ends the line.
+
+        Parameters
+        ----------
+        n : int
+            Items done since the last update.
+        failed : int
+            How many of them failed (counted on the line when ``rate`` is set).
+        """
         self.done = min(self.done + n, self.total) if self.total else self.done + n
         self.failed += int(failed)
         self._draw(force=self.done >= self.total)
