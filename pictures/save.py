@@ -47,6 +47,8 @@ def save_figure(
     atomic : bool
         Write to a temporary file beside ``path`` (``.NAME.tmp``) and rename it over
         ``path`` (:func:`atomic_write`): a failure leaves no partial file.
+    dpi : float, optional
+        Dots per inch of a raster format (the figure's own where ``None``).
 
     Returns
     -------

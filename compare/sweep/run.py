@@ -175,7 +175,13 @@ def run_case(case: Case) -> dict[str, str]:
 
 
 def run_cases(cases: Sequence[Case]) -> list[dict[str, str]]:
-    """:func:`run_case` of each case, in order (one Dask task for a chunk of cases)."""
+    """:func:`run_case` of each case, in order (one Dask task for a chunk of cases).
+
+    Parameters
+    ----------
+    cases : sequence of Case
+        The cases.
+    """
     return [run_case(c) for c in cases]
 
 

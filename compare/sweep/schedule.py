@@ -86,6 +86,8 @@ def run_sweep(
         Processes of the ``LocalCluster`` or the pool (default: CPUs).
     progress : bool
         Show :class:`whipple.sim.progress.Progress` on ``stream`` (default standard error).
+    stream : file, optional
+        Where the progress goes (default standard error).
     retry_failed : bool
         Also recompute rows with ``status = failed`` (``lost`` rows always are).
     on_row : callable, optional

@@ -71,6 +71,13 @@ def write_report(out: str | os.PathLike, *, title: str = "Sweep") -> Path:
     errors and rollout fits where present. The figure
     plots that normalised weave error against the six parameters of largest ``|rho|``.
 
+    Parameters
+    ----------
+    out : str or PathLike
+        The sweep's output folder.
+    title : str
+        The report's title.
+
     Returns
     -------
     Path

@@ -41,7 +41,13 @@ RESULTS = "results.csv"
 
 
 def results_path(out: str | os.PathLike) -> Path:
-    """``out/results.csv``."""
+    """``out/results.csv``.
+
+    Parameters
+    ----------
+    out : str or PathLike
+        The sweep's output folder.
+    """
     return Path(out) / RESULTS
 
 
@@ -55,6 +61,11 @@ def _cell(x) -> str:
 
 def read_results(out: str | os.PathLike) -> dict[str, dict[str, str]]:
     """Rows of ``out/results.csv`` keyed by case id (complete lines only).
+
+    Parameters
+    ----------
+    out : str or PathLike
+        The sweep's output folder.
 
     Raises
     ------
