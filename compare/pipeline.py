@@ -8,9 +8,11 @@ Layout of the output directory::
     DIR/critical_speeds.json    weave and capsize speeds of the MuJoCo model (cached)
     DIR/report.md, report.json, *.png   written by :mod:`compare.report`
 
-Resuming: a complete log whose run metadata matches the requested bicycle, profile,
-duration, perturbation and model (SHA-256 of the MJCF text) is reused as it is (and its
-stored fit, if any); a ``*.partial`` file (interrupted run) is discarded and the speed
+Resuming: a complete log is reused as it is (and its stored fit, if any) only when every
+input that made it matches what this run asks for (:func:`mismatch`: its own speed, the
+bicycle, the engine, the whole profile, the duration, the perturbation, the record rate
+and the model, SHA-256 of the MJCF text), so a valid log under another speed's name is
+simulated again; a ``*.partial`` file (interrupted run) is discarded and the speed
 simulated again. Every log is verified (:func:`sim.mcaplog.verify_log`: all CRCs)
 whenever it is read for reuse or fitting: one that fails is simulated again, and a log
 is never rewritten (the fit added) unless it was verified.
@@ -54,6 +56,7 @@ __all__ = [
     "kick_for",
     "within",
     "log_path",
+    "mismatch",
 ]
 
 #: Default pass/fail tolerance: an eigenvalue passes when both ``|Re error|`` and
@@ -183,6 +186,10 @@ class Comparison:
         return all(s.passed for s in self.speeds)
 
 
+#: Record rate of the comparison's logs (Hz).
+_RECORD_RATE = 500.0
+
+
 def _run_one(args) -> tuple[float, str]:
     """Worker: simulate one speed into ``path.partial`` and rename it when complete."""
     p, speed, duration, kick, profile, path, mjcf = args
@@ -197,10 +204,10 @@ def _run_one(args) -> tuple[float, str]:
             from whipple.sim.engines import ExactEngine, record_run
 
             record_run(partial, ExactEngine(p), speed, duration, Perturbation.kick(kick),
-                       record_rate=500.0)  # fmt: skip
+                       record_rate=_RECORD_RATE)  # fmt: skip
         else:
             sim = Simulator(p, profile, mjcf=mjcf)
-            record(partial, sim, speed, duration, Perturbation.kick(kick), record_rate=500.0)
+            record(partial, sim, speed, duration, Perturbation.kick(kick), record_rate=_RECORD_RATE)
     except BaseException:
         partial.unlink(missing_ok=True)
         raise
@@ -227,22 +234,78 @@ def clear_report(out: Path) -> None:
         (Path(out) / name).unlink(missing_ok=True)
 
 
-def _matches(
-    meta: dict, p: ParameterSet, profile: str, duration: float, kick: float, digest: str
-) -> bool:
-    run = meta.get("run", {})
-    prof = run.get("profile", {})
-    pert = run.get("perturbation", {})
-    params = run.get("parameters", {})
-    return (
-        isinstance(prof, dict)
-        and prof.get("name") == profile
-        and abs(float(run.get("duration", -1)) - duration) < 1e-12
-        and isinstance(pert, dict)
-        and abs(float(pert.get("roll_rate", -1)) - kick) < 1e-15
-        and params == p.values
-        and run.get("mjcf_sha256") == digest
-    )
+def _expected_profile(profile: str) -> dict:
+    """The ``run.profile`` record a log of this run's ``profile`` carries (JSON form)."""
+    if profile == "exact":
+        from whipple.nonlinear.simulate import DEFAULT_ATOL, DEFAULT_RTOL
+        from whipple.sim.engines import EXACT_PROFILE
+
+        return {
+            "name": EXACT_PROFILE,
+            "method": "DOP853",
+            "rtol": DEFAULT_RTOL,
+            "atol": DEFAULT_ATOL,
+        }
+    from whipple.models.profiles import get_profile
+
+    return json.loads(json.dumps(get_profile(profile).as_dict()))
+
+
+def _same(a: object, b: float) -> bool:
+    """Whether the JSON value ``a`` is the number ``b`` exactly (no tolerance)."""
+    return isinstance(a, (int, float)) and not isinstance(a, bool) and float(a) == b
+
+
+def mismatch(
+    log,
+    p: ParameterSet,
+    speed: float,
+    profile: str,
+    duration: float,
+    kick: float,
+    digest: str,
+) -> str | None:
+    """Why ``log`` was not made by the run asked for (None when every input matches).
+
+    Every input that made a rollout log is compared with what this run asks for: the
+    speed (the ``run`` record's and the eigenvalue record's, so a valid log under another
+    speed's name is not reused), the bicycle (its 25 parameters), the MJCF digest, the
+    engine, the whole profile (every setting, not only its name), the duration, the
+    perturbation (every field), the record rate and the absence of a steer torque.
+
+    Parameters
+    ----------
+    log : McapLog
+        A log as :func:`whipple.sim.mcaplog.read_log` returns it.
+    p : ParameterSet
+    speed, duration, kick : float
+        Initial speed (m/s), simulated time (s), roll-rate kick (rad/s).
+    profile : str
+        Profile name (``"exact"`` for the exact engine).
+    digest : str
+        SHA-256 of the MJCF text (``"exact"`` for the exact engine).
+    """
+    from whipple.sim.state import Perturbation
+
+    run = log.metadata.get("run", {})
+    if not isinstance(run, dict):
+        return "no run record"
+    engine = "exact" if profile == "exact" else "mujoco"
+    pert = json.loads(json.dumps(Perturbation.kick(kick).as_dict()))
+    checks = {
+        "speed": _same(run.get("speed"), speed),
+        "eigenvalue speed": log.eigen_speed == speed,
+        "duration": _same(run.get("duration"), duration),
+        "perturbation": run.get("perturbation") == pert,
+        "bicycle": run.get("parameters") == p.values,
+        "model digest": run.get("mjcf_sha256") == digest,
+        "engine": run.get("engine", "mujoco") == engine,
+        "profile": run.get("profile") == _expected_profile(profile),
+        "record rate": _same(run.get("record_rate"), _RECORD_RATE),
+        "steer torque": run.get("steer_torque") is None,
+    }
+    bad = [k for k, ok in checks.items() if not ok]
+    return ", ".join(bad) + " differ" if bad else None
 
 
 def within(m: ModeResult, tol: float, rtol: float) -> bool:
@@ -396,8 +459,8 @@ def run_comparison(
             partial.unlink()
         if path.exists():
             log = read_log(path)  # verifies every CRC: a corrupted log is redone
-            if log.complete and _matches(
-                log.metadata, p, profile, duration, kicks[float(v)], digest
+            if log.complete and (
+                mismatch(log, p, float(v), profile, duration, kicks[float(v)], digest) is None
             ):
                 reused.add(float(v))
                 logs[float(v)] = log

@@ -103,6 +103,41 @@ def test_changed_request_is_not_reused(tmp_path):
     assert read_log(log_path(tmp_path, 6.0)).metadata["run"]["duration"] == 2.5
 
 
+def test_valid_log_under_another_speeds_name_is_not_reused(fast_run, tmp_path):
+    # issue 22 item 1: a complete, verified log of 6 m/s saved as v5.mcap was reused at
+    # 5 m/s (FAIL, weave error -0.75 + 1.41i): the log's own speed must match.
+    out, _ = fast_run
+    (tmp_path / "rollouts").mkdir()
+    shutil.copy(log_path(out, 6.0), log_path(tmp_path, 5.0))
+    comp = _fast(load("benchmark"), np.array([5.0]), tmp_path, 5.0)
+    assert not comp.speeds[0].reused and comp.passed
+    assert read_log(log_path(tmp_path, 5.0)).metadata["run"]["speed"] == 5.0
+
+
+def test_reuse_needs_every_input_to_match(fast_run):
+    from whipple.compare.modal import FitSettings
+    from whipple.compare.pipeline import kick_for, mismatch
+    from whipple.models.mjcf import build_mjcf
+    from whipple.sim.rollout import mjcf_digest
+
+    out, _ = fast_run
+    p = load("benchmark")
+    digest = mjcf_digest(build_mjcf(p, "fast", warn=False))
+    kick = kick_for(p, 5.0, 5.0, FitSettings().amplitude_limit)
+    log = read_log(log_path(out, 5.0))
+    assert mismatch(log, p, 5.0, "fast", 5.0, kick, digest) is None
+    assert "speed" in mismatch(log, p, 6.0, "fast", 5.0, kick, digest)
+    assert "duration" in mismatch(log, p, 5.0, "fast", 5.5, kick, digest)
+    assert "perturbation" in mismatch(log, p, 5.0, "fast", 5.0, kick / 2, digest)
+    assert "model digest" in mismatch(log, p, 5.0, "fast", 5.0, kick, "0" * 64)
+    assert "engine" in mismatch(log, p, 5.0, "exact", 5.0, kick, "exact")
+    other = p.replace(mB=p.values["mB"] * 1.1)
+    assert "bicycle" in mismatch(log, other, 5.0, "fast", 5.0, kick, digest)
+    # One profile setting changed under the same name: not the same run.
+    log.metadata["run"]["profile"] = dict(log.metadata["run"]["profile"], timestep=1.0)
+    assert "profile" in mismatch(log, p, 5.0, "fast", 5.0, kick, digest)
+
+
 _COMPARE_6 = [
     "compare",
     "--bike",
