@@ -5,7 +5,8 @@ Layout of the output directory::
     DIR/rollouts/v5.mcap        one log per speed (written as *.partial, renamed when
                                 complete); carries /sim/state, /linear/eigenvalues and,
                                 after the fit, /compare/fit
-    DIR/critical_speeds.json    weave and capsize speeds of the MuJoCo model (cached)
+    DIR/critical_speeds.json    weave and capsize speeds of the MuJoCo model (cached with a
+                                SHA-256 checksum; redone when it does not verify)
     DIR/report.md, report.json, *.png   written by :mod:`compare.report`
 
 Resuming: a complete log is reused as it is (and its stored fit, if any) only when every
@@ -29,6 +30,7 @@ is no longer negligible; an unstable run then ends at the amplitude limit).
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import time
@@ -325,7 +327,41 @@ def _judge(modes: list[ModeResult], refused: str | None, tol: float, rtol: float
 _CRITICAL_VERSION = 2
 
 
+def _checksum(body: dict) -> str:
+    """SHA-256 (hex) of ``body`` as canonical JSON (sorted keys; floats round-trip)."""
+    text = json.dumps(body, sort_keys=True, separators=(",", ":"), allow_nan=True)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _read_cache(path: Path, key: dict) -> dict | None:
+    """The value cached in ``path`` for ``key``, None unless it is intact and current.
+
+    A cache file is ``{"key": ..., "value": ..., "sha256": ...}``, the checksum over the
+    key and the value (:func:`_checksum`); a file that does not decode, has another shape,
+    another key or a checksum that does not verify (one bit changed) is not used.
+    """
+    try:
+        stored = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):  # unreadable, not UTF-8, not JSON
+        return None
+    if not isinstance(stored, dict) or set(stored) != {"key", "value", "sha256"}:
+        return None
+    body = {"key": stored["key"], "value": stored["value"]}
+    if not isinstance(stored["value"], dict) or stored["sha256"] != _checksum(body):
+        return None
+    return stored["value"] if stored["key"] == key else None
+
+
+def _write_cache(path: Path, key: dict, value: dict) -> None:
+    """Write a cache file with its checksum (under a temporary name, then renamed)."""
+    body = {"key": key, "value": value}
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps({**body, "sha256": _checksum(body)}), encoding="utf-8")
+    os.replace(tmp, path)
+
+
 def _critical(p: ParameterSet, profile: str, out: Path, mjcf: str | None, digest: str) -> dict:
+    """Critical speeds of the MuJoCo model, cached (with a checksum) in ``out``."""
     cache = out / "critical_speeds.json"
     key = {
         "profile": profile,
@@ -339,13 +375,9 @@ def _critical(p: ParameterSet, profile: str, out: Path, mjcf: str | None, digest
             "error": "not computed for the exact model (its linearisation is linear theory's "
             "to 1e-13: whipple.nonlinear.linearize)"
         }
-    if cache.is_file():
-        try:
-            stored = json.loads(cache.read_text())
-            if stored.get("key") == key:
-                return stored["value"]
-        except (OSError, ValueError):
-            pass
+    stored = _read_cache(cache, key)
+    if stored is not None:
+        return stored
     try:
         from whipple.sim.linearize import critical_speeds
 
@@ -356,7 +388,7 @@ def _critical(p: ParameterSet, profile: str, out: Path, mjcf: str | None, digest
         )
     except ValueError as exc:
         value = {"error": str(exc)}
-    cache.write_text(json.dumps({"key": key, "value": value}))
+    _write_cache(cache, key, value)
     return value
 
 

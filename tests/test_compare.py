@@ -138,6 +138,47 @@ def test_reuse_needs_every_input_to_match(fast_run):
     assert "profile" in mismatch(log, p, 5.0, "fast", 5.0, kick, digest)
 
 
+@pytest.mark.parametrize(
+    "damage",
+    ["flip", "list", "null", "no_sum", "bad_utf8", "empty", "value_list"],
+)
+def test_critical_speeds_cache_is_verified_or_redone(tmp_path, monkeypatch, damage):
+    # issue 22 item 2: one changed digit of critical_speeds.json was used (PASS, the report
+    # printed "4.393122 (+1.0e-01)"); "[1]" gave an AttributeError (exit 3) on every run.
+    import whipple.sim.linearize as lin
+    from whipple.compare import pipeline
+
+    calls = []
+
+    class _Speeds:
+        def as_dict(self):
+            calls.append(1)
+            return {"weave": 4.29238253634111, "capsize": 6.02426201538837}
+
+    monkeypatch.setattr(lin, "critical_speeds", lambda p, profile: _Speeds())
+    p = load("benchmark")
+    first = pipeline._critical(p, "fast", tmp_path, None, "d" * 64)
+    assert pipeline._critical(p, "fast", tmp_path, None, "d" * 64) == first
+    assert len(calls) == 1  # an intact cache is used
+    cache = tmp_path / "critical_speeds.json"
+    text = cache.read_text()
+    bad = {
+        "flip": text.replace('"weave": 4.29', '"weave": 4.39'),
+        "list": "[1]",
+        "null": "null",
+        "no_sum": json.dumps({k: v for k, v in json.loads(text).items() if k != "sha256"}),
+        "bad_utf8": b"\xff\xfe{".decode("latin-1"),
+        "empty": "",
+        "value_list": json.dumps({"key": 1, "value": [1], "sha256": "0"}),
+    }[damage]
+    assert bad != text
+    cache.write_text(bad, encoding="latin-1")
+    assert pipeline._critical(p, "fast", tmp_path, None, "d" * 64) == first
+    assert len(calls) == 2  # redone, and the file rewritten intact
+    assert pipeline._critical(p, "fast", tmp_path, None, "d" * 64) == first
+    assert len(calls) == 2
+
+
 _COMPARE_6 = [
     "compare",
     "--bike",
