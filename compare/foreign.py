@@ -8,6 +8,9 @@ Formats (``whipple compare --log FILE``):
   ``x``, ``y`` (m, rear contact point); other fields are ignored. This is what the rig
   writes (schema ``whipple.SimState``, :mod:`whipple.sim.mcaplog`); another tool writing
   the same messages needs no index, CRCs or metadata. Messages are taken in file order.
+  The file must be whole (end with its footer) and every CRC it carries must verify
+  (all of them in a log of the rig); a damaged or incomplete file is refused, naming the
+  problem, so no verdict is given on part of a log.
 * **CSV** with a header row naming the columns (any order; the same names, extra
   columns ignored), one row per sample.
 
@@ -33,6 +36,8 @@ import csv
 import io
 import json
 import math
+import struct
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -95,11 +100,67 @@ class ForeignLog:
         return self.traces["t"]
 
 
+_MAGIC = b"\x89MCAP0\r\n"
+_FOOTER = struct.Struct("<BQQQI")  # opcode, length, summary start, offsets start, CRC
+
+
+def _mcap_damage(path: Path, data: bytes) -> str | None:
+    """Why an MCAP file cannot be trusted (None when every check it allows passes).
+
+    A file must end with its footer and magic (else it is incomplete: a killed writer or
+    a cut copy). Every CRC it carries is checked: the summary's (footer), each chunk's and
+    the data section's (:class:`mcap.stream_reader.StreamReader`); a CRC written as 0 means
+    "not computed" by the MCAP spec and is skipped, so a foreign file without CRCs is
+    read as it is. A log the rig wrote (header library ``whipple-rig``) always carries
+    every CRC and is checked as :func:`whipple.sim.mcaplog.verify_log` checks it.
+    """
+    from mcap.reader import StreamReader
+    from mcap.records import Header
+    from mcap.stream_reader import CRCValidationError
+
+    n = len(data)
+    if n < 2 * len(_MAGIC) + _FOOTER.size or data[-len(_MAGIC) :] != _MAGIC:
+        return (
+            "incomplete MCAP file: it ends before the footer (the writer was killed or the "
+            "file was cut short); the rig compares only whole files"
+        )
+    at = n - len(_MAGIC) - _FOOTER.size
+    op, length, summary_start, _, summary_crc = _FOOTER.unpack_from(data, at)
+    if op != 0x02 or length != 20:
+        return "damaged MCAP file: bad footer record"
+    if summary_start and summary_crc:
+        if not len(_MAGIC) <= summary_start < at:
+            return "damaged MCAP file: bad summary offset in the footer"
+        if zlib.crc32(data[summary_start : at + 25]) != summary_crc:
+            return "damaged MCAP file: summary CRC mismatch (altered after it was written)"
+    library = None
+    try:
+        for rec in StreamReader(io.BytesIO(data), skip_magic=False, validate_crcs=True).records:
+            if library is None and isinstance(rec, Header):
+                library = rec.library
+    except CRCValidationError as exc:
+        what = type(exc.record).__name__
+        return f"damaged MCAP file: {what} CRC mismatch (altered after it was written)"
+    except Exception as exc:
+        return f"damaged MCAP file: undecodable record ({type(exc).__name__})"
+    if library == "whipple-rig":
+        from whipple.sim.mcaplog import LogIntegrityError, verify_log
+
+        try:
+            verify_log(path)
+        except LogIntegrityError as exc:
+            return "damaged rig log: " + str(exc).removeprefix(f"{path}: ")
+    return None
+
+
 def _mcap_rows(path: Path) -> tuple[list[dict], dict]:
     from mcap.reader import StreamReader
     from mcap.records import Channel, Message, Metadata
 
     data = path.read_bytes()
+    problem = _mcap_damage(path, data)
+    if problem is not None:
+        raise LogError(f"{path}: {problem}")
     channels: dict[int, tuple[str, str]] = {}
     rows: list[dict] = []
     meta: dict = {}
@@ -112,7 +173,12 @@ def _mcap_rows(path: Path) -> tuple[list[dict], dict]:
                 if topic == "/sim/state":
                     if enc != "json":
                         raise LogError(f"{path}: /sim/state: message encoding {enc!r}, need json")
-                    row = json.loads(rec.data)
+                    try:
+                        row = json.loads(rec.data)
+                    except ValueError:
+                        raise LogError(
+                            f"{path}: /sim/state: message {len(rows)} is not JSON"
+                        ) from None
                     if not isinstance(row, dict):
                         raise LogError(f"{path}: /sim/state: a message is not a JSON object")
                     rows.append(row)
@@ -121,9 +187,7 @@ def _mcap_rows(path: Path) -> tuple[list[dict], dict]:
     except LogError:
         raise
     except Exception as exc:
-        if not rows:
-            raise LogError(f"{path}: not a readable MCAP file ({type(exc).__name__})") from None
-        # a file cut short (a killed writer) keeps the messages read so far
+        raise LogError(f"{path}: not a readable MCAP file ({type(exc).__name__})") from None
     if not channels or not any(t == "/sim/state" for t, _ in channels.values()):
         raise LogError(f"{path}: no /sim/state channel")
     return rows, meta

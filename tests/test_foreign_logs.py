@@ -189,3 +189,33 @@ def test_mcap_written_by_another_tool(native, tmp_path):
     got = compare_log(P, log)
     want = fit.mode("weave").varpro
     assert abs(got.fit.mode("weave").varpro - want) <= 1e-12 * abs(want)
+
+
+def test_damaged_rig_log_is_refused(native, tmp_path):
+    """issue 22 item 3: bit-flipped copies of a rig log (one had lost 209 of 601 samples)
+    and a copy cut in half were compared and PASSed; each is now refused, naming why."""
+    _, path, _, _ = native
+    data = path.read_bytes()
+    assert read_foreign(path).t.size == 501  # the intact log reads
+    bad = tmp_path / "bad.mcap"
+    for k in range(48):
+        i = 8 + k * (len(data) - 16) // 48  # spread over the whole file past the magic
+        flipped = bytearray(data)
+        flipped[i] ^= 1 << (k % 8)
+        bad.write_bytes(bytes(flipped))
+        with pytest.raises(LogError, match=r"bad\.mcap: .*(damaged|incomplete)"):
+            read_foreign(bad)
+    for cut in (len(data) // 2, len(data) - 1, len(data) - 40):
+        bad.write_bytes(data[:cut])
+        with pytest.raises(LogError, match=r"incomplete|damaged"):
+            read_foreign(bad)
+
+
+def test_cli_log_cut_in_half_exits_2(native, tmp_path):
+    _, path, _, _ = native
+    half = tmp_path / "half.mcap"
+    half.write_bytes(path.read_bytes()[: path.stat().st_size // 2])
+    res = _whipple("compare", "--bike", "benchmark", "--log", str(half), "--out", "o", cwd=tmp_path)
+    assert res.returncode == 2, res.stderr
+    assert res.stderr.count("\n") == 1 and "half.mcap: incomplete MCAP file" in res.stderr
+    assert not (tmp_path / "o" / "report.md").exists()
