@@ -20,10 +20,16 @@ required; without ``speed`` the speed is taken from ``--speed``.
 
 Checks (each failure a :class:`LogError` naming the problem and the column): a missing
 required column, a value that is not a number, NaN or infinite values, time not strictly
-increasing, fewer than 10 samples, and a sign convention that fits only when flipped:
+increasing, fewer than 10 samples, a duplicated column; bounded work, before any fit or
+run (:func:`check_bounds`): at most :data:`MAX_SAMPLES` samples over at most
+:data:`MAX_SPAN` s, at most :data:`MAX_EXACT_RECORDS` records of the exact model's run,
+an initial speed of at most :data:`MAX_LOG_SPEED`; and a sign convention that fits only when flipped:
 the fitted weave's steer-to-roll amplitude ratio must lie within 90 degrees of linear
 theory's eigenvector ratio ``delta0 / phi0`` at that speed (a flipped roll or steer
 turns it by 180 degrees; the eigenvalues of a fit cannot show it, only the mode shape).
+
+Times are taken from the first sample (absolute timestamps such as Unix times are fine:
+where their float rounding alone makes them uneven, they are made uniform again).
 
 The initial state for the exact model is the first sample: ``roll``, ``steer``,
 ``roll_rate``/``steer_rate`` (from the columns or, where absent, the second-order
@@ -61,6 +67,14 @@ REQUIRED: tuple[str, ...] = ("t", "roll", "steer")
 #: Columns used where present.
 OPTIONAL: tuple[str, ...] = ("speed", "roll_rate", "steer_rate", "yaw", "x", "y")
 _MIN_SAMPLES = 10
+#: Most samples a log may have.
+MAX_SAMPLES = 200_000
+#: Longest time a log may span (s).
+MAX_SPAN = 600.0
+#: Most records of the exact model's run beside a log (about 40 MB of traces).
+MAX_EXACT_RECORDS = 200_000
+#: Largest initial speed of a log (m/s).
+MAX_LOG_SPEED = 100.0
 
 
 class LogError(ValueError):
@@ -182,6 +196,8 @@ def _mcap_rows(path: Path) -> tuple[list[dict], dict]:
                     if not isinstance(row, dict):
                         raise LogError(f"{path}: /sim/state: a message is not a JSON object")
                     rows.append(row)
+                    if len(rows) > MAX_SAMPLES:
+                        raise LogError(f"{path}: more than {MAX_SAMPLES} samples (limit of a log)")
             elif isinstance(rec, Metadata) and rec.name == "run":
                 meta = {k: _maybe_json(v) for k, v in rec.metadata.items()}
     except LogError:
@@ -206,19 +222,91 @@ def _csv_columns(path: Path) -> dict[str, list[str]]:
     except UnicodeDecodeError:
         raise LogError(f"{path}: not a text (CSV) file") from None
     reader = csv.reader(io.StringIO(text))
+    n = 1
     try:
-        header = [h.strip() for h in next(reader)]
-    except StopIteration:
-        raise LogError(f"{path}: empty CSV file") from None
-    cols: dict[str, list[str]] = {h: [] for h in header}
-    for n, row in enumerate(reader, start=2):
-        if not row or all(not c.strip() for c in row):
-            continue
-        if len(row) != len(header):
-            raise LogError(f"{path}: line {n}: {len(row)} fields, the header has {len(header)}")
-        for h, c in zip(header, row, strict=True):
-            cols[h].append(c)
+        try:
+            header = [h.strip() for h in next(reader)]
+        except StopIteration:
+            raise LogError(f"{path}: empty CSV file") from None
+        dup = next((h for h in header if header.count(h) > 1), None)
+        if dup is not None:
+            raise LogError(f"{path}: line 1: column {_short(dup)} appears more than once")
+        cols: dict[str, list[str]] = {h: [] for h in header}
+        rows = 0
+        for n, row in enumerate(reader, start=2):
+            if not row or all(not c.strip() for c in row):
+                continue
+            if len(row) != len(header):
+                raise LogError(f"{path}: line {n}: {len(row)} fields, the header has {len(header)}")
+            rows += 1
+            if rows > MAX_SAMPLES:
+                raise LogError(f"{path}: more than {MAX_SAMPLES} samples (limit of a log)")
+            for h, c in zip(header, row, strict=True):
+                cols[h].append(c)
+    except csv.Error as exc:
+        raise LogError(f"{path}: line {n + 1}: not CSV ({exc})") from None
     return cols
+
+
+def _short(name: str, width: int = 24) -> str:
+    """A column name quoted for a message, cut to ``width`` characters."""
+    return repr(name if len(name) <= width else name[: width - 3] + "...")
+
+
+def _names(names) -> str:
+    """At most six column names for a message, each cut short."""
+    names = sorted(names)
+    shown = ", ".join(_short(n) for n in names[:6])
+    return shown + (f" and {len(names) - 6} more" if len(names) > 6 else "") or "none"
+
+
+def _origin(t: np.ndarray) -> np.ndarray:
+    """Times from the first sample (s), uniform again where only the rounding of
+    absolute timestamps (e.g. Unix times, 1.7e9 s: 2.4e-7 s apart) made them uneven."""
+    shifted = t - t[0]
+    n = t.size
+    if np.spacing(abs(t[0])) <= np.spacing(shifted[-1]):
+        return shifted  # times near 0: no precision was lost
+    grid = np.arange(n) * (shifted[-1] / (n - 1))
+    # each absolute time was rounded to its float: half a spacing, twice (t and t[0])
+    tol = 2.0 * float(np.spacing(np.max(np.abs(t))))
+    return grid if np.max(np.abs(shifted - grid)) <= tol else shifted
+
+
+def check_bounds(log: ForeignLog) -> None:
+    """Refuse a log whose comparison would not be bounded work (one-line LogError).
+
+    The span (:data:`MAX_SPAN`), the samples (:data:`MAX_SAMPLES`), the records of the
+    exact model's run from the first sample (:data:`MAX_EXACT_RECORDS`: at the log's rate
+    where it is uniform, else at 1 kHz; also the memory guard, as ``simulate``'s) and the
+    initial speed (:data:`MAX_LOG_SPEED`) are checked before any fit or run.
+    """
+    t = log.t
+    span = float(t[-1])
+    if span > MAX_SPAN:
+        raise LogError(
+            f"{log.path}: column 't': spans {span:g} s, more than the {MAX_SPAN:g} s a log may span"
+        )
+    if not log.speed <= MAX_LOG_SPEED:
+        raise LogError(
+            f"{log.path}: column 'speed': initial speed {log.speed:g} m/s, more than "
+            f"{MAX_LOG_SPEED:g} m/s"
+        )
+    rate, _ = _exact_rate(t)
+    records = span * rate + 1
+    if records > MAX_EXACT_RECORDS:
+        raise LogError(
+            f"{log.path}: column 't': {span:g} s at {rate:g} Hz would need {records:.3g} "
+            f"records of the exact model (limit {MAX_EXACT_RECORDS}); resample the log"
+        )
+
+
+def _exact_rate(t: np.ndarray) -> tuple[float, bool]:
+    """Record rate (Hz) of the exact model's run for times ``t`` (s, from 0), and whether
+    ``t`` is uniform (then the run records at the log's times; else at 1 kHz)."""
+    dt = np.diff(t)
+    uniform = bool(np.allclose(t, np.arange(t.size) * dt[0], rtol=0, atol=1e-9))
+    return (1.0 / float(dt[0]) if uniform else 1000.0), uniform
 
 
 def read_foreign(path: str | Path, speed: float | None = None) -> ForeignLog:
@@ -241,10 +329,15 @@ def read_foreign(path: str | Path, speed: float | None = None) -> ForeignLog:
     """
     path = Path(path)
     try:
-        head = path.read_bytes()[:8]
+        with open(path, "rb") as f:
+            head = f.read(8)
     except OSError as exc:
         raise LogError(f"{path}: cannot read ({exc.strerror})") from None
     meta: dict = {}
+    if not head:
+        raise LogError(f"{path}: empty file")
+    if path.suffix.lower() == ".mcap" and not head.startswith(b"\x89MCAP"):
+        raise LogError(f"{path}: not an MCAP file (no MCAP magic at the start)")
     if head.startswith(b"\x89MCAP"):
         kind = "mcap"
         rows, meta = _mcap_rows(path)
@@ -280,7 +373,7 @@ def read_foreign(path: str | Path, speed: float | None = None) -> ForeignLog:
     if missing:
         raise LogError(
             f"{path}: column {missing[0]!r}: missing (a log needs {', '.join(REQUIRED)}; "
-            f"found {', '.join(sorted(names)) or 'none'})"
+            f"found {_names(names)})"
         )
     n = raw["t"].size
     if n < _MIN_SAMPLES:
@@ -296,11 +389,11 @@ def read_foreign(path: str | Path, speed: float | None = None) -> ForeignLog:
         i = int(np.nonzero(dt <= 0)[0][0]) + 1
         raise LogError(
             f"{path}: column 't': time not strictly increasing at sample {i} "
-            f"(t = {raw['t'][i - 1]!r} then {raw['t'][i]!r} s)"
+            f"(t = {float(raw['t'][i - 1])!r} then {float(raw['t'][i])!r} s)"
         )
     t0 = float(raw["t"][0])
     traces = dict(raw)
-    traces["t"] = raw["t"] - t0
+    traces["t"] = _origin(raw["t"])
     if "speed" in traces:
         v0 = float(traces["speed"][0])
     elif speed is not None:
@@ -312,7 +405,9 @@ def read_foreign(path: str | Path, speed: float | None = None) -> ForeignLog:
         )
     if not v0 > 0:
         raise LogError(f"{path}: column 'speed': initial speed must be positive, got {v0!r}")
-    return ForeignLog(str(path), kind, traces, t0, v0, meta)
+    log = ForeignLog(str(path), kind, traces, t0, v0, meta)
+    check_bounds(log)
+    return log
 
 
 def _is_float(text: str) -> bool:
@@ -508,9 +603,7 @@ def compare_log(
     phase = check_signs(log, fit, p)
     pert = initial_perturbation(log)
     t = tr["t"]
-    dt = np.diff(t)
-    uniform = np.allclose(t, np.arange(t.size) * dt[0], rtol=0, atol=1e-9)
-    rate = 1.0 / dt[0] if uniform else 1000.0
+    rate, uniform = _exact_rate(t)
     from whipple.sim.engines import ExactEngine
 
     engine = ExactEngine(p)

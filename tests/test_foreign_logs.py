@@ -219,3 +219,96 @@ def test_cli_log_cut_in_half_exits_2(native, tmp_path):
     assert res.returncode == 2, res.stderr
     assert res.stderr.count("\n") == 1 and "half.mcap: incomplete MCAP file" in res.stderr
     assert not (tmp_path / "o" / "report.md").exists()
+
+
+def _rows(n: int, dt: float, t0: float = 0.0, speed: float = 5.0) -> list[str]:
+    return [
+        f"{t0 + dt * i!r},{1e-3 * np.sin(i / 5)},{2e-3 * np.cos(i / 5)},{speed}" for i in range(n)
+    ]
+
+
+@pytest.mark.parametrize(
+    ("rows", "message"),
+    [
+        # issue 22 item 4: 20 rows over 1e6 s allocated 15.7 GB in the exact model's run
+        ([*ROWS[:19], "1000000.0,0,0,5"], r"column 't': spans 1e\+06 s, more than the 600 s"),
+        (_rows(20, 1e6 / 19), r"column 't': spans 1e\+06 s"),
+        (_rows(20, 0.01, speed=1e6), r"column 'speed': initial speed 1e\+06 m/s, more than 100"),
+        (_rows(20, 1e-5 / 3), None),  # 6 samples of 300 kHz is bounded work
+        (_rows(2000, 200.0 / 1999), None),  # 10 Hz over 200 s: 2000 records
+    ],
+)
+def test_foreign_log_bounds_checked_up_front(tmp_path, rows, message):
+    path = _csv(tmp_path, "t,roll,steer,speed", rows)
+    if message is None:
+        read_foreign(path)
+    else:
+        with pytest.raises(LogError, match=message):
+            read_foreign(path)
+
+
+def test_foreign_log_records_and_samples_bounded(tmp_path, monkeypatch):
+    import whipple.compare.foreign as foreign
+
+    # 100 kHz over 10 s would be 1e6 exact-model records: refused before any run
+    with pytest.raises(LogError, match=r"would need .* records of the exact model \(limit"):
+        foreign.check_bounds(
+            foreign.ForeignLog("fast.csv", "csv", {"t": np.arange(1000001) * 1e-5}, 0.0, 5.0)
+        )
+    monkeypatch.setattr(foreign, "MAX_SAMPLES", 30)
+    with pytest.raises(LogError, match=r"log\.csv: more than 30 samples"):
+        read_foreign(_csv(tmp_path, "t,roll,steer,speed", _rows(40, 0.01)))
+
+
+def test_absolute_timestamps_use_the_first_time_as_origin(native, tmp_path):
+    # issue 22 item 5: t from 1.7e9 s gave FAIL ("the matrix pencil needs uniformly spaced
+    # samples") where the same data from t = 0 passes.
+    _, path, _, _ = native
+    tr = dict(read_foreign(path).traces)
+    rel = tmp_path / "rel.csv"
+    write_csv(rel, tr)
+    absolute = tmp_path / "abs.csv"
+    write_csv(absolute, {**tr, "t": tr["t"] + 1.7e9})
+    a, b = read_foreign(rel), read_foreign(absolute)
+    assert b.t0 == 1.7e9 and np.max(np.abs(a.t - b.t)) < 1e-12
+    got, want = compare_log(P, b), compare_log(P, a)
+    assert got.fit.refused is None
+    assert abs(got.fit.mode("weave").varpro - want.fit.mode("weave").varpro) < 1e-9
+
+
+@pytest.mark.parametrize(
+    ("name", "content", "message"),
+    [
+        (
+            "dup.csv",
+            "t,roll,roll,steer,speed\n" + "\n".join(r + ",0" for r in ROWS),
+            r"dup\.csv: line 1: column 'roll' appears more than once",
+        ),
+        ("empty.mcap", "", r"empty\.mcap: empty file$"),
+        ("junk.mcap", "t,roll\n1,2\n", r"junk\.mcap: not an MCAP file"),
+        (
+            "junk.csv",
+            "x" * 250 + "\n" + "y" * 250 + "\n",
+            r"found 'xxxxxxxxxxxxxxxxxxxxx\.\.\.'\)$",
+        ),
+        (
+            "nul.csv",
+            "t,roll,steer,speed\n0,\0,0,5\n",
+            r"nul\.csv: column 'roll': line 2 has '\\x00', not a number",
+        ),
+        (
+            "back.csv",
+            "t,roll,steer,speed\n" + "\n".join([*ROWS[:8], ROWS[6], *ROWS[9:]]),
+            r"\(t = 0\.07 then 0\.06 s\)",
+        ),
+    ],
+)
+def test_foreign_log_messages_one_line_naming_the_file(tmp_path, name, content, message):
+    # issue 22 item 6: a numpy shape error, np.float64(3.0), "empty CSV file" for an
+    # .mcap, and 250 characters of junk quoted as column names
+    path = tmp_path / name
+    path.write_text(content)
+    with pytest.raises(LogError, match=message) as err:
+        read_foreign(path)
+    text = str(err.value)
+    assert "\n" not in text and "np.float64" not in text and len(text) < 200
