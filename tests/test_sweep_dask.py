@@ -22,6 +22,7 @@ from whipple.compare.sweep import (
     random_bicycles,
     read_results,
     results_path,
+    row_check,
     run_case,
     run_sweep,
     write_report,
@@ -353,3 +354,49 @@ def test_a_chunk_the_backend_loses_is_lost_rows():
     assert [r["case"] for r in rows] == [c.id for c in cases]
     assert {r["status"] for r in rows} == {"lost"}
     assert rows[0]["reason"] == "RuntimeError: worker died" and rows[0]["p_mB"] == "85.0"
+
+
+@pytest.mark.parametrize(
+    "damage", ["digit", "blank", "nul", "status", "conflict", "bad_utf8", "unchanged"]
+)
+def test_resumed_sweep_redoes_rows_that_do_not_verify(tmp_path, damage):
+    # issue 22 item 8: a resumed sweep kept a corrupted results.csv line silently (a
+    # changed digit, a blanked cell, NUL bytes, ok -> failed; a conflicting duplicate: the
+    # last won). Every line carries a CRC-32; what does not verify is computed again.
+    cases = _cases(1, (3.0, 5.0))
+    run_sweep(cases, tmp_path, scheduler="serial", progress=False)
+    good = read_results(tmp_path)
+    path = results_path(tmp_path)
+    head, first, second = path.read_bytes().splitlines(keepends=True)
+    cells = first.decode().split(",")
+    i = COLUMNS.index("lin_weave_re")
+    if damage == "digit":
+        cells[i] = cells[i][:-1] + ("1" if cells[i][-1] != "1" else "2")
+    elif damage == "blank":
+        cells[i] = ""
+    elif damage == "nul":
+        cells[i] = "\0\0\0"
+    elif damage == "status":
+        cells[COLUMNS.index("status")] = "failed"
+    bad = ",".join(cells).encode()
+    if damage == "bad_utf8":
+        bad = first.replace(b"benchmark", b"bench\xffark")
+    if damage == "conflict":  # an intact ok row, then a second row of it that differs
+        other = second.decode().rstrip("\n").split(",")[:-1]
+        other[0] = cells[0]
+        bad = first + (",".join([*other, row_check(other)]) + "\n").encode()
+    if damage == "unchanged":
+        bad = first
+    path.write_bytes(head + bad + second)
+    again = run_sweep(cases, tmp_path, scheduler="serial", progress=False)
+    assert again.computed == (0 if damage == "unchanged" else 1)
+    assert read_results(tmp_path) == good
+
+
+def test_results_with_a_damaged_header_name_the_file(tmp_path):
+    cases = _cases(1, (5.0,))
+    run_sweep(cases, tmp_path, scheduler="serial", progress=False)
+    path = results_path(tmp_path)
+    path.write_bytes(b"\xff" + path.read_bytes())
+    with pytest.raises(ValueError, match=r"^--out: .*results\.csv has other columns"):
+        read_results(tmp_path)

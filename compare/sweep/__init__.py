@@ -58,10 +58,11 @@ from .cases import TASKS, Case, cases_for, random_bicycles
 from .run import run_case, run_cases
 from .schedule import SweepSummary, run_sweep
 from .stats import write_report
-from .table import COLUMNS, read_results, results_path
+from .table import CHECK_COLUMN, COLUMNS, read_results, results_path, row_check
 
 __all__ = [
     "TASKS",
+    "CHECK_COLUMN",
     "COLUMNS",
     "Case",
     "SweepSummary",
@@ -71,6 +72,7 @@ __all__ = [
     "run_cases",
     "run_sweep",
     "read_results",
+    "row_check",
     "results_path",
     "write_report",
 ]

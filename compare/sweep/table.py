@@ -3,6 +3,15 @@
 Every cell is text (floats as their shortest round-trip ``repr``); rows are appended and
 flushed one by one and fsynced at least every second (:class:`_Table`), and a torn last
 line (a writer killed mid-row) is repaired on the next open.
+
+Every line ends with a checksum cell, :data:`CHECK_COLUMN` (CRC-32 of the row's cells,
+:func:`row_check`): :func:`read_results` keeps only rows that verify, so a changed digit,
+a blanked cell, NUL bytes or an edited status is found and the case computed again on
+resume. Of several verified rows of one case the last wins, as a rerun of a ``lost`` or
+(``--retry-failed``) ``failed`` case appends one; but an ``ok`` row followed by another
+row that differs is a conflict that no run writes, and the case is computed again. A
+resumed sweep first rewrites the table with only the rows that verify (under a temporary
+name, then renamed).
 """
 
 from __future__ import annotations
@@ -12,13 +21,14 @@ import io
 import math
 import os
 import time
+import zlib
 from pathlib import Path
 
 import numpy as np
 
 from whipple.linear.parameters import PARAMETER_NAMES
 
-__all__ = ["COLUMNS", "RESULTS", "read_results", "results_path"]
+__all__ = ["COLUMNS", "CHECK_COLUMN", "RESULTS", "read_results", "results_path", "row_check"]
 
 _MODES = (("weave", 0), ("capsize", 2), ("castor", 3))
 _EIG = [f"{m}_{part}" for m, _ in _MODES for part in ("re", "im")]
@@ -37,6 +47,14 @@ COLUMNS: tuple[str, ...] = (
     *(f"p_{k}" for k in PARAMETER_NAMES),
 )  # fmt: skip
 RESULTS = "results.csv"
+#: Last column of every line of ``results.csv``: :func:`row_check` of the row.
+CHECK_COLUMN = "crc32"
+_HEADER = (*COLUMNS, CHECK_COLUMN)
+
+
+def row_check(cells) -> str:
+    """CRC-32 (8 hex digits) of a row's cells in :data:`COLUMNS` order."""
+    return f"{zlib.crc32(chr(31).join(cells).encode('utf-8', 'surrogateescape')):08x}"
 
 
 def results_path(out: str | os.PathLike) -> Path:
@@ -53,31 +71,59 @@ def _cell(x) -> str:
 
 
 def read_results(out: str | os.PathLike) -> dict[str, dict[str, str]]:
-    """Rows of ``out/results.csv`` keyed by case id (complete lines only).
+    """Rows of ``out/results.csv`` keyed by case id: complete lines whose checksum verifies.
 
     Raises
     ------
     ValueError
-        ``--out: ...`` when the file has other columns than :data:`COLUMNS`.
+        ``--out: ...`` naming the file when it has other columns than this version
+        writes, or a header that is not UTF-8 text.
     """
-    path = results_path(out)
+    return _scan(results_path(out))[0]
+
+
+def _scan(path: Path) -> tuple[dict[str, dict[str, str]], bool]:
+    """The verified rows of ``path`` (see :func:`read_results`) and whether every line
+    verified and no case conflicted."""
     if not path.exists():
-        return {}
-    text = path.read_text("utf-8")
+        return {}, True
+    raw = path.read_bytes()
+    # an undecodable byte spoils only its own row (its checksum then fails)
+    text = raw.decode("utf-8", "surrogateescape").replace("\0", "\ufffd")
     rows: dict[str, dict[str, str]] = {}
     reader = csv.reader(io.StringIO(text))
-    header = next(reader, None)
+    try:
+        header = next(reader, None)
+    except csv.Error:
+        header = []
     if header is None:
-        return {}
-    if tuple(header) != COLUMNS:
+        return {}, True
+    if tuple(header) != _HEADER:
         raise ValueError(
-            f"--out: {path} has other columns than this version writes; use another --out"
+            f"--out: {path} has other columns than this version writes (or a damaged "
+            "header); use another --out"
         )
-    for cells in reader:
-        if len(cells) == len(COLUMNS):
-            row = dict(zip(COLUMNS, cells, strict=True))
-            rows[row["case"]] = row
-    return rows
+    conflicted: set[str] = set()
+    clean = True
+    while True:
+        try:
+            cells = next(reader)
+        except StopIteration:
+            break
+        except csv.Error:
+            clean = False
+            continue
+        if len(cells) != len(_HEADER) or row_check(cells[:-1]) != cells[-1]:
+            clean = False  # damaged: the case is computed again
+            continue
+        row = dict(zip(COLUMNS, cells[:-1], strict=True))
+        old = rows.get(row["case"])
+        if old is not None and old["status"] == "ok" and old != row:
+            conflicted.add(row["case"])
+        rows[row["case"]] = row
+    for case in conflicted:
+        del rows[case]
+    return rows, clean and not conflicted
 
 
 class _Table:
@@ -87,18 +133,30 @@ class _Table:
         self.path = results_path(out)
         out.mkdir(parents=True, exist_ok=True)
         if self.path.exists():
-            text = self.path.read_text("utf-8")
-            if text and not text.endswith("\n"):  # a writer died mid-line
-                keep = text[: text.rfind("\n") + 1]
+            data = self.path.read_bytes()
+            if data and not data.endswith(b"\n"):  # a writer died mid-line
+                keep = data[: data.rfind(b"\n") + 1]
                 tmp = self.path.with_name(RESULTS + ".tmp")
-                tmp.write_text(keep, "utf-8")
+                tmp.write_bytes(keep)
+                os.replace(tmp, self.path)
+            rows, clean = _scan(self.path)
+            if not clean:  # keep only what verifies: a resumed sweep redoes the rest
+                tmp = self.path.with_name(RESULTS + ".tmp")
+                with open(tmp, "w", encoding="utf-8", newline="") as fh:
+                    w = csv.writer(fh, lineterminator="\n")
+                    w.writerow(_HEADER)
+                    for row in rows.values():
+                        cells = [row[k] for k in COLUMNS]
+                        w.writerow([*cells, row_check(cells)])
+                    fh.flush()
+                    os.fsync(fh.fileno())
                 os.replace(tmp, self.path)
         new = not self.path.exists() or self.path.stat().st_size == 0
         self._synced = -math.inf
         self.fh = open(self.path, "a", encoding="utf-8", newline="")
         self.writer = csv.writer(self.fh, lineterminator="\n")
         if new:
-            self.writer.writerow(COLUMNS)
+            self.writer.writerow(_HEADER)
             self._sync()
 
     #: Seconds between fsyncs: every row is flushed to the operating system at once (a
@@ -112,7 +170,8 @@ class _Table:
         self._synced = time.monotonic()
 
     def write(self, row: dict[str, str]) -> None:
-        self.writer.writerow([row[k] for k in COLUMNS])
+        cells = [row[k] for k in COLUMNS]
+        self.writer.writerow([*cells, row_check(cells)])
         self.fh.flush()
         if time.monotonic() - self._synced >= self.SYNC_INTERVAL:
             self._sync()
