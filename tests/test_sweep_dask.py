@@ -400,3 +400,39 @@ def test_results_with_a_damaged_header_name_the_file(tmp_path):
     path.write_bytes(b"\xff" + path.read_bytes())
     with pytest.raises(ValueError, match=r"^--out: .*results\.csv has other columns"):
         read_results(tmp_path)
+
+
+_SWEEP_ARGV = ["sweep", "--bike", "benchmark", "--speeds", "3:6:6", "--tasks", "rollout",
+               "--duration", "2", "--scheduler", "serial", "--no-report", "--quiet"]  # fmt: skip
+
+
+def test_second_sweep_on_one_out_is_refused(tmp_path, capsys):
+    # issue 22 item 7: two sweeps on one --out both exited 0 (198-200 lines for 100 cases)
+    from whipple.cli import main
+    from whipple.sim.outlock import lock_output
+
+    out = tmp_path / "s"
+    out.mkdir()
+    with lock_output(out):  # another run holds the folder
+        assert main([*_SWEEP_ARGV, "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "is being written by another run" in err
+    assert not results_path(out).exists()
+
+
+@pytest.mark.slow
+def test_sweep_sigterm_gives_143_and_a_resumable_table(tmp_path):
+    # issue 22 item 9: SIGTERM ended sweep with exit -15 and no message
+    out = tmp_path / "s"
+    cmd = [sys.executable, "-m", "whipple", *_SWEEP_ARGV, "--out", str(out)]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    path = results_path(out)
+    _wait_for(lambda: path.exists() and len(path.read_bytes().splitlines()) >= 2, 120, "a row")
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 143 and err.strip() == "whipple: terminated"
+    done = read_results(out)  # readable: every line verifies
+    assert 1 <= len(done) < 6
+    res = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    assert f"({len(done)} already done" in res.stdout and len(read_results(out)) == 6

@@ -7,7 +7,9 @@ raises ``ValueError`` naming the option (exit 2, one line).
 
 Exit status: 0 when every case has a row (rows with ``status = failed`` are results: an
 invalid bicycle, a refused fit); 3 when cases were lost (their workers kept dying), which
-a rerun of the same command computes.
+a rerun of the same command computes; 2 when another run holds ``--out`` (one writer per
+folder, as ``compare``); 143 for SIGTERM (``terminated``; the table stays readable and a
+rerun resumes it), 130 for Ctrl-C.
 """
 
 from __future__ import annotations
@@ -207,18 +209,28 @@ def run_sweep_command(args: argparse.Namespace) -> int:
     bikes = bikes_of(args)
     cases = cases_for(bikes, speeds, tasks, profile=args.profile, duration=args.duration)
     logging.getLogger("distributed").setLevel(logging.ERROR)
-    summary = run_sweep(
-        cases,
-        out,
-        scheduler=args.scheduler,
-        workers=args.workers,
-        progress=not args.quiet,
-        retry_failed=args.retry_failed,
-        chunk=args.chunk,
-    )
-    report = None
-    if not args.no_report:
-        report = write_report(out, title=args.title or f"Sweep of {len(bikes)} bicycles")
+    try:
+        out.mkdir(exist_ok=True)
+    except OSError as exc:
+        raise ValueError(f"--out: cannot create {args.out!r} ({exc.strerror})") from None
+    from whipple.sim.outlock import lock_output
+    from whipple.sim.signals import terminate_as_interrupt
+
+    # One writer per output directory, as compare; SIGTERM ends like Ctrl-C (exit 143,
+    # "terminated"): the table is closed, readable and resumable.
+    with lock_output(out), terminate_as_interrupt():
+        summary = run_sweep(
+            cases,
+            out,
+            scheduler=args.scheduler,
+            workers=args.workers,
+            progress=not args.quiet,
+            retry_failed=args.retry_failed,
+            chunk=args.chunk,
+        )
+        report = None
+        if not args.no_report:
+            report = write_report(out, title=args.title or f"Sweep of {len(bikes)} bicycles")
     print(
         f"sweep: {summary.total} cases ({summary.skipped} already done, {summary.computed} "
         f"computed: {summary.failed} failed, {summary.lost} lost) in {summary.wall:.1f} s "
