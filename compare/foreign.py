@@ -23,8 +23,8 @@ required column, a value that is not a number, NaN or infinite values, time not 
 increasing, fewer than 10 samples, a duplicated column; bounded work, before any fit or
 run (:func:`check_bounds`): at most :data:`MAX_SAMPLES` samples over at most
 :data:`MAX_SPAN` s, at most :data:`MAX_EXACT_RECORDS` records of the exact model's run,
-an initial speed of at most :data:`MAX_LOG_SPEED`; and a sign convention that fits only when flipped:
-the fitted weave's steer-to-roll amplitude ratio must lie within 90 degrees of linear
+an initial speed of at most :data:`MAX_LOG_SPEED`; and a sign convention that fits only
+when flipped: the fitted weave's steer-to-roll amplitude ratio must lie within 90 degrees of linear
 theory's eigenvector ratio ``delta0 / phi0`` at that speed (a flipped roll or steer
 turns it by 180 degrees; the eigenvalues of a fit cannot show it, only the mode shape).
 
