@@ -5,12 +5,15 @@ Layout of the output directory::
     DIR/rollouts/v5.mcap        one log per speed (written as *.partial, renamed when
                                 complete); carries /sim/state, /linear/eigenvalues and,
                                 after the fit, /compare/fit
-    DIR/critical_speeds.json    weave and capsize speeds of the MuJoCo model (cached)
+    DIR/critical_speeds.json    weave and capsize speeds of the MuJoCo model (cached with a
+                                SHA-256 checksum; redone when it does not verify)
     DIR/report.md, report.json, *.png   written by :mod:`compare.report`
 
-Resuming: a complete log whose run metadata matches the requested bicycle, profile,
-duration, perturbation and model (SHA-256 of the MJCF text) is reused as it is (and its
-stored fit, if any); a ``*.partial`` file (interrupted run) is discarded and the speed
+Resuming: a complete log is reused as it is (and its stored fit, if any) only when every
+input that made it matches what this run asks for (:func:`mismatch`: its own speed, the
+bicycle, the engine, the whole profile, the duration, the perturbation, the record rate
+and the model, SHA-256 of the MJCF text), so a valid log under another speed's name is
+simulated again; a ``*.partial`` file (interrupted run) is discarded and the speed
 simulated again. Every log is verified (:func:`sim.mcaplog.verify_log`: all CRCs)
 whenever it is read for reuse or fitting: one that fails is simulated again, and a log
 is never rewritten (the fit added) unless it was verified.
@@ -27,6 +30,7 @@ is no longer negligible; an unstable run then ends at the amplitude limit).
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import time
@@ -56,6 +60,7 @@ __all__ = [
     "kick_for",
     "within",
     "log_path",
+    "mismatch",
 ]
 
 # DEFAULT_TOLERANCE and DEFAULT_RTOL: see whipple.compare.defaults (re-exported here).
@@ -195,6 +200,10 @@ class Comparison:
         return all(s.passed for s in self.speeds)
 
 
+#: Record rate of the comparison's logs (Hz).
+_RECORD_RATE = 500.0
+
+
 def _run_one(args) -> tuple[float, str]:
     """Worker: simulate one speed into ``path.partial`` and rename it when complete."""
     p, speed, duration, kick, profile, path, mjcf = args
@@ -209,10 +218,10 @@ def _run_one(args) -> tuple[float, str]:
             from whipple.sim.engines import ExactEngine, record_run
 
             record_run(partial, ExactEngine(p), speed, duration, Perturbation.kick(kick),
-                       record_rate=500.0)  # fmt: skip
+                       record_rate=_RECORD_RATE)  # fmt: skip
         else:
             sim = Simulator(p, profile, mjcf=mjcf)
-            record(partial, sim, speed, duration, Perturbation.kick(kick), record_rate=500.0)
+            record(partial, sim, speed, duration, Perturbation.kick(kick), record_rate=_RECORD_RATE)
     except BaseException:
         partial.unlink(missing_ok=True)
         raise
@@ -245,22 +254,78 @@ def clear_report(out: Path) -> None:
         (Path(out) / name).unlink(missing_ok=True)
 
 
-def _matches(
-    meta: dict, p: ParameterSet, profile: str, duration: float, kick: float, digest: str
-) -> bool:
-    run = meta.get("run", {})
-    prof = run.get("profile", {})
-    pert = run.get("perturbation", {})
-    params = run.get("parameters", {})
-    return (
-        isinstance(prof, dict)
-        and prof.get("name") == profile
-        and abs(float(run.get("duration", -1)) - duration) < 1e-12
-        and isinstance(pert, dict)
-        and abs(float(pert.get("roll_rate", -1)) - kick) < 1e-15
-        and params == p.values
-        and run.get("mjcf_sha256") == digest
-    )
+def _expected_profile(profile: str) -> dict:
+    """The ``run.profile`` record a log of this run's ``profile`` carries (JSON form)."""
+    if profile == "exact":
+        from whipple.nonlinear.simulate import DEFAULT_ATOL, DEFAULT_RTOL
+        from whipple.sim.engines import EXACT_PROFILE
+
+        return {
+            "name": EXACT_PROFILE,
+            "method": "DOP853",
+            "rtol": DEFAULT_RTOL,
+            "atol": DEFAULT_ATOL,
+        }
+    from whipple.models.profiles import get_profile
+
+    return json.loads(json.dumps(get_profile(profile).as_dict()))
+
+
+def _same(a: object, b: float) -> bool:
+    """Whether the JSON value ``a`` is the number ``b`` exactly (no tolerance)."""
+    return isinstance(a, (int, float)) and not isinstance(a, bool) and float(a) == b
+
+
+def mismatch(
+    log,
+    p: ParameterSet,
+    speed: float,
+    profile: str,
+    duration: float,
+    kick: float,
+    digest: str,
+) -> str | None:
+    """Why ``log`` was not made by the run asked for (None when every input matches).
+
+    Every input that made a rollout log is compared with what this run asks for: the
+    speed (the ``run`` record's and the eigenvalue record's, so a valid log under another
+    speed's name is not reused), the bicycle (its 25 parameters), the MJCF digest, the
+    engine, the whole profile (every setting, not only its name), the duration, the
+    perturbation (every field), the record rate and the absence of a steer torque.
+
+    Parameters
+    ----------
+    log : McapLog
+        A log as :func:`whipple.sim.mcaplog.read_log` returns it.
+    p : ParameterSet
+    speed, duration, kick : float
+        Initial speed (m/s), simulated time (s), roll-rate kick (rad/s).
+    profile : str
+        Profile name (``"exact"`` for the exact engine).
+    digest : str
+        SHA-256 of the MJCF text (``"exact"`` for the exact engine).
+    """
+    from whipple.sim.state import Perturbation
+
+    run = log.metadata.get("run", {})
+    if not isinstance(run, dict):
+        return "no run record"
+    engine = "exact" if profile == "exact" else "mujoco"
+    pert = json.loads(json.dumps(Perturbation.kick(kick).as_dict()))
+    checks = {
+        "speed": _same(run.get("speed"), speed),
+        "eigenvalue speed": log.eigen_speed == speed,
+        "duration": _same(run.get("duration"), duration),
+        "perturbation": run.get("perturbation") == pert,
+        "bicycle": run.get("parameters") == p.values,
+        "model digest": run.get("mjcf_sha256") == digest,
+        "engine": run.get("engine", "mujoco") == engine,
+        "profile": run.get("profile") == _expected_profile(profile),
+        "record rate": _same(run.get("record_rate"), _RECORD_RATE),
+        "steer torque": run.get("steer_torque") is None,
+    }
+    bad = [k for k, ok in checks.items() if not ok]
+    return ", ".join(bad) + " differ" if bad else None
 
 
 def within(m: ModeResult, tol: float, rtol: float) -> bool:
@@ -294,7 +359,41 @@ def _judge(modes: list[ModeResult], refused: str | None, tol: float, rtol: float
 _CRITICAL_VERSION = 2
 
 
+def _checksum(body: dict) -> str:
+    """SHA-256 (hex) of ``body`` as canonical JSON (sorted keys; floats round-trip)."""
+    text = json.dumps(body, sort_keys=True, separators=(",", ":"), allow_nan=True)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _read_cache(path: Path, key: dict) -> dict | None:
+    """The value cached in ``path`` for ``key``, None unless it is intact and current.
+
+    A cache file is ``{"key": ..., "value": ..., "sha256": ...}``, the checksum over the
+    key and the value (:func:`_checksum`); a file that does not decode, has another shape,
+    another key or a checksum that does not verify (one bit changed) is not used.
+    """
+    try:
+        stored = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):  # unreadable, not UTF-8, not JSON
+        return None
+    if not isinstance(stored, dict) or set(stored) != {"key", "value", "sha256"}:
+        return None
+    body = {"key": stored["key"], "value": stored["value"]}
+    if not isinstance(stored["value"], dict) or stored["sha256"] != _checksum(body):
+        return None
+    return stored["value"] if stored["key"] == key else None
+
+
+def _write_cache(path: Path, key: dict, value: dict) -> None:
+    """Write a cache file with its checksum (under a temporary name, then renamed)."""
+    body = {"key": key, "value": value}
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps({**body, "sha256": _checksum(body)}), encoding="utf-8")
+    os.replace(tmp, path)
+
+
 def _critical(p: ParameterSet, profile: str, out: Path, mjcf: str | None, digest: str) -> dict:
+    """Critical speeds of the MuJoCo model, cached (with a checksum) in ``out``."""
     cache = out / "critical_speeds.json"
     key = {
         "profile": profile,
@@ -308,13 +407,9 @@ def _critical(p: ParameterSet, profile: str, out: Path, mjcf: str | None, digest
             "error": "not computed for the exact model (its linearisation is linear theory's "
             "to 1e-13: whipple.nonlinear.linearize)"
         }
-    if cache.is_file():
-        try:
-            stored = json.loads(cache.read_text())
-            if stored.get("key") == key:
-                return stored["value"]
-        except (OSError, ValueError):
-            pass
+    stored = _read_cache(cache, key)
+    if stored is not None:
+        return stored
     try:
         from whipple.sim.linearize import critical_speeds
 
@@ -325,7 +420,7 @@ def _critical(p: ParameterSet, profile: str, out: Path, mjcf: str | None, digest
         )
     except ValueError as exc:
         value = {"error": str(exc)}
-    cache.write_text(json.dumps({"key": key, "value": value}))
+    _write_cache(cache, key, value)
     return value
 
 
@@ -428,8 +523,8 @@ def run_comparison(
             partial.unlink()
         if path.exists():
             log = read_log(path)  # verifies every CRC: a corrupted log is redone
-            if log.complete and _matches(
-                log.metadata, p, profile, duration, kicks[float(v)], digest
+            if log.complete and (
+                mismatch(log, p, float(v), profile, duration, kicks[float(v)], digest) is None
             ):
                 reused.add(float(v))
                 logs[float(v)] = log

@@ -103,6 +103,82 @@ def test_changed_request_is_not_reused(tmp_path):
     assert read_log(log_path(tmp_path, 6.0)).metadata["run"]["duration"] == 2.5
 
 
+def test_valid_log_under_another_speeds_name_is_not_reused(fast_run, tmp_path):
+    # issue 22 item 1: a complete, verified log of 6 m/s saved as v5.mcap was reused at
+    # 5 m/s (FAIL, weave error -0.75 + 1.41i): the log's own speed must match.
+    out, _ = fast_run
+    (tmp_path / "rollouts").mkdir()
+    shutil.copy(log_path(out, 6.0), log_path(tmp_path, 5.0))
+    comp = _fast(load("benchmark"), np.array([5.0]), tmp_path, 5.0)
+    assert not comp.speeds[0].reused and comp.passed
+    assert read_log(log_path(tmp_path, 5.0)).metadata["run"]["speed"] == 5.0
+
+
+def test_reuse_needs_every_input_to_match(fast_run):
+    from whipple.compare.modal import FitSettings
+    from whipple.compare.pipeline import kick_for, mismatch
+    from whipple.models.mjcf import build_mjcf
+    from whipple.sim.rollout import mjcf_digest
+
+    out, _ = fast_run
+    p = load("benchmark")
+    digest = mjcf_digest(build_mjcf(p, "fast", warn=False))
+    kick = kick_for(p, 5.0, 5.0, FitSettings().amplitude_limit)
+    log = read_log(log_path(out, 5.0))
+    assert mismatch(log, p, 5.0, "fast", 5.0, kick, digest) is None
+    assert "speed" in mismatch(log, p, 6.0, "fast", 5.0, kick, digest)
+    assert "duration" in mismatch(log, p, 5.0, "fast", 5.5, kick, digest)
+    assert "perturbation" in mismatch(log, p, 5.0, "fast", 5.0, kick / 2, digest)
+    assert "model digest" in mismatch(log, p, 5.0, "fast", 5.0, kick, "0" * 64)
+    assert "engine" in mismatch(log, p, 5.0, "exact", 5.0, kick, "exact")
+    other = p.replace(mB=p.values["mB"] * 1.1)
+    assert "bicycle" in mismatch(log, other, 5.0, "fast", 5.0, kick, digest)
+    # One profile setting changed under the same name: not the same run.
+    log.metadata["run"]["profile"] = dict(log.metadata["run"]["profile"], timestep=1.0)
+    assert "profile" in mismatch(log, p, 5.0, "fast", 5.0, kick, digest)
+
+
+@pytest.mark.parametrize(
+    "damage",
+    ["flip", "list", "null", "no_sum", "bad_utf8", "empty", "value_list"],
+)
+def test_critical_speeds_cache_is_verified_or_redone(tmp_path, monkeypatch, damage):
+    # issue 22 item 2: one changed digit of critical_speeds.json was used (PASS, the report
+    # printed "4.393122 (+1.0e-01)"); "[1]" gave an AttributeError (exit 3) on every run.
+    import whipple.sim.linearize as lin
+    from whipple.compare import pipeline
+
+    calls = []
+
+    class _Speeds:
+        def as_dict(self):
+            calls.append(1)
+            return {"weave": 4.29238253634111, "capsize": 6.02426201538837}
+
+    monkeypatch.setattr(lin, "critical_speeds", lambda p, profile: _Speeds())
+    p = load("benchmark")
+    first = pipeline._critical(p, "fast", tmp_path, None, "d" * 64)
+    assert pipeline._critical(p, "fast", tmp_path, None, "d" * 64) == first
+    assert len(calls) == 1  # an intact cache is used
+    cache = tmp_path / "critical_speeds.json"
+    text = cache.read_text()
+    bad = {
+        "flip": text.replace('"weave": 4.29', '"weave": 4.39'),
+        "list": "[1]",
+        "null": "null",
+        "no_sum": json.dumps({k: v for k, v in json.loads(text).items() if k != "sha256"}),
+        "bad_utf8": b"\xff\xfe{".decode("latin-1"),
+        "empty": "",
+        "value_list": json.dumps({"key": 1, "value": [1], "sha256": "0"}),
+    }[damage]
+    assert bad != text
+    cache.write_text(bad, encoding="latin-1")
+    assert pipeline._critical(p, "fast", tmp_path, None, "d" * 64) == first
+    assert len(calls) == 2  # redone, and the file rewritten intact
+    assert pipeline._critical(p, "fast", tmp_path, None, "d" * 64) == first
+    assert len(calls) == 2
+
+
 _COMPARE_6 = [
     "compare",
     "--bike",
