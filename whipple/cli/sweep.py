@@ -214,7 +214,7 @@ def run_sweep_command(args: argparse.Namespace) -> int:
     try:
         out.mkdir(exist_ok=True)
     except OSError as exc:
-        raise ValueError(f"--out: cannot create {args.out!r} ({exc.strerror})") from None
+        raise InputError(f"--out: cannot create {args.out!r} ({exc.strerror})") from None
     from whipple.sim.outlock import lock_output
     from whipple.sim.signals import terminate_as_interrupt
 
