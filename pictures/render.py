@@ -120,7 +120,9 @@ def _gl_context(width: int, height: int):
         elif backend in ("glfw", "glx"):
             from mujoco.glfw import GLContext
         else:
-            raise RuntimeError(f"unsupported backend {backend!r} (use egl, osmesa or glfw)")
+            raise RenderUnavailableError(
+                f"unsupported backend {backend!r} (use egl, osmesa or glfw)"
+            )
         # A class default for ``_context``: a constructor that fails half way (OSMesa
         # without libOSMesa) leaves an object whose ``__del__`` would otherwise raise.
         safe = type("GLContext", (GLContext,), {"_context": None})

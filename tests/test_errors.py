@@ -238,3 +238,38 @@ def test_no_command_lists_the_commands(capsys, argv, line):
     prog = " ".join(["whipple", *argv])
     assert err.endswith(f"('{prog} --help' describes each)\n")
     assert "_command" not in err and "arguments are required" not in err
+
+
+#: Builtin exceptions the rig does not raise itself: bad input is an InputError, a failure
+#: while running a RunError (both keep ValueError / RuntimeError as bases for callers).
+PLAIN = {"ValueError", "RuntimeError", "Exception", "ArithmeticError"}
+
+
+def _library_files():
+    import tomllib
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    dirs = tomllib.loads((root / "pyproject.toml").read_text("utf-8"))["tool"]["setuptools"][
+        "package-dir"
+    ]
+    for folder in sorted(set(dirs.values())):
+        yield from sorted((root / folder).rglob("*.py"))
+
+
+def test_no_library_module_raises_a_plain_builtin_error():
+    import ast
+
+    found = []
+    files = list(_library_files())
+    assert len(files) > 80
+    for path in files:
+        for node in ast.walk(ast.parse(path.read_text("utf-8"))):
+            # A bare ``raise ValueError`` inside a ``try`` is control flow caught there;
+            # a call with a message is an error meant for the caller.
+            if not isinstance(node, ast.Raise) or not isinstance(node.exc, ast.Call):
+                continue
+            exc = node.exc.func
+            if isinstance(exc, ast.Name) and exc.id in PLAIN:
+                found.append(f"{path.name}:{node.lineno}: raise {exc.id}")
+    assert found == []
