@@ -13,7 +13,7 @@ Pure NumPy/SciPy at run time, taking the parameter sets of :mod:`whipple.linear.
 """
 
 from .model import COORDINATE_NAMES, SPEED_NAMES, STATE_NAMES, STATE_UNITS, ConstraintError, Whipple
-from .simulate import DEFAULT_FALL_ANGLE, ExactRollout, SolverError, simulate
+from .rollout import DEFAULT_FALL_ANGLE, ExactRollout, SolverError, simulate
 
 __all__ = [
     "COORDINATE_NAMES",

@@ -18,9 +18,10 @@ Each is reported over 5 s; M3 is carried on until the lean passes 0.5 rad (about
 
 from __future__ import annotations
 
+from whipple.errors import InputError
 from whipple.linear.parameters import ParameterSet, load
 
-from .simulate import DEFAULT_ATOL, DEFAULT_FALL_ANGLE, DEFAULT_RTOL, ExactRollout, simulate
+from .rollout import DEFAULT_ATOL, DEFAULT_FALL_ANGLE, DEFAULT_RTOL, ExactRollout, simulate
 
 __all__ = ["IFTOMM", "iftomm"]
 
@@ -70,7 +71,7 @@ def iftomm(
         For an unknown manoeuvre name.
     """
     if name not in IFTOMM:
-        raise ValueError(f"manoeuvre: unknown IFToMM manoeuvre {name!r} (expected M1, M2, M3)")
+        raise InputError(f"manoeuvre: unknown IFToMM manoeuvre {name!r} (expected M1, M2, M3)")
     speed, roll_rate = IFTOMM[name]
     return simulate(
         p if p is not None else load("benchmark"),

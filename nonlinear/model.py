@@ -48,6 +48,7 @@ from typing import Any
 
 import numpy as np
 
+from whipple.errors import InputError
 from whipple.linear.parameters import ParameterSet, validate
 
 __all__ = [
@@ -55,6 +56,8 @@ __all__ = [
     "STATE_UNITS",
     "COORDINATE_NAMES",
     "SPEED_NAMES",
+    "CHARTS",
+    "CHART_NAMES",
     "ConstraintError",
     "Whipple",
 ]
@@ -73,8 +76,20 @@ STATE_UNITS: tuple[str, ...] = ("m", "m", *("rad",) * 6, *("rad/s",) * 3)
 # Indices of the coordinates in a state vector
 X, Y, YAW, ROLL, PITCH, STEER, THR, THF = range(8)
 
+#: Charts of the speeds: roll' and steer' are always independent speeds; the third is the
+#: rate of the coordinate named here (by index). ``THR`` (theta_R', the state's
+#: ``rear_wheel_rate``) is the standard chart of :data:`STATE_NAMES`; the others cover the
+#: configurations where it cannot be an independent speed (see :meth:`Whipple.conditioning`).
+#: (The pitch rate is never free: the pitch is held by the front wheel's height.)
+CHARTS: tuple[int, ...] = (THR, THF, YAW)
+CHART_NAMES: dict[int, str] = {THR: "rear_wheel_rate", THF: "front_wheel_rate", YAW: "yaw_rate"}
+# dependent and independent rate indices of each chart
+_CHART_RATES: dict[int, tuple[tuple[int, ...], tuple[int, ...]]] = {
+    c: (tuple(i for i in (YAW, PITCH, THR, THF) if i != c), (ROLL, STEER, c)) for c in CHARTS
+}
 
-class ConstraintError(ValueError):
+
+class ConstraintError(InputError):
     """The front wheel cannot touch the ground in the requested configuration."""
 
 
@@ -304,20 +319,26 @@ class Whipple:
         bias_c = _add(_add(a_f, _cross(af, rd)), _cross(k.wf, _mul(self.rF, dd)))
         return _Kin(ar, a_b, a_h, a_f, arw, ab, ah, af), bias_c
 
-    def _columns(self, g: _Geometry):
+    def _columns(self, g: _Geometry, chart: int = THR):
         """Front-contact material velocity per coordinate rate, with x', y' eliminated.
 
-        Returns the columns for yaw', pitch', theta_F' (the dependent rates), and for
-        roll', steer', theta_R' (the independent ones), each a 3-vector.
+        Returns the columns of the chart's dependent rates (those of ``(yaw', pitch',
+        theta_R', theta_F')`` other than the chart's third independent speed, in that
+        order) and of its independent ones (roll', steer', the chart's speed), each a
+        3-vector. The default chart ``THR`` gives yaw', pitch', theta_F' and roll',
+        steer', theta_R'.
         """
         rlx = _mul(self.rR, g.lx)
-        c_psi = (-g.pc[1], g.pc[0], 0.0 * g.pc[0])  # e_z x pc
-        c_phi = _cross(g.lx, g.pc)
-        c_th = _sub(_cross(g.ly, _sub(g.pc, g.rc)), rlx)
-        c_de = _cross(g.s, _sub(g.pc, g.pa))
-        c_tf = _cross(g.hy, _mul(self.rF, g.d))
-        c_tr = _mul(-1.0, rlx)
-        return (c_psi, c_th, c_tf), (c_phi, c_de, c_tr)
+        cols = {
+            YAW: (-g.pc[1], g.pc[0], 0.0 * g.pc[0]),  # e_z x pc
+            ROLL: _cross(g.lx, g.pc),
+            PITCH: _sub(_cross(g.ly, _sub(g.pc, g.rc)), rlx),
+            STEER: _cross(g.s, _sub(g.pc, g.pa)),
+            THR: _mul(-1.0, rlx),
+            THF: _cross(g.hy, _mul(self.rF, g.d)),
+        }
+        dep, ind = _CHART_RATES[chart]
+        return tuple(cols[i] for i in dep), tuple(cols[i] for i in ind)
 
     @staticmethod
     def _cramer(cols):
@@ -328,14 +349,20 @@ class Whipple:
         inv = 1.0 / det
         return _mul(inv, bc), _mul(inv, ca), _mul(inv, ab), det
 
-    def _rates(self, g: _Geometry, inv, indep: tuple, cols_i) -> tuple:
-        """Full coordinate rates (8) from the independent speeds (roll', steer', theta_R')."""
+    def _rates(self, g: _Geometry, inv, indep: tuple, cols_i, chart: int = THR) -> tuple:
+        """Full coordinate rates (8) from the chart's independent speeds."""
         phd, ded, trd = indep
         rhs = _mul(-1.0, _add(_add(_mul(phd, cols_i[0]), _mul(ded, cols_i[1])),
                               _mul(trd, cols_i[2])))  # fmt: skip
-        psd, thd, tfd = _dot(inv[0], rhs), _dot(inv[1], rhs), _dot(inv[2], rhs)
-        k = -self.rR * (thd + trd)
-        return (k * g.cpsi, k * g.spsi, psd, phd, thd, ded, trd, tfd)
+        r: list[Any] = [None] * 8
+        dep, ind = _CHART_RATES[chart]
+        for i, row in zip(dep, inv[:3], strict=True):
+            r[i] = _dot(row, rhs)
+        for i, v in zip(ind, indep, strict=True):
+            r[i] = v
+        k = -self.rR * (r[PITCH] + r[THR])
+        r[X], r[Y] = k * g.cpsi, k * g.spsi
+        return tuple(r)
 
     # ------------------------------------------------------------------ inertia
     @staticmethod
@@ -467,25 +494,38 @@ class Whipple:
                 b = m
         return 0.5 * (a + b)
 
-    def rates(self, y: Any) -> tuple:
-        """All eight coordinate rates of a state (x', y' in m/s; the others rad/s)."""
+    def rates(self, y: Any, chart: int = THR) -> tuple:
+        """All eight coordinate rates of a state (x', y' in m/s; the others rad/s).
+
+        ``chart`` names the state's third speed ``y[10]`` (:data:`CHARTS`; by default
+        theta_R', as :data:`STATE_NAMES`).
+        """
         ns = _ns(*y)
         g = self._geometry(y[YAW], y[ROLL], y[PITCH], y[STEER], ns)
-        cols_d, cols_i = self._columns(g)
+        cols_d, cols_i = self._columns(g, chart)
         inv = self._cramer(cols_d)
-        return self._rates(g, inv, (y[8], y[9], y[10]), cols_i)
+        return self._rates(g, inv, (y[8], y[9], y[10]), cols_i, chart)
 
-    def _solve(self, y: Any, lean_torque: Any = 0.0, steer_torque: Any = 0.0):
+    def to_chart(self, y: Any, chart: int, from_chart: int = THR) -> list:
+        """The same state with the third speed of another chart (:data:`CHARTS`).
+
+        Returns a list of 11 entries: ``y[:10]`` and the rate of coordinate ``chart``.
+        """
+        if chart == from_chart:
+            return list(y)
+        return [*y[:10], self.rates(y, from_chart)[chart]]
+
+    def _solve(self, y: Any, lean_torque: Any = 0.0, steer_torque: Any = 0.0, chart: int = THR):
         """Coordinate rates, coordinate accelerations and the intermediate results."""
         ns = _ns(*y, lean_torque, steer_torque)
         g = self._geometry(y[YAW], y[ROLL], y[PITCH], y[STEER], ns)
-        cols_d, cols_i = self._columns(g)
+        cols_d, cols_i = self._columns(g, chart)
         inv = self._cramer(cols_d)
         # Partial velocities: coordinate rates for each unit independent speed
         z = 0.0 * y[ROLL]
         one = z + 1.0
         basis = ((one, z, z), (z, one, z), (z, z, one))
-        n = [self._rates(g, inv, b, cols_i) for b in basis]
+        n = [self._rates(g, inv, b, cols_i, chart) for b in basis]
         parts = [self._velocities(g, nr) for nr in n]
         u = (y[8], y[9], y[10])
         qd = tuple(u[0] * n[0][i] + u[1] * n[1][i] + u[2] * n[2][i] for i in range(8))
@@ -497,9 +537,12 @@ class Whipple:
         k = self.rR * (qd[PITCH] + qd[THR]) * qd[YAW]
         ex, ey = k * g.spsi, -k * g.cpsi
         rhs = (-(bias_c[0] + ex), -(bias_c[1] + ey), -bias_c[2])
-        psdd, thdd, tfdd = _dot(inv[0], rhs), _dot(inv[1], rhs), _dot(inv[2], rhs)
-        kk = -self.rR * thdd
-        c_acc = (kk * g.cpsi + ex, kk * g.spsi + ey, psdd, z, thdd, z, z, tfdd)
+        acc: list[Any] = [z] * 8
+        dep = _CHART_RATES[chart][0]
+        for i, row in zip(dep, inv[:3], strict=True):
+            acc[i] = _dot(row, rhs)
+        kk = -self.rR * (acc[PITCH] + acc[THR] if THR in dep else acc[PITCH])
+        c_acc = (kk * g.cpsi + ex, kk * g.spsi + ey, *acc[2:])
         jc = self._velocities(g, c_acc)
         masses = (self.mR, self.mB, self.mH, self.mF)
         tens = self._tensors(g)
@@ -547,7 +590,9 @@ class Whipple:
         )
         return qd, ud, qdd, g, kin, bias
 
-    def derivative(self, y: Any, lean_torque: Any = 0.0, steer_torque: Any = 0.0) -> tuple:
+    def derivative(
+        self, y: Any, lean_torque: Any = 0.0, steer_torque: Any = 0.0, chart: int = THR
+    ) -> tuple:
         """Time derivative of a state.
 
         Parameters
@@ -560,17 +605,21 @@ class Whipple:
         steer_torque : float, complex or ndarray
             Torque ``T_delta`` (N m) from the rear frame on the front frame about the steer
             axis, positive steering right (the reaction acts on the rear frame).
+        chart : int
+            The chart of the state's third speed (:data:`CHARTS`); theta_R' by default.
 
         Returns
         -------
         tuple of 11
             ``(x', y', yaw', roll', pitch', steer', theta_R', theta_F', roll'', steer'',
-            theta_R'')`` (m/s, rad/s, rad/s^2).
+            u3'')`` (m/s, rad/s, rad/s^2), ``u3`` the chart's third coordinate (theta_R).
         """
-        qd, ud, _, _, _, _ = self._solve(y, lean_torque, steer_torque)
+        qd, ud, _, _, _, _ = self._solve(y, lean_torque, steer_torque, chart)
         return (*qd, *ud)
 
-    def accelerations(self, y: Any, lean_torque: Any = 0.0, steer_torque: Any = 0.0):
+    def accelerations(
+        self, y: Any, lean_torque: Any = 0.0, steer_torque: Any = 0.0, chart: int = THR
+    ):
         """Coordinate rates and accelerations of all eight coordinates.
 
         Returns
@@ -579,7 +628,7 @@ class Whipple:
             Rates and accelerations of :data:`COORDINATE_NAMES` (m/s, rad/s; m/s^2,
             rad/s^2), the dependent ones from the differentiated constraints.
         """
-        qd, _, qdd, _, _, _ = self._solve(y, lean_torque, steer_torque)
+        qd, _, qdd, _, _, _ = self._solve(y, lean_torque, steer_torque, chart)
         return qd, qdd
 
     def body_accelerations(
@@ -625,11 +674,11 @@ class Whipple:
             "front_contact": _add(o, g.pc),
         }
 
-    def energy(self, y: Any) -> Any:
+    def energy(self, y: Any, chart: int = THR) -> Any:
         """Total mechanical energy (J): kinetic plus gravitational, zero at ground level."""
         ns = _ns(*y)
         g = self._geometry(y[YAW], y[ROLL], y[PITCH], y[STEER], ns)
-        kin = self._velocities(g, self.rates(y))
+        kin = self._velocities(g, self.rates(y, chart))
         iw = self._inertia(g, kin)
         masses = (self.mR, self.mB, self.mH, self.mF)
         vel = (kin.vr, kin.vb, kin.vh, kin.vf)
@@ -641,11 +690,11 @@ class Whipple:
             e = e - masses[i] * self.g * heights[i]
         return e
 
-    def front_contact_velocity(self, y: Any) -> Vec:
+    def front_contact_velocity(self, y: Any, chart: int = THR) -> Vec:
         """Velocity (m/s) of the front wheel's material point at the contact: zero."""
         ns = _ns(*y)
         g = self._geometry(y[YAW], y[ROLL], y[PITCH], y[STEER], ns)
-        kin = self._velocities(g, self.rates(y))
+        kin = self._velocities(g, self.rates(y, chart))
         return _add(kin.vf, _cross(kin.wf, _mul(self.rF, g.d)))
 
     def initial_state(
@@ -690,7 +739,7 @@ class Whipple:
                 "steer_rate": steer_rate, "speed": speed, "x": x, "y": y, "yaw": yaw}  # fmt: skip
         for name, v in vals.items():
             if not math.isfinite(float(v)):
-                raise ValueError(f"{name}: must be finite, got {v!r}")
+                raise InputError(f"{name}: must be finite, got {v!r}")
         th = float(self.pitch(float(roll), float(steer)))
         base = [x, y, yaw, roll, th, steer, 0.0, 0.0, roll_rate, steer_rate, 0.0]
         base = [float(b) for b in base]
@@ -702,21 +751,35 @@ class Whipple:
         base[10] = (speed - s0) / s1
         return np.array(base)
 
-    def conditioning(self, y: Any) -> Any:
-        """How far the contact constraints are from singular, in [0, 1].
+    def conditioning(self, y: Any, chart: int = THR) -> Any:
+        """How far a chart's contact constraints are from singular, in [0, 1].
 
-        The dependent rates (yaw', pitch', theta_F') solve a 3x3 system whose columns are
-        the front contact point's velocity per unit rate; this returns ``|det| / (|a| |b|
-        |c|)`` of its columns ``a, b, c``: 1 for orthogonal columns, 0 where the rates are
-        undetermined (e.g. the front wheel turned across the rear frame, steer near
-        +-90 degrees, where the yaw rate grows without bound).
+        The dependent rates (for the default chart yaw', pitch', theta_F') solve a 3x3
+        system whose columns are the front contact point's velocity per unit rate; this
+        returns ``|det| / (|a| |b| |c|)`` of its columns ``a, b, c``: 1 for orthogonal
+        columns, 0 where the chart's rates are undetermined. The default chart is singular
+        where the front wheel is turned across the rear frame (steer near +-90 degrees,
+        the front contact on the rear wheel's line: theta_R' is then not free, and the
+        yaw rate of a given theta_R' grows without bound); another chart
+        (:data:`CHARTS`) is regular there (:func:`whipple.nonlinear.rollout.simulate`
+        changes chart as it goes).
         """
         ns = _ns(*y[:6])
         g = self._geometry(y[YAW], y[ROLL], y[PITCH], y[STEER], ns)
-        a, b, c = self._columns(g)[0]
+        a, b, c = self._columns(g, chart)[0]
         det = _dot(a, _cross(b, c))
         norm = ns.sqrt(_dot(a, a) * _dot(b, b) * _dot(c, c))
         return abs(det) / norm if ns is not np else np.abs(det) / norm
+
+    def front_axle_tilt(self, y: Any) -> Any:
+        """Horizontal length of the front axle's unit vector: 0 where the front wheel is flat.
+
+        Where it vanishes (the front wheel lying on the ground, its plane horizontal) the
+        knife-edge contact point is undefined: the one genuine singularity of the model
+        inside ``|roll| < pi/2`` (:func:`whipple.nonlinear.rollout.simulate` stops there).
+        """
+        ns = _ns(*y[:6])
+        return self._geometry(y[YAW], y[ROLL], y[PITCH], y[STEER], ns).sn
 
     def _speed(self, y: Any) -> Any:
         qd = self.rates(y)

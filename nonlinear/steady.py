@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from whipple.errors import InputError
 from whipple.linear.canonical import canonical
 from whipple.linear.parameters import ParameterSet, from_mapping
 
@@ -182,7 +183,7 @@ def steady_turn(
     """
     model = p if isinstance(p, Whipple) else Whipple(p)
     if not (math.isfinite(speed) and speed > 0.0):
-        raise ValueError(f"speed: must be positive and finite, got {speed!r}")
+        raise InputError(f"speed: must be positive and finite, got {speed!r}")
     if steer_guess is None:
         params = p if isinstance(p, ParameterSet) else _as_set(model)
         lim = linear_limit(params, speed)

@@ -1,5 +1,21 @@
 """Rollouts of the exact nonlinear Whipple bicycle (SciPy ``solve_ivp``).
 
+Charts of the speeds
+    The state's speeds are roll', steer' and theta_R' (:data:`~.model.STATE_NAMES`), and
+    the other rates follow from the contact constraints by a 3x3 solve. That solve is
+    singular where theta_R' cannot be chosen freely (the front wheel turned across the
+    rear frame, steer near 90 degrees, the front contact on the rear wheel's line), though
+    the bicycle moves through such states with finite rates. The run therefore integrates
+    in *charts* (:data:`~.model.CHARTS`): the third speed is theta_R', theta_F' or yaw',
+    and when the current chart's conditioning (:meth:`~.model.Whipple.conditioning`) falls
+    below :data:`SWITCH_CONDITIONING` the integration stops at that instant (an event),
+    converts the state exactly to the best-conditioned chart, and goes on. The records
+    are in the standard chart whatever chart integrated them. Only where every chart is
+    singular (conditioning below :data:`SINGULAR_CONDITIONING`), or the front wheel lies
+    flat (:meth:`~.model.Whipple.front_axle_tilt` below :data:`FLAT_TILT`: the knife-edge
+    contact point is undefined), does the run stop with :class:`SingularConfiguration`.
+    A run that never leaves the standard chart is unchanged, number for number.
+
 Integrator
     DOP853 (Dormand-Prince 8(5,3)): the equations are not stiff (the fastest linear
     eigenvalue of the benchmark at 0-10 m/s is the castor mode, |s| < 20 1/s, and the
@@ -33,6 +49,7 @@ from typing import Any
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from whipple.errors import InputError, RunError
 from whipple.linear.conventions import (
     DEFAULT_FALL_ANGLE,
     TRACE_NAMES,
@@ -41,7 +58,7 @@ from whipple.linear.conventions import (
 )
 from whipple.linear.parameters import ParameterSet
 
-from .model import COORDINATE_NAMES, ROLL, STATE_NAMES, Whipple
+from .model import CHART_NAMES, CHARTS, COORDINATE_NAMES, ROLL, STATE_NAMES, THR, Whipple
 
 __all__ = [
     "DEFAULT_FALL_ANGLE",
@@ -53,6 +70,8 @@ __all__ = [
     "SolverError",
     "SingularConfiguration",
     "SINGULAR_CONDITIONING",
+    "SWITCH_CONDITIONING",
+    "FLAT_TILT",
     "ExactRollout",
     "simulate",
     "traces",
@@ -61,9 +80,15 @@ __all__ = [
 #: Default relative and absolute tolerances of ``solve_ivp`` (see the module docstring).
 DEFAULT_RTOL = 1e-10
 DEFAULT_ATOL = 1e-10
-#: The run stops with :class:`SingularConfiguration` when the contact constraints'
-#: conditioning (:meth:`~whipple.nonlinear.model.Whipple.conditioning`) falls below this.
+#: The integration changes chart when the current chart's conditioning
+#: (:meth:`~whipple.nonlinear.model.Whipple.conditioning`) falls below this.
+SWITCH_CONDITIONING = 0.02
+#: The run stops with :class:`SingularConfiguration` where every chart's conditioning is
+#: below this.
 SINGULAR_CONDITIONING = 1e-3
+#: ... or where the front wheel lies flat: the horizontal length of its axle's unit vector
+#: (:meth:`~whipple.nonlinear.model.Whipple.front_axle_tilt`) below this.
+FLAT_TILT = 1e-3
 
 #: Traces only the exact model records.
 EXTRA_TRACE_UNITS: dict[str, str] = {
@@ -79,7 +104,7 @@ EXTRA_TRACE_UNITS: dict[str, str] = {
 Torque = Callable[[float], float] | float | None
 
 
-class SolverError(RuntimeError):
+class SolverError(RunError):
     """The integrator failed (step size underflow, non-finite state)."""
 
 
@@ -156,7 +181,7 @@ def _as_function(torque: Torque, name: str) -> Callable[[float], float] | None:
         return torque
     value = float(torque)
     if not math.isfinite(value):
-        raise ValueError(f"{name}: must be finite, got {torque!r}")
+        raise InputError(f"{name}: must be finite, got {torque!r}")
     return lambda _t: value
 
 
@@ -166,6 +191,7 @@ def traces(
     states: np.ndarray,
     lean_torque: np.ndarray | None = None,
     steer_torque: np.ndarray | None = None,
+    charts: np.ndarray | None = None,
 ) -> dict[str, np.ndarray]:
     """Recorded quantities of a batch of states (vectorised).
 
@@ -178,6 +204,9 @@ def traces(
         States.
     lean_torque, steer_torque : ndarray, shape (n,), optional
         Applied torques (N m); zero when omitted.
+    charts : ndarray of int, shape (n,), optional
+        The chart of each state's third speed (:data:`~.model.CHARTS`); the standard
+        chart (theta_R') when omitted.
 
     Returns
     -------
@@ -189,9 +218,19 @@ def traces(
     zero = np.zeros(s.shape[0])
     lt = zero if lean_torque is None else np.asarray(lean_torque, dtype=float)
     st = zero if steer_torque is None else np.asarray(steer_torque, dtype=float)
-    qd = model.rates(y)
+    ch = np.full(s.shape[0], THR) if charts is None else np.asarray(charts)
+    qd = [np.zeros(s.shape[0]) for _ in range(8)]
+    vf = [np.zeros(s.shape[0]) for _ in range(3)]
+    energy = np.zeros(s.shape[0])
+    for c in np.unique(ch):
+        sel = ch == c
+        ys = tuple(v[sel] for v in y)
+        for dst, src in zip(qd, model.rates(ys, int(c)), strict=True):
+            dst[sel] = src
+        for dst, src in zip(vf, model.front_contact_velocity(ys, int(c)), strict=True):
+            dst[sel] = src
+        energy[sel] = model.energy(ys, int(c))
     pts = model.points(y)
-    vf = model.front_contact_velocity(y)
     slip_front = np.hypot(vf[0], vf[1])
     slip_rear = np.zeros_like(slip_front)  # the rear contact rates are solved exactly
     out = {
@@ -206,7 +245,7 @@ def traces(
         "speed": -model.rR * (qd[4] + qd[6]),
         "x": s[:, 0].copy(),
         "y": s[:, 1].copy(),
-        "energy": np.asarray(model.energy(y), dtype=float),
+        "energy": energy,
         "slip_rear": slip_rear,
         "slip_front": slip_front,
         "slip": np.maximum(slip_rear, slip_front),
@@ -214,7 +253,7 @@ def traces(
         "pitch_rate": np.asarray(qd[4], dtype=float),
         "rear_wheel": s[:, 6].copy(),
         "front_wheel": s[:, 7].copy(),
-        "rear_wheel_rate": s[:, 10].copy(),
+        "rear_wheel_rate": np.asarray(qd[THR], dtype=float),
         "front_wheel_rate": np.asarray(qd[7], dtype=float),
         "lean_torque": lt + zero,
         "front_x": np.asarray(pts["front_contact"][0], dtype=float),
@@ -244,6 +283,7 @@ def simulate(
     method: str = "DOP853",
     on_singular: str = "raise",
     max_step: float = 0.2,
+    fast: bool | None = False,
 ) -> ExactRollout:
     """Integrate the exact model from a constraint-consistent start and record.
 
@@ -284,10 +324,15 @@ def simulate(
         tolerance; 0.2 s keeps them at rounding (5e-14 rad) and is longer than the steps
         of any rollout with motion in it (which it then leaves unchanged).
     on_singular : str
-        Where the contact constraints become singular before a fall (conditioning below
-        :data:`SINGULAR_CONDITIONING`, e.g. the front wheel turned across the rear frame):
-        ``"raise"`` :class:`SingularConfiguration` carrying the records, or ``"stop"`` and
-        return them with ``status == "singular"``.
+        Where the motion reaches a genuine singularity before a fall (the front wheel flat
+        on the ground, or no chart of the speeds regular: see the module docstring; the
+        steer passing 90 degrees is not one): ``"raise"`` :class:`SingularConfiguration`
+        carrying the records, or ``"stop"`` and return them with ``status == "singular"``.
+    fast : bool or None
+        Use the compiled derivative of :mod:`whipple.nonlinear.fast` (needs the ``fast``
+        extra, numba): ``None`` where it is installed, ``True`` always (an
+        :class:`~whipple.errors.InputError` without numba), ``False`` never (the pure
+        Python path). Both give the same motion to about 1e-12 (rounding).
 
     Returns
     -------
@@ -307,14 +352,14 @@ def simulate(
                         ("fall_angle", fall_angle), ("rtol", rtol), ("atol", atol),
                         ("max_step", max_step)):  # fmt: skip
         if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
-            raise ValueError(f"{name}: must be a positive finite number, got {value!r}")
+            raise InputError(f"{name}: must be a positive finite number, got {value!r}")
     if not math.isfinite(float(speed)):
-        raise ValueError(f"speed: must be finite, got {speed!r}")
+        raise InputError(f"speed: must be finite, got {speed!r}")
     if on_singular not in ("raise", "stop"):
-        raise ValueError(f"on_singular: must be 'raise' or 'stop', got {on_singular!r}")
+        raise InputError(f"on_singular: must be 'raise' or 'stop', got {on_singular!r}")
     if perturbation is not None:
         if roll or steer or roll_rate or steer_rate:
-            raise ValueError("perturbation: give either a perturbation or roll/steer keywords")
+            raise InputError("perturbation: give either a perturbation or roll/steer keywords")
         roll, steer = float(perturbation.roll), float(perturbation.steer)
         roll_rate, steer_rate = float(perturbation.roll_rate), float(perturbation.steer_rate)
     lt = _as_function(lean_torque, "lean_torque")
@@ -324,73 +369,142 @@ def simulate(
     else:
         y0 = np.asarray(state, dtype=float)
         if y0.shape != (len(STATE_NAMES),) or not np.all(np.isfinite(y0)):
-            raise ValueError(f"state: must be {len(STATE_NAMES)} finite numbers")
+            raise InputError(f"state: must be {len(STATE_NAMES)} finite numbers")
         res = model.holonomic(y0[3], y0[4], y0[5])
         if abs(res) > 1e-9:
-            raise ValueError(
+            raise InputError(
                 f"state: the front wheel is {res:.3g} m from the ground (pitch inconsistent)"
             )
     if abs(y0[ROLL]) >= fall_angle:
-        raise ValueError(f"roll: initial |roll| {abs(y0[ROLL]):.6g} rad is past fall_angle")
+        raise InputError(f"roll: initial |roll| {abs(y0[ROLL]):.6g} rad is past fall_angle")
 
-    deriv = model.derivative
     lt_ = lt or (lambda _t: 0.0)
     st_ = st or (lambda _t: 0.0)
     torqued = lt is not None or st is not None
+    use_fast = _use_fast(fast)
 
-    def fun(t: float, y: np.ndarray) -> list[float]:
-        if torqued:
-            d = deriv(y.tolist(), float(lt_(t)), float(st_(t)))
-        else:
-            d = deriv(y.tolist())
-        if not math.isfinite(math.fsum(d)):  # a NaN step would stall solve_ivp
-            raise _NonFinite(f"solver: the state derivative is not finite at t = {t:.6g} s")
-        return d
+    def make_fun(chart: int) -> Callable[[float, np.ndarray], Any]:
+        if use_fast:
+            from . import fast as _fast
+
+            dfast = _fast.derivative_function(model, chart)
+            if torqued:
+
+                def fun_fast(t: float, y: np.ndarray):
+                    d = dfast(y, float(lt_(t)), float(st_(t)))
+                    if not math.isfinite(d.sum()):
+                        raise _NonFinite(
+                            f"solver: the state derivative is not finite at t = {t:.6g} s"
+                        )
+                    return d
+
+                return fun_fast
+            return _fast.checked(dfast, _NonFinite)
+        deriv = model.derivative
+
+        def fun(t: float, y: np.ndarray) -> list[float]:
+            if torqued:
+                d = deriv(y.tolist(), float(lt_(t)), float(st_(t)), chart)
+            else:
+                d = deriv(y.tolist(), 0.0, 0.0, chart)
+            if not math.isfinite(math.fsum(d)):  # a NaN step would stall solve_ivp
+                raise _NonFinite(f"solver: the state derivative is not finite at t = {t:.6g} s")
+            return d
+
+        return fun
 
     def fall(_t: float, y: np.ndarray) -> float:
         return fall_angle - abs(y[ROLL])
 
     fall.terminal = True  # type: ignore[attr-defined]
-    cond = model.conditioning
 
-    def singular(_t: float, y: np.ndarray) -> float:
-        return cond(y.tolist()) - SINGULAR_CONDITIONING
+    def flat(_t: float, y: np.ndarray) -> float:
+        return model.front_axle_tilt(y.tolist()) - FLAT_TILT
 
-    singular.terminal = True  # type: ignore[attr-defined]
+    flat.terminal = True  # type: ignore[attr-defined]
     n = math.floor(duration * record_rate + 1e-9)
     t_eval = np.arange(n + 1) / record_rate
     if t_eval[-1] < duration - 1e-12:
         t_eval = np.append(t_eval, duration)
-    cpu0, wall0 = time.process_time(), time.perf_counter()
-    try:
-        sol = solve_ivp(fun, (0.0, duration), y0, method=method, t_eval=t_eval,
-                        events=(fall, singular), rtol=rtol, atol=atol,
-                        max_step=max_step)  # fmt: skip
-    except _NonFinite as exc:
-        raise SolverError(str(exc)) from None
-    except (ZeroDivisionError, OverflowError) as exc:
-        raise SolverError(f"solver: the integration failed ({exc})") from None
-    cpu, wall = time.process_time() - cpu0, time.perf_counter() - wall0
-    if sol.status == -1:
-        raise SolverError(f"solver: {sol.message}")
-    t = sol.t
-    states = sol.y.T
+
+    def best_chart(y: list[float]) -> tuple[int, float]:
+        conds = [float(model.conditioning(y, c)) for c in CHARTS]
+        i = int(np.argmax(conds))
+        return CHARTS[i], conds[i]
+
+    chart = THR
+    y = y0.tolist()
+    if model.conditioning(y, THR) < SWITCH_CONDITIONING:
+        chart, _ = best_chart(y)
+        y = model.to_chart(y, chart)
+    t0 = 0.0
+    ts: list[np.ndarray] = []
+    ys: list[np.ndarray] = []
+    cs: list[np.ndarray] = []
+    changes: list[dict[str, Any]] = []
+    nfev = 0
     fall_time = None
     status = "completed"
-    if sol.status == 1 and len(sol.t_events[0]):
-        fall_time = float(sol.t_events[0][0])
-        status = "fallen"
-        t = np.append(t, fall_time)
-        states = np.vstack([states, sol.y_events[0][0]])
-    elif sol.status == 1 and len(sol.t_events[1]):
-        status = "singular"
-        t = np.append(t, sol.t_events[1][0])
-        states = np.vstack([states, sol.y_events[1][0]])
-    if not np.all(np.isfinite(states)):
+    singular_reason = ""
+    cpu0, wall0 = time.process_time(), time.perf_counter()
+    while True:
+        cond = model.conditioning
+
+        def switch(_t: float, yy: np.ndarray, chart: int = chart) -> float:
+            return cond(yy.tolist(), chart) - SWITCH_CONDITIONING
+
+        switch.terminal = True  # type: ignore[attr-defined]
+        te = t_eval[t_eval > t0] if ts else t_eval
+        try:
+            sol = solve_ivp(make_fun(chart), (t0, duration), np.array(y), method=method, t_eval=te,
+                            events=(fall, switch, flat), rtol=rtol, atol=atol,
+                            max_step=max_step)  # fmt: skip
+        except _NonFinite as exc:
+            raise SolverError(str(exc)) from None
+        except (ZeroDivisionError, OverflowError) as exc:
+            raise SolverError(f"solver: the integration failed ({exc})") from None
+        if sol.status == -1:
+            raise SolverError(f"solver: {sol.message}")
+        nfev += int(sol.nfev)
+        ts.append(sol.t)
+        ys.append(sol.y.T)
+        cs.append(np.full(sol.t.size, chart))
+        if sol.status != 1:
+            break
+        k = next(i for i in range(3) if len(sol.t_events[i]))
+        te_, ye_ = float(sol.t_events[k][0]), sol.y_events[k][0]
+        if k == 1:
+            new, c_new = best_chart(ye_.tolist())
+            if c_new >= 2.0 * SWITCH_CONDITIONING:
+                changes.append({"t": te_, "from": CHART_NAMES[chart], "to": CHART_NAMES[new]})
+                y = model.to_chart(ye_.tolist(), new, chart)
+                chart, t0 = new, te_
+                continue
+            singular_reason = "no chart of the contact constraints is regular"
+        elif k == 2:
+            singular_reason = "the front wheel lies flat on the ground"
+        ts.append(np.array([te_]))
+        ys.append(ye_[None, :])
+        cs.append(np.array([chart]))
+        if k == 0:
+            fall_time, status = te_, "fallen"
+        else:
+            status = "singular"
+        break
+    cpu, wall = time.process_time() - cpu0, time.perf_counter() - wall0
+    t = np.concatenate(ts)
+    internal = np.vstack(ys)
+    charts = np.concatenate(cs)
+    if not np.all(np.isfinite(internal)):
         raise SolverError("solver: the state became non-finite")
+    states = internal.copy()
+    for c in CHARTS:
+        sel = charts == c
+        if c != THR and sel.any():
+            states[sel, 10] = model.rates(tuple(internal[sel].T), c)[THR]
     ltv = None if lt is None else np.array([float(lt(x)) for x in t])
     stv = None if st is None else np.array([float(st(x)) for x in t])
-    tr = traces(model, t, states, ltv, stv)
+    tr = traces(model, t, internal, ltv, stv, charts)
     out = ExactRollout(
         traces=tr,
         states=states,
@@ -400,7 +514,7 @@ def simulate(
         duration=float(duration),
         rtol=float(rtol),
         atol=float(atol),
-        nfev=int(sol.nfev),
+        nfev=nfev,
         cpu_time=cpu,
         record_rate=float(record_rate),
         wall_time=wall,
@@ -411,6 +525,8 @@ def simulate(
             "atol": float(atol),
             "max_step": float(max_step),
             "coordinates": list(COORDINATE_NAMES),
+            "chart_changes": changes,
+            "fast": use_fast,
             "parameters": dict(model.parameters),
         },
     )
@@ -418,7 +534,20 @@ def simulate(
         y = states[-1]
         raise SingularConfiguration(
             f"solver: singular contact constraints at t = {t[-1]:.6g} s (steer {y[5]:.4g} "
-            f"rad, roll {y[3]:.4g} rad: the front wheel turned across the rear frame)",
+            f"rad, roll {y[3]:.4g} rad: {singular_reason})",
             out,
         )
     return out
+
+
+def _use_fast(fast: bool | None) -> bool:
+    """Whether to use the compiled derivative (:mod:`.fast`): ``None`` where available."""
+    if fast is False:
+        return False
+    from . import fast as _fast
+
+    if _fast.available():
+        return True
+    if fast:
+        raise InputError("fast: the compiled path needs numba (pip install 'whipple-rig[fast]')")
+    return False
