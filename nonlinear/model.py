@@ -106,6 +106,10 @@ def _ns(*values: Any):
     for v in values:
         if isinstance(v, complex | np.complexfloating):
             return cmath
+    for v in values:  # a traced value (code generation, :mod:`.fast`) brings its own
+        ns = getattr(type(v), "namespace", None)
+        if ns is not None:
+            return ns
     return math
 
 

@@ -283,7 +283,7 @@ def simulate(
     method: str = "DOP853",
     on_singular: str = "raise",
     max_step: float = 0.2,
-    fast: bool | None = False,
+    fast: bool | None = None,
 ) -> ExactRollout:
     """Integrate the exact model from a constraint-consistent start and record.
 
@@ -446,11 +446,33 @@ def simulate(
     fall_time = None
     status = "completed"
     singular_reason = ""
+    compiled_run = use_fast and not (callable(lean_torque) or callable(steer_torque))
     cpu0, wall0 = time.process_time(), time.perf_counter()
-    while True:
-        cond = model.conditioning
+    if compiled_run:
+        from . import fast as _fast
 
-        def switch(_t: float, yy: np.ndarray, chart: int = chart) -> float:
+        code, t, internal, charts, nfev, ch = _fast.run(
+            _fast.pack(model), np.array(y), chart, duration, t_eval, fall_angle,
+            float(lt_(0.0)), float(st_(0.0)), rtol, atol, max_step,
+            SWITCH_CONDITIONING, SINGULAR_CONDITIONING, FLAT_TILT,
+        )  # fmt: skip
+        if code == -2:
+            raise SolverError("solver: the state derivative is not finite")
+        if code == -1:
+            raise SolverError("solver: Required step size is less than spacing between numbers.")
+        changes = [{"t": float(r[0]), "from": CHART_NAMES[int(r[1])],
+                    "to": CHART_NAMES[int(r[2])]} for r in ch]  # fmt: skip
+        if code == 1:
+            fall_time, status = float(t[-1]), "fallen"
+        elif code in (2, 3):
+            status = "singular"
+            singular_reason = _REASONS[code]
+        ts, ys, cs = [t], [internal], [charts]
+        if t.size == 0 or not np.all(np.isfinite(internal)):
+            raise SolverError("solver: the state became non-finite")
+    while not compiled_run:
+
+        def switch(_t: float, yy: np.ndarray, chart: int = chart, cond=model.conditioning) -> float:
             return cond(yy.tolist(), chart) - SWITCH_CONDITIONING
 
         switch.terminal = True  # type: ignore[attr-defined]
@@ -480,9 +502,9 @@ def simulate(
                 y = model.to_chart(ye_.tolist(), new, chart)
                 chart, t0 = new, te_
                 continue
-            singular_reason = "no chart of the contact constraints is regular"
+            singular_reason = _REASONS[3]
         elif k == 2:
-            singular_reason = "the front wheel lies flat on the ground"
+            singular_reason = _REASONS[2]
         ts.append(np.array([te_]))
         ys.append(ye_[None, :])
         cs.append(np.array([chart]))
@@ -491,6 +513,7 @@ def simulate(
         else:
             status = "singular"
         break
+
     cpu, wall = time.process_time() - cpu0, time.perf_counter() - wall0
     t = np.concatenate(ts)
     internal = np.vstack(ys)
@@ -538,6 +561,12 @@ def simulate(
             out,
         )
     return out
+
+
+_REASONS = {
+    2: "the front wheel lies flat on the ground",
+    3: "no chart of the contact constraints is regular",
+}
 
 
 def _use_fast(fast: bool | None) -> bool:
