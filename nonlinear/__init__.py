@@ -13,9 +13,18 @@ Pure NumPy/SciPy at run time, taking the parameter sets of :mod:`whipple.linear.
 """
 
 from .model import COORDINATE_NAMES, SPEED_NAMES, STATE_NAMES, STATE_UNITS, ConstraintError, Whipple
-from .rollout import DEFAULT_FALL_ANGLE, ExactRollout, SolverError, simulate
+from .rollout import (
+    DEFAULT_FALL_ANGLE,
+    BatchRollouts,
+    ExactRollout,
+    SingularConfiguration,
+    SolverError,
+    simulate,
+    simulate_many,
+)
 
 __all__ = [
+    "BatchRollouts",
     "COORDINATE_NAMES",
     "SPEED_NAMES",
     "STATE_NAMES",
@@ -24,6 +33,8 @@ __all__ = [
     "DEFAULT_FALL_ANGLE",
     "ExactRollout",
     "SolverError",
+    "SingularConfiguration",
     "Whipple",
     "simulate",
+    "simulate_many",
 ]

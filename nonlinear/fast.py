@@ -257,6 +257,7 @@ def compiled() -> Any:
         os.replace(tmp, path)
     spec = importlib.util.spec_from_file_location(f"_whipple_exact_{key}", path)
     mod = importlib.util.module_from_spec(spec)  # type: ignore[arg-type]
+    sys.modules[spec.name] = mod  # numba's cache finds the module's globals by name
     spec.loader.exec_module(mod)  # type: ignore[union-attr]
     _COMPILED = mod
     return mod

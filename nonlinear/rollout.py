@@ -72,8 +72,10 @@ __all__ = [
     "SINGULAR_CONDITIONING",
     "SWITCH_CONDITIONING",
     "FLAT_TILT",
+    "BatchRollouts",
     "ExactRollout",
     "simulate",
+    "simulate_many",
     "traces",
 ]
 
@@ -580,3 +582,220 @@ def _use_fast(fast: bool | None) -> bool:
     if fast:
         raise InputError("fast: the compiled path needs numba (pip install 'whipple-rig[fast]')")
     return False
+
+
+@dataclass
+class BatchRollouts:
+    """Results of :func:`simulate_many`, one entry per rollout.
+
+    Attributes
+    ----------
+    status : list of str
+        ``"completed"``, ``"fallen"``, ``"singular"`` (a genuine singularity: the front
+        wheel flat, or no regular chart) or ``"failed"`` (the integrator gave up; see
+        ``messages``).
+    fall_time : ndarray, shape (n,)
+        Time (s) of the fall event, NaN where none.
+    t_end : ndarray, shape (n,)
+        Time (s) of the last state.
+    final : ndarray, shape (n, 11)
+        The last state (:data:`~.model.STATE_NAMES`, standard chart).
+    nfev : ndarray of int, shape (n,)
+        Derivative evaluations.
+    chart_changes : ndarray of int, shape (n,)
+        How often each run changed chart.
+    messages : list of str
+        Why a run stopped short ("" for completed and fallen runs).
+    t : ndarray, shape (m,) or None
+        Record times (s), with ``record_rate``.
+    states : ndarray, shape (n, m, 11) or None
+        Records (standard chart), NaN after a run's stop; the stop itself is in ``final``.
+    cpu_time : float
+        Process CPU time of the whole batch (s).
+    fast : bool
+        Whether the compiled path ran.
+    """
+
+    status: list[str]
+    fall_time: np.ndarray
+    t_end: np.ndarray
+    final: np.ndarray
+    nfev: np.ndarray
+    chart_changes: np.ndarray
+    messages: list[str]
+    t: np.ndarray | None
+    states: np.ndarray | None
+    cpu_time: float
+    fast: bool
+
+
+def _standard(model: Whipple, internal: np.ndarray, charts: np.ndarray) -> np.ndarray:
+    out = internal.copy()
+    for c in CHARTS:
+        sel = charts == c
+        if c != THR and sel.any():
+            out[sel, 10] = model.rates(tuple(internal[sel].T), c)[THR]
+    return out
+
+
+def simulate_many(
+    bicycles: ParameterSet | Whipple | list,
+    speed: Any,
+    duration: float,
+    *,
+    roll: Any = 0.0,
+    steer: Any = 0.0,
+    roll_rate: Any = 0.0,
+    steer_rate: Any = 0.0,
+    lean_torque: Any = 0.0,
+    steer_torque: Any = 0.0,
+    fall_angle: float = DEFAULT_FALL_ANGLE,
+    record_rate: float | None = None,
+    rtol: float = DEFAULT_RTOL,
+    atol: float = DEFAULT_ATOL,
+    max_step: float = 0.2,
+    fast: bool | None = None,
+) -> BatchRollouts:
+    """Many exact rollouts in one call: bicycles and starts broadcast against each other.
+
+    Each run is the rollout of :func:`simulate` (the same charts, events and integrator;
+    on the compiled path the loop stays in compiled code but for the start and the
+    record conversion), and each has its own status and events: a run that fails or meets
+    a genuine singularity is reported in ``status`` and ``messages``, not raised.
+
+    Parameters
+    ----------
+    bicycles : ParameterSet, Whipple, or a sequence of them
+        One bicycle for every run, or one per run.
+    speed, roll, steer, roll_rate, steer_rate : float or array_like
+        Starts as in :func:`simulate` (m/s, rad, rad/s), broadcast to the number of runs.
+    lean_torque, steer_torque : float or array_like
+        Constant torques (N m), broadcast likewise.
+    duration, fall_angle, rtol, atol, max_step, fast
+        As in :func:`simulate`.
+    record_rate : float, optional
+        Records per second (Hz) on a grid shared by all runs; only the final states when
+        omitted.
+
+    Returns
+    -------
+    BatchRollouts
+
+    Raises
+    ------
+    InputError
+        A bad argument, or a start the constraints cannot satisfy (the message names
+        the run).
+    """
+    models = [bicycles] if isinstance(bicycles, ParameterSet | Whipple) else list(bicycles)
+    models = [m if isinstance(m, Whipple) else Whipple(m) for m in models]
+    cols = [np.atleast_1d(np.asarray(v, dtype=float)) for v in
+            (speed, roll, steer, roll_rate, steer_rate, lean_torque, steer_torque)]  # fmt: skip
+    try:
+        n = int(np.broadcast_shapes(*(c.shape for c in cols), (len(models),))[0])
+    except ValueError:
+        raise InputError("simulate_many: the bicycles and starts do not broadcast") from None
+    cols = [np.broadcast_to(c, (n,)) for c in cols]
+    if len(models) == 1:
+        models = models * n
+    elif len(models) != n:
+        raise InputError("simulate_many: give one bicycle or one per run")
+    for name, value in (("duration", duration), ("fall_angle", fall_angle), ("rtol", rtol),
+                        ("atol", atol), ("max_step", max_step)):  # fmt: skip
+        if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+            raise InputError(f"{name}: must be a positive finite number, got {value!r}")
+    if not all(np.all(np.isfinite(c)) for c in cols):
+        raise InputError("simulate_many: starts and torques must be finite")
+    use_fast = _use_fast(fast)
+    if record_rate is not None:
+        m = math.floor(duration * record_rate + 1e-9)
+        t_rec = np.arange(m + 1) / record_rate
+        if t_rec[-1] < duration - 1e-12:
+            t_rec = np.append(t_rec, duration)
+    else:
+        t_rec = np.array([0.0, float(duration)])
+    states = np.full((n, t_rec.size, 11), np.nan) if record_rate is not None else None
+    status: list[str] = []
+    messages: list[str] = []
+    fall_time = np.full(n, np.nan)
+    t_end = np.zeros(n)
+    final = np.zeros((n, 11))
+    nfev = np.zeros(n, dtype=int)
+    nch = np.zeros(n, dtype=int)
+    packed: dict[int, np.ndarray] = {}
+    cpu0 = time.process_time()
+    for i in range(n):
+        model = models[i]
+        sp, r0, s0, rr, sr, lt, st = (float(c[i]) for c in cols)
+        try:
+            y0 = model.initial_state(r0, s0, rr, sr, sp)
+        except InputError as exc:
+            raise InputError(f"run {i}: {exc}") from None
+        if abs(y0[ROLL]) >= fall_angle:
+            raise InputError(f"run {i}: initial |roll| {abs(y0[ROLL]):.6g} rad is past fall_angle")
+        msg = ""
+        if use_fast:
+            from . import fast as _fast
+
+            p = packed.setdefault(id(model), _fast.pack(model))
+            y = y0.tolist()
+            chart = THR
+            if model.conditioning(y, THR) < SWITCH_CONDITIONING:
+                conds = [float(model.conditioning(y, c)) for c in CHARTS]
+                chart = CHARTS[int(np.argmax(conds))]
+                y = model.to_chart(y, chart)
+            code, t, internal, charts, ne, ch = _fast.run(
+                p, np.array(y), chart, duration, t_rec, fall_angle, lt, st, rtol, atol,
+                max_step, SWITCH_CONDITIONING, SINGULAR_CONDITIONING, FLAT_TILT,
+            )  # fmt: skip
+            nfev[i], nch[i] = ne, len(ch)
+            if code < 0 or t.size == 0:
+                status.append("failed")
+                messages.append("solver: the integration failed")
+                continue
+            st_ = {0: "completed", 1: "fallen"}.get(code, "singular")
+            if code in (2, 3):
+                msg = f"solver: singular contact constraints ({_REASONS[code]})"
+            std = _standard(model, internal, charts)
+            t_end[i], final[i] = t[-1], std[-1]
+            if code == 1:
+                fall_time[i] = t[-1]
+            if states is not None:
+                k = t.size - (0 if code == 0 else 1)  # the event record is not on the grid
+                states[i, :k] = std[:k]
+        else:
+            try:
+                r = simulate(model, sp, duration, state=y0, lean_torque=lt or None,
+                             steer_torque=st or None, fall_angle=fall_angle,
+                             record_rate=record_rate or 1.0 / duration, rtol=rtol, atol=atol,
+                             max_step=max_step, on_singular="stop", fast=False)  # fmt: skip
+            except SolverError as exc:
+                status.append("failed")
+                messages.append(str(exc))
+                continue
+            st_ = r.status
+            nfev[i] = r.nfev
+            nch[i] = len(r.metadata["chart_changes"])
+            t_end[i], final[i] = r.t[-1], r.states[-1]
+            if r.fall_time is not None:
+                fall_time[i] = r.fall_time
+            if st_ == "singular":
+                msg = "solver: singular contact constraints"
+            if states is not None:
+                k = r.t.size - (0 if st_ == "completed" else 1)
+                states[i, :k] = r.states[:k]
+        status.append(st_)
+        messages.append(msg)
+    return BatchRollouts(
+        status=status,
+        fall_time=fall_time,
+        t_end=t_end,
+        final=final,
+        nfev=nfev,
+        chart_changes=nch,
+        messages=messages,
+        t=t_rec if record_rate is not None else None,
+        states=states,
+        cpu_time=time.process_time() - cpu0,
+        fast=use_fast,
+    )
