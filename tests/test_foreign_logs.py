@@ -140,8 +140,8 @@ def test_cli_exact_engine_log_fields_and_singular_exit_3(tmp_path):
     # the log compares through --log and passes the gate
     res = _whipple("compare", "--bike", "benchmark", "--log", "ex.mcap", "--out", "o", cwd=tmp_path)
     assert res.returncode == 0, res.stderr
-    # at 1 m/s a 0.5 rad/s kick turns the front wheel across the frame: exit 3, one line,
-    # the log of the records so far kept
+    # at 1 m/s a 0.5 rad/s kick turns the front wheel across the frame and the bicycle
+    # falls (issue 24: no longer a singular stop): exit 0, the log ends at the fall
     res = _whipple(
         "simulate",
         "--engine",
@@ -158,10 +158,10 @@ def test_cli_exact_engine_log_fields_and_singular_exit_3(tmp_path):
         "s.mcap",
         cwd=tmp_path,
     )
-    assert res.returncode == 3
-    assert res.stderr.count("\n") == 1 and "SingularConfiguration" in res.stderr
+    assert res.returncode == 0, res.stderr
+    assert "fell at t = 0.9211 s" in res.stdout
     log = read_log(tmp_path / "s.mcap")
-    assert log.verified and log.status == "error" and log.t[-1] == pytest.approx(0.766, abs=1e-3)
+    assert log.verified and log.t[-1] == pytest.approx(0.9211, abs=1e-3)
 
 
 def test_mcap_written_by_another_tool(native, tmp_path):

@@ -27,11 +27,10 @@ from whipple.nonlinear import ConstraintError, SolverError, Whipple, simulate
 from whipple.nonlinear import basu_mandal as bm
 from whipple.nonlinear.linearize import canonical_matrices, state_matrix
 from whipple.nonlinear.manoeuvres import iftomm
-from whipple.nonlinear.simulate import (
+from whipple.nonlinear.rollout import (
     DEFAULT_FALL_ANGLE,
     EXTRA_TRACE_UNITS,
     TRACE_UNITS,
-    SingularConfiguration,
 )
 from whipple.nonlinear.steady import hands_free_turn, linear_limit, steady_turn, turn_family
 
@@ -450,20 +449,21 @@ def test_fall_event_stops_at_the_fall_angle(bench):
     assert r.t[-1] == r.fall_time
 
 
-def test_singular_configuration_stops_the_run_with_the_records(bench):
-    # At 1 m/s the benchmark rolls backward and steers past 90 degrees, where the contact
-    # constraints are singular (the yaw rate grows without bound): a run failure with the
-    # records so far, not an endless shrinking of the step.
-    with pytest.raises(SingularConfiguration, match=r"^solver: singular contact") as info:
-        simulate(bench, 1.0, 10.0, roll_rate=0.05)
-    rollout = info.value.rollout
-    assert rollout.status == "singular"
-    assert 1.8 < rollout.t[-1] < 2.0
-    assert abs(rollout["steer"][-1]) > 1.5
-    assert isinstance(info.value, RuntimeError)
-    stopped = simulate(bench, 1.0, 10.0, roll_rate=0.05, on_singular="stop")
-    assert stopped.status == "singular"
-    assert np.array_equal(stopped.states, rollout.states)
+def test_slow_falls_pass_90_degrees_of_steer_and_reach_the_fall_angle(bench):
+    # At 1 m/s the benchmark steers past 90 degrees (the front wheel across the frame,
+    # where theta_R' is no independent speed): the run changes chart and goes on to the
+    # 60-degree fall (issue 24; before, SingularConfiguration at 1.8954 s and 0.7658 s).
+    for kick, fall, steer in ((0.05, 2.10643589378, 2.06), (0.5, 0.92109844149, 2.43)):
+        r = simulate(bench, 1.0, 10.0, roll_rate=kick)
+        assert r.status == "fallen"
+        assert r.fall_time == pytest.approx(fall, abs=1e-9)
+        assert np.max(np.abs(r["steer"])) == pytest.approx(steer, abs=0.01)
+        assert len(r.metadata["chart_changes"]) == 1
+        e = r["energy"]
+        assert np.max(np.abs(e - e[0])) < 1e-9 * abs(e[0])
+        assert np.max(np.abs(r["constraint"])) < 1e-9
+        assert np.max(r["slip_front"]) < 1e-12
+        assert np.max(np.abs(r["yaw_rate"])) < 4.0
 
 
 def test_torques_act_with_meijaard_signs(bench):
