@@ -1,15 +1,21 @@
 """Benchmarks of the exact nonlinear model (whipple.nonlinear); prints one table.
 
-Run with ``python benchmarks/bench_nonlinear.py`` (``--no-mujoco`` skips the MuJoCo row,
-which costs about 5 CPU-s). Rows, all measured in this one process:
+Run with ``python benchmarks/bench_nonlinear.py`` (``--no-mujoco`` skips the MuJoCo rows,
+which cost about 5 CPU-s). Rows, all measured in this one process:
 
 * an 8 s rollout of the benchmark bicycle at 5 m/s after a 0.5 rad/s roll-rate kick, at
   the default tolerances (``rtol = atol = 1e-10``, which meet the checks of
-  ``tests/test_nonlinear.py``) and at 1e-12 — process CPU time of the integration (best
-  of 3), evaluations of the derivative, the relative energy error, the largest front
-  contact height, and the largest roll and steer deviation from a 1e-13 reference run;
-* the same motion in MuJoCo's ``accurate`` profile (``whipple.sim.rollout.simulate``),
-  with the same deviations from the exact 1e-13 run: the accuracy ratio;
+  ``tests/test_nonlinear.py``) and at 1e-12, on the pure-Python path (``fast=False``,
+  the path before issue 24) and on the compiled fast path (``whipple.nonlinear.fast``,
+  numba; compiled and cached before the timing) — process CPU time of the whole
+  ``simulate`` call, records and traces included (best of 3), evaluations of the
+  derivative, the relative energy error, the largest front contact height, and the
+  largest roll and steer deviation from a 1e-13 reference run;
+* the same motion in MuJoCo's ``accurate`` and ``fast`` profiles
+  (``whipple.sim.rollout.simulate``), with the same deviations from the exact 1e-13 run;
+* the fast path's largest state difference from the pure path (same tolerance);
+* batched throughput: 1,000 8 s rollouts from seeded random starts in one
+  ``simulate_many`` call (final states only);
 * a table of the ratios (CPU and accuracy) of MuJoCo's accurate profile over the exact
   default, from the same run;
 * state-derivative evaluations per second, one state at a time (Python floats) and
@@ -24,7 +30,8 @@ import time
 import numpy as np
 
 from whipple.linear.parameters import load
-from whipple.nonlinear import Whipple, simulate
+from whipple.nonlinear import Whipple, simulate, simulate_many
+from whipple.nonlinear.fast import available as fast_available
 
 SPEED, DURATION, KICK = 5.0, 8.0, 0.5
 
@@ -45,41 +52,49 @@ def _deviation(t_ref, ref, t, x) -> float:
 def main(argv: list[str]) -> None:
     p = load("benchmark")
     model = Whipple(p)
-    ref = simulate(model, SPEED, DURATION, roll_rate=KICK, rtol=1e-13, atol=1e-13)
+    ref = simulate(model, SPEED, DURATION, roll_rate=KICK, rtol=1e-13, atol=1e-13, fast=False)
+    fast = fast_available()
+    if fast:
+        simulate(model, SPEED, 0.1, roll_rate=KICK, fast=True)  # compile or load the cache
     rows = []
+    runs = {}
     for tol in (1e-10, 1e-12):
-        cpu, r = _cpu_best(
-            lambda tol=tol: simulate(model, SPEED, DURATION, roll_rate=KICK, rtol=tol, atol=tol)
-        )
-        e = r["energy"]
-        rows.append(
-            (
-                f"exact DOP853 rtol=atol={tol:g}",
-                cpu,
-                r.nfev,
-                float(np.max(np.abs(e - e[0])) / e[0]),
-                float(np.max(np.abs(r["constraint"]))),
-                _deviation(ref.t, ref["roll"], r.t, r["roll"]),
-                _deviation(ref.t, ref["steer"], r.t, r["steer"]),
+        for path in (False, True) if fast else (False,):
+            cpu, r = _cpu_best(
+                lambda tol=tol, path=path: simulate(
+                    model, SPEED, DURATION, roll_rate=KICK, rtol=tol, atol=tol, fast=path
+                )
             )
-        )
+            runs[tol, path] = r
+            e = r["energy"]
+            rows.append(
+                (
+                    f"exact {'fast (numba)' if path else 'pure Python'} rtol=atol={tol:g}",
+                    cpu,
+                    r.nfev,
+                    float(np.max(np.abs(e - e[0])) / e[0]),
+                    float(np.max(np.abs(r["constraint"]))),
+                    _deviation(ref.t, ref["roll"], r.t, r["roll"]),
+                    _deviation(ref.t, ref["steer"], r.t, r["steer"]),
+                )
+            )
     if "--no-mujoco" not in argv:
         try:
             from whipple.sim.rollout import simulate as mj_simulate
             from whipple.sim.state import Perturbation
         except ImportError:  # pragma: no cover
             mj_simulate = None
-        if mj_simulate is not None:
+        for profile in ("accurate", "fast") if mj_simulate is not None else ():
             cpu, r = _cpu_best(
-                lambda: mj_simulate(
-                    p, SPEED, DURATION, Perturbation.kick(KICK), profile="accurate"
+                lambda profile=profile: mj_simulate(
+                    p, SPEED, DURATION, Perturbation.kick(KICK), profile=profile
                 ),
                 repeat=1,
             )
             e = r["energy"]
             rows.append(
                 (
-                    "MuJoCo accurate (dt 1e-5)",
+                    f"MuJoCo {profile}",
                     cpu,
                     0,
                     float(np.max(np.abs(e - e[0])) / e[0]),
@@ -96,10 +111,11 @@ def main(argv: list[str]) -> None:
     print("|---|---|---|---|---|---|---|")
     for name, cpu, nfev, de, hc, dr, ds in rows:
         print(f"| {name} | {cpu:.3f} | {nfev} | {de:.2e} | {hc:.2e} | {dr:.2e} | {ds:.2e} |")
-    if len(rows) == 3:
-        ex, mj = rows[0], rows[2]
+    ex = rows[0]
+    mj = next((r for r in rows if r[0] == "MuJoCo accurate"), None)
+    if mj is not None:
         print()
-        print("Ratios, MuJoCo accurate over exact default, measured in this run (issue 11: ")
+        print("Ratios, MuJoCo accurate over the exact pure-Python default, this run (issue 11:")
         print("the exact rollout at least 8x cheaper and at least 10x as accurate):")
         print()
         print("| quantity | exact default | MuJoCo accurate | ratio | target |")
@@ -113,6 +129,49 @@ def main(argv: list[str]) -> None:
                 f"{mj[i]:.1e} | {mj[i] / ex[i]:.2g}x | >= 10x |"
             )
         print(f"| energy error (relative) | {ex[3]:.1e} | {mj[3]:.1e} | {mj[3] / ex[3]:.2g}x | - |")
+    if fast:
+        print()
+        print("| fast path against the pure path (same tolerance) | largest state difference "
+              "| fall or end time difference (s) | evaluations |")  # fmt: skip
+        print("|---|---|---|---|")
+        for tol in (1e-10, 1e-12):
+            a, b = runs[tol, False], runs[tol, True]
+            print(
+                f"| rtol=atol={tol:g} | {np.max(np.abs(a.states - b.states)):.1e} | "
+                f"{abs(a.t[-1] - b.t[-1]):.1e} | {a.nfev} vs {b.nfev} |"
+            )
+        for kick in (0.05, 0.5):  # the slow falls through 90 degrees of steer
+            a = simulate(p, 1.0, 10.0, roll_rate=kick, fast=False)
+            b = simulate(p, 1.0, 10.0, roll_rate=kick, fast=True)
+            print(
+                f"| 1 m/s fall, kick {kick:g} (fall at {a.fall_time:.10f} s) | "
+                f"{np.max(np.abs(a.states - b.states)):.1e} | "
+                f"{abs(a.fall_time - b.fall_time):.1e} | {a.nfev} vs {b.nfev} |"
+            )
+
+    # batched rollouts
+    rng = np.random.default_rng(24)
+    nb = 1000 if fast else 20
+    t0 = time.process_time()
+    batch = simulate_many(
+        p,
+        rng.uniform(0.3, 8.0, nb),
+        DURATION,
+        roll=rng.uniform(-0.4, 0.4, nb),
+        steer=rng.uniform(-0.6, 0.6, nb),
+        roll_rate=rng.uniform(-1.0, 1.0, nb),
+        steer_rate=rng.uniform(-1.0, 1.0, nb),
+    )
+    cpu_b = time.process_time() - t0
+    st = {s: batch.status.count(s) for s in sorted(set(batch.status))}
+    print()
+    print("| batched (simulate_many, random starts, 8 s each) | runs | CPU s | runs per CPU s "
+          "| statuses | runs that changed chart |")  # fmt: skip
+    print("|---|---|---|---|---|---|")
+    print(
+        f"| {'fast' if batch.fast else 'pure'} path | {nb} | {cpu_b:.2f} | {nb / cpu_b:,.0f} | "
+        f"{st} | {int((batch.chart_changes > 0).sum())} |"
+    )
 
     # derivative evaluations per second
     y = [float(v) for v in model.initial_state(roll=0.1, steer=0.1, roll_rate=0.3, speed=4.0)]

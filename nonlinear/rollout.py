@@ -386,22 +386,18 @@ def simulate(
     use_fast = _use_fast(fast)
 
     def make_fun(chart: int) -> Callable[[float, np.ndarray], Any]:
-        if use_fast:
+        if use_fast:  # solve_ivp on the compiled derivative (time-dependent torques)
             from . import fast as _fast
 
-            dfast = _fast.derivative_function(model, chart)
-            if torqued:
+            dfast, params = _fast.compiled().deriv, _fast.pack(model)
 
-                def fun_fast(t: float, y: np.ndarray):
-                    d = dfast(y, float(lt_(t)), float(st_(t)))
-                    if not math.isfinite(d.sum()):
-                        raise _NonFinite(
-                            f"solver: the state derivative is not finite at t = {t:.6g} s"
-                        )
-                    return d
+            def fun_fast(t: float, y: np.ndarray) -> np.ndarray:
+                d = dfast(chart, y, float(lt_(t)), float(st_(t)), params)
+                if not math.isfinite(d[11]):
+                    raise _NonFinite(f"solver: the state derivative is not finite at t = {t:.6g} s")
+                return d[:11]
 
-                return fun_fast
-            return _fast.checked(dfast, _NonFinite)
+            return fun_fast
         deriv = model.derivative
 
         def fun(t: float, y: np.ndarray) -> list[float]:

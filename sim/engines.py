@@ -12,8 +12,8 @@ perturbation, ...)`` returns an object with ``t``, ``traces`` (the names of
 fields (:func:`whipple.sim.mcaplog.record` for MuJoCo; the exact model's traces are
 written with the same :class:`~whipple.sim.mcaplog.LogWriter`), so every reader, fitter
 and report takes either log unchanged. A failure of the exact model
-(:class:`~whipple.nonlinear.simulate.SolverError`, including
-:class:`~whipple.nonlinear.simulate.SingularConfiguration`, which carries the records
+(:class:`~whipple.nonlinear.rollout.SolverError`, including
+:class:`~whipple.nonlinear.rollout.SingularConfiguration`, which carries the records
 so far) still closes the log with what was computed and ``result.status = "error"``.
 """
 
@@ -52,7 +52,7 @@ EXACT_PROFILE = "exact"
 
 class Trace(Protocol):
     """What an engine returns (both :class:`~whipple.sim.rollout.Rollout` and
-    :class:`~whipple.nonlinear.simulate.ExactRollout` are one)."""
+    :class:`~whipple.nonlinear.rollout.ExactRollout` are one)."""
 
     traces: dict[str, np.ndarray]
     status: str
@@ -145,14 +145,14 @@ class ExactEngine:
     ----------
     p : ParameterSet
     rtol, atol : float
-        Integrator tolerances (default those of :mod:`whipple.nonlinear.simulate`).
+        Integrator tolerances (default those of :mod:`whipple.nonlinear.rollout`).
     """
 
     name = "exact"
 
     def __init__(self, p: ParameterSet, rtol: float | None = None, atol: float | None = None):
         from whipple.nonlinear import Whipple
-        from whipple.nonlinear.simulate import DEFAULT_ATOL, DEFAULT_RTOL
+        from whipple.nonlinear.rollout import DEFAULT_ATOL, DEFAULT_RTOL
 
         self.params = p
         self.model = Whipple(p)
@@ -177,7 +177,7 @@ class ExactEngine:
         torque is a function of time, evaluated by the integrator); others are refused.
         """
         from whipple.nonlinear import simulate
-        from whipple.nonlinear.simulate import DEFAULT_FALL_ANGLE
+        from whipple.nonlinear.rollout import DEFAULT_FALL_ANGLE
 
         kwargs.pop("block_duration", None)
         if kwargs.pop("control_rate", None) is not None:
@@ -318,9 +318,9 @@ def record_run(
 
     Raises
     ------
-    whipple.nonlinear.simulate.SolverError
+    whipple.nonlinear.rollout.SolverError
         From the exact engine, after the records computed so far (those a
-        :class:`~whipple.nonlinear.simulate.SingularConfiguration` carries) are written
+        :class:`~whipple.nonlinear.rollout.SingularConfiguration` carries) are written
         and the log closed with ``status = "error"``.
     """
     from .mcaplog import LogWriter, record
@@ -341,7 +341,7 @@ def record_run(
         return r
     if not isinstance(engine, ExactEngine):
         raise TypeError(f"engine: cannot log a {type(engine).__name__}")
-    from whipple.nonlinear.simulate import SolverError
+    from whipple.nonlinear.rollout import SolverError
 
     from .inputs import describe_input
     from .theory import linear_eigenvalues

@@ -215,7 +215,7 @@ def _run_exact(args: argparse.Namespace, p, pert, kwargs: dict, out: Path) -> in
     """``--engine exact``: the exact model's run, logged like a MuJoCo run.
 
     A failure of the integration (``SolverError``; ``SingularConfiguration`` where the
-    front wheel turns across the frame) keeps the log of the records computed so far,
+    front wheel lies flat) keeps the log of the records computed so far,
     closed with ``result.status = "error"``, and propagates: exit 3, one line.
     """
     from whipple.sim.engines import ExactEngine, record_run
