@@ -248,7 +248,13 @@ def compiled() -> Any:
         return _COMPILED
     key = _key()
     folder = cache_dir()
-    folder.mkdir(parents=True, exist_ok=True)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError:  # no writable home: a per-user folder in the temporary directory
+        import tempfile
+
+        folder = Path(tempfile.gettempdir()) / f"whipple-rig-{os.getuid()}"
+        folder.mkdir(parents=True, exist_ok=True)
     path = folder / f"whipple_exact_{key}.py"
     if not path.exists():
         src = generate() + "\n" + _INTEGRATOR

@@ -214,3 +214,14 @@ def test_batch_records_match_single_rollouts(bench):
         assert np.max(np.abs(b.states[i, :k] - r.states[:k])) < 1e-12
         assert np.all(np.isnan(b.states[i, k:]))
         assert np.max(np.abs(b.final[i] - r.states[-1])) < 1e-12
+
+
+def test_a_start_where_the_standard_chart_is_singular_runs(bench):
+    # steer 1.5976 rad at rest: the standard chart's conditioning is 0.004, the run starts
+    # in the best chart and records standard states
+    r = simulate(bench, 0.0, 1.0, steer=1.5976, roll_rate=0.1, fast=False)
+    assert r.status in ("completed", "fallen")
+    assert r.metadata["chart_changes"] == [] and np.all(np.isfinite(r.states))
+    assert r.states[0, 5] == pytest.approx(1.5976)
+    e = r["energy"]
+    assert np.max(np.abs(e - e[0])) < 1e-9 * abs(e[0])
