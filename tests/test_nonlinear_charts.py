@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import importlib.util
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -166,10 +167,12 @@ def test_random_bicycles_and_starts_never_stop_short():
     while len(bikes) < 40:
         v = {k: x * rng.uniform(0.8, 1.25) if k not in ("g", "lambda") else x
              for k, x in base.items()}  # fmt: skip
-        try:
-            bikes.append(Whipple(from_mapping(v, name="random")))
-        except (InputError, ValueError):
-            continue
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            try:
+                bikes.append(Whipple(from_mapping(v, name="random")))
+            except (InputError, ValueError, Warning):
+                continue  # an invalid or doubtful random bicycle: draw again
     n = 1000
     b = simulate_many(
         [bikes[i % len(bikes)] for i in range(n)],
