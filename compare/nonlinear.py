@@ -74,7 +74,7 @@ RECORD_RATE = 200.0
 DEFAULT_TURN = (5.0, 0.2, 10.0)
 #: The fall: speed (m/s), roll-rate kick (rad/s), longest duration (s); at 2.5 m/s, far
 #: below the weave speed, a 0.5 rad/s kick falls (60 degrees) in about 1.9 s, before the
-#: steer turns across the frame (where the exact model stops).
+#: steer turns across the frame (which the exact model passes since issue 24).
 DEFAULT_FALL = (2.5, 0.5, 10.0)
 
 
