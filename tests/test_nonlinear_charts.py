@@ -228,3 +228,15 @@ def test_a_start_where_the_standard_chart_is_singular_runs(bench):
     assert r.states[0, 5] == pytest.approx(1.5976)
     e = r["energy"]
     assert np.max(np.abs(e - e[0])) < 1e-9 * abs(e[0])
+
+
+def test_without_numba_the_pure_path_runs(bench, monkeypatch):
+    from whipple.nonlinear import fast
+
+    monkeypatch.setattr(fast, "available", lambda: False)
+    r = simulate(bench, 4.0, 0.2, roll_rate=0.1)
+    assert r.metadata["fast"] is False
+    b = simulate_many(bench, [4.0], 0.2, roll_rate=0.1)
+    assert b.fast is False and b.status == ["completed"]
+    with pytest.raises(InputError, match=r"^fast: the compiled path needs numba"):
+        simulate(bench, 4.0, 0.2, fast=True)
