@@ -158,7 +158,9 @@ class ExactRollout(TraceAccess):
     wall_time : float
         Wall-clock time of the integration (s).
     metadata : dict
-        ``engine`` (``"exact"``), ``method``, ``coordinates``, tolerances.
+        ``engine`` (``"exact"``), ``method``, ``coordinates``, tolerances, ``fast``
+        (whether the compiled path ran) and ``chart_changes`` (``t``, ``from``, ``to``
+        of each change of the third independent speed).
     """
 
     traces: dict[str, np.ndarray]
@@ -342,12 +344,14 @@ def simulate(
 
     Raises
     ------
-    ValueError
+    InputError
         A bad argument (the message names it) or a state the constraints cannot
-        satisfy (:class:`~whipple.nonlinear.model.ConstraintError`).
+        satisfy (:class:`~whipple.nonlinear.model.ConstraintError`); both are also
+        ``ValueError``.
     SolverError
-        The integrator failed, or (:class:`SingularConfiguration`, with the records so far)
-        the motion reached singular contact constraints before falling.
+        (a :class:`~whipple.errors.RunError`) The integrator failed, or
+        (:class:`SingularConfiguration`, with the records so far) the motion reached a
+        genuine singularity (the front wheel flat) before falling.
     """
     model = p if isinstance(p, Whipple) else Whipple(p)
     for name, value in (("duration", duration), ("record_rate", record_rate),
