@@ -257,7 +257,7 @@ def clear_report(out: Path) -> None:
 def _expected_profile(profile: str) -> dict:
     """The ``run.profile`` record a log of this run's ``profile`` carries (JSON form)."""
     if profile == "exact":
-        from whipple.nonlinear.simulate import DEFAULT_ATOL, DEFAULT_RTOL
+        from whipple.nonlinear.rollout import DEFAULT_ATOL, DEFAULT_RTOL
         from whipple.sim.engines import EXACT_PROFILE
 
         return {

@@ -21,7 +21,7 @@ from __future__ import annotations
 from whipple.errors import InputError
 from whipple.linear.parameters import ParameterSet, load
 
-from .simulate import DEFAULT_ATOL, DEFAULT_FALL_ANGLE, DEFAULT_RTOL, ExactRollout, simulate
+from .rollout import DEFAULT_ATOL, DEFAULT_FALL_ANGLE, DEFAULT_RTOL, ExactRollout, simulate
 
 __all__ = ["IFTOMM", "iftomm"]
 

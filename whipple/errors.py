@@ -25,7 +25,7 @@ messages that name the parameter or option and the problem. The project's own cl
   where the front wheel cannot touch the ground), ``sim.mcaplog.LogIntegrityError`` (a
   damaged log), ``compare.foreign.LogError`` (a log that cannot be compared),
   ``sim.outlock.OutputLocked`` (an ``--out`` another run is writing);
-* ``RunError``: ``sim.rollout.SimulationError``, ``nonlinear.simulate.SolverError`` and
+* ``RunError``: ``sim.rollout.SimulationError``, ``nonlinear.rollout.SolverError`` and
   its ``SingularConfiguration``, ``nonlinear.steady.NoSteadyTurn``,
   ``compare.fit.FitRefused`` and its ``compare.modal.ResidualTooLarge`` (the data cannot
   support the fit), ``pictures.render.RenderUnavailableError`` (no usable OpenGL).
