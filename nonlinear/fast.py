@@ -52,7 +52,13 @@ def available() -> bool:
 
 
 def pack(model: Whipple) -> np.ndarray:
-    """The parameter array of one model (:data:`PARAMETER_NAMES`)."""
+    """The parameter array of one model (:data:`PARAMETER_NAMES`).
+
+    Parameters
+    ----------
+    model : Whipple
+        The exact model of one bicycle (SI units, kept).
+    """
     vals = [float(getattr(model, k)) for k in _SCALARS]
     for k, n in _TUPLES.items():
         vals.extend(float(v) for v in getattr(model, k)[:n])
@@ -592,6 +598,33 @@ def run(
 
     ``internal`` holds each record's state in its chart ``charts`` (the third speed that
     chart's); ``changes`` rows are ``(t, from chart, to chart)``.
+
+    Parameters
+    ----------
+    params : ndarray
+        The bicycle's parameter array (:func:`pack`, SI units).
+    y0 : ndarray, shape (11,)
+        Start state in chart ``chart`` (m, rad, m/s, rad/s).
+    chart : int
+        The start state's chart (:data:`whipple.nonlinear.model.CHARTS`).
+    duration : float
+        Simulated time (s).
+    t_eval : ndarray
+        Record times (s).
+    fall_angle : float
+        Lean (rad) at which the run stops as fallen.
+    lean_torque, steer_torque : float
+        Constant torques ``T_phi``, ``T_delta`` (N m).
+    rtol, atol : float
+        Integrator tolerances (relative; absolute in the states' units).
+    max_step : float
+        Largest step (s).
+    switch : float
+        Conditioning (dimensionless, in [0, 1]) below which the chart changes.
+    singular : float
+        Conditioning (dimensionless) of every chart below which the run stops singular.
+    flat : float
+        Front axle tilt (dimensionless) below which the run stops singular.
     """
     mod = compiled()
     size = t_eval.size + 64

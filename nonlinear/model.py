@@ -503,6 +503,14 @@ class Whipple:
 
         ``chart`` names the state's third speed ``y[10]`` (:data:`CHARTS`; by default
         theta_R', as :data:`STATE_NAMES`).
+
+        Parameters
+        ----------
+        y : sequence of 11 floats, complex numbers or ndarrays
+            State, ordered as :data:`STATE_NAMES` (m, rad, m/s, rad/s).
+        chart : int
+            The chart of ``y``: which coordinate's rate ``y[10]`` is (:data:`CHARTS`;
+            default theta_R', as :data:`STATE_NAMES`), in rad/s.
         """
         ns = _ns(*y)
         g = self._geometry(y[YAW], y[ROLL], y[PITCH], y[STEER], ns)
@@ -513,7 +521,19 @@ class Whipple:
     def to_chart(self, y: Any, chart: int, from_chart: int = THR) -> list:
         """The same state with the third speed of another chart (:data:`CHARTS`).
 
-        Returns a list of 11 entries: ``y[:10]`` and the rate of coordinate ``chart``.
+        Parameters
+        ----------
+        y : sequence of 11 floats, complex numbers or ndarrays
+            State in chart ``from_chart``, ordered as :data:`STATE_NAMES` (m, rad, m/s, rad/s).
+        chart : int
+            The chart wanted (:data:`CHARTS`).
+        from_chart : int
+            The chart of ``y`` (default theta_R').
+
+        Returns
+        -------
+        list
+            11 entries: ``y[:10]`` and the rate of coordinate ``chart`` (rad/s).
         """
         if chart == from_chart:
             return list(y)
@@ -632,6 +652,9 @@ class Whipple:
             State, ordered as :data:`STATE_NAMES` (m, rad, m/s, rad/s).
         lean_torque, steer_torque : float, complex or ndarray
             Torques ``T_phi`` and ``T_delta`` (N m), as in :meth:`derivative`.
+        chart : int
+            The chart of ``y``: which coordinate's rate ``y[10]`` is (:data:`CHARTS`;
+            default theta_R', as :data:`STATE_NAMES`), in rad/s.
 
         Returns
         -------
@@ -698,7 +721,16 @@ class Whipple:
         }
 
     def energy(self, y: Any, chart: int = THR) -> Any:
-        """Total mechanical energy (J): kinetic plus gravitational, zero at ground level."""
+        """Total mechanical energy (J): kinetic plus gravitational, zero at ground level.
+
+        Parameters
+        ----------
+        y : sequence of 11 floats, complex numbers or ndarrays
+            State, ordered as :data:`STATE_NAMES` (m, rad, m/s, rad/s).
+        chart : int
+            The chart of ``y``: which coordinate's rate ``y[10]`` is (:data:`CHARTS`;
+            default theta_R', as :data:`STATE_NAMES`), in rad/s.
+        """
         ns = _ns(*y)
         g = self._geometry(y[YAW], y[ROLL], y[PITCH], y[STEER], ns)
         kin = self._velocities(g, self.rates(y, chart))
@@ -714,7 +746,16 @@ class Whipple:
         return e
 
     def front_contact_velocity(self, y: Any, chart: int = THR) -> Vec:
-        """Velocity (m/s) of the front wheel's material point at the contact: zero."""
+        """Velocity (m/s) of the front wheel's material point at the contact: zero.
+
+        Parameters
+        ----------
+        y : sequence of 11 floats, complex numbers or ndarrays
+            State, ordered as :data:`STATE_NAMES` (m, rad, m/s, rad/s).
+        chart : int
+            The chart of ``y``: which coordinate's rate ``y[10]`` is (:data:`CHARTS`;
+            default theta_R', as :data:`STATE_NAMES`), in rad/s.
+        """
         ns = _ns(*y)
         g = self._geometry(y[YAW], y[ROLL], y[PITCH], y[STEER], ns)
         kin = self._velocities(g, self.rates(y, chart))
@@ -786,6 +827,13 @@ class Whipple:
         yaw rate of a given theta_R' grows without bound); another chart
         (:data:`CHARTS`) is regular there (:func:`whipple.nonlinear.rollout.simulate`
         changes chart as it goes).
+
+        Parameters
+        ----------
+        y : sequence of 11 floats, complex numbers or ndarrays
+            State, ordered as :data:`STATE_NAMES` (m, rad, m/s, rad/s).
+        chart : int
+            The chart whose dependent rates are judged (:data:`CHARTS`).
         """
         ns = _ns(*y[:6])
         g = self._geometry(y[YAW], y[ROLL], y[PITCH], y[STEER], ns)
@@ -800,6 +848,11 @@ class Whipple:
         Where it vanishes (the front wheel lying on the ground, its plane horizontal) the
         knife-edge contact point is undefined: the one genuine singularity of the model
         inside ``|roll| < pi/2`` (:func:`whipple.nonlinear.rollout.simulate` stops there).
+
+        Parameters
+        ----------
+        y : sequence of 11 floats, complex numbers or ndarrays
+            State, ordered as :data:`STATE_NAMES` (m, rad, m/s, rad/s).
         """
         ns = _ns(*y[:6])
         return self._geometry(y[YAW], y[ROLL], y[PITCH], y[STEER], ns).sn

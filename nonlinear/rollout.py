@@ -113,6 +113,13 @@ class SolverError(RunError):
 class SingularConfiguration(SolverError):
     """The motion reached a configuration where the contact constraints are singular.
 
+    Parameters
+    ----------
+    message : str
+        What happened, where.
+    rollout : ExactRollout
+        The records up to the singular configuration.
+
     Attributes
     ----------
     rollout : ExactRollout
@@ -124,7 +131,7 @@ class SingularConfiguration(SolverError):
         self.rollout = rollout
 
 
-class _NonFinite(ArithmeticError):
+class _NonFinite(RunError, ArithmeticError):
     """Raised inside the right-hand side to stop ``solve_ivp`` at a non-finite derivative."""
 
 
@@ -671,8 +678,17 @@ def simulate_many(
         Starts as in :func:`simulate` (m/s, rad, rad/s), broadcast to the number of runs.
     lean_torque, steer_torque : float or array_like
         Constant torques (N m), broadcast likewise.
-    duration, fall_angle, rtol, atol, max_step, fast
-        As in :func:`simulate`.
+    duration : float
+        Simulated time of each run (s).
+    fall_angle : float
+        Lean (rad) at which a run stops as fallen, as in :func:`simulate`.
+    rtol, atol : float
+        Integrator tolerances, as in :func:`simulate` (relative; absolute in the
+        states' units).
+    max_step : float
+        Largest integrator step (s), as in :func:`simulate`.
+    fast : bool or None
+        The compiled path, as in :func:`simulate`.
     record_rate : float, optional
         Records per second (Hz) on a grid shared by all runs; only the final states when
         omitted.
