@@ -414,6 +414,7 @@ def record(
     from .rollout import run_metadata
 
     meta = run_metadata(sim.built, p)
+    meta.update(sim.engine_metadata())
     meta.update(
         {
             "speed": float(speed),

@@ -266,6 +266,17 @@ class Simulator:
         self._rollout = None
         self._depth: float | None = None
 
+    #: Name of the engine that steps the model (:mod:`whipple.sim.engines`).
+    engine = "mujoco"
+
+    def engine_metadata(self) -> dict:
+        """``engine``, ``engine_version`` and ``engine_settings`` of a run's metadata."""
+        return {
+            "engine": self.engine,
+            "engine_version": mujoco.__version__,
+            "engine_settings": {"profile": self.profile.name},
+        }
+
     @property
     def profile(self) -> Profile:
         """The numerical settings of the model."""
@@ -513,10 +524,6 @@ class Simulator:
         traces = {name: np.empty(n_records) for name in TRACE_NAMES}
         qpos[0], qvel[0] = d.qpos, d.qvel
         act = self._steer_act
-        if self._rollout is None:
-            from mujoco.rollout import Rollout as _MjRollout
-
-            self._rollout = _MjRollout(nthread=0)
         chunk = min(_CHUNK_STEPS, n_total)
         buf = np.empty((1, chunk, self._nstate))
         ctl_buf = np.zeros((1, chunk, m.nu))
@@ -544,20 +551,8 @@ class Simulator:
                 ctl_buf[0, :c, :] = 0.0
                 ctl_buf[0, :c, act] = u
                 control = ctl_buf[:, :c]
-            mujoco.mj_getState(m, d, state0[0], self._spec)
-            warm[0] = d.qacc_warmstart
             out = buf[:, :c]
-            self._rollout.rollout(
-                [m],
-                [d],
-                state0,
-                control,
-                control_spec=int(mujoco.mjtState.mjSTATE_CTRL),
-                skip_checks=True,
-                nstep=c,
-                initial_warmstart=warm,
-                state=out,
-            )
+            self._advance(control, out, state0, warm)
             self._check()
             states = out[0]
             if not np.isfinite(states).all():
@@ -611,6 +606,7 @@ class Simulator:
         if warnings:
             status = "suspect"
         meta = run_metadata(self.built, self.params)
+        meta.update(self.engine_metadata())
         meta["steer_torque"] = describe_input(steer_torque)
         if steer_torque is not None:
             meta["control_rate"] = 1.0 / (n_ctl * dt)
@@ -631,6 +627,49 @@ class Simulator:
             wall_time=wall,
             metadata=meta,
             warnings=warnings,
+        )
+
+    def _advance(
+        self,
+        control: np.ndarray | None,
+        out: np.ndarray,
+        state0: np.ndarray,
+        warm: np.ndarray,
+    ) -> None:
+        """Step ``out.shape[1]`` steps from the state in :attr:`data`.
+
+        The one place where the physics is stepped: engines on the same model
+        (:mod:`whipple.sim.engines`) override it and keep everything else of :meth:`run`.
+
+        Parameters
+        ----------
+        control : ndarray, shape (1, n, nu), or None
+            Controls (the steer torque, N m) applied during each step.
+        out : ndarray, shape (1, n, nstate)
+            Filled with the ``mjSTATE_FULLPHYSICS`` state after each step (time, ``qpos``,
+            ``qvel``, ...).
+        state0, warm : ndarray, shape (1, nstate) and (1, nv)
+            Scratch buffers for the start state and the solver's warm start.
+
+        :attr:`data` is left at the last state (the start of the next call).
+        """
+        m, d = self.model, self.data
+        if self._rollout is None:
+            from mujoco.rollout import Rollout as _MjRollout
+
+            self._rollout = _MjRollout(nthread=0)
+        mujoco.mj_getState(m, d, state0[0], self._spec)
+        warm[0] = d.qacc_warmstart
+        self._rollout.rollout(
+            [m],
+            [d],
+            state0,
+            control,
+            control_spec=int(mujoco.mjtState.mjSTATE_CTRL),
+            skip_checks=True,
+            nstep=out.shape[1],
+            initial_warmstart=warm,
+            state=out,
         )
 
     def _fill(

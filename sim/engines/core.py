@@ -1,4 +1,4 @@
-"""Engines: anything that turns a start state and a duration into a trace.
+"""The engine interface and the two core engines (MuJoCo C and the exact model).
 
 An engine has one small interface (docs/sim.md, architecture): ``run(speed, duration,
 perturbation, ...)`` returns an object with ``t``, ``traces`` (the names of
@@ -29,22 +29,17 @@ import numpy as np
 from whipple.linear.parameters import ParameterSet
 from whipple.models.profiles import Profile
 
-from .state import Perturbation
+from ..state import Perturbation
 
 __all__ = [
-    "ENGINES",
     "Trace",
     "Engine",
     "MujocoEngine",
     "ExactEngine",
-    "make_engine",
     "wheel_angles",
     "record_run",
     "EXACT_PROFILE",
 ]
-
-#: Names accepted by :func:`make_engine` (``--engine``).
-ENGINES = ("mujoco", "exact")
 
 #: The ``profile`` metadata of an exact-model log: what identifies its numerics.
 EXACT_PROFILE = "exact"
@@ -126,7 +121,7 @@ class MujocoEngine:
     def __init__(
         self, p: ParameterSet, profile: Profile | str | None = None, mjcf: str | None = None
     ):
-        from .rollout import Simulator
+        from ..rollout import Simulator
 
         self.params = p
         self.simulator = Simulator(p, profile, mjcf=mjcf)
@@ -155,13 +150,12 @@ class ExactEngine:
     name = "exact"
 
     def __init__(self, p: ParameterSet, rtol: float | None = None, atol: float | None = None):
-        from whipple.nonlinear import Whipple
-        from whipple.nonlinear.simulate import DEFAULT_ATOL, DEFAULT_RTOL
+        import whipple.nonlinear as nl
 
         self.params = p
-        self.model = Whipple(p)
-        self.rtol = DEFAULT_RTOL if rtol is None else float(rtol)
-        self.atol = DEFAULT_ATOL if atol is None else float(atol)
+        self.model = nl.Whipple(p)
+        self.rtol = getattr(nl, "DEFAULT_RTOL", 1e-10) if rtol is None else float(rtol)
+        self.atol = getattr(nl, "DEFAULT_ATOL", 1e-10) if atol is None else float(atol)
 
     def run(
         self,
@@ -180,8 +174,7 @@ class ExactEngine:
         ``control_rate`` and ``block_duration`` of the MuJoCo engine are not used (the
         torque is a function of time, evaluated by the integrator); others are refused.
         """
-        from whipple.nonlinear import simulate
-        from whipple.nonlinear.simulate import DEFAULT_FALL_ANGLE
+        from whipple.nonlinear import DEFAULT_FALL_ANGLE, simulate
 
         kwargs.pop("block_duration", None)
         if kwargs.pop("control_rate", None) is not None:
@@ -246,26 +239,9 @@ class ExactEngine:
         return float(speed) + (float(speed) - r0) / (r1 - r0)
 
 
-def make_engine(
-    name: str, p: ParameterSet, *, profile: Profile | str | None = None, **kwargs
-) -> Engine:
-    """The engine called ``name`` (``"mujoco"`` in ``profile``, or ``"exact"``).
-
-    Raises
-    ------
-    ValueError
-        For an unknown name (the message names ``engine``).
-    """
-    if name == "mujoco":
-        return MujocoEngine(p, profile, **kwargs)
-    if name == "exact":
-        return ExactEngine(p, **kwargs)
-    raise ValueError(f"engine: must be one of {', '.join(ENGINES)}, got {name!r}")
-
-
 def exact_metadata(engine: ExactEngine) -> dict:
     """``run`` metadata of an exact-model log (the keys the MuJoCo logs carry)."""
-    from .provenance import git_revision
+    from ..provenance import git_revision
 
     p = engine.params
     return {
@@ -329,10 +305,10 @@ def record_run(
         :class:`~whipple.nonlinear.simulate.SingularConfiguration` carries) are written
         and the log closed with ``status = "error"``.
     """
-    from .mcaplog import LogWriter, record
+    from ..mcaplog import LogWriter, record
 
     pert = perturbation or Perturbation()
-    if isinstance(engine, MujocoEngine):
+    if getattr(engine, "simulator", None) is not None:  # MuJoCo, MJX, MuJoCo Warp
         r = record(
             path,
             engine.simulator,
@@ -347,10 +323,10 @@ def record_run(
         return r
     if not isinstance(engine, ExactEngine):
         raise TypeError(f"engine: cannot log a {type(engine).__name__}")
-    from whipple.nonlinear.simulate import SolverError
+    from whipple.nonlinear import SolverError
 
-    from .inputs import describe_input
-    from .theory import linear_eigenvalues
+    from ..inputs import describe_input
+    from ..theory import linear_eigenvalues
 
     meta = exact_metadata(engine)
     meta.update(
