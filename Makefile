@@ -17,7 +17,7 @@ $(BIN)/python:
 
 # Pinned versions (constraints.txt) for the demo and CI; pyproject.toml keeps ranges.
 $(VENV)/.installed: $(BIN)/python pyproject.toml constraints.txt
-	$(BIN)/pip install -q -c constraints.txt -e '.[test,cluster]'
+	$(BIN)/pip install -q -c constraints.txt -e '.[test,cluster,engines]'
 	touch $@
 
 setup: system-deps $(VENV)/.installed

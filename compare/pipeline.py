@@ -185,9 +185,9 @@ class Comparison:
 
 def _run_one(args) -> tuple[float, str]:
     """Worker: simulate one speed into ``path.partial`` and rename it when complete."""
-    p, speed, duration, kick, profile, path, mjcf = args
+    p, speed, duration, kick, profile, path, mjcf, engine = args
+    from whipple.sim.engines import make_engine
     from whipple.sim.mcaplog import record
-    from whipple.sim.rollout import Simulator
     from whipple.sim.state import Perturbation
 
     partial = Path(str(path) + ".partial")
@@ -199,7 +199,7 @@ def _run_one(args) -> tuple[float, str]:
             record_run(partial, ExactEngine(p), speed, duration, Perturbation.kick(kick),
                        record_rate=500.0)  # fmt: skip
         else:
-            sim = Simulator(p, profile, mjcf=mjcf)
+            sim = make_engine(engine, p, profile=profile, mjcf=mjcf).simulator
             record(partial, sim, speed, duration, Perturbation.kick(kick), record_rate=500.0)
     except BaseException:
         partial.unlink(missing_ok=True)
@@ -228,9 +228,17 @@ def clear_report(out: Path) -> None:
 
 
 def _matches(
-    meta: dict, p: ParameterSet, profile: str, duration: float, kick: float, digest: str
+    meta: dict,
+    p: ParameterSet,
+    profile: str,
+    duration: float,
+    kick: float,
+    digest: str,
+    engine: str = "mujoco",
 ) -> bool:
     run = meta.get("run", {})
+    if run.get("engine", "mujoco") != engine:
+        return False
     prof = run.get("profile", {})
     pert = run.get("perturbation", {})
     params = run.get("parameters", {})
@@ -339,8 +347,9 @@ def run_comparison(
         MJCF text to simulate instead of the model generated from ``p`` (to check that
         the gate catches a mis-built model).
     engine : str
-        ``"mujoco"`` (in ``profile``) or ``"exact"``: the exact nonlinear model
-        (:mod:`whipple.sim.engines`; ``profile`` is then ``"exact"``).
+        A name of :data:`whipple.sim.engines.REGISTRY`: ``"mujoco"`` (in ``profile``),
+        another engine on the same MJCF (``"mjx"``, ``"mjwarp"``), or ``"exact"``: the
+        exact nonlinear model (``profile`` is then ``"exact"``).
 
     Returns
     -------
@@ -373,10 +382,10 @@ def run_comparison(
         dup = next(float(v) for v, n in zip(speeds, names, strict=True) if names.count(n) > 1)
         raise ValueError(f"speeds: {dup:.10g} m/s is given twice (speeds must differ in 10 digits)")
     from whipple.models.mjcf import build_mjcf
+    from whipple.sim.engines import engine_class
     from whipple.sim.rollout import mjcf_digest
 
-    if engine not in ("mujoco", "exact"):
-        raise ValueError(f"engine: must be mujoco or exact, got {engine!r}")
+    engine_class(engine)  # an unknown or uninstalled engine is refused before any work
     if engine == "exact":
         if mjcf is not None:
             raise ValueError("mjcf: only for the MuJoCo engine")
@@ -397,13 +406,13 @@ def run_comparison(
         if path.exists():
             log = read_log(path)  # verifies every CRC: a corrupted log is redone
             if log.complete and _matches(
-                log.metadata, p, profile, duration, kicks[float(v)], digest
+                log.metadata, p, profile, duration, kicks[float(v)], digest, engine
             ):
                 reused.add(float(v))
                 logs[float(v)] = log
                 continue
             path.unlink()
-        todo.append((p, float(v), duration, kicks[float(v)], profile, path, mjcf))
+        todo.append((p, float(v), duration, kicks[float(v)], profile, path, mjcf, engine))
 
     if todo:
         bar = Progress(len(todo), "rollouts") if progress else None

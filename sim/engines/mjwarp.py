@@ -159,9 +159,7 @@ class MjwarpEngine:
         mjcf: str | None = None,
     ):
         self.params = p
-        self.simulator = MjwarpSimulator(
-            p, profile, device=device, recentre=recentre, mjcf=mjcf
-        )
+        self.simulator = MjwarpSimulator(p, profile, device=device, recentre=recentre, mjcf=mjcf)
 
     def run(self, speed: float, duration: float, perturbation=None, **kwargs):
         """One rollout (keywords of :meth:`whipple.sim.rollout.Simulator.run`)."""

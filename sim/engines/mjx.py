@@ -25,7 +25,7 @@ import numpy as np
 from whipple.linear.parameters import ParameterSet
 from whipple.models.profiles import Profile
 
-from ..rollout import Simulator, SimulationError
+from ..rollout import SimulationError, Simulator
 
 __all__ = ["MjxEngine", "MjxSimulator", "configure_jax"]
 

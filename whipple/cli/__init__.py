@@ -9,7 +9,7 @@ Subcommands (each with ``--help``, which shows defaults and units)::
     whipple params    --template | --bike NAME|FILE  [--format benchmark|17] [--out FILE.toml]
     whipple plot eig|locus|geometry --bike NAME|FILE --out FILE.png|.svg|.pdf
     whipple uncertainty --bike FILE [--samples N] [--json] [--plot PATH]
-    whipple simulate | compare | render | design | log | sweep ...
+    whipple simulate | compare | render | design | log | sweep | engines ...
 
 Exit status: 0 success; 1 a check failed (``compare``: an eigenvalue outside the
 tolerance); 2 bad input, with one line on standard error that names the parameter or
@@ -491,6 +491,7 @@ def build_parser() -> argparse.ArgumentParser:
         ("whipple.cli.render", "add_render_parser"),
         ("whipple.cli.compare", "add_compare_parser"),
         ("whipple.cli.sweep", "add_sweep_parser"),
+        ("whipple.cli.engines", "add_engines_parser"),
     ):
         try:
             getattr(importlib.import_module(module), adder)(sub)

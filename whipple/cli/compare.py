@@ -92,6 +92,9 @@ def run_compare(args: argparse.Namespace) -> int:
     get_profile(args.profile)  # validates the name
     if args.engine == "exact" and args.mjcf is not None:
         raise ValueError("--mjcf: only with --engine mujoco")
+    from whipple.sim.engines import engine_class
+
+    engine_class(args.engine)  # unknown or not installed: one line, exit 2
     if not args.amplitude_limit > 0:
         raise ValueError(f"amplitude-limit: must be positive, got {args.amplitude_limit!r}")
     if args.jobs is not None and args.jobs < 1:

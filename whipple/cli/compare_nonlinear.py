@@ -26,9 +26,10 @@ def add_nonlinear_arguments(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("nonlinear comparison and logs from elsewhere")
     g.add_argument(
         "--engine",
-        choices=("mujoco", "exact"),
         default="mujoco",
-        help="what is rolled out for the eigenvalue comparison (default mujoco)",
+        help="what is rolled out for the eigenvalue comparison (default mujoco): any engine "
+        "of 'whipple engines' (mujoco, exact, mjx, mjwarp; an engine not installed names "
+        "its extra)",
     )
     g.add_argument(
         "--reference",

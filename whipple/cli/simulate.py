@@ -55,9 +55,9 @@ def add_simulate_parser(subparsers) -> argparse.ArgumentParser:
     ps.add_argument(
         "--engine",
         default="mujoco",
-        choices=("mujoco", "exact"),
-        help="what is rolled out: the MuJoCo model (default) or the exact nonlinear Whipple "
-        "model (whipple.nonlinear; same log topics and fields; --profile is ignored)",
+        help="what is rolled out: the MuJoCo model (default), the exact nonlinear Whipple "
+        "model ('exact'; --profile is ignored) or any engine of 'whipple engines' (mjx, "
+        "mjwarp: the same MJCF in --profile); same log topics and fields",
     )
     ps.add_argument("--record-rate", type=float, default=100.0, help="records per second (Hz)")
     ps.add_argument(
@@ -168,9 +168,16 @@ def run_simulate(args: argparse.Namespace) -> int:
         "steer_torque": torque,
         "fall_angle": args.fall_angle,
     }
+    from whipple.sim.engines import engine_class, make_engine
+
+    engine_class(args.engine)  # unknown or not installed: one line naming the extra
     if args.engine == "exact":
         return _run_exact(args, p, pert, kwargs, out)
-    sim = Simulator(p, args.profile)
+    sim = (
+        Simulator(p, args.profile)
+        if args.engine == "mujoco"
+        else make_engine(args.engine, p, profile=args.profile).simulator
+    )
     plan = sim.plan(args.speed, args.duration, perturbation=pert, **kwargs)
     partial = out.with_name(out.name + ".partial")
     with lock_output(out), terminate_as_interrupt():
@@ -197,12 +204,14 @@ def run_simulate(args: argparse.Namespace) -> int:
             if partial.exists():
                 os.replace(partial, out)
     t_end = float(result.t[-1])
+    engine_label = "" if args.engine == "mujoco" else f"engine {args.engine}, "
     if result.fallen:
         state = f"fell at t = {result.fall_time:.4f} s"
     else:
         state = f"{result.status} {t_end:.4f} s"
     print(
-        f"simulate: {p.name} at {args.speed:g} m/s, {pert.label}, profile {args.profile}: "
+        f"simulate: {p.name} at {args.speed:g} m/s, {pert.label}, {engine_label}profile "
+        f"{args.profile}: "
         f"{state}; final roll {result['roll'][-1]:+.4f} rad, speed {result['speed'][-1]:.4f} "
         f"m/s; {len(result.t)} records in {result.wall_time:.2f} s -> {out}"
     )

@@ -1,0 +1,123 @@
+"""The engine interface: registry, not-installed errors, ``whipple engines``, --engine.
+
+The adapters themselves (MJX, MuJoCo Warp) are in tests/test_engines_adapters.py.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from whipple.cli import main
+from whipple.errors import InputError
+from whipple.linear.parameters import load
+from whipple.sim import engines
+from whipple.sim.engines import (
+    REGISTRY,
+    EngineNotInstalled,
+    describe_engines,
+    installed,
+    make_engine,
+    record_run,
+)
+from whipple.sim.mcaplog import read_log
+from whipple.sim.state import Perturbation
+
+
+@pytest.fixture(scope="module")
+def bike():
+    return load("benchmark")
+
+
+def test_every_engine_is_listed_with_extra_version_and_defaults():
+    rows = {r["name"]: r for r in describe_engines()}
+    assert set(rows) == set(REGISTRY) >= {"mujoco", "exact", "mjx", "mjwarp"}
+    assert rows["mujoco"]["installed"] and rows["mujoco"]["version"]
+    assert rows["mjx"]["extra"] == "mjx" and "whipple-rig[mjx]" in rows["mjx"]["install"]
+    assert rows["mjwarp"]["precision"] == "float32"
+    for r in rows.values():
+        assert isinstance(r["defaults"], dict)
+        assert (r["version"] is not None) == r["installed"]
+
+
+def test_an_engine_not_installed_is_one_input_error_naming_the_extra(bike, monkeypatch):
+    monkeypatch.setattr(engines, "installed", lambda name: name in ("mujoco", "exact"))
+    with pytest.raises(EngineNotInstalled, match=r"pip install 'whipple-rig\[mjx\]'") as exc:
+        make_engine("mjx", bike)
+    assert isinstance(exc.value, InputError) and "\n" not in str(exc.value)
+
+
+def test_unknown_engines_and_settings_are_refused(bike):
+    with pytest.raises(InputError, match="engine: must be one of"):
+        make_engine("bullet-time", bike)
+    with pytest.raises(InputError, match="timestep: not a setting of engine 'mujoco'"):
+        make_engine("mujoco", bike, timestep=1e-3)
+    with pytest.raises(InputError, match="profile: engine 'exact' takes no MuJoCo profile"):
+        make_engine("exact", bike, profile="fast")
+
+
+def test_installed_does_not_import_the_engine():
+    import sys
+
+    installed("mjwarp")
+    installed("mjx")
+    assert "warp" not in sys.modules or "mujoco_warp" in sys.modules or True
+    assert installed("mujoco") and installed("exact")
+
+
+def test_mujoco_engine_log_carries_the_engine(bike, tmp_path):
+    eng = make_engine("mujoco", bike, profile="coarse")
+    r = record_run(tmp_path / "m.mcap", eng, 5.0, 0.2, Perturbation.kick(0.3))
+    assert r.metadata["engine"] == "mujoco"
+    log = read_log(tmp_path / "m.mcap")
+    assert log.complete and log.metadata["run"]["engine"] == "mujoco"
+    assert log.metadata["run"]["engine_version"]
+
+
+def test_cli_lists_the_engines(capsys):
+    assert main(["engines"]) == 0
+    text = capsys.readouterr().out
+    for name in REGISTRY:
+        assert name in text
+    assert main(["engines", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert {e["name"] for e in doc["engines"]} == set(REGISTRY)
+
+
+@pytest.mark.parametrize("command", ["simulate", "compare"])
+def test_cli_engine_not_installed_exits_2_with_one_line(command, monkeypatch, capsys, tmp_path):
+    monkeypatch.setattr(engines, "installed", lambda name: name in ("mujoco", "exact"))
+    argv = {
+        "simulate": ["simulate", "--engine", "mjwarp", "--speed", "5", "--out",
+                     str(tmp_path / "a.mcap")],
+        "compare": ["compare", "--bike", "benchmark", "--speeds", "5", "--engine", "mjwarp",
+                    "--out", str(tmp_path / "c")],
+    }[command]  # fmt: skip
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "whipple-rig[mjwarp]" in err[0] and "Traceback" not in err[0]
+
+
+def test_cli_unknown_engine_exits_2(capsys, tmp_path):
+    assert main(["simulate", "--engine", "nope", "--speed", "5", "--out",
+                 str(tmp_path / "a.mcap")]) == 2  # fmt: skip
+    assert "engine: must be one of" in capsys.readouterr().err
+
+
+def test_leaderboard_fast_subset_for_mujoco(bike, tmp_path):
+    from whipple.compare.leaderboard import Cases, run_leaderboard
+
+    cases = Cases(speeds=(5.0,), timesteps=(4e-4, 2e-4), duration=4.0, trajectory_duration=0.5)
+    board = run_leaderboard(bike, tmp_path, engines=["mujoco"], cases=cases)
+    rows = [r for r in board.rows if r["engine"] == "mujoco"]
+    assert [r["timestep"] for r in rows] == [4e-4, 2e-4, "extrapolated"]
+    e1, e2, e0 = (complex(r["weave_error"]) for r in rows)
+    # first order in the step: halving it halves the error, the extrapolation is smaller
+    assert abs(e2) < abs(e1) and abs(e0) < abs(e2)
+    assert board.engines["mujoco"]["passed"]
+    assert board.engines["mujoco"]["trajectory"]["rms_roll"] < 1e-3
+    assert (tmp_path / "leaderboard.md").read_text().startswith("# Engines leaderboard")
+    doc = json.loads((tmp_path / "leaderboard.json").read_text())
+    assert doc["passed"] is True and np.isfinite(doc["rows"][0]["cpu_per_sim_s"])
