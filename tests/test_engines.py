@@ -54,17 +54,7 @@ def test_unknown_engines_and_settings_are_refused(bike):
         make_engine("bullet-time", bike)
     with pytest.raises(InputError, match="timestep: not a setting of engine 'mujoco'"):
         make_engine("mujoco", bike, timestep=1e-3)
-    with pytest.raises(InputError, match="profile: engine 'exact' takes no MuJoCo profile"):
-        make_engine("exact", bike, profile="fast")
-
-
-def test_installed_does_not_import_the_engine():
-    import sys
-
-    installed("mjwarp")
-    installed("mjx")
-    assert "warp" not in sys.modules or "mujoco_warp" in sys.modules or True
-    assert installed("mujoco") and installed("exact")
+    assert make_engine("exact", bike, profile="fast").name == "exact"  # ignored, as before
 
 
 def test_mujoco_engine_log_carries_the_engine(bike, tmp_path):

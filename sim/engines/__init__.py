@@ -229,7 +229,7 @@ def make_engine(name: str, p, *, profile=None, **settings: Any) -> Engine:
     p : ParameterSet
     profile : Profile, str or None
         The MJCF profile of the MuJoCo-family engines (``mujoco``, ``mjx``, ``mjwarp``);
-        refused by the others when given.
+        ignored by the others (as ``--profile`` with ``--engine exact``).
     **settings
         The engine's own settings (its ``defaults`` in :data:`REGISTRY`).
 
@@ -242,9 +242,7 @@ def make_engine(name: str, p, *, profile=None, **settings: Any) -> Engine:
     """
     cls = engine_class(name)
     spec = _spec(name)
-    if profile is not None:
-        if "profile" not in spec.defaults:
-            raise InputError(f"profile: engine {name!r} takes no MuJoCo profile")
+    if profile is not None and "profile" in spec.defaults:
         settings["profile"] = profile
     unknown = [k for k in settings if k not in spec.defaults and k != "mjcf"]
     if unknown:
