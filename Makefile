@@ -50,6 +50,7 @@ bench: setup
 	$(BIN)/python benchmarks/bench_linear.py
 	$(BIN)/python benchmarks/bench_design.py
 	$(BIN)/python benchmarks/bench_sim.py
+	$(BIN)/python benchmarks/bench_engines.py --engines mujoco,exact,mjx
 	$(BIN)/python benchmarks/bench_nonlinear.py
 	$(BIN)/python benchmarks/bench_nonlinear_report.py
 	$(BIN)/python benchmarks/bench_uncertainty.py
