@@ -18,7 +18,6 @@ from whipple.sim.engines import (
     REGISTRY,
     EngineNotInstalled,
     describe_engines,
-    installed,
     make_engine,
     record_run,
 )
