@@ -17,7 +17,7 @@ $(BIN)/python:
 
 # Pinned versions (constraints.txt) for the demo and CI; pyproject.toml keeps ranges.
 $(VENV)/.installed: $(BIN)/python pyproject.toml constraints.txt
-	$(BIN)/pip install -q -c constraints.txt -e '.[test,cluster,fast]'
+	$(BIN)/pip install -q -c constraints.txt -e '.[test,cluster,fast,engines]'
 	touch $@
 
 setup: system-deps $(VENV)/.installed
@@ -50,6 +50,7 @@ bench: setup
 	$(BIN)/python benchmarks/bench_linear.py
 	$(BIN)/python benchmarks/bench_design.py
 	$(BIN)/python benchmarks/bench_sim.py
+	$(BIN)/python benchmarks/bench_engines.py --engines mujoco,exact,mjx
 	$(BIN)/python benchmarks/bench_nonlinear.py
 	$(BIN)/python benchmarks/bench_nonlinear_report.py
 	$(BIN)/python benchmarks/bench_uncertainty.py

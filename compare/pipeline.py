@@ -206,9 +206,9 @@ _RECORD_RATE = 500.0
 
 def _run_one(args) -> tuple[float, str]:
     """Worker: simulate one speed into ``path.partial`` and rename it when complete."""
-    p, speed, duration, kick, profile, path, mjcf = args
+    p, speed, duration, kick, profile, path, mjcf, engine = args
+    from whipple.sim.engines import make_engine
     from whipple.sim.mcaplog import record
-    from whipple.sim.rollout import Simulator
     from whipple.sim.state import Perturbation
 
     partial = Path(str(path) + ".partial")
@@ -220,7 +220,7 @@ def _run_one(args) -> tuple[float, str]:
             record_run(partial, ExactEngine(p), speed, duration, Perturbation.kick(kick),
                        record_rate=_RECORD_RATE)  # fmt: skip
         else:
-            sim = Simulator(p, profile, mjcf=mjcf)
+            sim = make_engine(engine, p, profile=profile, mjcf=mjcf).simulator
             record(partial, sim, speed, duration, Perturbation.kick(kick), record_rate=_RECORD_RATE)
     except BaseException:
         partial.unlink(missing_ok=True)
@@ -284,6 +284,7 @@ def mismatch(
     duration: float,
     kick: float,
     digest: str,
+    engine: str = "mujoco",
 ) -> str | None:
     """Why ``log`` was not made by the run asked for (None when every input matches).
 
@@ -304,13 +305,15 @@ def mismatch(
         Profile name (``"exact"`` for the exact engine).
     digest : str
         SHA-256 of the MJCF text (``"exact"`` for the exact engine).
+    engine : str
+        The engine asked for (a name of :data:`whipple.sim.engines.REGISTRY`).
     """
     from whipple.sim.state import Perturbation
 
     run = log.metadata.get("run", {})
     if not isinstance(run, dict):
         return "no run record"
-    engine = "exact" if profile == "exact" else "mujoco"
+    engine = "exact" if profile == "exact" else engine
     pert = json.loads(json.dumps(Perturbation.kick(kick).as_dict()))
     checks = {
         "speed": _same(run.get("speed"), speed),
@@ -466,8 +469,9 @@ def run_comparison(
         MJCF text to simulate instead of the model generated from ``p`` (to check that
         the gate catches a mis-built model).
     engine : str
-        ``"mujoco"`` (in ``profile``) or ``"exact"``: the exact nonlinear model
-        (:mod:`whipple.sim.engines`; ``profile`` is then ``"exact"``).
+        A name of :data:`whipple.sim.engines.REGISTRY`: ``"mujoco"`` (in ``profile``),
+        another engine on the same MJCF (``"mjx"``, ``"mjwarp"``), or ``"exact"``: the
+        exact nonlinear model (``profile`` is then ``"exact"``).
 
     Returns
     -------
@@ -500,10 +504,10 @@ def run_comparison(
         dup = next(float(v) for v, n in zip(speeds, names, strict=True) if names.count(n) > 1)
         raise InputError(f"speeds: {dup:.10g} m/s is given twice (speeds must differ in 10 digits)")
     from whipple.models.mjcf import build_mjcf
+    from whipple.sim.engines import engine_class
     from whipple.sim.rollout import mjcf_digest
 
-    if engine not in ("mujoco", "exact"):
-        raise InputError(f"engine: must be mujoco or exact, got {engine!r}")
+    engine_class(engine)  # an unknown or uninstalled engine is refused before any work
     if engine == "exact":
         if mjcf is not None:
             raise InputError("mjcf: only for the MuJoCo engine")
@@ -524,13 +528,14 @@ def run_comparison(
         if path.exists():
             log = read_log(path)  # verifies every CRC: a corrupted log is redone
             if log.complete and (
-                mismatch(log, p, float(v), profile, duration, kicks[float(v)], digest) is None
+                mismatch(log, p, float(v), profile, duration, kicks[float(v)], digest, engine)
+                is None
             ):
                 reused.add(float(v))
                 logs[float(v)] = log
                 continue
             path.unlink()
-        todo.append((p, float(v), duration, kicks[float(v)], profile, path, mjcf))
+        todo.append((p, float(v), duration, kicks[float(v)], profile, path, mjcf, engine))
 
     if todo:
         bar = Progress(len(todo), "rollouts") if progress else None

@@ -9,7 +9,7 @@ Subcommands (each with ``--help``, which shows defaults and units)::
     whipple params    --template | --bike NAME|FILE  [--format benchmark|17] [--out FILE.toml]
     whipple plot eig|locus|geometry --bike NAME|FILE --out FILE.png|.svg|.pdf
     whipple uncertainty --bike FILE [--samples N] [--json] [--plot PATH]
-    whipple simulate | compare | render | design | log | sweep ...
+    whipple simulate | compare | render | design | log | sweep | engines ...
 
 Modules (one per command or group; each parses, calls the library, prints):
 
@@ -542,6 +542,7 @@ _COMMANDS: tuple[tuple[str, str, str], ...] = (
     ("compare", "whipple.cli.compare", "add_compare_parser"),
     ("sweep", "whipple.cli.sweep", "add_sweep_parser"),
     ("log", "whipple.cli.log", "add_log_parser"),
+    ("engines", "whipple.cli.engines", "add_engines_parser"),
 )
 #: One line per command, as each module's parser gives it (a test checks they agree).
 _COMMAND_HELP: dict[str, str] = {
@@ -557,6 +558,8 @@ _COMMAND_HELP: dict[str, str] = {
     "compare": "fit eigenvalues from MuJoCo rollouts and compare with linear theory",
     "sweep": "many (bicycle, speed) cases through MuJoCo (Dask, processes); resumable table",
     "log": "inspect or recover a rollout log (.mcap)",
+    "engines": "list the physics engines (installed or not, version, settings); 'compare' "
+    "runs their leaderboard",
 }
 #: Commands that need MuJoCo: importing it can fail (not installed, or a MUJOCO_GL it
 #: cannot load); the linear commands keep working, and these say why they cannot run
