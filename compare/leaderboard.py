@@ -82,7 +82,13 @@ FAST = Cases(speeds=(5.0,), timesteps=(4e-4, 2e-4), duration=5.0, trajectory_dur
 
 def step_profile(timestep: float):
     """The MJCF profile at ``timestep`` (s): ``fast`` with the friction time constant at
-    two steps (the first-order error of :mod:`models.profiles`)."""
+    two steps (the first-order error of :mod:`models.profiles`).
+
+    Parameters
+    ----------
+    timestep : float
+        Integration time step (s).
+    """
     from whipple.models.profiles import get_profile
 
     return get_profile("fast").with_(
@@ -113,7 +119,25 @@ def richardson_first_order(h: np.ndarray, e: np.ndarray) -> complex | None:
 
 @dataclass
 class Leaderboard:
-    """The report: rows per engine, speed and step; per-engine summaries."""
+    """The report: rows per engine, speed and step; per-engine summaries.
+
+    Attributes
+    ----------
+    bike : str
+        The bicycle's label.
+    cases : Cases
+        The speeds (m/s), time steps (s) and kicks (rad/s) run.
+    tolerance : float
+        Absolute eigenvalue tolerance of the gate (1/s).
+    rtol : float
+        Relative eigenvalue tolerance of the gate (dimensionless).
+    rows : list of dict
+        One row per engine, speed and time step.
+    engines : dict
+        Per engine: version, settings, summary and verdict.
+    wall_time : float
+        Wall time of the whole leaderboard (s).
+    """
 
     bike: str
     cases: Cases

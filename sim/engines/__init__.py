@@ -174,6 +174,11 @@ def _spec(name: str) -> EngineSpec:
 def installed(name: str) -> bool:
     """Whether engine ``name``'s packages can be imported (found without importing them).
 
+    Parameters
+    ----------
+    name : str
+        An engine's name (:data:`REGISTRY`).
+
     Raises
     ------
     InputError
@@ -189,7 +194,13 @@ def installed(name: str) -> bool:
 
 
 def engine_version(name: str) -> str | None:
-    """Installed version of engine ``name``'s distribution, or ``None``."""
+    """Installed version of engine ``name``'s distribution, or ``None``.
+
+    Parameters
+    ----------
+    name : str
+        An engine's name (:data:`REGISTRY`).
+    """
     try:
         return importlib.metadata.version(_spec(name).distribution)
     except importlib.metadata.PackageNotFoundError:
@@ -203,6 +214,11 @@ def describe_engines() -> list[dict[str, Any]]:
 
 def engine_class(name: str):
     """The adapter class of engine ``name``, imported now.
+
+    Parameters
+    ----------
+    name : str
+        An engine's name (:data:`REGISTRY`).
 
     Raises
     ------

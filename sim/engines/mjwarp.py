@@ -51,6 +51,8 @@ class MjwarpSimulator(Simulator):
         Move the rear frame back over the origin at the start of every chunk (float32).
     mjcf : str, optional
         MJCF text to simulate instead of the generated model.
+    warn : bool
+        Warn if inertias had to be adjusted for MuJoCo.
     """
 
     engine = "mjwarp"
@@ -162,5 +164,17 @@ class MjwarpEngine:
         self.simulator = MjwarpSimulator(p, profile, device=device, recentre=recentre, mjcf=mjcf)
 
     def run(self, speed: float, duration: float, perturbation=None, **kwargs):
-        """One rollout (keywords of :meth:`whipple.sim.rollout.Simulator.run`)."""
+        """One rollout (keywords of :meth:`whipple.sim.rollout.Simulator.run`).
+
+        Parameters
+        ----------
+        speed : float
+            Initial forward speed (m/s).
+        duration : float
+            Simulated time (s).
+        perturbation : Perturbation, optional
+            The start's perturbation (rad, rad/s).
+        **kwargs
+            Further keywords of :meth:`whipple.sim.rollout.Simulator.run`.
+        """
         return self.simulator.run(speed, duration, perturbation, **kwargs)

@@ -63,6 +63,8 @@ class MjxSimulator(Simulator):
         Steps per compiled scan.
     mjcf : str, optional
         MJCF text to simulate instead of the generated model.
+    warn : bool
+        Warn if inertias had to be adjusted for MuJoCo.
     """
 
     engine = "mjx"
@@ -177,5 +179,17 @@ class MjxEngine:
         self.simulator = MjxSimulator(p, profile, chunk=chunk, mjcf=mjcf)
 
     def run(self, speed: float, duration: float, perturbation=None, **kwargs):
-        """One rollout (keywords of :meth:`whipple.sim.rollout.Simulator.run`)."""
+        """One rollout (keywords of :meth:`whipple.sim.rollout.Simulator.run`).
+
+        Parameters
+        ----------
+        speed : float
+            Initial forward speed (m/s).
+        duration : float
+            Simulated time (s).
+        perturbation : Perturbation, optional
+            The start's perturbation (rad, rad/s).
+        **kwargs
+            Further keywords of :meth:`whipple.sim.rollout.Simulator.run`.
+        """
         return self.simulator.run(speed, duration, perturbation, **kwargs)
