@@ -17,6 +17,7 @@ import numpy as np
 from whipple.pictures.linear_plots import MODE_COLOURS, plot_eigenvalues
 
 __all__ = [
+    "figure_sweep_errors",
     "plot_fitted_over_theory",
     "plot_trace_fit",
     "plot_errors",
@@ -285,3 +286,48 @@ def plot_iftomm(axes, s):
         ax.legend(fontsize=7)
         ax.grid(True, alpha=0.3)
     return axes
+
+
+def figure_sweep_errors(features, err, speed, corr, units):
+    """The sweep report's figure: the normalised weave error against the top parameters.
+
+    Parameters
+    ----------
+    features : mapping of str to ndarray
+        Each design parameter's value per row (in its unit, ``units``).
+    err : ndarray
+        Weave error of each row divided by the median at its speed (dimensionless).
+    speed : ndarray
+        Forward speed of each row (m/s), the colour.
+    corr : sequence of (str, float)
+        The parameters to plot with their Spearman rank correlation (dimensionless).
+    units : mapping of str to str
+        Unit of each parameter, for the axis labels.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Laid out (``constrained``), not saved.
+    """
+    import math
+
+    from matplotlib.figure import Figure
+
+    n = max(len(corr), 1)
+    cols = min(3, n)
+    nrows = math.ceil(n / cols)
+    fig = Figure(figsize=(4.2 * cols, 3.4 * nrows), layout="constrained")
+    axes = fig.subplots(nrows, cols, squeeze=False)
+    sc = None
+    for ax, (k, rho) in zip(axes.flat, corr, strict=False):
+        sc = ax.scatter(features[k], err, c=speed, s=8, cmap="viridis")
+        ax.set_yscale("log")
+        ax.set_xlabel(f"{k} ({units.get(k, '1/s')})")
+        ax.set_ylabel("weave error / median at its speed")
+        ax.set_title(f"ρ = {rho:+.2f}", fontsize=9)
+        ax.grid(alpha=0.3)
+    for ax in list(axes.flat)[len(corr) :]:
+        ax.set_visible(False)
+    if sc is not None:
+        fig.colorbar(sc, ax=axes, label="speed (m/s)", shrink=0.8)
+    return fig

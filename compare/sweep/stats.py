@@ -187,32 +187,9 @@ def write_report(out: str | os.PathLike, *, title: str = "Sweep") -> Path:
 
 
 def _error_figure(rows, err, speed, corr, path: Path) -> Path:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     from whipple.linear.parameters import UNITS
+    from whipple.pictures.report_plots import figure_sweep_errors
+    from whipple.pictures.save import save_figure
 
-    feats = _features(rows)
-    n = max(len(corr), 1)
-    cols = min(3, n)
-    nrows = math.ceil(n / cols)
-    fig, axes = plt.subplots(
-        nrows, cols, figsize=(4.2 * cols, 3.4 * nrows), squeeze=False, layout="constrained"
-    )
-    sc = None
-    for ax, (k, rho) in zip(axes.flat, corr, strict=False):
-        sc = ax.scatter(feats[k], err, c=speed, s=8, cmap="viridis")
-        ax.set_yscale("log")
-        ax.set_xlabel(f"{k} ({UNITS.get(k, '1/s')})")
-        ax.set_ylabel("weave error / median at its speed")
-        ax.set_title(f"ρ = {rho:+.2f}", fontsize=9)
-        ax.grid(alpha=0.3)
-    for ax in list(axes.flat)[len(corr) :]:
-        ax.set_visible(False)
-    if sc is not None:
-        fig.colorbar(sc, ax=axes, label="speed (m/s)", shrink=0.8)
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return path
+    fig = figure_sweep_errors(_features(rows), err, speed, corr, UNITS)
+    return save_figure(fig, path, None, dpi=90)
