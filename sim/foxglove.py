@@ -1,35 +1,51 @@
 """Foxglove messages for a rollout log: the bicycle's frames, its bodies, paths and ghost.
 
-Builds the payloads of two Foxglove-native topics that :class:`sim.mcaplog.LogWriter`
-adds to every log, JSON-encoded against Foxglove's published JSON schemas (vendored in
-``sim/schemas/``, see ``sim/schemas/README.md``):
+Builds the payloads of the Foxglove-native topics that :class:`sim.mcaplog.LogWriter`
+adds to every log (and :mod:`sim.live` serves), JSON-encoded against Foxglove's published
+JSON schemas (vendored in ``sim/schemas/``, see ``sim/schemas/README.md``).
+
+The design follows how Foxglove reads a file: when it opens a log, when a panel
+subscribes and after every seek (backwards too) it clears the 3D scene and loads, for each
+topic, **only the newest message at or before the current time**; then, while playing,
+every message in time order. So each topic's newest message must hold all that topic
+draws at that time, and nothing of the future:
 
 ``/tf`` (``foxglove.FrameTransforms``, one message per record)
-    Poses of the frames ``rear_frame`` and ``front_frame`` relative to ``world``, and of
+    Poses of the frames ``rear_frame`` and ``front_frame`` relative to ``world``, of
     ``rear_wheel`` and ``front_wheel`` relative to their frames (MuJoCo's body tree;
-    :data:`TF_PARENTS`). All in **MuJoCo's axes** (x forward, y left,
-    z up: right-handed and z-up, as Foxglove expects; :mod:`linear.conventions`), so a
-    Meijaard lateral position ``y`` appears as ``-y`` and a yaw ``psi`` as a rotation
-    ``-psi`` about ``z``. The frames are the bodies of the MJCF model
-    (:mod:`models.mjcf`): ``rear_frame`` has its origin at the rear wheel centre and
-    the orientation ``Rz(-yaw) Rx(roll) Ry(-pitch)``; ``front_frame`` turns about the
-    steer axis by ``steer`` and has its origin at the front wheel centre; the wheels
-    share their parents' origins and turn by ``rear_wheel`` / ``front_wheel`` about
-    their axles. Everything is computed from the ``/sim/state`` record (``x``, ``y`` of
-    the rear contact, ``yaw``, ``roll``, ``pitch``, ``steer``, wheel angles) and the
-    geometry (``w``, ``c``, ``lambda``, ``rR``, ``rF``), vectorised over a block.
-``/scene`` (``foxglove.SceneUpdate``)
-    At ``t = 0``: the bodies, drawn as the MJCF model draws them (wheels as cylinders
-    of radius ``rR`` / ``rF``, the frame tubes, fork and handlebar as lines, mass
-    centres as spheres), each entity attached to its frame (``frame_locked``); and the
-    linear prediction's *ghost*: the rear contact path and a lean marker of the linear
-    model (:func:`linear.statespace.eigenmotion_matrix`, integrated with exact
-    ``expm`` steps from the first record's state), as lines in ``world``. With every
-    block: the segment of the rear and front contact paths of that block.
+    :data:`TF_PARENTS`), and of ``ground`` (``world`` moved by whole metres to under the
+    bicycle: the layout's grid is attached to it). Every transform is stamped with its
+    record's log time (the viewer files transforms under their ``timestamp``). All in
+    **MuJoCo's axes** (x forward, y left, z up: right-handed and z-up, as Foxglove
+    expects; :mod:`linear.conventions`), so a Meijaard lateral position ``y`` appears as
+    ``-y`` and a yaw ``psi`` as a rotation ``-psi`` about ``z``. The frames are the
+    bodies of the MJCF model (:mod:`models.mjcf`): ``rear_frame`` has its origin at the
+    rear wheel centre and the orientation ``Rz(-yaw) Rx(roll) Ry(-pitch)``;
+    ``front_frame`` turns about the steer axis by ``steer`` and has its origin at the
+    front wheel centre; the wheels share their parents' origins and turn by
+    ``rear_wheel`` / ``front_wheel`` about their axles. Computed from the ``/sim/state``
+    record and the geometry (``w``, ``c``, ``lambda``, ``rR``, ``rF``), vectorised.
+``/bicycle`` (``foxglove.SceneUpdate``, one message at ``t = 0``)
+    The bodies, drawn as the MJCF model draws them (wheels as cylinders of radius ``rR``
+    / ``rF``, the frame tubes, fork and handlebar as lines, mass centres as spheres),
+    each entity attached to its frame with ``frame_locked`` and lifetime 0 (forever): the
+    one message is the newest of its topic at every time of the run, and the viewer
+    draws it at the frames' poses of the current time.
+``/linear/ghost`` (``foxglove.SceneUpdate``, one message at ``t = 0``)
+    The linear prediction's *ghost* for the whole run: the rear contact path and a lean
+    marker of the linear model (:func:`linear.statespace.eigenmotion_matrix`, integrated
+    with exact ``expm`` steps from the first record's state), as lines in ``world``. A
+    prediction, so drawn whole from the start.
+``/contact_path`` and ``/contact_path/tail`` (``foxglove.SceneUpdate``)
+    The rear and front contact paths drawn from the start up to the current record and
+    not past it (:class:`ContactPaths`): ``/contact_path`` is cumulative, one message per
+    block holding the whole path to the previous block's end; ``/contact_path/tail`` has
+    one message per record, the path from there to the record. Each message replaces the
+    previous one of its topic (same entity ids, lifetime 0).
 
-Payloads hold no wall-clock time (the FrameTransform and SceneEntity ``timestamp``
-fields are left out), so two runs of the same inputs write identical message data;
-only the MCAP log times carry the run's start time.
+Scene entities are stamped with their message's log time. Payloads hold the log times
+(``run.start_time_ns`` plus the simulated time) and nothing else of the wall clock, so
+two runs of the same inputs write the same messages but for those stamps.
 """
 
 from __future__ import annotations
@@ -44,24 +60,45 @@ import numpy as np
 
 __all__ = [
     "TF_TOPIC",
-    "SCENE_TOPIC",
+    "BODIES_TOPIC",
+    "GHOST_TOPIC",
+    "PATH_TOPIC",
+    "PATH_TAIL_TOPIC",
+    "SCENE_TOPICS",
     "FRAMES",
+    "GROUND",
+    "GROUND_STEP",
     "TF_PARENTS",
+    "MAX_HISTORY_POINTS",
     "BikeGeometry",
+    "ContactPaths",
     "schema_bytes",
     "poses",
     "contact_paths",
     "transforms_payloads",
     "scene_bodies",
     "scene_ghost",
-    "scene_paths",
+    "path_payload",
+    "point_strings",
     "linear_ghost",
 ]
 
 TF_TOPIC = "/tf"
-SCENE_TOPIC = "/scene"
+BODIES_TOPIC = "/bicycle"
+GHOST_TOPIC = "/linear/ghost"
+PATH_TOPIC = "/contact_path"
+PATH_TAIL_TOPIC = "/contact_path/tail"
+#: The ``foxglove.SceneUpdate`` topics, in the order the writer registers them.
+SCENE_TOPICS = (BODIES_TOPIC, GHOST_TOPIC, PATH_TOPIC, PATH_TAIL_TOPIC)
 WORLD = "world"
 FRAMES = ("rear_frame", "rear_wheel", "front_frame", "front_wheel")
+#: The frame the layout's grid is attached to: ``world`` moved by whole multiples of
+#: :data:`GROUND_STEP` (m, the grid's spacing) to under the rear wheel centre, so the
+#: grid's lines stay where they are on the ground while the grid follows the bicycle.
+GROUND = "ground"
+GROUND_STEP = 1.0
+#: Most points of each path in one ``/contact_path`` message (evenly thinned beyond).
+MAX_HISTORY_POINTS = 2000
 
 _SCHEMA_DIR = Path(__file__).with_name("schemas")
 
@@ -202,23 +239,32 @@ def contact_paths(g: BikeGeometry, pose: Mapping[str, tuple]) -> tuple[np.ndarra
     return out[0], out[1]
 
 
+_STAMP = '"timestamp": {"sec": %%d, "nsec": %%d}, '
 _TF_MOVING = (
-    '{"parent_frame_id": "world", "child_frame_id": "%s", '
+    "{" + _STAMP + '"parent_frame_id": "world", "child_frame_id": "%s", '
     '"translation": {"x": %%.9g, "y": %%.9g, "z": %%.9g}, '
     '"rotation": {"x": %%.9g, "y": %%.9g, "z": %%.9g, "w": %%.9g}}'
 )
 _TF_WHEEL = (
-    '{"parent_frame_id": "%s", "child_frame_id": "%s", '
+    "{" + _STAMP + '"parent_frame_id": "%s", "child_frame_id": "%s", '
     '"translation": {"x": 0, "y": 0, "z": 0}, '
     '"rotation": {"x": 0, "y": %%.9g, "z": 0, "w": %%.9g}}'
 )
+_TF_GROUND = (
+    "{" + _STAMP + '"parent_frame_id": "world", "child_frame_id": "ground", '
+    '"translation": {"x": %%.0f, "y": %%.0f, "z": 0}, '
+    '"rotation": {"x": 0, "y": 0, "z": 0, "w": 1}}'
+)
 #: ``/tf``: the two frames relative to ``world``, each wheel relative to its frame (a
-#: turn about the axle, ``y``), as MuJoCo's body tree.
+#: turn about the axle, ``y``), as MuJoCo's body tree; and ``ground``: ``world`` moved by
+#: whole metres (:data:`GROUND_STEP`) to under the rear contact point, for a grid that
+#: stays under the bicycle yet looks fixed to the ground.
 TF_PARENTS = {
     "rear_frame": WORLD,
     "rear_wheel": "rear_frame",
     "front_frame": WORLD,
     "front_wheel": "front_frame",
+    GROUND: WORLD,
 }
 _TF_TEMPLATE = (
     '{"transforms": ['
@@ -228,28 +274,48 @@ _TF_TEMPLATE = (
             _TF_WHEEL % ("rear_frame", "rear_wheel"),
             _TF_MOVING % "front_frame",
             _TF_WHEEL % ("front_frame", "front_wheel"),
+            _TF_GROUND % (),
         ]
     )
     + "]}"
 )
 
 
-def transforms_payloads(pose: Mapping[str, tuple], traces: Mapping[str, np.ndarray]) -> list[bytes]:
+def _sec_nsec(stamps_ns: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    stamps = np.asarray(stamps_ns, dtype=np.int64)
+    return stamps // 10**9, stamps % 10**9
+
+
+def transforms_payloads(
+    pose: Mapping[str, tuple], traces: Mapping[str, np.ndarray], stamps_ns: np.ndarray
+) -> list[bytes]:
     """One ``foxglove.FrameTransforms`` JSON payload per record (finite values).
 
     ``rear_frame`` and ``front_frame`` relative to ``world`` (poses from :func:`poses`),
-    the wheels relative to their frames (the wheel angle about the axle). Numbers to 9
-    significant digits (``%.9g``: 0.1 um at 1 km; three times faster to format than the
-    17 digits of ``/sim/state``, which stays exact).
+    the wheels relative to their frames (the wheel angle about the axle), ``ground``
+    relative to ``world`` (the rear contact rounded to :data:`GROUND_STEP`). Every
+    transform carries its record's log time ``stamps_ns`` (ns since the epoch) as its
+    ``timestamp``: the viewer files a transform under its timestamp, not its log time.
+    Numbers to 9 significant digits (``%.9g``: 0.1 um at 1 km; three times faster to
+    format than the 17 digits of ``/sim/state``, which stays exact).
     """
     half_r = -0.5 * np.asarray(traces["rear_wheel"], dtype=float)
     half_f = -0.5 * np.asarray(traces["front_wheel"], dtype=float)
+    sec, nsec = (a.astype(float)[:, None] for a in _sec_nsec(stamps_ns))
+    stamp = np.concatenate([sec, nsec], axis=1)
+    ground = GROUND_STEP * np.round(pose["rear_frame"][0][:, :2] / GROUND_STEP)
     cols = np.concatenate(
         [
+            stamp,
             *pose["rear_frame"],
+            stamp,
             np.stack([np.sin(half_r), np.cos(half_r)], 1),
+            stamp,
             *pose["front_frame"],
+            stamp,
             np.stack([np.sin(half_f), np.cos(half_f)], 1),
+            stamp,
+            ground + 0.0,  # no "-0"
         ],
         axis=1,
     )
@@ -285,8 +351,14 @@ def _line(points, color: dict, thickness: float = 0.02) -> dict:
     }
 
 
-def _entity(frame: str, ident: str, **primitives) -> dict:
+def _stamp(t_ns: int) -> dict:
+    return {"sec": int(t_ns) // 10**9, "nsec": int(t_ns) % 10**9}
+
+
+def _entity(frame: str, ident: str, t_ns: int, **primitives) -> dict:
+    """A SceneEntity that lives until replaced (lifetime 0), attached to ``frame``."""
     return {
+        "timestamp": _stamp(t_ns),
         "frame_id": frame,
         "id": ident,
         "lifetime": {"sec": 0, "nsec": 0},
@@ -304,8 +376,10 @@ def _encode(msg: dict) -> bytes:
 _WHEEL_Q = (-np.sqrt(0.5), 0.0, 0.0, np.sqrt(0.5))
 
 
-def scene_bodies(g: BikeGeometry) -> bytes:
-    """``foxglove.SceneUpdate``: the four bodies, each attached to its frame."""
+def scene_bodies(g: BikeGeometry, t_ns: int = 0) -> bytes:
+    """``foxglove.SceneUpdate`` of :data:`BODIES_TOPIC`: the four bodies, each attached to
+    its frame (``frame_locked``: drawn at the frame's pose at the viewer's current time),
+    stamped ``t_ns`` (the log time of the run's start, ns since the epoch)."""
     tyre = _color(0.15, 0.15, 0.15, 0.9)
     frame = _color(0.8, 0.3, 0.2)
     fork = _color(0.2, 0.4, 0.8)
@@ -314,6 +388,7 @@ def scene_bodies(g: BikeGeometry) -> bytes:
         return _entity(
             name,
             name,
+            t_ns,
             cylinders=[
                 {
                     "pose": _pose(orientation=_WHEEL_Q),
@@ -338,6 +413,7 @@ def scene_bodies(g: BikeGeometry) -> bytes:
                 _entity(
                     "rear_frame",
                     "rear_frame",
+                    t_ns,
                     lines=[
                         _line([[0, 0, 0], g.head_low], frame, 0.03),
                         _line([[0, 0, 0], g.b_com], frame, 0.03),
@@ -348,6 +424,7 @@ def scene_bodies(g: BikeGeometry) -> bytes:
                 _entity(
                     "front_frame",
                     "front_frame",
+                    t_ns,
                     lines=[
                         _line([[0, 0, 0], g.head_top], fork, 0.03),
                         _line([bar_l, bar_r], fork, 0.024),
@@ -392,11 +469,12 @@ def linear_ghost(
     return path, lean
 
 
-def scene_ghost(path: np.ndarray, lean: np.ndarray) -> bytes:
-    """``foxglove.SceneUpdate``: the linear prediction's path and lean marker, in world."""
+def scene_ghost(path: np.ndarray, lean: np.ndarray, t_ns: int = 0) -> bytes:
+    """``foxglove.SceneUpdate`` of :data:`GHOST_TOPIC`: the linear prediction's path and
+    lean marker for the whole run, in ``world``, stamped ``t_ns`` (the run's start)."""
     ghost = _color(0.3, 0.8, 0.3, 0.8)
     e = _entity(
-        WORLD, "linear_ghost",
+        WORLD, "linear_ghost", t_ns,
         lines=[_line(path, ghost, 0.02), _line(lean, _color(0.3, 0.8, 0.3, 0.5), 0.01),
                _line(np.vstack([path[::20], lean[::20]]).reshape(2, -1, 3).transpose(1, 0, 2)
                      .reshape(-1, 3), _color(0.3, 0.8, 0.3, 0.4), 0.005) | {"type": 2}],
@@ -405,14 +483,100 @@ def scene_ghost(path: np.ndarray, lean: np.ndarray) -> bytes:
     return _encode({"deletions": [], "entities": [e]})
 
 
-def scene_paths(rear: np.ndarray, front: np.ndarray, block: int, step: int = 1) -> bytes:
-    """``foxglove.SceneUpdate``: one block's contact path segments (world, ids per block)."""
-    sel = np.unique(np.r_[np.arange(0, len(rear), step), len(rear) - 1])
+#: Colours (r, g, b) of the rear and front contact paths.
+PATH_COLORS = {"rear_contact": (0.9, 0.6, 0.1), "front_contact": (0.2, 0.6, 0.9)}
+_POINT = '{"x":%.6f,"y":%.6f,"z":%.6f}'
+_PATH_ENTITY = (
+    '{"timestamp":{"sec":%d,"nsec":%d},"frame_id":"world","id":"%s",'
+    '"lifetime":{"sec":0,"nsec":0},"frame_locked":false,"metadata":[],'
+    '"lines":[{"type":0,"pose":{"position":{"x":0,"y":0,"z":0},'
+    '"orientation":{"x":0,"y":0,"z":0,"w":1}},"thickness":0.015,"scale_invariant":false,'
+    '"points":[%s],"color":{"r":%g,"g":%g,"b":%g,"a":1}}]}'
+)
+
+
+def point_strings(points: np.ndarray) -> list[str]:
+    """JSON ``foxglove.Point3`` objects (to 1 um) of an ``(n, 3)`` array."""
+    return [_POINT % tuple(p) for p in np.asarray(points, dtype=float).tolist()]
+
+
+def path_payload(t_ns: int, suffix: str, rear: list[str], front: list[str]) -> bytes:
+    """``foxglove.SceneUpdate``: the rear and front contact paths as two line strips.
+
+    ``rear`` and ``front`` are points from :func:`point_strings`; the entities' ids are
+    ``rear_contact<suffix>`` and ``front_contact<suffix>`` (each message replaces the
+    previous one of the same ids), in ``world``, stamped ``t_ns``.
+    """
+    sec, nsec = int(t_ns) // 10**9, int(t_ns) % 10**9
     entities = [
-        _entity(WORLD, f"{name}_path/{block}", lines=[_line(pts[sel], color, 0.015)])
-        for name, pts, color in (
-            ("rear_contact", rear, _color(0.9, 0.6, 0.1)),
-            ("front_contact", front, _color(0.2, 0.6, 0.9)),
-        )
+        _PATH_ENTITY % (sec, nsec, name + suffix, ",".join(pts), *PATH_COLORS[name])
+        for name, pts in (("rear_contact", rear), ("front_contact", front))
     ]
-    return _encode({"deletions": [], "entities": entities})
+    return ('{"deletions":[],"entities":[' + ",".join(entities) + "]}").encode()
+
+
+def thin(points: list[str], most: int) -> list[str]:
+    """At most ``most`` of ``points``, evenly spread, the first and last kept."""
+    n = len(points)
+    if n <= most:
+        return points
+    idx = np.unique(np.r_[np.linspace(0, n - 1, most).round().astype(int), n - 1])
+    return [points[i] for i in idx]
+
+
+class ContactPaths:
+    """The contact paths of a run as :data:`PATH_TOPIC` and :data:`PATH_TAIL_TOPIC` messages.
+
+    Foxglove shows, after a seek or when a panel subscribes, only the newest message of
+    each topic at or before the current time, so every message says all there is to draw
+    up to its own time and nothing beyond it:
+
+    * :data:`PATH_TOPIC`, one message per block, at the block's first record: the whole
+      path from ``t = 0`` to the end of the previous block (about 25 points per block,
+      :data:`MAX_HISTORY_POINTS` at most, evenly thinned beyond that);
+    * :data:`PATH_TAIL_TOPIC`, one message per record: the path from the end of the
+      previous block (the last point of the :data:`PATH_TOPIC` message) to the record.
+
+    Together they draw the path from the start up to the current record exactly.
+    """
+
+    def __init__(self, points_per_block: int = 25):
+        self.points_per_block = int(points_per_block)
+        self._history: tuple[list[str], list[str]] = ([], [])
+        self._join: tuple[list[str], list[str]] = ([], [])
+
+    def block(
+        self, rear: np.ndarray, front: np.ndarray, stamps_ns: np.ndarray
+    ) -> tuple[bytes | None, list[bytes]]:
+        """Messages of one block: the history message (None for the first block) and one
+        tail message per record (contact points ``(n, 3)`` in ``world``, log times in ns).
+        """
+        n = len(rear)
+        step = max(1, n // self.points_per_block)
+        history = None
+        if self._join[0]:
+            history = path_payload(
+                int(stamps_ns[0]),
+                "_path",
+                thin(self._history[0], MAX_HISTORY_POINTS),
+                thin(self._history[1], MAX_HISTORY_POINTS),
+            )
+        pts = (point_strings(rear), point_strings(front))
+        grid = set(range(0, n, step))
+        tails: list[bytes] = []
+        kept: tuple[list[str], list[str]] = (list(self._join[0]), list(self._join[1]))
+        for j in range(n):
+            if j in grid:
+                kept[0].append(pts[0][j])
+                kept[1].append(pts[1][j])
+                rear_j, front_j = kept[0], kept[1]
+            else:
+                rear_j, front_j = kept[0] + [pts[0][j]], kept[1] + [pts[1][j]]
+            tails.append(path_payload(int(stamps_ns[j]), "_tail", rear_j, front_j))
+        ends = ([pts[0][-1]], [pts[1][-1]])
+        for h, k, e in zip(self._history, kept, ends, strict=True):
+            h.extend(k[1:] if h else k)  # the join is the history's last point already
+            if h[-1] != e[0]:
+                h.append(e[0])
+        self._join = ends
+        return history, tails

@@ -14,16 +14,19 @@ File layout
       ``n_records``, ``n_steps``, ``wall_time`` (s), ``t_end`` (s), ``speed_start``,
       ``speed_end`` (m/s), ``energy_start``, ``energy_end`` (J), ``max_slip`` (m/s).
 
-    * topic ``/tf`` (``foxglove.FrameTransforms``, one message per record) and topic
-      ``/scene`` (``foxglove.SceneUpdate``: the bodies at the start, the linear
-      prediction's ghost with the first block, the contact paths with every block): the
-      bicycle in 3D for Foxglove (:mod:`sim.foxglove`), in MuJoCo's z-up axes.
+    * topic ``/tf`` (``foxglove.FrameTransforms``, one message per record) and the
+      ``foxglove.SceneUpdate`` topics ``/bicycle`` (the bodies, at ``t = 0``),
+      ``/linear/ghost`` (the linear prediction, at ``t = 0``), ``/contact_path`` (the
+      path so far, one per block) and ``/contact_path/tail`` (the rest of it, one per
+      record): the bicycle in 3D for Foxglove (:mod:`sim.foxglove`, which says why this
+      design), in MuJoCo's z-up axes.
 
 All messages are JSON with a JSON-Schema (``jsonschema`` encoding; Foxglove's published
-schemas for ``/tf`` and ``/scene``), so Foxglove opens them. Log (and publish) times are
+schemas for the Foxglove topics), so Foxglove opens them. Log (and publish) times are
 on a real clock: the run's start time (wall clock, ``run.start_time_ns`` and
-``run.start_time`` in the metadata) plus the simulated time; the payloads hold no
-wall-clock time, so two runs of the same inputs write the same message data.
+``run.start_time`` in the metadata) plus the simulated time; the Foxglove payloads carry
+their log times as ``timestamp`` (the viewer files transforms by it) and nothing else of
+the wall clock, so two runs of the same inputs write the same messages but for those.
 
 Crash safety
     The writer closes the current chunk and flushes the file after every block of
@@ -66,7 +69,7 @@ __all__ = [
     "STATE_TOPIC",
     "EIGEN_TOPIC",
     "TF_TOPIC",
-    "SCENE_TOPIC",
+    "SCENE_TOPICS",
     "STATE_FIELDS",
     "McapLog",
     "LogWriter",
@@ -92,7 +95,7 @@ class LogIntegrityError(ValueError):
 STATE_TOPIC = "/sim/state"
 EIGEN_TOPIC = "/linear/eigenvalues"
 TF_TOPIC = fx.TF_TOPIC
-SCENE_TOPIC = fx.SCENE_TOPIC
+SCENE_TOPICS = fx.SCENE_TOPICS
 
 #: Fields of a ``/sim/state`` message: a subset of :data:`sim.rollout.TRACE_NAMES`, the
 #: same for every engine (:mod:`whipple.sim.engines`; the per-message JSON encoding is the
@@ -163,7 +166,7 @@ class LogWriter:
         Wall-clock time of the start (ns since the Unix epoch) added to every log time;
         default ``metadata["start_time_ns"]`` if given, else now.
     foxglove : bool
-        Also write ``/tf`` and ``/scene`` (needs the geometry in
+        Also write ``/tf`` and the :data:`SCENE_TOPICS` (needs the geometry in
         ``metadata["parameters_used"]`` or ``metadata["parameters"]``; left out without).
 
     Use :meth:`write_eigenvalues`, then :meth:`write_block` for each block of traces
@@ -211,7 +214,7 @@ class LogWriter:
         self._eigen = self._writer.register_channel(EIGEN_TOPIC, "json", eid)
         self._seq = 0
         self._blocks = 0
-        self._last_contacts: tuple[np.ndarray, np.ndarray] | None = None
+        self._paths = fx.ContactPaths()
         if self._geometry is not None:
             tid = self._writer.register_schema(
                 "foxglove.FrameTransforms", "jsonschema", fx.schema_bytes("FrameTransforms")
@@ -220,19 +223,20 @@ class LogWriter:
                 "foxglove.SceneUpdate", "jsonschema", fx.schema_bytes("SceneUpdate")
             )
             self._tf = self._writer.register_channel(TF_TOPIC, "json", tid)
-            self._scene = self._writer.register_channel(SCENE_TOPIC, "json", cid)
-            self._scene_seq = 0
-            self._write_scene(0, fx.scene_bodies(self._geometry))
+            self._scene = {t: self._writer.register_channel(t, "json", cid) for t in SCENE_TOPICS}
+            self._scene_seq = dict.fromkeys(SCENE_TOPICS, 0)
+            start = self.start_time_ns
+            self._write_scene(fx.BODIES_TOPIC, [start], [fx.scene_bodies(self._geometry, start)])
         self._file.flush()
 
     def _stamps(self, t) -> np.ndarray:
         sim_ns = np.rint(np.asarray(t, dtype=float) * 1e9).astype(np.int64)
         return sim_ns + np.int64(self.start_time_ns)
 
-    def _write_scene(self, t_ns: int, payload: bytes) -> None:
-        stamp = np.array([self.start_time_ns + int(t_ns)], dtype=np.int64)
-        self._writer.write_block(self._scene, stamp, [payload], self._scene_seq)
-        self._scene_seq += 1
+    def _write_scene(self, topic: str, stamps, payloads: list[bytes]) -> None:
+        stamps = np.asarray(stamps, dtype=np.int64)
+        self._writer.write_block(self._scene[topic], stamps, payloads, self._scene_seq[topic])
+        self._scene_seq[topic] += len(payloads)
 
     def write_eigenvalues(self, speed: float, eigenvalues: np.ndarray) -> None:
         """Write the linear prediction (eigenvalues in 1/s, order MODE_NAMES) at ``t = 0``."""
@@ -250,7 +254,7 @@ class LogWriter:
         self._writer.write_block(self._eigen, self._stamps([0.0]), [json.dumps(msg).encode()])
 
     def write_block(self, traces: dict[str, np.ndarray]) -> None:
-        """Write one block of traces (``/sim/state``, ``/tf``, ``/scene``), and flush."""
+        """Write one block of traces (``/sim/state``, ``/tf``, the scene), and flush."""
         cols = [np.asarray(traces[k], dtype=float).tolist() for k in STATE_FIELDS]
         stamps = self._stamps(traces["t"])
         template = _STATE_TEMPLATE
@@ -267,8 +271,8 @@ class LogWriter:
     def _write_foxglove(self, traces: dict[str, np.ndarray], stamps: np.ndarray) -> None:
         g = self._geometry
         pose = fx.poses(g, traces)
-        self._writer.write_block(self._tf, stamps, fx.transforms_payloads(pose, traces), self._seq)
-        t0 = int(stamps[0]) - self.start_time_ns
+        tf = fx.transforms_payloads(pose, traces, stamps)
+        self._writer.write_block(self._tf, stamps, tf, self._seq)
         if self._blocks == 0:
             try:
                 start = {k: float(np.asarray(traces[k])[0]) for k in STATE_FIELDS}
@@ -276,16 +280,15 @@ class LogWriter:
                 duration = float(self._meta.get("duration", 0.0)) or 1.0
                 path, lean = fx.linear_ghost(self._values, speed, start, duration)
                 if np.isfinite(path).all() and np.isfinite(lean).all():
-                    self._write_scene(t0, fx.scene_ghost(path, lean))
+                    t0 = int(stamps[0])
+                    self._write_scene(fx.GHOST_TOPIC, [t0], [fx.scene_ghost(path, lean, t0)])
             except (KeyError, TypeError, ValueError, ImportError):
                 pass  # no ghost for a bicycle the linear model cannot take
         rear, front = fx.contact_paths(g, pose)
-        if self._last_contacts is not None:
-            rear = np.vstack([self._last_contacts[0], rear])
-            front = np.vstack([self._last_contacts[1], front])
-        self._last_contacts = (rear[-1:], front[-1:])
-        step = max(1, len(rear) // 25)  # a drawing: about 25 points per block
-        self._write_scene(t0, fx.scene_paths(rear, front, self._blocks, step))
+        history, tails = self._paths.block(rear, front, stamps)
+        if history is not None:
+            self._write_scene(fx.PATH_TOPIC, stamps[:1], [history])
+        self._write_scene(fx.PATH_TAIL_TOPIC, stamps, tails)
 
     @property
     def _values(self) -> dict:
