@@ -40,6 +40,7 @@ Crash safety
 from __future__ import annotations
 
 import io
+import itertools
 import json
 import math
 import os
@@ -710,8 +711,13 @@ def recover(src: str | Path, dst: str | Path) -> McapLog:
         writer = LogWriter(tmp, run if isinstance(run, dict) else {}, start_time_ns=int(start))
         if log.eigenvalues is not None:
             writer.write_eigenvalues(log.eigen_speed, log.eigenvalues)
-        if log.t.size:
-            writer.write_block(log.traces)
+        t = log.t
+        if t.size:
+            # blocks of 0.5 s as the writer's (the contact path's messages are per block)
+            cuts = np.searchsorted(t, np.arange(0.5, t[-1], 0.5), side="right")
+            for a, b in itertools.pairwise([0, *cuts.tolist(), t.size]):
+                if b > a:
+                    writer.write_block({k: v[a:b] for k, v in log.traces.items()})
         writer.close(result)
         os.replace(tmp, dst)
     finally:

@@ -1,5 +1,7 @@
 """Foxglove-native logs: frames match MuJoCo's bodies, every message validates against
-Foxglove's published schemas, log times on a real clock with reproducible payloads."""
+Foxglove's published schemas, log times on a real clock with reproducible payloads, and
+what the viewer loads at any time (the newest message of each topic) draws the whole
+bicycle and the contact path up to that time, not past it."""
 
 from __future__ import annotations
 
@@ -17,7 +19,7 @@ from whipple.models.mjcf import build
 from whipple.sim import foxglove as fx
 from whipple.sim.kinematics import Geometry, observe
 from whipple.sim.mcaplog import (
-    SCENE_TOPIC,
+    SCENE_TOPICS,
     STATE_TOPIC,
     TF_TOPIC,
     read_log,
@@ -106,9 +108,11 @@ def test_every_message_validates_against_its_published_schema(log_path: Path) ->
         validators[schema.id].validate(json.loads(message.data))
         counts[channel.topic] = counts.get(channel.topic, 0) + 1
     log = read_log(log_path)
-    assert counts[TF_TOPIC] == counts[STATE_TOPIC] == log.t.size
-    # bodies, ghost, then one path update per block (0.5 s blocks: 3)
-    assert counts[SCENE_TOPIC] == 2 + 3
+    assert counts[TF_TOPIC] == counts[STATE_TOPIC] == counts[fx.PATH_TAIL_TOPIC] == log.t.size
+    # bodies and ghost once; the cumulative path with every block but the first (0.5 s
+    # blocks: 3)
+    assert counts[fx.BODIES_TOPIC] == counts[fx.GHOST_TOPIC] == 1
+    assert counts[fx.PATH_TOPIC] == 3 - 1
     assert log.topics == {k: counts[k] for k in log.topics}
 
 
@@ -120,25 +124,119 @@ def test_schemas_are_the_published_ones() -> None:
         assert "MIT" in f.read()
 
 
+def _scene(path: Path, topic: str) -> list[tuple[int, dict]]:
+    return [(m.log_time, json.loads(m.data)) for _, c, m in _messages(path) if c.topic == topic]
+
+
 def test_scene_has_bodies_ghost_and_paths(log_path: Path, bench) -> None:
-    scenes = [json.loads(msg.data) for _, ch, msg in _messages(log_path) if ch.topic == SCENE_TOPIC]
-    bodies = {e["id"]: e for e in scenes[0]["entities"]}
+    (t_bodies, bodies_msg), = _scene(log_path, fx.BODIES_TOPIC)  # fmt: skip
+    start = read_log(log_path).metadata["run"]["start_time_ns"]
+    assert t_bodies == start
+    bodies = {e["id"]: e for e in bodies_msg["entities"]}
     assert set(bodies) == set(fx.FRAMES)
     assert bodies["rear_wheel"]["cylinders"][0]["size"]["x"] == pytest.approx(2 * bench["rR"])
     assert bodies["front_wheel"]["cylinders"][0]["size"]["x"] == pytest.approx(2 * bench["rF"])
-    assert all(e["frame_locked"] and e["frame_id"] == e["id"] for e in bodies.values())
-    ghost = scenes[1]["entities"][0]
+    for e in bodies.values():
+        assert e["frame_locked"] and e["frame_id"] == e["id"]
+        assert e["lifetime"] == {"sec": 0, "nsec": 0}  # forever: one message serves the run
+    (t_ghost, ghost_msg), = _scene(log_path, fx.GHOST_TOPIC)  # fmt: skip
+    assert t_ghost == start
+    ghost = ghost_msg["entities"][0]
     assert ghost["id"] == "linear_ghost" and ghost["frame_id"] == "world"
     path = ghost["lines"][0]["points"]
     assert path[0]["x"] == pytest.approx(0.0, abs=1e-6)
     assert path[-1]["x"] == pytest.approx(4.0 * 1.2, rel=1e-6)
+
+
+def _newest(msgs: list[tuple[int, dict]], t_ns: int) -> dict | None:
+    """What Foxglove loads after a seek to ``t_ns``: the newest message at or before it."""
+    before = [m for lt, m in msgs if lt <= t_ns]
+    return before[-1] if before else None
+
+
+def _points(msg: dict | None, ident: str) -> np.ndarray:
+    if msg is None:
+        return np.zeros((0, 3))
+    (e,) = [e for e in msg["entities"] if e["id"] == ident]
+    return np.array([[p[k] for k in "xyz"] for p in e["lines"][0]["points"]])
+
+
+def test_the_newest_messages_draw_everything_up_to_any_time(log_path: Path) -> None:
+    """Seek anywhere (forwards, backwards, to a record or between two): the newest message
+    of each topic holds the bodies, the ghost and the contact paths from the start to the
+    current record, joined, ending at the bicycle's contact points and never past them."""
     log = read_log(log_path)
-    rear = [p for s in scenes[2:] for e in s["entities"] if e["id"].startswith("rear_contact")
-            for p in e["lines"][0]["points"]]  # fmt: skip
-    # the rear contact path follows the logged x, y (MuJoCo axes: y_mj = -y)
-    assert rear[-1]["x"] == pytest.approx(log.traces["x"][-1], abs=1e-5)
-    assert rear[-1]["y"] == pytest.approx(-log.traces["y"][-1], abs=1e-5)
-    assert abs(rear[-1]["z"]) < 1e-3
+    start = log.metadata["run"]["start_time_ns"]
+    g = fx.BikeGeometry.from_values(log.metadata["run"]["parameters_used"])
+    rear_c, front_c = fx.contact_paths(g, fx.poses(g, log.traces))
+    stamps = [start + round(t * 1e9) for t in log.t]
+    scenes = {t: _scene(log_path, t) for t in SCENE_TOPICS}
+    tfs = [(m.log_time, json.loads(m.data)) for _, c, m in _messages(log_path)
+           if c.topic == TF_TOPIC]  # fmt: skip
+    picks = [len(stamps) - 1, 0, 1, 37, 49, 50, 51, 99, 100, 101, 60, 5]  # back and forth
+    for i in picks:
+        for t_ns in (stamps[i], stamps[i] + 3_000_000):  # on a record, and between two
+            j = i  # the newest record at or before t_ns
+            assert _newest(scenes[fx.BODIES_TOPIC], t_ns) is not None
+            assert _newest(scenes[fx.GHOST_TOPIC], t_ns) is not None
+            tf = _newest(tfs, t_ns)
+            assert {x["child_frame_id"] for x in tf["transforms"]} == set(fx.TF_PARENTS)
+            for name, contact in (("rear_contact", rear_c), ("front_contact", front_c)):
+                history = _points(_newest(scenes[fx.PATH_TOPIC], t_ns), name + "_path")
+                tail = _points(_newest(scenes[fx.PATH_TAIL_TOPIC], t_ns), name + "_tail")
+                if len(history):
+                    np.testing.assert_allclose(tail[0], history[-1], atol=1e-12)
+                    drawn = np.vstack([history, tail[1:]])
+                else:
+                    drawn = tail
+                np.testing.assert_allclose(drawn[0], contact[0], atol=2e-6)
+                np.testing.assert_allclose(drawn[-1], contact[j], atol=2e-6)  # at the bicycle
+                # every point drawn is a contact point of a record up to now, in order
+                d = np.linalg.norm(drawn[:, None, :] - contact[None, : j + 1, :], axis=2)
+                assert d.min(axis=1).max() < 2e-6
+                assert np.all(np.diff(d.argmin(axis=1)) > 0)
+
+
+def test_transforms_and_entities_carry_their_log_times(log_path: Path) -> None:
+    for _, ch, m in _messages(log_path):
+        if ch.topic == TF_TOPIC:
+            stamps = [x["timestamp"] for x in json.loads(m.data)["transforms"]]
+        elif ch.topic in SCENE_TOPICS:
+            stamps = [e["timestamp"] for e in json.loads(m.data)["entities"]]
+        else:
+            continue
+        assert stamps and all(s["sec"] * 10**9 + s["nsec"] == m.log_time for s in stamps)
+        assert all(0 <= s["nsec"] < 10**9 for s in stamps)
+
+
+def test_ground_frame_keeps_the_grid_under_the_bicycle(log_path: Path) -> None:
+    log = read_log(log_path)
+    for _, c, m in _messages(log_path):
+        if c.topic != TF_TOPIC:
+            continue
+        by_child = {t["child_frame_id"]: t for t in json.loads(m.data)["transforms"]}
+        ground, rear = by_child[fx.GROUND]["translation"], by_child["rear_frame"]["translation"]
+        assert by_child[fx.GROUND]["parent_frame_id"] == "world"
+        for k in "xy":
+            assert ground[k] == round(ground[k])  # whole grid cells: the lines stay put
+            assert abs(ground[k] - rear[k]) <= 0.5 * fx.GROUND_STEP
+        assert ground["z"] == 0
+    assert log.traces["x"][-1] > 4.0  # the bicycle left the first cells
+
+
+def test_contact_paths_history_is_thinned() -> None:
+    paths = fx.ContactPaths(points_per_block=25)
+    rng = np.random.default_rng(0)
+    sizes = []
+    for b in range(200):
+        pts = rng.normal(size=(100, 3))
+        history, tails = paths.block(pts, pts, np.arange(100) + 100 * b)
+        assert len(tails) == 100
+        if history is not None:
+            e = json.loads(history)["entities"][0]
+            sizes.append(len(e["lines"][0]["points"]))
+        assert max(len(json.loads(t)["entities"][0]["lines"][0]["points"]) for t in tails) <= 27
+    assert max(sizes) == fx.MAX_HISTORY_POINTS  # 200 blocks of 25 points, thinned
 
 
 def test_log_times_are_real_clock_payloads_reproducible(bench, tmp_path: Path) -> None:
@@ -153,7 +251,26 @@ def test_log_times_are_real_clock_payloads_reproducible(bench, tmp_path: Path) -
     runs = [read_log(p).metadata["run"] for p in paths]
     assert runs[0]["start_time_ns"] != runs[1]["start_time_ns"]
     msgs = [list(_messages(p)) for p in paths]
-    assert [(c.topic, m.data) for _, c, m in msgs[0]] == [(c.topic, m.data) for _, c, m in msgs[1]]
+
+    def unstamped(ms, start):
+        # the Foxglove payloads carry their log times (checked and taken out here); all
+        # else is the same in both runs
+        def strip(x, log_time):
+            if isinstance(x, dict):
+                if "timestamp" in x:
+                    ts = x.pop("timestamp")
+                    assert ts["sec"] * 10**9 + ts["nsec"] == log_time
+                return {k: strip(v, log_time) for k, v in x.items()}
+            if isinstance(x, list):
+                return [strip(v, log_time) for v in x]
+            return x
+
+        return [(c.topic, m.log_time - start, strip(json.loads(m.data), m.log_time))
+                for _, c, m in ms]  # fmt: skip
+
+    assert unstamped(msgs[0], runs[0]["start_time_ns"]) == unstamped(
+        msgs[1], runs[1]["start_time_ns"]
+    )
     for run, ms in zip(runs, msgs, strict=True):
         start = run["start_time_ns"]
         assert run["start_time"].startswith(str(np.datetime64(start, "ns"))[:19])
@@ -190,6 +307,12 @@ def test_layout_file_names_the_topics() -> None:
         assert path in text
     three_d = next(v for k, v in layout["configById"].items() if k.startswith("3D!"))
     assert three_d["followTf"] == "rear_frame"
+    assert three_d["followMode"] == "follow-position"  # the camera follows, level
+    grid = three_d["layers"]["grid"]
+    assert grid["layerId"] == "foxglove.Grid" and grid["frameId"] == fx.GROUND
+    assert grid["size"] / grid["divisions"] == fx.GROUND_STEP
+    assert set(three_d["topics"]) == {TF_TOPIC, *SCENE_TOPICS}
+    assert all(v["visible"] for v in three_d["topics"].values())
 
 
 def test_tf_tree_composes_to_the_world_poses(log_path: Path) -> None:

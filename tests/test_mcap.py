@@ -20,7 +20,7 @@ from whipple.cli.simulate import add_simulate_parser, run_simulate
 from whipple.linear.parameters import load
 from whipple.sim.mcaplog import (
     EIGEN_TOPIC,
-    SCENE_TOPIC,
+    SCENE_TOPICS,
     STATE_FIELDS,
     STATE_TOPIC,
     TF_TOPIC,
@@ -55,7 +55,7 @@ def test_round_trip(tmp_path: Path) -> None:
         reader = make_reader(f)
         summary = reader.get_summary()
         topics = {c.topic: c for c in summary.channels.values()}
-        assert set(topics) == {STATE_TOPIC, EIGEN_TOPIC, TF_TOPIC, SCENE_TOPIC}
+        assert set(topics) == {STATE_TOPIC, EIGEN_TOPIC, TF_TOPIC, *SCENE_TOPICS}
         for ch in topics.values():
             assert ch.message_encoding == "json"
             schema = summary.schemas[ch.schema_id]
@@ -82,17 +82,22 @@ def test_file_structure_checked_by_the_mcap_readers(tmp_path: Path) -> None:
         summary = reader.get_summary()
         stats = summary.statistics
         blocks = math.ceil((n - 1) / 100)  # 0.5 s blocks (100 records, the first 101)
-        # + the eigenvalues; /tf: one per record; /scene: bodies, ghost, a path per block
-        assert stats.message_count == 2 * n + 1 + 2 + blocks
+        # + the eigenvalues; /tf and the path's tail: one per record; bodies and ghost
+        # once; the path so far with every block but the first
+        assert stats.message_count == 3 * n + 1 + 2 + blocks - 1
         ids = {c.topic: c.id for c in summary.channels.values()}
         assert stats.channel_message_counts == {
             ids[STATE_TOPIC]: n,
             ids[EIGEN_TOPIC]: 1,
             ids[TF_TOPIC]: n,
-            ids[SCENE_TOPIC]: 2 + blocks,
+            ids[SCENE_TOPICS[0]]: 1,
+            ids[SCENE_TOPICS[1]]: 1,
+            ids[SCENE_TOPICS[2]]: blocks - 1,
+            ids[SCENE_TOPICS[3]]: n,
         }
-        # chunks: bodies, eigenvalues, ghost; per block: state, /tf, paths
-        assert stats.chunk_count == len(summary.chunk_indexes) == 3 + 3 * blocks
+        # chunks: bodies, eigenvalues, ghost; per block: state, /tf, the path so far (but
+        # the first block), its tail
+        assert stats.chunk_count == len(summary.chunk_indexes) == 3 + 4 * blocks - 1
         start = read_log(path).metadata["run"]["start_time_ns"]
         assert stats.metadata_count == 2
         assert stats.message_end_time == start + round(r.t[-1] * 1e9)
