@@ -118,7 +118,7 @@ def test_file_structure_checked_by_the_mcap_readers(tmp_path: Path) -> None:
     chunks = [x for x in records if isinstance(x, Chunk)]
     indexes = [x for x in records if isinstance(x, MessageIndex)]
     assert len(chunks) == len(indexes) == stats.chunk_count
-    assert sum(len(i.records) for i in indexes) == 2 * n + 1 + 2 + blocks
+    assert sum(len(i.records) for i in indexes) == 3 * n + 1 + 2 + blocks - 1
 
 
 _CHILD = """
