@@ -68,7 +68,7 @@ class _Handler(http.server.SimpleHTTPRequestHandler):
     }
     layout: bytes = b"{}"
 
-    def do_GET(self) -> None:  # noqa: N802
+    def do_GET(self) -> None:
         if self.path.split("?")[0] == "/layout.json":
             self.send_response(200)
             self.send_header("Content-Type", "application/json")
@@ -162,11 +162,13 @@ def viewer(layout: dict, width: int = 1400, height: int = 900) -> Iterator[Viewe
                 page.on("pageerror", lambda exc: errors.append(str(exc)))
                 page.route(
                     "**/*",
-                    lambda route: route.continue_()
-                    if route.request.url.startswith("http://127.0.0.1")
-                    or route.request.url.startswith("data:")
-                    or route.request.url.startswith("blob:")
-                    else route.abort(),
+                    lambda route: (
+                        route.continue_()
+                        if route.request.url.startswith("http://127.0.0.1")
+                        or route.request.url.startswith("data:")
+                        or route.request.url.startswith("blob:")
+                        else route.abort()
+                    ),
                 )
                 page.goto(url, timeout=240_000, wait_until="commit")
                 page.wait_for_function(

@@ -47,7 +47,13 @@
     importLayouts: async () => {},
     migrateUnnamespacedLayouts: async () => {},
   };
-  localStorage.setItem("studio.profile-data", JSON.stringify({ currentLayoutId: "whipple" }));
+  localStorage.setItem(
+    "studio.profile-data",
+    JSON.stringify({
+      currentLayoutId: "whipple",
+      onboarding: { settingsTooltipShownForPanelTypes: ["3D"] },
+    }),
+  );
 
   await self.initI18n();
   const app = React.createElement(self.App, {

@@ -1,0 +1,126 @@
+"""The real viewer: a fresh log in the Foxglove Studio web app (1.48.0), headless Chromium.
+
+Opens a log just written by :func:`sim.mcaplog.record` with ``docs/foxglove_layout.json``,
+seeks to two times, screenshots the page and checks from the 3D panel's pixels that the
+bicycle's bodies are drawn at both times and have moved, that the contact path is drawn
+from far behind up to the bicycle, and that the grid is under it. Slow (a minute or two:
+the app's bundle is 56 MB of JavaScript); needs what ``make viewer`` installs
+(:mod:`tests.foxglove_viewer`). ``WHIPPLE_VIEWER_OUT=docs/foxglove`` keeps the
+screenshots there.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tests import foxglove_viewer as fv
+
+ROOT = Path(__file__).resolve().parents[1]
+pytestmark = pytest.mark.slow
+
+#: seek times (s after the start) of the two screenshots
+TIMES = (1.0, 2.5)
+
+
+def classify(panel: np.ndarray) -> dict[str, np.ndarray]:
+    """Masks of the colours the layout and the log draw (RGB uint8 pixels of the panel).
+
+    ``frame``: the rear frame's red (0.8, 0.3, 0.2); ``fork``: the front frame's blue
+    (0.2, 0.4, 0.8); ``wheel``: the light grey of the spokes and the cylinders' edges;
+    ``rear_path``: the rear contact path's orange (0.9, 0.6, 0.1); ``ghost``: the linear
+    prediction's green; ``grid``: the layout's grid (#5a5a78). Ratios, not levels, so
+    the shading of lit bodies does not matter.
+    """
+    p = panel.astype(int)
+    r, g, b = p[..., 0], p[..., 1], p[..., 2]
+    return {
+        "frame": (r > 120) & (r - g > 70) & (r - b > 70) & (g < 130),
+        "fork": (b > 120) & (g < 0.6 * b) & (r < 0.45 * b),
+        "wheel": (r > 150) & (g > 150) & (b > 150) & (np.ptp(p, axis=2) < 30),
+        "rear_path": (r > 170) & (g > 100) & (g < 190) & (b < 90),
+        "ghost": (g > 120) & (g > 1.6 * r) & (g > 1.6 * b),
+        "grid": (np.abs(r - 90) < 25) & (np.abs(g - 90) < 25) & (b - r > 15) & (b < 150),
+    }
+
+
+def counts(panel: np.ndarray) -> dict[str, int]:
+    """Pixels of each class of :func:`classify`."""
+    return {k: int(v.sum()) for k, v in classify(panel).items()}
+
+
+def _iou(a: np.ndarray, b: np.ndarray) -> float:
+    return float((a & b).sum() / max(1, (a | b).sum()))
+
+
+def _gap(a: np.ndarray, b: np.ndarray) -> float:
+    """Smallest distance (px) between the pixels of masks ``a`` and ``b``."""
+    pa, pb = np.argwhere(a), np.argwhere(b)
+    if not len(pa) or not len(pb):
+        return np.inf
+    pb = pb[:: max(1, len(pb) // 4000)]
+    best = np.inf
+    for chunk in np.array_split(pa, max(1, len(pa) // 2000)):
+        d = np.sqrt(((chunk[:, None, :] - pb[None, :, :]) ** 2).sum(-1)).min()
+        best = min(best, float(d))
+    return best
+
+
+@pytest.fixture(scope="module")
+def fresh_log(tmp_path_factory) -> Path:
+    from whipple.linear.parameters import load
+    from whipple.sim.mcaplog import record
+    from whipple.sim.state import Perturbation
+
+    path = tmp_path_factory.mktemp("viewer") / "run.mcap"
+    record(path, load("benchmark"), 4.0, 3.0, Perturbation.kick(0.5), profile="fast",
+           record_rate=100.0)  # fmt: skip
+    return path
+
+
+def test_real_viewer_draws_the_moving_bicycle(fresh_log: Path, tmp_path: Path) -> None:
+    why = fv.missing()
+    if why is not None:
+        pytest.skip(why)
+    from whipple.sim.mcaplog import read_log
+
+    start = read_log(fresh_log).metadata["run"]["start_time_ns"]
+    layout = json.loads((ROOT / "docs" / "foxglove_layout.json").read_text())
+    shots, panels = [], []
+    with fv.viewer(layout) as v:
+        v.open(fresh_log)
+        for t in TIMES:
+            t_ns = start + round(t * 1e9)
+            v.seek(t_ns)
+            assert v.time_text() == f"{t_ns // 10**9}.{t_ns % 10**9:09d}"  # it went there
+            shot = tmp_path / f"viewer_t{t:g}.png"
+            panels.append(v.screenshot(shot))
+            shots.append(shot)
+        assert not v.errors, v.errors
+    out = os.environ.get("WHIPPLE_VIEWER_OUT")
+    if out:
+        Path(out).mkdir(parents=True, exist_ok=True)
+        for shot in shots:
+            shutil.copy(shot, Path(out) / shot.name)
+    masks = [classify(p) for p in panels]
+    found = [counts(p) for p in panels]
+    print("pixel counts", dict(zip(TIMES, found, strict=True)))
+    for c in found:
+        # the bodies: the red frame, the blue fork and handlebar, the wheels
+        assert c["frame"] > 300 and c["fork"] > 200 and c["wheel"] > 300, c
+        assert c["ghost"] > 300 and c["grid"] > 1000, c
+    # the bicycle moved: the camera follows it, so the world (the whole ghost, fixed in
+    # world) moved across the panel while the bodies stayed in view, turned and leant
+    assert _iou(masks[0]["ghost"], masks[1]["ghost"]) < 0.2
+    assert _iou(masks[0]["frame"], masks[1]["frame"]) < 0.7
+    assert _iou(masks[0]["fork"], masks[1]["fork"]) < 0.7
+    # the rear contact path is drawn from far behind (it grows) up to the bicycle
+    assert found[1]["rear_path"] > 1.5 * found[0]["rear_path"] > 300
+    for m in masks:
+        bike = m["frame"] | m["fork"] | m["wheel"]
+        assert _gap(m["rear_path"], bike) <= 4.0
