@@ -61,6 +61,8 @@ from whipple.models.profiles import Profile
 
 from . import foxglove as fx
 from .inputs import describe_input
+from .live import LiveServer
+from .live import current as current_live
 from .mcapstream import MAGIC, BlockWriter
 from .rollout import TRACE_UNITS, Rollout, Simulator
 from .state import Perturbation
@@ -170,6 +172,10 @@ class LogWriter:
         Also write ``/tf`` and the :data:`SCENE_TOPICS` (needs the geometry in
         ``metadata["parameters_used"]`` or ``metadata["parameters"]``; left out without).
 
+    live : sim.live.LiveServer, optional
+        Also publish every message to this Foxglove WebSocket server (default: the one
+        of an enclosing :func:`sim.live.serving` block, if any).
+
     Use :meth:`write_eigenvalues`, then :meth:`write_block` for each block of traces
     (each call ends the chunks of the block and flushes), then :meth:`close`.
     """
@@ -181,6 +187,7 @@ class LogWriter:
         *,
         start_time_ns: int | None = None,
         foxglove: bool = True,
+        live: LiveServer | None = None,
     ):
         self.path = Path(path)
         metadata = dict(metadata)
@@ -204,6 +211,9 @@ class LogWriter:
             raise _named(exc, self.path) from None
         self._file = _NamedFile(raw, self.path)
         self._writer = BlockWriter(self._file, library="whipple-rig")
+        self._live = live if live is not None else current_live()
+        if self._live is not None:
+            self._writer = _LiveTee(self._writer, self._live)
         self._writer.add_metadata("run", _stringify(metadata))
         sid = self._writer.register_schema(
             "whipple.SimState", "jsonschema", json.dumps(_STATE_SCHEMA).encode()
@@ -268,6 +278,8 @@ class LogWriter:
             self._write_foxglove(traces, stamps)
         self._seq += len(payloads)
         self._blocks += 1
+        if self._live is not None:
+            self._live.flush()
 
     def _write_foxglove(self, traces: dict[str, np.ndarray], stamps: np.ndarray) -> None:
         g = self._geometry
@@ -298,11 +310,41 @@ class LogWriter:
     def close(self, result: dict | None = None) -> None:
         """Write the ``result`` metadata and the summary, and close the file."""
         try:
+            if self._live is not None:
+                self._live.flush()
             if result is not None:
                 self._writer.add_metadata("result", _stringify(result))
             self._writer.finish()
         finally:
             self._file.close()
+
+
+class _LiveTee:
+    """A :class:`~sim.mcapstream.BlockWriter` that also hands every channel and message
+    to a live server (:mod:`sim.live`): the live view gets the log's very messages."""
+
+    def __init__(self, writer: BlockWriter, live: LiveServer):
+        self._w, self._live = writer, live
+        self._schemas: dict[int, tuple[str, bytes]] = {}
+        self._topics: dict[int, str] = {}
+
+    def register_schema(self, name: str, encoding: str, data: bytes) -> int:
+        sid = self._w.register_schema(name, encoding, data)
+        self._schemas[sid] = (name, data)
+        return sid
+
+    def register_channel(self, topic: str, message_encoding: str, schema_id: int) -> int:
+        cid = self._w.register_channel(topic, message_encoding, schema_id)
+        self._live.add_channel(topic, *self._schemas[schema_id])
+        self._topics[cid] = topic
+        return cid
+
+    def write_block(self, channel_id, log_times, payloads, first_sequence: int = 0) -> None:
+        self._w.write_block(channel_id, log_times, payloads, first_sequence)
+        self._live.publish(self._topics[channel_id], log_times, payloads)
+
+    def __getattr__(self, name: str):
+        return getattr(self._w, name)
 
 
 def _parameter_values(meta: dict) -> dict | None:

@@ -86,6 +86,16 @@ def add_simulate_parser(subparsers) -> argparse.ArgumentParser:
         metavar=("TORQUE", "START", "DURATION"),
         help="steer-torque pulse: torque (N m) from START for DURATION (s)",
     )
+    ps.add_argument(
+        "--live",
+        type=int,
+        nargs="?",
+        const=8765,
+        metavar="PORT",
+        help="also serve the run to Foxglove over its WebSocket protocol on "
+        "ws://127.0.0.1:PORT (default 8765) while it runs, paced to the simulated time; "
+        "the same topics as the log (needs the extra: pip install 'whipple-rig[live]')",
+    )
     ps.set_defaults(func=run_simulate)
     return ps
 
@@ -118,6 +128,20 @@ def _perturbation(args, p, speed: float) -> Perturbation:
 
 
 def run_simulate(args: argparse.Namespace) -> int:
+    """Run the ``simulate`` subcommand (with ``--live``, inside a live server).
+
+    See :func:`_run_simulate` for the exit statuses.
+    """
+    if getattr(args, "live", None) is None:
+        return _run_simulate(args)
+    from whipple.sim.live import LiveServer, serving
+
+    with LiveServer(args.live) as server, serving(server):
+        print(f"simulate: live on {server.url} (Foxglove: Open connection)", file=sys.stderr)
+        return _run_simulate(args)
+
+
+def _run_simulate(args: argparse.Namespace) -> int:
     """Run the ``simulate`` subcommand.
 
     Returns
