@@ -9,7 +9,7 @@ export MUJOCO_GL ?= egl
 # Worker processes fill the cores; nested BLAS threads only slow small matrices down.
 export OPENBLAS_NUM_THREADS ?= 1
 
-.PHONY: demo test test-fast lint bench setup system-deps models clean
+.PHONY: demo test test-fast lint bench setup system-deps viewer models clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -17,10 +17,19 @@ $(BIN)/python:
 
 # Pinned versions (constraints.txt) for the demo and CI; pyproject.toml keeps ranges.
 $(VENV)/.installed: $(BIN)/python pyproject.toml constraints.txt
-	$(BIN)/pip install -q -c constraints.txt -e '.[test,cluster]'
+	$(BIN)/pip install -q -c constraints.txt -e '.[test,cluster,live,viewer]'
 	touch $@
 
 setup: system-deps $(VENV)/.installed
+
+# The Foxglove Studio web app for the real-viewer test (npm, pinned by package-lock.json)
+# into tools/foxglove-viewer/node_modules (git-ignored); skipped when present.
+VIEWER_BUNDLE = tools/foxglove-viewer/node_modules/@foxglove/studio-base/assets/index.js
+$(VIEWER_BUNDLE): tools/foxglove-viewer/package.json tools/foxglove-viewer/package-lock.json
+	@command -v npm >/dev/null || { echo "viewer: no npm; the real-viewer test will skip" >&2; exit 0; }; \
+	cd tools/foxglove-viewer && npm ci --no-audit --no-fund --loglevel=error && touch ../../$@
+
+viewer: $(VIEWER_BUNDLE)
 
 # Debian packages for offscreen rendering (Mesa EGL); skipped when present or not root.
 system-deps:
@@ -37,7 +46,7 @@ demo: setup
 	$(BIN)/whipple render --bike benchmark --speeds 0,1,2,4,5,6,7,10 --out $(OUT)/render
 	@echo "demo outputs in $(OUT)/ (reports: $(OUT)/compare/report.md, $(OUT)/nonlinear/report.md)"
 
-test: setup
+test: setup viewer
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 	$(BIN)/python -m pytest -m "" -q
