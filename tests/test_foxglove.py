@@ -19,6 +19,7 @@ from whipple.models.mjcf import build
 from whipple.sim import foxglove as fx
 from whipple.sim.kinematics import Geometry, observe
 from whipple.sim.mcaplog import (
+    EIGEN_TOPIC,
     SCENE_TOPICS,
     STATE_TOPIC,
     TF_TOPIC,
@@ -41,6 +42,22 @@ def log_path(bench, tmp_path_factory) -> Path:
     path = tmp_path_factory.mktemp("fox") / "run.mcap"
     record(path, bench, 4.0, 1.2, Perturbation.kick(0.5), profile="fast", record_rate=100.0)
     return path
+
+
+@pytest.fixture(scope="module")
+def exact_log_path(bench, tmp_path_factory) -> Path:
+    """The same run by the exact model (whipple.nonlinear), logged by its engine."""
+    from whipple.sim.engines import ExactEngine, record_run
+
+    path = tmp_path_factory.mktemp("fox") / "exact.mcap"
+    record_run(path, ExactEngine(bench), 4.0, 1.2, Perturbation.kick(0.5), record_rate=100.0)
+    return path
+
+
+@pytest.fixture(params=["mujoco", "exact"])
+def any_log(request, log_path: Path, exact_log_path: Path) -> Path:
+    """Every engine that writes MCAP: the same topics, the same 3D view."""
+    return log_path if request.param == "mujoco" else exact_log_path
 
 
 def _messages(path: Path):
@@ -161,10 +178,11 @@ def _points(msg: dict | None, ident: str) -> np.ndarray:
     return np.array([[p[k] for k in "xyz"] for p in e["lines"][0]["points"]])
 
 
-def test_the_newest_messages_draw_everything_up_to_any_time(log_path: Path) -> None:
+def test_the_newest_messages_draw_everything_up_to_any_time(any_log: Path) -> None:
     """Seek anywhere (forwards, backwards, to a record or between two): the newest message
     of each topic holds the bodies, the ghost and the contact paths from the start to the
     current record, joined, ending at the bicycle's contact points and never past them."""
+    log_path = any_log
     log = read_log(log_path)
     start = log.metadata["run"]["start_time_ns"]
     g = fx.BikeGeometry.from_values(log.metadata["run"]["parameters_used"])
@@ -197,8 +215,9 @@ def test_the_newest_messages_draw_everything_up_to_any_time(log_path: Path) -> N
                 assert np.all(np.diff(d.argmin(axis=1)) > 0)
 
 
-def test_transforms_and_entities_carry_their_log_times(log_path: Path) -> None:
-    for _, ch, m in _messages(log_path):
+def test_transforms_and_entities_carry_their_log_times(any_log: Path) -> None:
+    assert set(read_log(any_log).topics) == {STATE_TOPIC, EIGEN_TOPIC, TF_TOPIC, *SCENE_TOPICS}
+    for _, ch, m in _messages(any_log):
         if ch.topic == TF_TOPIC:
             stamps = [x["timestamp"] for x in json.loads(m.data)["transforms"]]
         elif ch.topic in SCENE_TOPICS:
