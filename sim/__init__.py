@@ -22,6 +22,7 @@ See ``docs/sim.md``. Main entry points: :class:`whipple.sim.rollout.Simulator`,
   recovery.
 * :mod:`.mcapstream` - the streaming MCAP writer (a block of messages at once).
 * :mod:`.foxglove` - Foxglove messages: frames, bodies, paths and ghost.
+* :mod:`.live` - live view: a run served to Foxglove over its WebSocket protocol.
 * :mod:`.outlock` - exclusive locks on output paths (one writer per ``--out``).
 * :mod:`.provenance` - git revision and library versions of a run.
 * :mod:`.signals` - SIGTERM as an interruption, so outputs are closed as on Ctrl-C.
