@@ -486,13 +486,17 @@ def scene_ghost(path: np.ndarray, lean: np.ndarray, t_ns: int = 0) -> bytes:
 #: Colours (r, g, b) of the rear and front contact paths.
 PATH_COLORS = {"rear_contact": (0.9, 0.6, 0.1), "front_contact": (0.2, 0.6, 0.9)}
 _POINT = '{"x":%.6f,"y":%.6f,"z":%.6f}'
-_PATH_ENTITY = (
+_PATH_HEAD = (
     '{"timestamp":{"sec":%d,"nsec":%d},"frame_id":"world","id":"%s",'
     '"lifetime":{"sec":0,"nsec":0},"frame_locked":false,"metadata":[],'
     '"lines":[{"type":0,"pose":{"position":{"x":0,"y":0,"z":0},'
     '"orientation":{"x":0,"y":0,"z":0,"w":1}},"thickness":0.015,"scale_invariant":false,'
-    '"points":[%s],"color":{"r":%g,"g":%g,"b":%g,"a":1}}]}'
+    '"points":['
 )
+_PATH_END = {
+    name: '],"color":{"r":' + f'{r:g},"g":{g:g},"b":{b:g}' + ',"a":1}}]}'
+    for name, (r, g, b) in PATH_COLORS.items()
+}
 
 
 def point_strings(points: np.ndarray) -> list[str]:
@@ -500,19 +504,25 @@ def point_strings(points: np.ndarray) -> list[str]:
     return [_POINT % tuple(p) for p in np.asarray(points, dtype=float).tolist()]
 
 
-def path_payload(t_ns: int, suffix: str, rear: list[str], front: list[str]) -> bytes:
+def path_payload(t_ns: int, suffix: str, rear: str, front: str) -> bytes:
     """``foxglove.SceneUpdate``: the rear and front contact paths as two line strips.
 
-    ``rear`` and ``front`` are points from :func:`point_strings`; the entities' ids are
-    ``rear_contact<suffix>`` and ``front_contact<suffix>`` (each message replaces the
-    previous one of the same ids), in ``world``, stamped ``t_ns``.
+    ``rear`` and ``front`` are points from :func:`point_strings` joined by commas; the
+    entities' ids are ``rear_contact<suffix>`` and ``front_contact<suffix>`` (each
+    message replaces the previous one of the same ids), in ``world``, stamped ``t_ns``.
     """
     sec, nsec = int(t_ns) // 10**9, int(t_ns) % 10**9
-    entities = [
-        _PATH_ENTITY % (sec, nsec, name + suffix, ",".join(pts), *PATH_COLORS[name])
-        for name, pts in (("rear_contact", rear), ("front_contact", front))
-    ]
-    return ('{"deletions":[],"entities":[' + ",".join(entities) + "]}").encode()
+    return (
+        '{"deletions":[],"entities":['
+        + _PATH_HEAD % (sec, nsec, "rear_contact" + suffix)
+        + rear
+        + _PATH_END["rear_contact"]
+        + ","
+        + _PATH_HEAD % (sec, nsec, "front_contact" + suffix)
+        + front
+        + _PATH_END["front_contact"]
+        + "]}"
+    ).encode()
 
 
 def thin(points: list[str], most: int) -> list[str]:
@@ -558,21 +568,26 @@ class ContactPaths:
             history = path_payload(
                 int(stamps_ns[0]),
                 "_path",
-                thin(self._history[0], MAX_HISTORY_POINTS),
-                thin(self._history[1], MAX_HISTORY_POINTS),
+                ",".join(thin(self._history[0], MAX_HISTORY_POINTS)),
+                ",".join(thin(self._history[1], MAX_HISTORY_POINTS)),
             )
         pts = (point_strings(rear), point_strings(front))
-        grid = set(range(0, n, step))
+        on_grid = np.zeros(n, dtype=bool)
+        on_grid[::step] = True
         tails: list[bytes] = []
         kept: tuple[list[str], list[str]] = (list(self._join[0]), list(self._join[1]))
-        for j in range(n):
-            if j in grid:
-                kept[0].append(pts[0][j])
-                kept[1].append(pts[1][j])
-                rear_j, front_j = kept[0], kept[1]
-            else:
-                rear_j, front_j = kept[0] + [pts[0][j]], kept[1] + [pts[1][j]]
-            tails.append(path_payload(int(stamps_ns[j]), "_tail", rear_j, front_j))
+        # the kept points joined so far (grows by one point per grid record)
+        done = [",".join(kept[0]), ",".join(kept[1])]
+        stamps = np.asarray(stamps_ns, dtype=np.int64).tolist()
+        for j, grid in enumerate(on_grid.tolist()):
+            r, f = pts[0][j], pts[1][j]
+            rear_j = done[0] + "," + r if done[0] else r
+            front_j = done[1] + "," + f if done[1] else f
+            if grid:
+                kept[0].append(r)
+                kept[1].append(f)
+                done = [rear_j, front_j]
+            tails.append(path_payload(stamps[j], "_tail", rear_j, front_j))
         ends = ([pts[0][-1]], [pts[1][-1]])
         for h, k, e in zip(self._history, kept, ends, strict=True):
             h.extend(k[1:] if h else k)  # the join is the history's last point already
