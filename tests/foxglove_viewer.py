@@ -119,6 +119,19 @@ class Viewer:
         self.page.mouse.move(1, 1)
         self.page.wait_for_timeout(settle_ms)
 
+    def play(self, seconds: float) -> None:
+        """Press play, wait ``seconds`` of wall time, press pause."""
+        self.page.locator('button[aria-label="Play"], button[title="Play"]').first.click()
+        self.page.wait_for_timeout(seconds * 1000)
+        self.page.locator('button[aria-label="Pause"], button[title="Pause"]').first.click()
+        self.page.mouse.move(1, 1)
+        self.page.wait_for_timeout(2000)
+
+    def time_ns(self) -> int:
+        """The current time shown in the time field (ns since the epoch)."""
+        sec, _, frac = self.time_text().partition(".")
+        return int(sec) * 10**9 + int((frac + "000000000")[:9])
+
     def time_text(self) -> str:
         return self.page.locator('[data-testid="PlaybackTime-text"] input').input_value()
 

@@ -84,6 +84,7 @@ def fresh_log(tmp_path_factory) -> Path:
 
 
 def test_real_viewer_draws_the_moving_bicycle(fresh_log: Path, tmp_path: Path) -> None:
+    """Seek forward to 2.5 s, back to 1 s, then play: the whole bicycle every time."""
     why = fv.missing()
     if why is not None:
         pytest.skip(why)
@@ -94,13 +95,18 @@ def test_real_viewer_draws_the_moving_bicycle(fresh_log: Path, tmp_path: Path) -
     shots, panels = [], []
     with fv.viewer(layout) as v:
         v.open(fresh_log)
-        for t in TIMES:
+        for t in (TIMES[1], TIMES[0]):  # forwards, then backwards
             t_ns = start + round(t * 1e9)
             v.seek(t_ns)
             assert v.time_text() == f"{t_ns // 10**9}.{t_ns % 10**9:09d}"  # it went there
             shot = tmp_path / f"viewer_t{t:g}.png"
             panels.append(v.screenshot(shot))
             shots.append(shot)
+        v.play(1.0)
+        played = (v.time_ns() - start) / 1e9
+        shot = tmp_path / "viewer_played.png"
+        panels.append(v.screenshot(shot))
+        shots.append(shot)
         assert not v.errors, v.errors
     out = os.environ.get("WHIPPLE_VIEWER_OUT")
     if out:
@@ -109,18 +115,21 @@ def test_real_viewer_draws_the_moving_bicycle(fresh_log: Path, tmp_path: Path) -
             shutil.copy(shot, Path(out) / shot.name)
     masks = [classify(p) for p in panels]
     found = [counts(p) for p in panels]
-    print("pixel counts", dict(zip(TIMES, found, strict=True)))
+    print("pixel counts", dict(zip((*TIMES[::-1], f"played to {played:.3f}"), found, strict=True)))
+    assert TIMES[0] < played <= 3.0  # playing went on from the seek
     for c in found:
         # the bodies: the red frame, the blue fork and handlebar, the wheels
         assert c["frame"] > 300 and c["fork"] > 200 and c["wheel"] > 300, c
         assert c["ghost"] > 300 and c["grid"] > 1000, c
+    at25, at1 = masks[0], masks[1]
     # the bicycle moved: the camera follows it, so the world (the whole ghost, fixed in
     # world) moved across the panel while the bodies stayed in view, turned and leant
-    assert _iou(masks[0]["ghost"], masks[1]["ghost"]) < 0.2
-    assert _iou(masks[0]["frame"], masks[1]["frame"]) < 0.7
-    assert _iou(masks[0]["fork"], masks[1]["fork"]) < 0.7
-    # the rear contact path is drawn from far behind (it grows) up to the bicycle
-    assert found[1]["rear_path"] > 1.5 * found[0]["rear_path"] > 300
+    assert _iou(at1["ghost"], at25["ghost"]) < 0.2
+    assert _iou(at1["frame"], at25["frame"]) < 0.7
+    assert _iou(at1["fork"], at25["fork"]) < 0.7
+    # the rear contact path is drawn from far behind up to the bicycle: longer at 2.5 s,
+    # shorter again after seeking back to 1 s (nothing of the future is left drawn)
+    assert found[0]["rear_path"] > 1.5 * found[1]["rear_path"] > 300
     for m in masks:
         bike = m["frame"] | m["fork"] | m["wheel"]
         assert _gap(m["rear_path"], bike) <= 4.0
