@@ -1,5 +1,7 @@
 """Live view: ``whipple simulate --live`` serves the log's topics over Foxglove's WebSocket
-protocol (``foxglove.sdk.v1``) on 127.0.0.1, checked with a protocol client."""
+protocol on 127.0.0.1, checked with a protocol client of each subprotocol
+(``foxglove.websocket.v1`` of Foxglove Studio 1.x, ``foxglove.sdk.v1`` of the current
+app)."""
 
 from __future__ import annotations
 
@@ -11,20 +13,18 @@ from pathlib import Path
 
 import pytest
 
-pytest.importorskip("foxglove")
 websockets = pytest.importorskip("websockets")
 
 from whipple.sim import foxglove as fx  # noqa: E402
 from whipple.sim.mcaplog import EIGEN_TOPIC, STATE_TOPIC, TF_TOPIC, read_log  # noqa: E402
 
-# foxglove-sdk 0.30 speaks "foxglove.sdk.v1" (the current Foxglove app), not the older
-# "foxglove.websocket.v1" of Foxglove Studio 1.x; the messages used here are the same.
-SUBPROTOCOL = "foxglove.sdk.v1"
 
-
-async def _client(url: str, ready: threading.Event, done: threading.Event, got: dict) -> None:
+async def _client(
+    url: str, protocol: str, ready: threading.Event, done: threading.Event, got: dict
+) -> None:
     """Subscribe to every channel advertised; collect (log time, payload) per topic."""
-    async with websockets.connect(url, subprotocols=[SUBPROTOCOL], open_timeout=10) as ws:
+    async with websockets.connect(url, subprotocols=[protocol], open_timeout=10) as ws:
+        got["protocol"] = ws.subprotocol
         topics: dict[int, str] = {}
         subs: dict[int, str] = {}
         got["server"] = json.loads(await ws.recv())
@@ -64,7 +64,8 @@ async def _client(url: str, ready: threading.Event, done: threading.Event, got: 
                 )
 
 
-def test_simulate_live_serves_the_log_topics(tmp_path: Path) -> None:
+@pytest.mark.parametrize("protocol", ["foxglove.websocket.v1", "foxglove.sdk.v1"])
+def test_simulate_live_serves_the_log_topics(tmp_path: Path, protocol: str) -> None:
     from whipple.cli import main
     from whipple.sim.live import LiveServer, serving
 
@@ -73,7 +74,7 @@ def test_simulate_live_serves_the_log_topics(tmp_path: Path) -> None:
     got: dict = {}
     ready, done = threading.Event(), threading.Event()
     thread = threading.Thread(
-        target=lambda: asyncio.run(_client(server.url, ready, done, got)), daemon=True
+        target=lambda: asyncio.run(_client(server.url, protocol, ready, done, got)), daemon=True
     )
     thread.start()
     assert ready.wait(10), "no serverInfo from the live server"
@@ -85,7 +86,7 @@ def test_simulate_live_serves_the_log_topics(tmp_path: Path) -> None:
         done.set()
         thread.join(15)
     assert rc == 0
-    assert got["server"]["op"] == "serverInfo"
+    assert got["server"]["op"] == "serverInfo" and got["protocol"] == protocol
     log = read_log(out)
     want = {STATE_TOPIC, EIGEN_TOPIC, TF_TOPIC, *fx.SCENE_TOPICS}
     assert set(got["channels"]) == set(log.topics) == want
@@ -104,15 +105,35 @@ def test_simulate_live_serves_the_log_topics(tmp_path: Path) -> None:
         # all from the client's subscription on (it may miss the very first records)
         assert len(msgs[topic]) >= 0.8 * len(logged[topic]), topic
         assert msgs[topic] == logged[topic][-len(msgs[topic]) :], topic
-    # the bodies and ghost: the log's one message, re-sent with every block for late clients
+    # the bodies and ghost: the log's one message (a late subscriber gets it at once)
     for topic in (fx.BODIES_TOPIC, fx.GHOST_TOPIC):
         assert {p for _, p in msgs[topic]} == {p for _, p in logged[topic]}
-        assert len(msgs[topic]) >= 3
     times = [t for t, _ in msgs[TF_TOPIC]]
     assert times == sorted(times) and times[-1] == logged[TF_TOPIC][-1][0]
 
 
-def test_live_port_and_missing_sdk_errors() -> None:
+def test_late_subscriber_gets_the_bodies_at_once(tmp_path: Path) -> None:
+    """A client that connects after the bodies were sent still draws the whole bicycle."""
+    from whipple.linear.parameters import load
+    from whipple.sim.live import LiveServer, serving
+    from whipple.sim.mcaplog import record
+    from whipple.sim.state import Perturbation
+
+    with LiveServer(0, pace=False) as server:
+        with serving(server):
+            record(tmp_path / "a.mcap", load("benchmark"), 4.0, 0.6, Perturbation.kick(0.5),
+                   profile="fast", record_rate=50.0)  # fmt: skip
+        got: dict = {}
+        ready, done = threading.Event(), threading.Event()
+        done.set()
+        asyncio.run(_client(server.url, "foxglove.websocket.v1", ready, done, got))
+    msgs = got["messages"]
+    assert set(msgs) == {fx.BODIES_TOPIC, fx.GHOST_TOPIC, fx.PATH_TOPIC, EIGEN_TOPIC}
+    bodies = json.loads(msgs[fx.BODIES_TOPIC][0][1])
+    assert {e["id"] for e in bodies["entities"]} == set(fx.FRAMES)
+
+
+def test_live_port_errors() -> None:
     from whipple.errors import InputError
     from whipple.sim.live import LiveServer, LiveUnavailable
 
