@@ -181,6 +181,11 @@ class _WebSocketServer:
                     except Exception:  # a client that went away
                         pass
 
+    @property
+    def subscriptions(self) -> int:
+        """Subscriptions of all connected clients."""
+        return sum(len(subs) for subs in list(self._clients.values()))
+
     def add_channel(self, topic: str, schema_name: str, schema: bytes) -> int:
         cid = len(self._channels) + 1
         ch = {"id": cid, "topic": topic, "encoding": "json", "schemaName": schema_name,
@@ -252,6 +257,11 @@ class LiveServer:
         self._now = 0  # log time of the last message sent (ns)
         self._clock: tuple[float, int] | None = None  # (wall s, log ns) of the first record
         self.sent = 0
+
+    @property
+    def subscriptions(self) -> int:
+        """Subscriptions of all connected clients (a viewer subscribes to what it shows)."""
+        return self._server.subscriptions
 
     @property
     def url(self) -> str:

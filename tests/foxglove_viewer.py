@@ -140,6 +140,10 @@ class Viewer:
         canvas = self.page.locator("canvas").first
         return canvas.bounding_box()
 
+    def wait_for_time(self, timeout_ms: float = 120_000) -> None:
+        """Wait until the time field shows (a source is open: a file, or a live run)."""
+        self.page.wait_for_selector('[data-testid="PlaybackTime-text"]', timeout=timeout_ms)
+
     def screenshot(self, path: Path) -> np.ndarray:
         """Save the page as PNG at ``path``; return the 3D panel's pixels (H, W, 3 uint8)."""
         self.page.screenshot(path=str(path))
@@ -153,8 +157,12 @@ class Viewer:
 
 
 @contextmanager
-def viewer(layout: dict, width: int = 1400, height: int = 900) -> Iterator[Viewer]:
-    """The app in headless Chromium with ``layout``, mounted and ready for a file."""
+def viewer(layout: dict, width: int = 1400, height: int = 900, query: str = "") -> Iterator[Viewer]:
+    """The app in headless Chromium with ``layout``, mounted and ready for a file.
+
+    ``query`` is appended to the page's URL (the app's deep links: for a live run
+    ``?ds=foxglove-websocket&ds.url=ws://127.0.0.1:PORT``).
+    """
     import tempfile
 
     from playwright.sync_api import sync_playwright
@@ -183,7 +191,7 @@ def viewer(layout: dict, width: int = 1400, height: int = 900) -> Iterator[Viewe
                         else route.abort()
                     ),
                 )
-                page.goto(url, timeout=240_000, wait_until="commit")
+                page.goto(url + query, timeout=240_000, wait_until="commit")
                 page.wait_for_function(
                     "self.__whippleMounted === true || self.__whippleError !== undefined",
                     timeout=240_000,

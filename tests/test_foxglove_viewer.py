@@ -133,3 +133,60 @@ def test_real_viewer_draws_the_moving_bicycle(fresh_log: Path, tmp_path: Path) -
     for m in masks:
         bike = m["frame"] | m["fork"] | m["wheel"]
         assert _gap(m["rear_path"], bike) <= 4.0
+
+
+def test_real_viewer_draws_the_live_run(tmp_path: Path) -> None:
+    """``--live``: the app connects (Foxglove WebSocket, ``foxglove.websocket.v1``) and,
+    while the run goes on, draws the bicycle, the path up to it and the ghost."""
+    why = fv.missing()
+    if why is not None:
+        pytest.skip(why)
+    import threading
+    import time
+
+    from whipple.linear.parameters import load
+    from whipple.sim.live import LiveServer, serving
+    from whipple.sim.mcaplog import record
+    from whipple.sim.state import Perturbation
+
+    layout = json.loads((ROOT / "docs" / "foxglove_layout.json").read_text())
+    with LiveServer(0, pace=True) as server:
+        query = f"?ds=foxglove-websocket&ds.url={server.url}"
+        with fv.viewer(layout, query=query) as v:
+            failed: list[BaseException] = []
+
+            def run() -> None:
+                try:
+                    with serving(server):
+                        record(tmp_path / "live.mcap", load("benchmark"), 4.0, 12.0,
+                               Perturbation.kick(0.5), profile="fast",
+                               record_rate=50.0)  # fmt: skip
+                except BaseException as exc:
+                    failed.append(exc)
+
+            thread = threading.Thread(target=run, daemon=True)
+            thread.start()
+            deadline = time.monotonic() + 90
+            while server.subscriptions < 5 and time.monotonic() < deadline:
+                time.sleep(0.2)
+            subscribed = server.subscriptions
+            v.page.wait_for_timeout(4000)
+            shot = tmp_path / "viewer_live.png"
+            panel = v.screenshot(shot)
+            if os.environ.get("WHIPPLE_VIEWER_OUT"):
+                shutil.copy(shot, Path(os.environ["WHIPPLE_VIEWER_OUT"]) / shot.name)
+            assert subscribed >= 5, subscribed
+            live_errors = list(v.errors)
+            thread.join(60)
+    assert not failed, failed
+    assert not live_errors, live_errors
+    out = os.environ.get("WHIPPLE_VIEWER_OUT")
+    if out:
+        Path(out).mkdir(parents=True, exist_ok=True)
+        shutil.copy(shot, Path(out) / shot.name)
+    c = counts(panel)
+    print("live pixel counts", c)
+    assert c["frame"] > 300 and c["fork"] > 200 and c["wheel"] > 300, c
+    assert c["ghost"] > 300 and c["grid"] > 1000 and c["rear_path"] > 100, c
+    m = classify(panel)
+    assert _gap(m["rear_path"], m["frame"] | m["fork"] | m["wheel"]) <= 4.0

@@ -1,5 +1,5 @@
 // In-memory stand-ins for Foxglove Studio's app configuration and layout storage, and the
-// App mounted with the local MCAP data source (studio-base 1.48.0 exports on `self`).
+// App mounted with the local MCAP and the Foxglove WebSocket data sources (studio-base 1.48.0 exports on `self`).
 (async function main() {
   const settings = new Map([
     ["telemetry.telemetryEnabled", false],
@@ -57,8 +57,8 @@
 
   await self.initI18n();
   const app = React.createElement(self.App, {
-    deepLinks: [],
-    dataSources: [new self.McapLocalDataSourceFactory()],
+    deepLinks: [location.href], // ?ds=foxglove-websocket&ds.url=ws://... opens a live run
+    dataSources: [new self.McapLocalDataSourceFactory(), new self.FoxgloveWebSocketDataSourceFactory()],
     appConfiguration,
     layoutStorage,
     extensionLoaders: [],
