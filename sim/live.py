@@ -129,9 +129,9 @@ class _WebSocketServer:
         await ws.send(json.dumps({"op": "serverInfo", "name": self.name, "capabilities": [],
                                   "supportedEncodings": [], "metadata": {},
                                   "sessionId": self._session}))  # fmt: skip
+        self._clients[ws] = subs  # first: a channel added from now on is advertised to it
         if self._channels:
             await ws.send(self._advertise(list(self._channels.values())))
-        self._clients[ws] = subs
         try:
             async for text in ws:
                 if not isinstance(text, str):
