@@ -336,6 +336,15 @@ def transforms_payloads(
     ``timestamp``: the viewer files a transform under its timestamp, not its log time.
     Numbers to 9 significant digits (``%.9g``: 0.1 um at 1 km; three times faster to
     format than the 17 digits of ``/sim/state``, which stays exact).
+
+    Parameters
+    ----------
+    pose : mapping of str to tuple
+        World poses from :func:`poses` (m, quaternions).
+    traces : mapping of str to ndarray
+        The run's traces (units in :data:`sim.rollout.TRACE_UNITS`).
+    stamps_ns : ndarray of int
+        Log time of each record (ns since the epoch).
     """
     half_r = -0.5 * np.asarray(traces["rear_wheel"], dtype=float)
     half_f = -0.5 * np.asarray(traces["front_wheel"], dtype=float)
@@ -417,7 +426,15 @@ _WHEEL_Q = (-np.sqrt(0.5), 0.0, 0.0, np.sqrt(0.5))
 def scene_bodies(g: BikeGeometry, t_ns: int = 0) -> bytes:
     """``foxglove.SceneUpdate`` of :data:`BODIES_TOPIC`: the four bodies, each attached to
     its frame (``frame_locked``: drawn at the frame's pose at the viewer's current time),
-    stamped ``t_ns`` (the log time of the run's start, ns since the epoch)."""
+    stamped ``t_ns`` (the log time of the run's start, ns since the epoch).
+
+    Parameters
+    ----------
+    g : BikeGeometry
+        The bicycle's drawing geometry (m).
+    t_ns : int
+        Log time of the run's start (ns since the epoch).
+    """
     tyre = _color(0.15, 0.15, 0.15, 0.9)
     frame = _color(0.8, 0.3, 0.2)
     fork = _color(0.2, 0.4, 0.8)
@@ -523,7 +540,17 @@ def linear_ghost(
 
 def scene_ghost(path: np.ndarray, lean: np.ndarray, t_ns: int = 0) -> bytes:
     """``foxglove.SceneUpdate`` of :data:`GHOST_TOPIC`: the linear prediction's path and
-    lean marker for the whole run, in ``world``, stamped ``t_ns`` (the run's start)."""
+    lean marker for the whole run, in ``world``, stamped ``t_ns`` (the run's start).
+
+    Parameters
+    ----------
+    path : ndarray, shape (n, 3)
+        Rear contact path of the linear model (m, world).
+    lean : ndarray, shape (n, 3)
+        The point 1 m up the leaning rear frame above it (m, world).
+    t_ns : int
+        Log time of the run's start (ns since the epoch).
+    """
     ghost = _color(0.3, 0.8, 0.3, 0.8)
     e = _entity(
         WORLD, "linear_ghost", t_ns,
@@ -552,7 +579,13 @@ _PATH_END = {
 
 
 def point_strings(points: np.ndarray) -> list[str]:
-    """JSON ``foxglove.Point3`` objects (to 1 um) of an ``(n, 3)`` array."""
+    """JSON ``foxglove.Point3`` objects (to 1 um) of an ``(n, 3)`` array.
+
+    Parameters
+    ----------
+    points : ndarray, shape (n, 3)
+        Points (m), formatted to 9 significant digits.
+    """
     return [_POINT % tuple(p) for p in np.asarray(points, dtype=float).tolist()]
 
 
@@ -562,6 +595,15 @@ def path_payload(t_ns: int, suffix: str, rear: str, front: str) -> bytes:
     ``rear`` and ``front`` are points from :func:`point_strings` joined by commas; the
     entities' ids are ``rear_contact<suffix>`` and ``front_contact<suffix>`` (each
     message replaces the previous one of the same ids), in ``world``, stamped ``t_ns``.
+
+    Parameters
+    ----------
+    rear, front : ndarray, shape (n, 3)
+        Rear and front contact points to draw (m, world).
+    t_ns : int
+        Log time of the message (ns since the epoch).
+    suffix : str
+        Suffix of the entity ids (which topic they belong to).
     """
     sec, nsec = int(t_ns) // 10**9, int(t_ns) % 10**9
     return (
@@ -578,7 +620,15 @@ def path_payload(t_ns: int, suffix: str, rear: str, front: str) -> bytes:
 
 
 def thin(points: list[str], most: int) -> list[str]:
-    """At most ``most`` of ``points``, evenly spread, the first and last kept."""
+    """At most ``most`` of ``points``, evenly spread, the first and last kept.
+
+    Parameters
+    ----------
+    points : ndarray, shape (n, 3)
+        Path points (m).
+    most : int
+        Largest number of points kept (the first and last always are).
+    """
     n = len(points)
     if n <= most:
         return points
@@ -600,6 +650,11 @@ class ContactPaths:
       previous block (the last point of the :data:`PATH_TOPIC` message) to the record.
 
     Together they draw the path from the start up to the current record exactly.
+
+    Parameters
+    ----------
+    points_per_block : int
+        Points of one block of the cumulative path (before thinning).
     """
 
     def __init__(self, points_per_block: int = 25):
@@ -612,6 +667,13 @@ class ContactPaths:
     ) -> tuple[bytes | None, list[bytes]]:
         """Messages of one block: the history message (None for the first block) and one
         tail message per record (contact points ``(n, 3)`` in ``world``, log times in ns).
+
+        Parameters
+        ----------
+        rear, front : ndarray, shape (n, 3)
+            Rear and front contact points of the block (m, world).
+        stamps_ns : ndarray of int
+            Log time of each point (ns since the epoch).
         """
         n = len(rear)
         step = max(1, n // self.points_per_block)

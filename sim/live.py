@@ -268,12 +268,32 @@ class LiveServer:
         return f"ws://127.0.0.1:{self.port}"
 
     def add_channel(self, topic: str, schema_name: str, schema: bytes) -> None:
-        """Advertise ``topic`` (JSON messages of the JSON schema ``schema_name``)."""
+        """Advertise ``topic`` (JSON messages of the JSON schema ``schema_name``).
+
+        Parameters
+        ----------
+        topic : str
+            The topic, as in the log.
+        schema_name : str
+            The message schema's name (``foxglove.FrameTransforms``, ...).
+        schema : str
+            The JSON schema text.
+        """
         if topic not in self._channels:
             self._channels[topic] = self._server.add_channel(topic, schema_name, schema)
 
     def publish(self, topic: str, log_times: np.ndarray, payloads: Sequence[bytes]) -> None:
-        """Queue messages of one topic (sent, in time order, by :meth:`flush`)."""
+        """Queue messages of one topic (sent, in time order, by :meth:`flush`).
+
+        Parameters
+        ----------
+        topic : str
+            The topic (added with :meth:`add_channel`).
+        payloads : sequence of bytes
+            The messages, JSON encoded as in the log.
+        log_times : sequence of int
+            Log time of each message (ns since the epoch).
+        """
         n = len(self._pending)
         self._pending.extend(
             (int(t), n + i, topic, p)
@@ -324,7 +344,13 @@ def current() -> LiveServer | None:
 
 @contextmanager
 def serving(server: LiveServer) -> Iterator[LiveServer]:
-    """Every :class:`~sim.mcaplog.LogWriter` opened inside publishes to ``server``."""
+    """Every :class:`~sim.mcaplog.LogWriter` opened inside publishes to ``server``.
+
+    Parameters
+    ----------
+    server : LiveServer or None
+        The server every log writer in the block publishes to (``None``: none).
+    """
     token = _CURRENT.set(server)
     try:
         yield server

@@ -275,7 +275,14 @@ class LogWriter:
         self._writer.write_block(self._eigen, self._stamps([0.0]), [json.dumps(msg).encode()])
 
     def write_block(self, traces: dict[str, np.ndarray]) -> None:
-        """Write one block of traces (``/sim/state``, ``/tf``, the scene), and flush."""
+        """Write one block of traces (``/sim/state``, ``/tf``, the scene), and flush.
+
+        Parameters
+        ----------
+        traces : dict of str to ndarray
+            One array per trace of the rollout (units in :data:`sim.rollout.TRACE_UNITS`),
+            all of one length, ``t`` (s) among them.
+        """
         cols = [np.asarray(traces[k], dtype=float).tolist() for k in STATE_FIELDS]
         stamps = self._stamps(traces["t"])
         template = _STATE_TEMPLATE
