@@ -105,6 +105,7 @@ __all__ = [
     "DEFAULT_RADIUS",
     "DEFAULT_G",
     "DefaultWheelsWarning",
+    "NotionalSplitWarning",
     "Assemblies17",
     "validate",
     "validate_wheels",
@@ -113,6 +114,7 @@ __all__ = [
     "totals",
     "from_parameter_set",
     "to_parameter_set",
+    "notional_wheels",
     "to_papadopoulos17",
     "from_document",
     "to_toml",
@@ -186,6 +188,9 @@ DESCRIPTIONS: dict[str, str] = {
 #: Wheel radius (m) used where ``[wheels]`` gives none.
 DEFAULT_RADIUS = 0.35
 
+#: End of the ``source`` of a set made with :func:`notional_wheels` (:func:`to_parameter_set`).
+NOTIONAL_NOTE = "linear only: notional wheel/frame split"
+
 #: Gravitational acceleration (m/s^2) where a file gives none.
 DEFAULT_G = 9.81
 
@@ -204,11 +209,23 @@ _ORIGIN: dict[str, str] = {
     "IHxx": "F_yy", "IHyy": "I_Hyy", "IHzz": "F_zz", "IHxz": "F_yz",
     "rF": "r_F", "mF": "m_F", "IFxx": "I_Fxx", "IFyy": "S_f",
 }  # fmt: skip
+# The [wheels] entries of each wheel's split (its frame's pitch inertia included).
+_SPLIT_KEYS = {"R": ("r_R", "m_R", "I_Rxx", "I_Byy"), "F": ("r_F", "m_F", "I_Fxx", "I_Hyy")}
 _FRAME_PARTS = {"IBxx", "IBzz", "IBxz", "IByy", "IHxx", "IHzz", "IHxz", "IHyy", "mH", "xH", "zH"}
 
 
 class DefaultWheelsWarning(UserWarning):
     """A per-assembly file gives no wheel radii: defaults are used (module docstring)."""
+
+
+class NotionalSplitWarning(UserWarning):
+    """The wheel/frame split does not fit the 17: the linear set uses a notional one.
+
+    :func:`to_parameter_set` (not ``strict``) then returns the 25 parameters of
+    :func:`notional_wheels` (massless wheels), marked
+    :attr:`~linear.parameters.ParameterSet.linear_only`: the linear equations, which depend
+    on the 17 only, are exact; MuJoCo and the exact model refuse the set.
+    """
 
 
 @dataclass(frozen=True)
@@ -278,7 +295,7 @@ class Assemblies17:
             del values["c_r"]
             values["c_w"] = wheelbase
         out = validate(values)
-        return Assemblies17(out, validate_wheels(wheels, out), self.name, self.source)
+        return Assemblies17(out, validate_wheels(wheels, out, fit=False), self.name, self.source)
 
 
 def validate(values: Mapping[str, object]) -> dict[str, float]:
@@ -358,7 +375,9 @@ def validate(values: Mapping[str, object]) -> dict[str, float]:
     return q
 
 
-def validate_wheels(wheels: Mapping[str, object], values: Mapping[str, float]) -> dict[str, float]:
+def validate_wheels(
+    wheels: Mapping[str, object], values: Mapping[str, float], *, fit: bool = True
+) -> dict[str, float]:
     """Check the ``[wheels]`` entries given, against the validated 17 ``values``.
 
     Parameters
@@ -367,6 +386,10 @@ def validate_wheels(wheels: Mapping[str, object], values: Mapping[str, float]) -
         A subset of :data:`WHEEL_NAMES` (SI).
     values : mapping of str to float
         The validated 17 parameters.
+    fit : bool, optional
+        Also check that each wheel fits in its assembly (the mass and spin checks below).
+        :func:`from_document` and :meth:`Assemblies17.replace` pass False: a split that
+        does not fit is refused only where it is needed (:func:`to_parameter_set`).
 
     Returns
     -------
@@ -391,6 +414,8 @@ def validate_wheels(wheels: Mapping[str, object], values: Mapping[str, float]) -
             raise _fail(key, f"wheel radius must be positive, got {x!r} m")
         if x < 0.0:
             raise _fail(key, f"must not be negative, got {x!r} {WHEEL_UNITS[key]}")
+    if not fit:
+        return w
     if "m_R" in w and w["m_R"] >= values["m_r"]:
         raise _fail("m_R", f"rear wheel mass must be below m_r = {values['m_r']!r} kg")
     if "m_F" in w and (w["m_F"] >= values["m_f"] and not w["m_F"] == values["m_f"] == 0.0):
@@ -616,39 +641,59 @@ def _defaults_missing(a: Assemblies17) -> list[str]:
     return [k for k in ("r_R", "r_F") if k not in a.wheels]
 
 
-def to_parameter_set(a: Assemblies17, *, warn_defaults: bool = False) -> ParameterSet:
-    """The 25 benchmark parameters (and ``g``) of a per-assembly bicycle, validated.
+def notional_wheels(values: Mapping[str, float]) -> dict[str, float]:
+    """A wheel/frame split that fits any physical 17: massless wheels, ring inertias.
+
+    Each wheel is given zero mass, so its frame keeps the whole assembly's mass and mass
+    centre, and the inertia of a thin ring, ``I_yy = S r``, ``I_xx = S r / 2``. The
+    radius is :data:`DEFAULT_RADIUS`, or less where that ring's diametral inertia would
+    exceed the assembly's smaller principal moment in its ``yz`` plane (``r = lambda_min /
+    S``, half that moment left to the frame). The frames' pitch inertias are the larger
+    principal moments (the triangle inequality holds). The linear equations do not
+    depend on any of this (Papadopoulos 1987, Appendix A footnote: the 17 define the
+    bicycle mechanically; tests/test_assemblies.py checks it to 1e-12).
 
     Parameters
     ----------
-    a : Assemblies17
-    warn_defaults : bool, optional
-        Warn (:class:`DefaultWheelsWarning`) when ``a.wheels`` lacks ``r_R`` or ``r_F``.
+    values : mapping of str to float
+        The validated 17 (:func:`validate`).
 
     Returns
     -------
-    ParameterSet
-        Name and source of ``a``; built with ``allow_massless=True`` (a zero mass or
-        spin gives a :attr:`~linear.parameters.ParameterSet.linear_only` set).
+    dict of str to float
+        ``[wheels]`` entries keyed by :data:`WHEEL_NAMES` but the pitch inertias.
 
     Raises
     ------
     ParameterError
-        Naming the 17-level or ``[wheels]`` entry when the wheels (given or default) do
-        not fit in their assembly, e.g. a frame inertia that would be negative.
+        Naming ``S_r`` / ``S_f`` for a spinning wheel in an assembly whose ``yz``
+        inertia is singular (no wheel of positive radius fits: not a physical bicycle).
     """
-    values = validate(a.values)
-    wheels = validate_wheels(a.wheels, values)
-    missing = _defaults_missing(a)
-    if warn_defaults and missing:
-        where = a.file or a.name
-        warnings.warn(
-            f"bike: {where} gives no {' or '.join(missing)} in [wheels]: using "
-            f"{DEFAULT_RADIUS} m and ring wheels of mass S/r; the linear equations do not "
-            "depend on them, the nonlinear models (simulate, compare) do",
-            DefaultWheelsWarning,
-            stacklevel=_caller_level(),
-        )
+    out: dict[str, float] = {}
+    for wheel, body, assembly in (("R", "R", "r"), ("F", "F", "f")):
+        spin = values[f"S_{assembly}"]
+        yy, yz, zz = values[f"{body}_yy"], values[f"{body}_yz"], values[f"{body}_zz"]
+        low = 0.5 * (yy + zz) - math.hypot(0.5 * (yy - zz), yz)
+        radius = DEFAULT_RADIUS
+        if spin > 0.0:
+            if low <= 0.0:
+                raise _fail(
+                    f"S_{assembly}",
+                    f"a spinning wheel (S_{assembly} = {spin!r} kg m) needs a diametral inertia "
+                    f"in every direction of the plane, but the {assembly} assembly's yz "
+                    f"inertia is singular ({body}_yy {body}_zz - {body}_yz^2 = 0): not a "
+                    "physical bicycle",
+                )
+            radius = min(radius, low / spin)
+        out[f"r_{wheel}"] = radius
+        out[f"m_{wheel}"] = 0.0
+        out[f"I_{wheel}xx"] = spin * radius / 2.0
+    return out
+
+
+def _split_error(values: Mapping[str, float], wheels: Mapping[str, float]) -> None:
+    """Raise the :class:`ParameterError` of a split that does not fit, else return."""
+    validate_wheels(wheels, values)
     for wheel, assembly in (("R", "r"), ("F", "f")):
         key, m = f"m_{wheel}", values[f"m_{assembly}"]
         if key not in wheels:
@@ -661,11 +706,101 @@ def to_parameter_set(a: Assemblies17, *, warn_defaults: bool = False) -> Paramet
                     f"not lighter than m_{assembly} = {m!r} kg; give [wheels] m_{wheel} and "
                     f"I_{wheel}xx",
                 )
+
+
+def _split_set(a: Assemblies17, values: Mapping[str, float], wheels: Mapping[str, float]):
+    _split_error(values, wheels)
     q = {k: float(v) for k, v in benchmark_values(values, wheels).items()}
     try:
         return from_mapping(q, name=a.name, source=a.source, allow_massless=True)
     except ParameterError as exc:
         raise _as_17_error(exc, wheels) from None
+
+
+def to_parameter_set(
+    a: Assemblies17, *, warn_defaults: bool = False, strict: bool = False
+) -> ParameterSet:
+    """The 25 benchmark parameters (and ``g``) of a per-assembly bicycle, validated.
+
+    Every physical 17 gives a set: where the wheel/frame split (the ``[wheels]`` given,
+    or the default ring wheels) does not fit in its assembly -- e.g. a front mass centre
+    raised to ``h_f = 0.7`` m leaves the default 3 kg wheel's frame a negative inertia --
+    the set is made with :func:`notional_wheels` instead (unless ``strict``), warned
+    with a :class:`NotionalSplitWarning`, and is
+    :attr:`~linear.parameters.ParameterSet.linear_only` (massless wheels): the linear
+    equations are those of the 17 exactly (Papadopoulos 1987, Appendix A footnote), the
+    nonlinear models refuse it, naming the massless wheel.
+
+    Parameters
+    ----------
+    a : Assemblies17
+    warn_defaults : bool, optional
+        Warn (:class:`DefaultWheelsWarning`) when ``a.wheels`` lacks ``r_R`` or ``r_F``.
+    strict : bool, optional
+        Refuse a split that does not fit (the :class:`ParameterError` naming the entry)
+        instead of using the notional one.
+
+    Returns
+    -------
+    ParameterSet
+        Name and source of ``a``; built with ``allow_massless=True`` (a zero mass or
+        spin gives a :attr:`~linear.parameters.ParameterSet.linear_only` set). A notional
+        set's ``source`` ends with ``; linear only: notional wheel/frame split``.
+
+    Raises
+    ------
+    ParameterError
+        Naming the 17-level or ``[wheels]`` entry when the wheels (given or default) do
+        not fit in their assembly and ``strict`` is set, or when no split fits (a
+        spinning wheel in a singular assembly inertia, :func:`notional_wheels`).
+    """
+    values = validate(a.values)
+    wheels = validate_wheels(a.wheels, values, fit=False)
+    missing = _defaults_missing(a)
+    try:
+        p = _split_set(a, values, wheels)
+    except ParameterError as exc:
+        if strict:
+            raise
+        notional = notional_wheels(values)
+        p = None
+        for which in ("F", "R", "RF"):  # the front alone, the rear alone, then both
+            mine = {k for w in which for k in _SPLIT_KEYS[w]}
+            trial = {k: v for k, v in wheels.items() if k not in mine}
+            trial.update({k: v for k, v in notional.items() if k in mine})
+            try:
+                p = _split_set(a, values, trial)
+                break
+            except ParameterError:
+                continue
+        if p is None:
+            raise exc from None
+        where = a.file or a.name
+        warnings.warn(
+            f"bike: {where}: its wheel/frame split does not fit ({exc}); the linear "
+            "equations, which need only the 17, use a massless notional wheel; simulate "
+            "and compare (MuJoCo, the exact model) need [wheels] r_F, m_F, I_Fxx (r_R, "
+            "m_R, I_Rxx) that fit in the assemblies",
+            NotionalSplitWarning,
+            stacklevel=_caller_level(),
+        )
+        note = NOTIONAL_NOTE
+        return ParameterSet(
+            values=p.values,
+            name=p.name,
+            source=f"{p.source}; {note}" if p.source else note,
+            linear_only=True,
+        )
+    if warn_defaults and missing:
+        where = a.file or a.name
+        warnings.warn(
+            f"bike: {where} gives no {' or '.join(missing)} in [wheels]: using "
+            f"{DEFAULT_RADIUS} m and ring wheels of mass S/r; the linear equations do not "
+            "depend on them, the nonlinear models (simulate, compare) do",
+            DefaultWheelsWarning,
+            stacklevel=_caller_level(),
+        )
+    return p
 
 
 def _as_17_error(exc: ParameterError, wheels: Mapping[str, float]) -> ParameterError:
@@ -752,7 +887,7 @@ def from_document(doc: Mapping[str, object], origin: str, default_name: str) -> 
     values = validate(flat)
     return Assemblies17(
         values,
-        validate_wheels(wheels, values),
+        validate_wheels(wheels, values, fit=False),
         name=meta["name"] or default_name,
         source=meta["source"] or origin,
         file=origin,

@@ -307,6 +307,13 @@ def range_lines(report: dict, prefix: str = "stable range") -> list[str]:
         lines.append(f"{prefix}: {low} to {top}{flag}")
     if not report["ranges"]:
         lines.append(f"{prefix}: none")
+    from whipple.linear.stability import PHYSICAL_SPEED_LIMIT
+
+    if report["ranges"] and all(d["low"] > PHYSICAL_SPEED_LIMIT for d in report["ranges"]):
+        lines.append(
+            f"never self-stable below the physical speed limit of {PHYSICAL_SPEED_LIMIT:g} m/s "
+            "(Papadopoulos 1987, section IV)"
+        )
     return lines
 
 

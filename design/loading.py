@@ -93,6 +93,8 @@ def convert(doc: dict, kind: str, origin: str, default_name: str) -> ParameterSe
             p = ParameterSet(
                 values=p.values, name=default_name, source=p.source, linear_only=p.linear_only
             )
+    if p.source.endswith(assemblies.NOTIONAL_NOTE) and assemblies.NOTIONAL_NOTE not in given:
+        given += f"; {assemblies.NOTIONAL_NOTE}"
     return ParameterSet(
         values=p.values,
         name=p.name,

@@ -247,6 +247,10 @@ class SteadyTurningReport:
         ``speeds`` (m/s), ``everywhere``, ``beyond_physical_limit``.
     self_stable : ndarray of bool
         All eigenvalues with negative real part and ``det K != 0``, per speed.
+    never_below_limit : bool
+        True where the bicycle has stable ranges but all of them start above
+        :data:`linear.stability.PHYSICAL_SPEED_LIMIT` (the gyro-free benchmark,
+        Papadopoulos 1987 section IV): never self-stable at a speed a bicycle reaches.
     """
 
     bike: str
@@ -254,6 +258,7 @@ class SteadyTurningReport:
     turning: Mapping[str, np.ndarray]
     det_k_zeros: Mapping[str, Any]
     self_stable: np.ndarray
+    never_below_limit: bool = False
 
     @property
     def det_k_zero(self) -> np.ndarray:
@@ -287,6 +292,7 @@ class SteadyTurningReport:
                 "detK_zero_speeds": zeros["speeds"],
                 "detK_zero_everywhere": zeros["everywhere"],
                 "detK_zero_beyond_physical_limit": zeros["beyond_physical_limit"],
+                "never_self_stable_below_physical_limit": self.never_below_limit,
                 "rows": rows,
             }
         )
@@ -316,6 +322,7 @@ class SteadyTurningReport:
             f"K_chichi = {_fmt(float(st['K_chichi'][0]), '.6g')} N m/rad; straight-running "
             f"M_psi/M_chi = K_psichi/K_chichi = {_fmt(straight, '.6g')}",
             det_line,
+            *self._never_line(),
             f"{'V m/s':>7} {'detK N2m2':>11} {'Mpsi/psi Nm/rad':>15} {'chi/psi':>9} "
             f"{'Mpsi/curv Nm2':>13} {'chi/curv rad m':>14} {'chi/Mchi rad/Nm':>15} "
             f"{'psi/Mchi rad/Nm':>15} {'stable':>10}",
@@ -342,6 +349,16 @@ class SteadyTurningReport:
                 "means a zero root, so not self-stable"
             )
         return lines
+
+    def _never_line(self) -> list[str]:
+        if not self.never_below_limit:
+            return []
+        from whipple.linear.stability import PHYSICAL_SPEED_LIMIT
+
+        return [
+            f"never self-stable below the physical speed limit of {PHYSICAL_SPEED_LIMIT:g} m/s "
+            "(its stable speeds lie beyond it; Papadopoulos 1987, section IV)"
+        ]
 
     def warnings(self) -> list[str]:
         """One-line warnings: capsize speeds above the physical speed limit."""
@@ -378,7 +395,18 @@ def steady_report(bike, speeds: Sequence[float] | np.ndarray) -> SteadyTurningRe
     zeros = det_k_zero_speeds(bike)
     det_zero = np.asarray(st["detK_zero"], dtype=bool)
     stable = _stable_flags(bike, v) & ~det_zero
-    return SteadyTurningReport(_name(bike), v, st, zeros, stable)
+    return SteadyTurningReport(_name(bike), v, st, zeros, stable, _never_below_limit(bike))
+
+
+def _never_below_limit(bike) -> bool:
+    """Stable ranges exist and all start above the physical speed limit (section IV)."""
+    from whipple.design.papadopoulos import coefficients
+    from whipple.design.steady import as_p17
+    from whipple.linear.stability import PHYSICAL_SPEED_LIMIT, stable_ranges
+
+    low = np.asarray(stable_ranges(coefficients(as_p17(bike))).low, dtype=float)
+    low = low[np.isfinite(low)]
+    return bool(low.size) and bool(np.all(low > PHYSICAL_SPEED_LIMIT))
 
 
 # ----------------------------------------------------------------------- response

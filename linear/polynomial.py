@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .canonical import CanonicalMatrices, Params, canonical
+from .canonical import CanonicalMatrices, Params, _values, assembly, canonical
 
 __all__ = ["DeviceCoefficients", "StabilityCoefficients", "coefficients", "mixed_det"]
 
@@ -202,6 +202,30 @@ class DeviceCoefficients(StabilityCoefficients):
         return _speed_poly(self, self.b0, self.c1, self.d0, self.d2)
 
 
+#: Relative size of ``e2`` against one of its cancelling terms (``g K0_00 K2_11``) below
+#: which :func:`coefficients` takes ``e2`` from the parameters (:func:`_e2_from_parameters`):
+#: the matrix form has then lost over 4 of its 16 digits. Ordinary bicycles stay on the
+#: matrix form (their floats unchanged); the gyro-free benchmark (ratio 2e-12) does not.
+E2_CANCELLATION = 1e-4
+
+
+def _e2_from_parameters(p: Params) -> np.ndarray:
+    """``e2 / g`` without cancellation: ``cos(lambda)/w (mT zT SF sin(lambda) + SA ST)``.
+
+    From the matrices (Meijaard 2007, eqs. A26, A28) the mixed determinant is
+    ``K0_00 K2_11 - K0_10 K2_01 = cos(lambda)/w (mT zT (SA + SF sin(lambda)) + SA (ST - mT
+    zT))``: its two ``mT zT SA`` terms cancel. Where the gyroscopic terms are tiny (the
+    gyro-free benchmark, ``e2 ~ 5e-10`` against ``mT zT SA cos(lambda)/w ~ 2e2``) the matrix
+    form keeps only 3 digits (capsize 3328823 m/s instead of 3327198 m/s); this form is the
+    report's closed one (Papadopoulos 1987, Appendix C: ``e2 = -g kappa (m_t h_t S_f
+    sin(lambda) - S_t nu)``) and agrees with :func:`design.steady.det_k_zero_speeds`.
+    """
+    q = _values(p)
+    a = assembly(q)
+    lam = q["lambda"]
+    return (a["mT"] * a["zT"] * a["SF"] * np.sin(lam) + a["SA"] * a["ST"]) * np.cos(lam) / q["w"]
+
+
 def coefficients(
     p: Params | CanonicalMatrices,
     steer_spring: float | np.ndarray = 0.0,
@@ -228,6 +252,14 @@ def coefficients(
     """
     m = p if isinstance(p, CanonicalMatrices) else canonical(p)
     g = np.asarray(m.g, dtype=float)
+    e2 = g * mixed_det(m.K0, m.K2)
+    if not isinstance(p, CanonicalMatrices):
+        # Where the matrix form's two cancelling terms leave under E2_CANCELLATION of
+        # their size, take the cancellation-free form (same value, all digits).
+        size = np.abs(np.real(m.K0[..., 0, 0] * m.K2[..., 1, 1]))
+        lost = np.abs(np.real(e2)) < E2_CANCELLATION * g * size
+        if np.any(lost):
+            e2 = np.where(lost, g * _e2_from_parameters(p), e2)
     k = np.asarray(steer_spring, dtype=float)
     cd = np.asarray(steer_damper, dtype=float)
     base = dict(
@@ -238,7 +270,7 @@ def coefficients(
         d1=g * mixed_det(m.C1, m.K0),
         d3=mixed_det(m.C1, m.K2),
         e0=g * g * _det(m.K0),
-        e2=g * mixed_det(m.K0, m.K2),
+        e2=e2,
     )
     if np.any(k != 0.0):
         # Kd = diag(0, K): mixed_det(X, Kd) = X_00 K and det Kd = 0.

@@ -100,11 +100,16 @@ def test_17_25_17_with_default_wheels():
         a = A.from_parameter_set(p)
         bare = A.Assemblies17(a.values)  # no [wheels]
         try:
-            q = A.to_parameter_set(bare).values
+            q = A.to_parameter_set(bare, strict=True).values
         except ParameterError as exc:
             # The default ring wheel does not fit in a small assembly inertia: the
             # message names the 17-level entry and the 25-level one it would make.
             assert "default ring wheel of radius 0.35 m; give [wheels] entries" in str(exc)
+            # Not strict, the notional split gives the same linear equations (issue 27).
+            with pytest.warns(A.NotionalSplitWarning, match="split does not fit"):
+                notional = A.to_parameter_set(bare)
+            assert notional.linear_only
+            _same_matrices(notional, p)
             continue
         fitted += 1
         back = A.from_parameter_set(A.to_parameter_set(bare))
@@ -129,6 +134,12 @@ def _splits(a: A.Assemblies17):
 def _matrices(p):
     m = canonical(p)
     return [np.asarray(x) for x in (m.M, m.C1, m.K0, m.K2)]
+
+
+def _same_matrices(p, q, rtol: float = 1e-12) -> None:
+    for x, y in zip(_matrices(p), _matrices(q), strict=True):
+        err = np.abs(x - y).max() / np.abs(x).max()
+        assert err <= rtol, err
 
 
 @pytest.mark.parametrize("name", ["benchmark", "assignment"])
@@ -557,7 +568,7 @@ BAD_WHEELS = [
 def test_bad_wheels_name_the_entry(change, message):
     a = A.from_parameter_set(load("benchmark"))
     with pytest.raises(ParameterError) as info:
-        A.to_parameter_set(A.Assemblies17(a.values, {}).replace(**change))
+        A.to_parameter_set(A.Assemblies17(a.values, {}).replace(**change), strict=True)
     assert str(info.value).startswith(message), str(info.value)
 
 
@@ -600,3 +611,75 @@ def test_replace_keeps_and_checks():
     assert a.replace(lam=0.3)["lambda"] == 0.3
     with pytest.raises(ParameterError, match=r"^parameter 'nope': unknown"):
         a.replace(nope=1.0)
+
+
+# ------------------------------------------- issue 27 item 1: every single-entry edit
+
+#: The five single-entry edits of the template that a wheel/frame split refused (issue 27).
+ISSUE27_EDITS = [("h_f", 0.7), ("l_f", 0.02), ("S_f", 1.2), ("F_yz", 0.0), ("m_f", 12.0)]
+
+
+def _variant(text: str, variant: str) -> str:
+    if variant == "no wheels":
+        return text.split("\n[wheels]")[0] + "\n"
+    if variant == "0.6 m wheel":
+        return _edit(text, "r_F", 0.6)
+    return text
+
+
+def _appendix_a_range(f) -> list:
+    """The independent range: the report's closed-form coefficients of the whole bicycle."""
+    c = pap.coefficients(A.to_papadopoulos17(load_assemblies(f)))
+    r = stable_ranges(c)
+    return [[float(lo), float(hi)] for lo, hi in zip(r.low, r.high, strict=True) if lo == lo]
+
+
+@pytest.mark.parametrize("variant", ["template wheels", "no wheels", "0.6 m wheel"])
+@pytest.mark.parametrize(("key", "value"), ISSUE27_EDITS)
+def test_every_single_entry_edit_gives_its_stability(capsys, tmp_path, key, value, variant):
+    """Papadopoulos 1987, Appendix A footnote: the 17 define the bicycle mechanically.
+
+    A wheel/frame split that does not fit the edited assembly no longer refuses the file:
+    the linear equations use a notional split (warned), equal to the report's own
+    Appendix A equations of the 17.
+    """
+    f = tmp_path / "edited.toml"
+    f.write_text(_variant(_edit(TEMPLATE17.read_text(), key, value), variant))
+    got = _range(capsys, f)
+    want = _appendix_a_range(f)
+    assert len(got) == len(want) == 1
+    assert got[0][0] == pytest.approx(want[0][0], rel=1e-9)
+    assert got[0][1] == pytest.approx(want[0][1], rel=1e-9)
+    if key == "h_f":  # the audit's independent value (issue 27): 4.6120-6.4139 m/s
+        assert round(got[0][0], 4) == 4.6120 and round(got[0][1], 4) == 6.4139
+
+
+def test_notional_split_is_refused_by_the_nonlinear_models_naming_the_wheel(tmp_path):
+    """Only a command that needs the wheel/frame split (MuJoCo, exact model) refuses."""
+    from whipple.linear.limits import check_simulable
+
+    f = tmp_path / "edited.toml"
+    f.write_text(_edit(TEMPLATE17.read_text(), "h_f", 0.7))
+    with pytest.warns(A.NotionalSplitWarning, match=r"need \[wheels\] r_F, m_F, I_Fxx"):
+        p = load(f)
+    assert p.linear_only and p.source.endswith("linear only: notional wheel/frame split")
+    assert p["mF"] == 0.0 and p["mR"] > 0.0  # only the front split is notional
+    with pytest.raises(ValueError, match=r"^parameter 'mF': 0 kg: .*nonlinear model"):
+        check_simulable(p)
+    with pytest.raises(ParameterError, match=r"^parameter 'F_yy': must be non-negative"):
+        A.to_parameter_set(load_assemblies(f), strict=True)
+
+
+def test_notional_wheels_fit_any_physical_assembly():
+    """A spin that a 0.35 m ring cannot carry gets a smaller notional radius."""
+    values = A.from_parameter_set(load("benchmark")).values | {"S_f": 5.0}
+    wheels = A.notional_wheels(values)
+    low = 0.5 * (values["F_yy"] + values["F_zz"]) - math.hypot(
+        0.5 * (values["F_yy"] - values["F_zz"]), values["F_yz"]
+    )
+    assert wheels["r_F"] == pytest.approx(low / 5.0) and wheels["m_F"] == 0.0
+    p = A.to_parameter_set(A.Assemblies17(values, wheels))
+    assert p.linear_only
+    singular = values | {"F_yy": 0.0, "F_yz": 0.0}
+    with pytest.raises(ParameterError, match=r"^parameter 'S_f': a spinning wheel"):
+        A.notional_wheels(singular)

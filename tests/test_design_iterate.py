@@ -346,20 +346,23 @@ def test_sensitivity_beyond_physical_limit_warns_flags_and_summarises_fd(capsys)
     assert "beyond the physical speed limit" in out
     assert "physical speed limit of 100 m/s" in err and "warning" in err
     n_no = sum(1 for line in out.splitlines() if line.rstrip().endswith("NO"))
-    assert n_no >= 10  # 18 of 26 measured
+    # 2 of 26 measured (IBxx, IHxx: derivatives ~0 beside the low end's D/RH kink); 18
+    # before issue 27, when stability's e2 kept 3 digits (Appendix C closed form now).
+    assert 1 <= n_no <= 4
     assert f"warning: finite-difference check failed for {n_no} of 26 rows" in err
     assert "beyond the physical speed limit" in err.splitlines()[-1]  # the cause, same line
     code, out, err = run(capsys, "design", "sensitivity", "--bike", "benchmark_gyro_free", "--json")
     doc = json.loads(out)
     assert doc["beyond_physical_limit"] is True and doc["physical_speed_limit"] == 100.0
     assert doc["fd_check"]["rows_failed"] == n_no
-    assert doc["fd_check"]["max_relative_difference"] > 1.0
+    assert doc["fd_check"]["max_relative_difference"] > 0.05
     assert "finite-difference check failed" in err
 
 
-def test_gyro_free_derivatives_are_right_the_small_step_differences_are_noise():
-    # The exact d high/dq of w and c against central differences with growing steps:
-    # the 1e-6 step gives noise (d3, e2 ~ 1e-10 set the ends), 1e-2 agrees within 2 %.
+def test_gyro_free_derivatives_are_right_and_so_are_the_small_step_differences():
+    # The exact d high/dq of w and c against central differences: 1e-2 agrees within 2 %;
+    # since issue 27 e2 (~1e-10) keeps all its digits (Appendix C's closed form where the
+    # matrices' mixed determinant cancels), so the 1e-6 step agrees too (noise before).
     from whipple.design.sensitivity import sensitivity_table
 
     lv = resolve("benchmark_gyro_free", None)
@@ -367,7 +370,8 @@ def test_gyro_free_derivatives_are_right_the_small_step_differences_are_noise():
     for r in big.rows:
         assert r.fd_high == pytest.approx(r.d_high, rel=0.02)
     small = sensitivity_table(lv, names=("w", "c"), rel_step=1e-6)
-    assert small.max_fd_error() > 1.0
+    for r in small.rows:
+        assert r.fd_high == pytest.approx(r.d_high, rel=1e-4)
 
 
 def test_two_ranges_sensitivity_says_which_range_and_lets_the_user_choose(capsys):

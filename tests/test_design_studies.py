@@ -1020,9 +1020,10 @@ def test_side_forces_transient_is_flagged_and_warns(capsys):
 def test_gyro_free_capsize_speed_agrees_with_stability(capsys):
     # Section IV, first special case (S_f, S_r ~ 0; benchmark_gyro_free has wheel
     # I_yy = 1e-12 kg m^2): E = e0 + e2 V^2 with e0 = 5607.6 and a tiny e2 = -5.0655e-10
-    # (closed form, Appendix C); `whipple stability` finds the capsize speed 3328823 m/s
-    # from Meijaard's canonical matrices (whose e2 cancels to 3-4 digits). `design steady`
-    # keeps the term: zero at 3327198 m/s (0.05 % apart), flagged beyond the 100 m/s limit.
+    # (closed form, Appendix C). Meijaard's canonical matrices' mixed determinant cancels
+    # to 3-4 digits (3328823 m/s before issue 27); `whipple stability` now takes e2 in the
+    # cancellation-free form, so both give 3327197.98 m/s, flagged beyond the 100 m/s
+    # limit, and both say plainly that the bicycle is never self-stable below it.
     from whipple.design.steady import det_k_is_zero
     from whipple.linear.stability import PHYSICAL_SPEED_LIMIT
 
@@ -1034,8 +1035,10 @@ def test_gyro_free_capsize_speed_agrees_with_stability(capsys):
     code = main(["stability", "--bike", "benchmark_gyro_free", "--json"])
     s = strict_json(capsys.readouterr().out)
     assert code == 0
-    assert d["detK_zero_speeds"] == [pytest.approx(s["capsize_speed"], rel=1e-3)]
-    assert d["detK_poly"][2] == pytest.approx(s["coefficients"]["e2"], rel=2e-3)
+    assert d["detK_zero_speeds"] == [pytest.approx(s["capsize_speed"], rel=1e-12)]
+    assert d["detK_poly"][2] == pytest.approx(s["coefficients"]["e2"], rel=1e-12)
+    assert round(s["capsize_speed"]) == 3327198
+    assert d["never_self_stable_below_physical_limit"] is True
     assert d["detK_zero_beyond_physical_limit"] is True and s["beyond_physical_limit"] is True
     # independently: det(g K0 + V^2 K2) changes sign across the zero
     m = canonical(p)
@@ -1050,9 +1053,14 @@ def test_gyro_free_capsize_speed_agrees_with_stability(capsys):
     _, out, err = _run(capsys, "steady", "--bike", "benchmark_gyro_free", "--speeds", "5")
     assert "det K = 0 (capsize, E = 0) at 3327197.98" in out
     assert "[beyond the physical speed limit]" in out and "no positive speed" not in out
+    assert "never self-stable below the physical speed limit of 100 m/s" in out
     assert err.startswith("whipple: warning: det K = 0 (capsize) at 3.327e+06 m/s")
-    _, _, err = _run(capsys, "steady", "--bike", "benchmark", "--speeds", "5")
-    assert err == ""
+    assert main(["stability", "--bike", "benchmark_gyro_free"]) == 0
+    out = capsys.readouterr().out
+    assert "never self-stable below the physical speed limit of 100 m/s" in out
+    assert "3327197.984" in out
+    _, out, err = _run(capsys, "steady", "--bike", "benchmark", "--speeds", "5")
+    assert err == "" and "never self-stable" not in out
 
 
 @pytest.mark.parametrize("name", ["primitive_1c", "two_stable_ranges"])

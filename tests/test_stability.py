@@ -205,13 +205,15 @@ def test_two_stable_ranges_name_their_tests_per_range():
 
 
 def test_gyro_free_benchmark_range_beyond_physical_limit():
-    # The benchmark with IRyy = IFyy = 1e-12 kg m^2 is stable only at 1.438e6-3.329e6 m/s:
-    # flagged as beyond PHYSICAL_SPEED_LIMIT = 100 m/s; the benchmark itself is not.
+    # The benchmark with IRyy = IFyy = 1e-12 kg m^2 is stable only at 1.438e6-3.327e6 m/s:
+    # flagged as beyond PHYSICAL_SPEED_LIMIT = 100 m/s; the benchmark itself is not. The
+    # upper end is e2's cancellation-free value (issue 27; 3.3288e6 from the matrices'
+    # mixed determinant before), equal to design.steady's closed form.
     from whipple.linear.stability import PHYSICAL_SPEED_LIMIT
 
     s = summary(load("benchmark").replace(IRyy=1e-12, IFyy=1e-12))
     ((lo, hi),) = s.stable_ranges
-    assert lo == pytest.approx(1.4384e6, rel=1e-4) and hi == pytest.approx(3.3288e6, rel=1e-4)
+    assert lo == pytest.approx(1.4384e6, rel=1e-4) and hi == pytest.approx(3.32720e6, rel=1e-5)
     assert PHYSICAL_SPEED_LIMIT == 100.0
     assert s.beyond_physical_limit and s.as_dict()["ranges"][0]["beyond_physical_limit"]
     assert not summary(load("benchmark")).beyond_physical_limit

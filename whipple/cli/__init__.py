@@ -123,9 +123,14 @@ def stability_lines(s) -> list[str]:
     -------
     list of str
     """
-    from whipple.linear.stability import CROSSINGS
+    from whipple.linear.stability import CROSSINGS, PHYSICAL_SPEED_LIMIT
 
     lines = []
+    if s.stable_ranges and all(lo > PHYSICAL_SPEED_LIMIT for lo, _ in s.stable_ranges):
+        lines.append(
+            f"never self-stable below the physical speed limit of {PHYSICAL_SPEED_LIMIT:g} m/s "
+            "(the equations' stable range below lies beyond it; Papadopoulos 1987, section IV)"
+        )
     for d in s.range_details():
         upper = (
             "∞" if d["high"] is None else f"{d['high']:.6f} m/s (limited by {d['high_test']} = 0)"
