@@ -226,9 +226,10 @@ def misalignment(
     -------
     dict of str to ndarray
         ``straight_psi``, ``straight_chi`` (rad) and ``straight_M_psi`` (N m, the rider's
-        steer moment, left positive) with its parts ``straight_M_psi_lean`` (from the
-        lean, ``K_psichi chi + K_psipsi(0) psi``) and ``straight_M_psi_load`` (from the
-        offset load, ``-e N_f sin(lambda)``); ``free_chi``, ``free_psi`` (rad): the steady
+        steer moment, left positive) with its three parts ``straight_M_psi_lean`` (the
+        lean's share ``K_psichi(0) chi``), ``straight_M_psi_steer`` (the steer angle's
+        share ``K_psipsi(0) psi``) and ``straight_M_psi_load`` (the offset load's,
+        ``-e N_f sin(lambda)``); ``free_chi``, ``free_psi`` (rad): the steady
         hands-off state (a turn; reached only where self-stable; NaN where ``det K = 0``:
         no steady state); ``free_curvature`` (1/m, left positive); ``detK_zero`` (bool,
         see :func:`design.steady.det_k_is_zero`).
@@ -253,13 +254,15 @@ def misalignment(
         psi = (-k[..., 1, 0] * f[..., 0] + k[..., 0, 0] * f[..., 1]) / det
     psi_s = -shift
     chi_s = (load[0] - k0[0, 1] * psi_s) / k0[0, 0]
-    lean_part = k0[1, 0] * chi_s + k0[1, 1] * psi_s
+    lean_part = k0[1, 0] * chi_s
+    steer_part = k0[1, 1] * psi_s
     z = 0 * v
     return {
         "straight_psi": psi_s + z,
         "straight_chi": chi_s + z,
-        "straight_M_psi": lean_part - load[1] + z,
+        "straight_M_psi": lean_part + steer_part - load[1] + z,
         "straight_M_psi_lean": lean_part + z,
+        "straight_M_psi_steer": steer_part + z,
         "straight_M_psi_load": -load[1] + z,
         "free_chi": chi,
         "free_psi": psi,

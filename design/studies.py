@@ -165,6 +165,24 @@ def beyond_small_angles(*angles: float | None) -> bool:
     )
 
 
+def _end_note(d: Mapping[str, Any]) -> str:
+    """A note for a largest value that is the last sample (no peak within the window)."""
+    return " (the end of the window, not a peak: lengthen --duration)" if d.get("at_end") else ""
+
+
+#: Relative distance (of the speed) from a ``det K = 0`` speed within which a steady
+#: state is flagged: it grows without bound at the zero (Papadopoulos 1987, section V).
+NEAR_DET_K_ZERO = 0.05
+
+
+def _near_det_k_zero(v: float, zeros: Sequence[float]) -> str:
+    """A note for a speed within :data:`NEAR_DET_K_ZERO` of a ``det K = 0`` speed."""
+    for z in zeros:
+        if z > 0 and abs(v - z) <= NEAR_DET_K_ZERO * z:
+            return f"  (near det K = 0 at {z:.4f} m/s: the steady state grows without bound there)"
+    return ""
+
+
 def _where_det_zero(det_zero: np.ndarray, everywhere: bool) -> str:
     """``every speed`` only where det K is identically zero, else ``that``/``these speeds``."""
     if everywhere:
@@ -553,7 +571,7 @@ def response_report(
     bike,
     speed: float = 5.0,
     moment: str = "steer",
-    magnitude: float = 1.0,
+    magnitude: float = 0.1,
     duration: float = 30.0,
 ) -> ResponseReport:
     """Response from rest to a constant moment (section V): ``whipple design response``.
@@ -610,6 +628,9 @@ class SidewindReport:
         Per speed.
     det_k_everywhere : bool
         ``det K = 0`` at every speed.
+    det_k_zero_speeds : tuple of float
+        Speeds (m/s) where ``det K = 0``: rows within :data:`NEAR_DET_K_ZERO` of one are
+        flagged (the steady state grows without bound there).
     """
 
     bike: str
@@ -625,6 +646,7 @@ class SidewindReport:
     result: Mapping[str, np.ndarray]
     self_stable: np.ndarray
     det_k_everywhere: bool
+    det_k_zero_speeds: tuple[float, ...] = ()
 
     @property
     def det_k_zero(self) -> np.ndarray:
@@ -714,6 +736,7 @@ class SidewindReport:
                 f"{r['speed']:7.3f} {_cell(r['chi'], 12)} {_cell(r['psi'], 12)} "
                 f"{_stable_text(r['self_stable'], r['detK_zero']):>10}"
                 + (f"  {BEYOND}" if r["beyond_small_angles"] else "")
+                + _near_det_k_zero(r["speed"], self.det_k_zero_speeds)
             )
         lines += _det_zero_note(det_zero, self.det_k_everywhere)
         return lines
@@ -722,9 +745,9 @@ class SidewindReport:
 def sidewind_report(
     bike,
     speeds: Sequence[float] | np.ndarray,
-    front_force: float = 10.0,
+    front_force: float = 1.0,
     front_point: tuple[float, float] | None = None,
-    rear_force: float = 40.0,
+    rear_force: float = 4.0,
     rear_point: tuple[float, float] | None = None,
 ) -> SidewindReport:
     """Side forces and the 'fixed lines' (section V, Fig. 4): ``whipple design sidewind``.
@@ -774,6 +797,7 @@ def sidewind_report(
         result=w,
         self_stable=_stable_flags(bike, v) & ~det_zero,
         det_k_everywhere=_det_k_everywhere(bike),
+        det_k_zero_speeds=_det_k_zeros(bike),
     )
 
 
@@ -800,6 +824,9 @@ class MisalignmentReport:
         Per speed.
     det_k_everywhere : bool
         ``det K = 0`` at every speed.
+    det_k_zero_speeds : tuple of float
+        Speeds (m/s) where ``det K = 0``: rows within :data:`NEAR_DET_K_ZERO` of one are
+        flagged (the steady state grows without bound there).
     """
 
     bike: str
@@ -809,6 +836,7 @@ class MisalignmentReport:
     result: Mapping[str, np.ndarray]
     self_stable: np.ndarray
     det_k_everywhere: bool
+    det_k_zero_speeds: tuple[float, ...] = ()
 
     def to_json(self) -> dict:
         """The ``--json`` object (see docs/design_studies.md); SI units."""
@@ -824,6 +852,7 @@ class MisalignmentReport:
                 "straight_chi": float(m["straight_chi"][0]),
                 "straight_M_psi": float(m["straight_M_psi"][0]),
                 "straight_M_psi_lean": float(m["straight_M_psi_lean"][0]),
+                "straight_M_psi_steer": float(m["straight_M_psi_steer"][0]),
                 "straight_M_psi_load": float(m["straight_M_psi_load"][0]),
                 "straight_beyond_small_angles": beyond_small_angles(
                     m["straight_psi"][0], m["straight_chi"][0]
@@ -855,9 +884,10 @@ class MisalignmentReport:
             f"the right, front wheel toe {self.toe:g} rad to the left; {CONVENTIONS}",
             f"ridden straight: (a) psi = {_fmt(report['straight_psi'], '.6g')} rad, (b) chi = "
             f"{_fmt(report['straight_chi'], '.6g')} rad, (c) rider's M_psi = "
-            f"{_fmt(report['straight_M_psi'], '.6g')} N m (from the lean "
-            f"{_fmt(report['straight_M_psi_lean'], '.5g')}, from the offset load "
-            f"{_fmt(report['straight_M_psi_load'], '.5g')})"
+            f"{_fmt(report['straight_M_psi'], '.6g')} N m = lean's share K_psichi chi "
+            f"{_fmt(report['straight_M_psi_lean'], '.5g')} + steer angle's share K_psipsi(0) "
+            f"psi {_fmt(report['straight_M_psi_steer'], '.5g')} + offset load's share "
+            f"{_fmt(report['straight_M_psi_load'], '.5g')} N m"
             + (f" {BEYOND}" if report["straight_beyond_small_angles"] else ""),
             "hands off, steady (reached only where self-stable):",
             f"{'V m/s':>7} {'chi rad':>12} {'psi rad':>12} {'curv 1/m':>12} {'stable':>10}",
@@ -868,13 +898,14 @@ class MisalignmentReport:
                 f"{_cell(r['free_curvature'], 12)} "
                 f"{_stable_text(r['self_stable'], r['detK_zero']):>10}"
                 + (f"  {BEYOND}" if r["beyond_small_angles"] else "")
+                + _near_det_k_zero(r["speed"], self.det_k_zero_speeds)
             )
         lines += _det_zero_note(det_zero, self.det_k_everywhere)
         return lines
 
 
 def misalignment_report(
-    bike, speeds: Sequence[float] | np.ndarray, offset: float = 0.01, toe: float = 0.0
+    bike, speeds: Sequence[float] | np.ndarray, offset: float = 0.001, toe: float = 0.0
 ) -> MisalignmentReport:
     """An offset or toed front wheel (section V): ``whipple design misalignment``.
 
@@ -900,8 +931,21 @@ def misalignment_report(
     det_zero = np.asarray(m["detK_zero"], dtype=bool)
     stable = _stable_flags(bike, v) & ~det_zero
     return MisalignmentReport(
-        _name(bike), v, offset, toe, m, stable, det_k_everywhere=_det_k_everywhere(bike)
+        _name(bike),
+        v,
+        offset,
+        toe,
+        m,
+        stable,
+        det_k_everywhere=_det_k_everywhere(bike),
+        det_k_zero_speeds=_det_k_zeros(bike),
     )
+
+
+def _det_k_zeros(bike) -> tuple[float, ...]:
+    from whipple.design.steady import det_k_zero_speeds
+
+    return tuple(float(x) for x in det_k_zero_speeds(bike)["speeds"])
 
 
 # ----------------------------------------------------------------------- tricycle
@@ -1211,13 +1255,14 @@ class SideForcesReport:
     def _peaks(self) -> tuple[dict, dict]:
         h = self.transient.response.history
         peaks = {}
+        last = len(h.t) - 1
         for k in _FORCES:
             i = int(np.argmax(np.abs(h.forces[k])))
-            peaks[k] = {"value": float(h.forces[k][i]), "t": float(h.t[i])}
+            peaks[k] = {"value": float(h.forces[k][i]), "t": float(h.t[i]), "at_end": i == last}
         angles = {}
         for k, x in (("chi", h.chi), ("psi", h.psi)):
             i = int(np.argmax(np.abs(x)))
-            angles[k] = {"value": float(x[i]), "t": float(h.t[i])}
+            angles[k] = {"value": float(x[i]), "t": float(h.t[i]), "at_end": i == last}
         return peaks, angles
 
     def to_json(self) -> dict:
@@ -1287,13 +1332,15 @@ class SideForcesReport:
             f"transient: constant {self.moment_name} = {r.magnitude:g} N m at {r.speed:g} m/s "
             f"for {self.transient.duration:g} s; peaks: "
             + ", ".join(
-                f"{k} {_fmt(d['value'], '.4g')} N at {d['t']:.3f} s" for k, d in peaks.items()
+                f"{k} {_fmt(d['value'], '.4g')} N at {d['t']:.3f} s" + _end_note(d)
+                for k, d in peaks.items()
             )
         )
         lines.append(
             f"transient: self-stable: {_stable_text(r.stable, r.detK_zero)}; largest angles: "
             + ", ".join(
-                f"{k} {_fmt(d['value'], '.4g')} rad at {d['t']:.3f} s" for k, d in angles.items()
+                f"{k} {_fmt(d['value'], '.4g')} rad at {d['t']:.3f} s" + _end_note(d)
+                for k, d in angles.items()
             )
             + (f"  {BEYOND}" if tr["beyond_small_angles"] else "")
         )
@@ -1314,7 +1361,7 @@ def side_forces_report(
     steer: float = 0.01,
     speed: float = 5.0,
     moment: str = "steer",
-    magnitude: float = 1.0,
+    magnitude: float = 0.1,
     duration: float = 5.0,
 ) -> SideForcesReport:
     """Wheel side forces in steady turns and along a transient: ``design side-forces``.

@@ -71,7 +71,9 @@ def test_misalignment_report(capsys, bench):
     from whipple.design.studies import misalignment_report
 
     rep = misalignment_report(bench, np.linspace(3, 8, 6), offset=0.01, toe=0.01)
-    d = _same(rep, capsys, "misalignment", "--bike", "benchmark", "--toe", "0.01")
+    d = _same(
+        rep, capsys, "misalignment", "--bike", "benchmark", "--toe", "0.01", "--offset", "0.01"
+    )
     assert d["offset"] == 0.01 and len(d["rows"]) == 6
 
 

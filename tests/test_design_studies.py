@@ -631,7 +631,7 @@ def test_sidewind_command_on_the_fixed_lines(capsys, bench):
     z = (a0 - ay * 0.5) / az
     _, out, _ = _run(
         capsys, "sidewind", "--bike", "benchmark", "--front-point", f"0.5,{z}",
-        "--rear-point", "0,1.2", "--json",
+        "--rear-point", "0,1.2", "--front-force", "10", "--rear-force", "40", "--json",
     )  # fmt: skip
     d = strict_json(out)
     assert d["M_psi"] == pytest.approx(0.0, abs=1e-12)
@@ -899,7 +899,11 @@ def test_steady_angles_beyond_the_small_angle_range_are_flagged(capsys, meijaard
     # 51.91 rad - far outside the linear equations. Recomputed here from Meijaard's K in
     # report senses (K_rep = S K_M S, chi = phi, psi = -delta) and the command's moments.
     ref = meijaard2007["canonical"]
-    _, out, _ = _run(capsys, cmd, "--bike", "benchmark", "--speeds", "3,6", "--json")
+    # The issue-27 defaults are 10 times smaller (1 N, 4 N; 1 mm): the old ones given here.
+    old = (
+        ["--front-force", "10", "--rear-force", "40"] if cmd == "sidewind" else ["--offset", "0.01"]
+    )
+    _, out, _ = _run(capsys, cmd, "--bike", "benchmark", "--speeds", "3,6", *old, "--json")
     d = strict_json(out)
     k6 = S @ (9.81 * np.array(ref["K0"]) + 36.0 * np.array(ref["K2"])) @ S
     if cmd == "sidewind":
@@ -916,7 +920,10 @@ def test_steady_angles_beyond_the_small_angle_range_are_flagged(capsys, meijaard
     _, out, _ = _run(capsys, cmd, "--bike", "benchmark", "--speeds", "3,6")
     header, rows = _table(out)
     _assert_aligned(header, rows)
-    assert rows[1].endswith("(beyond the small-angle range of the linear equations)")
+    assert rows[1].endswith(
+        "(beyond the small-angle range of the linear equations)  (near det K = 0 at "
+        "6.0243 m/s: the steady state grows without bound there)"
+    )
     assert (
         rows[0].endswith("(beyond the small-angle range of the linear equations)")
         == (d["rows"][0]["beyond_small_angles"])
@@ -993,7 +1000,7 @@ def test_side_forces_transient_is_flagged_and_warns(capsys):
     # equations: the benchmark (self-stable at 5 m/s) reaches phi = chi = 0.8647 rad at
     # 5 s - beyond the small-angle range; benchmark_gyro_free (roots with Re > 0 at 5 m/s)
     # reaches chi = -7565 rad and a not-self-stable warning line.
-    base = ["side-forces", "--speeds", "5", "--speed", "5", "--duration", "5"]
+    base = ["side-forces", "--speeds", "5", "--speed", "5", "--duration", "5", "--magnitude", "1"]
     for name, stable in (("benchmark", True), ("benchmark_gyro_free", False)):
         phi, delta, ev = _meijaard_history(canonical(load(name)), 5.0, 5.0, -1.0)
         assert bool(np.all(ev.real < 0)) is stable
@@ -1098,3 +1105,72 @@ def test_tricycle_rest_wording_for_the_benchmark(capsys, meijaard2007):
     _, out, _ = _run(capsys, "tricycle", "--bike", "benchmark")
     assert f"+-{math.sqrt(-k0 / mdd):.4g} 1/s" in out and "the steer falls over" in out
     assert "hands-off stable forward: 1.723042 to ∞ m/s" in out
+
+
+# ------------------------------------------------ issue 27 items 4, 5: defaults, labels
+
+
+@pytest.mark.parametrize(
+    ("cmd", "key"),
+    [
+        ("response", None),
+        ("misalignment", "free_chi"),
+        ("sidewind", "chi"),
+        ("side-forces", None),
+    ],
+)
+def test_defaults_stay_in_the_small_angle_range(capsys, cmd, key):
+    """Section V's disturbance studies: the defaults give linear-range angles.
+
+    1 N m of steer moment gave 1.08 rad of lean, a 1 cm offset 0.93 rad, 10 N / 40 N of
+    side force 0.65 rad at 5 m/s (issue 27): now 0.1 N m, 1 mm, 1 N / 4 N. Near det K = 0
+    (the capsize speed, 6.0243 m/s) any steady state grows without bound: that row is
+    flagged instead, with the zero named.
+    """
+    _, out, _ = _run(capsys, cmd, "--bike", "benchmark", "--json")
+    d = strict_json(out)
+    if cmd == "response":
+        assert abs(d["final_chi"]) < 0.15 and d["final_beyond_small_angles"] is False
+    elif cmd == "side-forces":
+        assert d["transient"]["beyond_small_angles"] is False
+    else:
+        for r in d["rows"]:
+            assert r["beyond_small_angles"] is (abs(r["speed"] - 6.0243) < 0.05 * 6.0243)
+        _, text, _ = _run(capsys, cmd, "--bike", "benchmark")
+        row6 = next(x for x in text.splitlines() if x.startswith("  6.000"))
+        assert row6.endswith(
+            "(near det K = 0 at 6.0243 m/s: the steady state grows without bound there)"
+        )
+
+
+def test_side_forces_peak_at_the_end_of_the_window_says_so(capsys):
+    """Appendix B loads under a constant steer moment: still growing at 5 s."""
+    _, out, _ = _run(capsys, "side-forces", "--bike", "benchmark", "--json")
+    peaks = strict_json(out)["transient"]["peaks"]
+    assert peaks["F_Xr"]["at_end"] is True and peaks["lateral_r"]["at_end"] is False
+    _, text, _ = _run(capsys, "side-forces", "--bike", "benchmark")
+    line = next(x for x in text.splitlines() if x.startswith("transient: constant"))
+    assert (
+        "F_Xr 52.87 N at 5.000 s (the end of the window, not a peak: lengthen --duration)" in line
+    )
+    assert "lateral_r -1.397 N at 0.460 s," in line
+
+
+def test_misalignment_moment_is_split_into_its_three_shares(capsys):
+    """Section V, misalignment (c): the rider's steer moment, lean's share named alone.
+
+    ``--toe 0.01``: the whole 0.074248 N m was labelled 'from the lean'; the lean's share
+    K_psichi(0) chi is -0.0086106 N m, the steer angle's K_psipsi(0) psi 0.082859 N m.
+    """
+    _, out, _ = _run(capsys, "misalignment", "--bike", "benchmark", "--toe", "0.01",
+                     "--offset", "0", "--json")  # fmt: skip
+    d = strict_json(out)
+    total = d["straight_M_psi_lean"] + d["straight_M_psi_steer"] + d["straight_M_psi_load"]
+    assert d["straight_M_psi"] == pytest.approx(total, rel=1e-12)
+    assert d["straight_M_psi"] == pytest.approx(0.0742481, abs=1e-7)
+    assert d["straight_M_psi_lean"] == pytest.approx(-0.0086106, abs=1e-7)
+    assert d["straight_M_psi_steer"] == pytest.approx(0.082859, abs=1e-6)
+    _, text, _ = _run(
+        capsys, "misalignment", "--bike", "benchmark", "--toe", "0.01", "--offset", "0"
+    )
+    assert "lean's share K_psichi chi -0.0086106" in text

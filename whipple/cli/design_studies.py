@@ -233,8 +233,9 @@ def _response_options(p, csv_help: str, duration: float = 30.0) -> None:
     p.add_argument(
         "--magnitude",
         type=_finite_float,
-        default=1.0,
-        help="moment in N m (M_psi > 0 turns the handlebar left, M_chi > 0 tips right)",
+        default=0.1,
+        help="moment in N m (M_psi > 0 turns the handlebar left, M_chi > 0 tips right); "
+        "the default keeps the benchmark within small angles (0.11 rad of lean at 5 m/s)",
     )
     p.add_argument("--duration", type=_positive_float, default=duration, help="time integrated (s)")
     p.add_argument("--csv", help=csv_help)
@@ -253,16 +254,16 @@ def add_study_parsers(sub) -> None:
 
     p = sub.add_parser("sidewind", help="side forces and the 'fixed lines' (section V, Fig. 4)")
     _common(p, speeds="3:8:6")
-    p.add_argument("--front-force", type=_finite_float, default=10.0, help="N, + to the right")
+    p.add_argument("--front-force", type=_finite_float, default=1.0, help="N, + to the right")
     p.add_argument("--front-point", type=_point, help="y,z (m) from P_r; default front mass centre")
-    p.add_argument("--rear-force", type=_finite_float, default=40.0, help="N, + to the right")
+    p.add_argument("--rear-force", type=_finite_float, default=4.0, help="N, + to the right")
     p.add_argument("--rear-point", type=_point, help="y,z (m) from P_r; default rear mass centre")
     p.set_defaults(func=_cmd_sidewind)
 
     p = sub.add_parser("misalignment", help="offset or toed front wheel (section V)")
     _common(p, speeds="3:8:6", plot=False)
     p.add_argument(
-        "--offset", type=_finite_float, default=0.01, help="front contact to the right (m)"
+        "--offset", type=_finite_float, default=0.001, help="front contact to the right (m)"
     )
     p.add_argument(
         "--toe", type=_finite_float, default=0.0, help="front wheel toe to the left (rad)"
