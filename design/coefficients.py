@@ -368,12 +368,16 @@ def coefficient_text(report: dict) -> list[str]:
     )
     lines.append(
         "Routh-Hurwitz tests against speed (RH = C - A D/B - E B/D, section III; "
-        "* marks a sign change from the row above; large root -B/A valid where "
-        "AC/B^2, (A/B)/(B/D)^(1/2), (A/B)/(B/E)^(1/3) < 0.1):"
+        "* marks a sign change from the row above):"
     )
     lines.append(
-        f"{'V (m/s)':>9}  A  B  C  D  E  RH  stable {'RH':>12} {'-B/A (1/s)':>11} "
-        f"{'max ratio':>9} valid"
+        "  'fast root -B/A': the approximate fast (castering) root of Appendix C, 1/s; "
+        "'size check': the largest of AC/B^2, (A/B)/(B/D)^(1/2), (A/B)/(B/E)^(1/3), small "
+        "when that root is well separated from the others; 'approx ok': size check < 0.1"
+    )
+    lines.append(
+        f"{'V (m/s)':>9}  A  B  C  D  E  RH  stable {'RH':>12} {'fast root -B/A':>14} "
+        f"{'size check':>10} approx ok"
     )
     prev = None
     for row in report["table"]:
@@ -389,7 +393,7 @@ def coefficient_text(report: dict) -> list[str]:
         ap = "-" if lr["approx"] is None else f"{lr['approx']:.4g}"
         lines.append(
             f"{row['V']:9.4f}  {' '.join(cells)} {'yes' if row['stable'] else 'no ':<6} "
-            f"{rhv:>12} {ap:>11} {mx:>9} {'yes' if lr['valid'] else 'no'}"
+            f"{rhv:>12} {ap:>14} {mx:>10} {'yes' if lr['valid'] else 'no'}"
         )
         prev = row
     ch = report["sign_changes"]

@@ -227,8 +227,11 @@ def plot_geometry(p: Params, ax=None, ellipses: bool = True, title: str | None =
             lw=3.0, zorder=3, label="fork (schematic)")  # fmt: skip
     # Trail and wheelbase on the ground.
     ax.plot([w, w + c], [0.0, 0.0], color="tab:orange", lw=4.0, solid_capstyle="butt",
-            zorder=4, gid="trail", label=f"trail c = {c:.3g} m")  # fmt: skip
-    ax.annotate(f"c = {c * 1000:.0f} mm", (min(w, w + c), 0.0), xytext=(-4, -4),
+            zorder=4, gid="trail",
+            label=f"ground trail c = {c:.3g} m; report's trail c_f = c cos λ = "
+                  f"{c * math.cos(lam):.3g} m")  # fmt: skip
+    ax.annotate(f"ground c = {c * 1000:.0f} mm (c_f = {c * math.cos(lam) * 1000:.0f} mm)",
+                (min(w, w + c), 0.0), xytext=(-4, -4),
                 textcoords="offset points", ha="right", va="top", fontsize=8,
                 color="tab:orange")  # fmt: skip
     ax.annotate("", (0.0, -0.1), (w, -0.1), arrowprops={"arrowstyle": "<->", "lw": 0.8})

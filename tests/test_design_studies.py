@@ -1174,3 +1174,13 @@ def test_misalignment_moment_is_split_into_its_three_shares(capsys):
         capsys, "misalignment", "--bike", "benchmark", "--toe", "0.01", "--offset", "0"
     )
     assert "lean's share K_psichi chi -0.0086106" in text
+
+
+def test_downhill_with_brakes_is_documented_out_of_scope_with_its_derivation():
+    """Appendix B, finite fore and aft forces: only the list of changes is given."""
+    from pathlib import Path
+
+    text = (Path(__file__).parents[1] / "docs" / "design_studies.md").read_text()
+    part = text.split("## Downhill with brakes (Appendix B): out of scope, and why")[1]
+    assert "N_f = m_t g (l_t cos(alpha) + h_t sin(alpha)) / c_w" in part
+    assert "`theta` becomes a state" in part and "quintic" in part

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 from scipy.optimize import brentq
@@ -363,3 +365,62 @@ def test_large_root_minus_b_over_a_when_a_is_small():
     # The benchmark's A is not small: at 5 m/s the largest ratio is 0.27, not valid.
     c = pap.coefficients(pap.from_parameter_set(load("benchmark")))
     assert not pap.large_root(c, 5.0)["valid"][0]
+
+
+# ----------------------------------- issue 27 item 3: Appendix C and section V as a command
+
+
+def test_appendix_c_command_high_speed_roots_approach_the_exact_ones(capsys):
+    """Appendix C, approximate solutions for large velocities: roots ~ V x and -E/D."""
+    from tests.cli_helpers import run, strict_json
+    from whipple.design.appendix_c import appendix_c_report
+    from whipple.design.loading import load as load_any
+
+    code, out, _ = run(capsys, "design", "appendix-c", "--bike", "benchmark", "--json",
+                       "--speeds", "10,50,200")  # fmt: skip
+    assert code == 0
+    d = strict_json(out)
+    lib = appendix_c_report(load_any("benchmark"), [10.0, 50.0, 200.0]).to_json()
+    assert d == json.loads(json.dumps(lib))
+    assert d["high_speed_condition"]["stable_at_high_speed"] is True
+    assert d["characteristic_speeds"]["V_E"] == pytest.approx(6.024262, abs=1e-6)
+    errors = []
+    for row in d["rows"]:
+        approx = [complex(r["re"], r["im"]) for r in row["approx"]]
+        exact = [complex(r["re"], r["im"]) for r in row["exact"]]
+        errors.append(max(min(abs(a - e) for e in exact) / abs(a) for a in approx))
+    assert errors[2] < errors[1] < errors[0] and errors[2] < 0.01  # measured 4.0e-4 at 200
+    code, text, _ = run(capsys, "design", "appendix-c", "--bike", "benchmark")
+    assert "high-speed condition c2 > a0 d3/b1: 65.652 > 20.416: yes" in text
+
+
+def test_appendix_c_e0_sign_condition_with_a_massless_front():
+    """Appendix C: e0 = g^2 nu (m_t h_t sin(lambda) - nu).
+
+    With m_f = 0: e0 > 0 where sin(lambda) > c_f l_t / (c_w h_t) (Fig. 3a's point U).
+    """
+    from whipple.design.appendix_c import appendix_c_report
+
+    q = skate_values()
+    for lam, positive in ((q["lambda"], True), (0.01, False)):
+        bike = pap.Papadopoulos17(pap.validate({**q, "lambda": lam}))
+        e = appendix_c_report(bike, [5.0]).to_json()["e0_sign"]
+        assert e["massless_front"] is True and e["massless_condition"] is positive
+        assert e["e0"] == pytest.approx(e["e0_from_factors"], rel=1e-12)
+        assert (e["e0"] > 0) is positive
+
+
+def test_section_v_designs_k_psichi_zero_and_det_k_constant():
+    """Section V: K_psichi = g nu = 0 makes det K = e2 V^2; e2 = 0 makes det K constant."""
+    from whipple.design.appendix_c import appendix_c_report
+    from whipple.design.loading import load as load_any
+
+    sv = appendix_c_report(load_any("benchmark"), [5.0]).to_json()["section_v"]
+    assert sv["K_psichi"] == pytest.approx(25.5013, abs=1e-4)
+    k0 = sv["k_psichi_zero"]
+    assert k0["parameter"] == "c_f" and k0["value"] == pytest.approx(-0.029891, abs=1e-6)
+    assert abs(k0["e0"]) < 1e-12 * 5607.6 * 1e3 and k0["e2"] < 0
+    dc = sv["det_k_constant"]
+    assert dc["parameter"] == "S_f" and dc["value"] == pytest.approx(0.046388, abs=1e-6)
+    assert abs(dc["e2"]) < 1e-12 * 154.515 * 1e3 and dc["e0"] == pytest.approx(5607.6, abs=0.1)
+    assert dc["ranges"][0][0] == pytest.approx(10.7099, abs=1e-4) and dc["ranges"][0][1] is None

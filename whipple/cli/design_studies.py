@@ -208,6 +208,14 @@ def _cmd_lean_steer(args) -> int:
     return _emit(args, report, outputs)
 
 
+def _cmd_appendix_c(args: argparse.Namespace) -> int:
+    from whipple.design.appendix_c import appendix_c_report
+
+    outputs = _outputs(args)
+    report = appendix_c_report(load_bike(args.bike), parse_speeds(args.speeds))
+    return _emit(args, report, outputs)
+
+
 # ------------------------------------------------------------------------ parsers
 
 
@@ -293,6 +301,14 @@ def add_study_parsers(sub) -> None:
     p.add_argument("--steer", type=_finite_float, default=0.01, help="steady-turn psi (rad)")
     _response_options(p, "transient history as CSV (.csv, or -)", duration=5.0)
     p.set_defaults(func=_cmd_side_forces)
+
+    p = sub.add_parser(
+        "appendix-c",
+        help="high-speed approximate roots, e0 sign, K_psichi = 0 and det K designs "
+        "(Appendix C, section V)",
+    )
+    _common(p, speeds="5,10,20,50", plot=False)
+    p.set_defaults(func=_cmd_appendix_c)
 
     p = sub.add_parser("lean-steer", help="steer law psi = -k0 chi: stable speeds and gains")
     who = p.add_mutually_exclusive_group(required=True)
