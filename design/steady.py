@@ -599,6 +599,12 @@ class MomentResponse:
         eigenvalue).
     detK_zero : bool
         ``det K = 0`` at this speed (:func:`det_k_is_zero`).
+    input_history : str
+        The moment's time history (:func:`moment_history`): ``"step"`` for a constant.
+    lean_feedback : float
+        ``k`` (N m/rad) of the lean-to-steer-torque law ``M_psi += k chi``; 0 for none.
+        The eigenvalues, ``stable``, ``detK_zero`` and the steady prediction are those
+        of the closed loop (``K_psichi`` less ``k``).
     """
 
     speed: float
@@ -614,6 +620,8 @@ class MomentResponse:
     eigenvalues: np.ndarray
     stable: bool
     detK_zero: bool = False
+    input_history: str = "step"
+    lean_feedback: float = 0.0
 
 
 def _crossings(sol, index: int, t: np.ndarray) -> list[float]:
@@ -628,6 +636,125 @@ def _crossings(sol, index: int, t: np.ndarray) -> list[float]:
     return out
 
 
+@dataclass(frozen=True)
+class MomentHistory:
+    """A moment's time history for :func:`constant_moment_response` (issue 27).
+
+    Attributes
+    ----------
+    spec : str
+        As given to :func:`moment_history`.
+    values : Callable
+        ``t`` (s, array) -> the history: a unit shape that ``magnitude`` multiplies, or
+        N m for a table (``absolute``).
+    absolute : bool
+        True for a CSV table (values in N m; ``magnitude`` unused).
+    final_constant : bool
+        Constant from some time on (step, ramp, pulse, table): the steady prediction
+        ``K^-1 f`` of its final value applies; False for a sine.
+    max_step : float
+        Largest integration step (s) that resolves it.
+    """
+
+    spec: str
+    values: Callable[[np.ndarray], np.ndarray]
+    absolute: bool = False
+    final_constant: bool = True
+    max_step: float = np.inf
+
+
+def _history_numbers(spec: str, text: str, count: int) -> list[float]:
+    from whipple.errors import InputError
+
+    try:
+        xs = [float(x) for x in text.split(",")]
+    except ValueError:
+        xs = []
+    if len(xs) != count or not all(np.isfinite(x) and x >= 0 for x in xs):
+        raise InputError(f"--history: {spec!r} needs {count} non-negative number(s) after ':'")
+    return xs
+
+
+def moment_history(spec: str) -> MomentHistory:
+    """Parse a moment history: ``step``, ``ramp:T``, ``pulse:T0,T1``, ``sine:F`` or a CSV.
+
+    * ``step``: the constant moment from ``t = 0`` (the report's case, section V);
+    * ``ramp:T``: rising linearly from 0 to the moment over ``T`` s, then held;
+    * ``pulse:T0,T1``: the moment from ``T0`` to ``T1`` s, zero before and after;
+    * ``sine:F``: the moment times ``sin(2 pi F t)`` (``F`` in Hz);
+    * ``FILE.csv``: rows ``t`` (s), moment (N m), an optional header row, times
+      increasing; linear between rows, 0 before the first, held after the last.
+
+    Raises
+    ------
+    InputError
+        For a malformed spec or table.
+    """
+    from whipple.errors import InputError
+
+    spec = spec.strip()
+    kind, _, rest = spec.partition(":")
+    if spec == "step":
+        return MomentHistory(spec, lambda t: np.ones_like(np.asarray(t, dtype=float)))
+    if kind == "ramp":
+        (tr,) = _history_numbers(spec, rest, 1)
+        if tr == 0:
+            raise InputError(f"--history: {spec!r}: the ramp time must be positive (s)")
+        return MomentHistory(
+            spec, lambda t: np.clip(np.asarray(t, dtype=float) / tr, 0.0, 1.0), max_step=tr / 20
+        )
+    if kind == "pulse":
+        t0, t1 = _history_numbers(spec, rest, 2)
+        if t1 <= t0:
+            raise InputError(f"--history: {spec!r}: the pulse must end after it starts")
+
+        def pulse(t):
+            t = np.asarray(t, dtype=float)
+            return ((t >= t0) & (t < t1)).astype(float)
+
+        return MomentHistory(spec, pulse, max_step=(t1 - t0) / 20)
+    if kind == "sine":
+        (fr,) = _history_numbers(spec, rest, 1)
+        if fr == 0:
+            raise InputError(f"--history: {spec!r}: the frequency must be positive (Hz)")
+        return MomentHistory(
+            spec,
+            lambda t: np.sin(2 * np.pi * fr * np.asarray(t, dtype=float)),
+            final_constant=False,
+            max_step=1 / (20 * fr),
+        )
+    if spec.lower().endswith(".csv"):
+        import csv
+        from pathlib import Path
+
+        try:
+            text = Path(spec).read_text()
+        except OSError as exc:
+            raise InputError(f"--history: cannot read {spec}: {exc.strerror}") from None
+        rows = [r for r in csv.reader(text.splitlines()) if r and any(c.strip() for c in r)]
+        try:
+            float(rows[0][0])
+        except (ValueError, IndexError):
+            rows = rows[1:]
+        try:
+            tab = np.array([[float(r[0]), float(r[1])] for r in rows], dtype=float)
+        except (ValueError, IndexError):
+            raise InputError(f"--history: {spec}: rows must be t (s), moment (N m)") from None
+        ok = len(tab) >= 2 and np.all(np.isfinite(tab)) and np.all(np.diff(tab[:, 0]) > 0)
+        if not ok:
+            raise InputError(f"--history: {spec}: need 2 or more rows, times increasing")
+        ts, ms = tab[:, 0], tab[:, 1]
+
+        def table(t):
+            t = np.asarray(t, dtype=float)
+            return np.where(t < ts[0], 0.0, np.interp(t, ts, ms))
+
+        return MomentHistory(spec, table, absolute=True, max_step=float(np.min(np.diff(ts))) / 4)
+    raise InputError(
+        f"--history: {spec!r}: expected step, ramp:T, pulse:T0,T1, sine:F or a .csv table"
+    )
+
+
 def constant_moment_response(
     p: P17 | ParameterSet,
     speed: float,
@@ -635,8 +762,10 @@ def constant_moment_response(
     magnitude: float = 1.0,
     duration: float = 30.0,
     n: int = 1501,
+    history: MomentHistory | str | None = None,
+    lean_feedback: float = 0.0,
 ) -> MomentResponse:
-    """Integrate from rest under a constant steer or lean moment (section V).
+    """Integrate from rest under a steer or lean moment (section V), constant or not.
 
     Parameters
     ----------
@@ -652,11 +781,22 @@ def constant_moment_response(
         Time integrated (s).
     n : int
         Output times (at least 3).
+    history : MomentHistory or str, optional
+        The moment's time history (:func:`moment_history`; default ``step``, the
+        report's constant moment): the moment is ``magnitude`` times it (a CSV table
+        gives N m itself).
+    lean_feedback : float, optional
+        ``k`` (N m/rad): a steer moment ``k chi`` added to the input, the report's "steer
+        torque as a function of the motion" (section V; ``k < 0`` steers into the lean).
 
     Returns
     -------
     MomentResponse
     """
+    hist_in = moment_history(history) if isinstance(history, str) else history
+    hist_in = hist_in or moment_history("step")
+    if not np.isfinite(lean_feedback):
+        raise ValueError(f"lean_feedback: must be a finite number, got {lean_feedback!r}")
     if moment not in ("steer", "lean"):
         raise ValueError(f"moment: must be 'steer' or 'lean', got {moment!r}")
     if not (np.isfinite(magnitude)):
@@ -667,23 +807,34 @@ def constant_moment_response(
         raise ValueError(f"n: need at least 3 output times, got {n}")
     q = _p17(p)
     m, c, k = (np.asarray(x, dtype=float) for x in appendix_a(q, float(speed)))
-    f = np.array([magnitude, 0.0]) if moment == "lean" else np.array([0.0, magnitude])
+    k = k.copy()
+    k[1, 0] -= lean_feedback  # M_psi = ... + k chi moves to the left-hand side
+    unit = np.array([1.0, 0.0]) if moment == "lean" else np.array([0.0, 1.0])
+    scale = 1.0 if hist_in.absolute else magnitude
+
+    def moment_at(tt):
+        return scale * hist_in.values(tt)
+
     minv = np.linalg.inv(m)
     a = np.block([[np.zeros((2, 2)), np.eye(2)], [-minv @ k, -minv @ c]])
-    b = np.concatenate([np.zeros(2), minv @ f])
+    b = np.concatenate([np.zeros(2), minv @ unit])
     t = np.linspace(0.0, duration, n)
     sol = solve_ivp(
-        lambda _t, x: a @ x + b, (0.0, duration), np.zeros(4), method="DOP853",
-        rtol=1e-11, atol=1e-14, dense_output=True,
+        lambda tt, x: a @ x + b * float(moment_at(tt)), (0.0, duration), np.zeros(4),
+        method="DOP853", rtol=1e-11, atol=1e-14, dense_output=True,
+        max_step=hist_in.max_step,
     )  # fmt: skip
     x = sol.sol(t)
-    acc = (a @ x)[2:] + b[2:, None]
+    mt = moment_at(t)
+    acc = (a @ x)[2:] + b[2:, None] * mt
     forces = contact_forces(q, float(speed), x[0], x[1], x[2], x[3], acc[0], acc[1])
-    hist = ForcedResponse(t, x[0], x[1], x[2], x[3], acc[0], acc[1], np.full_like(t, f[1]), forces)
+    steer_moment = (mt if moment == "steer" else 0.0 * t) + lean_feedback * x[0]
+    hist = ForcedResponse(t, x[0], x[1], x[2], x[3], acc[0], acc[1], steer_moment, forces)
     eig = np.linalg.eigvals(a)
     zero = bool(det_k_is_zero(k))
-    final = np.full(2, np.nan) if zero else np.linalg.solve(k, f)
-    acc0 = minv @ f
+    f = unit * float(moment_at(duration))
+    final = np.full(2, np.nan) if zero or not hist_in.final_constant else np.linalg.solve(k, f)
+    acc0 = minv @ (unit * float(moment_at(0.0)))
     return MomentResponse(
         speed=float(speed),
         moment=moment,
@@ -698,6 +849,8 @@ def constant_moment_response(
         eigenvalues=eig[np.argsort(-eig.real)],
         stable=bool(np.all(eig.real < 0)) and not zero,
         detK_zero=zero,
+        input_history=hist_in.spec,
+        lean_feedback=float(lean_feedback),
     )
 
 

@@ -502,6 +502,8 @@ class ResponseReport:
                 "moment": r.moment,
                 "magnitude": r.magnitude,
                 "duration": self.duration,
+                "history": r.input_history,
+                "lean_feedback": r.lean_feedback,
                 "self_stable": r.stable,
                 "eigenvalues": [complex(x) for x in r.eigenvalues],
                 "initial_chi_ddot": r.initial_chi_ddot,
@@ -537,9 +539,19 @@ class ResponseReport:
                 f"{'final direction':<34} {_direction(r.steady_chi, 'right', 'left'):>15} "
                 f"{_direction(r.steady_psi, 'left', 'right'):>15}",
             ]
+        if r.input_history == "step":
+            given = f"constant {what} = {r.magnitude:g} N m"
+        elif r.input_history.lower().endswith(".csv"):
+            given = f"{what} from the table {r.input_history} (N m)"
+        else:
+            given = f"{what} = {r.magnitude:g} N m x {r.input_history}"
+        if r.lean_feedback:
+            given += f", plus M_psi = {r.lean_feedback:g} N m/rad x chi (lean feedback)"
+        if r.input_history != "step" and not r.detK_zero and not np.isfinite(r.steady_chi):
+            steady = [f"{label} none (the moment does not settle)"]
         return [
             f"bicycle: {self.bike}",
-            f"constant {what} = {r.magnitude:g} N m from rest at {r.speed:g} m/s for "
+            f"{given} from rest at {r.speed:g} m/s for "
             f"{self.duration:g} s (Papadopoulos 1987, section V); self-stable: "
             f"{_stable_text(r.stable, r.detK_zero)}",
             f"{'quantity':<34} {'chi (lean) rad':>15} {'psi (steer) rad':>15}",
@@ -573,8 +585,10 @@ def response_report(
     moment: str = "steer",
     magnitude: float = 0.1,
     duration: float = 30.0,
+    history: str = "step",
+    lean_feedback: float = 0.0,
 ) -> ResponseReport:
-    """Response from rest to a constant moment (section V): ``whipple design response``.
+    """Response from rest to a moment (section V): ``whipple design response``.
 
     Parameters
     ----------
@@ -588,6 +602,12 @@ def response_report(
         The moment (N m; ``M_psi > 0`` turns the handlebar left, ``M_chi > 0`` tips right).
     duration : float
         Time integrated (s).
+    history : str, optional
+        The moment's time history (:func:`whipple.design.steady.moment_history`:
+        ``step``, ``ramp:T``, ``pulse:T0,T1``, ``sine:F`` or a CSV table of t, N m).
+    lean_feedback : float, optional
+        ``k`` (N m/rad): a steer moment ``k chi`` added (the motion-dependent moment of
+        section V); the stability and steady state are the closed loop's.
 
     Returns
     -------
@@ -595,7 +615,9 @@ def response_report(
     """
     from whipple.design.steady import constant_moment_response
 
-    r = constant_moment_response(bike, speed, moment, magnitude, duration)
+    r = constant_moment_response(
+        bike, speed, moment, magnitude, duration, history=history, lean_feedback=lean_feedback
+    )
     return ResponseReport(_name(bike), duration, r)
 
 

@@ -223,3 +223,100 @@ def test_text_numbers_are_never_inf_nan_or_negative_zero():
     assert _poly_text([5607.6, 0.0, -154.515]) == "5607.6 - 154.515 V^2"
     assert _poly_text([0.0, 1.6854, 0.0]) == "1.6854 V" and _poly_text([0.0, 0.0]) == "0"
     assert beyond_small_angles(0.2, -0.51) and not beyond_small_angles(0.5, float("nan"))
+
+
+# ------------------------------ issue 27 item 2: steer-moment histories and lean feedback
+
+
+def _resp(history, **kw):
+    from whipple.design.steady import constant_moment_response
+
+    args = {"speed": 5.0, "moment": "steer", "magnitude": 0.1, "duration": 20.0, "n": 2001}
+    args.update(kw)
+    return constant_moment_response(load("benchmark"), history=history, **args)
+
+
+def test_pulse_is_the_difference_of_two_steps():
+    """Section V, effect of steer torque: linear, so a pulse = step(t) - step(t - T)."""
+    step, pulse = _resp("step"), _resp("pulse:0,2")
+    t = step.history.t
+    late = np.interp(t - 2.0, t, step.history.chi, left=0.0)
+    want = step.history.chi - late
+    assert np.max(np.abs(pulse.history.chi - want)) < 1e-7 * np.max(np.abs(step.history.chi))
+    assert pulse.steady_chi == 0.0 and pulse.history.steer_moment[-1] == 0.0
+
+
+def test_sine_settles_on_the_harmonic_solution():
+    """Section V with M_psi = M sin(w t): after the transient, Re(H(iw) M e^{iwt})."""
+    fr, r = 0.5, _resp("sine:0.5", duration=40.0, n=4001)
+    m, c, k = (
+        np.asarray(x, dtype=float)
+        for x in pap.appendix_a(pap.from_parameter_set(load("benchmark")), 5.0)
+    )
+    w = 2 * np.pi * fr
+    h = np.linalg.solve(-(w**2) * m + 1j * w * c + k, [0.0, 0.1])
+    t = r.history.t
+    tail = t > 30.0
+    want = np.imag(h[0] * np.exp(1j * w * t[tail]))
+    assert np.max(np.abs(r.history.chi[tail] - want)) < 1e-4 * np.max(np.abs(want))
+    assert np.isnan(r.steady_chi)
+
+
+def test_csv_table_equals_the_built_in_ramp(tmp_path):
+    """A table t (s), M_psi (N m) is the moment itself: a 0.1 N m ramp over 1 s."""
+    f = tmp_path / "m.csv"
+    f.write_text("t,M_psi\n0,0\n1,0.1\n")
+    ramp, table = _resp("ramp:1"), _resp(str(f))
+    assert np.max(np.abs(ramp.history.chi - table.history.chi)) < 1e-9
+    assert table.steady_chi == pytest.approx(ramp.steady_chi, rel=1e-12)
+    assert ramp.steady_chi == pytest.approx(_resp("step").steady_chi, rel=1e-12)
+
+
+def test_lean_feedback_gives_the_closed_loop_of_meijaards_equations():
+    """Section V, steer torque as a function of the motion: M_psi = k chi (T_delta = -k phi)."""
+    from whipple.linear.canonical import canonical
+
+    k_fb = 30.0
+    r = _resp("step", lean_feedback=k_fb, speed=3.0)
+    cm = canonical(load("benchmark"))
+    kk = cm.g * cm.K0 + 9.0 * cm.K2
+    kk[1, 0] += k_fb  # T_delta = -k phi on the right: +k phi on the left
+    a = np.block(
+        [
+            [np.zeros((2, 2)), np.eye(2)],
+            [-np.linalg.solve(cm.M, kk), -np.linalg.solve(cm.M, 3.0 * cm.C1)],
+        ]
+    )
+    want = np.sort_complex(np.linalg.eigvals(a))
+    assert np.allclose(np.sort_complex(r.eigenvalues), want, rtol=0, atol=1e-9)
+    assert r.lean_feedback == k_fb
+    assert np.allclose(r.history.steer_moment, 0.1 + k_fb * r.history.chi)
+
+
+@pytest.mark.parametrize(
+    ("spec", "message"),
+    [
+        ("ramp:0", "ramp time must be positive"),
+        ("pulse:2,1", "must end after it starts"),
+        ("sine:x", "needs 1 non-negative"),
+        ("wobble", "expected step, ramp:T"),
+    ],
+)
+def test_bad_histories_are_refused(spec, message):
+    from whipple.design.steady import moment_history
+    from whipple.errors import InputError
+
+    with pytest.raises(InputError, match=message):
+        moment_history(spec)
+
+
+def test_response_command_takes_a_history(capsys):
+    from tests.cli_helpers import run, strict_json
+
+    code, out, _ = run(capsys, "design", "response", "--bike", "benchmark", "--history",
+                       "sine:0.5", "--json")  # fmt: skip
+    d = strict_json(out)
+    assert code == 0 and d["history"] == "sine:0.5" and d["steady_chi"] is None
+    code, out, _ = run(capsys, "design", "response", "--bike", "benchmark", "--history",
+                       "ramp:1")  # fmt: skip
+    assert "M_psi (steer, + turns left) = 0.1 N m x ramp:1 from rest" in out

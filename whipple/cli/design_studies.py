@@ -135,7 +135,13 @@ def _cmd_response(args) -> int:
 
     outputs = _outputs(args)
     report = response_report(
-        load_bike(args.bike), args.speed, args.moment, args.magnitude, args.duration
+        load_bike(args.bike),
+        args.speed,
+        args.moment,
+        args.magnitude,
+        args.duration,
+        history=args.history,
+        lean_feedback=args.lean_feedback,
     )
     return _emit(args, report, outputs)
 
@@ -255,9 +261,21 @@ def add_study_parsers(sub) -> None:
     _common(p, speeds="0:10:21")
     p.set_defaults(func=_cmd_steady)
 
-    p = sub.add_parser("response", help="response from rest to a constant steer/lean moment")
+    p = sub.add_parser("response", help="response from rest to a steer/lean moment history")
     _common(p)
     _response_options(p, "history as CSV (.csv, or - for standard output)")
+    p.add_argument(
+        "--history",
+        default="step",
+        help="the moment over time: step (constant), ramp:T (0 to the moment in T s), "
+        "pulse:T0,T1 (s), sine:F (Hz) or a CSV table of t (s), moment (N m)",
+    )
+    p.add_argument(
+        "--lean-feedback",
+        type=_finite_float,
+        default=0.0,
+        help="k (N m/rad): add the steer moment M_psi = k chi (lean-to-steer-torque law)",
+    )
     p.set_defaults(func=_cmd_response)
 
     p = sub.add_parser("sidewind", help="side forces and the 'fixed lines' (section V, Fig. 4)")
