@@ -208,7 +208,18 @@ def plot_side_force_history(t: np.ndarray, forces: Mapping[str, np.ndarray], ax=
     return ax
 
 
-def plot_lean_steer_gains(speed: np.ndarray, gains: Sequence, gain: float | None = None, ax=None):
+#: Largest ``|k0|`` the lean-steer plot shows by default: a steer more than 10 times the
+#: lean (0.5 rad of steer at 0.05 rad of lean) is outside the small-angle range.
+LEAN_STEER_MAX_GAIN = 10.0
+
+
+def plot_lean_steer_gains(
+    speed: np.ndarray,
+    gains: Sequence,
+    gain: float | None = None,
+    ax=None,
+    max_gain: float = LEAN_STEER_MAX_GAIN,
+):
     """Band of stabilising gains ``k0`` against speed (law ``psi = -k0 chi``).
 
     Parameters
@@ -219,9 +230,17 @@ def plot_lean_steer_gains(speed: np.ndarray, gains: Sequence, gain: float | None
         From :func:`design.disturbances.lean_steer_gains`.
     gain : float, optional
         The chosen gain, drawn as a line.
+    max_gain : float, optional
+        Thresholds with ``|k0|`` above this (rad/rad) do not set the axis: a band such as
+        the benchmark's ``k0 < -34.84`` exists only far outside small angles and would
+        bury the useful thresholds (0.42-2.8); the title says when one is cut off.
     """
     ax = _ax(ax)
-    finite = [x for g in gains for iv in g for x in iv if np.isfinite(x)]
+    every = [x for g in gains for iv in g for x in iv if np.isfinite(x)]
+    finite = [x for x in every if abs(x) <= max_gain]
+    if gain is not None and np.isfinite(gain):
+        finite.append(float(gain))
+    beyond = any(hi < -max_gain or lo > max_gain for g in gains for lo, hi in g)
     span = (min([*finite, 0.0]), max([*finite, 1.0])) if finite else (-1.0, 1.0)
     pad = 0.2 * (span[1] - span[0] + 1.0)
     lo_all, hi_all = span[0] - pad, span[1] + pad
@@ -237,5 +256,8 @@ def plot_lean_steer_gains(speed: np.ndarray, gains: Sequence, gain: float | None
     ax.set_ylim(lo_all, hi_all)
     ax.set_xlabel("speed V (m/s)")
     ax.set_ylabel("stabilising gain k0 (rad/rad)")
-    ax.set_title("Steer law ψ = -k0 χ (section IV): stable gains")
+    title = "Steer law ψ = -k0 χ (section IV): stable gains"
+    if beyond:
+        title += f"\n(bands beyond |k0| = {max_gain:g}, outside small angles, not shown)"
+    ax.set_title(title)
     return ax

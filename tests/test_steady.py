@@ -320,3 +320,18 @@ def test_response_command_takes_a_history(capsys):
     code, out, _ = run(capsys, "design", "response", "--bike", "benchmark", "--history",
                        "ramp:1")  # fmt: skip
     assert "M_psi (steer, + turns left) = 0.1 N m x ramp:1 from rest" in out
+
+
+def test_lean_steer_plot_shows_the_useful_thresholds():
+    """Section IV / Appendix B steer law psi = -k0 chi: the k0 < -34.84 band is cut off."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from whipple.design.studies import lean_steer_report
+    from whipple.pictures.steady_plots import plot_lean_steer_gains
+
+    rep = lean_steer_report(load("benchmark"), np.linspace(0.5, 10, 20), 1.0)
+    ax = plot_lean_steer_gains(rep.speeds, rep.stable_gains, rep.gain)
+    lo, hi = ax.get_ylim()
+    assert -5 < lo < 0 < 2.8 < hi < 10  # the thresholds 0.42-2.8 fill the axis
+    assert "not shown" in ax.get_title()
