@@ -122,6 +122,16 @@ def check_simulable(p: ParameterSet) -> None:
         return
     zeros = [k for k, v in p.values.items() if k[0] in "mI" and k[-2:] != "xz" and v == 0.0]
     zero = zeros[0] if zeros else "mH"
+    if str(getattr(p, "source", "")).endswith("linear only: notional wheel/frame split"):
+        from whipple.errors import InputError
+
+        wheel = "F" if zero in ("mF", "IFxx", "IFyy", "mH") else "R"
+        raise InputError(
+            f"parameter '{zero}': 0 {UNITS.get(zero, '')}: '{p.name}' has a notional "
+            "wheel/frame split (its [wheels] did not fit the 17-parameter assemblies), which "
+            "the linear equations take but a nonlinear model (MuJoCo, the exact model) cannot "
+            f"simulate; give [wheels] r_{wheel}, m_{wheel}, I_{wheel}xx that fit"
+        )
     raise ValueError(
         f"parameter '{zero}': 0 {UNITS.get(zero, '')}: '{p.name}' has a massless or "
         "spinless body, which the linear equations take but a nonlinear model (MuJoCo, "

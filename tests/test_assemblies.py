@@ -664,7 +664,9 @@ def test_notional_split_is_refused_by_the_nonlinear_models_naming_the_wheel(tmp_
         p = load(f)
     assert p.linear_only and p.source.endswith("linear only: notional wheel/frame split")
     assert p["mF"] == 0.0 and p["mR"] > 0.0  # only the front split is notional
-    with pytest.raises(ValueError, match=r"^parameter 'mF': 0 kg: .*nonlinear model"):
+    with pytest.raises(
+        ValueError, match=r"^parameter 'mF': 0 kg: .*notional.*give \[wheels\] r_F, m_F, I_Fxx"
+    ):
         check_simulable(p)
     with pytest.raises(ParameterError, match=r"^parameter 'F_yy': must be non-negative"):
         A.to_parameter_set(load_assemblies(f), strict=True)
