@@ -66,6 +66,8 @@ __all__ = [
     "gyro_free_stable",
     "negative_trail_stable",
     "benchmark_widened",
+    "benchmark_k_psichi_zero",
+    "benchmark_det_k_constant",
     "design_text",
     "design_path",
     "write_designs",
@@ -396,6 +398,39 @@ def benchmark_gyro_free(spin: float = GYRO_FREE_SPIN) -> dict[str, float]:
     return dict(BENCHMARK, IRyy=spin, IFyy=spin)
 
 
+def _benchmark_17():
+    from .papadopoulos import from_benchmark
+
+    return {k: float(v) for k, v in from_benchmark(BENCHMARK).items()}
+
+
+def benchmark_k_psichi_zero() -> dict[str, float]:
+    """Section V: the benchmark with ``K_psichi = g nu = 0`` (so ``det K = e2 V^2``).
+
+    Only the trail changes (:func:`design.appendix_c.k_psichi_zero_trail`: the front
+    assembly's mass centre kept relative to its contact, the wheelbase kept), so in the
+    benchmark's 25 parameters ``c = c_f / cos(lambda)`` and nothing else.
+    """
+    from .appendix_c import k_psichi_zero_trail
+
+    c_f = k_psichi_zero_trail(_benchmark_17())
+    return dict(BENCHMARK, c=c_f / math.cos(BENCHMARK["lambda"]))
+
+
+def benchmark_det_k_constant() -> dict[str, float]:
+    """Section V: the benchmark with ``e2 = 0`` (``det K`` constant: no capsize speed).
+
+    Only the front spin changes (:func:`design.appendix_c.det_k_constant_spin`):
+    ``IFyy = S_f r_F``.
+    """
+    from .appendix_c import det_k_constant_spin
+    from .papadopoulos import nu
+
+    q = _benchmark_17()
+    s_f = det_k_constant_spin(q, float(nu(q)))
+    return dict(BENCHMARK, IFyy=s_f * BENCHMARK["rF"])
+
+
 #: Values found by :func:`design.optimise.search_self_stable` (docs/design.md), as
 #: changes to the benchmark.
 GYRO_FREE_STABLE = {
@@ -579,6 +614,26 @@ DESIGNS: dict[str, SpecialDesign] = {
             "stability is possible for a negative-trail bicycle",
             ("searched by design.optimise.search_self_stable (docs/design.md)",),
             copied=True,
+        ),
+        SpecialDesign(
+            "benchmark_k_psichi_zero",
+            benchmark_k_psichi_zero,
+            f"{_REPORT}, section V (K_psichi = 0)",
+            "with K_psichi = 0 a lean moment gives no steer moment and det K = e2 V^2",
+            (
+                "design.special.benchmark_k_psichi_zero: the benchmark with the trail that makes",
+                "nu = m_f d + m_t l_t c_f / c_w = 0 (front assembly and wheelbase kept).",
+            ),
+        ),
+        SpecialDesign(
+            "benchmark_det_k_constant",
+            benchmark_det_k_constant,
+            f"{_REPORT}, section V (det K constant)",
+            "with e2 = 0 det K does not change with speed: no capsize speed",
+            (
+                "design.special.benchmark_det_k_constant: the benchmark with the front spin",
+                "S_f = S_r nu / (m_t h_t sin(lambda) - nu) that makes e2 = 0 (IFyy = S_f r_F).",
+            ),
         ),
         SpecialDesign(
             "benchmark_widened",

@@ -80,7 +80,7 @@ def test_file_equals_builder(name):
     else:
         p = load(str(path))
         assert p.values == d.build()
-    assert "section IV" in d.source and f'name = "{name}"' in text
+    assert ("section IV" in d.source or "section V" in d.source) and f'name = "{name}"' in text
     assert text.startswith(f"# Built-in design {name}: ")
 
 
@@ -430,7 +430,8 @@ def test_benchmark_without_gyro_never_self_stable():
     # Section IV, first special case: "A bicycle with standard dimensions can never be
     # self-stable if the gyroscopic effects are cancelled (d3 vanishes, D has the sign of
     # d1)". Spin inertias exactly 0: d3 = 0, d1 = -496.46 < 0, no stable speed. The file
-    # (1e-12 kg m^2) has d3 = 2.4e-10 and a stable range only at 1.438e6-3.329e6 m/s.
+    # (1e-12 kg m^2) has d3 = 2.4e-10 and a stable range only at 1.438e6-3.327e6 m/s
+    # (3.3288e6 before issue 27, when e2 cancelled in the matrices).
     c = coefficients(sp.benchmark_gyro_free(spin=0.0))
     assert c.d3 == 0.0 and abs(c.e2) < 1e-12 * c.e0  # e2 = 2.8e-13: rounding
     assert c.d1 == pytest.approx(-496.461, abs=5e-4)
@@ -439,7 +440,7 @@ def test_benchmark_without_gyro_never_self_stable():
     filed = load(str(sp.design_path("benchmark_gyro_free")))
     r = stable_ranges(coefficients(filed))
     assert float(r.low[0]) == pytest.approx(1.4384e6, rel=1e-4)
-    assert float(r.high[0]) == pytest.approx(3.3288e6, rel=1e-4)
+    assert float(r.high[0]) == pytest.approx(3.32720e6, rel=1e-4)
     assert max_re(filed.values, 1e3) > 0 and max_re(filed.values, 2e6) < 0
 
 
@@ -484,7 +485,7 @@ CLI_RANGES = {
     "primitive_1c_negative_trail": (3.0627, None),
     "isolated_wheel": None,
     "tilted_bar_wheel": None,
-    "benchmark_gyro_free": (1.4384e6, 3.3288e6),
+    "benchmark_gyro_free": (1.4384e6, 3.3272e6),
     "gyro_free_stable": (6.2573, None),
     "negative_trail_stable": (4.6020, None),
 }
@@ -521,3 +522,26 @@ def test_stability_command_takes_the_skate(capsys):
     assert code == 0 and out.err == ""
     low, high = json.loads(out.out)["stable_range"]
     assert low == pytest.approx(0.5154, abs=5e-5) and high is None
+
+
+@pytest.mark.parametrize(
+    ("name", "key", "other"),
+    [("benchmark_k_psichi_zero", "e0", "e2"), ("benchmark_det_k_constant", "e2", "e0")],
+)
+def test_section_v_built_in_designs(name, key, other):
+    """Section V: K_psichi = 0 (det K = e2 V^2) and det K constant (e2 = 0) as built-ins."""
+    from whipple.design.steady import det_k_zero_speeds
+
+    p = load(name)
+    bench = pap.coefficients(pap.from_parameter_set(load("benchmark")))
+    c = pap.coefficients(pap.from_parameter_set(p))
+    assert abs(float(getattr(c, key))) < 1e-12 * abs(float(getattr(bench, key)))
+    assert abs(float(getattr(c, other))) > 1.0
+    zeros = det_k_zero_speeds(p)
+    assert zeros["speeds"] == [] and not zeros["everywhere"]  # no capsize speed either way
+    if name == "benchmark_k_psichi_zero":
+        assert p["c"] == pytest.approx(-0.029891 / math.cos(p["lambda"]), abs=1e-6)
+        assert stable_ranges(p).count == 0  # never self-stable
+    else:
+        assert p["IFyy"] == pytest.approx(0.046388 * p["rF"], abs=1e-6)
+        assert float(stable_ranges(p).low[0]) == pytest.approx(10.7099, abs=1e-4)
