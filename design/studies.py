@@ -165,6 +165,24 @@ def beyond_small_angles(*angles: float | None) -> bool:
     )
 
 
+def _end_note(d: Mapping[str, Any]) -> str:
+    """A note for a largest value that is the last sample (no peak within the window)."""
+    return " (the end of the window, not a peak: lengthen --duration)" if d.get("at_end") else ""
+
+
+#: Relative distance (of the speed) from a ``det K = 0`` speed within which a steady
+#: state is flagged: it grows without bound at the zero (Papadopoulos 1987, section V).
+NEAR_DET_K_ZERO = 0.05
+
+
+def _near_det_k_zero(v: float, zeros: Sequence[float]) -> str:
+    """A note for a speed within :data:`NEAR_DET_K_ZERO` of a ``det K = 0`` speed."""
+    for z in zeros:
+        if z > 0 and abs(v - z) <= NEAR_DET_K_ZERO * z:
+            return f"  (near det K = 0 at {z:.4f} m/s: the steady state grows without bound there)"
+    return ""
+
+
 def _where_det_zero(det_zero: np.ndarray, everywhere: bool) -> str:
     """``every speed`` only where det K is identically zero, else ``that``/``these speeds``."""
     if everywhere:
@@ -247,6 +265,10 @@ class SteadyTurningReport:
         ``speeds`` (m/s), ``everywhere``, ``beyond_physical_limit``.
     self_stable : ndarray of bool
         All eigenvalues with negative real part and ``det K != 0``, per speed.
+    never_below_limit : bool
+        True where the bicycle has stable ranges but all of them start above
+        :data:`linear.stability.PHYSICAL_SPEED_LIMIT` (the gyro-free benchmark,
+        Papadopoulos 1987 section IV): never self-stable at a speed a bicycle reaches.
     """
 
     bike: str
@@ -254,6 +276,7 @@ class SteadyTurningReport:
     turning: Mapping[str, np.ndarray]
     det_k_zeros: Mapping[str, Any]
     self_stable: np.ndarray
+    never_below_limit: bool = False
 
     @property
     def det_k_zero(self) -> np.ndarray:
@@ -287,6 +310,7 @@ class SteadyTurningReport:
                 "detK_zero_speeds": zeros["speeds"],
                 "detK_zero_everywhere": zeros["everywhere"],
                 "detK_zero_beyond_physical_limit": zeros["beyond_physical_limit"],
+                "never_self_stable_below_physical_limit": self.never_below_limit,
                 "rows": rows,
             }
         )
@@ -316,6 +340,7 @@ class SteadyTurningReport:
             f"K_chichi = {_fmt(float(st['K_chichi'][0]), '.6g')} N m/rad; straight-running "
             f"M_psi/M_chi = K_psichi/K_chichi = {_fmt(straight, '.6g')}",
             det_line,
+            *self._never_line(),
             f"{'V m/s':>7} {'detK N2m2':>11} {'Mpsi/psi Nm/rad':>15} {'chi/psi':>9} "
             f"{'Mpsi/curv Nm2':>13} {'chi/curv rad m':>14} {'chi/Mchi rad/Nm':>15} "
             f"{'psi/Mchi rad/Nm':>15} {'stable':>10}",
@@ -342,6 +367,16 @@ class SteadyTurningReport:
                 "means a zero root, so not self-stable"
             )
         return lines
+
+    def _never_line(self) -> list[str]:
+        if not self.never_below_limit:
+            return []
+        from whipple.linear.stability import PHYSICAL_SPEED_LIMIT
+
+        return [
+            f"never self-stable below the physical speed limit of {PHYSICAL_SPEED_LIMIT:g} m/s "
+            "(its stable speeds lie beyond it; Papadopoulos 1987, section IV)"
+        ]
 
     def warnings(self) -> list[str]:
         """One-line warnings: capsize speeds above the physical speed limit."""
@@ -378,7 +413,18 @@ def steady_report(bike, speeds: Sequence[float] | np.ndarray) -> SteadyTurningRe
     zeros = det_k_zero_speeds(bike)
     det_zero = np.asarray(st["detK_zero"], dtype=bool)
     stable = _stable_flags(bike, v) & ~det_zero
-    return SteadyTurningReport(_name(bike), v, st, zeros, stable)
+    return SteadyTurningReport(_name(bike), v, st, zeros, stable, _never_below_limit(bike))
+
+
+def _never_below_limit(bike) -> bool:
+    """Stable ranges exist and all start above the physical speed limit (section IV)."""
+    from whipple.design.papadopoulos import coefficients
+    from whipple.design.steady import as_p17
+    from whipple.linear.stability import PHYSICAL_SPEED_LIMIT, stable_ranges
+
+    low = np.asarray(stable_ranges(coefficients(as_p17(bike))).low, dtype=float)
+    low = low[np.isfinite(low)]
+    return bool(low.size) and bool(np.all(low > PHYSICAL_SPEED_LIMIT))
 
 
 # ----------------------------------------------------------------------- response
@@ -456,6 +502,8 @@ class ResponseReport:
                 "moment": r.moment,
                 "magnitude": r.magnitude,
                 "duration": self.duration,
+                "history": r.input_history,
+                "lean_feedback": r.lean_feedback,
                 "self_stable": r.stable,
                 "eigenvalues": [complex(x) for x in r.eigenvalues],
                 "initial_chi_ddot": r.initial_chi_ddot,
@@ -491,9 +539,19 @@ class ResponseReport:
                 f"{'final direction':<34} {_direction(r.steady_chi, 'right', 'left'):>15} "
                 f"{_direction(r.steady_psi, 'left', 'right'):>15}",
             ]
+        if r.input_history == "step":
+            given = f"constant {what} = {r.magnitude:g} N m"
+        elif r.input_history.lower().endswith(".csv"):
+            given = f"{what} from the table {r.input_history} (N m)"
+        else:
+            given = f"{what} = {r.magnitude:g} N m x {r.input_history}"
+        if r.lean_feedback:
+            given += f", plus M_psi = {r.lean_feedback:g} N m/rad x chi (lean feedback)"
+        if r.input_history != "step" and not r.detK_zero and not np.isfinite(r.steady_chi):
+            steady = [f"{label} none (the moment does not settle)"]
         return [
             f"bicycle: {self.bike}",
-            f"constant {what} = {r.magnitude:g} N m from rest at {r.speed:g} m/s for "
+            f"{given} from rest at {r.speed:g} m/s for "
             f"{self.duration:g} s (Papadopoulos 1987, section V); self-stable: "
             f"{_stable_text(r.stable, r.detK_zero)}",
             f"{'quantity':<34} {'chi (lean) rad':>15} {'psi (steer) rad':>15}",
@@ -525,10 +583,12 @@ def response_report(
     bike,
     speed: float = 5.0,
     moment: str = "steer",
-    magnitude: float = 1.0,
+    magnitude: float = 0.1,
     duration: float = 30.0,
+    history: str = "step",
+    lean_feedback: float = 0.0,
 ) -> ResponseReport:
-    """Response from rest to a constant moment (section V): ``whipple design response``.
+    """Response from rest to a moment (section V): ``whipple design response``.
 
     Parameters
     ----------
@@ -542,6 +602,12 @@ def response_report(
         The moment (N m; ``M_psi > 0`` turns the handlebar left, ``M_chi > 0`` tips right).
     duration : float
         Time integrated (s).
+    history : str, optional
+        The moment's time history (:func:`whipple.design.steady.moment_history`:
+        ``step``, ``ramp:T``, ``pulse:T0,T1``, ``sine:F`` or a CSV table of t, N m).
+    lean_feedback : float, optional
+        ``k`` (N m/rad): a steer moment ``k chi`` added (the motion-dependent moment of
+        section V); the stability and steady state are the closed loop's.
 
     Returns
     -------
@@ -549,7 +615,9 @@ def response_report(
     """
     from whipple.design.steady import constant_moment_response
 
-    r = constant_moment_response(bike, speed, moment, magnitude, duration)
+    r = constant_moment_response(
+        bike, speed, moment, magnitude, duration, history=history, lean_feedback=lean_feedback
+    )
     return ResponseReport(_name(bike), duration, r)
 
 
@@ -582,6 +650,9 @@ class SidewindReport:
         Per speed.
     det_k_everywhere : bool
         ``det K = 0`` at every speed.
+    det_k_zero_speeds : tuple of float
+        Speeds (m/s) where ``det K = 0``: rows within :data:`NEAR_DET_K_ZERO` of one are
+        flagged (the steady state grows without bound there).
     """
 
     bike: str
@@ -597,6 +668,7 @@ class SidewindReport:
     result: Mapping[str, np.ndarray]
     self_stable: np.ndarray
     det_k_everywhere: bool
+    det_k_zero_speeds: tuple[float, ...] = ()
 
     @property
     def det_k_zero(self) -> np.ndarray:
@@ -686,6 +758,7 @@ class SidewindReport:
                 f"{r['speed']:7.3f} {_cell(r['chi'], 12)} {_cell(r['psi'], 12)} "
                 f"{_stable_text(r['self_stable'], r['detK_zero']):>10}"
                 + (f"  {BEYOND}" if r["beyond_small_angles"] else "")
+                + _near_det_k_zero(r["speed"], self.det_k_zero_speeds)
             )
         lines += _det_zero_note(det_zero, self.det_k_everywhere)
         return lines
@@ -694,9 +767,9 @@ class SidewindReport:
 def sidewind_report(
     bike,
     speeds: Sequence[float] | np.ndarray,
-    front_force: float = 10.0,
+    front_force: float = 1.0,
     front_point: tuple[float, float] | None = None,
-    rear_force: float = 40.0,
+    rear_force: float = 4.0,
     rear_point: tuple[float, float] | None = None,
 ) -> SidewindReport:
     """Side forces and the 'fixed lines' (section V, Fig. 4): ``whipple design sidewind``.
@@ -746,6 +819,7 @@ def sidewind_report(
         result=w,
         self_stable=_stable_flags(bike, v) & ~det_zero,
         det_k_everywhere=_det_k_everywhere(bike),
+        det_k_zero_speeds=_det_k_zeros(bike),
     )
 
 
@@ -772,6 +846,9 @@ class MisalignmentReport:
         Per speed.
     det_k_everywhere : bool
         ``det K = 0`` at every speed.
+    det_k_zero_speeds : tuple of float
+        Speeds (m/s) where ``det K = 0``: rows within :data:`NEAR_DET_K_ZERO` of one are
+        flagged (the steady state grows without bound there).
     """
 
     bike: str
@@ -781,6 +858,7 @@ class MisalignmentReport:
     result: Mapping[str, np.ndarray]
     self_stable: np.ndarray
     det_k_everywhere: bool
+    det_k_zero_speeds: tuple[float, ...] = ()
 
     def to_json(self) -> dict:
         """The ``--json`` object (see docs/design_studies.md); SI units."""
@@ -796,6 +874,7 @@ class MisalignmentReport:
                 "straight_chi": float(m["straight_chi"][0]),
                 "straight_M_psi": float(m["straight_M_psi"][0]),
                 "straight_M_psi_lean": float(m["straight_M_psi_lean"][0]),
+                "straight_M_psi_steer": float(m["straight_M_psi_steer"][0]),
                 "straight_M_psi_load": float(m["straight_M_psi_load"][0]),
                 "straight_beyond_small_angles": beyond_small_angles(
                     m["straight_psi"][0], m["straight_chi"][0]
@@ -827,9 +906,10 @@ class MisalignmentReport:
             f"the right, front wheel toe {self.toe:g} rad to the left; {CONVENTIONS}",
             f"ridden straight: (a) psi = {_fmt(report['straight_psi'], '.6g')} rad, (b) chi = "
             f"{_fmt(report['straight_chi'], '.6g')} rad, (c) rider's M_psi = "
-            f"{_fmt(report['straight_M_psi'], '.6g')} N m (from the lean "
-            f"{_fmt(report['straight_M_psi_lean'], '.5g')}, from the offset load "
-            f"{_fmt(report['straight_M_psi_load'], '.5g')})"
+            f"{_fmt(report['straight_M_psi'], '.6g')} N m = lean's share K_psichi chi "
+            f"{_fmt(report['straight_M_psi_lean'], '.5g')} + steer angle's share K_psipsi(0) "
+            f"psi {_fmt(report['straight_M_psi_steer'], '.5g')} + offset load's share "
+            f"{_fmt(report['straight_M_psi_load'], '.5g')} N m"
             + (f" {BEYOND}" if report["straight_beyond_small_angles"] else ""),
             "hands off, steady (reached only where self-stable):",
             f"{'V m/s':>7} {'chi rad':>12} {'psi rad':>12} {'curv 1/m':>12} {'stable':>10}",
@@ -840,13 +920,14 @@ class MisalignmentReport:
                 f"{_cell(r['free_curvature'], 12)} "
                 f"{_stable_text(r['self_stable'], r['detK_zero']):>10}"
                 + (f"  {BEYOND}" if r["beyond_small_angles"] else "")
+                + _near_det_k_zero(r["speed"], self.det_k_zero_speeds)
             )
         lines += _det_zero_note(det_zero, self.det_k_everywhere)
         return lines
 
 
 def misalignment_report(
-    bike, speeds: Sequence[float] | np.ndarray, offset: float = 0.01, toe: float = 0.0
+    bike, speeds: Sequence[float] | np.ndarray, offset: float = 0.001, toe: float = 0.0
 ) -> MisalignmentReport:
     """An offset or toed front wheel (section V): ``whipple design misalignment``.
 
@@ -872,8 +953,21 @@ def misalignment_report(
     det_zero = np.asarray(m["detK_zero"], dtype=bool)
     stable = _stable_flags(bike, v) & ~det_zero
     return MisalignmentReport(
-        _name(bike), v, offset, toe, m, stable, det_k_everywhere=_det_k_everywhere(bike)
+        _name(bike),
+        v,
+        offset,
+        toe,
+        m,
+        stable,
+        det_k_everywhere=_det_k_everywhere(bike),
+        det_k_zero_speeds=_det_k_zeros(bike),
     )
+
+
+def _det_k_zeros(bike) -> tuple[float, ...]:
+    from whipple.design.steady import det_k_zero_speeds
+
+    return tuple(float(x) for x in det_k_zero_speeds(bike)["speeds"])
 
 
 # ----------------------------------------------------------------------- tricycle
@@ -1183,13 +1277,14 @@ class SideForcesReport:
     def _peaks(self) -> tuple[dict, dict]:
         h = self.transient.response.history
         peaks = {}
+        last = len(h.t) - 1
         for k in _FORCES:
             i = int(np.argmax(np.abs(h.forces[k])))
-            peaks[k] = {"value": float(h.forces[k][i]), "t": float(h.t[i])}
+            peaks[k] = {"value": float(h.forces[k][i]), "t": float(h.t[i]), "at_end": i == last}
         angles = {}
         for k, x in (("chi", h.chi), ("psi", h.psi)):
             i = int(np.argmax(np.abs(x)))
-            angles[k] = {"value": float(x[i]), "t": float(h.t[i])}
+            angles[k] = {"value": float(x[i]), "t": float(h.t[i]), "at_end": i == last}
         return peaks, angles
 
     def to_json(self) -> dict:
@@ -1259,13 +1354,15 @@ class SideForcesReport:
             f"transient: constant {self.moment_name} = {r.magnitude:g} N m at {r.speed:g} m/s "
             f"for {self.transient.duration:g} s; peaks: "
             + ", ".join(
-                f"{k} {_fmt(d['value'], '.4g')} N at {d['t']:.3f} s" for k, d in peaks.items()
+                f"{k} {_fmt(d['value'], '.4g')} N at {d['t']:.3f} s" + _end_note(d)
+                for k, d in peaks.items()
             )
         )
         lines.append(
             f"transient: self-stable: {_stable_text(r.stable, r.detK_zero)}; largest angles: "
             + ", ".join(
-                f"{k} {_fmt(d['value'], '.4g')} rad at {d['t']:.3f} s" for k, d in angles.items()
+                f"{k} {_fmt(d['value'], '.4g')} rad at {d['t']:.3f} s" + _end_note(d)
+                for k, d in angles.items()
             )
             + (f"  {BEYOND}" if tr["beyond_small_angles"] else "")
         )
@@ -1286,7 +1383,7 @@ def side_forces_report(
     steer: float = 0.01,
     speed: float = 5.0,
     moment: str = "steer",
-    magnitude: float = 1.0,
+    magnitude: float = 0.1,
     duration: float = 5.0,
 ) -> SideForcesReport:
     """Wheel side forces in steady turns and along a transient: ``design side-forces``.

@@ -135,7 +135,13 @@ def _cmd_response(args) -> int:
 
     outputs = _outputs(args)
     report = response_report(
-        load_bike(args.bike), args.speed, args.moment, args.magnitude, args.duration
+        load_bike(args.bike),
+        args.speed,
+        args.moment,
+        args.magnitude,
+        args.duration,
+        history=args.history,
+        lean_feedback=args.lean_feedback,
     )
     return _emit(args, report, outputs)
 
@@ -208,6 +214,14 @@ def _cmd_lean_steer(args) -> int:
     return _emit(args, report, outputs)
 
 
+def _cmd_appendix_c(args: argparse.Namespace) -> int:
+    from whipple.design.appendix_c import appendix_c_report
+
+    outputs = _outputs(args)
+    report = appendix_c_report(load_bike(args.bike), parse_speeds(args.speeds))
+    return _emit(args, report, outputs)
+
+
 # ------------------------------------------------------------------------ parsers
 
 
@@ -233,8 +247,9 @@ def _response_options(p, csv_help: str, duration: float = 30.0) -> None:
     p.add_argument(
         "--magnitude",
         type=_finite_float,
-        default=1.0,
-        help="moment in N m (M_psi > 0 turns the handlebar left, M_chi > 0 tips right)",
+        default=0.1,
+        help="moment in N m (M_psi > 0 turns the handlebar left, M_chi > 0 tips right); "
+        "the default keeps the benchmark within small angles (0.11 rad of lean at 5 m/s)",
     )
     p.add_argument("--duration", type=_positive_float, default=duration, help="time integrated (s)")
     p.add_argument("--csv", help=csv_help)
@@ -246,23 +261,35 @@ def add_study_parsers(sub) -> None:
     _common(p, speeds="0:10:21")
     p.set_defaults(func=_cmd_steady)
 
-    p = sub.add_parser("response", help="response from rest to a constant steer/lean moment")
+    p = sub.add_parser("response", help="response from rest to a steer/lean moment history")
     _common(p)
     _response_options(p, "history as CSV (.csv, or - for standard output)")
+    p.add_argument(
+        "--history",
+        default="step",
+        help="the moment over time: step (constant), ramp:T (0 to the moment in T s), "
+        "pulse:T0,T1 (s), sine:F (Hz) or a CSV table of t (s), moment (N m)",
+    )
+    p.add_argument(
+        "--lean-feedback",
+        type=_finite_float,
+        default=0.0,
+        help="k (N m/rad): add the steer moment M_psi = k chi (lean-to-steer-torque law)",
+    )
     p.set_defaults(func=_cmd_response)
 
     p = sub.add_parser("sidewind", help="side forces and the 'fixed lines' (section V, Fig. 4)")
     _common(p, speeds="3:8:6")
-    p.add_argument("--front-force", type=_finite_float, default=10.0, help="N, + to the right")
+    p.add_argument("--front-force", type=_finite_float, default=1.0, help="N, + to the right")
     p.add_argument("--front-point", type=_point, help="y,z (m) from P_r; default front mass centre")
-    p.add_argument("--rear-force", type=_finite_float, default=40.0, help="N, + to the right")
+    p.add_argument("--rear-force", type=_finite_float, default=4.0, help="N, + to the right")
     p.add_argument("--rear-point", type=_point, help="y,z (m) from P_r; default rear mass centre")
     p.set_defaults(func=_cmd_sidewind)
 
     p = sub.add_parser("misalignment", help="offset or toed front wheel (section V)")
     _common(p, speeds="3:8:6", plot=False)
     p.add_argument(
-        "--offset", type=_finite_float, default=0.01, help="front contact to the right (m)"
+        "--offset", type=_finite_float, default=0.001, help="front contact to the right (m)"
     )
     p.add_argument(
         "--toe", type=_finite_float, default=0.0, help="front wheel toe to the left (rad)"
@@ -292,6 +319,14 @@ def add_study_parsers(sub) -> None:
     p.add_argument("--steer", type=_finite_float, default=0.01, help="steady-turn psi (rad)")
     _response_options(p, "transient history as CSV (.csv, or -)", duration=5.0)
     p.set_defaults(func=_cmd_side_forces)
+
+    p = sub.add_parser(
+        "appendix-c",
+        help="high-speed approximate roots, e0 sign, K_psichi = 0 and det K designs "
+        "(Appendix C, section V)",
+    )
+    _common(p, speeds="5,10,20,50", plot=False)
+    p.set_defaults(func=_cmd_appendix_c)
 
     p = sub.add_parser("lean-steer", help="steer law psi = -k0 chi: stable speeds and gains")
     who = p.add_mutually_exclusive_group(required=True)
