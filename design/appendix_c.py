@@ -50,6 +50,11 @@ def k_psichi_zero_trail(q) -> float | None:
 
     ``nu = m_f d + m_t l_t c_f / c_w`` with ``d = l_f cos(lambda) + h_f sin(lambda) - c_f``
     (eq. 2a) is linear in ``c_f``; ``None`` where it does not depend on it.
+
+    Parameters
+    ----------
+    q : mapping of str to float
+        The whole-bicycle 17 parameters (:mod:`design.papadopoulos`, SI units).
     """
     n0, n1 = _nu_parts(q)
     return None if n1 == 0.0 else -n0 / n1
@@ -61,6 +66,13 @@ def det_k_constant_spin(q, nu: float) -> float | None:
     ``e2 = -g kappa (m_t h_t S_f sin(lambda) - (S_f + S_r) nu)`` (Appendix C) vanishes at
     ``S_f = S_r nu / (m_t h_t sin(lambda) - nu)``; ``None`` where that is not a
     non-negative finite spin.
+
+    Parameters
+    ----------
+    q : mapping of str to float
+        The whole-bicycle 17 parameters (:mod:`design.papadopoulos`, SI units).
+    nu : float
+        The coefficient ``nu`` of eq. 2a (kg m).
     """
     den = q["m_t"] * q["h_t"] * math.sin(q["lambda"]) - nu
     if den == 0.0:

@@ -710,6 +710,11 @@ def moment_history(spec: str) -> MomentHistory:
     * ``FILE.csv``: rows ``t`` (s), moment (N m), an optional header row, times
       increasing; linear between rows, 0 before the first, held after the last.
 
+    Parameters
+    ----------
+    spec : str
+        The history, as above (times in s, frequencies in Hz).
+
     Raises
     ------
     InputError
@@ -821,7 +826,7 @@ def constant_moment_response(
     hist_in = moment_history(history) if isinstance(history, str) else history
     hist_in = hist_in or moment_history("step")
     if not np.isfinite(lean_feedback):
-        raise ValueError(f"lean_feedback: must be a finite number, got {lean_feedback!r}")
+        raise InputError(f"lean_feedback: must be a finite number, got {lean_feedback!r}")
     if moment not in ("steer", "lean"):
         raise InputError(f"moment: must be 'steer' or 'lean', got {moment!r}")
     if not (np.isfinite(magnitude)):
