@@ -57,6 +57,7 @@ __all__ = [
     "SpeedResult",
     "Comparison",
     "run_comparison",
+    "check_comparison",
     "kick_for",
     "within",
     "log_path",
@@ -424,6 +425,89 @@ def _critical(p: ParameterSet, profile: str, out: Path, mjcf: str | None, digest
     return value
 
 
+def check_comparison(
+    p: ParameterSet,
+    speeds: np.ndarray,
+    *,
+    profile: str = VERDICT_PROFILE,
+    tolerance: float = DEFAULT_TOLERANCE,
+    rtol: float = DEFAULT_RTOL,
+    duration: float = 8.0,
+    mjcf: str | None = None,
+    engine: str = "mujoco",
+) -> tuple[str, str]:
+    """Check every input of :func:`run_comparison`; nothing is written.
+
+    ``whipple compare`` calls it before it creates or touches ``--out``, so a refused run
+    leaves the folder (and the previous report) as it was.
+
+    Parameters
+    ----------
+    p : ParameterSet
+        The bicycle.
+    speeds : ndarray
+        Speeds (m/s): positive, finite, each with an oscillatory linear weave, distinct in
+        10 digits.
+    profile : str
+        Simulation profile of :mod:`models.profiles`.
+    tolerance : float
+        Absolute tolerance (1/s), positive.
+    rtol : float
+        Relative tolerance (times ``|lambda|``), non-negative.
+    duration : float
+        Simulated time per speed (s), positive.
+    mjcf : str, optional
+        MJCF text instead of the generated model (MuJoCo engine only).
+    engine : str
+        ``"mujoco"`` or ``"exact"``.
+
+    Returns
+    -------
+    profile : str
+        The profile the logs carry (``"exact"`` for the exact engine).
+    digest : str
+        The model digest the logs carry.
+
+    Raises
+    ------
+    InputError
+        One line naming the input.
+    """
+    speeds = np.asarray(speeds, dtype=float)
+    if np.any(~np.isfinite(speeds)) or np.any(speeds <= 0):
+        raise InputError("speeds: the comparison needs positive finite speeds")
+    if not (np.isfinite(tolerance) and tolerance > 0):
+        raise InputError(f"tolerance: must be a positive number, got {tolerance!r}")
+    if not (np.isfinite(rtol) and rtol >= 0):
+        raise InputError(f"rtol: must be a non-negative number, got {rtol!r}")
+    if not (np.isfinite(duration) and duration > 0):
+        raise InputError(f"duration: must be a positive number, got {duration!r}")
+    lin = eigenvalues(p, speeds)
+    real_weave = speeds[np.abs(lin[:, 0].imag) == 0.0]
+    if real_weave.size:
+        raise InputError(
+            f"speeds: at {real_weave[0]:g} m/s the linear weave is not oscillatory (two real "
+            "roots, below the bifurcation speed); the comparison fits the oscillatory weave, "
+            "so choose speeds where it is complex"
+        )
+    names = [log_path(Path(), float(v)).name for v in speeds]
+    if len(set(names)) < len(names):
+        dup = next(float(v) for v, n in zip(speeds, names, strict=True) if names.count(n) > 1)
+        raise InputError(f"speeds: {dup:.10g} m/s is given twice (speeds must differ in 10 digits)")
+    from whipple.models.mjcf import build_mjcf
+    from whipple.sim.rollout import mjcf_digest
+
+    if engine not in ("mujoco", "exact"):
+        raise InputError(f"engine: must be mujoco or exact, got {engine!r}")
+    if engine == "exact":
+        if mjcf is not None:
+            raise InputError("mjcf: only for the MuJoCo engine")
+        profile, digest = "exact", "exact"
+    else:
+        digest = mjcf_digest(mjcf if mjcf is not None else build_mjcf(p, profile, warn=False))
+    return profile, digest
+
+
 def run_comparison(
     p: ParameterSet,
     speeds: np.ndarray,
@@ -479,37 +563,10 @@ def run_comparison(
     settings = settings or FitSettings()
     t_start = time.perf_counter()
     speeds = np.asarray(speeds, dtype=float)
-    if np.any(~np.isfinite(speeds)) or np.any(speeds <= 0):
-        raise InputError("speeds: the comparison needs positive finite speeds")
-    if not (np.isfinite(tolerance) and tolerance > 0):
-        raise InputError(f"tolerance: must be a positive number, got {tolerance!r}")
-    if not (np.isfinite(rtol) and rtol >= 0):
-        raise InputError(f"rtol: must be a non-negative number, got {rtol!r}")
-    if not (np.isfinite(duration) and duration > 0):
-        raise InputError(f"duration: must be a positive number, got {duration!r}")
-    lin = eigenvalues(p, speeds)
-    real_weave = speeds[np.abs(lin[:, 0].imag) == 0.0]
-    if real_weave.size:
-        raise InputError(
-            f"speeds: at {real_weave[0]:g} m/s the linear weave is not oscillatory (two real "
-            "roots, below the bifurcation speed); the comparison fits the oscillatory weave, "
-            "so choose speeds where it is complex"
-        )
-    names = [log_path(Path(), float(v)).name for v in speeds]
-    if len(set(names)) < len(names):
-        dup = next(float(v) for v, n in zip(speeds, names, strict=True) if names.count(n) > 1)
-        raise InputError(f"speeds: {dup:.10g} m/s is given twice (speeds must differ in 10 digits)")
-    from whipple.models.mjcf import build_mjcf
-    from whipple.sim.rollout import mjcf_digest
-
-    if engine not in ("mujoco", "exact"):
-        raise InputError(f"engine: must be mujoco or exact, got {engine!r}")
-    if engine == "exact":
-        if mjcf is not None:
-            raise InputError("mjcf: only for the MuJoCo engine")
-        profile, digest = "exact", "exact"
-    else:
-        digest = mjcf_digest(mjcf if mjcf is not None else build_mjcf(p, profile, warn=False))
+    profile, digest = check_comparison(
+        p, speeds, profile=profile, tolerance=tolerance, rtol=rtol, duration=duration,
+        mjcf=mjcf, engine=engine,
+    )  # fmt: skip
     out = Path(out)
     (out / "rollouts").mkdir(parents=True, exist_ok=True)
     clear_report(out)

@@ -76,6 +76,8 @@ __all__ = [
     "recover",
     "verify_log",
     "describe_log",
+    "inspect_log",
+    "LOG_STATES",
     "LogIntegrityError",
     "FINISHED_STATUSES",
 ]
@@ -746,6 +748,10 @@ def recover(src: str | Path, dst: str | Path) -> McapLog:
     return log
 
 
+#: What :func:`inspect_log` calls a log: ``complete``, or why it is not.
+LOG_STATES: tuple[str, ...] = ("complete", "interrupted", "incomplete", "corrupt")
+
+
 def describe_log(path: str | Path) -> list[str]:
     """Lines saying what a log holds and whether it is complete, for ``info``.
 
@@ -754,18 +760,55 @@ def describe_log(path: str | Path) -> list[str]:
     path : str or Path
         The log.
     """
+    return inspect_log(path)[1]
+
+
+def _plain(value: object) -> str:
+    """A result value as ``log info`` prints it: no Python ``repr``."""
+    if value is None:
+        return "none"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    if isinstance(value, (list, tuple)):
+        return "; ".join(_plain(v) for v in value) if value else "none"
+    if isinstance(value, dict):
+        inner = ", ".join(f"{k.replace('_', ' ')} {_plain(v)}" for k, v in value.items())
+        return f"({inner})" if value else "none"
+    return str(value)
+
+
+def inspect_log(path: str | Path) -> tuple[str, list[str]]:
+    """The state of a log (one of :data:`LOG_STATES`) and the lines of :func:`describe_log`.
+
+    Parameters
+    ----------
+    path : str or Path
+        The log.
+
+    Returns
+    -------
+    state : str
+        ``complete``; ``interrupted`` (verified, closed with the status of a run that
+        stopped early); ``incomplete`` (no footer: the writer was killed); ``corrupt``
+        (anything that does not verify).
+    lines : list of str
+        What ``whipple log info`` prints.
+    """
     log = read_log(path)
     run = log.metadata.get("run", {})
     result = log.metadata.get("result")
     t_end = f"{log.t[-1]:g}" if log.t.size else "-"
     if log.complete:
-        state = f"complete ({log.status})"
+        word, state = "complete", f"complete ({log.status})"
     elif result is not None and log.verified:
+        word = "interrupted"
         state = f"INTERRUPTED: the run stopped early (status {result.get('status')!r})"
     elif log.problem and log.problem.startswith("no footer"):
-        state = "INCOMPLETE: the file ends early (writer killed?)"
+        word, state = "incomplete", "INCOMPLETE: the file ends early (writer killed?)"
     else:
-        state = f"CORRUPT or unreadable: {log.problem}"
+        word, state = "corrupt", f"CORRUPT or unreadable: {log.problem}"
     lines = [f"{path}: {state}"]
     if isinstance(run, dict) and run:
         prof = run.get("profile", {})
@@ -781,10 +824,17 @@ def describe_log(path: str | Path) -> list[str]:
         )
     if isinstance(run, dict) and "start_time" in run:
         lines.append(f"  started {run['start_time']} (log times = start + simulated time)")
-    lines.append(f"  {log.t.size} records, t = 0 to {t_end} s; result {result}")
+    lines.append(f"  {log.t.size} records, t = 0 to {t_end} s")
+    if isinstance(result, dict):
+        lines.append(
+            "  result: "
+            + "; ".join(f"{k.replace('_', ' ')} {_plain(v)}" for k, v in result.items())
+        )
+    else:
+        lines.append(f"  result: {_plain(result)}")
     if log.topics:
         lines.append(
             "  topics: "
             + ", ".join(f"{k} ({n} message{'' if n == 1 else 's'})" for k, n in log.topics.items())
         )
-    return lines
+    return word, lines

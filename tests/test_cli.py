@@ -564,12 +564,12 @@ def test_log_info_and_recover(capsys, tmp_path):
     cut = tmp_path / "cut.mcap"
     cut.write_bytes(log.read_bytes()[: 3 * log.stat().st_size // 4])  # a killed writer's file
     code, out, _ = run(capsys, "log", "info", str(cut))
-    assert code == 0 and "INCOMPLETE" in out
+    assert code == 5 and "INCOMPLETE" in out  # 5: the file ends early
     fixed = tmp_path / "fixed.mcap"
     code, out, _ = run(capsys, "log", "recover", str(cut), str(fixed))
     assert code == 0 and out.startswith("recovered ") and not out.startswith("recovered 0 ")
     code, out, _ = run(capsys, "log", "info", str(fixed))
-    assert code == 0 and "INCOMPLETE" not in out
+    assert code == 4 and "INCOMPLETE" not in out and "INTERRUPTED" in out  # whole, cut short
     code, _, err = run(capsys, "log", "recover", str(cut), str(tmp_path / "no" / "x.mcap"))
     assert code == 2 and err.startswith("whipple: OUT: directory")
     code, _, err = run(capsys, "log", "info", str(tmp_path / "none.mcap"))

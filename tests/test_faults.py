@@ -300,7 +300,7 @@ def test_full_disk_log_error_names_the_file(tiny_disk) -> None:
     with pytest.raises(OSError) as info:
         _simulate(["--speed", "5", "--duration", "20", "--out", str(path)])
     assert info.value.errno == 28 and "run.mcap" in str(info.value)
-    assert not path.with_name("run.mcap.partial").exists() or not read_log(path).complete
+    assert not path.exists()  # no INCOMPLETE log under the final name (issue 22 item 13)
 
 
 def test_full_disk_report_leaves_no_old_verdict(bench, tmp_path, tiny_disk) -> None:
@@ -787,3 +787,216 @@ def test_massless_bicycle_is_refused_by_the_nonlinear_models_in_one_line():
     for make in (build, Whipple):
         with pytest.raises(ValueError, match=r"^parameter 'm\w+': 0 kg: 'skate' has a massless"):
             make(p)
+
+
+# ---------------------------------------------------------------------------------------
+# Issue 22 item 11, issue 26 item 9: a refused run touches nothing; no lock file is left
+
+
+def _snapshot(folder: Path) -> dict[str, tuple[bytes, int]]:
+    """Every file below ``folder`` (hidden ones too): its bytes and modification time."""
+    return {
+        str(f.relative_to(folder)): (f.read_bytes(), f.stat().st_mtime_ns)
+        for f in sorted(folder.rglob("*"))
+        if f.is_file()
+    }
+
+
+_REFUSED_COMPARE = [
+    ["--speeds", "0.1"],
+    ["--speeds", "0.5"],
+    ["--speeds", "5", "--tolerance", "-1"],
+    ["--speeds", "5", "--rtol", "-1"],
+    ["--speeds", "5", "--duration", "-1"],
+    ["--speeds", "5", "--bike", "nosuch"],
+    ["--speeds", "5", "--reference", "exact", "--kicks", "-1"],
+    ["--speeds", "5", "--reference", "exact", "--trajectory-tolerance", "0"],
+    ["--log", "no-such-log.csv"],
+]
+
+
+@pytest.mark.parametrize("argv", _REFUSED_COMPARE, ids=lambda a: " ".join(a))
+def test_refused_compare_creates_and_touches_nothing(tmp_path, capsys, argv) -> None:
+    from whipple.cli import main
+
+    base = ["compare", "--bike", "benchmark", "--profile", "fast", "--quiet"]
+    new = tmp_path / "c1"
+    assert main([*base, *argv, "--out", str(new)]) == 2
+    assert not new.exists()  # no folder, so no lock file in it
+    old = tmp_path / "old"
+    (old / "rollouts").mkdir(parents=True)
+    (old / "report.md").write_text("**PASS**: an earlier verdict\n")
+    (old / "report.json").write_text('{"passed": true}')
+    (old / "rollouts" / "v5.mcap").write_bytes(b"a log")
+    before = _snapshot(old)
+    assert main([*base, *argv, "--out", str(old)]) == 2
+    assert _snapshot(old) == before
+    assert sorted(p.name for p in old.iterdir()) == ["report.json", "report.md", "rollouts"]
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 2 and all(e.startswith("whipple: ") for e in err), err
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["--engine", "exact", "--record-rate", "1e9"],
+        ["--engine", "exact", "--duration", "1e9"],
+        ["--torque-pulse", "1", "0.5", "0.00001"],
+        ["--duration", "1e9"],
+        ["--bike", "nosuch"],
+    ],
+    ids=lambda a: " ".join(a),
+)
+def test_refused_simulate_keeps_the_old_log(tmp_path, small_log, argv) -> None:
+    from whipple.cli import main
+
+    path = tmp_path / "x.mcap"
+    path.write_bytes(small_log)
+    before = _snapshot(tmp_path)
+    assert main(["simulate", "--speed", "5", "--duration", "0.2", *argv, "--out", str(path)]) == 2
+    assert _snapshot(tmp_path) == before  # the old log, nothing beside it
+
+
+def test_runs_leave_no_lock_file(tmp_path, capsys) -> None:
+    from whipple.cli import main
+    from whipple.sim.outlock import lock_path
+
+    path = tmp_path / "x.mcap"
+    assert main(["simulate", "--speed", "5", "--duration", "0.2", "--out", str(path)]) == 0
+    assert main(["simulate", "--speed", "5", "--duration", "0.2", "--engine", "exact",
+                 "--out", str(tmp_path / "e.mcap")]) == 0  # fmt: skip
+    out = tmp_path / "c"
+    argv = ["compare", "--bike", "benchmark", "--profile", "fast", "--speeds", "5",
+            "--duration", "1", "--quiet", "--jobs", "1"]  # fmt: skip
+    assert main([*argv, "--out", str(out)]) in (0, 1)
+    names = sorted(p.name for p in tmp_path.iterdir())
+    assert names == ["c", "e.mcap", "x.mcap"], names
+    assert not lock_path(out).exists() and not list(out.glob(".*lock"))
+    # a stale lock file of a killed run (another pid in it) is taken over and removed
+    lock_path(out).write_text("999999\n")
+    assert main([*argv, "--out", str(out)]) in (0, 1)
+    assert not lock_path(out).exists()
+
+
+def test_lock_file_exists_only_while_held(tmp_path) -> None:
+    path = tmp_path / "x.mcap"
+    with lock_output(path) as lock:
+        assert lock.read_text() == f"{os.getpid()}\n"
+        with pytest.raises(OutputLocked, match=f"pid {os.getpid()}"):
+            with lock_output(path):
+                pass
+        assert lock.exists()  # a refused second writer leaves the holder's lock
+    assert not lock.exists()
+    with lock_output(tmp_path) as lock:
+        assert lock == tmp_path / ".whipple.lock" and lock.exists()
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_lock_file_removed_between_open_and_flock_is_opened_again(tmp_path, monkeypatch) -> None:
+    """The holder removes its lock file as another run opens it: no two holders."""
+    from whipple.sim import outlock
+
+    path = tmp_path / "x.mcap"
+    lock = outlock.lock_path(path)
+    lock.write_text("1\n")
+    real_flock = outlock.fcntl.flock
+    calls = []
+
+    def flock(fd, op):
+        if not calls:  # the first file this run opened is removed under it
+            os.unlink(lock)
+        calls.append(fd)
+        return real_flock(fd, op)
+
+    monkeypatch.setattr(outlock.fcntl, "flock", flock)
+    with lock_output(path) as held:
+        assert len(calls) == 2  # it noticed and took the new file
+        assert held.exists() and held.read_text() == f"{os.getpid()}\n"
+    assert not lock.exists()
+
+
+# ---------------------------------------------------------------------------------------
+# Issue 22 item 13, issue 26 item 11: no stale log after a full disk; log info exit codes
+
+
+def test_full_disk_leaves_no_log_under_the_final_name(tiny_disk, small_log) -> None:
+    path = tiny_disk / "run.mcap"
+    path.write_bytes(small_log)  # an earlier run's complete log
+    with pytest.raises(OSError) as info:
+        _simulate(["--speed", "5", "--duration", "20", "--out", str(path)])
+    assert info.value.errno == 28 and "run.mcap.partial" in str(info.value)
+    assert not path.exists()  # neither the old verdict nor an INCOMPLETE file
+    assert path.with_name("run.mcap.partial").exists()  # where the message says
+    assert not path.with_name(".run.mcap.lock").exists()
+
+
+def test_failing_writer_leaves_no_log_under_the_final_name(tmp_path, small_log, monkeypatch):
+    """The same without a tmpfs: the writer's block write fails as on a full disk."""
+    from whipple.sim import mcaplog
+
+    path = tmp_path / "run.mcap"
+    path.write_bytes(small_log)
+    partial = path.with_name("run.mcap.partial")
+    calls = []
+
+    def full(self, traces):
+        calls.append(1)
+        if len(calls) > 1:
+            raise OSError(28, "No space left on device", str(partial))
+
+    monkeypatch.setattr(mcaplog.LogWriter, "write_block", full)
+    with pytest.raises(OSError, match=r"run\.mcap\.partial"):
+        _simulate(["--speed", "5", "--duration", "2", "--out", str(path)])
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run.mcap.partial"]
+
+
+def test_interrupted_run_keeps_its_closed_log_under_its_name(tmp_path, monkeypatch) -> None:
+    from whipple.sim import mcaplog
+
+    path = tmp_path / "run.mcap"
+    real = mcaplog.LogWriter.write_block
+    calls = []
+
+    def stop(self, traces):
+        real(self, traces)
+        calls.append(1)
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+
+    monkeypatch.setattr(mcaplog.LogWriter, "write_block", stop)
+    with pytest.raises(KeyboardInterrupt):
+        _simulate(["--speed", "5", "--duration", "2", "--out", str(path)])
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run.mcap"]
+    assert read_log(path).metadata["result"]["status"] == "interrupted"
+
+
+def test_log_info_exit_status_names_the_state(tmp_path, small_log, capsys) -> None:
+    from whipple.cli import main
+    from whipple.cli.log import INFO_EXIT
+
+    assert INFO_EXIT == {"complete": 0, "interrupted": 4, "incomplete": 5, "corrupt": 6}
+    good = tmp_path / "good.mcap"
+    good.write_bytes(small_log)
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(small_log[: len(small_log) // 2])
+    bad = tmp_path / "bad.mcap"
+    data = bytearray(small_log)
+    data[len(data) // 2] ^= 4
+    bad.write_bytes(bytes(data))
+    stopped = tmp_path / "stopped.mcap"
+    r = record(stopped, load("benchmark"), 5.0, 0.02, Perturbation.kick(0.3), profile="fast",
+               record_rate=500.0, block_duration=0.005)  # fmt: skip
+    assert r.status == "completed"
+    from whipple.sim import mcaplog
+
+    w = mcaplog.LogWriter(tmp_path / "int.mcap", read_log(stopped).metadata["run"])
+    w.close({"status": "interrupted", "error": "KeyboardInterrupt: "})
+    for path, code, word in [(good, 0, "complete"), (tmp_path / "int.mcap", 4, "INTERRUPTED"),
+                             (cut, 5, "INCOMPLETE"), (bad, 6, "CORRUPT")]:  # fmt: skip
+        assert main(["log", "info", str(path)]) == code, path
+        out = capsys.readouterr().out
+        assert word in out.splitlines()[0]
+        assert "{'" not in out and ": None" not in out and "None" not in out, out
+    assert main(["log", "info", str(good)]) == 0
+    out = capsys.readouterr().out
+    assert "steer impulse applied none" in out and "status completed" in out

@@ -235,6 +235,17 @@ def test_no_gl_cli_exits_2_with_one_line(tmp_path):
     assert R.INSTALL_HINT in err[0]
 
 
+def test_refused_render_creates_no_folder(tmp_path):
+    """Issue 26 item 9: no OpenGL is refused (exit 2) before ``--out`` is created."""
+    code = (
+        "import sys\nfrom whipple.cli.render import main\n"
+        f"sys.exit(main(['--bike', 'benchmark', '--speeds', '1', '--out', "
+        f"{str(tmp_path / 'new')!r}]))\n"
+    )
+    assert _run(code, "invalid").returncode == 2
+    assert not (tmp_path / "new").exists()
+
+
 @pytest.mark.skipif(ctypes.util.find_library("OSMesa") is not None, reason="OSMesa installed")
 def test_missing_osmesa_is_a_clear_error():
     code = (

@@ -106,6 +106,24 @@ def run_compare(args: argparse.Namespace) -> int:
     if args.convergence is not None and not args.convergence > 0:
         raise InputError(f"convergence: speed must be positive, got {args.convergence!r}")
     settings = FitSettings(amplitude_limit=args.amplitude_limit)
+    # Every input is checked before --out is created or touched: a refused run leaves no
+    # folder, no lock file and the previous report as it was.
+    logs = None
+    if args.log is not None:
+        from whipple.cli.compare_nonlinear import check_logs
+
+        logs = check_logs(args)
+    else:
+        from whipple.compare.pipeline import check_comparison
+
+        check_comparison(
+            p, speeds, profile=args.profile, tolerance=args.tolerance, rtol=args.rtol,
+            duration=args.duration, mjcf=mjcf, engine=args.engine,
+        )  # fmt: skip
+        if args.reference == "exact":
+            from whipple.cli.compare_nonlinear import check_reference
+
+            check_reference(args)
     try:
         out.mkdir(exist_ok=True)
     except OSError as exc:
@@ -118,7 +136,7 @@ def run_compare(args: argparse.Namespace) -> int:
         from whipple.cli.compare_nonlinear import run_logs
 
         with lock_output(out), terminate_as_interrupt():
-            return run_logs(args, p, out)
+            return run_logs(args, p, out, logs)
     nonlinear = None
     with lock_output(out), terminate_as_interrupt():
         comp = run_comparison(

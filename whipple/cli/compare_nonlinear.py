@@ -17,7 +17,14 @@ from pathlib import Path
 
 from whipple.errors import InputError
 
-__all__ = ["add_nonlinear_arguments", "parse_kicks", "run_logs", "run_reference"]
+__all__ = [
+    "add_nonlinear_arguments",
+    "check_logs",
+    "check_reference",
+    "parse_kicks",
+    "run_logs",
+    "run_reference",
+]
 
 
 def add_nonlinear_arguments(p: argparse.ArgumentParser) -> None:
@@ -87,24 +94,82 @@ def _tolerance(args) -> float:
     return tt
 
 
-def run_logs(args: argparse.Namespace, p, out: Path) -> int:
+def check_logs(args: argparse.Namespace) -> list:
+    """Read and check every ``--log`` file (and ``--speed``, ``--trajectory-tolerance``).
+
+    Called before ``--out`` is created or touched.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed ``compare`` options.
+
+    Returns
+    -------
+    list of ForeignLog
+        The logs, in the order given.
+
+    Raises
+    ------
+    InputError
+        A bad option or log (:class:`~whipple.compare.foreign.LogError`, naming the
+        column).
+    """
+    from whipple.compare.foreign import read_foreign
+
+    _tolerance(args)
+    if args.speed is not None and not (math.isfinite(args.speed) and args.speed > 0):
+        raise InputError(f"speed: must be positive (m/s), got {args.speed!r}")
+    return [read_foreign(path, args.speed) for path in args.log]
+
+
+def check_reference(args: argparse.Namespace) -> None:
+    """Check the options of ``--reference exact`` (``--kicks``, ``--trajectory-tolerance``).
+
+    Called before ``--out`` is created or touched.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed ``compare`` options.
+
+    Raises
+    ------
+    InputError
+        Naming the option.
+    """
+    _tolerance(args)
+    parse_kicks(args.kicks)
+
+
+def run_logs(args: argparse.Namespace, p, out: Path, logs: list | None = None) -> int:
     """Compare every ``--log`` file; write ``report.md``/``report.json``; exit status.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed ``compare`` options.
+    p : ParameterSet
+        The bicycle.
+    out : Path
+        The output folder (exists).
+    logs : list of ForeignLog, optional
+        What :func:`check_logs` returned (read here when not given).
 
     Raises
     ------
     ValueError
         A bad log (:class:`~whipple.compare.foreign.LogError`, naming the column).
     """
-    from whipple.compare.foreign import compare_log, read_foreign
+    from whipple.compare.foreign import compare_log
     from whipple.compare.modal import FitSettings
     from whipple.compare.nonlinear_report import add_to_report
     from whipple.compare.pipeline import clear_report
 
+    if logs is None:
+        logs = check_logs(args)  # all checked first
     ttol = _tolerance(args)
-    if args.speed is not None and not (math.isfinite(args.speed) and args.speed > 0):
-        raise InputError(f"speed: must be positive (m/s), got {args.speed!r}")
     settings = FitSettings(amplitude_limit=args.amplitude_limit)
-    logs = [read_foreign(path, args.speed) for path in args.log]  # all checked first
     results = [
         compare_log(
             p,

@@ -163,20 +163,21 @@ def render_outputs(
     if f".{fmt}" not in FIGURE_SUFFIXES:
         raise InputError(f"--format: must be png, svg or pdf, got {fmt!r}")
     outdir = check_out(out, kind="dir")
-    try:
-        outdir.mkdir(exist_ok=True)
-    except OSError as exc:
-        raise InputError(f"--out: cannot create {str(out)!r} ({exc.strerror or exc})") from None
-    if movie:
+    if movie:  # checked before the folder is created (a refused run touches nothing)
         enc = R.movie_encoders()
         if movie_format not in enc:
             raise InputError(
                 f"movie: no {movie_format} encoder here (available: {', '.join(enc) or 'none'})"
             )
+    R.check_gl()  # no offscreen OpenGL: refused before the folder is created
+    model = R.build_render_model(p)
+    try:
+        outdir.mkdir(exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"--out: cannot create {str(out)!r} ({exc.strerror or exc})") from None
     log = log or (lambda line: None)
     written: list[Path] = []
     speeds = [float(v) for v in speeds]
-    model = R.build_render_model(p)
     nframes, render_s, encoder = 0, 0.0, None
     thumbs: dict[tuple[float, str], np.ndarray] = {}
     from whipple.sim.kinematics import Geometry, contact_points

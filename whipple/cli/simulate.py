@@ -213,9 +213,10 @@ def run_simulate(args: argparse.Namespace) -> int:
                 on_block=(lambda _b: bar.update()) if bar is not None else None,
                 **kwargs,
             )
-        finally:
-            if partial.exists():
-                os.replace(partial, out)
+        except BaseException as exc:
+            _settle(partial, out, exc)
+            raise
+        _settle(partial, out, None)
     t_end = float(result.t[-1])
     if result.fallen:
         state = f"fell at t = {result.fall_time:.4f} s"
@@ -243,6 +244,7 @@ def _run_exact(args: argparse.Namespace, p, pert, kwargs: dict, out: Path) -> in
     from whipple.sim.signals import terminate_as_interrupt
 
     engine = ExactEngine(p)
+    _check_exact_records(args.duration, kwargs["record_rate"])
     partial = out.with_name(out.name + ".partial")
     with lock_output(out), terminate_as_interrupt():
         out.unlink(missing_ok=True)
@@ -250,9 +252,10 @@ def _run_exact(args: argparse.Namespace, p, pert, kwargs: dict, out: Path) -> in
             result = record_run(
                 partial, engine, args.speed, args.duration, pert, block_duration=_BLOCK, **kwargs
             )
-        finally:
-            if partial.exists():
-                os.replace(partial, out)
+        except BaseException as exc:
+            _settle(partial, out, exc)
+            raise
+        _settle(partial, out, None)
     t_end = float(result.t[-1])
     state = f"fell at t = {result.fall_time:.4f} s" if result.fallen else f"completed {t_end:.4f} s"
     print(
@@ -262,6 +265,63 @@ def _run_exact(args: argparse.Namespace, p, pert, kwargs: dict, out: Path) -> in
         f"-> {out}"
     )
     return 0
+
+
+def _check_exact_records(duration: float, record_rate: float) -> None:
+    """Refuse an exact-engine run whose records would not fit the memory guard.
+
+    The guard of the MuJoCo engine (:meth:`whipple.sim.rollout.Simulator.plan`), applied
+    before ``--out`` is touched, with a record of 8 coordinates and 8 rates.
+
+    Parameters
+    ----------
+    duration : float
+        Simulated time (s).
+    record_rate : float
+        Records per second (Hz).
+    """
+    from whipple.sim.rollout import _MAX_TRACE_BYTES, record_bytes
+
+    n_records = math.floor(duration * record_rate) + 2
+    size = n_records * record_bytes(8, 8)
+    if size > _MAX_TRACE_BYTES:
+        raise InputError(
+            f"--duration: {duration:g} s at {record_rate:g} Hz would hold "
+            f"{size / 2**30:.1f} GiB of records (limit {_MAX_TRACE_BYTES / 2**30:g} GiB); "
+            "lower --duration or --record-rate"
+        )
+
+
+def _settle(partial: Path, out: Path, exc: BaseException | None) -> None:
+    """Give the log written as ``partial`` its name ``out``, if it was closed.
+
+    A finished run, or one stopped with its log closed (Ctrl-C, SIGTERM, a breakdown:
+    ``log info`` says INTERRUPTED), is renamed to ``out``. A log whose writer failed (a
+    full disk, an ``OSError``) or that has no closing magic stays ``NAME.partial``, the
+    name the error message gives; no ``out`` is left that ``log info`` calls INCOMPLETE.
+
+    Parameters
+    ----------
+    partial : Path
+        The log as written.
+    out : Path
+        Its final name (removed before the run).
+    exc : BaseException or None
+        What ended the run (``None``: it finished).
+    """
+    from whipple.sim.mcapstream import MAGIC
+
+    if not partial.exists():
+        return
+    if exc is None or not isinstance(exc, (OSError, MemoryError)):
+        try:
+            with open(partial, "rb") as fh:
+                fh.seek(max(0, partial.stat().st_size - len(MAGIC)))
+                closed = fh.read() == MAGIC
+        except OSError:
+            closed = False
+        if closed:
+            os.replace(partial, out)
 
 
 #: Simulated seconds per log block (flush) of ``simulate``.
