@@ -282,6 +282,11 @@ def check_bounds(log: ForeignLog) -> None:
     exact model's run from the first sample (:data:`MAX_EXACT_RECORDS`: at the log's rate
     where it is uniform, else at 1 kHz; also the memory guard, as ``simulate``'s) and the
     initial speed (:data:`MAX_LOG_SPEED`) are checked before any fit or run.
+
+    Parameters
+    ----------
+    log : ForeignLog
+        The log as read (times in s from its first sample, speed in m/s).
     """
     t = log.t
     span = float(t[-1])

@@ -27,7 +27,7 @@ from scipy.linalg import eig
 from whipple.errors import InputError
 from whipple.linear.parameters import UNITS, ParameterSet
 
-__all__ = ["RTOL", "check_computable", "check_simulable"]
+__all__ = ["MAX_GYRATION", "RTOL", "check_computable", "check_simulable"]
 
 #: Largest relative difference (to ``max(|lambda|, 1 1/s)``) between the two eigenvalue
 #: computations that a parameter set may show.
@@ -63,8 +63,51 @@ def _farthest(p: ParameterSet) -> str:
     return best
 
 
+#: Largest radius of gyration ``sqrt(I / m)`` of a body, in units of the bicycle's size
+#: (the largest of ``w``, ``rR``, ``rF``), that a parameter set may give. The built-in
+#: bicycles give at most 0.71. A body far beyond it (a mass of 1e-30 kg with an inertia
+#: of 9 kg m^2: 3e15 m) carries inertia without mass: its gravity terms vanish beside the
+#: inertial ones and the stability tests are decided by rounding ("0 m/s to 0 m/s").
+MAX_GYRATION = 1e3
+
+#: Each body's mass and the inertias that bound its radius of gyration.
+_BODIES = {
+    "mR": ("IRxx", "IRyy"),
+    "mB": ("IBxx", "IByy", "IBzz"),
+    "mH": ("IHxx", "IHyy", "IHzz"),
+    "mF": ("IFxx", "IFyy"),
+}
+
+
+def _check_gyration(p: ParameterSet) -> None:
+    """Refuse a body whose inertia needs a radius of gyration beyond :data:`MAX_GYRATION`."""
+    v = p.values
+    size = max(abs(float(v.get(k, 0.0))) for k in ("w", "rR", "rF"))
+    worst, which = 0.0, None
+    for mass, inertias in _BODIES.items():
+        m = float(v.get(mass, 0.0))
+        key = max(inertias, key=lambda k: abs(float(v.get(k, 0.0))))
+        inertia = abs(float(v.get(key, 0.0)))
+        if m <= 0.0 or inertia == 0.0 or size <= 0.0:
+            continue  # a massless body: check_simulable's and validate's business
+        ratio = math.sqrt(inertia / m) / size
+        if ratio > worst:
+            worst, which = ratio, (mass, key, inertia, ratio * size)
+    if which is not None and worst > MAX_GYRATION:
+        mass, key, inertia, radius = which
+        raise InputError(
+            f"parameter '{mass}': {v[mass]:g} kg: too small for its inertia ({key} "
+            f"{inertia:g} kg m^2 needs a radius of gyration of {radius:.2g} m, over "
+            f"{MAX_GYRATION:g} times the bicycle's size of {size:g} m); the stability "
+            "results would be decided by rounding"
+        )
+
+
 def check_computable(p: ParameterSet) -> None:
     """Refuse a parameter set whose eigenvalues cannot be computed accurately.
+
+    Also a body with inertia but (next to) no mass: a radius of gyration beyond
+    :data:`MAX_GYRATION` times the bicycle's size.
 
     Parameters
     ----------
@@ -79,6 +122,7 @@ def check_computable(p: ParameterSet) -> None:
     from whipple.linear.canonical import canonical
     from whipple.linear.eigen import eigenvalues
 
+    _check_gyration(p)
     worst = 0.0
     with warnings.catch_warnings(), np.errstate(all="ignore"):
         warnings.simplefilter("ignore", RuntimeWarning)

@@ -16,7 +16,7 @@ import numpy as np
 
 from whipple.errors import InputError
 
-__all__ = ["TorquePulse", "describe_input", "sample_input"]
+__all__ = ["TorquePulse", "describe_input", "held_impulse", "sample_input"]
 
 
 class TorquePulse:
@@ -102,3 +102,36 @@ def sample_input(fn, times: np.ndarray) -> np.ndarray:
         bad = times[~np.isfinite(out)][0]
         raise InputError(f"steer_torque: non-finite torque at t = {bad:g} s")
     return out
+
+
+def held_impulse(pulse: TorquePulse, dt: float, n_ctl: int, n_steps: int) -> float:
+    """The impulse (N m s) a pulse delivers when held per control update, as MuJoCo runs it.
+
+    :meth:`whipple.sim.rollout.Simulator.run` applies ``pulse(t)`` at the start of each
+    control interval of ``n_ctl`` steps of ``dt`` for the whole interval, so a pulse that
+    is not a whole number of intervals long (or does not start on one) delivers another
+    impulse than ``torque * duration``: 0.00015 s at a 0.0001 s step acts on 2 steps.
+
+    Parameters
+    ----------
+    pulse : TorquePulse
+        The pulse (N m, s).
+    dt : float
+        Time step (s).
+    n_ctl : int
+        Steps per control update (>= 1).
+    n_steps : int
+        Steps of the run.
+
+    Returns
+    -------
+    float
+        ``sum(pulse(held * dt)) * dt`` over the run's steps (N m s).
+    """
+    first = max(0, math.floor(pulse.start / dt) - n_ctl - 1)
+    last = min(n_steps, math.ceil((pulse.start + pulse.duration) / dt) + n_ctl + 1)
+    if last <= first:
+        return 0.0
+    steps = np.arange(first, last)
+    held = (steps // n_ctl) * n_ctl
+    return float(sample_input(pulse, held * dt).sum()) * dt

@@ -1000,3 +1000,55 @@ def test_log_info_exit_status_names_the_state(tmp_path, small_log, capsys) -> No
     assert main(["log", "info", str(good)]) == 0
     out = capsys.readouterr().out
     assert "steer impulse applied none" in out and "status completed" in out
+
+
+# ---------------------------------------------------------------------------------------
+# Issue 22 item 14: inertia without mass is refused; a pulse not in whole steps warns
+
+
+@pytest.mark.parametrize("masses", [("mR", "mB", "mH", "mF"), ("mB",), ("mF",)])
+def test_inertia_without_mass_is_refused_naming_the_mass(tmp_path, capsys, masses) -> None:
+    from whipple.cli import main
+
+    text = tmp_path / "t.toml"
+    assert main(["params", "--template", "--out", str(text)]) == 0
+    body = text.read_text()
+    for m in masses:
+        body = re.sub(rf"(?m)^{m} = [^#\n]*", f"{m} = 1e-30 ", body)
+    light = tmp_path / "light.toml"
+    light.write_text(body)
+    capsys.readouterr()
+    assert main(["stability", "--bike", str(light)]) == 2
+    out = capsys.readouterr()
+    assert out.out == "" and "0.000000 m/s" not in out.err
+    lines = out.err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("whipple: parameter 'm"), lines
+    assert "1e-30 kg: too small for its inertia" in lines[0]
+    assert any(f"'{m}'" in lines[0] for m in masses)
+
+
+def test_builtin_bicycles_pass_the_gyration_check() -> None:
+    from whipple.design.loading import load as load_any
+    from whipple.linear.limits import _check_gyration
+    from whipple.linear.parameters import builtin_names
+
+    for name in builtin_names():
+        _check_gyration(load_any(name))
+
+
+@pytest.mark.parametrize(
+    ("pulse", "warned"),
+    [(("10", "0.5", "0.00015"), "acts on 2 steps: an impulse of 0.002 N m s for the 0.0015"),
+     (("10", "0.5", "0.0002"), None), (("2", "0.503", "0.004"), None)],
+)  # fmt: skip
+def test_pulse_not_in_whole_steps_warns_once(tmp_path, capsys, pulse, warned) -> None:
+    path = tmp_path / "p.mcap"
+    argv = ["--speed", "5", "--duration", "1", "--profile", "fast", "--out", str(path)]
+    assert _simulate([*argv, "--torque-pulse", *pulse]) == 0
+    err = capsys.readouterr().err.strip().splitlines()
+    applied = read_log(path).metadata["result"]["steer_impulse_applied"]
+    if warned is None:
+        assert err == [] and applied == pytest.approx(float(pulse[0]) * float(pulse[2]))
+    else:
+        assert len(err) == 1 and warned in err[0], err
+        assert applied == pytest.approx(0.002, rel=1e-9)  # what the warning says

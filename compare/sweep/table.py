@@ -54,7 +54,13 @@ _HEADER = (*COLUMNS, CHECK_COLUMN)
 
 
 def row_check(cells) -> str:
-    """CRC-32 (8 hex digits) of a row's cells in :data:`COLUMNS` order."""
+    """CRC-32 (8 hex digits) of a row's cells in :data:`COLUMNS` order.
+
+    Parameters
+    ----------
+    cells : sequence of str
+        The row's cells as written (without the checksum cell).
+    """
     return f"{zlib.crc32(chr(31).join(cells).encode('utf-8', 'surrogateescape')):08x}"
 
 

@@ -192,6 +192,8 @@ def run_simulate(args: argparse.Namespace) -> int:
         return _run_exact(args, p, pert, kwargs, out)
     sim = Simulator(p, args.profile)
     plan = sim.plan(args.speed, args.duration, perturbation=pert, **kwargs)
+    if torque is not None:
+        _warn_held_pulse(torque, float(sim.model.opt.timestep), plan)
     partial = out.with_name(out.name + ".partial")
     with lock_output(out), terminate_as_interrupt():
         # The new log is written as NAME.partial and renamed when closed; an older
@@ -265,6 +267,33 @@ def _run_exact(args: argparse.Namespace, p, pert, kwargs: dict, out: Path) -> in
         f"-> {out}"
     )
     return 0
+
+
+def _warn_held_pulse(torque, dt: float, plan) -> None:
+    """One warning line when the steps do not deliver the pulse's impulse.
+
+    Parameters
+    ----------
+    torque : TorquePulse
+        The ``--torque-pulse`` (N m, s).
+    dt : float
+        The profile's time step (s).
+    plan : Plan
+        Of the run (:meth:`whipple.sim.rollout.Simulator.plan`).
+    """
+    from whipple.sim.inputs import held_impulse
+
+    end = plan.n_steps * dt  # the run's end (s): a pulse past it is cut there
+    asked = torque.torque * min(torque.duration, max(0.0, end - torque.start))
+    applied = held_impulse(torque, dt, max(plan.n_ctl, 1), plan.n_steps)
+    if abs(applied - asked) > 1e-9 * abs(asked) + 1e-15:
+        n = round(applied / (torque.torque * dt)) if torque.torque else 0
+        print(
+            f"simulate: warning: --torque-pulse: {torque.duration:g} s at a {dt:g} s step "
+            f"acts on {n} step{'' if n == 1 else 's'}: an impulse of {applied:.6g} N m s for "
+            f"the {asked:.6g} asked (give a start and duration in whole steps of {dt:g} s)",
+            file=sys.stderr,
+        )
 
 
 def _check_exact_records(duration: float, record_rate: float) -> None:
