@@ -21,9 +21,15 @@ Every parallel sweep of the package (:func:`whipple.sim.sweep.sweep`, the studie
 
 A task's result depends only on its inputs, so all three backends give bitwise the same
 results (tested for :func:`whipple.sim.sweep.sweep` and ``whipple sweep``); only the
-order in which they finish differs. :meth:`Executor.run` yields each task as it finishes
-as a :class:`Done` (its index in the input, its value or the exception it raised);
-:meth:`Executor.map` returns the values in input order and raises the first error.
+order in which they finish differs. That needs the same BLAS threading everywhere: a
+multi-threaded BLAS splits its sums differently (``fit_weave_*`` of a rollout differed
+at 1e-11 relative), so ``serial`` runs each task with BLAS limited to one thread
+(:func:`single_threaded_blas`, threadpoolctl), as the workers of the other two run,
+whatever ``OPENBLAS_NUM_THREADS`` this process started with.
+
+:meth:`Executor.run` yields each task as it finishes as a :class:`Done` (its index in
+the input, its value or the exception it raised); :meth:`Executor.map` returns the
+values in input order and raises the first error.
 
 Use::
 
@@ -43,6 +49,7 @@ from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures import as_completed as _as_completed
 from contextlib import contextmanager
 from dataclasses import dataclass
+from functools import partial
 from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
@@ -58,6 +65,7 @@ __all__ = [
     "DaskExecutor",
     "open_executor",
     "parse_backend",
+    "single_threaded_blas",
     "default_workers",
     "worker_pool",
 ]
@@ -220,8 +228,41 @@ class Executor:
             self.abort()
 
 
+_BLAS_CONTROLLER: list[Any] = []
+
+
+@contextmanager
+def single_threaded_blas() -> Iterator[None]:
+    """Run the block with every BLAS/OpenMP library of this process on one thread.
+
+    What the workers of ``processes`` and ``dask`` get from their environment
+    (:data:`_BLAS_THREAD_VARS`), for this process, whose BLAS started before any such
+    variable could be set: threadpoolctl's limit on the libraries loaded now (numpy's
+    and scipy's OpenBLAS, MKL, OpenMP), restored when the block ends.
+    """
+    import numpy  # noqa: F401  (loads numpy's BLAS before the libraries are listed)
+    import scipy.linalg  # noqa: F401  (and scipy's)
+    from threadpoolctl import ThreadpoolController
+
+    if not _BLAS_CONTROLLER:
+        _BLAS_CONTROLLER.append(ThreadpoolController())
+    with _BLAS_CONTROLLER[0].limit(limits=1):
+        yield
+
+
+def _call_single_threaded(fn: Callable[[Any], Any], item: Any) -> Any:
+    """``fn(item)`` under :func:`single_threaded_blas` (a task on any backend).
+
+    The pools' workers also get one BLAS thread from their environment; this holds where
+    the environment says otherwise (a user's ``OPENBLAS_NUM_THREADS``, a Dask cluster
+    started elsewhere).
+    """
+    with single_threaded_blas():
+        return fn(item)
+
+
 class SerialExecutor(Executor):
-    """Runs every task in this process, in the order given."""
+    """Runs every task in this process, in the order given, with single-threaded BLAS."""
 
     name = "serial"
     workers = 1
@@ -229,7 +270,8 @@ class SerialExecutor(Executor):
     def run(self, fn, items, *, keys=None) -> Iterator[Done]:
         for i, item in enumerate(items):
             try:
-                value = fn(item)
+                with single_threaded_blas():  # as the workers of the other backends
+                    value = fn(item)
             except Exception as exc:  # a task's error is its result; Ctrl-C is not
                 yield Done(i, error=exc)
             else:
@@ -297,7 +339,7 @@ class ProcessExecutor(Executor):
         self.workers = int(workers or default_workers())
         self._saved = _saved_environ(_BLAS_THREAD_VARS)
         for k in _BLAS_THREAD_VARS:  # inherited by the workers, which spawn on demand
-            os.environ.setdefault(k, "1")
+            os.environ[k] = "1"  # whatever this process has: rows equal on every backend
         try:
             self.pool = ProcessPoolExecutor(
                 max_workers=self.workers,
@@ -310,7 +352,9 @@ class ProcessExecutor(Executor):
             raise
 
     def run(self, fn, items, *, keys=None) -> Iterator[Done]:
-        futures = {self.pool.submit(fn, item): i for i, item in enumerate(items)}
+        futures = {
+            self.pool.submit(_call_single_threaded, fn, item): i for i, item in enumerate(items)
+        }
         return self._finished(futures)
 
     @staticmethod
@@ -421,12 +465,13 @@ class DaskExecutor(Executor):
 
     def run(self, fn, items, *, keys=None) -> Iterator[Done]:
         items = list(items)
+        task = partial(_call_single_threaded, fn)  # one BLAS thread on any cluster
         if keys is None:
-            futures = self.client.map(fn, items, pure=False)
+            futures = self.client.map(task, items, pure=False)
         else:
             # pure=False: the keys are given, and a pure map would also tokenize
             # every item (its cost: docs/measurements.md).
-            futures = self.client.map(fn, items, key=list(keys), pure=False)
+            futures = self.client.map(task, items, key=list(keys), pure=False)
         return self._finished(futures)
 
     def _finished(self, futures) -> Iterator[Done]:

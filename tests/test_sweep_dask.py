@@ -436,3 +436,77 @@ def test_sweep_sigterm_gives_143_and_a_resumable_table(tmp_path):
     res = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     assert res.returncode == 0, res.stderr
     assert f"({len(done)} already done" in res.stdout and len(read_results(out)) == 6
+
+
+# Issue 22 item 10: the serial backend runs its cases under the workers' single-threaded
+# BLAS, so its rows are bitwise those of the pools whatever BLAS threading this process has.
+
+_BLAS_PROBE = """
+import json, sys
+from threadpoolctl import threadpool_info
+from whipple.sim.executor import open_executor
+from tests.test_sweep_dask import blas_threads
+
+out = {"main": blas_threads(0)}
+for backend in ("serial", "processes"):
+    with open_executor(backend, 2) as ex:
+        out[backend] = ex.map(blas_threads, [0])[0]
+out["after"] = blas_threads(0)
+print(json.dumps(out))
+"""
+
+_ROWS_PROBE = """
+import json, sys
+from pathlib import Path
+from whipple.compare.sweep import cases_for, read_results, run_sweep
+from whipple.linear.parameters import load
+
+cases = cases_for([("benchmark", load("benchmark"))], (4.6, 5.2), ("rollout",), duration=4.0)
+out = Path(sys.argv[1])
+for backend in ("serial", "processes"):
+    run_sweep(cases, out / backend, scheduler=backend, workers=2, progress=False)
+print(json.dumps([read_results(out / b) for b in ("serial", "processes")]))
+"""
+
+
+def blas_threads(_item) -> list[int]:
+    """Thread counts of the BLAS/OpenMP libraries loaded in this process (a task)."""
+    import numpy  # noqa: F401  (its OpenBLAS)
+    import scipy.linalg  # noqa: F401  (scipy's)
+    from threadpoolctl import threadpool_info
+
+    return sorted({int(i["num_threads"]) for i in threadpool_info()})
+
+
+def _blas_env(threads: str | None) -> dict[str, str]:
+    env = {k: v for k, v in os.environ.items() if k not in ("OMP_NUM_THREADS", "MKL_NUM_THREADS")}
+    env.pop("OPENBLAS_NUM_THREADS", None)
+    if threads is not None:
+        env["OPENBLAS_NUM_THREADS"] = threads
+    return env
+
+
+def test_serial_tasks_run_single_threaded_blas() -> None:
+    root = Path(__file__).resolve().parents[1]
+    res = subprocess.run([sys.executable, "-c", _BLAS_PROBE], cwd=root, env=_blas_env("2"),
+                         capture_output=True, text=True, timeout=300)  # fmt: skip
+    assert res.returncode == 0, res.stderr
+    import json
+
+    got = json.loads(res.stdout)
+    assert 2 in got["main"] and got["after"] == got["main"]  # this process: restored
+    assert got["serial"] == [1] and got["processes"] == [1]  # every task: one thread
+
+
+@pytest.mark.parametrize("threads", [None, "2"], ids=["unset", "2"])
+def test_serial_rows_equal_the_pool_rows_under_threaded_blas(tmp_path, threads) -> None:
+    root = Path(__file__).resolve().parents[1]
+    res = subprocess.run([sys.executable, "-c", _ROWS_PROBE, str(tmp_path)], cwd=root,
+                         env=_blas_env(threads), capture_output=True, text=True,
+                         timeout=600)  # fmt: skip
+    assert res.returncode == 0, res.stderr
+    import json
+
+    serial, pool = json.loads(res.stdout)
+    assert len(serial) == 2 and all(r["status"] == "ok" for r in serial.values())
+    assert serial == pool  # every cell, fit_weave_* included, bitwise
