@@ -455,11 +455,13 @@ class DaskExecutor(Executor):
                 self.client = Client(scheduler_file=scheduler, timeout="20s")
             else:
                 self.client = Client(scheduler, timeout="20s")
-        except (OSError, TimeoutError) as exc:
+        except (OSError, TimeoutError, ValueError, KeyError, AssertionError) as exc:
+            # ValueError, KeyError, AssertionError: a scheduler file that is not one
             if self.cluster is not None:
                 self.cluster.close()
             _restore_environ(self._environ)
-            raise InputError(f"--scheduler: cannot reach {scheduler!r} ({exc})") from None
+            why = str(exc) or f"{type(exc).__name__}: not a scheduler file?"
+            raise InputError(f"--scheduler: cannot reach {scheduler!r} ({why})") from None
         info = self.client.scheduler_info().get("workers", {})
         self.workers = sum(int(w.get("nthreads", 1)) for w in info.values()) or int(workers or 1)
 

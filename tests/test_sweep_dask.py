@@ -510,3 +510,18 @@ def test_serial_rows_equal_the_pool_rows_under_threaded_blas(tmp_path, threads) 
     serial, pool = json.loads(res.stdout)
     assert len(serial) == 2 and all(r["status"] == "ok" for r in serial.values())
     assert serial == pool  # every cell, fit_weave_* included, bitwise
+
+
+def test_unreachable_scheduler_is_refused_leaving_no_folder(tmp_path, capsys) -> None:
+    """Issue 26 item 9: a refused sweep (exit 2) leaves no new folder, no lock file."""
+    from whipple.cli import main
+
+    bad = tmp_path / "scheduler.json"
+    bad.write_text("{}")
+    out = tmp_path / "new"
+    argv = ["sweep", "--bike", "benchmark", "--speeds", "5", "--scheduler", str(bad), "--quiet"]
+    assert main([*argv, "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("whipple: --scheduler: cannot reach"), err
+    assert not out.exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["scheduler.json"]

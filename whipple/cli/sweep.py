@@ -211,6 +211,7 @@ def run_sweep_command(args: argparse.Namespace) -> int:
     bikes = bikes_of(args)
     cases = cases_for(bikes, speeds, tasks, profile=args.profile, duration=args.duration)
     logging.getLogger("distributed").setLevel(logging.ERROR)
+    created = not out.exists()
     try:
         out.mkdir(exist_ok=True)
     except OSError as exc:
@@ -220,19 +221,24 @@ def run_sweep_command(args: argparse.Namespace) -> int:
 
     # One writer per output directory, as compare; SIGTERM ends like Ctrl-C (exit 143,
     # "terminated"): the table is closed, readable and resumable.
-    with lock_output(out), terminate_as_interrupt():
-        summary = run_sweep(
-            cases,
-            out,
-            scheduler=args.scheduler,
-            workers=args.workers,
-            progress=not args.quiet,
-            retry_failed=args.retry_failed,
-            chunk=args.chunk,
-        )
-        report = None
-        if not args.no_report:
-            report = write_report(out, title=args.title or f"Sweep of {len(bikes)} bicycles")
+    try:
+        with lock_output(out), terminate_as_interrupt():
+            summary = run_sweep(
+                cases,
+                out,
+                scheduler=args.scheduler,
+                workers=args.workers,
+                progress=not args.quiet,
+                retry_failed=args.retry_failed,
+                chunk=args.chunk,
+            )
+            report = None
+            if not args.no_report:
+                report = write_report(out, title=args.title or f"Sweep of {len(bikes)} bicycles")
+    except InputError:
+        if created:  # refused before any case ran (a --scheduler that cannot be reached)
+            _remove_if_empty(out)
+        raise
     print(
         f"sweep: {summary.total} cases ({summary.skipped} already done, {summary.computed} "
         f"computed: {summary.failed} failed, {summary.lost} lost) in {summary.wall:.1f} s "
@@ -245,3 +251,20 @@ def run_sweep_command(args: argparse.Namespace) -> int:
         )
         return 3
     return 0
+
+
+def _remove_if_empty(out: Path) -> None:
+    """Remove a folder this run created if it holds no row (only a table's header).
+
+    Parameters
+    ----------
+    out : Path
+        The sweep's ``--out``.
+    """
+    from whipple.compare.sweep import results_path
+
+    table = results_path(out)
+    names = {p.name for p in out.iterdir()}
+    if names <= {table.name} and (not table.exists() or len(table.read_bytes().splitlines()) <= 1):
+        table.unlink(missing_ok=True)
+        out.rmdir()
