@@ -836,6 +836,25 @@ def test_refused_compare_creates_and_touches_nothing(tmp_path, capsys, argv) -> 
     assert len(err) == 2 and all(e.startswith("whipple: ") for e in err), err
 
 
+def test_log_refused_by_the_fit_leaves_no_folder(tmp_path, capsys) -> None:
+    """A --log whose steer sign is flipped is found only by the fit: still no folder."""
+    from whipple.cli import main
+    from whipple.compare.foreign import read_foreign, write_csv
+
+    run = tmp_path / "run.mcap"
+    argv = ["--speed", "5", "--duration", "5", "--roll-rate", "0.005", "--record-rate", "100"]
+    assert _simulate([*argv, "--profile", "fast", "--out", str(run)]) == 0
+    tr = dict(read_foreign(run).traces)
+    tr["steer"], tr["steer_rate"] = -tr["steer"], -tr["steer_rate"]
+    bad = tmp_path / "flipped.csv"
+    write_csv(bad, tr)
+    new = tmp_path / "new"
+    capsys.readouterr()
+    assert main(["compare", "--bike", "benchmark", "--log", str(bad), "--out", str(new)]) == 2
+    assert "sign convention looks flipped" in capsys.readouterr().err
+    assert not new.exists()
+
+
 @pytest.mark.parametrize(
     "argv",
     [

@@ -124,6 +124,7 @@ def run_compare(args: argparse.Namespace) -> int:
             from whipple.cli.compare_nonlinear import check_reference
 
             check_reference(args)
+    created = not out.exists()
     try:
         out.mkdir(exist_ok=True)
     except OSError as exc:
@@ -135,8 +136,13 @@ def run_compare(args: argparse.Namespace) -> int:
     if args.log is not None:
         from whipple.cli.compare_nonlinear import run_logs
 
-        with lock_output(out), terminate_as_interrupt():
-            return run_logs(args, p, out, logs)
+        try:
+            with lock_output(out), terminate_as_interrupt():
+                return run_logs(args, p, out, logs)
+        except InputError:  # found only by the fit (a steer sign flipped): nothing written
+            if created and not any(out.iterdir()):
+                out.rmdir()
+            raise
     nonlinear = None
     with lock_output(out), terminate_as_interrupt():
         comp = run_comparison(
