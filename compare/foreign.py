@@ -286,7 +286,7 @@ def check_bounds(log: ForeignLog) -> None:
     Parameters
     ----------
     log : ForeignLog
-        The log, as read.
+        The log as read (times in s from its first sample, speed in m/s).
     """
     t = log.t
     span = float(t[-1])

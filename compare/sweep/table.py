@@ -59,7 +59,7 @@ def row_check(cells) -> str:
     Parameters
     ----------
     cells : sequence of str
-        The row's cells, in :data:`COLUMNS` order.
+        The row's cells as written (without the checksum cell).
     """
     return f"{zlib.crc32(chr(31).join(cells).encode('utf-8', 'surrogateescape')):08x}"
 
