@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from tests.cli_helpers import run
+from tests.waiting import HANG_GUARD_S
 from whipple.cli import main, parse_speeds
 
 
@@ -154,7 +155,7 @@ BENCH = Path(__file__).parents[1] / "linear" / "data" / "benchmark.toml"
 
 def _sub(*argv, cwd=None, **kw) -> subprocess.CompletedProcess:
     return subprocess.run(
-        [WHIPPLE, *argv], capture_output=True, text=True, cwd=cwd, timeout=120, **kw
+        [WHIPPLE, *argv], capture_output=True, text=True, cwd=cwd, timeout=HANG_GUARD_S, **kw
     )
 
 
@@ -235,7 +236,7 @@ def test_pipe_to_head_exits_0_quietly():
         executable="/bin/bash",
         capture_output=True,
         text=True,
-        timeout=120,
+        timeout=HANG_GUARD_S,
     )
     lines = proc.stdout.splitlines()
     assert lines[0].startswith("bicycle: benchmark") and lines[-1] == "status=0", proc.stdout

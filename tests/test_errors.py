@@ -19,6 +19,7 @@ import pytest
 
 import whipple
 from tests.cli_helpers import run
+from tests.waiting import HANG_GUARD_S
 from whipple.cli import main
 from whipple.errors import InputError, RunError, WhippleError
 
@@ -216,7 +217,7 @@ def test_ctrl_c_during_the_imports_of_a_command(tmp_path):
         [sys.executable, "-c", code],
         capture_output=True,
         text=True,
-        timeout=120,
+        timeout=HANG_GUARD_S,
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     assert (res.returncode, res.stderr) == (130, "whipple: interrupted\n")

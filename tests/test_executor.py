@@ -8,10 +8,12 @@ import subprocess
 import sys
 import textwrap
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
 
+from tests.waiting import HANG_GUARD_S
 from whipple.sim.executor import (
     ProcessExecutor,
     SerialExecutor,
@@ -81,19 +83,27 @@ def test_processes_equal_serial_bitwise():
     assert all(np.array_equal(a, b) for a, b in zip(ser, par, strict=True))
 
 
-def test_an_interrupt_terminates_the_pool_at_once():
-    t0 = time.monotonic()
+def _sleep_then_mark(path: str) -> None:
+    """A long task that leaves a file behind if it is allowed to finish."""
+    time.sleep(30.0)
+    Path(path).touch()
+
+
+def test_an_interrupt_terminates_the_pool_at_once(tmp_path):
+    marks = [str(tmp_path / f"done{i}") for i in range(3)]
     with pytest.raises(KeyboardInterrupt):
         with ProcessExecutor(2) as ex:
-            it = ex.run(time.sleep, [30.0, 30.0, 30.0])
+            it = ex.run(_sleep_then_mark, marks)
             procs = []
-            deadline = time.monotonic() + 30
+            deadline = time.monotonic() + HANG_GUARD_S
             while len(procs) < 2 and time.monotonic() < deadline:
                 procs = list(ex.pool._processes.values())
                 time.sleep(0.05)
             raise KeyboardInterrupt
-    assert time.monotonic() - t0 < 25  # did not wait for the 30 s tasks
+    # The workers are gone when the block exits, and no task finished: the pool did not
+    # wait for the 30 s tasks (no wall-clock bound: a busy machine cannot fail this).
     assert procs and not any(_alive(p.pid) for p in procs)
+    assert not any(Path(m).exists() for m in marks)
     del it
 
 
@@ -125,7 +135,7 @@ def test_workers_die_with_a_killed_parent(tmp_path):
             proc.kill()
             proc.wait()
 
-    deadline = time.monotonic() + 10
+    deadline = time.monotonic() + HANG_GUARD_S
     while any(_alive(p) for p in pids) and time.monotonic() < deadline:
         time.sleep(0.1)
     assert not any(_alive(p) for p in pids)
@@ -186,11 +196,21 @@ def test_dask_results_arrive_with_another_client_in_the_process():
         other = distributed.Client(ex.cluster.scheduler_address, timeout="20s")
         try:
             assert distributed.default_client() is other
-            ex.map(abs, [-1])  # warm
-            t0 = time.perf_counter()
-            out = ex.map(abs, range(-10, 0))
-            elapsed = time.perf_counter() - t0
+            loops = []
+            real = distributed.as_completed
+
+            def spy(futures, *args, **kwargs):
+                loops.append(kwargs.get("loop"))
+                return real(futures, *args, **kwargs)
+
+            distributed.as_completed = spy
+            try:
+                out = ex.map(abs, range(-10, 0))
+            finally:
+                distributed.as_completed = real
         finally:
             other.close()
     assert out == list(range(10, 0, -1))
-    assert elapsed < 1.0, f"10 trivial tasks took {elapsed:.2f} s"
+    # What makes the results arrive at once (not a wall-clock bound): the executor waits
+    # on its own client's loop, not on the default client's.
+    assert loops and all(loop is ex.client.loop for loop in loops)

@@ -25,6 +25,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from tests.waiting import HANG_GUARD_S
 from whipple.cli.simulate import add_simulate_parser
 from whipple.linear.parameters import ParameterSet, load
 from whipple.models.mjcf import build_mjcf
@@ -382,7 +383,7 @@ def _start_simulate(
         preexec_fn=_default_sigint,
     )
     partial = path.with_name(path.name + ".partial")
-    deadline = time.monotonic() + 60
+    deadline = time.monotonic() + HANG_GUARD_S
     while time.monotonic() < deadline:
         if partial.exists() and partial.stat().st_size > size:
             return proc, path
@@ -398,28 +399,58 @@ def _start_simulate(
 )
 def test_signal_closes_the_log_with_a_status(tmp_path, sig, status) -> None:
     proc, path = _start_simulate(tmp_path)
-    t0 = time.monotonic()
     proc.send_signal(sig)
-    _, err = _communicate(proc, 30)
-    latency = time.monotonic() - t0
+    _, err = _communicate(proc, HANG_GUARD_S)
     expected = 143 if sig == signal.SIGTERM else 130  # 128 + signal number, as the shell
     assert proc.returncode == expected, (proc.returncode, err)
-    assert latency < 5.0
     log = read_log(path)
     assert log.verified and not log.complete
     assert log.metadata["result"]["status"] == status
     assert "INTERRUPTED" in describe_log(path)[0]  # info does not call it complete
 
 
-def test_interrupt_does_not_wait_for_a_long_step(tmp_path) -> None:
-    # 0.2 Hz records on the accurate profile: 500,000 steps (2.5 s) between records.
+def test_interrupt_does_not_wait_for_a_long_step(bench) -> None:
+    # What the loop guarantees, whatever the machine's load: MuJoCo steps in chunks of at
+    # most _CHUNK_STEPS, and Python runs its signal handlers between two chunks, so a
+    # Ctrl-C that arrives during a chunk stops the run before the next one, long before
+    # the next record (0.2 Hz on the accurate profile: 1,000,000 steps between records).
+    sim = Simulator(bench, "accurate")
+    calls: list[int] = []
+
+    class Interrupting:
+        """mujoco.rollout.Rollout that delivers SIGINT during its third chunk."""
+
+        def __init__(self, inner) -> None:
+            self.inner = inner
+
+        def rollout(self, *args, nstep: int, **kwargs) -> None:
+            calls.append(nstep)
+            self.inner.rollout(*args, nstep=nstep, **kwargs)
+            if len(calls) == 3:
+                signal.raise_signal(signal.SIGINT)
+
+    from mujoco.rollout import Rollout
+
+    sim._rollout = Interrupting(Rollout(nthread=0))
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            sim.run(5.0, 600.0, Perturbation.kick(0.1), record_rate=0.2)
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    steps_per_record = round(1.0 / (0.2 * sim.built.model.opt.timestep))
+    assert len(calls) == 3  # no chunk after the signal
+    assert max(calls) <= rollout._CHUNK_STEPS < steps_per_record
+
+
+def test_interrupted_subprocess_closes_its_log_between_records(tmp_path) -> None:
+    # The same, end to end: Ctrl-C between two records (0.2 Hz) closes the log at once.
     proc, path = _start_simulate(tmp_path, "--profile", "accurate", "--record-rate", "0.2", size=0)
-    time.sleep(1.5)
-    t0 = time.monotonic()
     proc.send_signal(signal.SIGINT)
-    _communicate(proc, 30)
-    assert time.monotonic() - t0 < 1.0
-    assert read_log(path).metadata["result"]["status"] == "interrupted"
+    _, err = _communicate(proc, HANG_GUARD_S)
+    assert proc.returncode == 130, err
+    log = read_log(path)
+    assert log.metadata["result"]["status"] == "interrupted"
 
 
 # ---------------------------------------------------------------------------------------
@@ -456,7 +487,7 @@ def test_killed_compare_leaves_no_worker(tmp_path, sig) -> None:
             "accurate", "--duration", "30", "--jobs", "2", "--quiet", "--out",
             str(tmp_path / "c")]  # fmt: skip
     proc = subprocess.Popen(argv, env=_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-    deadline = time.monotonic() + 90
+    deadline = time.monotonic() + HANG_GUARD_S
     workers: list[int] = []
     rollouts = tmp_path / "c" / "rollouts"
     while time.monotonic() < deadline:
@@ -469,8 +500,8 @@ def test_killed_compare_leaves_no_worker(tmp_path, sig) -> None:
     workers = [w for w in _children(proc.pid) if _alive(w)]
     assert len(workers) >= 2, workers
     proc.send_signal(sig)
-    proc.communicate(timeout=30)
-    deadline = time.monotonic() + 10
+    proc.communicate(timeout=HANG_GUARD_S)
+    deadline = time.monotonic() + HANG_GUARD_S
     while time.monotonic() < deadline and any(_alive(w) for w in workers):
         time.sleep(0.1)
     survivors = [w for w in workers if _alive(w)]
@@ -504,7 +535,7 @@ def test_second_compare_into_the_same_directory_is_refused(tmp_path) -> None:
         res = subprocess.run(
             [*CLI, "compare", "--bike", "benchmark", "--speeds", "5", "--profile", "fast",
              "--duration", "1", "--out", str(out)],
-            env=_env(), capture_output=True, text=True, timeout=120,
+            env=_env(), capture_output=True, text=True, timeout=HANG_GUARD_S,
         )  # fmt: skip
     assert res.returncode == 2, res.stderr
     lines = res.stderr.strip().splitlines()
@@ -546,7 +577,7 @@ print(json.dumps({{"estimate": plan.bytes, "records": plan.n_records, "peak": pe
 def test_memory_guard_matches_measured_peak() -> None:
     code = _MEMORY_PROBE.format(duration=20.0, rate=10_000.0, fixed=rollout._FIXED_BYTES)
     res = subprocess.run([sys.executable, "-c", code], env=_env(), capture_output=True,
-                         text=True, timeout=300, check=True)  # fmt: skip
+                         text=True, timeout=HANG_GUARD_S, check=True)  # fmt: skip
     m = json.loads(res.stdout)
     assert m["records"] == 200_001
     # The estimate is what the run holds: measured peak within it plus the fixed part,
@@ -596,7 +627,7 @@ def test_extreme_frame_mass_is_refused_by_the_linear_commands(tmp_path, command)
         [sys.executable, "-m", "whipple", *command, "--bike", str(heavy)],
         capture_output=True,
         text=True,
-        timeout=60,
+        timeout=HANG_GUARD_S,
     )
     assert proc.returncode == 2, proc.stderr
     assert proc.stderr.startswith("whipple: parameter 'mB': 1e+50 kg: too extreme")
@@ -693,7 +724,7 @@ def _tool(name: str) -> str:
 
 def test_workflows_pass_zizmor_offline() -> None:
     res = subprocess.run([_tool("zizmor"), "--offline", *map(str, WORKFLOWS)],
-                         capture_output=True, text=True, timeout=120)  # fmt: skip
+                         capture_output=True, text=True, timeout=HANG_GUARD_S)  # fmt: skip
     assert res.returncode == 0, res.stdout + res.stderr
 
 
@@ -701,7 +732,7 @@ def test_workflows_match_the_github_schema() -> None:
     res = subprocess.run(
         [_tool("check-jsonschema"), "--builtin-schema", "vendor.github-workflows",
          *map(str, WORKFLOWS)],
-        capture_output=True, text=True, timeout=120,
+        capture_output=True, text=True, timeout=HANG_GUARD_S,
     )  # fmt: skip
     assert res.returncode == 0, res.stdout + res.stderr
 
@@ -762,7 +793,7 @@ def test_progress_is_plain_lines_off_a_terminal() -> None:
 def test_long_simulate_shows_progress(tmp_path) -> None:
     res = subprocess.run([*CLI, "simulate", "--speed", "5", "--duration", "100", "--out",
                           str(tmp_path / "long.mcap")], env=_env(), capture_output=True,
-                         text=True, timeout=600)  # fmt: skip
+                         text=True, timeout=HANG_GUARD_S)  # fmt: skip
     assert res.returncode == 0, res.stderr
     assert "simulate:" in res.stderr and "\r" not in res.stderr
 

@@ -29,6 +29,8 @@ from pathlib import Path
 
 import pytest
 
+from tests.waiting import HANG_GUARD_S
+
 pytestmark = pytest.mark.slow
 
 ROOT = Path(__file__).parents[1]
@@ -42,7 +44,7 @@ _CONFIG_WARNING = re.compile(
 )
 
 
-def _sh(*cmd, cwd=None, env=None, timeout=600) -> subprocess.CompletedProcess:
+def _sh(*cmd, cwd=None, env=None, timeout=HANG_GUARD_S) -> subprocess.CompletedProcess:
     proc = subprocess.run(
         [str(c) for c in cmd],
         cwd=cwd,
@@ -78,7 +80,7 @@ def wheel(tmp_path_factory) -> tuple[Path, str]:
     _copy_tree(src)
     proc = _sh(
         sys.executable, "-m", "pip", "wheel", "--no-deps", "-v", "-w", base / "dist", src,
-        timeout=900,
+        timeout=HANG_GUARD_S,
     )  # fmt: skip
     (whl,) = (base / "dist").glob("whipple_rig-*.whl")
     return whl, proc.stdout + proc.stderr

@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 from mcap.reader import make_reader
 
+from tests.waiting import HANG_GUARD_S
 from whipple.cli.simulate import add_simulate_parser, run_simulate
 from whipple.linear.parameters import load
 from whipple.sim.mcaplog import (
@@ -138,7 +139,7 @@ def test_killed_writer_leaves_readable_file(tmp_path: Path) -> None:
         env={**os.environ, "PYTHONWARNINGS": "ignore"},
     )
     last = 0.0
-    deadline = time.monotonic() + 60.0
+    deadline = time.monotonic() + HANG_GUARD_S
     try:
         while last < 1.0 and time.monotonic() < deadline:
             line = proc.stdout.readline()
@@ -147,7 +148,7 @@ def test_killed_writer_leaves_readable_file(tmp_path: Path) -> None:
             last = float(line)
     finally:
         proc.send_signal(signal.SIGKILL)
-        proc.wait(timeout=30)
+        proc.wait(timeout=HANG_GUARD_S)
         proc.stdout.close()
     assert proc.returncode == -signal.SIGKILL
     assert last >= 1.0, "child did not get going"

@@ -20,6 +20,8 @@ from pathlib import Path
 
 import pytest
 
+from tests.waiting import HANG_GUARD_S
+
 README = Path(__file__).parents[1] / "README.md"
 _FENCE = re.compile(r"^```sh\s*$")
 
@@ -101,14 +103,14 @@ def test_readme_quick_start_runs(tmp_path):
     ~50 commands of the runnable blocks), so the default set runs the first block only;
     the others run in the slow set (:func:`test_readme_slow_commands_run`).
     """
-    _run_blocks(tmp_path, [next(b for b in BLOCKS if b.marker == "")], timeout=300)
+    _run_blocks(tmp_path, [next(b for b in BLOCKS if b.marker == "")], timeout=HANG_GUARD_S)
     assert (tmp_path / "eig.svg").read_bytes().startswith(b"<?xml")
 
 
 @pytest.mark.slow
 def test_readme_slow_commands_run(tmp_path):
     """Every block that is run, fast and slow, in the README's order."""
-    _run_blocks(tmp_path, [b for b in BLOCKS if b.marker != "not run"], timeout=1800)
+    _run_blocks(tmp_path, [b for b in BLOCKS if b.marker != "not run"], timeout=HANG_GUARD_S)
     assert (tmp_path / "eig.svg").read_bytes().startswith(b"<?xml")
     assert (tmp_path / "run.mcap").stat().st_size > 1000
     assert (tmp_path / "report" / "report.md").is_file()

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from tests.waiting import HANG_GUARD_S
 from whipple.linear.parameters import load
 from whipple.pictures import render as R
 from whipple.pictures.modeshapes import complete_eigenmotion, mode_shape
@@ -201,7 +202,12 @@ def _run(code: str, gl: str) -> subprocess.CompletedProcess:
     env = {**os.environ, "MUJOCO_GL": gl}
     env.pop("PYOPENGL_PLATFORM", None)
     return subprocess.run(
-        [sys.executable, "-c", code], cwd=ROOT, env=env, capture_output=True, text=True, timeout=60
+        [sys.executable, "-c", code],
+        cwd=ROOT,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=HANG_GUARD_S,
     )
 
 

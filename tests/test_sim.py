@@ -217,8 +217,13 @@ def test_richardson_extrapolation(bench) -> None:
     fit = fit_weave(r.t, r["steer"], ref[0], t_start=1.0, slow_guess=ref[1].real)
     err = fit.eigenvalue - ref[0]
     assert abs(err.real) < 1e-3 and abs(err.imag) < 1e-3
-    # Cost target: at most 1 CPU-second per 8 simulated seconds (generous margin for CI).
-    assert r.wall_time / 5.0 * 8.0 < 2.0
+    # The cost is the steps (no wall-clock bound: a busy machine would fail it): one run
+    # per friction time constant at the coarse profile's step, nothing more.
+    from whipple.models.profiles import PROFILES
+    from whipple.sim.richardson import DEFAULT_FACTORS
+
+    steps_per_run = round(5.0 / PROFILES["coarse"].timestep)
+    assert r.n_steps == len(DEFAULT_FACTORS) * steps_per_run
 
 
 def test_fd_linearisation_fast(bench, fast) -> None:

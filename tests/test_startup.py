@@ -14,6 +14,8 @@ import sys
 
 import pytest
 
+from tests.waiting import HANG_GUARD_S
+
 HEAVY = ("numpy", "scipy", "matplotlib", "mujoco")
 COMMANDS = (
     "stability",
@@ -33,6 +35,7 @@ COMMANDS = (
 _PROBE = """
 import contextlib, io, json, sys
 from whipple.cli import main
+from tests.waiting import HANG_GUARD_S
 with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
     code = main(json.loads(sys.argv[1]))
 print(json.dumps({"code": code, "heavy": [m for m in %r if m in sys.modules]}))
@@ -45,7 +48,7 @@ def _imported(argv: list[str], code: str = _PROBE) -> dict:
         capture_output=True,
         text=True,
         check=True,
-        timeout=120,
+        timeout=HANG_GUARD_S,
     )
     return json.loads(proc.stdout.strip().splitlines()[-1])
 
@@ -57,7 +60,9 @@ def _design_cli_is_heavy() -> bool:
     ``stability`` and ``eig`` take their ``--steer-spring`` options from it.
     """
     code = "import sys, whipple.cli.design; print(int('numpy' in sys.modules))"
-    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=HANG_GUARD_S
+    )
     return proc.stdout.strip() == "1"
 
 

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from tests.waiting import HANG_GUARD_S
 from whipple.compare.sweep import (
     COLUMNS,
     cases_for,
@@ -194,7 +195,7 @@ def test_real_scheduler_two_workers_one_killed_mid_sweep(tmp_path, capsys):
                 tmp_path / "scheduler.log",
             )
         )  # fmt: skip
-        _wait_for(sched_file.exists, 60, "the scheduler file")
+        _wait_for(sched_file.exists, HANG_GUARD_S, "the scheduler file")
         for name in ("w1", "w2"):
             procs.append(
                 _spawn(
@@ -204,7 +205,7 @@ def test_real_scheduler_two_workers_one_killed_mid_sweep(tmp_path, capsys):
                 )
             )  # fmt: skip
         with Client(scheduler_file=str(sched_file), timeout="30s") as client:
-            client.wait_for_workers(2, timeout=90)
+            client.wait_for_workers(2, timeout=HANG_GUARD_S)
         out = tmp_path / "sweep"
         argv = ["--random", "8", "--seed", "3", "--speeds", "3,5", "--tasks",
                 "linearise,critical", "--out", str(out), "--quiet", "--chunk", "1"]  # fmt: skip
@@ -212,8 +213,8 @@ def test_real_scheduler_two_workers_one_killed_mid_sweep(tmp_path, capsys):
 
         def kill_when_rows_arrive() -> None:
             path = results_path(out)
-            _wait_for(lambda: path.exists() and len(path.read_text().splitlines()) >= 3, 120,
-                      "the first rows")  # fmt: skip
+            _wait_for(lambda: path.exists() and len(path.read_text().splitlines()) >= 3,
+                      HANG_GUARD_S, "the first rows")  # fmt: skip
             killed["rows"] = len(path.read_text().splitlines()) - 1
             os.kill(procs[1].pid, signal.SIGKILL)  # worker w1, mid-sweep
             killed["time"] = time.monotonic()
@@ -222,8 +223,8 @@ def test_real_scheduler_two_workers_one_killed_mid_sweep(tmp_path, capsys):
         watcher.start()
         args = _sweep_args([*argv, "--scheduler", str(sched_file)])
         assert args.func(args) == 0
-        watcher.join(timeout=10)
-        assert procs[1].wait(timeout=10) == -signal.SIGKILL
+        watcher.join(timeout=HANG_GUARD_S)
+        assert procs[1].wait(timeout=HANG_GUARD_S) == -signal.SIGKILL
         n_cases = 8 * 3
         assert 1 <= killed["rows"] < n_cases  # the kill came mid-sweep
         rows = read_results(out)
@@ -247,7 +248,7 @@ def test_real_scheduler_two_workers_one_killed_mid_sweep(tmp_path, capsys):
                 p.send_signal(signal.SIGTERM)
         for p in procs:
             try:
-                p.wait(timeout=5)
+                p.wait(timeout=5)  # cleanup: killed below if it does not end
             except subprocess.TimeoutExpired:
                 p.kill()
                 p.wait()
@@ -427,12 +428,14 @@ def test_sweep_sigterm_gives_143_and_a_resumable_table(tmp_path):
     cmd = [sys.executable, "-m", "whipple", *_SWEEP_ARGV, "--out", str(out)]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     path = results_path(out)
-    _wait_for(lambda: path.exists() and len(path.read_bytes().splitlines()) >= 2, 120, "a row")
+    _wait_for(
+        lambda: path.exists() and len(path.read_bytes().splitlines()) >= 2, HANG_GUARD_S, "a row"
+    )
     proc.send_signal(signal.SIGTERM)
-    _, err = proc.communicate(timeout=60)
+    _, err = proc.communicate(timeout=HANG_GUARD_S)
     assert proc.returncode == 143 and err.strip() == "whipple: terminated"
     done = read_results(out)  # readable: every line verifies
     assert 1 <= len(done) < 6
-    res = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    res = subprocess.run(cmd, capture_output=True, text=True, timeout=HANG_GUARD_S)
     assert res.returncode == 0, res.stderr
     assert f"({len(done)} already done" in res.stdout and len(read_results(out)) == 6

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import time
 import warnings
 from pathlib import Path
 
@@ -248,13 +247,25 @@ def test_bad_inputs_name_the_parameter():
         covariance_of(bad)
 
 
-def test_hundred_thousand_draws_fast():
-    p = _read("Browser")
-    uncertainty(p, samples=1000)
-    t = time.perf_counter()
-    uncertainty(p, samples=100_000, seed=1)
-    # About 0.4 s alone (benchmarks/bench_uncertainty.py); generous on a shared machine.
-    assert time.perf_counter() - t < 3.0
+def test_hundred_thousand_draws_fast(monkeypatch):
+    # What makes 10^5 draws fast (about 0.4 s alone: benchmarks/bench_uncertainty.py) is
+    # that every stage runs once on the whole batch, never once per draw; asserted here
+    # by counting calls, not with a wall-clock bound that a busy machine would fail.
+    import whipple.design.uncertainty as mod
+
+    calls: dict[str, list[int]] = {"coefficients": [], "critical_speeds": []}
+    for name in calls:
+        real = getattr(mod, name)
+
+        def spy(x, *args, _real=real, _name=name, **kwargs):
+            calls[_name].append(np.size(next(iter(x.values()))) if _name == "coefficients" else 1)
+            return _real(x, *args, **kwargs)
+
+        monkeypatch.setattr(mod, name, spy)
+    u = uncertainty(_read("Browser"), samples=100_000, seed=1)
+    assert u.samples == 100_000
+    assert calls["coefficients"] == [100_000]
+    assert calls["critical_speeds"] == [1]
 
 
 def test_plots_draw_on_given_axes():
