@@ -35,7 +35,6 @@ COMMANDS = (
 _PROBE = """
 import contextlib, io, json, sys
 from whipple.cli import main
-from tests.waiting import HANG_GUARD_S
 with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
     code = main(json.loads(sys.argv[1]))
 print(json.dumps({"code": code, "heavy": [m for m in %r if m in sys.modules]}))
@@ -115,3 +114,62 @@ def test_lazy_names_still_resolve():
     assert render.figure_stills is figures.figure_stills
     with pytest.raises(AttributeError):
         _ = common.nothing_here
+
+
+# Issue 26 item 3: Ctrl-C at any moment of start-up exits 130 with one line.
+
+_INTERRUPT_IMPORT = """
+import sys
+class Interrupt:
+    def find_spec(self, name, path=None, target=None):
+        if name == sys.argv[1]:
+            raise KeyboardInterrupt
+        return None
+sys.meta_path.insert(0, Interrupt())
+from whipple.__main__ import run
+sys.exit(run())
+"""
+
+
+@pytest.mark.parametrize("module", ["whipple.cli.common", "whipple.pictures.save"])
+def test_ctrl_c_while_the_command_module_loads_is_one_line(module):
+    # The console script's target catches an interrupt in ``import whipple.cli`` itself
+    # (before whipple.cli.main can): no traceback.
+    proc = subprocess.run(
+        [sys.executable, "-c", _INTERRUPT_IMPORT, module, "stability", "--bike", "benchmark"],
+        capture_output=True,
+        text=True,
+        timeout=HANG_GUARD_S,
+    )
+    assert (proc.returncode, proc.stderr) == (130, "whipple: interrupted\n")
+
+
+def test_the_console_script_is_the_interruptible_entry():
+    import tomllib
+    from pathlib import Path
+
+    pyproject = tomllib.loads((Path(__file__).parents[1] / "pyproject.toml").read_text())
+    assert pyproject["project"]["scripts"]["whipple"] == "whipple.__main__:run"
+
+
+def test_ctrl_c_inside_mujocos_import_is_an_interrupt(monkeypatch, capsys):
+    # Ctrl-C during MuJoCo's C initialisation surfaces as "ImportError: initialization
+    # failed" chained to the KeyboardInterrupt: an interruption (130), not "unavailable".
+    import builtins
+
+    from whipple.cli import main
+
+    real_import = builtins.__import__
+
+    def interrupted(name, *args, **kwargs):
+        if name == "mujoco":
+            try:
+                raise KeyboardInterrupt
+            except KeyboardInterrupt as exc:
+                raise ImportError("initialization failed") from exc
+        return real_import(name, *args, **kwargs)
+
+    monkeypatch.delitem(sys.modules, "mujoco", raising=False)
+    monkeypatch.setattr(builtins, "__import__", interrupted)
+    code = main(["simulate", "--speed", "5", "--duration", "1", "--out", "never.mcap"])
+    assert (code, capsys.readouterr().err) == (130, "whipple: interrupted\n")

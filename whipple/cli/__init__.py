@@ -612,6 +612,26 @@ def build_parser(only: str | None = _ALL) -> argparse.ArgumentParser:
     return parser
 
 
+def _reraise_interrupt(exc: BaseException) -> None:
+    """Raise the Ctrl-C that ``exc`` hides, if any.
+
+    Ctrl-C during a C extension's initialisation (MuJoCo's) surfaces as ``ImportError:
+    initialization failed`` whose cause or context is the ``KeyboardInterrupt``.
+
+    Parameters
+    ----------
+    exc : BaseException
+        The exception caught.
+    """
+    seen: set[int] = set()
+    cause: BaseException | None = exc
+    while cause is not None and id(cause) not in seen:
+        if isinstance(cause, KeyboardInterrupt):
+            raise cause
+        seen.add(id(cause))
+        cause = cause.__cause__ or cause.__context__
+
+
 def _check_mujoco(command: str) -> None:
     """Refuse a MuJoCo command where MuJoCo cannot be imported, saying why."""
     if command not in _MUJOCO_COMMANDS:
@@ -619,6 +639,7 @@ def _check_mujoco(command: str) -> None:
     try:
         import mujoco  # noqa: F401
     except Exception as exc:
+        _reraise_interrupt(exc)
         why = " ".join(f"{type(exc).__name__}: {exc}".split())
         _MISSING[f"whipple.cli.{command}"] = why
         raise InputError(f"{command}: unavailable: MuJoCo cannot be imported ({why})") from None
@@ -683,6 +704,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"whipple: {exc}", file=sys.stderr)
             return EXIT_BAD_INPUT
         except Exception as exc:
+            _reraise_interrupt(exc)  # an import that Ctrl-C broke is an interruption
             if os.environ.get("WHIPPLE_DEBUG"):
                 raise
             name = type(exc).__name__
