@@ -21,10 +21,13 @@ uncertainty of each parameter:
   every parameter from shared raw measurements, also their covariance matrix (the
   correlations the text files drop), for :func:`design.uncertainty.uncertainty`.
 
-A file that lists both the parts and ``H`` uses the parts by default (``front="parts"``,
-what BicycleParameters' calculation does) and warns (:class:`FrontAssemblyWarning`) when
-the listed ``H`` differs from the combination by more than three combined standard
-uncertainties; ``front="file"`` keeps the listed ``H`` and ignores the parts.
+A file that lists both the parts and ``H`` uses the listed ``H`` by default
+(``front="file"``: what BicycleParameters does with such a file, ``Bicycle('Rigid')``
+giving weave and capsize speeds of 4.987137 and 6.444040 m/s) and warns
+(:class:`FrontAssemblyWarning`) when the listed ``H`` differs from the combination of the
+parts by more than three combined standard uncertainties; ``front="parts"`` combines the
+parts instead (BicycleParameters' calculation from its raw measurements). A file that
+lists the parts but no ``H`` is always combined.
 BicycleParameters 1.5.2's ``app-data`` ``RigidBenchmark.txt`` is such a file: its rounded
 ``mG = 3.6`` kg is not the measured 3.35 kg of ``data/bicycles/Rigid`` (whose ``H``
 the combination reproduces to 1e-11), so its parts give ``mH = 5.7`` kg against the
@@ -181,6 +184,7 @@ def _front_from_parts(
     parts: Mapping[str, tuple[float, float]],
     listed: Mapping[str, tuple[float, float]],
     origin: str,
+    front: str = "parts",
 ) -> dict[str, tuple[float, float]]:
     missing = [k for k in PART_KEYS if k not in parts]
     if missing:
@@ -206,14 +210,19 @@ def _front_from_parts(
             warnings.warn(
                 f"parameter '{key}': {origin} lists {v0!r} but its handlebar and fork "
                 f"combine to {values[key]:.6g} (more than 3 standard uncertainties apart); "
-                "using the combination (front='file' keeps the listed value)",
+                + (
+                    "using the combination (front='file' keeps the listed value)"
+                    if front == "parts"
+                    else "using the listed value, as BicycleParameters does (front='parts' "
+                    "uses the combination)"
+                ),
                 FrontAssemblyWarning,
                 stacklevel=3,
             )
     return {k: (values[k], errors[k]) for k in FRONT_KEYS}
 
 
-def read(path: str | Path, *, front: str = "parts") -> ParameterSet:
+def read(path: str | Path, *, front: str = "file") -> ParameterSet:
     """Read a BicycleParameters ``*Benchmark.txt`` file, split front assemblies included.
 
     Parameters
@@ -221,9 +230,11 @@ def read(path: str | Path, *, front: str = "parts") -> ParameterSet:
     path : str or Path
         The file (``name = value+/-sigma`` lines, SI units, BicycleParameters' names:
         ``lam`` for the steer-axis tilt).
-    front : {'parts', 'file'}
-        For a file that lists the handlebar ``G`` and fork ``S``: combine them into the
-        front assembly ``H`` (:func:`combine_front`), or keep the ``H`` the file lists.
+    front : {'file', 'parts'}
+        For a file that lists the handlebar ``G`` and fork ``S`` as well as the front
+        assembly ``H``: keep the listed ``H`` (the default, as BicycleParameters does), or
+        combine the parts into ``H`` (:func:`combine_front`). Parts without a listed
+        ``H`` are always combined.
 
     Returns
     -------
@@ -241,7 +252,7 @@ def read(path: str | Path, *, front: str = "parts") -> ParameterSet:
     Warns
     -----
     FrontAssemblyWarning
-        When the listed ``H`` and the combined parts disagree (``front='parts'``).
+        When the listed ``H`` and the combined parts disagree (naming the value used).
     """
     if front not in ("parts", "file"):
         raise ParameterError(f"front: must be 'parts' or 'file', got {front!r}")
@@ -266,11 +277,15 @@ def read(path: str | Path, *, front: str = "parts") -> ParameterSet:
                 except ValueError:
                     rest.append(line)  # the loader names the bad value
                     continue
-                if front == "parts":
-                    continue
             rest.append(line)
-        if front == "parts":
-            combined = _front_from_parts(parts, listed, origin)
+        use_parts = front == "parts" or not any(k in listed for k in FRONT_KEYS)
+        combined = _front_from_parts(parts, listed, origin, "parts" if use_parts else "file")
+        if use_parts:
+            rest = [
+                line
+                for line in rest
+                if not ((m := _BP_LINE.match(line)) and m.group(1) in FRONT_KEYS)
+            ]
             rest += [f"{k} = {v!r}+/-{s!r}" for k, (v, s) in combined.items()]
         lines = rest
     parsed = _from_bp_text("\n".join(lines) + "\n", origin, p.stem)

@@ -66,8 +66,8 @@ def test_measured_files_read_with_uncertainties(name):
 
 def test_split_front_reproduces_bicycleparameters_assembly():
     # data/bicycles/Rigid (full precision) lists H and the parts it was combined from.
-    p = _read("RigidMeasured")
-    listed = read(DATA / "RigidMeasuredBenchmark.txt", front="file")
+    p = _read("RigidMeasured", front="parts")
+    listed = read(DATA / "RigidMeasuredBenchmark.txt")
     for key in FRONT_KEYS:
         assert p[key] == pytest.approx(listed[key], rel=1e-10, abs=1e-12), key
     assert p["mH"] == pytest.approx(3.35 + 2.05)
@@ -75,12 +75,14 @@ def test_split_front_reproduces_bicycleparameters_assembly():
     assert p.uncertainties["mH"] == pytest.approx(np.hypot(0.01, 0.01), rel=1e-12)
 
 
-def test_split_front_disagreeing_file_warns_and_front_file_keeps_it():
-    with pytest.warns(FrontAssemblyWarning, match="parameter 'mH'.*5.7"):
-        p = read(DATA / "RigidBenchmark.txt")
-    assert p["mH"] == pytest.approx(5.7)
-    q = read(DATA / "RigidBenchmark.txt", front="file")
+def test_split_front_disagreeing_file_warns_and_front_parts_combines():
+    # Issue 26 item 7: by default the listed H, as BicycleParameters (4.987137 / 6.444040).
+    with pytest.warns(FrontAssemblyWarning, match="parameter 'mH'.*5.7.*using the listed"):
+        q = read(DATA / "RigidBenchmark.txt")
     assert q["mH"] == 5.4
+    with pytest.warns(FrontAssemblyWarning, match="parameter 'mH'.*5.7.*using the combination"):
+        p = read(DATA / "RigidBenchmark.txt", front="parts")
+    assert p["mH"] == pytest.approx(5.7)
     with pytest.raises(ValueError, match=r"^front: must be"):
         read(DATA / "RigidBenchmark.txt", front="both")
 
@@ -136,7 +138,7 @@ def test_mapping_with_parts_matches_file_reader():
         nominal, _, sigma = val.partition("+/-")
         raw[key.strip()] = unc.ufloat(float(nominal), float(sigma))
     m = from_mapping(raw, name="Rigid")
-    p = _read("RigidMeasured")
+    p = _read("RigidMeasured", front="parts")
     for key in PARAMETER_NAMES:
         assert m.params[key] == pytest.approx(p[key], rel=1e-12), key
         assert m.params.uncertainties[key] == pytest.approx(p.uncertainties[key], rel=1e-9), key
@@ -326,7 +328,9 @@ def test_cli_json_and_plot(tmp_path, capsys):
     doc = json.loads(out)
     assert doc["errors"] == "independent normal"
     assert doc["nominal"]["weave"] == pytest.approx(5.0084, abs=1e-4)
-    assert doc["first_order"]["weave"]["std"] == pytest.approx(0.0366, abs=5e-4)
+    # The listed H and its sigmas (BicycleParameters' own; 0.0366 from the parts combined
+    # as independent errors, --front parts).
+    assert doc["first_order"]["weave"]["std"] == pytest.approx(0.0376, abs=5e-4)
     assert len(doc["p_stable"]) == 21
     assert plot.stat().st_size > 10_000
 
@@ -340,3 +344,65 @@ def test_cli_text_and_bad_input(capsys):
         ["uncertainty", "--bike", "benchmark", "--relative-uncertainty", "2"], capsys
     )
     assert code == 2 and err.startswith("whipple: --relative-uncertainty:")
+
+
+# ------------------------------------------------- issue 26 items 6, 7: split files
+
+#: BicycleParameters 1.5.2, ``Bicycle('Rigid')`` from its app-data RigidBenchmark.txt.
+RIGID_WEAVE, RIGID_CAPSIZE = 4.987137, 6.444040
+
+
+def test_uncertainty_default_front_agrees_with_bicycleparameters(capsys):
+    from tests.cli_helpers import run
+
+    code, out, err = run(capsys, "uncertainty", "--bike", DATA / "RigidBenchmark.txt",
+                         "--samples", "200", "--json")  # fmt: skip
+    assert code == 0, err
+    nominal = json.loads(out)["nominal"]
+    assert nominal["weave"] == pytest.approx(RIGID_WEAVE, abs=5e-7)
+    assert nominal["capsize"] == pytest.approx(RIGID_CAPSIZE, abs=5e-7)
+    # The warning names the command-line option, not the library's keyword.
+    assert "'whipple uncertainty --front parts' uses the combination" in err
+    assert "front='" not in err
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["stability"],
+        ["eig", "--speeds", "5"],
+        ["matrices"],
+        ["params"],
+        ["plot", "eig", "--out", "{tmp}/e.svg"],
+        ["simulate", "--speed", "5", "--duration", "0.05", "--out", "{tmp}/r.mcap"],
+        ["design", "sensitivity"],
+    ],
+    ids=lambda a: " ".join(a[:2]),
+)
+def test_every_bike_option_takes_split_bicycleparameters_files(capsys, tmp_path, argv):
+    from tests.cli_helpers import run
+
+    argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]
+    code, _, err = run(capsys, *argv, "--bike", DATA / "RigidBenchmark.txt")
+    assert code == 0, err
+    assert "unknown 'IGxx'" not in err
+
+
+def test_stability_of_a_split_file_is_bicycleparameters(capsys):
+    from tests.cli_helpers import run
+
+    code, out, err = run(capsys, "stability", "--bike", DATA / "RigidBenchmark.txt", "--json")
+    assert code == 0, err
+    got = json.loads(out)
+    assert got["weave_speed"] == pytest.approx(RIGID_WEAVE, abs=5e-7)
+    assert got["capsize_speed"] == pytest.approx(RIGID_CAPSIZE, abs=5e-7)
+
+
+def test_readme_browser_share_is_the_commands():
+    # Issue 26 item 8: the README quoted 98.4 % where the command gives 98.21 %.
+    import re
+
+    text = (Path(__file__).parents[1] / "README.md").read_text()
+    (quoted,) = re.findall(r"Browser is self-stable in only (\d+\.\d+) %", text)
+    u = uncertainty(_read("Browser"), samples=100_000, seed=0)  # the command's defaults
+    assert quoted == f"{100 * (1 - u.nowhere_stable):.{len(quoted.split('.')[1])}f}"

@@ -483,6 +483,9 @@ def show_warning(message, category, filename, lineno, file=None, line=None) -> N
     """
     mod = getattr(category, "__module__", "")
     text = ("" if mod.startswith("whipple.") else f"{category.__name__}: ") + str(message)
+    if getattr(category, "__name__", "") == "FrontAssemblyWarning":  # name the option
+        for choice in ("parts", "file"):
+            text = text.replace(f"front='{choice}'", f"'whipple uncertainty --front {choice}'")
     if text in _SHOWN:
         return
     _SHOWN.add(text)

@@ -59,10 +59,10 @@ def add_uncertainty_parser(subparsers) -> argparse.ArgumentParser:
     )
     ps.add_argument(
         "--front",
-        choices=("parts", "file"),
-        default="parts",
-        help="for files listing handlebar (G) and fork (S): combine them, or use the "
-        "file's front assembly H",
+        choices=("file", "parts"),
+        default="file",
+        help="for files listing handlebar (G) and fork (S) beside the front assembly H: use "
+        "the listed H (as BicycleParameters does), or combine G and S into H",
     )
     ps.add_argument("--json", action="store_true", help="print one JSON object")
     ps.add_argument(
@@ -72,14 +72,14 @@ def add_uncertainty_parser(subparsers) -> argparse.ArgumentParser:
     return ps
 
 
-def load_uncertain(spec: str, *, front: str = "parts", relative: float | None = None):
+def load_uncertain(spec: str, *, front: str = "file", relative: float | None = None):
     """The bicycle of ``--bike``: BicycleParameters ``.txt`` files through the split reader.
 
     Parameters
     ----------
     spec : str
         File or built-in name.
-    front : {'parts', 'file'}
+    front : {'file', 'parts'}
         See :func:`whipple.linear.bicycleparameters.read`.
     relative : float, optional
         Relative standard uncertainty given to parameters without one.
