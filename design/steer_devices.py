@@ -58,6 +58,12 @@ FT_LBF = 0.3048 * 4.4482216152605
 REPORT_SPRING = 30.0 * FT_LBF
 
 
+#: Largest magnitude of a steer spring (N m/rad) or damper (N m s/rad): a million times
+#: the benchmark's own steer stiffness, far beyond any device, and far below where the
+#: stability polynomials overflow (about 1e40 and beyond).
+MAX_DEVICE = 1e9
+
+
 @dataclass(frozen=True)
 class SteerDevices:
     """A steer spring and a steer damper.
@@ -73,7 +79,7 @@ class SteerDevices:
     ------
     ValueError
         ``steer_spring: ...`` / ``steer_damper: ...`` for a value that is not a finite
-        number.
+        number or exceeds :data:`MAX_DEVICE` in magnitude.
     """
 
     spring: float = 0.0
@@ -90,6 +96,11 @@ class SteerDevices:
                 ) from None
             if not math.isfinite(x):
                 raise InputError(f"steer_{name}: must be finite ({unit}), got {value!r}")
+            if abs(x) > MAX_DEVICE:  # the coefficients' squares overflow near 1e77
+                raise InputError(
+                    f"steer_{name}: at most {MAX_DEVICE:g} in magnitude ({unit}; stiffer is "
+                    f"a locked steering), got {value!r}"
+                )
             object.__setattr__(self, name, x)
 
     @property

@@ -243,3 +243,25 @@ def test_negative_damper_is_accepted_with_one_warning_line(capsys):
     assert 4.45 < lo < 4.46 and 6.02 < hi < 6.03
     code = main(["stability", "--bike", "benchmark", "--steer-spring", "-5"])
     assert code == 0 and capsys.readouterr().err == ""
+
+
+@pytest.mark.parametrize(
+    ("option", "value"),
+    [("--steer-spring", "1e300"), ("--steer-damper", "1e80"), ("--steer-damper", "-1e300")],
+)
+def test_huge_device_refused_in_one_line(capsys, option, value):
+    # Issue 26 item 12: 1e300 printed six numpy overflow warnings and exited 0.
+    from tests.cli_helpers import run
+
+    code, _, err = run(capsys, "stability", "--bike", "benchmark", option, value)
+    assert code == 2
+    assert err.startswith(f"whipple: {option}: at most 1e+09 in magnitude")
+    assert err.count("\n") == 1 and "RuntimeWarning" not in err
+
+
+def test_largest_device_computes_without_warnings(capsys):
+    from tests.cli_helpers import run
+
+    code, _, err = run(capsys, "stability", "--bike", "benchmark", "--steer-spring", "1e9",
+                       "--steer-damper", "-1e9")  # fmt: skip
+    assert code == 0 and "RuntimeWarning" not in err

@@ -34,6 +34,7 @@ from whipple.cli.common import (
     warn_line,
     write_text,
 )
+from whipple.errors import InputError
 
 __all__ = [
     "DEFAULT_TABLE_SPEEDS",
@@ -114,7 +115,10 @@ def device_arguments(args: argparse.Namespace):
     """
     from whipple.design.steer_devices import SteerDevices
 
-    dev = SteerDevices(args.steer_spring, args.steer_damper)
+    try:
+        dev = SteerDevices(args.steer_spring, args.steer_damper)
+    except InputError as exc:  # "steer_spring: ..." names the option here
+        raise InputError(str(exc).replace("steer_", "--steer-", 1)) from None
     if dev.damper < 0.0:
         warn_line(NEGATIVE_DAMPER_WARNING)
     return dev
