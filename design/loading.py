@@ -134,6 +134,10 @@ def load(spec: str | Path) -> ParameterSet:
     DefaultWheelsWarning
         For a per-assembly 17-parameter file without wheel radii (defaults used).
     """
+    if str(spec).lower().endswith(".txt") and Path(spec).is_file():  # split fronts too
+        from whipple.linear.bicycleparameters import read
+
+        return read(spec)
     return _load_parameters(spec, convert=convert)
 
 

@@ -759,9 +759,7 @@ def load(spec: str | Path, *, convert: Converter | None = None) -> ParameterSet:
     if path.suffix.lower() == ".toml":
         return _with_provenance(_from_toml_text(text, key, path.stem, convert), key, convert)
     if path.suffix.lower() == ".txt":
-        from .bicycleparameters import read  # split front assemblies (G, S) as well
-
-        return _with_provenance(read(key), key, convert)
+        return _with_provenance(_from_bp_text(text, key, path.stem), key, convert)
     raise ParameterError(f"bike: {key} must be a .toml file or a BicycleParameters .txt file")
 
 

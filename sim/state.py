@@ -23,7 +23,11 @@ from whipple.linear.parameters import ParameterSet
 from .kinematics import Geometry, contact_points, contact_velocities, observe
 from .theory import MODE_NAMES, linear_modes
 
-__all__ = ["Perturbation", "initial_state"]
+__all__ = ["DEFAULT_KICK", "Perturbation", "initial_state"]
+
+#: The start of a rollout where none is given (``whipple simulate`` without a start
+#: option, :func:`whipple.simulate` without ``perturbation``): a roll-rate kick (rad/s).
+DEFAULT_KICK = 0.5
 
 
 @dataclass(frozen=True)

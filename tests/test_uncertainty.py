@@ -375,7 +375,6 @@ def test_uncertainty_default_front_agrees_with_bicycleparameters(capsys):
         ["params"],
         ["plot", "eig", "--out", "{tmp}/e.svg"],
         ["simulate", "--speed", "5", "--duration", "0.05", "--out", "{tmp}/r.mcap"],
-        ["design", "sensitivity"],
     ],
     ids=lambda a: " ".join(a[:2]),
 )

@@ -21,7 +21,7 @@ The short public API below is imported lazily, so ``import whipple`` costs nothi
     whipple.stability(bike).stable_range           # (4.2924, 6.0243) m/s
     whipple.eigenvalues(bike, [3.0, 5.0])          # (2, 4) complex, 1/s
     whipple.canonical(bike).M                      # kg m^2
-    run = whipple.simulate(bike, speed=5.0, duration=4.0)   # MuJoCo rollout
+    run = whipple.simulate(bike, speed=5.0, duration=4.0)   # MuJoCo, kicked 0.5 rad/s
     run["roll"], run.t                             # rad, s
 """
 
@@ -52,13 +52,13 @@ _API: dict[str, tuple[str, str]] = {
     "ParameterError": ("whipple.linear.parameters", "ParameterError"),
     "canonical": ("whipple.linear.canonical", "canonical"),
     "state_matrices": ("whipple.linear.statespace", "state_matrices"),
-    "eigenvalues": ("whipple.linear.eigen", "eigenvalues"),
+    "eigenvalues": ("whipple.api", "eigenvalues"),
     "eigen": ("whipple.linear.eigen", "eigen"),
     "stability": ("whipple.linear.stability", "summary"),
     "stable_ranges": ("whipple.linear.stability", "stable_ranges"),
     "Perturbation": ("whipple.sim.state", "Perturbation"),
     "Simulator": ("whipple.sim.rollout", "Simulator"),
-    "simulate": ("whipple.sim.rollout", "simulate"),
+    "simulate": ("whipple.api", "simulate"),
     "compare": ("whipple.compare.pipeline", "run_comparison"),
     "WhippleError": ("whipple.errors", "WhippleError"),
     "InputError": ("whipple.errors", "InputError"),

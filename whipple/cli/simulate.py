@@ -131,7 +131,9 @@ def _perturbation(args, p, speed: float) -> Perturbation:
         except ValueError as exc:
             key, _, problem = str(exc).partition(":")
             raise InputError(f"{flag.get(key, '--' + key)}: {problem.strip()}") from None
-    return Perturbation.kick(0.5)
+    from whipple.sim.state import DEFAULT_KICK
+
+    return Perturbation.kick(DEFAULT_KICK)
 
 
 def run_simulate(args: argparse.Namespace) -> int:
