@@ -677,3 +677,40 @@ def test_plot_geometry_of_a_massless_front_draws_no_front_mass_centre(capsys, tm
     gids = {a.get_gid() for a in ax.patches}
     assert {"com_B", "ellipse_B"} <= gids and not gids & {"com_H", "com_F", "ellipse_H"}
     assert p.values["mH"] == 0.0 and p.values["mF"] == 0.0
+
+
+# Issue 26 item 17: help texts a newcomer reads.
+
+
+@pytest.mark.parametrize("argv", [["render", "--help"], ["log", "--help"], ["sweep", "--help"],
+                                  ["simulate", "--help"], ["uncertainty", "--help"]])  # fmt: skip
+def test_help_has_no_rst_markup(capsys, argv):
+    code, out, _ = run(capsys, *argv)
+    assert code == 0
+    assert "``" not in out and ":mod:`" not in out and ":func:`" not in out
+
+
+@pytest.mark.parametrize("argv", [["compare"], ["sweep"], ["simulate"], ["design", "mujoco-check"]])
+def test_every_profile_option_lists_the_profiles(capsys, argv):
+    from whipple.models.profiles import PROFILES
+
+    code, out, _ = run(capsys, *argv, "--help")
+    assert code == 0
+    assert "--profile {" + ",".join(sorted(PROFILES)) + "}" in out
+
+
+def test_sensitivity_level_counts_the_parameters(capsys):
+    from whipple.linear.parameters import PARAMETER_NAMES
+
+    code, out, _ = run(capsys, "design", "sensitivity", "--help")
+    assert code == 0 and len(PARAMETER_NAMES) == 26 and "g" in PARAMETER_NAMES
+    assert "the 25 benchmark parameters and g" in " ".join(out.split())
+
+
+def test_mujoco_check_writes_outside_the_checkout_by_default():
+    from whipple.cli.common import Parser
+    from whipple.cli.design_check import add_arguments
+
+    p = Parser(prog="whipple design mujoco-check")
+    add_arguments(p)
+    assert str(p.parse_args([]).out) == "mujoco-check"  # relative to the current folder

@@ -119,6 +119,30 @@ class HelpFormatter(argparse.HelpFormatter):
         return f"{text} (default: {shown.replace('%', '%%')})"
 
 
+_ROLE = re.compile(r":[a-z]+:`(~?)([^`<]+?)(?:\s*<[^>]*>)?`")
+
+
+def plain_text(text: str) -> str:
+    """Text of a docstring without its reStructuredText markup, for ``--help``.
+
+    Double backquotes are dropped and a role such as ``:func:`~a.b``` becomes ``b``.
+
+    Parameters
+    ----------
+    text : str
+        The docstring text.
+
+    Returns
+    -------
+    str
+    """
+
+    def role(m: re.Match) -> str:
+        return m.group(2).rsplit(".", 1)[-1] if m.group(1) else m.group(2)
+
+    return _ROLE.sub(role, text).replace("``", "")
+
+
 class Parser(argparse.ArgumentParser):
     """Argument parser whose errors are one line and exit status 2.
 
@@ -128,6 +152,8 @@ class Parser(argparse.ArgumentParser):
 
     def __init__(self, *args, **kwargs) -> None:
         kwargs.setdefault("formatter_class", HelpFormatter)
+        if kwargs.get("description"):  # module docstrings: plain text in --help
+            kwargs["description"] = plain_text(kwargs["description"])
         super().__init__(*args, **kwargs)
         # Values such as "-5,5" or "-1:1:3" are values, not options (argparse knows only
         # plain negative numbers); refused or accepted by the option itself.

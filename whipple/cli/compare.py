@@ -44,7 +44,10 @@ def add_compare_parser(subparsers) -> argparse.ArgumentParser:
         default=DEFAULT_RTOL,
         help=f"relative tolerance, times |lambda|, default {DEFAULT_RTOL:g}",
     )
-    p.add_argument("--profile", default="accurate", help="simulation profile (default accurate)")
+    from whipple.models.profiles import PROFILES  # light: no numerics
+
+    p.add_argument("--profile", default="accurate", choices=sorted(PROFILES),
+                   help="MuJoCo simulation profile")  # fmt: skip
     p.add_argument("--duration", type=float, default=8.0, help="simulated seconds per speed")
     p.add_argument(
         "--amplitude-limit",

@@ -1,7 +1,8 @@
 """``whipple design mujoco-check``: the MuJoCo checks of ``docs/design.md``.
 
 Writes ``mujoco_check.json`` and the figures ``mujoco_widened.png``, ``mujoco_special.png``
-and ``mujoco_steer_torque.png`` (default folder ``docs/design``).
+and ``mujoco_steer_torque.png`` (default folder ``mujoco-check``; ``--out docs/design``
+regenerates the documentation's).
 """
 
 from __future__ import annotations
@@ -17,12 +18,15 @@ from pathlib import Path
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """Options of ``whipple design mujoco-check`` (importing nothing heavy: every
     ``whipple`` command builds this parser)."""
-    p.add_argument("--profile", default="accurate", help="simulation profile (default: accurate)")
+    from whipple.models.profiles import PROFILES  # light: no numerics
+
+    p.add_argument("--profile", default="accurate", choices=sorted(PROFILES),
+                   help="MuJoCo simulation profile")  # fmt: skip
     p.add_argument(
         "--out",
         type=Path,
-        default=None,
-        help="output folder (default: docs/design of the checkout)",
+        default=Path("mujoco-check"),
+        help="output folder (docs/design regenerates the pages' figures)",
     )
     p.set_defaults(func=run)
 

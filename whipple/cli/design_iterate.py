@@ -137,7 +137,8 @@ def add_iterate_parsers(sub) -> None:
     p.add_argument(
         "--level",
         choices=("benchmark",),
-        help="differentiate by the 26 benchmark parameters whatever the input level",
+        help="differentiate by the 25 benchmark parameters and g (Meijaard 2007, Table 1) "
+        "whatever the input level",
     )
     p.add_argument("--out", help="CSV table (.csv), or - for standard output")
     p.add_argument("--range", type=_positive_int, metavar="N", help=_RANGE)
@@ -187,7 +188,8 @@ def add_iterate_parsers(sub) -> None:
     p.add_argument(
         "--level",
         choices=("benchmark",),
-        help="optimise the 26 benchmark parameters whatever the input level",
+        help="optimise the 25 benchmark parameters and g (Meijaard 2007, Table 1) whatever the "
+        "input level",
     )
     p.add_argument("--range", type=_positive_int, metavar="N", help=_RANGE)
     p.add_argument("--json", action="store_true", help="print one JSON object")
