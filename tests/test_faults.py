@@ -818,3 +818,15 @@ def test_massless_bicycle_is_refused_by_the_nonlinear_models_in_one_line():
     for make in (build, Whipple):
         with pytest.raises(ValueError, match=r"^parameter 'm\w+': 0 kg: 'skate' has a massless"):
             make(p)
+
+
+def test_readme_says_where_a_killed_runs_data_is(tmp_path) -> None:
+    # Issue 26 item 10: the README's recover text named KILLED.mcap, but a killed run
+    # leaves NAME.mcap.partial (and no NAME.mcap).
+    readme = " ".join((Path(__file__).parents[1] / "README.md").read_text().split())
+    assert "KILLED.mcap" not in readme
+    assert "whipple log recover NAME.mcap.partial FIXED.mcap" in readme
+    proc, path = _start_simulate(tmp_path)
+    proc.kill()
+    _communicate(proc, HANG_GUARD_S)
+    assert not path.exists() and path.with_name(path.name + ".partial").exists()
