@@ -527,13 +527,26 @@ def _builtin_values(name: str, convert: Converter | None) -> dict[str, float] | 
             return None
 
 
+#: Relative difference (dimensionless) below which a file's value is still the built-in's:
+#: a converted file (17 per-assembly parameters, an F1 design) gives the built-in's values
+#: back to a few ulp (``typical``: 9e-16), which is no modification.
+SAME_VALUE_RTOL = 1e-12
+
+
+def _same_values(a: dict[str, float], b: dict[str, float]) -> bool:
+    """Whether two value sets agree to :data:`SAME_VALUE_RTOL` (rounding, not editing)."""
+    return a.keys() == b.keys() and all(
+        math.isclose(a[k], b[k], rel_tol=SAME_VALUE_RTOL, abs_tol=1e-15) for k in a
+    )
+
+
 def _with_provenance(
     p: ParameterSet, origin: str, convert: Converter | None = None
 ) -> ParameterSet:
     """Mark a file's set with its file; a built-in's name on other values is marked."""
     source, name, doi = p.source, p.name, p.doi
     builtin = _builtin_values(p.name, convert)
-    if builtin is not None and builtin != p.values:
+    if builtin is not None and not _same_values(builtin, p.values):
         name = f"{p.name} (modified)"
         differ = f"values differ from the built-in '{p.name}'"
         if p.source.startswith("converted from "):  # keep the level it came from

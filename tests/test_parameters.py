@@ -209,3 +209,27 @@ def test_cli_bad_bike_file_is_one_line_exit_2(tmp_path):
     assert proc.stdout == ""
     assert proc.stderr.count("\n") == 1
     assert proc.stderr.startswith("whipple: parameter 'mR': must be positive, got -2.0 kg")
+
+
+def test_unchanged_converted_file_is_not_modified(capsys, tmp_path):
+    # Issue 26 item 13: design params wrote typical_p17.toml, which loaded back as
+    # "typical (modified)": its values are the built-in's to 9e-16 (rounding).
+    from tests.cli_helpers import run
+
+    code, _, err = run(capsys, "design", "params", "--design", "typical", "--out",
+                       tmp_path / "typical.toml")  # fmt: skip
+    assert code == 0, err
+    code, out, err = run(capsys, "stability", "--bike", tmp_path / "typical_p17.toml")
+    assert code == 0, err
+    assert out.splitlines()[0].startswith("bicycle: typical (file ")
+    assert "modified" not in out and "values differ" not in out
+
+
+def test_edited_file_is_still_modified(tmp_path):
+    from whipple.linear.parameters import ParameterSet, load, to_toml
+
+    p = load("benchmark")
+    f = tmp_path / "b.toml"
+    f.write_text(to_toml(ParameterSet(values={**p.values, "w": p["w"] * (1 + 1e-9)},
+                                      name="benchmark")))  # fmt: skip
+    assert load(f).name == "benchmark (modified)"
