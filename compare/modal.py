@@ -26,6 +26,7 @@ Modes
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
@@ -155,6 +156,31 @@ class TraceFit:
             The mode's name (``weave``, ``capsize``, ``castor``).
         """
         return next(m for m in self.modes if m.name == name)
+
+
+def distinct(a: float, b: float) -> tuple[str, str]:
+    """``a`` and ``b`` with the same decimals, as few as tell them apart (4 digits or more).
+
+    ``-1.4306`` and ``-1.4304`` are ``-1.431`` and ``-1.430``, not ``-1.431`` and
+    ``-1.43``, which look alike.
+
+    Parameters
+    ----------
+    a, b : float
+        Two numbers (any unit).
+
+    Returns
+    -------
+    tuple of str
+        Their texts; equal only where the numbers agree to 12 significant digits.
+    """
+    big = max(abs(a), abs(b), 1e-300)
+    first = max(0, 3 - math.floor(math.log10(big)))  # 4 significant digits
+    for decimals in range(first, first + 9):
+        sa, sb = f"{a:.{decimals}f}", f"{b:.{decimals}f}"
+        if sa != sb:
+            break
+    return sa, sb
 
 
 def choose_window(
@@ -358,10 +384,8 @@ def fit_traces(
                 )
                 continue
             if not _agree(lam, sig, pencil.eigenvalues[j], pencil.sigma[j], settings):
-                m.reason = (
-                    f"data: the two methods disagree (varpro {lam.real:.4g}, "
-                    f"pencil {pencil.eigenvalues[j].real:.4g} 1/s)"
-                )
+                a, b = distinct(lam.real, pencil.eigenvalues[j].real)
+                m.reason = f"data: the two methods disagree (varpro {a}, pencil {b} 1/s)"
                 continue
         m.varpro, m.varpro_sigma = complex(lam), complex(sig)
         m.error = complex(lam - m.linear)

@@ -319,3 +319,22 @@ def test_mujoco_stable_range_only_where_its_crossings_set_the_ends():
     assert _mujoco_range(ms, nowhere) is None
     widened = summary(load("benchmark_widened"))
     assert _mujoco_range({"weave": 2.0, "capsize": None}, widened) == [2.0, None]
+
+
+# Issue 26 item 15: numbers in the verdict lines.
+
+
+def test_disagreeing_methods_are_printed_apart():
+    from whipple.compare.modal import distinct
+
+    assert distinct(-1.4306, -1.4304) == ("-1.431", "-1.430")  # not "-1.431" / "-1.43"
+    assert distinct(-1.43004, -1.43001) == ("-1.43004", "-1.43001")
+    a, b = distinct(3.0e-5, 3.1e-5)
+    assert a != b and len(a) == len(b)
+
+
+def test_real_errors_are_printed_without_an_imaginary_zero():
+    from whipple.cli.compare import _complex_text
+
+    assert _complex_text(complex(-8.28e-3, 0.0)) == "-8.28e-03"
+    assert _complex_text(complex(-8.28e-3, 1.2e-3)) == "-8.28e-03 +1.20e-03i"

@@ -19,6 +19,11 @@ from whipple.errors import InputError
 __all__ = ["add_compare_parser", "run_compare"]
 
 
+def _complex_text(z: complex) -> str:
+    """``-8.28e-03`` for a real number, ``-8.28e-03 +1.20e-03i`` for a complex one."""
+    return f"{z.real:+.2e}" + (f" {z.imag:+.2e}i" if z.imag else "")
+
+
 def add_compare_parser(subparsers) -> argparse.ArgumentParser:
     """Register the ``compare`` subcommand."""
     from whipple.cli.common import add_bike_argument
@@ -150,6 +155,8 @@ def run_compare(args: argparse.Namespace) -> int:
 
             nonlinear = run_reference(args, p, speeds, out)
             add_to_report(out, nonlinear)
+    from whipple.models.profiles import VERDICT_PROFILE
+
     n_ok = sum(s.passed for s in comp.speeds)
     verdict = "PASS" if comp.passed else "FAIL"
     print(
@@ -157,6 +164,12 @@ def run_compare(args: argparse.Namespace) -> int:
         f"{args.rtol:g} |lambda| 1/s; "
         f"report in {Path(args.out) / 'report.md'} ({comp.wall_time:.1f} s)"
     )
+    if not comp.passed and args.profile != VERDICT_PROFILE:
+        print(
+            f"  (profile {args.profile}: the default tolerances are set for the "
+            f"{VERDICT_PROFILE} profile's errors; give --profile {VERDICT_PROFILE} for a verdict)",
+            file=sys.stderr,
+        )
     if not comp.passed:
         for s in comp.speeds:
             if not s.passed:
@@ -165,7 +178,7 @@ def run_compare(args: argparse.Namespace) -> int:
                     + (
                         s.refused
                         or "; ".join(
-                            f"{m.name} error {m.error:.2e}"
+                            f"{m.name} error {_complex_text(m.error)} 1/s"
                             if m.error is not None
                             else f"{m.name}: {m.reason}"
                             for m in s.modes
