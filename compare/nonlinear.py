@@ -528,7 +528,11 @@ def run_nonlinear_study(
     # the costliest first (MuJoCo seconds), so that the workers finish together
     order = sorted(range(len(tasks)), key=lambda i: -_cost(tasks[i]))
     workers = max(1, min(jobs or len(os.sched_getaffinity(0)), len(tasks)))
-    bar = Progress(len(tasks), "nonlinear") if progress else None
+    n_turn = sum(t["kind"] == "turn" for t in tasks)
+    label = f"nonlinear ({len(tasks) - n_turn} trajectories" + (
+        " + the steady turn)" if n_turn else ")"
+    )
+    bar = Progress(len(tasks), label) if progress else None
     results: dict[int, dict] = {}
     with open_executor("processes", workers) as ex:  # serial for one worker
         for done in ex.run(_case, [tasks[i] for i in order]):

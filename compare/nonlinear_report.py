@@ -246,9 +246,37 @@ def add_to_report(out: str | Path, study: NonlinearStudy | None, logs: list | No
         md = md.rstrip("\n") + "\n\n" + logs_markdown(logs)
         data["logs"] = [c.as_dict() for c in logs]
         data["passed"] = bool(data.get("passed", True)) and all(c.passed for c in logs)
+    md = _with_overall_verdict(md, data, study, logs)
     atomic_write_text(js_path, json.dumps(data, indent=1, default=_json_default))
     atomic_write_text(md_path, md)
     return data
+
+
+#: Start of the report's one overall verdict line (under the title).
+OVERALL = "**Overall"
+
+
+def _with_overall_verdict(md: str, data: dict, study, logs) -> str:
+    """``md`` with one line under its title giving the verdict of everything it gates."""
+    parts = []
+    if data.get("speeds"):
+        n = len(data["speeds"])
+        ok = sum(bool(s.get("passed")) for s in data["speeds"])
+        parts.append(f"eigenvalues {ok} of {n} speeds")
+    if study is not None:
+        ok = sum(c.passed for c in study.cases)
+        parts.append(f"nonlinear trajectories {ok} of {len(study.cases)}")
+    if logs:
+        parts.append(f"logs {sum(c.passed for c in logs)} of {len(logs)}")
+    verdict = "PASS" if data.get("passed", True) else "FAIL"
+    line = (
+        f"{OVERALL}: {verdict}**: "
+        + "; ".join(parts)
+        + (" (the steady turn is reported, not gated)." if study is not None else ".")
+    )
+    lines = [x for x in md.split("\n") if not x.startswith(OVERALL)]
+    at = 1 if lines and lines[0].startswith("# ") else 0
+    return "\n".join([*lines[:at], "", line, *lines[at:]]).replace("\n\n\n", "\n\n", 1)
 
 
 def _json_default(obj):

@@ -124,3 +124,26 @@ def test_exact_engine_in_the_eigenvalue_comparison(tmp_path):
     assert weave.error.real == pytest.approx(-1.24e-5, abs=2e-6)
     assert weave.error.imag == pytest.approx(1.66e-5, abs=2e-6)
     assert read_log(comp.speeds[0].log).metadata["run"]["engine"] == "exact"
+
+
+def test_report_starts_with_one_verdict_for_everything_it_gates():
+    # Issue 26 item 18: the eigenvalue verdict came first and the trajectory verdict
+    # (19/19) halfway down.
+    from types import SimpleNamespace
+
+    from whipple.compare.nonlinear_report import OVERALL, _with_overall_verdict
+
+    md = "# whipple-rig comparison: benchmark\n\n**PASS**: 3 of 3 speeds ...\n\n## Nonlinear\n"
+    data = {"passed": False, "speeds": [{"passed": True}] * 3}
+    study = SimpleNamespace(
+        cases=[SimpleNamespace(passed=True)] * 18 + [SimpleNamespace(passed=False)]
+    )
+    out = _with_overall_verdict(md, data, study, None)
+    lines = out.splitlines()
+    assert lines[0].startswith("# ") and lines[1] == ""
+    assert lines[2] == (
+        f"{OVERALL}: FAIL**: eigenvalues 3 of 3 speeds; nonlinear trajectories 18 of 19 "
+        "(the steady turn is reported, not gated)."
+    )
+    again = _with_overall_verdict(out, data, study, None)
+    assert again == out and again.count(OVERALL) == 1
