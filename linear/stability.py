@@ -604,7 +604,13 @@ class StabilitySummary:
 
         The keys up to ``coefficients`` are the original contract; ``steer_spring``,
         ``steer_damper``, ``ranges`` (:meth:`range_details`), ``physical_speed_limit``
-        and ``beyond_physical_limit`` were added after. ``null`` marks a missing value,
+        and ``beyond_physical_limit`` were added after, then the keys named for what they
+        hold: ``rh_zero_speeds`` and ``e_zero_speeds`` (every speed where ``R`` or ``E``
+        vanishes, either way: what the old ``weave_speeds`` and ``capsize_speeds`` hold),
+        ``weave_stabilising_speeds`` (``R`` turning positive as a complex pair crosses
+        into the left half-plane; the first is ``weave_speed``) and
+        ``capsize_destabilising_speeds`` (``E`` turning negative; the first is
+        ``capsize_speed``). ``null`` marks a missing value,
         and an upper end ``null`` means no upper limit.
         """
         return {
@@ -623,6 +629,12 @@ class StabilitySummary:
             "ranges": self.range_details(),
             "physical_speed_limit": PHYSICAL_SPEED_LIMIT,
             "beyond_physical_limit": self.beyond_physical_limit,
+            # Named for what they hold (``weave_speeds``/``capsize_speeds`` above are kept
+            # for old readers: every zero of R and E, whichever way it crosses).
+            "rh_zero_speeds": self.weave_speeds,
+            "e_zero_speeds": self.capsize_speeds,
+            "weave_stabilising_speeds": self.weave_stabilising,
+            "capsize_destabilising_speeds": self.capsize_destabilising,
         }
 
 

@@ -191,7 +191,9 @@ def test_stability_json_keeps_its_old_keys(capsys):
     for key, value in old.items():
         assert new[key] == value, key  # same arithmetic: identical floats
     assert set(new) - set(old) == {
-        "steer_spring", "steer_damper", "ranges", "physical_speed_limit", "beyond_physical_limit"
+        "steer_spring", "steer_damper", "ranges", "physical_speed_limit", "beyond_physical_limit",
+        "rh_zero_speeds", "e_zero_speeds", "weave_stabilising_speeds",
+        "capsize_destabilising_speeds",
     }  # fmt: skip
 
 

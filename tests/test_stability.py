@@ -250,3 +250,21 @@ def test_crossing_names_what_happens_at_a_zero():
     for vq in sq.weave_speeds:
         assert crossing(coefficients(q), vq, "RH", True) == "real_pair"
     assert set(CROSSINGS) >= {"weave_stabilising", "real_pair", "capsize"}
+
+
+def test_speed_keys_are_named_for_what_they_hold(capsys):
+    # Issue 26 item 16: two_stable_ranges's weave is stable at low speed, destabilises at
+    # 4.3455 (R turning negative) and restabilises at 6.4105 (R turning positive);
+    # "weave_speeds" lists both, "weave_speed" is the second.
+    import json
+
+    from tests.cli_helpers import run
+
+    code, out, err = run(capsys, "stability", "--bike", "two_stable_ranges", "--json")
+    assert code == 0, err
+    d = json.loads(out)
+    assert d["rh_zero_speeds"] == d["weave_speeds"] == pytest.approx([4.345530, 6.410484])
+    assert d["weave_stabilising_speeds"] == pytest.approx([6.410484])
+    assert d["weave_speed"] == d["weave_stabilising_speeds"][0]
+    assert d["e_zero_speeds"] == d["capsize_speeds"] == pytest.approx([3.277590])
+    assert d["capsize_destabilising_speeds"] == [] and d["capsize_speed"] is None
