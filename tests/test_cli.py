@@ -696,7 +696,9 @@ def test_every_profile_option_lists_the_profiles(capsys, argv):
 
     code, out, _ = run(capsys, *argv, "--help")
     assert code == 0
-    assert "--profile {" + ",".join(sorted(PROFILES)) + "}" in out
+    text = " ".join(out.split())
+    names = ",".join(sorted(PROFILES))
+    assert "--profile {" + names + "}" in text or "profile: " + ", ".join(sorted(PROFILES)) in text
 
 
 def test_sensitivity_level_counts_the_parameters(capsys):

@@ -51,8 +51,8 @@ def add_compare_parser(subparsers) -> argparse.ArgumentParser:
     )
     from whipple.models.profiles import PROFILES  # light: no numerics
 
-    p.add_argument("--profile", default="accurate", choices=sorted(PROFILES),
-                   help="MuJoCo simulation profile")  # fmt: skip
+    p.add_argument("--profile", default="accurate", metavar="PROFILE",
+                   help=f"MuJoCo simulation profile: {', '.join(sorted(PROFILES))}")  # fmt: skip
     p.add_argument("--duration", type=float, default=8.0, help="simulated seconds per speed")
     p.add_argument(
         "--amplitude-limit",

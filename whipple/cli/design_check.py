@@ -20,8 +20,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     ``whipple`` command builds this parser)."""
     from whipple.models.profiles import PROFILES  # light: no numerics
 
-    p.add_argument("--profile", default="accurate", choices=sorted(PROFILES),
-                   help="MuJoCo simulation profile")  # fmt: skip
+    p.add_argument("--profile", default="accurate",
+                   help=f"MuJoCo simulation profile: {', '.join(sorted(PROFILES))}")  # fmt: skip
     p.add_argument(
         "--out",
         type=Path,

@@ -70,7 +70,9 @@ def add_sweep_parser(subparsers) -> argparse.ArgumentParser:
     )
     from whipple.models.profiles import PROFILES  # light: no numerics
 
-    ps.add_argument("--profile", default="fast", choices=sorted(PROFILES), help="MuJoCo profile")
+    ps.add_argument(
+        "--profile", default="fast", help=f"MuJoCo profile: {', '.join(sorted(PROFILES))}"
+    )
     ps.add_argument("--duration", type=float, default=6.0, help="simulated time of a rollout (s)")
     ps.add_argument("--out", required=True, help="output directory (resumable)")
     ps.add_argument(
