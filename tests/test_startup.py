@@ -173,3 +173,26 @@ def test_ctrl_c_inside_mujocos_import_is_an_interrupt(monkeypatch, capsys):
     monkeypatch.setattr(builtins, "__import__", interrupted)
     code = main(["simulate", "--speed", "5", "--duration", "1", "--out", "never.mcap"])
     assert (code, capsys.readouterr().err) == (130, "whipple: interrupted\n")
+
+
+_BLAS_PROBE = """
+import os, sys
+sys.argv = ["whipple", "--version"]
+from whipple.__main__ import run
+run()
+print(os.environ.get("OPENBLAS_NUM_THREADS"))
+"""
+
+
+@pytest.mark.parametrize(("given", "expected"), [(None, "1"), ("2", "2")])
+def test_the_command_runs_one_blas_thread_unless_told(given, expected):
+    # Issue 26 item 19: a compare rerun spent 34 s (wall, busy machine) in 45 SVDs with
+    # OpenBLAS's default threads, 3.4 s with one.
+    import os
+
+    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
+    if given is not None:
+        env["OPENBLAS_NUM_THREADS"] = given
+    proc = subprocess.run([sys.executable, "-c", _BLAS_PROBE], capture_output=True, text=True,
+                          env=env, timeout=HANG_GUARD_S)  # fmt: skip
+    assert proc.stdout.strip().splitlines()[-1] == expected
