@@ -9,7 +9,7 @@ export MUJOCO_GL ?= egl
 # Worker processes fill the cores; nested BLAS threads only slow small matrices down.
 export OPENBLAS_NUM_THREADS ?= 1
 
-.PHONY: demo test test-fast lint bench setup system-deps models clean
+.PHONY: demo test test-fast test-oldest test-newest lint bench setup system-deps models clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -45,6 +45,18 @@ test: setup
 test-fast: $(VENV)/.installed
 	$(BIN)/python -m pytest -q
 
+# The two ends of the dependency ranges of pyproject.toml, each in its own venv: the
+# floors (constraints-oldest.txt) and the newest releases (no pins). Each runs the fast set.
+test-oldest:
+	$(PYTHON) -m venv .venv-oldest
+	.venv-oldest/bin/pip install -q -c constraints-oldest.txt -e '.[test]'
+	.venv-oldest/bin/python -m pytest -q
+
+test-newest:
+	$(PYTHON) -m venv .venv-newest
+	.venv-newest/bin/pip install -q --upgrade --upgrade-strategy eager -e '.[test]'
+	.venv-newest/bin/python -m pytest -q
+
 bench: setup
 	$(BIN)/pip install -q -c constraints.txt -e '.[bench]'
 	$(BIN)/python benchmarks/bench_linear.py
@@ -56,4 +68,4 @@ bench: setup
 	OPENBLAS_NUM_THREADS=1 $(BIN)/python benchmarks/bench_sweep.py
 
 clean:
-	rm -rf $(VENV) $(OUT) .pytest_cache .ruff_cache *.egg-info
+	rm -rf $(VENV) .venv-oldest .venv-newest $(OUT) .pytest_cache .ruff_cache *.egg-info

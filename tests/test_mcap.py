@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import inspect
 import json
 import math
 import os
@@ -103,7 +104,15 @@ def test_file_structure_checked_by_the_mcap_readers(tmp_path: Path) -> None:
         assert json.loads(msgs[-1][2].data)["roll"] == r["roll"][-1]
         # A time window is served through the chunk and message indexes.
         lo, hi = start + 200_000_000, start + 300_000_000
-        window = list(reader.iter_messages(topics=[STATE_TOPIC], starting_at=lo, ending_before=hi))
+        # mcap 1.6 names the window starting_at / ending_before (start_time / end_time,
+        # deprecated there, before): the range pyproject admits has both.
+        new_names = "starting_at" in inspect.signature(reader.iter_messages).parameters
+        window_kw = (
+            {"starting_at": lo, "ending_before": hi}
+            if new_names
+            else {"start_time": lo, "end_time": hi}
+        )
+        window = list(reader.iter_messages(topics=[STATE_TOPIC], **window_kw))
         stamps = [start + round(t * 1e9) for t in r.t]
         assert [m.log_time for _, _, m in window] == [t for t in stamps if lo <= t < hi]
         assert len(window) == 20

@@ -115,3 +115,11 @@ def test_readme_slow_commands_run(tmp_path):
     assert (tmp_path / "run.mcap").stat().st_size > 1000
     assert (tmp_path / "report" / "report.md").is_file()
     assert (tmp_path / "pictures" / "contact_sheet.png").is_file()
+
+
+def test_readme_states_costs_as_cpu_time():
+    # Issue 26 item 2: "about 4 minutes" took 30 under load; the README gives CPU times
+    # and what dominates.
+    text = " ".join(README.read_text().split())
+    assert "350 s of CPU" in text and "the nonlinear report 173 s" in text
+    assert "No test asserts a wall-clock bound" in text
