@@ -235,8 +235,11 @@ def add_to_report(out: str | Path, study: NonlinearStudy | None, logs: list | No
         fig.tight_layout()
         save_figure(fig, out / "split.png", None, atomic=True)
         n = max(1, sum(c.kind == "iftomm" for c in study.cases))
-        fig, axes = plt.subplots(1, n, figsize=(4.2 * n, 3.6), dpi=100, squeeze=False)
-        plot_iftomm(axes[0], study)
+        fig, axes = plt.subplots(
+            2, n, figsize=(4.2 * n, 5.4), dpi=100, squeeze=False, sharex="col",
+            gridspec_kw={"height_ratios": [2, 1]},
+        )  # fmt: skip
+        plot_iftomm(axes[0], study, axes[1])
         fig.tight_layout()
         save_figure(fig, out / "iftomm.png", None, atomic=True)
         md = md.rstrip("\n") + "\n\n" + nonlinear_markdown(study)

@@ -70,6 +70,11 @@ def _window_ylim(values: list[np.ndarray], margin: float = 0.08) -> tuple[float,
     return lo - margin * span, hi + margin * span
 
 
+#: Room above the traces of :func:`plot_trace_fit` for the legend, as a fraction of the
+#: data's range (dimensionless).
+LEGEND_ROOM = 0.45
+
+
 def plot_trace_fit(ax_trace, ax_resid, result):
     """One rollout's roll and steer with the fitted curve (top) and the residual (bottom).
 
@@ -114,7 +119,9 @@ def plot_trace_fit(ax_trace, ax_resid, result):
         shown += [y[0], y[1]]
         ax_resid.set_ylim(*_window_ylim([r0, r1]))
     lo, hi = _window_ylim(shown)
-    ax_trace.set_ylim(lo, hi)
+    # A band above the data for the legend (LEGEND_ROOM of the data's range), so that it
+    # never covers a trace (it sat on the 3 m/s run).
+    ax_trace.set_ylim(lo, hi + LEGEND_ROOM * (hi - lo))
     every = np.concatenate([np.asarray(tr["roll"]), np.asarray(tr["steer"])])
     if every.size and (every.min() < lo or every.max() > hi):
         ax_trace.plot(
@@ -127,7 +134,7 @@ def plot_trace_fit(ax_trace, ax_resid, result):
         fontsize=9,
     )
     ax_trace.set_ylabel("angle (rad)")
-    ax_trace.legend(fontsize=6.5, loc="best", framealpha=0.85)
+    ax_trace.legend(fontsize=6.5, loc="upper center", ncol=2, framealpha=0.85)
     ax_trace.ticklabel_format(axis="y", style="sci", scilimits=(-2, 2))
     ax_resid.set_ylabel("residual (rad)")
     ax_resid.set_xlabel("time (s)")
@@ -160,8 +167,8 @@ def plot_errors(ax, comparison):
                 ax.semilogy(
                     v, np.maximum(im, 1e-12), marker, color=c, mfc="none", label=f"{name} |Im err|"
                 )
-    ax.axhline(comparison.tolerance, color="r", ls="--", lw=1, label="tolerance (absolute part)")
-    # The gate is tol + rtol |lambda| per eigenvalue: a bar above each compared point.
+    # The gate is tol + rtol |lambda| per eigenvalue: a bar above each compared point (no
+    # line at tol alone: a passing castor error sat above it and looked like a failure).
     rtol = float(getattr(comparison, "rtol", 0.0) or 0.0)
     first = True
     for s in comparison.speeds:
@@ -169,10 +176,16 @@ def plot_errors(ax, comparison):
             if m.error is None:
                 continue
             bound = comparison.tolerance + rtol * abs(m.linear)
-            lab = "bound tol + rtol |λ| (mode's colour)" if first else None
+            lab = "gate tol + rtol |λ| (mode's colour)" if first else None
             ax.plot([s.speed], [bound], "_", color=MODE_COLOURS.get(m.name, "r"), ms=14,
                     mew=1.5, label=lab)  # fmt: skip
             first = False
+    n_ok = sum(bool(getattr(s, "passed", False)) for s in comparison.speeds)
+    ax.set_title(
+        f"Fitted minus linear eigenvalues: {n_ok} of {len(comparison.speeds)} speeds "
+        "within the gate",
+        fontsize=9,
+    )
     ax.set_xlabel("speed (m/s)")
     ax.set_ylabel("|fit - linear| (1/s)")
     ax.legend(fontsize=7)
@@ -258,8 +271,11 @@ def plot_split(ax, s):
     return ax
 
 
-def plot_iftomm(axes, s):
+def plot_iftomm(axes, s, error_axes=None):
     """Roll and steer (rad) of the exact model and MuJoCo in each IFToMM case, one per axes.
+
+    The exact model is drawn thick and light, MuJoCo thin, dashed and dark on top, so
+    both show where they coincide; ``error_axes`` get MuJoCo minus exact.
 
     Parameters
     ----------
@@ -267,6 +283,9 @@ def plot_iftomm(axes, s):
         One per ``iftomm`` case of ``s`` (extra axes are left empty).
     s : compare.nonlinear.NonlinearStudy
         Uses ``cases`` (``kind``, ``traces``, ``label``, ``speed``, ``kick``).
+    error_axes : sequence of matplotlib.axes.Axes, optional
+        One per case, below ``axes``: MuJoCo minus the exact model (rad) at the exact
+        model's record times.
 
     Returns
     -------
@@ -274,14 +293,27 @@ def plot_iftomm(axes, s):
         ``axes``.
     """
     ift = [c for c in s.cases if c.kind == "iftomm"]
-    for ax, c in zip(axes, ift, strict=False):
-        for name, style in (("exact", "-"), ("mujoco", "--")):
-            tr = c.traces[name]
-            ax.plot(tr["t"], tr["roll"], style, color="C0", label=f"roll ({name})")
-            ax.plot(tr["t"], tr["steer"], style, color="C1", label=f"steer ({name})")
+    errs = list(error_axes) if error_axes is not None else [None] * len(ift)
+    for ax, eax, c in zip(axes, errs, ift, strict=False):
+        ex, mj = c.traces["exact"], c.traces["mujoco"]
+        for q, light, dark in (("roll", "C0", "navy"), ("steer", "C1", "saddlebrown")):
+            ax.plot(ex["t"], ex[q], "-", color=light, lw=3.0, alpha=0.45, label=f"{q} (exact)")
+            ax.plot(mj["t"], mj[q], "--", color=dark, lw=1.0, label=f"{q} (MuJoCo)", zorder=3)
+            if eax is not None:
+                t = np.asarray(ex["t"])
+                keep = t <= np.asarray(mj["t"])[-1]  # up to the earlier end
+                diff = np.interp(t[keep], mj["t"], mj[q]) - np.asarray(ex[q])[keep]
+                eax.plot(t[keep], diff, color=dark, lw=1.0, label=q)
         ax.set_title(f"{c.label}: {c.speed:g} m/s, {c.kick:g} rad/s")
-        ax.set_xlabel("t (s)")
         ax.set_ylabel("rad")
-        ax.legend(fontsize=7)
+        ax.legend(fontsize=7, ncol=2)
         ax.grid(True, alpha=0.3)
+        if eax is None:
+            ax.set_xlabel("t (s)")
+        else:
+            eax.set_xlabel("t (s)")
+            eax.set_ylabel("MuJoCo − exact (rad)", fontsize=8)
+            eax.ticklabel_format(axis="y", style="sci", scilimits=(-2, 2))
+            eax.legend(fontsize=7)
+            eax.grid(True, alpha=0.3)
     return axes

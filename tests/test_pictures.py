@@ -212,12 +212,29 @@ def test_trace_panels_scaled_by_the_fit_window():
     fig = Figure()
     a, b = fig.subplots(2, 1)
     plot_trace_fit(a, b, res)
+    from whipple.pictures.report_plots import LEGEND_ROOM
+
     lo, hi = a.get_ylim()
+    hi = lo + (hi - lo) / (1.0 + LEGEND_ROOM)  # the data's band, below the legend's
     big = np.abs(roll[inside]).max()
     assert hi < 1.3 * big and lo > -1.3 * big
     texts = [x.get_text() for x in a.get_legend().get_texts()]
     assert "fit window 0.00-5.50 s" in texts
     assert any(x.startswith("(off scale outside") for x in texts)
+    # Issue 26 item 20: the legend covers no trace point inside the window.
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    FigureCanvasAgg(fig).draw()
+    box = a.get_legend().get_window_extent()
+    for y in (roll, steer):
+        pts = a.transData.transform(np.column_stack([t[inside], y[inside]]))
+        covered = (
+            (pts[:, 0] > box.x0)
+            & (pts[:, 0] < box.x1)
+            & (pts[:, 1] > box.y0)
+            & (pts[:, 1] < box.y1)
+        )
+        assert not covered.any()
 
 
 # --- mode-shape curves and path panels ---------------------------------------------------------
@@ -264,3 +281,42 @@ def test_path_panel_has_equal_scales_and_no_warning(bench, caplog):
     # metres per pixel equal on both axes
     assert (x1 - x0) / box.width == pytest.approx((y1 - y0) / box.height, rel=1e-6)
     assert y0 <= m.x.min() and y1 >= m.x.max() + bench.values["w"]
+
+
+def test_error_plot_has_a_title_and_only_the_real_gate():
+    # Issue 26 item 20: no title, and a red "tolerance" line (the absolute part alone)
+    # under which a passing castor error looked failed.
+    from whipple.pictures.report_plots import plot_errors
+
+    mode = SimpleNamespace(name="castor", error=complex(2.2e-3, 0.0), linear=complex(-14.0, 0.0))
+    comp = SimpleNamespace(
+        speeds=[SimpleNamespace(speed=5.0, modes=[mode], passed=True)], tolerance=2e-3, rtol=1e-4
+    )
+    ax = Figure().subplots()
+    plot_errors(ax, comp)
+    assert ax.get_title().startswith("Fitted minus linear eigenvalues: 1 of 1 speeds")
+    labels = [line.get_label() for line in ax.get_lines()]
+    assert not any("tolerance" in lab for lab in labels)
+    (gate,) = [line for line in ax.get_lines() if line.get_label().startswith("gate")]
+    assert gate.get_ydata()[0] == pytest.approx(2e-3 + 1e-4 * 14.0)  # above the error
+
+
+def test_iftomm_plot_shows_mujoco_on_top_and_the_error():
+    # Issue 26 item 20: MuJoCo's dashed lines were hidden under the exact ones, and
+    # there was no error panel.
+    from whipple.pictures.report_plots import plot_iftomm
+
+    t = np.linspace(0.0, 5.0, 501)
+    exact = {"t": t, "roll": 0.1 * np.sin(2 * t), "steer": 0.12 * np.sin(2 * t + 0.3)}
+    mujoco = {"t": t, "roll": exact["roll"] + 1e-4 * t, "steer": exact["steer"] - 2e-4 * t}
+    case = SimpleNamespace(kind="iftomm", label="M1", speed=4.0, kick=0.05,
+                           traces={"exact": exact, "mujoco": mujoco})  # fmt: skip
+    fig = Figure()
+    axes = fig.subplots(2, 1)
+    plot_iftomm([axes[0]], SimpleNamespace(cases=[case]), [axes[1]])
+    lines = {line.get_label(): line for line in axes[0].get_lines()}
+    assert lines["roll (MuJoCo)"].get_zorder() > lines["roll (exact)"].get_zorder()
+    assert lines["roll (MuJoCo)"].get_color() != lines["roll (exact)"].get_color()
+    err = {line.get_label(): line.get_ydata() for line in axes[1].get_lines()}
+    np.testing.assert_allclose(err["roll"], 1e-4 * t, atol=1e-15)
+    np.testing.assert_allclose(err["steer"], -2e-4 * t, atol=1e-15)
