@@ -96,8 +96,8 @@ def plot_trace_fit(ax_trace, ax_resid, result):
     """
     tr = result.traces
     t = np.asarray(tr["t"], dtype=float)
-    ax_trace.plot(t, tr["roll"], color="k", lw=1.0, label="roll (MuJoCo)")
-    ax_trace.plot(t, tr["steer"], color="tab:orange", lw=1.0, label="steer (MuJoCo)")
+    ax_trace.plot(t, tr["roll"], color="k", lw=1.0, label="roll")
+    ax_trace.plot(t, tr["steer"], color="tab:orange", lw=1.0, label="steer")
     window = getattr(result, "window", None)
     if window is not None:
         lab = f"fit window {window[0]:.2f}-{window[1]:.2f} s"
@@ -124,17 +124,15 @@ def plot_trace_fit(ax_trace, ax_resid, result):
     ax_trace.set_ylim(lo, hi + LEGEND_ROOM * (hi - lo))
     every = np.concatenate([np.asarray(tr["roll"]), np.asarray(tr["steer"])])
     if every.size and (every.min() < lo or every.max() > hi):
-        ax_trace.plot(
-            [], [], " ", label=f"(off scale outside: to {every[np.argmax(np.abs(every))]:.2g})"
-        )
+        ax_trace.plot([], [], " ", label=f"(off scale: to {every[np.argmax(np.abs(every))]:.2g})")
     ax_trace.set_xlim(float(t.min()), float(t.max()))
     ax_trace.set_title(
         f"v = {result.speed:g} m/s"
         + ("" if result.refused is None else f" (refused: {result.refused})"),
         fontsize=9,
     )
-    ax_trace.set_ylabel("angle (rad)")
-    ax_trace.legend(fontsize=6.5, loc="upper center", ncol=2, framealpha=0.85)
+    ax_trace.set_ylabel("MuJoCo angle (rad)")
+    ax_trace.legend(fontsize=6, loc="upper center", ncol=2, framealpha=0.85, columnspacing=1.0)
     ax_trace.ticklabel_format(axis="y", style="sci", scilimits=(-2, 2))
     ax_resid.set_ylabel("residual (rad)")
     ax_resid.set_xlabel("time (s)")

@@ -220,7 +220,7 @@ def test_trace_panels_scaled_by_the_fit_window():
     assert hi < 1.3 * big and lo > -1.3 * big
     texts = [x.get_text() for x in a.get_legend().get_texts()]
     assert "fit window 0.00-5.50 s" in texts
-    assert any(x.startswith("(off scale outside") for x in texts)
+    assert any(x.startswith("(off scale: to") for x in texts)
     # Issue 26 item 20: the legend covers no trace point inside the window.
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
