@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import inspect
 import json
 import math
 import os
@@ -16,6 +17,7 @@ import numpy as np
 import pytest
 from mcap.reader import make_reader
 
+from tests.waiting import HANG_GUARD_S
 from whipple.cli.simulate import add_simulate_parser, run_simulate
 from whipple.linear.parameters import load
 from whipple.sim.mcaplog import (
@@ -107,7 +109,15 @@ def test_file_structure_checked_by_the_mcap_readers(tmp_path: Path) -> None:
         assert json.loads(msgs[-1][2].data)["roll"] == r["roll"][-1]
         # A time window is served through the chunk and message indexes.
         lo, hi = start + 200_000_000, start + 300_000_000
-        window = list(reader.iter_messages(topics=[STATE_TOPIC], starting_at=lo, ending_before=hi))
+        # mcap 1.6 names the window starting_at / ending_before (start_time / end_time,
+        # deprecated there, before): the range pyproject admits has both.
+        new_names = "starting_at" in inspect.signature(reader.iter_messages).parameters
+        window_kw = (
+            {"starting_at": lo, "ending_before": hi}
+            if new_names
+            else {"start_time": lo, "end_time": hi}
+        )
+        window = list(reader.iter_messages(topics=[STATE_TOPIC], **window_kw))
         stamps = [start + round(t * 1e9) for t in r.t]
         assert [m.log_time for _, _, m in window] == [t for t in stamps if lo <= t < hi]
         assert len(window) == 20
@@ -143,7 +153,7 @@ def test_killed_writer_leaves_readable_file(tmp_path: Path) -> None:
         env={**os.environ, "PYTHONWARNINGS": "ignore"},
     )
     last = 0.0
-    deadline = time.monotonic() + 60.0
+    deadline = time.monotonic() + HANG_GUARD_S
     try:
         while last < 1.0 and time.monotonic() < deadline:
             line = proc.stdout.readline()
@@ -152,7 +162,7 @@ def test_killed_writer_leaves_readable_file(tmp_path: Path) -> None:
             last = float(line)
     finally:
         proc.send_signal(signal.SIGKILL)
-        proc.wait(timeout=30)
+        proc.wait(timeout=HANG_GUARD_S)
         proc.stdout.close()
     assert proc.returncode == -signal.SIGKILL
     assert last >= 1.0, "child did not get going"

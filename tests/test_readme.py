@@ -20,6 +20,8 @@ from pathlib import Path
 
 import pytest
 
+from tests.waiting import HANG_GUARD_S
+
 README = Path(__file__).parents[1] / "README.md"
 _FENCE = re.compile(r"^```sh\s*$")
 
@@ -101,15 +103,23 @@ def test_readme_quick_start_runs(tmp_path):
     ~50 commands of the runnable blocks), so the default set runs the first block only;
     the others run in the slow set (:func:`test_readme_slow_commands_run`).
     """
-    _run_blocks(tmp_path, [next(b for b in BLOCKS if b.marker == "")], timeout=300)
+    _run_blocks(tmp_path, [next(b for b in BLOCKS if b.marker == "")], timeout=HANG_GUARD_S)
     assert (tmp_path / "eig.svg").read_bytes().startswith(b"<?xml")
 
 
 @pytest.mark.slow
 def test_readme_slow_commands_run(tmp_path):
     """Every block that is run, fast and slow, in the README's order."""
-    _run_blocks(tmp_path, [b for b in BLOCKS if b.marker != "not run"], timeout=1800)
+    _run_blocks(tmp_path, [b for b in BLOCKS if b.marker != "not run"], timeout=HANG_GUARD_S)
     assert (tmp_path / "eig.svg").read_bytes().startswith(b"<?xml")
     assert (tmp_path / "run.mcap").stat().st_size > 1000
     assert (tmp_path / "report" / "report.md").is_file()
     assert (tmp_path / "pictures" / "contact_sheet.png").is_file()
+
+
+def test_readme_states_costs_as_cpu_time():
+    # Issue 26 item 2: "about 4 minutes" took 30 under load; the README gives CPU times
+    # and what dominates.
+    text = " ".join(README.read_text().split())
+    assert "350 s of CPU" in text and "the nonlinear report 173 s" in text
+    assert "No test asserts a wall-clock bound" in text

@@ -14,6 +14,8 @@ import sys
 
 import pytest
 
+from tests.waiting import HANG_GUARD_S
+
 HEAVY = ("numpy", "scipy", "matplotlib", "mujoco")
 COMMANDS = (
     "stability",
@@ -45,7 +47,7 @@ def _imported(argv: list[str], code: str = _PROBE) -> dict:
         capture_output=True,
         text=True,
         check=True,
-        timeout=120,
+        timeout=HANG_GUARD_S,
     )
     return json.loads(proc.stdout.strip().splitlines()[-1])
 
@@ -57,7 +59,9 @@ def _design_cli_is_heavy() -> bool:
     ``stability`` and ``eig`` take their ``--steer-spring`` options from it.
     """
     code = "import sys, whipple.cli.design; print(int('numpy' in sys.modules))"
-    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=HANG_GUARD_S
+    )
     return proc.stdout.strip() == "1"
 
 
@@ -110,3 +114,85 @@ def test_lazy_names_still_resolve():
     assert render.figure_stills is figures.figure_stills
     with pytest.raises(AttributeError):
         _ = common.nothing_here
+
+
+# Issue 26 item 3: Ctrl-C at any moment of start-up exits 130 with one line.
+
+_INTERRUPT_IMPORT = """
+import sys
+class Interrupt:
+    def find_spec(self, name, path=None, target=None):
+        if name == sys.argv[1]:
+            raise KeyboardInterrupt
+        return None
+sys.meta_path.insert(0, Interrupt())
+from whipple.__main__ import run
+sys.exit(run())
+"""
+
+
+@pytest.mark.parametrize("module", ["whipple.cli.common", "whipple.pictures.save"])
+def test_ctrl_c_while_the_command_module_loads_is_one_line(module):
+    # The console script's target catches an interrupt in ``import whipple.cli`` itself
+    # (before whipple.cli.main can): no traceback.
+    proc = subprocess.run(
+        [sys.executable, "-c", _INTERRUPT_IMPORT, module, "stability", "--bike", "benchmark"],
+        capture_output=True,
+        text=True,
+        timeout=HANG_GUARD_S,
+    )
+    assert (proc.returncode, proc.stderr) == (130, "whipple: interrupted\n")
+
+
+def test_the_console_script_is_the_interruptible_entry():
+    import tomllib
+    from pathlib import Path
+
+    pyproject = tomllib.loads((Path(__file__).parents[1] / "pyproject.toml").read_text())
+    assert pyproject["project"]["scripts"]["whipple"] == "whipple.__main__:run"
+
+
+def test_ctrl_c_inside_mujocos_import_is_an_interrupt(monkeypatch, capsys):
+    # Ctrl-C during MuJoCo's C initialisation surfaces as "ImportError: initialization
+    # failed" chained to the KeyboardInterrupt: an interruption (130), not "unavailable".
+    import builtins
+
+    from whipple.cli import main
+
+    real_import = builtins.__import__
+
+    def interrupted(name, *args, **kwargs):
+        if name == "mujoco":
+            try:
+                raise KeyboardInterrupt
+            except KeyboardInterrupt as exc:
+                raise ImportError("initialization failed") from exc
+        return real_import(name, *args, **kwargs)
+
+    monkeypatch.delitem(sys.modules, "mujoco", raising=False)
+    monkeypatch.setattr(builtins, "__import__", interrupted)
+    code = main(["simulate", "--speed", "5", "--duration", "1", "--out", "never.mcap"])
+    assert (code, capsys.readouterr().err) == (130, "whipple: interrupted\n")
+
+
+_BLAS_PROBE = """
+import os, sys
+sys.argv = ["whipple", "--version"]
+from whipple.__main__ import run
+run()
+print(os.environ.get("OPENBLAS_NUM_THREADS"))
+"""
+
+
+@pytest.mark.parametrize(("given", "expected"), [(None, "1"), ("2", "2")])
+def test_the_command_runs_one_blas_thread_unless_told(given, expected):
+    # Issue 26 item 19: a compare rerun spent 34 s (wall, busy machine) in 45 SVDs with
+    # OpenBLAS's default threads, 3.4 s with one.
+    import os
+
+    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
+    if given is not None:
+        env["OPENBLAS_NUM_THREADS"] = given
+    proc = subprocess.run([sys.executable, "-c", _BLAS_PROBE], capture_output=True, text=True,
+                          env=env, timeout=HANG_GUARD_S)  # fmt: skip
+    assert proc.stdout.strip().splitlines()[-1] == expected

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import time
 import warnings
 from pathlib import Path
 
@@ -67,8 +66,8 @@ def test_measured_files_read_with_uncertainties(name):
 
 def test_split_front_reproduces_bicycleparameters_assembly():
     # data/bicycles/Rigid (full precision) lists H and the parts it was combined from.
-    p = _read("RigidMeasured")
-    listed = read(DATA / "RigidMeasuredBenchmark.txt", front="file")
+    p = _read("RigidMeasured", front="parts")
+    listed = read(DATA / "RigidMeasuredBenchmark.txt")
     for key in FRONT_KEYS:
         assert p[key] == pytest.approx(listed[key], rel=1e-10, abs=1e-12), key
     assert p["mH"] == pytest.approx(3.35 + 2.05)
@@ -76,12 +75,14 @@ def test_split_front_reproduces_bicycleparameters_assembly():
     assert p.uncertainties["mH"] == pytest.approx(np.hypot(0.01, 0.01), rel=1e-12)
 
 
-def test_split_front_disagreeing_file_warns_and_front_file_keeps_it():
-    with pytest.warns(FrontAssemblyWarning, match="parameter 'mH'.*5.7"):
-        p = read(DATA / "RigidBenchmark.txt")
-    assert p["mH"] == pytest.approx(5.7)
-    q = read(DATA / "RigidBenchmark.txt", front="file")
+def test_split_front_disagreeing_file_warns_and_front_parts_combines():
+    # Issue 26 item 7: by default the listed H, as BicycleParameters (4.987137 / 6.444040).
+    with pytest.warns(FrontAssemblyWarning, match="parameter 'mH'.*5.7.*using the listed"):
+        q = read(DATA / "RigidBenchmark.txt")
     assert q["mH"] == 5.4
+    with pytest.warns(FrontAssemblyWarning, match="parameter 'mH'.*5.7.*using the combination"):
+        p = read(DATA / "RigidBenchmark.txt", front="parts")
+    assert p["mH"] == pytest.approx(5.7)
     with pytest.raises(ValueError, match=r"^front: must be"):
         read(DATA / "RigidBenchmark.txt", front="both")
 
@@ -137,7 +138,7 @@ def test_mapping_with_parts_matches_file_reader():
         nominal, _, sigma = val.partition("+/-")
         raw[key.strip()] = unc.ufloat(float(nominal), float(sigma))
     m = from_mapping(raw, name="Rigid")
-    p = _read("RigidMeasured")
+    p = _read("RigidMeasured", front="parts")
     for key in PARAMETER_NAMES:
         assert m.params[key] == pytest.approx(p[key], rel=1e-12), key
         assert m.params.uncertainties[key] == pytest.approx(p.uncertainties[key], rel=1e-9), key
@@ -248,13 +249,25 @@ def test_bad_inputs_name_the_parameter():
         covariance_of(bad)
 
 
-def test_hundred_thousand_draws_fast():
-    p = _read("Browser")
-    uncertainty(p, samples=1000)
-    t = time.perf_counter()
-    uncertainty(p, samples=100_000, seed=1)
-    # About 0.4 s alone (benchmarks/bench_uncertainty.py); generous on a shared machine.
-    assert time.perf_counter() - t < 3.0
+def test_hundred_thousand_draws_fast(monkeypatch):
+    # What makes 10^5 draws fast (about 0.4 s alone: benchmarks/bench_uncertainty.py) is
+    # that every stage runs once on the whole batch, never once per draw; asserted here
+    # by counting calls, not with a wall-clock bound that a busy machine would fail.
+    import whipple.design.uncertainty as mod
+
+    calls: dict[str, list[int]] = {"coefficients": [], "critical_speeds": []}
+    for name in calls:
+        real = getattr(mod, name)
+
+        def spy(x, *args, _real=real, _name=name, **kwargs):
+            calls[_name].append(np.size(next(iter(x.values()))) if _name == "coefficients" else 1)
+            return _real(x, *args, **kwargs)
+
+        monkeypatch.setattr(mod, name, spy)
+    u = uncertainty(_read("Browser"), samples=100_000, seed=1)
+    assert u.samples == 100_000
+    assert calls["coefficients"] == [100_000]
+    assert calls["critical_speeds"] == [1]
 
 
 def test_plots_draw_on_given_axes():
@@ -315,7 +328,9 @@ def test_cli_json_and_plot(tmp_path, capsys):
     doc = json.loads(out)
     assert doc["errors"] == "independent normal"
     assert doc["nominal"]["weave"] == pytest.approx(5.0084, abs=1e-4)
-    assert doc["first_order"]["weave"]["std"] == pytest.approx(0.0366, abs=5e-4)
+    # The listed H and its sigmas (BicycleParameters' own; 0.0366 from the parts combined
+    # as independent errors, --front parts).
+    assert doc["first_order"]["weave"]["std"] == pytest.approx(0.0376, abs=5e-4)
     assert len(doc["p_stable"]) == 21
     assert plot.stat().st_size > 10_000
 
@@ -329,3 +344,64 @@ def test_cli_text_and_bad_input(capsys):
         ["uncertainty", "--bike", "benchmark", "--relative-uncertainty", "2"], capsys
     )
     assert code == 2 and err.startswith("whipple: --relative-uncertainty:")
+
+
+# ------------------------------------------------- issue 26 items 6, 7: split files
+
+#: BicycleParameters 1.5.2, ``Bicycle('Rigid')`` from its app-data RigidBenchmark.txt.
+RIGID_WEAVE, RIGID_CAPSIZE = 4.987137, 6.444040
+
+
+def test_uncertainty_default_front_agrees_with_bicycleparameters(capsys):
+    from tests.cli_helpers import run
+
+    code, out, err = run(capsys, "uncertainty", "--bike", DATA / "RigidBenchmark.txt",
+                         "--samples", "200", "--json")  # fmt: skip
+    assert code == 0, err
+    nominal = json.loads(out)["nominal"]
+    assert nominal["weave"] == pytest.approx(RIGID_WEAVE, abs=5e-7)
+    assert nominal["capsize"] == pytest.approx(RIGID_CAPSIZE, abs=5e-7)
+    # The warning names the command-line option, not the library's keyword.
+    assert "'whipple uncertainty --front parts' uses the combination" in err
+    assert "front='" not in err
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["stability"],
+        ["eig", "--speeds", "5"],
+        ["matrices"],
+        ["params"],
+        ["plot", "eig", "--out", "{tmp}/e.svg"],
+        ["simulate", "--speed", "5", "--duration", "0.05", "--out", "{tmp}/r.mcap"],
+    ],
+    ids=lambda a: " ".join(a[:2]),
+)
+def test_every_bike_option_takes_split_bicycleparameters_files(capsys, tmp_path, argv):
+    from tests.cli_helpers import run
+
+    argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]
+    code, _, err = run(capsys, *argv, "--bike", DATA / "RigidBenchmark.txt")
+    assert code == 0, err
+    assert "unknown 'IGxx'" not in err
+
+
+def test_stability_of_a_split_file_is_bicycleparameters(capsys):
+    from tests.cli_helpers import run
+
+    code, out, err = run(capsys, "stability", "--bike", DATA / "RigidBenchmark.txt", "--json")
+    assert code == 0, err
+    got = json.loads(out)
+    assert got["weave_speed"] == pytest.approx(RIGID_WEAVE, abs=5e-7)
+    assert got["capsize_speed"] == pytest.approx(RIGID_CAPSIZE, abs=5e-7)
+
+
+def test_readme_browser_share_is_the_commands():
+    # Issue 26 item 8: the README quoted 98.4 % where the command gives 98.21 %.
+    import re
+
+    text = (Path(__file__).parents[1] / "README.md").read_text()
+    (quoted,) = re.findall(r"Browser is self-stable in only (\d+\.\d+) %", text)
+    u = uncertainty(_read("Browser"), samples=100_000, seed=0)  # the command's defaults
+    assert quoted == f"{100 * (1 - u.nowhere_stable):.{len(quoted.split('.')[1])}f}"

@@ -19,6 +19,11 @@ from whipple.errors import InputError
 __all__ = ["add_compare_parser", "run_compare"]
 
 
+def _complex_text(z: complex) -> str:
+    """``-8.28e-03`` for a real number, ``-8.28e-03 +1.20e-03i`` for a complex one."""
+    return f"{z.real:+.2e}" + (f" {z.imag:+.2e}i" if z.imag else "")
+
+
 def add_compare_parser(subparsers) -> argparse.ArgumentParser:
     """Register the ``compare`` subcommand."""
     from whipple.cli.common import add_bike_argument
@@ -44,7 +49,10 @@ def add_compare_parser(subparsers) -> argparse.ArgumentParser:
         default=DEFAULT_RTOL,
         help=f"relative tolerance, times |lambda|, default {DEFAULT_RTOL:g}",
     )
-    p.add_argument("--profile", default="accurate", help="simulation profile (default accurate)")
+    from whipple.models.profiles import PROFILES  # light: no numerics
+
+    p.add_argument("--profile", default="accurate", metavar="PROFILE",
+                   help=f"MuJoCo simulation profile: {', '.join(sorted(PROFILES))}")  # fmt: skip
     p.add_argument("--duration", type=float, default=8.0, help="simulated seconds per speed")
     p.add_argument(
         "--amplitude-limit",
@@ -174,6 +182,8 @@ def run_compare(args: argparse.Namespace) -> int:
 
             nonlinear = run_reference(args, p, speeds, out)
             add_to_report(out, nonlinear)
+    from whipple.models.profiles import VERDICT_PROFILE
+
     n_ok = sum(s.passed for s in comp.speeds)
     verdict = "PASS" if comp.passed else "FAIL"
     print(
@@ -181,6 +191,12 @@ def run_compare(args: argparse.Namespace) -> int:
         f"{args.rtol:g} |lambda| 1/s; "
         f"report in {Path(args.out) / 'report.md'} ({comp.wall_time:.1f} s)"
     )
+    if not comp.passed and args.profile != VERDICT_PROFILE:
+        print(
+            f"  (profile {args.profile}: the default tolerances are set for the "
+            f"{VERDICT_PROFILE} profile's errors; give --profile {VERDICT_PROFILE} for a verdict)",
+            file=sys.stderr,
+        )
     if not comp.passed:
         for s in comp.speeds:
             if not s.passed:
@@ -189,7 +205,7 @@ def run_compare(args: argparse.Namespace) -> int:
                     + (
                         s.refused
                         or "; ".join(
-                            f"{m.name} error {m.error:.2e}"
+                            f"{m.name} error {_complex_text(m.error)} 1/s"
                             if m.error is not None
                             else f"{m.name}: {m.reason}"
                             for m in s.modes
