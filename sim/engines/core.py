@@ -121,29 +121,15 @@ def wheel_angles(sim, qpos: np.ndarray) -> dict[str, np.ndarray]:
     return out
 
 
-class MujocoEngine:
-    """The MuJoCo bicycle in one profile.
+class SimulatorEngine:
+    """Base of the engines that step the MJCF bicycle through a ``Simulator``.
 
-    Parameters
-    ----------
-    p : ParameterSet
-    profile : Profile, str or None
-        Numerical settings: a profile object, a name resolved once by
-        :func:`models.profiles.get_profile`, or ``None`` for the one default
-        (:data:`models.profiles.DEFAULT_PROFILE`).
-    mjcf : str, optional
-        MJCF text to simulate instead of the generated model.
+    A subclass sets ``self.params`` and ``self.simulator`` (a
+    :class:`whipple.sim.rollout.Simulator`, or one whose steps another engine takes) and
+    its ``name``; :meth:`run` is the same for all of them.
     """
 
-    name = "mujoco"
-
-    def __init__(
-        self, p: ParameterSet, profile: Profile | str | None = None, mjcf: str | None = None
-    ):
-        from ..rollout import Simulator
-
-        self.params = p
-        self.simulator = Simulator(p, profile, mjcf=mjcf)
+    name = ""
 
     def run(
         self,
@@ -167,6 +153,31 @@ class MujocoEngine:
             ``steer_torque`` in N m, ...).
         """
         return self.simulator.run(speed, duration, perturbation, **kwargs)
+
+
+class MujocoEngine(SimulatorEngine):
+    """The MuJoCo bicycle in one profile.
+
+    Parameters
+    ----------
+    p : ParameterSet
+    profile : Profile, str or None
+        Numerical settings: a profile object, a name resolved once by
+        :func:`models.profiles.get_profile`, or ``None`` for the one default
+        (:data:`models.profiles.DEFAULT_PROFILE`).
+    mjcf : str, optional
+        MJCF text to simulate instead of the generated model.
+    """
+
+    name = "mujoco"
+
+    def __init__(
+        self, p: ParameterSet, profile: Profile | str | None = None, mjcf: str | None = None
+    ):
+        from ..rollout import Simulator
+
+        self.params = p
+        self.simulator = Simulator(p, profile, mjcf=mjcf)
 
 
 class ExactEngine:

@@ -26,6 +26,7 @@ from whipple.linear.parameters import ParameterSet
 from whipple.models.profiles import Profile
 
 from ..rollout import SimulationError, Simulator
+from .core import SimulatorEngine
 
 __all__ = ["MjwarpEngine", "MjwarpSimulator"]
 
@@ -134,7 +135,7 @@ class MjwarpSimulator(Simulator):
         d.qacc_warmstart[:] = warmstart
 
 
-class MjwarpEngine:
+class MjwarpEngine(SimulatorEngine):
     """The MJCF bicycle stepped by MuJoCo Warp (float32).
 
     Parameters
@@ -162,19 +163,3 @@ class MjwarpEngine:
     ):
         self.params = p
         self.simulator = MjwarpSimulator(p, profile, device=device, recentre=recentre, mjcf=mjcf)
-
-    def run(self, speed: float, duration: float, perturbation=None, **kwargs):
-        """One rollout (keywords of :meth:`whipple.sim.rollout.Simulator.run`).
-
-        Parameters
-        ----------
-        speed : float
-            Initial forward speed (m/s).
-        duration : float
-            Simulated time (s).
-        perturbation : Perturbation, optional
-            The start's perturbation (rad, rad/s).
-        **kwargs
-            Further keywords of :meth:`whipple.sim.rollout.Simulator.run`.
-        """
-        return self.simulator.run(speed, duration, perturbation, **kwargs)

@@ -27,6 +27,7 @@ from whipple.linear.parameters import ParameterSet
 from whipple.models.profiles import Profile
 
 from ..rollout import SimulationError, Simulator
+from .core import SimulatorEngine
 
 __all__ = ["MjxEngine", "MjxSimulator", "configure_jax"]
 
@@ -152,7 +153,7 @@ class MjxSimulator(Simulator):
         d.qvel[:] = qvel[-1]
 
 
-class MjxEngine:
+class MjxEngine(SimulatorEngine):
     """The MJCF bicycle stepped by MJX (float64 on JAX).
 
     Parameters
@@ -177,19 +178,3 @@ class MjxEngine:
     ):
         self.params = p
         self.simulator = MjxSimulator(p, profile, chunk=chunk, mjcf=mjcf)
-
-    def run(self, speed: float, duration: float, perturbation=None, **kwargs):
-        """One rollout (keywords of :meth:`whipple.sim.rollout.Simulator.run`).
-
-        Parameters
-        ----------
-        speed : float
-            Initial forward speed (m/s).
-        duration : float
-            Simulated time (s).
-        perturbation : Perturbation, optional
-            The start's perturbation (rad, rad/s).
-        **kwargs
-            Further keywords of :meth:`whipple.sim.rollout.Simulator.run`.
-        """
-        return self.simulator.run(speed, duration, perturbation, **kwargs)
