@@ -57,8 +57,22 @@ def plot_fitted_over_theory(ax, comparison, speeds: np.ndarray, lam: np.ndarray)
                 ax.plot(s.speed, abs(m.varpro.imag), "s", mfc="none", mec=c, ms=7, mew=1.5)
     ax.plot([], [], "ko", mfc="none", label="fit Re")
     ax.plot([], [], "ks", mfc="none", label="fit |Im|")
-    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    _legend(ax, fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
     return ax
+
+
+def _legend(ax, **kwargs) -> None:
+    """A legend where the axes have labelled artists (none: no legend, no warning).
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The axes.
+    **kwargs
+        Keywords of :meth:`matplotlib.axes.Axes.legend`.
+    """
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(**kwargs)
 
 
 def _window_ylim(values: list[np.ndarray], margin: float = 0.08) -> tuple[float, float]:
@@ -133,7 +147,7 @@ def plot_trace_fit(ax_trace, ax_resid, result):
         fontsize=9,
     )
     ax_trace.set_ylabel("MuJoCo angle (rad)")
-    ax_trace.legend(fontsize=6, loc="upper center", ncol=2, framealpha=0.85, columnspacing=1.0)
+    _legend(ax_trace, fontsize=6, loc="upper center", ncol=2, framealpha=0.85, columnspacing=1.0)
     ax_trace.ticklabel_format(axis="y", style="sci", scilimits=(-2, 2))
     ax_resid.set_ylabel("residual (rad)")
     ax_resid.set_xlabel("time (s)")
@@ -187,7 +201,7 @@ def plot_errors(ax, comparison):
     )
     ax.set_xlabel("speed (m/s)")
     ax.set_ylabel("|fit - linear| (1/s)")
-    ax.legend(fontsize=7)
+    _legend(ax, fontsize=7)
     ax.grid(alpha=0.3, which="both")
     return ax
 
@@ -215,7 +229,7 @@ def plot_convergence(ax_amp, ax_tau, study):
     ax_amp.set_xlabel("largest |roll|, |steer| of the run (rad)")
     ax_amp.set_ylabel("fitted weave − theory (1/s)")
     ax_amp.set_title(f"amplitude, accurate profile, v = {study.speed:g} m/s", fontsize=9)
-    ax_amp.legend(fontsize=7)
+    _legend(ax_amp, fontsize=7)
     ax_amp.grid(alpha=0.3, which="both")
     t = study.taus * 1e3
     ax_tau.plot(t, study.tau_errors.real, "o", color="tab:blue", label="Re error")
@@ -230,7 +244,7 @@ def plot_convergence(ax_amp, ax_tau, study):
     ax_tau.set_xlabel("friction time constant τ = 2 dt (ms)")
     ax_tau.set_ylabel("fitted weave − theory (1/s)")
     ax_tau.set_title("contact time constant, Richardson extrapolation to τ = 0", fontsize=9)
-    ax_tau.legend(fontsize=7)
+    _legend(ax_tau, fontsize=7)
     ax_tau.grid(alpha=0.3)
     return ax_amp, ax_tau
 
@@ -265,7 +279,7 @@ def plot_split(ax, s):
     ax.set_xlabel("amplitude: largest |roll|, |steer| in the fit window (rad)")
     ax.set_ylabel("|weave difference| (1/s)")
     ax.set_title(f"nonlinearity vs contact softness ({s.profile}); dotted: gate")
-    ax.legend(fontsize=7)
+    _legend(ax, fontsize=7)
     ax.grid(True, which="both", alpha=0.3)
     return ax
 
@@ -305,7 +319,7 @@ def plot_iftomm(axes, s, error_axes=None):
                 eax.plot(t[keep], diff, color=dark, lw=1.0, label=q)
         ax.set_title(f"{c.label}: {c.speed:g} m/s, {c.kick:g} rad/s")
         ax.set_ylabel("rad")
-        ax.legend(fontsize=7, ncol=2)
+        _legend(ax, fontsize=7, ncol=2)
         ax.grid(True, alpha=0.3)
         if eax is None:
             ax.set_xlabel("t (s)")
@@ -313,7 +327,7 @@ def plot_iftomm(axes, s, error_axes=None):
             eax.set_xlabel("t (s)")
             eax.set_ylabel("MuJoCo − exact (rad)", fontsize=8)
             eax.ticklabel_format(axis="y", style="sci", scilimits=(-2, 2))
-            eax.legend(fontsize=7)
+            _legend(eax, fontsize=7)
             eax.grid(True, alpha=0.3)
     return axes
 
