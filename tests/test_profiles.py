@@ -60,6 +60,7 @@ def _library_callables():
 #: The functions that make a verdict (their profile is the reference by default).
 VERDICTS = {
     "whipple.compare.pipeline.run_comparison",
+    "whipple.compare.pipeline.check_comparison",  # run_comparison's input check
     "whipple.compare.nonlinear.run_nonlinear_study",
     "whipple.compare.design_check.run_all",
 }
