@@ -528,3 +528,56 @@ def test_unreachable_scheduler_is_refused_leaving_no_folder(tmp_path, capsys) ->
     assert len(err) == 1 and err[0].startswith("whipple: --scheduler: cannot reach"), err
     assert not out.exists()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["scheduler.json"]
+
+
+# ---------------------------------------------------------------------------------------
+# Issue 24: the exact model's batched rollouts in sweeps
+
+
+def test_exact_cases_of_a_chunk_run_in_one_batch_and_match_single_rollouts(monkeypatch):
+    """``exact`` cases: one :func:`simulate_many` call per chunk, each run its own events.
+
+    The fall times and final rolls equal those of single :func:`whipple.nonlinear.simulate`
+    calls from the same start (the command line's 0.5 rad/s kick) to 1e-9.
+    """
+    import whipple.nonlinear as nl
+    from whipple.compare.sweep import cases_for, random_bicycles, run_cases
+    from whipple.linear.parameters import from_mapping
+    from whipple.sim.state import DEFAULT_KICK
+
+    calls = []
+    real = nl.simulate_many
+
+    def counting(*args, **kwargs):
+        calls.append(len(args[0]))
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(nl, "simulate_many", counting)
+    bikes = [("benchmark", load("benchmark")), *random_bicycles(2, seed=3)]
+    cases = cases_for(bikes, [1.0, 5.0], ["exact"], duration=6.0)
+    rows = run_cases(cases)
+    assert calls == [6]  # the whole chunk in one call
+    assert {r["status"] for r in rows} == {"ok"}
+    assert {r["exact_status"] for r in rows} <= {"completed", "fallen", "singular"}
+    for case, row in zip(cases, rows, strict=True):
+        p = from_mapping(case.mapping(), name=case.bike)
+        one = nl.simulate(p, case.speed, 6.0, roll_rate=DEFAULT_KICK, on_singular="stop")
+        assert row["exact_status"] == one.status, case
+        assert float(row["exact_end_time"]) == pytest.approx(one.t[-1], abs=1e-9)
+        if one.status == "fallen":
+            assert float(row["exact_fall_time"]) == pytest.approx(one.t[-1], abs=1e-9)
+        else:
+            assert row["exact_fall_time"] == ""
+    bench_slow = next(r for c, r in zip(cases, rows, strict=True) if c.bike == "benchmark")
+    assert bench_slow["exact_status"] == "fallen"  # 1 m/s: far below the weave speed
+
+
+def test_sweep_command_takes_the_exact_task(tmp_path, capsys):
+    from whipple.cli import main
+
+    out = tmp_path / "sx"
+    argv = ["sweep", "--bike", "benchmark", "--speeds", "1,5", "--tasks", "exact"]
+    assert main([*argv, "--duration", "4", "--out", str(out), "--scheduler", "serial"]) == 0
+    rows = read_results(out)
+    assert sorted(float(r["speed"]) for r in rows.values()) == [1.0, 5.0]
+    assert "## Exact-model rollouts" in (out / "report.md").read_text()

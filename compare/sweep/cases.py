@@ -20,10 +20,14 @@ from whipple.errors import InputError
 from whipple.linear.parameters import PARAMETER_NAMES, ParameterSet
 from whipple.models.profiles import DEFAULT_PROFILE
 
-__all__ = ["TASKS", "Case", "cases_for", "random_bicycles"]
+__all__ = ["TASKS", "TIMED_TASKS", "Case", "cases_for", "random_bicycles"]
 
-#: What a case can compute.
-TASKS: tuple[str, ...] = ("linearise", "critical", "rollout")
+#: What a case can compute: MuJoCo's linearisation, MuJoCo's critical speeds, a MuJoCo
+#: rollout and its weave fit, or an exact-model rollout (the chunk's exact cases run
+#: in one batch, :func:`whipple.nonlinear.simulate_many`).
+TASKS: tuple[str, ...] = ("linearise", "critical", "rollout", "exact")
+#: Tasks that simulate for the case's ``duration``.
+TIMED_TASKS: tuple[str, ...] = ("rollout", "exact")
 
 
 @dataclass(frozen=True)
@@ -44,7 +48,7 @@ class Case:
     profile : str
         MuJoCo profile (:data:`whipple.models.profiles.PROFILES`).
     duration : float
-        Simulated time of a ``rollout`` (s); 0 otherwise.
+        Simulated time of a ``rollout`` or ``exact`` case (s); 0 otherwise.
     """
 
     bike: str
@@ -128,7 +132,7 @@ def cases_for(
         bad = [v for v in sp if not (math.isfinite(v) and v > 0)]
         if bad:
             raise InputError(f"speeds: must be > 0 m/s (linearisation and rollouts), got {bad[0]}")
-    if "rollout" in tasks and not (math.isfinite(duration) and duration > 0):
+    if any(t in TIMED_TASKS for t in tasks) and not (math.isfinite(duration) and duration > 0):
         raise InputError(f"duration: must be positive, got {duration!r}")
     out: list[Case] = []
     seen: set[str] = set()
@@ -138,7 +142,7 @@ def cases_for(
             raise InputError(f"bike: {name!r} has {len(values)} values, need 26")
         for task in tasks:
             for v in [math.nan] if task == "critical" else sp:
-                c = Case(name, values, task, v, profile, duration if task == "rollout" else 0.0)
+                c = Case(name, values, task, v, profile, duration if task in TIMED_TASKS else 0.0)
                 if c.id not in seen:
                     seen.add(c.id)
                     out.append(c)

@@ -125,19 +125,55 @@ def _theory_speeds(p: ParameterSet) -> tuple[float | None, float | None]:
     return _THEORY[p.digest]
 
 
+def _exact_cells(batch, i: int) -> dict:
+    """The ``exact_*`` cells of run ``i`` of a :class:`whipple.nonlinear.BatchRollouts`."""
+    from whipple.nonlinear import STATE_NAMES
+
+    status = batch.status[i]
+    if status == "failed":
+        raise RunError(f"exact model: {batch.messages[i] or 'the integrator gave up'}")
+    fall = float(batch.fall_time[i])
+    return {
+        "exact_status": status,
+        "exact_fall_time": None if math.isnan(fall) else fall,
+        "exact_end_time": float(batch.t_end[i]),
+        "exact_final_roll": float(batch.final[i][STATE_NAMES.index("roll")]),
+        "exact_chart_changes": int(batch.chart_changes[i]),
+    }
+
+
+def _exact_batch(cases: Sequence[Case]):
+    """One :func:`whipple.nonlinear.simulate_many` call for ``exact`` cases of one duration."""
+    from whipple.linear.parameters import from_mapping
+    from whipple.nonlinear import simulate_many
+    from whipple.sim.state import DEFAULT_KICK
+
+    bikes = [from_mapping(c.mapping(), name=c.bike) for c in cases]
+    return simulate_many(bikes, [c.speed for c in cases], cases[0].duration, roll_rate=DEFAULT_KICK)
+
+
+def _exact(p: ParameterSet, case: Case, row: dict) -> None:
+    row.update(_exact_cells(_exact_batch([case]), 0))
+
+
 _RUNNERS: dict[str, Callable[[ParameterSet, Case, dict], None]] = {
     "linearise": _linearise,
     "critical": _critical,
     "rollout": _rollout,
+    "exact": _exact,
 }
 
 
-def run_case(case: Case) -> dict[str, str]:
+def run_case(case: Case, exact: dict | None = None) -> dict[str, str]:
     """Compute one case; never raises (a failure is a row with its reason).
 
     Parameters
     ----------
     case : Case
+        The case.
+    exact : dict, optional
+        For an ``exact`` case, its ``exact_*`` cells computed already (in a batch by
+        :func:`run_cases`); ``None`` runs the case alone.
 
     Returns
     -------
@@ -165,7 +201,10 @@ def run_case(case: Case) -> dict[str, str]:
             p = from_mapping(case.mapping(), name=case.bike)
             row["digest"] = p.digest
             row["theory_weave_speed"], row["theory_capsize_speed"] = _theory_speeds(p)
-            _RUNNERS[case.task](p, case, row)
+            if exact is not None and case.task == "exact":
+                row.update(exact)
+            else:
+                _RUNNERS[case.task](p, case, row)
         except Exception as exc:  # a failed case is a result, never a lost sweep
             row["status"], row["reason"] = "failed", _first_line(exc)
     notes = list(dict.fromkeys((str(w.message).splitlines() or [""])[0] for w in caught))
@@ -177,12 +216,30 @@ def run_case(case: Case) -> dict[str, str]:
 def run_cases(cases: Sequence[Case]) -> list[dict[str, str]]:
     """:func:`run_case` of each case, in order (one Dask task for a chunk of cases).
 
+    The chunk's ``exact`` cases of one duration run as one batch
+    (:func:`whipple.nonlinear.simulate_many`: one call, each run with its own events and
+    status); should the batch fail as a whole, each such case runs alone.
+
     Parameters
     ----------
     cases : sequence of Case
         The cases.
     """
-    return [run_case(c) for c in cases]
+    cells: dict[str, dict] = {}
+    for duration in sorted({c.duration for c in cases if c.task == "exact"}):
+        group = [c for c in cases if c.task == "exact" and c.duration == duration]
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")  # each case's own run_case records them
+                batch = _exact_batch(group)
+        except Exception:  # a bad case spoils the batch: run_case runs each alone
+            continue
+        for i, c in enumerate(group):
+            try:
+                cells[c.id] = _exact_cells(batch, i)
+            except Exception:  # this run failed: run_case records why
+                continue
+    return [run_case(c, cells.get(c.id)) for c in cases]
 
 
 def _run_cases_packed(cases: Sequence[Case]) -> bytes:

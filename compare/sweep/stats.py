@@ -170,6 +170,20 @@ def write_report(out: str | os.PathLike, *, title: str = "Sweep") -> Path:
             f"Weave fitted from {len(fits)} rollouts: |fit − linear| median {np.median(e):.3g}, "
             f"max {e.max():.3g} 1/s.",
         ]
+    exact = [r for r in rows if r["task"] == "exact" and r["status"] == "ok"]
+    if exact:
+        by = {s: sum(r["exact_status"] == s for r in exact) for s in ("completed", "fallen")}
+        falls = np.array([float(r["exact_fall_time"]) for r in exact if r["exact_fall_time"]])
+        changed = sum(int(r["exact_chart_changes"] or 0) > 0 for r in exact)
+        lines += [
+            "",
+            "## Exact-model rollouts",
+            "",
+            f"{len(exact)} rollouts of the exact model (0.5 rad/s roll-rate kick): "
+            f"{by['completed']} completed, {by['fallen']} fell"
+            + (f" (fall time median {np.median(falls):.3g} s)" if falls.size else "")
+            + f"; {changed} changed chart (steer past the rear frame's line).",
+        ]
     failed = [r for r in rows if r["status"] != "ok"]
     if failed:
         lines += ["", "## Failures", "", "| bike | task | speed | status | reason |"]

@@ -36,7 +36,10 @@ _EIG = [f"{m}_{part}" for m, _ in _MODES for part in ("re", "im")]
 #: Columns of ``results.csv``, in order. Eigenvalues in 1/s, speeds in m/s, the design
 #: parameters ``p_<symbol>`` in SI units; ``err_*`` is MuJoCo minus linear theory;
 #: ``max_abs_err`` the largest ``|err|`` of the four modes, ``weave_abs_err`` the weave's,
-#: ``max_rel_err`` the largest ``|err| / max(|lambda|, 1 1/s)``.
+#: ``max_rel_err`` the largest ``|err| / max(|lambda|, 1 1/s)``; ``exact_*`` the exact
+#: model's rollout from the command line's start (a 0.5 rad/s roll-rate kick): its status
+#: (completed, fallen, singular), fall and end times (s), final roll (rad) and how often
+#: it changed chart.
 COLUMNS: tuple[str, ...] = (
     "case", "bike", "digest", "task", "speed", "profile", "duration", "status", "reason",
     *(f"lin_{c}" for c in _EIG), *(f"mj_{c}" for c in _EIG), *(f"err_{c}" for c in _EIG),
@@ -44,6 +47,8 @@ COLUMNS: tuple[str, ...] = (
     "theory_weave_speed", "theory_capsize_speed", "mj_weave_speed", "mj_capsize_speed",
     "err_weave_speed", "err_capsize_speed",
     "fit_weave_re", "fit_weave_im", "fit_err_weave_re", "fit_err_weave_im",
+    "exact_status", "exact_fall_time", "exact_end_time", "exact_final_roll",
+    "exact_chart_changes",
     "warnings",
     *(f"p_{k}" for k in PARAMETER_NAMES),
 )  # fmt: skip
