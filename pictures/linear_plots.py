@@ -347,6 +347,18 @@ def plot_eigenvalue_figure(
     )
 
 
+def _locus_limits(lam: np.ndarray, xlim, ylim) -> tuple[tuple, tuple]:
+    """Axis limits (1/s) of the root locus: those given, else all points with a margin."""
+    re_all, im_all = lam.real.ravel(), lam.imag.ravel()
+    if xlim is None:
+        span = max(np.ptp(re_all), 1e-3)
+        xlim = (min(re_all.min(), 0.0) - 0.05 * span, max(re_all.max(), 0.0) + 0.05 * span)
+    if ylim is None:
+        top = max(np.abs(im_all).max(), 1e-3) * 1.08
+        ylim = (-top, top)
+    return tuple(xlim), tuple(ylim)
+
+
 def plot_locus(
     p,
     speeds: np.ndarray,
@@ -387,14 +399,21 @@ def plot_locus(
     from whipple.linear.eigen import eigenvalues
     from whipple.linear.stability import summary
 
-    ax = _new_axes(ax, (8.0, 6.0))
     v = np.sort(np.asarray(speeds, dtype=float))
     lam = eigenvalues(p, v)
+    xlim, ylim = _locus_limits(lam, xlim, ylim)
+    # A figure of our own is as tall as the data's aspect needs (no blank margin).
+    ratio = (ylim[1] - ylim[0]) / (xlim[1] - xlim[0])
+    ax = _new_axes(ax, (8.0, float(np.clip(5.0 * ratio + 1.6, 3.5, 9.0))))
     norm = Normalize(float(v.min()), float(v.max()))
     sc = None
     for k in range(lam.shape[1]):
         ax.plot(lam[:, k].real, lam[:, k].imag, "-", color="0.75", lw=0.8, zorder=1)
     cols = {"weave": [0, 1], "capsize": [2], "castor": [3]}
+    # Every speed as a small dot (the branch, coloured by speed); at each whole speed a
+    # larger marker of the mode's shape, edged in black, so the modes and the speeds along
+    # them can be told apart where the dots merge into a line.
+    whole = np.arange(np.ceil(v.min()), np.floor(v.max()) + 1.0)
     for name, ks in cols.items():
         z = lam[:, ks].T.ravel()
         sc = ax.scatter(
@@ -403,12 +422,36 @@ def plot_locus(
             c=np.tile(v, len(ks)),
             cmap=cmap,
             norm=norm,
-            s=14,
-            marker=MODE_MARKERS[name],
+            s=5,
+            marker="o",
             edgecolors="none",
             zorder=3,
-            label=name,
             gid=f"locus_{name}",
+        )
+        if whole.size:
+            zw = eigenvalues(p, whole)[:, ks].T.ravel()
+            ax.scatter(
+                zw.real,
+                zw.imag,
+                c=np.tile(whole, len(ks)),
+                cmap=cmap,
+                norm=norm,
+                s=42,
+                marker=MODE_MARKERS[name],
+                edgecolors="k",
+                linewidths=0.6,
+                zorder=3.5,
+                label=f"{name} (markers at whole m/s)",
+            )
+        end = lam[-1, ks[0]]  # the branch's name at its highest speed
+        ax.annotate(
+            name,
+            (end.real, abs(end.imag)),
+            xytext=(4, 4),
+            textcoords="offset points",
+            fontsize=8,
+            color="0.2",
+            zorder=5,
         )
     st = summary(p)
     for name, speed in (("weave", st.weave_speed), ("capsize", st.capsize_speed)):
@@ -444,13 +487,6 @@ def plot_locus(
             label=f"double root at v_b = {b:.4f} m/s" if n_b == 0 else None,
             gid="locus_break",
         )
-    re_all, im_all = lam.real.ravel(), lam.imag.ravel()
-    if xlim is None:
-        span = max(np.ptp(re_all), 1e-3)
-        xlim = (min(re_all.min(), 0.0) - 0.05 * span, max(re_all.max(), 0.0) + 0.05 * span)
-    if ylim is None:
-        top = max(np.abs(im_all).max(), 1e-3) * 1.08
-        ylim = (-top, top)
     ax.axvspan(0.0, max(xlim[1], 0.0), color="0.93", zorder=0, label="unstable (Re > 0)")
     ax.axhline(0.0, color="k", lw=0.6)
     ax.axvline(0.0, color="k", lw=0.6)

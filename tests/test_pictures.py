@@ -143,6 +143,22 @@ def test_locus_points_are_the_eigenvalues(bench):
     assert ax.get_aspect() == 1.0
 
 
+def test_locus_marks_the_modes_at_whole_speeds_and_leaves_no_blank_margin(bench):
+    # Issue 26 item 20: the locus had a blank top margin (18 % of the figure) and its mode
+    # markers merged into lines (201 speeds, 14-point markers without edges).
+    import io
+
+    ax = plot_locus(bench, np.linspace(0.0, 10.0, 201))
+    ax.figure.savefig(io.BytesIO(), format="png")
+    assert 1.0 - ax.get_position().y1 < 0.1  # only the title above the axes
+    whole = [c for c in ax.collections if c.get_label().endswith("(markers at whole m/s)")]
+    assert [c.get_label().split()[0] for c in whole] == ["weave", "capsize", "castor"]
+    for c in whole:
+        assert np.allclose(c.get_edgecolor()[0][:3], 0.0)  # black edges
+        assert len(c.get_offsets()) == 11 * (2 if c.get_label().startswith("weave") else 1)
+    assert {t.get_text() for t in ax.texts} >= {"weave", "capsize", "castor"}
+
+
 # --- geometry --------------------------------------------------------------------------------
 
 
