@@ -502,6 +502,7 @@ def test_optimise_two_ranges_range_choice_and_beyond_limit_flag(capsys, tmp_path
 _NEG_ZERO = r"(?<![\w.])-0(\.0*)?(?![\d.e])"  # "-0", "-0.000" as a whole token
 
 
+@pytest.mark.slow  # 9.5 s; the default set keeps the other optimise tests (issue 21: < 4 min)
 def test_optimise_never_returns_a_design_without_the_range_gyro_free(capsys, tmp_path):
     # benchmark_gyro_free (Papadopoulos 1987, section IV, first special case: no
     # gyroscopic effect) is stable only at 1.44e6-3.33e6 m/s, far above vcap = 10 m/s,

@@ -85,6 +85,7 @@ def test_follow_camera_moves_at_v(bench):
 # --- rendering -----------------------------------------------------------------------------
 
 
+@pytest.mark.slow  # 4.8 s; test_bicycle_in_frame_at_every_speed renders in the default set
 def test_frames_are_not_blank_and_repeatable(bench, model, renderer):
     m = _motion(bench, 5.0, "weave")
     idx = [0, len(m) // 2, len(m) - 1]
@@ -336,6 +337,7 @@ def test_strobe_poses_are_carried_forward(bench, model):
     assert R.strobe_indices(len(m), 0) == []
 
 
+@pytest.mark.slow  # 4.0 s; strobe_indices is tested in the default set
 def test_strobe_changes_the_still(bench, model, renderer):
     m = _motion(bench, 4.0, "capsize")
     k = [len(m) - 1]
