@@ -88,6 +88,13 @@ class EngineSpec:
         Default settings (keywords of the adapter's constructor).
     precision : str
         Floating-point precision of its state.
+    timesteps : tuple of float
+        The leaderboard's time steps for this engine (s), coarsest first, each half the
+        previous, passed as its ``timestep`` setting; empty: the cases' steps through the
+        MJCF profile (MuJoCo family) or one adaptive run (the exact model).
+    order : int
+        Order in the step of its error, for the Richardson extrapolation of the
+        leaderboard.
     """
 
     name: str
@@ -98,6 +105,8 @@ class EngineSpec:
     extra: str | None = None
     defaults: dict[str, Any] = field(default_factory=dict)
     precision: str = "float64"
+    timesteps: tuple[float, ...] = ()
+    order: int = 1
 
     def as_dict(self) -> dict[str, Any]:
         """The spec with whether it is installed and its version (for listings)."""

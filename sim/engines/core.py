@@ -361,7 +361,10 @@ def record_run(
     ----------
     path : str or Path
         Output ``.mcap`` file.
-    engine : MujocoEngine or ExactEngine
+    engine : Engine
+        A MuJoCo-family engine (one with a ``simulator``), the exact engine, or any
+        engine with a ``log_metadata()`` method returning the ``run`` metadata (the keys
+        of :func:`exact_metadata`).
     speed, duration : float
         Initial speed (m/s) and simulated time (s).
     perturbation : Perturbation, optional
@@ -401,14 +404,17 @@ def record_run(
             **kwargs,
         )
         return r
-    if not isinstance(engine, ExactEngine):
+    if isinstance(engine, ExactEngine):
+        meta = exact_metadata(engine)
+    elif callable(getattr(engine, "log_metadata", None)):  # PyBullet, Drake, DART, ...
+        meta = engine.log_metadata()
+    else:
         raise TypeError(f"engine: cannot log a {type(engine).__name__}")
     from whipple.nonlinear import SolverError
 
     from ..inputs import describe_input
     from ..theory import linear_eigenvalues
 
-    meta = exact_metadata(engine)
     meta.update(
         {
             "speed": float(speed),
@@ -450,21 +456,24 @@ def record_run(
                 pass
         raise
     tr = r.traces
+    checks = {
+        "energy_change_relative": float(
+            np.max(np.abs(tr["energy"] - tr["energy"][0])) / abs(tr["energy"][0])
+        ),
+    }
+    if "constraint" in tr:  # the exact model's holonomic constraint residual (m)
+        checks = {"max_constraint_m": float(np.max(np.abs(tr["constraint"]))), **checks}
+    nfev = getattr(r, "nfev", None)
     writer.close(
         {
             "status": r.status,
-            "warnings": [],
-            "checks": {
-                "max_constraint_m": float(np.max(np.abs(tr["constraint"]))),
-                "energy_change_relative": float(
-                    np.max(np.abs(tr["energy"] - tr["energy"][0])) / abs(tr["energy"][0])
-                ),
-            },
+            "warnings": list(getattr(r, "warnings", []) or []),
+            "checks": checks,
             "fall_time": r.fall_time,
             "n_records": len(r.t),
-            "n_steps": int(r.nfev),
+            "n_steps": None if nfev is None else int(nfev),
             "wall_time": r.wall_time,
-            "cpu_time": r.cpu_time,
+            "cpu_time": getattr(r, "cpu_time", None),
             "t_end": float(r.t[-1]),
             "speed_start": float(tr["speed"][0]),
             "speed_end": float(tr["speed"][-1]),
