@@ -35,6 +35,7 @@ __all__ = [
     "plot_max_re",
     "plot_steer_torque",
     "plot_steer_torque_difference",
+    "mujoco_check_figures",
 ]
 
 
@@ -348,3 +349,48 @@ def sensitivity_figure(rows: list[SensitivityRow], title: str = ""):
     plot_sensitivity(ax, rows, title=title)
     fig.tight_layout()
     return fig
+
+
+def mujoco_check_figures(checks: dict[str, Any], steer_torque: Any) -> dict[str, Any]:
+    """The three figures of ``whipple design mujoco-check`` (no pyplot), by file name.
+
+    Parameters
+    ----------
+    checks : dict of str to DesignCheck
+        :func:`whipple.compare.design_check.run_all`'s ``checks`` (keys ``benchmark``,
+        ``benchmark_widened``, ``gyro_free_stable``, ``negative_trail_stable``).
+    steer_torque : SteerTorqueCheck
+        Its ``steer_torque``.
+
+    Returns
+    -------
+    dict of str to matplotlib.figure.Figure
+        ``mujoco_widened.png``, ``mujoco_special.png``, ``mujoco_steer_torque.png``, laid
+        out, not saved.
+    """
+    from matplotlib.figure import Figure
+
+    figures = {}
+    fig, (ax,) = _figure(height=5.0, width=8.0)
+    plot_max_re([checks["benchmark"], checks["benchmark_widened"]], ax=ax)
+    ax.set_yscale("symlog", linthresh=0.1)
+    ax.set_xlim(0.5, 10.0)
+    fig.tight_layout()
+    figures["mujoco_widened.png"] = fig
+    fig, (ax,) = _figure(height=5.0, width=8.0)
+    plot_max_re(
+        [checks["gyro_free_stable"], checks["negative_trail_stable"]],
+        ax=ax,
+        title="special designs: max Re, theory (lines) and MuJoCo (markers)",
+    )
+    ax.set_yscale("symlog", linthresh=0.1)
+    fig.tight_layout()
+    figures["mujoco_special.png"] = fig
+    fig = Figure(figsize=(8, 6.5))
+    ax, ax_d = fig.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": [2.2, 1]})
+    plot_steer_torque(steer_torque, ax=ax)
+    plot_steer_torque_difference(steer_torque, ax=ax_d)
+    ax.set_xlabel("")
+    fig.tight_layout()
+    figures["mujoco_steer_torque.png"] = fig
+    return figures

@@ -136,3 +136,40 @@ def test_special_designs_agree_with_theory() -> None:
         stable = [s.speed for s in c.speeds if s.fit.max_re is not None and s.fit.max_re < 0]
         lo = c.stable_ranges[0][0]
         assert stable == [v for v in speeds if v > lo]
+
+
+def test_mujoco_check_figures_are_drawn_without_pyplot(pair, monkeypatch, tmp_path) -> None:
+    # whipple design mujoco-check's three figures come from pictures.design_plots (no
+    # pyplot state): each has its axes and the data of its checks drawn.
+    import sys
+
+    from whipple.pictures.design_plots import mujoco_check_figures
+
+    st = steer_torque_check(
+        pair["benchmark"].params, 5.0, amplitude=0.1, width=0.5, duration=1.0, profile="fast"
+    )
+    checks = {
+        "benchmark": pair["benchmark"],
+        "benchmark_widened": pair["benchmark_widened"],
+        "gyro_free_stable": pair["benchmark"],
+        "negative_trail_stable": pair["benchmark_widened"],
+    }
+    had_pyplot = "matplotlib.pyplot" in sys.modules
+    figs = mujoco_check_figures(checks, st)
+    assert sorted(figs) == ["mujoco_special.png", "mujoco_steer_torque.png", "mujoco_widened.png"]
+    assert [len(f.axes) for f in figs.values()] == [1, 1, 2]
+    assert all(ax.lines or ax.collections for f in figs.values() for ax in f.axes)
+    assert figs["mujoco_widened.png"].axes[0].get_yscale() == "symlog"
+    assert had_pyplot or "matplotlib.pyplot" not in sys.modules
+    # The command saves them with its JSON (run_all replaced by these checks).
+    import argparse
+    import json
+
+    import whipple.compare.design_check as dc
+    from whipple.cli import design_check
+
+    monkeypatch.setattr(dc, "run_all", lambda profile: {"checks": checks, "steer_torque": st})
+    out = tmp_path / "check"
+    assert design_check.run(argparse.Namespace(profile="fast", out=out)) == 0
+    assert sorted(f.name for f in out.iterdir()) == ["mujoco_check.json", *sorted(figs)]
+    assert json.loads((out / "mujoco_check.json").read_text())["profile"] == "fast"

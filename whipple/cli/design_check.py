@@ -40,18 +40,10 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def run(args: argparse.Namespace) -> int:
     """Write ``mujoco_check.json`` and the figures into ``args.out``."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     from whipple.cli.common import check_out
     from whipple.compare.design_check import CHECK_SETTINGS, DESIGN_DIR, markdown_table, run_all
-    from whipple.pictures.design_plots import (
-        plot_max_re,
-        plot_steer_torque,
-        plot_steer_torque_difference,
-    )
+    from whipple.pictures.design_plots import mujoco_check_figures
+    from whipple.pictures.save import save_figure
 
     if args.out is None:
         args.out = DESIGN_DIR
@@ -60,30 +52,8 @@ def run(args: argparse.Namespace) -> int:
     res = run_all(args.profile)
     checks, st = res["checks"], res["steer_torque"]
     args.out.mkdir(parents=True, exist_ok=True)
-    fig, ax = plt.subplots(figsize=(8, 5))
-    plot_max_re([checks["benchmark"], checks["benchmark_widened"]], ax=ax)
-    ax.set_yscale("symlog", linthresh=0.1)
-    ax.set_xlim(0.5, 10.0)
-    fig.tight_layout()
-    fig.savefig(args.out / "mujoco_widened.png", dpi=120)
-    fig, ax = plt.subplots(figsize=(8, 5))
-    plot_max_re(
-        [checks["gyro_free_stable"], checks["negative_trail_stable"]],
-        ax=ax,
-        title="special designs: max Re, theory (lines) and MuJoCo (markers)",
-    )
-    ax.set_yscale("symlog", linthresh=0.1)
-    fig.tight_layout()
-    fig.savefig(args.out / "mujoco_special.png", dpi=120)
-    fig, (ax, ax_d) = plt.subplots(
-        2, 1, figsize=(8, 6.5), sharex=True, gridspec_kw={"height_ratios": [2.2, 1]}
-    )
-    plot_steer_torque(st, ax=ax)
-    plot_steer_torque_difference(st, ax=ax_d)
-    ax.set_xlabel("")
-    fig.tight_layout()
-    fig.savefig(args.out / "mujoco_steer_torque.png", dpi=120)
-    plt.close("all")
+    for name, fig in mujoco_check_figures(checks, st).items():
+        save_figure(fig, args.out / name, dpi=120)
     record = {
         "generated_by": "whipple design mujoco-check",
         "profile": args.profile,
