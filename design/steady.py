@@ -37,6 +37,10 @@ __all__ = [
     "det_k_is_zero",
     "positive_intervals",
     "MomentResponse",
+    "MomentHistory",
+    "moment_history",
+    "lean_feedback_gains",
+    "HISTORY_KINDS",
     "constant_moment_response",
     "tricycle_ranges",
     "tricycle_torque",
@@ -630,6 +634,9 @@ class MomentResponse:
         ``k`` (N m/rad) of the lean-to-steer-torque law ``M_psi += k chi``; 0 for none.
         The eigenvalues, ``stable``, ``detK_zero`` and the steady prediction are those
         of the closed loop (``K_psichi`` less ``k``).
+    lean_rate_feedback : float
+        ``kd`` (N m s/rad) of the rate term ``M_psi += kd chi'``; 0 for none (the closed
+        loop's ``C_psichi`` less ``kd``).
     """
 
     speed: float
@@ -647,6 +654,7 @@ class MomentResponse:
     detK_zero: bool = False
     input_history: str = "step"
     lean_feedback: float = 0.0
+    lean_rate_feedback: float = 0.0
 
 
 def _crossings(sol, index: int, t: np.ndarray) -> list[float]:
@@ -664,6 +672,10 @@ def _crossings(sol, index: int, t: np.ndarray) -> list[float]:
 @dataclass(frozen=True)
 class MomentHistory:
     """A moment's time history for :func:`constant_moment_response` (issue 27).
+
+    Picklable (its ``values`` are small classes, not closures), so the same history can
+    travel to a worker process; :class:`whipple.sim.inputs.TorqueHistory` wraps one as the
+    steer-torque input of ``whipple simulate``.
 
     Attributes
     ----------
@@ -688,6 +700,55 @@ class MomentHistory:
     max_step: float = np.inf
 
 
+class _Step:
+    """Unit step from ``t = 0`` (a plain class: picklable)."""
+
+    def __call__(self, t):
+        return np.ones_like(np.asarray(t, dtype=float))
+
+
+class _Ramp:
+    """0 at ``t = 0`` rising linearly to 1 at ``t = rise`` (s), then held."""
+
+    def __init__(self, rise: float):
+        self.rise = float(rise)
+
+    def __call__(self, t):
+        return np.clip(np.asarray(t, dtype=float) / self.rise, 0.0, 1.0)
+
+
+class _Pulse:
+    """1 for ``t0 <= t < t1`` (s), 0 elsewhere."""
+
+    def __init__(self, t0: float, t1: float):
+        self.t0, self.t1 = float(t0), float(t1)
+
+    def __call__(self, t):
+        t = np.asarray(t, dtype=float)
+        return ((t >= self.t0) & (t < self.t1)).astype(float)
+
+
+class _Sine:
+    """``sin(2 pi f t)`` with ``f`` in Hz."""
+
+    def __init__(self, frequency: float):
+        self.frequency = float(frequency)
+
+    def __call__(self, t):
+        return np.sin(2 * np.pi * self.frequency * np.asarray(t, dtype=float))
+
+
+class _Table:
+    """Linear between the rows ``(ts, ms)`` (s, N m), 0 before the first, held after."""
+
+    def __init__(self, ts: np.ndarray, ms: np.ndarray):
+        self.ts, self.ms = np.asarray(ts, dtype=float), np.asarray(ms, dtype=float)
+
+    def __call__(self, t):
+        t = np.asarray(t, dtype=float)
+        return np.where(t < self.ts[0], 0.0, np.interp(t, self.ts, self.ms))
+
+
 def _history_numbers(spec: str, text: str, count: int) -> list[float]:
     from whipple.errors import InputError
 
@@ -700,6 +761,10 @@ def _history_numbers(spec: str, text: str, count: int) -> list[float]:
     return xs
 
 
+#: The kinds of :func:`moment_history`, as its error message and the help texts list them.
+HISTORY_KINDS = "step, ramp:T, pulse:T0,T1, sine:F or a .csv table"
+
+
 def moment_history(spec: str) -> MomentHistory:
     """Parse a moment history: ``step``, ``ramp:T``, ``pulse:T0,T1``, ``sine:F`` or a CSV.
 
@@ -710,6 +775,9 @@ def moment_history(spec: str) -> MomentHistory:
     * ``FILE.csv``: rows ``t`` (s), moment (N m), an optional header row, times
       increasing; linear between rows, 0 before the first, held after the last.
 
+    The one parser of ``--history`` for ``whipple design response`` and ``whipple
+    simulate`` (:class:`whipple.sim.inputs.TorqueHistory`).
+
     Parameters
     ----------
     spec : str
@@ -718,41 +786,31 @@ def moment_history(spec: str) -> MomentHistory:
     Raises
     ------
     InputError
-        For a malformed spec or table.
+        For a malformed spec or table (``--history: ...``, one line).
     """
     from whipple.errors import InputError
 
+    if not isinstance(spec, str):
+        raise InputError(f"--history: expected {HISTORY_KINDS}, got {spec!r}")
     spec = spec.strip()
     kind, _, rest = spec.partition(":")
     if spec == "step":
-        return MomentHistory(spec, lambda t: np.ones_like(np.asarray(t, dtype=float)))
+        return MomentHistory(spec, _Step())
     if kind == "ramp":
         (tr,) = _history_numbers(spec, rest, 1)
         if tr == 0:
             raise InputError(f"--history: {spec!r}: the ramp time must be positive (s)")
-        return MomentHistory(
-            spec, lambda t: np.clip(np.asarray(t, dtype=float) / tr, 0.0, 1.0), max_step=tr / 20
-        )
+        return MomentHistory(spec, _Ramp(tr), max_step=tr / 20)
     if kind == "pulse":
         t0, t1 = _history_numbers(spec, rest, 2)
         if t1 <= t0:
             raise InputError(f"--history: {spec!r}: the pulse must end after it starts")
-
-        def pulse(t):
-            t = np.asarray(t, dtype=float)
-            return ((t >= t0) & (t < t1)).astype(float)
-
-        return MomentHistory(spec, pulse, max_step=(t1 - t0) / 20)
+        return MomentHistory(spec, _Pulse(t0, t1), max_step=(t1 - t0) / 20)
     if kind == "sine":
         (fr,) = _history_numbers(spec, rest, 1)
         if fr == 0:
             raise InputError(f"--history: {spec!r}: the frequency must be positive (Hz)")
-        return MomentHistory(
-            spec,
-            lambda t: np.sin(2 * np.pi * fr * np.asarray(t, dtype=float)),
-            final_constant=False,
-            max_step=1 / (20 * fr),
-        )
+        return MomentHistory(spec, _Sine(fr), final_constant=False, max_step=1 / (20 * fr))
     if spec.lower().endswith(".csv"):
         import csv
         from pathlib import Path
@@ -774,15 +832,54 @@ def moment_history(spec: str) -> MomentHistory:
         if not ok:
             raise InputError(f"--history: {spec}: need 2 or more rows, times increasing")
         ts, ms = tab[:, 0], tab[:, 1]
+        return MomentHistory(
+            spec, _Table(ts, ms), absolute=True, max_step=float(np.min(np.diff(ts))) / 4
+        )
+    raise InputError(f"--history: {spec!r}: expected {HISTORY_KINDS}")
 
-        def table(t):
-            t = np.asarray(t, dtype=float)
-            return np.where(t < ts[0], 0.0, np.interp(t, ts, ms))
 
-        return MomentHistory(spec, table, absolute=True, max_step=float(np.min(np.diff(ts))) / 4)
-    raise InputError(
-        f"--history: {spec!r}: expected step, ramp:T, pulse:T0,T1, sine:F or a .csv table"
-    )
+def lean_feedback_gains(text: str | float | tuple) -> tuple[float, float]:
+    """Parse ``--lean-feedback``: ``K`` or ``K,KD`` (N m/rad, N m s/rad).
+
+    The one parser of the lean-to-steer-torque law of ``whipple design response`` and
+    ``whipple simulate``: the steer moment ``M_psi = K chi + KD chi'`` in the report's
+    signs, which is the steer torque ``T_delta = -(K phi + KD phi')`` in Meijaard's
+    (``chi = phi``, ``T_delta = -M_psi``): the same gains with the same signs on both
+    commands (``K < 0`` steers into the lean).
+
+    Parameters
+    ----------
+    text : str, float or tuple
+        ``"K"`` or ``"K,KD"``; a number or a pair is taken as is.
+
+    Returns
+    -------
+    tuple of float
+        ``(K, KD)``: lean gain (N m/rad) and lean-rate gain (N m s/rad).
+
+    Raises
+    ------
+    InputError
+        ``--lean-feedback: ...`` when not one or two finite numbers.
+    """
+    from whipple.errors import InputError
+
+    if isinstance(text, str):
+        parts = [s.strip() for s in text.split(",")]
+    elif isinstance(text, (tuple, list)):
+        parts = list(text)
+    else:
+        parts = [text]
+    try:
+        gains = [float(x) for x in parts]
+    except (TypeError, ValueError):
+        gains = []
+    if len(gains) not in (1, 2) or not all(np.isfinite(g) for g in gains):
+        raise InputError(
+            f"--lean-feedback: expected K or K,KD as finite numbers (N m/rad, N m s/rad), "
+            f"got {text!r}"
+        )
+    return gains[0], gains[1] if len(gains) == 2 else 0.0
 
 
 def constant_moment_response(
@@ -794,6 +891,7 @@ def constant_moment_response(
     n: int = 1501,
     history: MomentHistory | str | None = None,
     lean_feedback: float = 0.0,
+    lean_rate_feedback: float = 0.0,
 ) -> MomentResponse:
     """Integrate from rest under a steer or lean moment (section V), constant or not.
 
@@ -818,6 +916,10 @@ def constant_moment_response(
     lean_feedback : float, optional
         ``k`` (N m/rad): a steer moment ``k chi`` added to the input, the report's "steer
         torque as a function of the motion" (section V; ``k < 0`` steers into the lean).
+    lean_rate_feedback : float, optional
+        ``kd`` (N m s/rad): a steer moment ``kd chi'`` added as well; with ``k`` the law
+        ``T_delta = -(k phi + kd phi')`` of ``whipple simulate --lean-feedback K,KD``
+        (:func:`lean_feedback_gains`).
 
     Returns
     -------
@@ -827,6 +929,8 @@ def constant_moment_response(
     hist_in = hist_in or moment_history("step")
     if not np.isfinite(lean_feedback):
         raise InputError(f"lean_feedback: must be a finite number, got {lean_feedback!r}")
+    if not np.isfinite(lean_rate_feedback):
+        raise InputError(f"lean_rate_feedback: must be a finite number, got {lean_rate_feedback!r}")
     if moment not in ("steer", "lean"):
         raise InputError(f"moment: must be 'steer' or 'lean', got {moment!r}")
     if not (np.isfinite(magnitude)):
@@ -839,6 +943,8 @@ def constant_moment_response(
     m, c, k = (np.asarray(x, dtype=float) for x in appendix_a(q, float(speed)))
     k = k.copy()
     k[1, 0] -= lean_feedback  # M_psi = ... + k chi moves to the left-hand side
+    c = c.copy()
+    c[1, 0] -= lean_rate_feedback  # and ... + kd chi' likewise
     unit = np.array([1.0, 0.0]) if moment == "lean" else np.array([0.0, 1.0])
     scale = 1.0 if hist_in.absolute else magnitude
 
@@ -858,7 +964,9 @@ def constant_moment_response(
     mt = moment_at(t)
     acc = (a @ x)[2:] + b[2:, None] * mt
     forces = contact_forces(q, float(speed), x[0], x[1], x[2], x[3], acc[0], acc[1])
-    steer_moment = (mt if moment == "steer" else 0.0 * t) + lean_feedback * x[0]
+    steer_moment = (
+        (mt if moment == "steer" else 0.0 * t) + lean_feedback * x[0] + lean_rate_feedback * x[2]
+    )
     hist = ForcedResponse(t, x[0], x[1], x[2], x[3], acc[0], acc[1], steer_moment, forces)
     eig = np.linalg.eigvals(a)
     zero = bool(det_k_is_zero(k))
@@ -881,6 +989,7 @@ def constant_moment_response(
         detK_zero=zero,
         input_history=hist_in.spec,
         lean_feedback=float(lean_feedback),
+        lean_rate_feedback=float(lean_rate_feedback),
     )
 
 

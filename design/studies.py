@@ -457,8 +457,13 @@ def _not_stable_warning(bike: str, r) -> list[str]:
 
 def _history_csv(r) -> str:
     h = r.history
-    m_chi = np.full_like(h.t, r.magnitude if r.moment == "lean" else 0.0)
-    m_psi = np.full_like(h.t, r.magnitude if r.moment == "steer" else 0.0)
+    m_chi = np.zeros_like(h.t)
+    if r.moment == "lean":  # the lean moment's history (N m), not only its magnitude
+        from whipple.design.steady import moment_history
+
+        hist = moment_history(r.input_history)
+        m_chi = np.asarray(hist.values(h.t), dtype=float) * (1.0 if hist.absolute else r.magnitude)
+    m_psi = np.asarray(h.steer_moment, dtype=float)  # the history and the feedback (N m)
     return _csv_text(
         [
             "t_s", "chi_rad", "psi_rad", "chi_dot_rad_s", "psi_dot_rad_s", "chi_ddot_rad_s2",
@@ -504,6 +509,7 @@ class ResponseReport:
                 "duration": self.duration,
                 "history": r.input_history,
                 "lean_feedback": r.lean_feedback,
+                "lean_rate_feedback": r.lean_rate_feedback,
                 "self_stable": r.stable,
                 "eigenvalues": [complex(x) for x in r.eigenvalues],
                 "initial_chi_ddot": r.initial_chi_ddot,
@@ -545,8 +551,11 @@ class ResponseReport:
             given = f"{what} from the table {r.input_history} (N m)"
         else:
             given = f"{what} = {r.magnitude:g} N m x {r.input_history}"
-        if r.lean_feedback:
-            given += f", plus M_psi = {r.lean_feedback:g} N m/rad x chi (lean feedback)"
+        if r.lean_feedback or r.lean_rate_feedback:
+            given += f", plus M_psi = {r.lean_feedback:g} N m/rad x chi"
+            if r.lean_rate_feedback:
+                given += f" + {r.lean_rate_feedback:g} N m s/rad x chi'"
+            given += " (lean feedback)"
         if r.input_history != "step" and not r.detK_zero and not np.isfinite(r.steady_chi):
             steady = [f"{label} none (the moment does not settle)"]
         return [
@@ -587,6 +596,7 @@ def response_report(
     duration: float = 30.0,
     history: str = "step",
     lean_feedback: float = 0.0,
+    lean_rate_feedback: float = 0.0,
 ) -> ResponseReport:
     """Response from rest to a moment (section V): ``whipple design response``.
 
@@ -608,6 +618,8 @@ def response_report(
     lean_feedback : float, optional
         ``k`` (N m/rad): a steer moment ``k chi`` added (the motion-dependent moment of
         section V); the stability and steady state are the closed loop's.
+    lean_rate_feedback : float, optional
+        ``kd`` (N m s/rad): a steer moment ``kd chi'`` added as well.
 
     Returns
     -------
@@ -616,7 +628,14 @@ def response_report(
     from whipple.design.steady import constant_moment_response
 
     r = constant_moment_response(
-        bike, speed, moment, magnitude, duration, history=history, lean_feedback=lean_feedback
+        bike,
+        speed,
+        moment,
+        magnitude,
+        duration,
+        history=history,
+        lean_feedback=lean_feedback,
+        lean_rate_feedback=lean_rate_feedback,
     )
     return ResponseReport(_name(bike), duration, r)
 

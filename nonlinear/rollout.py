@@ -319,7 +319,10 @@ def simulate(
     lean_torque, steer_torque : callable or float, optional
         ``T(t)`` (N m) as functions of time (s), or constants: the lean torque on the
         rear frame about its roll axis and the steer torque between the frames, both
-        positive to the right.
+        positive to the right. A ``steer_torque`` with ``needs_state = True`` (a state
+        feedback, the protocol of :mod:`whipple.sim.inputs`) is called as
+        ``fn(t, roll, steer, roll_rate, steer_rate)`` (s, rad, rad, rad/s, rad/s) with
+        the integrator's state at every evaluation of the derivative.
     fall_angle : float
         The run stops when ``|roll|`` reaches this lean (rad).
     record_rate : float
@@ -394,6 +397,15 @@ def simulate(
     lt_ = lt or (lambda _t: 0.0)
     st_ = st or (lambda _t: 0.0)
     torqued = lt is not None or st is not None
+    # A state feedback (whipple.sim.inputs protocol): fn(t, roll, steer, roll_rate,
+    # steer_rate), here from the integrator's state (the same entries in every chart).
+    st_state = bool(getattr(steer_torque, "needs_state", False))
+
+    def steer_at(t: float, y) -> float:
+        if st_state:
+            return float(st_(t, y[ROLL], y[5], y[8], y[9]))
+        return float(st_(t))
+
     use_fast = _use_fast(fast)
 
     def make_fun(chart: int) -> Callable[[float, np.ndarray], Any]:
@@ -403,7 +415,7 @@ def simulate(
             dfast, params = _fast.compiled().deriv, _fast.pack(model)
 
             def fun_fast(t: float, y: np.ndarray) -> np.ndarray:
-                d = dfast(chart, y, float(lt_(t)), float(st_(t)), params)
+                d = dfast(chart, y, float(lt_(t)), steer_at(t, y), params)
                 if not math.isfinite(d[11]):
                     raise _NonFinite(f"solver: the state derivative is not finite at t = {t:.6g} s")
                 return d[:11]
@@ -413,7 +425,7 @@ def simulate(
 
         def fun(t: float, y: np.ndarray) -> list[float]:
             if torqued:
-                d = deriv(y.tolist(), float(lt_(t)), float(st_(t)), chart)
+                d = deriv(y.tolist(), float(lt_(t)), steer_at(t, y), chart)
             else:
                 d = deriv(y.tolist(), 0.0, 0.0, chart)
             if not math.isfinite(math.fsum(d)):  # a NaN step would stall solve_ivp
@@ -535,7 +547,12 @@ def simulate(
         if c != THR and sel.any():
             states[sel, 10] = model.rates(tuple(internal[sel].T), c)[THR]
     ltv = None if lt is None else np.array([float(lt(x)) for x in t])
-    stv = None if st is None else np.array([float(st(x)) for x in t])
+    if st is None:
+        stv = None
+    elif st_state:
+        stv = np.array([steer_at(x, row) for x, row in zip(t, internal, strict=True)])
+    else:
+        stv = np.array([float(st(x)) for x in t])
     tr = traces(model, t, internal, ltv, stv, charts)
     out = ExactRollout(
         traces=tr,

@@ -13,6 +13,7 @@ positions are returned in Meijaard's sign (``y`` to the right, ``y = -y_mujoco``
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import mujoco
@@ -25,6 +26,7 @@ __all__ = [
     "quat_to_mat",
     "axis_angle_mat",
     "observe",
+    "lean_steer_state",
     "contact_points",
     "contact_velocities",
     "LITE_FIELDS",
@@ -366,6 +368,41 @@ def observe(
     out["slip_front"] = slip_front
     out["slip"] = np.maximum(slip_rear, slip_front)
     return out
+
+
+def lean_steer_state(g: Geometry, qpos, qvel) -> tuple[float, float, float, float]:
+    """Roll, steer and their rates of one MuJoCo state, as :func:`observe` gives them.
+
+    Plain floating-point arithmetic on one state (a few microseconds): what a state
+    feedback (:mod:`whipple.sim.inputs`) is given at every control update.
+
+    Parameters
+    ----------
+    g : Geometry
+        Geometry of the model.
+    qpos, qvel : array_like, shape (nq,) and (nv,)
+        One raw MuJoCo state.
+
+    Returns
+    -------
+    tuple of float
+        ``roll`` phi (rad), ``steer`` delta (rad), ``roll_rate``, ``steer_rate`` (rad/s),
+        Meijaard signs (roll and steer positive to the right).
+    """
+    f, fv = g.qadr["rear_frame"], g.vadr["rear_frame"]
+    w, x, y, z = (float(qpos[f + 3 + i]) for i in range(4))
+    norm = math.sqrt(w * w + x * x + y * y + z * z)
+    w, x, y, z = w / norm, x / norm, y / norm, z / norm
+    a, b, c = (float(qvel[fv + 3 + i]) for i in range(3))  # body-frame angular velocity
+    r00, r01, r02 = 1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)
+    r10, r11, r12 = 2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)
+    r21 = 2 * (y * z + w * x)
+    roll = math.asin(min(1.0, max(-1.0, r21)))
+    yaw_mj = math.atan2(-r01, r11)
+    wx = r00 * a + r01 * b + r02 * c
+    wy = r10 * a + r11 * b + r12 * c
+    roll_rate = wx * math.cos(yaw_mj) + wy * math.sin(yaw_mj)
+    return roll, float(qpos[g.qadr["steer"]]), roll_rate, float(qvel[g.vadr["steer"]])
 
 
 def contact_velocities(

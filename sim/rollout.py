@@ -45,8 +45,8 @@ from whipple.linear.parameters import ParameterSet
 from whipple.models.mjcf import BuiltModel, build, build_from_xml
 from whipple.models.profiles import Profile, get_profile
 
-from .inputs import describe_input, sample_input
-from .kinematics import Geometry, contact_points, observe
+from .inputs import describe_input, needs_state, sample_input, sample_state_input, steer_input
+from .kinematics import Geometry, contact_points, lean_steer_state, observe
 from .state import Perturbation, initial_state
 
 __all__ = [
@@ -166,6 +166,11 @@ _MAX_TRACE_BYTES = 4 * 2**30
 #: Steps per ``mj_step`` call at most: bounds how long Ctrl-C or SIGTERM waits (about
 #: 5 ms of CPU) and the per-step buffer of the physics-rate checks.
 _CHUNK_STEPS = 1000
+
+#: Calls of :meth:`Simulator._advance` of at most this many steps (a state feedback's
+#: control intervals) step with ``mj_step`` directly, which gives the same states bit
+#: for bit as ``mujoco.rollout`` (tests/test_inputs.py) at a fifth of the overhead.
+_FEW_STEPS = 16
 
 #: A "fall" within this many steps of the start is a breakdown of the integration (a
 #: lean of 60 degrees takes a physical bicycle tenths of a second), not a result.
@@ -314,6 +319,9 @@ class Simulator:
         self._nstate = mujoco.mj_stateSize(self.model, self._spec)
         self._rollout = None
         self._depth: float | None = None
+        #: Steps per control interval while a state feedback runs (0 otherwise): the
+        #: length of each :meth:`_advance` then (engines may compile for it).
+        self._step_interval = 0
 
     #: Name of the engine that steps the model (:mod:`whipple.sim.engines`).
     engine = "mujoco"
@@ -449,8 +457,9 @@ class Simulator:
             Simulated time (s), a whole number of time steps.
         record_rate : float
             Records per second (Hz).
-        steer_torque : callable, optional
-            Steer torque (N m) as a function of time (s).
+        steer_torque : callable or float, optional
+            Steer torque (N m): a constant, a function of time (s) or a state feedback
+            (:mod:`sim.inputs`).
         control_rate : float, optional
             Control updates per second (Hz).
         fall_angle : float
@@ -506,9 +515,8 @@ class Simulator:
                 "lower duration or record_rate"
             )
         n_ctl = 0
+        steer_torque = steer_input(steer_torque)
         if steer_torque is not None:
-            if not callable(steer_torque):
-                raise InputError("steer_torque: must be a function of time (s)")
             if control_rate is None:
                 n_ctl = 1
             else:
@@ -558,10 +566,14 @@ class Simulator:
             Start deviation; ``None`` is exactly upright.
         record_rate : float
             Records per second (Hz); the record interval is rounded to whole steps.
-        steer_torque : callable, optional
-            ``T(t)`` steer torque (N m) as a function of time (s), evaluated at every
-            step (:mod:`sim.inputs`), or held over each control interval with
-            ``control_rate``.
+        steer_torque : callable or float, optional
+            Steer torque (N m, positive steering right), the protocol of
+            :mod:`sim.inputs`: a constant, ``T(t)`` of the time (s), or a state feedback
+            (``needs_state = True``) called as ``fn(t, roll, steer, roll_rate,
+            steer_rate)`` with the state at the start of each control interval;
+            evaluated at every step, or held over each control interval with
+            ``control_rate``. Time-only inputs are sampled per chunk of steps; a
+            feedback steps one control interval at a time.
         control_rate : float, optional
             Control updates per second (Hz) for ``steer_torque``; default every step.
         fall_angle : float
@@ -591,6 +603,8 @@ class Simulator:
         m, d = self.model, self.data
         dt = m.opt.timestep
         perturbation = perturbation or Perturbation()
+        steer_torque = steer_input(steer_torque)
+        feedback = needs_state(steer_torque)
         plan = self.plan(
             speed,
             duration,
@@ -614,6 +628,11 @@ class Simulator:
         qpos[0], qvel[0] = d.qpos, d.qvel
         act = self._steer_act
         chunk = min(_CHUNK_STEPS, n_total)
+        rec_torque = None
+        if feedback:  # chunks of whole control intervals, one interval per _advance
+            chunk = min(max(n_ctl, (_CHUNK_STEPS // n_ctl) * n_ctl), n_total)
+            rec_torque = np.full(n_records, np.nan)
+        self._step_interval = n_ctl if feedback else 0
         buf = np.empty((1, chunk, self._nstate))
         ctl_buf = np.zeros((1, chunk, m.nu))
         state0 = np.empty((1, self._nstate))
@@ -634,14 +653,27 @@ class Simulator:
             c = min(chunk, n_total - step)
             steps = np.arange(step, step + c)
             control = None
-            if n_ctl:
-                u = self._controls(steer_torque, n_ctl, steps)
+            if feedback:
+                c = self._advance_feedback(
+                    steer_torque, n_ctl, step, c, ctl_buf, buf, state0, warm, sin_fall, q_off
+                )
+                u = ctl_buf[0, :c, act]
                 impulse += float(u.sum()) * dt
-                ctl_buf[0, :c, :] = 0.0
-                ctl_buf[0, :c, act] = u
-                control = ctl_buf[:, :c]
-            out = buf[:, :c]
-            self._advance(control, out, state0, warm)
+                # the torque acting during the step that starts at each record
+                lo, hi = np.searchsorted(rec_steps, [step, step + c])
+                rec_torque[lo:hi] = u[rec_steps[lo:hi] - step]
+                if hi < n_records and rec_steps[hi] == step + c and (step + c) % n_ctl:
+                    rec_torque[hi] = u[c - 1]  # mid-interval: the held torque
+                out = buf[:, :c]
+            else:
+                if n_ctl:
+                    u = self._controls(steer_torque, n_ctl, steps)
+                    impulse += float(u.sum()) * dt
+                    ctl_buf[0, :c, :] = 0.0
+                    ctl_buf[0, :c, act] = u
+                    control = ctl_buf[:, :c]
+                out = buf[:, :c]
+                self._advance(control, out, state0, warm)
             self._check()
             states = out[0]
             if not np.isfinite(states).all():
@@ -672,8 +704,9 @@ class Simulator:
                 status, fall_time = "fallen", end * dt
             if fell or k + 1 - done >= rec_per_block or step >= n_total:
                 yaw_ref = self._fill(
-                    traces, qpos, qvel, rec_steps, done, k + 1, yaw_ref, steer_torque, n_ctl
-                )
+                    traces, qpos, qvel, rec_steps, done, k + 1, yaw_ref, steer_torque, n_ctl,
+                    rec_torque,
+                )  # fmt: skip
                 block = {name: arr[done : k + 1] for name, arr in traces.items()}
                 checks.update(block, self.geometry, qpos[done : k + 1])
                 if fell and end <= _BREAKDOWN_STEPS:
@@ -718,6 +751,45 @@ class Simulator:
             warnings=warnings,
         )
 
+    def _advance_feedback(
+        self, fn, n_ctl: int, step: int, c: int, ctl_buf, buf, state0, warm, sin_fall, q_off
+    ) -> int:
+        """Step up to ``c`` steps from ``step`` under a state feedback, one control
+        interval of ``n_ctl`` steps per :meth:`_advance`; return the steps taken.
+
+        The torque of each interval is ``fn(t, roll, steer, roll_rate, steer_rate)`` at
+        the state in :attr:`data` when it starts (:func:`sim.kinematics.lean_steer_state`,
+        ``t = step * dt``), held over the interval and written to ``ctl_buf``; the states
+        go to ``buf``. Stops after the interval in which ``|roll|`` passes the fall angle
+        or the state becomes non-finite (the caller handles both).
+        """
+        m, d = self.model, self.data
+        dt = m.opt.timestep
+        act = self._steer_act
+        ctl_buf[0, :c, :] = 0.0
+        j = 0
+        while j < c:
+            n = min(n_ctl, c - j)
+            t = (step + j) * dt
+            u = float(fn(t, *lean_steer_state(self.geometry, d.qpos, d.qvel)))
+            if not math.isfinite(u):
+                raise InputError(f"steer_torque: non-finite torque at t = {t:g} s")
+            ctl_buf[0, j : j + n, act] = u
+            out = buf[:, j : j + n]
+            self._advance(ctl_buf[:, j : j + n], out, state0, warm)
+            j += n
+            # MuJoCo's warnings and non-finite states are the caller's checks, per chunk
+            if n == 1:
+                w, x, y, z = out[0, 0, q_off : q_off + 4].tolist()
+                if not abs(2.0 * (y * z + w * x)) <= sin_fall:  # also NaN
+                    break
+                continue
+            quat = out[0, :, q_off : q_off + 4]
+            sin_roll = 2.0 * (quat[:, 2] * quat[:, 3] + quat[:, 0] * quat[:, 1])
+            if not (np.abs(sin_roll) <= sin_fall).all():
+                break
+        return j
+
     def _advance(
         self,
         control: np.ndarray | None,
@@ -743,6 +815,14 @@ class Simulator:
         :attr:`data` is left at the last state (the start of the next call).
         """
         m, d = self.model, self.data
+        n = out.shape[1]
+        if n <= _FEW_STEPS:  # a feedback's control interval: mj_step, without the set-up
+            for i in range(n):
+                if control is not None:
+                    d.ctrl[:] = control[0, i]
+                mujoco.mj_step(m, d)
+                mujoco.mj_getState(m, d, out[0, i], self._spec)
+            return
         if self._rollout is None:
             from mujoco.rollout import Rollout as _MjRollout
 
@@ -762,9 +842,24 @@ class Simulator:
         )
 
     def _fill(
-        self, traces, qpos, qvel, rec_steps, a: int, b: int, yaw_ref, steer_torque, n_ctl
+        self,
+        traces,
+        qpos,
+        qvel,
+        rec_steps,
+        a: int,
+        b: int,
+        yaw_ref,
+        steer_torque,
+        n_ctl,
+        rec_torque=None,
     ) -> float:
-        """Observables of records ``a:b`` into ``traces``; return the last yaw (rad)."""
+        """Observables of records ``a:b`` into ``traces``; return the last yaw (rad).
+
+        With a feedback, ``rec_torque`` holds the torque applied from each record (NaN
+        where the record starts a control interval not yet stepped: the law at the
+        record's state, as the next interval computes it).
+        """  # fmt: skip
         dt = self.model.opt.timestep
         obs = observe(self.geometry, qpos[a:b], qvel[a:b], full=True)
         yaw = obs["yaw"]
@@ -773,7 +868,15 @@ class Simulator:
         traces["t"][a:b] = rec_steps[a:b] * dt
         for name, val in obs.items():
             traces[name][a:b] = val
-        if n_ctl:
+        if rec_torque is not None:
+            tq = rec_torque[a:b].copy()
+            todo = np.isnan(tq)
+            if todo.any():
+                tq[todo] = sample_state_input(
+                    steer_torque, *(traces[n][a:b][todo] for n in _FEEDBACK_ARGS)
+                )
+            traces["steer_torque"][a:b] = tq
+        elif n_ctl:
             traces["steer_torque"][a:b] = self._controls(steer_torque, n_ctl, rec_steps[a:b])
         else:
             traces["steer_torque"][a:b] = 0.0
@@ -836,6 +939,10 @@ class _Checks:
             },
             "failed": list(self.failed),
         }
+
+
+#: The arguments of a state feedback (:mod:`sim.inputs`), as trace names.
+_FEEDBACK_ARGS = ("t", "roll", "steer", "roll_rate", "steer_rate")
 
 
 def _check_positive(name: str, value: float) -> None:

@@ -17,7 +17,13 @@ from whipple.linear.eigen import MODE_NAMES, eigen, eigenvalues
 from whipple.linear.parameters import ParameterSet
 from whipple.linear.statespace import state_matrices
 
-__all__ = ["MODE_NAMES", "state_matrix", "linear_modes", "linear_eigenvalues"]
+__all__ = [
+    "MODE_NAMES",
+    "state_matrix",
+    "linear_modes",
+    "linear_eigenvalues",
+    "linear_response",
+]
 
 
 def state_matrix(p: ParameterSet, speed: float) -> np.ndarray:
@@ -81,3 +87,79 @@ def linear_eigenvalues(p: ParameterSet, speeds) -> np.ndarray:
     """
     speeds = np.atleast_1d(np.asarray(speeds, dtype=float))
     return eigenvalues(p, speeds)
+
+
+def linear_response(
+    p: ParameterSet,
+    speed: float,
+    times: np.ndarray,
+    perturbation=None,
+    steer_torque=None,
+    *,
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
+) -> dict[str, np.ndarray]:
+    """The linear bicycle's response to a steer-torque input, from a start state.
+
+    Integrates ``x' = A x + Bu [0, T]`` (:func:`whipple.linear.statespace.state_matrices`,
+    Meijaard 2007 eq. 1 in first order) with the input of the protocol of
+    :mod:`whipple.sim.inputs` (a constant, ``T(t)``, or a state feedback
+    ``T(t, phi, delta, phi', delta')``), which is what ``whipple simulate --linear``
+    compares an engine with. From rest this is ``whipple design response`` with
+    ``M_psi = -T`` (Papadopoulos 1987, section V; tests/test_inputs.py checks it).
+
+    Parameters
+    ----------
+    p : ParameterSet
+        The bicycle.
+    speed : float
+        Forward speed (m/s).
+    times : ndarray
+        Output times (s), increasing from 0.
+    perturbation : Perturbation, optional
+        The start's ``roll``, ``steer`` (rad), ``roll_rate``, ``steer_rate`` (rad/s);
+        ``None`` is upright at rest.
+    steer_torque : callable or float, optional
+        Steer torque ``T_delta`` (N m, positive steering right).
+    rtol, atol : float
+        Tolerances of :func:`scipy.integrate.solve_ivp` (DOP853).
+
+    Returns
+    -------
+    dict of str to ndarray
+        ``t`` (s), ``roll``, ``steer`` (rad), ``roll_rate``, ``steer_rate`` (rad/s) and
+        ``steer_torque`` (N m) at ``times``.
+    """
+    from scipy.integrate import solve_ivp
+
+    from .inputs import needs_state, sample_input, sample_state_input, steer_input
+
+    a, bu = state_matrices(p, float(speed))
+    b = bu[:, 1]
+    fn = steer_input(steer_torque)
+    feedback = needs_state(fn)
+    t = np.asarray(times, dtype=float)
+    x0 = np.zeros(4)
+    if perturbation is not None:
+        x0[:] = [perturbation.roll, perturbation.steer, perturbation.roll_rate,
+                 perturbation.steer_rate]  # fmt: skip
+
+    def torque(tt: float, x: np.ndarray) -> float:
+        if fn is None:
+            return 0.0
+        return float(fn(tt, x[0], x[1], x[2], x[3]) if feedback else fn(tt))
+
+    max_step = float(getattr(fn, "max_step", np.inf))
+    sol = solve_ivp(
+        lambda tt, x: a @ x + b * torque(tt, x), (0.0, float(t[-1])), x0, t_eval=t,
+        method="DOP853", rtol=rtol, atol=atol, max_step=max_step,
+    )  # fmt: skip
+    x = sol.y
+    if fn is None:
+        tq = np.zeros_like(t)
+    elif feedback:
+        tq = sample_state_input(fn, t, x[0], x[1], x[2], x[3])
+    else:
+        tq = sample_input(fn, t)
+    return {"t": t, "roll": x[0], "steer": x[1], "roll_rate": x[2], "steer_rate": x[3],
+            "steer_torque": tq}  # fmt: skip

@@ -85,7 +85,16 @@ class Engine(Protocol):
         perturbation : Perturbation, optional
             Start deviation; ``None`` is exactly upright.
         **kwargs
-            Engine options (``record_rate`` in Hz, ``fall_angle`` in rad, ...).
+            Engine options (``record_rate`` in Hz, ``fall_angle`` in rad, ...), and
+            ``steer_torque`` (N m, positive steering right), the input protocol of
+            :mod:`whipple.sim.inputs` that every engine follows: ``None``; a number (a
+            constant); a callable ``fn(t)`` of the time (s); or an object with
+            ``needs_state = True`` (a state feedback such as
+            :class:`~whipple.sim.inputs.LeanFeedback`), called as ``fn(t, roll, steer,
+            roll_rate, steer_rate)`` (s, rad, rad, rad/s, rad/s, Meijaard signs) at every
+            control update with the state at that instant. The engine records the torque
+            it applied in the ``steer_torque`` trace and ``describe_input(steer_torque)``
+            in its metadata.
 
         Returns
         -------
@@ -230,7 +239,11 @@ class ExactEngine:
         fall_angle : float, optional
             Fall lean (rad); default that of :mod:`whipple.nonlinear.rollout`.
         steer_torque : callable or float, optional
-            Steer torque (N m), constant or a function of time (s).
+            Steer torque (N m, positive steering right), the protocol of
+            :mod:`whipple.sim.inputs`: a constant, a function of time (s), or a state
+            feedback (``needs_state = True``) called as ``fn(t, roll, steer, roll_rate,
+            steer_rate)`` at the integrator's state. A ``max_step`` attribute (s) of the
+            input (:class:`~whipple.sim.inputs.TorqueHistory`) bounds the steps.
         on_singular : str
             What to do where the equations become singular (as :func:`whipple.nonlinear.simulate`).
         **kwargs
@@ -243,12 +256,19 @@ class ExactEngine:
             raise InputError("control_rate: the exact engine applies inputs continuously")
         if kwargs:
             raise InputError(f"{next(iter(kwargs))}: not an option of the exact engine")
+        from ..inputs import needs_state, steer_input
+
         torque = None
-        if steer_torque is not None:
-            fn = steer_torque
+        fn = steer_input(steer_torque)
+        if needs_state(fn):  # a state feedback: evaluated at the integrator's state
+            torque = fn
+        elif fn is not None:
 
             def torque(t: float) -> float:
-                return float(np.asarray(fn(t) if callable(fn) else fn, dtype=float))
+                return float(np.asarray(fn(t), dtype=float))
+
+        # a history with corners (ramp, pulse, table) is resolved by the integrator's steps
+        max_step = min(0.2, float(getattr(fn, "max_step", math.inf)))
 
         pert = perturbation if perturbation is not None else Perturbation()
         r = simulate(
@@ -262,6 +282,7 @@ class ExactEngine:
             rtol=self.rtol,
             atol=self.atol,
             on_singular=on_singular,
+            max_step=max_step,
         )
         self.rolling_speed_traces(r.traces)
         return r

@@ -133,6 +133,9 @@ class MjxSimulator(Simulator):
         if self._dx is None:
             self._dx = self._mjx.put_data(m, d)
         length = max(self.chunk, n) if n > self.chunk else self.chunk
+        interval = self._step_interval
+        if 0 < n <= interval:  # a state feedback: one control interval per call
+            length = interval
         ctrl = np.zeros((length, m.nu))
         if control is not None:
             ctrl[:n] = control[0]

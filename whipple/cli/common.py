@@ -479,6 +479,59 @@ def float_type(
     return parse
 
 
+def lean_feedback_value(text: str) -> tuple[float, float]:
+    """``argparse`` type of ``--lean-feedback K[,KD]`` (N m/rad, N m s/rad).
+
+    :func:`whipple.design.steady.lean_feedback_gains`, the one parser of both commands.
+
+    Parameters
+    ----------
+    text : str
+        ``K`` or ``K,KD``.
+    """
+    from whipple.design.steady import lean_feedback_gains
+
+    try:
+        return lean_feedback_gains(text)
+    except InputError as exc:
+        raise argparse.ArgumentTypeError(str(exc).partition(": ")[2]) from None
+
+
+def add_input_options(p: argparse.ArgumentParser, *, torque_name: str, table_sign: str) -> None:
+    """``--history`` and ``--lean-feedback``: the steer-input options of ``design response``
+    and ``simulate`` (issue 27), one vocabulary with the same parsers.
+
+    ``--history`` stays text, parsed by :func:`whipple.design.steady.moment_history` when
+    the command runs (its errors start ``--history:``); ``--lean-feedback`` is parsed by
+    :func:`lean_feedback_value`.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The command's parser.
+    torque_name : str
+        What the history's shape multiplies (for the help text).
+    table_sign : str
+        What a CSV table's second column is, with its sign (for the help text).
+    """
+    p.add_argument(
+        "--history",
+        default=None,
+        help=f"time history of {torque_name}: step (constant), ramp:T (0 to it in T s), "
+        f"pulse:T0,T1 (s), sine:F (Hz), or a CSV table of t (s), {table_sign} (N m; "
+        "linear between rows, 0 before the first, held after the last)",
+    )
+    p.add_argument(
+        "--lean-feedback",
+        type=lean_feedback_value,
+        default=(0.0, 0.0),
+        metavar="K[,KD]",
+        help="lean-to-steer-torque law added to the history: M_psi = K chi + KD chi' in "
+        "the report's signs, i.e. T_delta = -(K phi + KD phi') in Meijaard's (K in N m/rad, "
+        "KD in N m s/rad; K < 0 steers into the lean)",
+    )
+
+
 #: ``argparse`` type of one speed (m/s): finite, ``0 <= v <= MAX_SPEED``.
 speed_value = float_type(
     "expected a speed in m/s",

@@ -26,6 +26,7 @@ import sys
 
 from whipple.cli.common import (
     add_bike_argument,
+    add_input_options,
     check_figure_out,
     check_out,
     float_type,
@@ -140,8 +141,9 @@ def _cmd_response(args) -> int:
         args.moment,
         args.magnitude,
         args.duration,
-        history=args.history,
-        lean_feedback=args.lean_feedback,
+        history=args.history or "step",
+        lean_feedback=args.lean_feedback[0],
+        lean_rate_feedback=args.lean_feedback[1],
     )
     return _emit(args, report, outputs)
 
@@ -264,18 +266,7 @@ def add_study_parsers(sub) -> None:
     p = sub.add_parser("response", help="response from rest to a steer/lean moment history")
     _common(p)
     _response_options(p, "history as CSV (.csv, or - for standard output)")
-    p.add_argument(
-        "--history",
-        default="step",
-        help="the moment over time: step (constant), ramp:T (0 to the moment in T s), "
-        "pulse:T0,T1 (s), sine:F (Hz) or a CSV table of t (s), moment (N m)",
-    )
-    p.add_argument(
-        "--lean-feedback",
-        type=_finite_float,
-        default=0.0,
-        help="k (N m/rad): add the steer moment M_psi = k chi (lean-to-steer-torque law)",
-    )
+    add_input_options(p, torque_name="the moment (--magnitude)", table_sign="M_psi or M_chi")
     p.set_defaults(func=_cmd_response)
 
     p = sub.add_parser("sidewind", help="side forces and the 'fixed lines' (section V, Fig. 4)")
