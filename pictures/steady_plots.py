@@ -20,6 +20,7 @@ __all__ = [
     "plot_side_forces",
     "plot_side_force_history",
     "plot_lean_steer_gains",
+    "plot_linear_comparison",
 ]
 
 
@@ -306,3 +307,40 @@ def plot_lean_steer_gains(
         title += f"\n(bands beyond |k0| = {max_gain:g}, outside small angles, not shown)"
     ax.set_title(title)
     return ax
+
+
+def plot_linear_comparison(run, linear: Mapping[str, np.ndarray], engine: str, title: str = ""):
+    """Roll, steer and steer torque of an engine's run and of the linear response.
+
+    Parameters
+    ----------
+    run : mapping or Trace
+        The engine's traces (``t`` in s, ``roll``, ``steer`` in rad, ``steer_torque``
+        in N m).
+    linear : mapping
+        The linear response at the same times (:func:`whipple.sim.theory.linear_response`).
+    engine : str
+        The engine's name (legend).
+    title : str
+        Figure title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(3, 1, sharex=True, figsize=(7.0, 7.0))
+    for ax, name, unit in zip(
+        axes, ("roll", "steer", "steer_torque"), ("rad", "rad", "N m"), strict=True
+    ):
+        ax.plot(run["t"], run[name], color="C0", lw=1.6, label=engine)
+        ax.plot(linear["t"], linear[name], color="C1", lw=1.0, ls="--", label="linear")
+        ax.axhline(0.0, color="k", lw=0.5)
+        ax.set_ylabel(f"{name.replace('_', ' ')} ({unit})")
+    axes[0].legend(loc="best", fontsize="small")
+    axes[-1].set_xlabel("time t (s)")
+    if title:
+        axes[0].set_title(title, fontsize="medium")
+    fig.tight_layout()
+    return fig

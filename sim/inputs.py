@@ -45,6 +45,7 @@ __all__ = [
     "steer_input",
     "needs_state",
     "describe_input",
+    "input_label",
     "held_impulse",
     "sample_input",
     "sample_state_input",
@@ -313,6 +314,30 @@ def describe_input(fn) -> dict | str | None:
     as_dict = getattr(fn, "as_dict", None)
     if callable(as_dict):
         return as_dict()
+    return repr(fn)
+
+
+def input_label(fn) -> str:
+    """A short text of a steer-torque input for the command line's summary line.
+
+    Parameters
+    ----------
+    fn : callable, float or None
+        The input (:mod:`sim.inputs`; torques in N m, times in s).
+    """
+    if fn is None:
+        return "no steer torque"
+    if isinstance(fn, LeanFeedback):
+        law = f"T = -(K phi + KD phi'), K = {fn.k_phi:g} N m/rad, KD = {fn.k_phidot:g} N m s/rad"
+        return law if fn.history is None else f"{law} + {input_label(fn.history)}"
+    if isinstance(fn, TorqueHistory):
+        if fn.history.absolute:
+            return f"T from the table {fn.spec}"
+        return f"{fn.torque:g} N m x {fn.spec}"
+    if isinstance(fn, ConstantTorque):
+        return f"{fn.torque:g} N m"
+    if isinstance(fn, TorquePulse):
+        return f"pulse {fn.torque:g} N m from {fn.start:g} s for {fn.duration:g} s"
     return repr(fn)
 
 

@@ -23,6 +23,7 @@ __all__ = [
     "linear_modes",
     "linear_eigenvalues",
     "linear_response",
+    "linear_comparison",
 ]
 
 
@@ -163,3 +164,40 @@ def linear_response(
         tq = sample_input(fn, t)
     return {"t": t, "roll": x[0], "steer": x[1], "roll_rate": x[2], "steer_rate": x[3],
             "steer_torque": tq}  # fmt: skip
+
+
+def linear_comparison(p: ParameterSet, speed: float, run, perturbation=None, steer_torque=None):
+    """An engine's run beside the linear response to the same start and input.
+
+    What ``whipple simulate --linear`` prints: the linear response
+    (:func:`linear_response`) at the run's record times, and for roll and steer the RMS
+    difference (rad), the linear peak ``max |x|`` (rad) and their ratio.
+
+    Parameters
+    ----------
+    p : ParameterSet
+        The bicycle.
+    speed : float
+        Forward speed of the run's start (m/s).
+    run : Trace
+        The engine's run (``t`` in s; ``roll``, ``steer`` in rad; ``steer_torque`` N m).
+    perturbation : Perturbation, optional
+        The run's start.
+    steer_torque : callable or float, optional
+        The run's input (N m, :mod:`whipple.sim.inputs`).
+
+    Returns
+    -------
+    dict
+        ``linear`` (the traces of :func:`linear_response`) and, per name in ``roll``,
+        ``steer``, ``steer_torque``: ``{"rms": ..., "peak": ..., "relative": ...}`` (rad,
+        N m; ``relative`` is ``rms / peak``, NaN for a zero peak).
+    """
+    lin = linear_response(p, speed, np.asarray(run["t"]), perturbation, steer_torque)
+    out: dict = {"linear": lin}
+    for name in ("roll", "steer", "steer_torque"):
+        diff = np.asarray(run[name], dtype=float) - lin[name]
+        rms = float(np.sqrt(np.mean(diff**2)))
+        peak = float(np.max(np.abs(lin[name])))
+        out[name] = {"rms": rms, "peak": peak, "relative": rms / peak if peak > 0 else np.nan}
+    return out

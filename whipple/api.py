@@ -23,8 +23,9 @@ if TYPE_CHECKING:
 
 __all__ = ["ENGINES", "eigenvalues", "simulate"]
 
-#: The engines of :func:`simulate`, as ``whipple simulate --engine``.
-ENGINES = ("mujoco", "exact")
+#: The engines of :func:`simulate`, as ``whipple simulate --engine`` (those of
+#: :data:`whipple.sim.engines.REGISTRY` registered later are taken as well).
+ENGINES = ("mujoco", "exact", "mjx", "mjwarp")
 
 
 def eigenvalues(p: ParameterSet, speeds: float | np.ndarray) -> np.ndarray:
@@ -90,15 +91,20 @@ def simulate(
         The start; ``None`` is the command line's default, a roll-rate kick of
         :data:`whipple.sim.state.DEFAULT_KICK` (rad/s). ``Perturbation()`` is exactly
         upright.
-    engine : {'mujoco', 'exact'}
-        MuJoCo (:func:`whipple.sim.rollout.simulate`) or the exact nonlinear model
-        (:class:`whipple.sim.engines.ExactEngine`).
+    engine : {'mujoco', 'exact', 'mjx', 'mjwarp'}
+        MuJoCo (:func:`whipple.sim.rollout.simulate`), the exact nonlinear model
+        (:class:`whipple.sim.engines.ExactEngine`) or another engine of
+        :data:`whipple.sim.engines.REGISTRY` (MJX, MuJoCo Warp: the same MJCF).
     profile : str or Profile, optional
-        MuJoCo's numerical settings (:data:`whipple.models.profiles.PROFILES`); not used
-        by the exact engine.
+        MuJoCo's numerical settings (:data:`whipple.models.profiles.PROFILES`) for the
+        MJCF engines; not used by the exact engine.
     **kwargs
         The keyword arguments of the engine's ``run`` (``record_rate`` in Hz,
-        ``steer_torque`` in N m, ``fall_angle`` in rad, ...).
+        ``fall_angle`` in rad, ...), among them ``steer_torque`` (N m, positive steering
+        right): a number, a function of time (s) or a state feedback such as
+        :class:`whipple.sim.inputs.LeanFeedback` (the protocol of
+        :mod:`whipple.sim.inputs`, the same on every engine), and ``control_rate`` (Hz)
+        for the MJCF engines.
 
     Returns
     -------
@@ -114,7 +120,11 @@ def simulate(
     from whipple.sim.state import Perturbation as _Perturbation
 
     if engine not in ENGINES:
-        raise InputError(f"engine: must be one of {', '.join(ENGINES)}, got {engine!r}")
+        from whipple.sim.engines import REGISTRY
+
+        if engine not in REGISTRY:
+            names = ", ".join(dict.fromkeys((*ENGINES, *REGISTRY)))
+            raise InputError(f"engine: must be one of {names}, got {engine!r}")
     for name, value in (("speed", speed), ("duration", duration)):
         if not (isinstance(value, (int, float)) and math.isfinite(value)):
             raise InputError(f"{name}: must be a finite number, got {value!r}")
@@ -125,6 +135,10 @@ def simulate(
         from whipple.sim.engines import ExactEngine
 
         return ExactEngine(p).run(speed, duration, start, **kwargs)
+    if engine != "mujoco":
+        from whipple.sim.engines import make_engine
+
+        return make_engine(engine, p, profile=profile).run(speed, duration, start, **kwargs)
     from whipple.sim.rollout import simulate as _simulate
 
     return _simulate(p, speed, duration, start, profile=profile, **kwargs)

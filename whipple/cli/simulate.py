@@ -14,7 +14,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from whipple.cli.common import add_bike_argument, check_out, load_bike
+from whipple.cli.common import add_bike_argument, add_input_options, check_out, load_bike
 from whipple.errors import InputError
 
 if TYPE_CHECKING:
@@ -101,6 +101,30 @@ def add_simulate_parser(subparsers) -> argparse.ArgumentParser:
         metavar=("TORQUE", "START", "DURATION"),
         help="steer-torque pulse: torque (N m) from START for DURATION (s)",
     )
+    g = ps.add_argument_group(
+        "steer input (issue 27; the vocabulary of 'whipple design response', Meijaard signs)"
+    )
+    g.add_argument(
+        "--steer-torque",
+        type=float,
+        help="steer torque T_delta (N m, + steers right) that --history shapes (default "
+        "0.1 N m with --history; alone: a constant torque)",
+    )
+    add_input_options(g, torque_name="--steer-torque", table_sign="T_delta (+ steers right)")
+    g.add_argument(
+        "--control-rate",
+        type=float,
+        help="control updates per second (Hz) of the MuJoCo engines: the torque (and the "
+        "feedback's state) is held between updates; default every time step; the exact "
+        "engine applies it continuously",
+    )
+    g.add_argument(
+        "--linear",
+        action="store_true",
+        help="also run the linear bicycle (Meijaard 2007) from the same start on the same "
+        "input and print the RMS differences of roll and steer",
+    )
+    g.add_argument("--plot", help="with --linear: figure of both responses (.png, .svg, .pdf)")
     ps.add_argument(
         "--live",
         type=int,
@@ -199,12 +223,8 @@ def _run_simulate(args: argparse.Namespace) -> int:
             "(radians, like --roll)"
         )
     pert = _perturbation(args, p, args.speed)
-    torque = None
-    if args.torque_pulse is not None:
-        amp, start, dur = args.torque_pulse
-        if not all(math.isfinite(x) for x in (amp, start, dur)) or dur <= 0.0:
-            raise InputError("--torque-pulse: need finite TORQUE, START and positive DURATION")
-        torque = TorquePulse(amp, start, dur)
+    torque = _steer_input(args)
+    plot = _check_plot(args)
     from whipple.sim.outlock import lock_output
     from whipple.sim.rollout import Simulator
     from whipple.sim.signals import terminate_as_interrupt
@@ -217,16 +237,32 @@ def _run_simulate(args: argparse.Namespace) -> int:
     from whipple.sim.engines import engine_class, make_engine
 
     engine_class(args.engine)  # unknown or not installed: one line naming the extra
+    control_rate = getattr(args, "control_rate", None)
+    if control_rate is not None:
+        if args.engine == "exact":
+            raise InputError("--control-rate: the exact engine applies the input continuously")
+        if not (math.isfinite(control_rate) and control_rate > 0.0):
+            raise InputError(f"--control-rate: must be positive, got {control_rate!r}")
+        if torque is None:
+            raise InputError(
+                "--control-rate: needs a steer input (--history, --lean-feedback, ...)"
+            )
+        kwargs["control_rate"] = control_rate
     if args.engine == "exact":
-        return _run_exact(args, p, pert, kwargs, out)
+        code, result = _run_exact(args, p, pert, kwargs, out)
+        _compare_linear(args, p, pert, torque, result, plot)
+        return code
     sim = (
         Simulator(p, args.profile)
         if args.engine == "mujoco"
         else make_engine(args.engine, p, profile=args.profile).simulator
     )
     plan = sim.plan(args.speed, args.duration, perturbation=pert, **kwargs)
-    if torque is not None:
-        _warn_held_pulse(torque, float(sim.model.opt.timestep), plan)
+    from whipple.sim.inputs import LeanFeedback
+
+    pulse = torque.history if isinstance(torque, LeanFeedback) else torque
+    if isinstance(pulse, TorquePulse):
+        _warn_held_pulse(pulse, float(sim.model.opt.timestep), plan)
     partial = out.with_name(out.name + ".partial")
     with lock_output(out), terminate_as_interrupt():
         # The new log is written as NAME.partial and renamed when closed; an older
@@ -259,18 +295,129 @@ def _run_simulate(args: argparse.Namespace) -> int:
     else:
         state = f"{result.status} {t_end:.4f} s"
     print(
-        f"simulate: {p.name} at {args.speed:g} m/s, {pert.label}, {engine_label}profile "
-        f"{args.profile}: "
+        f"simulate: {p.name} at {args.speed:g} m/s, {pert.label}{_input_text(torque)}, "
+        f"{engine_label}profile {args.profile}: "
         f"{state}; final roll {result['roll'][-1]:+.4f} rad, speed {result['speed'][-1]:.4f} "
         f"m/s; {len(result.t)} records in {result.wall_time:.2f} s -> {out}"
     )
     for warning in result.warnings:
         print(f"simulate: warning: {warning}", file=sys.stderr)
+    _compare_linear(args, p, pert, torque, result, plot)
     return 1 if result.status == "suspect" else 0
 
 
-def _run_exact(args: argparse.Namespace, p, pert, kwargs: dict, out: Path) -> int:
-    """``--engine exact``: the exact model's run, logged like a MuJoCo run.
+def _steer_input(args: argparse.Namespace):
+    """The steer-torque input of the options (:mod:`whipple.sim.inputs`), or ``None``.
+
+    ``--torque-pulse`` or ``--history`` (shaping ``--steer-torque``, default 0.1 N m; a
+    constant with ``--steer-torque`` alone), plus ``--lean-feedback``'s law.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options.
+    """
+    from whipple.sim.inputs import LeanFeedback, TorqueHistory, TorquePulse
+
+    torque = None
+    if args.torque_pulse is not None:
+        amp, start, dur = args.torque_pulse
+        if not all(math.isfinite(x) for x in (amp, start, dur)) or dur <= 0.0:
+            raise InputError("--torque-pulse: need finite TORQUE, START and positive DURATION")
+        torque = TorquePulse(amp, start, dur)
+    history = getattr(args, "history", None)
+    size = getattr(args, "steer_torque", None)
+    if size is not None and not math.isfinite(size):
+        raise InputError(f"--steer-torque: must be a finite number of N m, got {size!r}")
+    if history is not None or size is not None:
+        if torque is not None:
+            other = "--history" if history is not None else "--steer-torque"
+            raise InputError(f"{other}: cannot be combined with --torque-pulse")
+        torque = TorqueHistory(history or "step", 0.1 if size is None else size)
+        if size is not None and torque.history.absolute:
+            print(
+                f"simulate: warning: --steer-torque: unused, the table {torque.spec} gives "
+                "the torque in N m",
+                file=sys.stderr,
+            )
+    k_phi, k_phidot = getattr(args, "lean_feedback", (0.0, 0.0))
+    if k_phi or k_phidot:
+        torque = LeanFeedback(k_phi, k_phidot, history=torque)
+    return torque
+
+
+def _input_text(torque) -> str:
+    """``, steer torque ...`` for the summary line ('' without an input)."""
+    if torque is None:
+        return ""
+    from whipple.sim.inputs import input_label
+
+    return f", steer torque {input_label(torque)}"
+
+
+def _check_plot(args: argparse.Namespace):
+    """``--plot``'s path, checked before anything runs (needs ``--linear``), or ``None``."""
+    plot = getattr(args, "plot", None)
+    if plot is None:
+        return None
+    if not getattr(args, "linear", False):
+        raise InputError("--plot: draws the --linear comparison; give --linear as well")
+    from whipple.cli.common import check_figure_out
+
+    return check_figure_out(plot, "--plot")
+
+
+def _compare_linear(args: argparse.Namespace, p, pert, torque, result, plot) -> None:
+    """With ``--linear``: the linear response to the same start and input, the RMS
+    differences printed (and drawn to ``--plot``).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options.
+    p : ParameterSet
+        The bicycle.
+    pert : Perturbation
+        The start.
+    torque : callable or None
+        The steer input (N m).
+    result : Trace
+        The engine's run.
+    plot : Path or None
+        The checked ``--plot`` file.
+    """
+    if not getattr(args, "linear", False):
+        return
+    from whipple.sim.theory import linear_comparison
+
+    cmp = linear_comparison(p, args.speed, result, pert, torque)
+    cells = []
+    for name in ("roll", "steer"):
+        c = cmp[name]
+        cells.append(
+            f"{name} {c['rms']:.3g} rad RMS = {100 * c['relative']:.3g} % of the linear peak "
+            f"{c['peak']:.4g} rad"
+        )
+    tq = cmp["steer_torque"]
+    print(
+        f"simulate: linear response (Meijaard 2007) from the same start on the same input, "
+        f"{len(result.t)} records to {float(result.t[-1]):.4f} s: {args.engine} - linear: "
+        + "; ".join(cells)
+        + f"; steer torque {tq['rms']:.3g} N m RMS"
+    )
+    if plot is not None:
+        from whipple.pictures.save import save_figure
+        from whipple.pictures.steady_plots import plot_linear_comparison
+
+        title = f"{p.name} at {args.speed:g} m/s, {pert.label}{_input_text(torque)}"
+        fig = plot_linear_comparison(result, cmp["linear"], args.engine, title)
+        save_figure(fig, plot, "--plot")
+        print(f"simulate: wrote {plot}")
+
+
+def _run_exact(args: argparse.Namespace, p, pert, kwargs: dict, out: Path) -> tuple[int, Any]:
+    """``--engine exact``: the exact model's run, logged like a MuJoCo run; returns the
+    exit status and the run.
 
     A failure of the integration (``SolverError``; ``SingularConfiguration`` where the
     front wheel lies flat) keeps the log of the records computed so far,
@@ -296,12 +443,13 @@ def _run_exact(args: argparse.Namespace, p, pert, kwargs: dict, out: Path) -> in
     t_end = float(result.t[-1])
     state = f"fell at t = {result.fall_time:.4f} s" if result.fallen else f"completed {t_end:.4f} s"
     print(
-        f"simulate: {p.name} at {args.speed:g} m/s, {pert.label}, engine exact "
+        f"simulate: {p.name} at {args.speed:g} m/s, {pert.label}"
+        f"{_input_text(kwargs.get('steer_torque'))}, engine exact "
         f"(DOP853 {engine.rtol:g}): {state}; final roll {result['roll'][-1]:+.4f} rad, speed "
         f"{result['speed'][-1]:.4f} m/s; {len(result.t)} records in {result.wall_time:.2f} s "
         f"-> {out}"
     )
-    return 0
+    return 0, result
 
 
 def _warn_held_pulse(torque, dt: float, plan) -> None:
