@@ -15,6 +15,9 @@ Everything except the stepping is :class:`whipple.sim.rollout.Simulator`'s. On a
 each step launches Warp's kernels one by one: about 60 ms a step on this two-core
 machine (the kernels' first compilation takes about two minutes, then they are cached by
 Warp under ``~/.cache/warp``), so runs longer than a fraction of a second belong on a GPU.
+A state feedback (:mod:`whipple.sim.inputs`) is stepped one control interval per call
+with the device data kept between calls (put again, recentred, every 1000 steps), so it
+costs what a time-only input costs.
 """
 
 from __future__ import annotations
@@ -36,6 +39,11 @@ def default_device() -> str:
     import warp as wp
 
     return "cuda" if wp.is_cuda_available() else "cpu"
+
+
+#: Steps a feedback run keeps MuJoCo Warp's device data before putting it again
+#: (recentred): the chunk length of a time-only run.
+_REPUT_STEPS = 1000
 
 
 class MjwarpSimulator(Simulator):
@@ -85,6 +93,7 @@ class MjwarpSimulator(Simulator):
         finally:
             m.opt.disableflags = flags
         self._xy = self.geometry.qadr["rear_frame"]
+        self._dw, self._dw_offset, self._dw_steps = None, None, 0
 
     def engine_metadata(self) -> dict:
         import importlib.metadata
@@ -101,19 +110,40 @@ class MjwarpSimulator(Simulator):
             },
         }
 
+    def reset(self, qpos: np.ndarray, qvel: np.ndarray) -> None:
+        """Reset to a state at ``t = 0`` (and drop a feedback run's device data).
+
+        Parameters
+        ----------
+        qpos, qvel : ndarray
+            Raw MuJoCo state.
+        """
+        super().reset(qpos, qvel)
+        self._dw = None
+
     def _advance(self, control, out, state0, warm) -> None:
         wp, mjw = self._wp, self._mjw
         m, d = self.model, self.data
         n = out.shape[1]
         dt = m.opt.timestep
         x = self._xy
-        offset = np.zeros(2)
-        if self.recentre:
+        # A state feedback calls once per control interval: the device data then stays
+        # on the device between calls and is put again (recentred) every _REPUT_STEPS
+        # steps, as a time-only run's chunks are, instead of once per interval.
+        feedback = 0 < n <= self._step_interval
+        dw = getattr(self, "_dw", None) if feedback else None
+        if dw is not None and self._dw_steps + n > _REPUT_STEPS:
+            dw = None
+        offset = self._dw_offset if dw is not None else np.zeros(2)
+        moved = dw is None and self.recentre
+        if moved:
             offset[:] = d.qpos[x : x + 2]
             d.qpos[x : x + 2] -= offset
         try:
             with wp.ScopedDevice(self.device):
-                dw = mjw.put_data(m, d)
+                if dw is None:
+                    dw = mjw.put_data(m, d)
+                    self._dw_steps = 0
                 for i in range(n):
                     if control is not None:
                         dw.ctrl.assign(control[0, i][None, :].astype(np.float32))
@@ -122,7 +152,10 @@ class MjwarpSimulator(Simulator):
                     out[0, i, 1 + m.nq : 1 + m.nq + m.nv] = dw.qvel.numpy()[0]
                 warmstart = dw.qacc_warmstart.numpy()[0]
         finally:
-            d.qpos[x : x + 2] += offset
+            if moved:
+                d.qpos[x : x + 2] += offset  # put_data took the recentred qpos from d
+        self._dw, self._dw_offset = (dw, offset) if feedback else (None, None)
+        self._dw_steps += n
         out[0, :, 1 + x : 3 + x] += offset
         out[0, :, 0] = d.time + dt * np.arange(1, n + 1)
         states = out[0, :, 1 : 1 + m.nq + m.nv]

@@ -11,7 +11,9 @@ physical checks and the log.
 The stepping is one ``jax.lax.scan`` of ``chunk`` steps, compiled once per model shape
 (its compilation takes a minute on two cores; JAX's persistent cache under
 ``~/.cache/whipple-rig/jax`` keeps it for the next process). A shorter last chunk runs
-the same compiled scan with the steps past its end masked out.
+the same compiled scan with the steps past its end masked out. A state feedback
+(:mod:`whipple.sim.inputs`) is stepped one control interval per call: a scan of the
+interval's length, compiled once more (then cached like the chunk's).
 """
 
 from __future__ import annotations

@@ -524,7 +524,7 @@ def add_input_options(p: argparse.ArgumentParser, *, torque_name: str, table_sig
     p.add_argument(
         "--lean-feedback",
         type=lean_feedback_value,
-        default=(0.0, 0.0),
+        default=None,
         metavar="K[,KD]",
         help="lean-to-steer-torque law added to the history: M_psi = K chi + KD chi' in "
         "the report's signs, i.e. T_delta = -(K phi + KD phi') in Meijaard's (K in N m/rad, "

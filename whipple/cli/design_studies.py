@@ -142,8 +142,8 @@ def _cmd_response(args) -> int:
         args.magnitude,
         args.duration,
         history=args.history or "step",
-        lean_feedback=args.lean_feedback[0],
-        lean_rate_feedback=args.lean_feedback[1],
+        lean_feedback=(args.lean_feedback or (0.0, 0.0))[0],
+        lean_rate_feedback=(args.lean_feedback or (0.0, 0.0))[1],
     )
     return _emit(args, report, outputs)
 

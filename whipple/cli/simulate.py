@@ -340,7 +340,7 @@ def _steer_input(args: argparse.Namespace):
                 "the torque in N m",
                 file=sys.stderr,
             )
-    k_phi, k_phidot = getattr(args, "lean_feedback", (0.0, 0.0))
+    k_phi, k_phidot = getattr(args, "lean_feedback", None) or (0.0, 0.0)
     if k_phi or k_phidot:
         torque = LeanFeedback(k_phi, k_phidot, history=torque)
     return torque
