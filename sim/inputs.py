@@ -311,6 +311,8 @@ def describe_input(fn) -> dict | str | None:
     """
     if fn is None:
         return None
+    if isinstance(fn, (int, float, np.integer, np.floating)) and not isinstance(fn, bool):
+        return ConstantTorque(float(fn)).as_dict()  # a number is a constant torque
     as_dict = getattr(fn, "as_dict", None)
     if callable(as_dict):
         return as_dict()

@@ -14,7 +14,10 @@ buffers, bad inertia or control) raises :class:`SimulationError`; the model disa
 MuJoCo's auto-reset, so a blown-up state is never silently replaced. A bicycle whose lean
 exceeds ``fall_angle`` stops the rollout cleanly with ``status == "fallen"``; one that
 stays upright but leaves the physical limits (:data:`SLIP_LIMIT`, :data:`ENERGY_LIMIT`,
-:data:`CONTACT_LIMIT`) ends ``"suspect"``. Inputs (``steer_torque``) act at every step.
+:data:`CONTACT_LIMIT`) ends ``"suspect"``. Inputs (``steer_torque``, the protocol of
+:mod:`sim.inputs`) act at every step: a function of time is sampled per chunk, a state
+feedback is evaluated from the state at the start of every control interval, which is
+then stepped on its own (:meth:`Simulator._advance_feedback`).
 The chunks bound how long Ctrl-C or SIGTERM (:mod:`sim.signals`) wait.
 
 Determinism: the same model, inputs and profile give bitwise-identical traces (MuJoCo is
