@@ -828,9 +828,15 @@ def moment_history(spec: str) -> MomentHistory:
             tab = np.array([[float(r[0]), float(r[1])] for r in rows], dtype=float)
         except (ValueError, IndexError):
             raise InputError(f"--history: {spec}: rows must be t (s), moment (N m)") from None
-        ok = len(tab) >= 2 and np.all(np.isfinite(tab)) and np.all(np.diff(tab[:, 0]) > 0)
-        if not ok:
-            raise InputError(f"--history: {spec}: need 2 or more rows, times increasing")
+        if len(tab) < 2 or not np.all(np.isfinite(tab)):
+            raise InputError(f"--history: {spec}: need 2 or more rows of finite numbers")
+        back = np.flatnonzero(np.diff(tab[:, 0]) <= 0)
+        if back.size:
+            i = int(back[0])
+            raise InputError(
+                f"--history: {spec}: times must increase: t = {tab[i + 1, 0]:g} s follows "
+                f"t = {tab[i, 0]:g} s"
+            )
         ts, ms = tab[:, 0], tab[:, 1]
         return MomentHistory(
             spec, _Table(ts, ms), absolute=True, max_step=float(np.min(np.diff(ts))) / 4

@@ -200,6 +200,11 @@ class LeanFeedback:
         if needs_state(self.history):
             raise InputError("--lean-feedback: the added history must be a function of time")
 
+    @property
+    def max_step(self) -> float:
+        """Largest integration step (s) that resolves the added history (inf: any)."""
+        return float(getattr(self.history, "max_step", math.inf))
+
     def __call__(self, t, roll, steer, roll_rate, steer_rate):
         if isinstance(roll, float) and isinstance(roll_rate, float) and np.ndim(t) == 0:
             fb = -(self.k_phi * roll + self.k_phidot * roll_rate)  # one state: plain floats

@@ -278,7 +278,7 @@ def test_simulate_exact_takes_a_csv_history(capsys, tmp_path):
         (["--lean-feedback", "nan"], "argument --lean-feedback: expected K or K,KD"),
         (["--lean-feedback", "1,inf"], "argument --lean-feedback: expected K or K,KD"),
         (["--lean-feedback", "1,2,3"], "argument --lean-feedback: expected K or K,KD"),
-        (["--history", "BAD"], "--history: BAD: need 2 or more rows, times increasing"),
+        (["--history", "BAD"], "--history: BAD: times must increase: t = 0.5 s follows t = 1 s"),
         (["--steer-torque", "inf"], "--steer-torque: must be a finite number"),
         (["--history", "step", "--torque-pulse", "1", "0", "0.1"], "--history: cannot be"),
         (["--engine", "exact", "--history", "step", "--control-rate", "100"],
@@ -365,3 +365,23 @@ def test_other_mjcf_engines_run_the_feedback(bike, name):
     assert np.max(np.abs(r["roll"] - ref["roll"])) < angle_tol
     assert np.max(np.abs(r["steer_torque"] - ref["steer_torque"])) < 1e3 * angle_tol
     assert r.metadata["steer_torque"]["kind"] == "lean_feedback"
+
+
+def test_design_response_csv_holds_the_applied_moment(capsys):
+    """design response --csv: M_psi_Nm is the moment applied at each time (the history and
+    the feedback, section V), not the magnitude repeated (as it was before this item)."""
+    import csv
+    import io
+
+    from tests.cli_helpers import run
+
+    code, out, _ = run(capsys, "design", "response", "--bike", "benchmark", "--speed", "3",
+                       "--duration", "2", "--history", "ramp:1", "--lean-feedback", "-10,-20",
+                       "--csv", "-")  # fmt: skip
+    assert code == 0
+    rows = list(csv.DictReader(io.StringIO(out[out.index("t_s") :])))
+    t = np.array([float(r["t_s"]) for r in rows])
+    chi, chi_dot = (np.array([float(r[k]) for r in rows]) for k in ("chi_rad", "chi_dot_rad_s"))
+    m_psi = np.array([float(r["M_psi_Nm"]) for r in rows])
+    want = 0.1 * np.clip(t, 0.0, 1.0) - 10.0 * chi - 20.0 * chi_dot
+    assert np.max(np.abs(m_psi - want)) < 1e-9
