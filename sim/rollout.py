@@ -702,6 +702,8 @@ class Simulator:
                 row = states[end - step - 1]
                 qpos[k] = row[1 : 1 + m.nq]
                 qvel[k] = row[1 + m.nq : 1 + m.nq + m.nv]
+                if rec_torque is not None:  # the torque from the fall's step (NaN: the law)
+                    rec_torque[k] = u[end - step] if end - step < c else np.nan
             step = end
             if fell:
                 status, fall_time = "fallen", end * dt

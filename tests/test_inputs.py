@@ -145,6 +145,22 @@ def test_feedback_torque_trace_is_the_law_at_the_recorded_state(bike):
     assert r.metadata["control_rate"] == pytest.approx(1000.0)
 
 
+def test_a_destabilising_feedback_falls_and_records_its_last_torque(bike):
+    """K = +30 N m/rad steers out of the lean: the benchmark falls at 3 m/s (0.72 s after
+    a 0.5 rad/s kick when written); the fall record's torque is the law at that state."""
+    from whipple.sim.rollout import Simulator
+
+    fb = LeanFeedback(30.0, 0.0)
+    r = Simulator(bike, "fast").run(SPEED, 3.0, Perturbation.kick(0.5), record_rate=100,
+                                    steer_torque=fb)  # fmt: skip
+    assert r.status == "fallen" and 0.5 < r.fall_time < 1.0
+    assert abs(r["roll"][-1]) > np.pi / 3
+    law = fb(r.t[-1], r["roll"][-1], r["steer"][-1], r["roll_rate"][-1], r["steer_rate"][-1])
+    assert r["steer_torque"][-1] == pytest.approx(law, abs=1e-9)
+    law = fb(r.t, r["roll"], r["steer"], r["roll_rate"], r["steer_rate"])
+    assert np.max(np.abs(r["steer_torque"] - law)) < 1e-9
+
+
 # ----------------------------------------------------- nonlinear against linear
 
 #: case -> (input, start, measured RMS/peak of MuJoCo and exact vs linear, roll and
