@@ -11,7 +11,9 @@ physical checks and the log.
 The stepping is one ``jax.lax.scan`` of ``chunk`` steps, compiled once per model shape
 (its compilation takes a minute on two cores; JAX's persistent cache under
 ``~/.cache/whipple-rig/jax`` keeps it for the next process). A shorter last chunk runs
-the same compiled scan with the steps past its end masked out.
+the same compiled scan with the steps past its end masked out. A state feedback
+(:mod:`whipple.sim.inputs`) is stepped one control interval per call: a scan of the
+interval's length, compiled once more (then cached like the chunk's).
 """
 
 from __future__ import annotations
@@ -133,6 +135,9 @@ class MjxSimulator(Simulator):
         if self._dx is None:
             self._dx = self._mjx.put_data(m, d)
         length = max(self.chunk, n) if n > self.chunk else self.chunk
+        interval = self._step_interval
+        if 0 < n <= interval:  # a state feedback: one control interval per call
+            length = interval
         ctrl = np.zeros((length, m.nu))
         if control is not None:
             ctrl[:n] = control[0]
