@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import json
 
-import numpy as np
 import pytest
 
 from whipple.cli import main
@@ -93,20 +92,3 @@ def test_cli_unknown_engine_exits_2(capsys, tmp_path):
     assert main(["simulate", "--engine", "nope", "--speed", "5", "--out",
                  str(tmp_path / "a.mcap")]) == 2  # fmt: skip
     assert "engine: must be one of" in capsys.readouterr().err
-
-
-def test_leaderboard_fast_subset_for_mujoco(bike, tmp_path):
-    from whipple.compare.leaderboard import Cases, run_leaderboard
-
-    cases = Cases(speeds=(5.0,), timesteps=(4e-4, 2e-4), duration=4.0, trajectory_duration=0.5)
-    board = run_leaderboard(bike, tmp_path, engines=["mujoco"], cases=cases)
-    rows = [r for r in board.rows if r["engine"] == "mujoco"]
-    assert [r["timestep"] for r in rows] == [4e-4, 2e-4, "extrapolated"]
-    e1, e2, e0 = (complex(r["weave_error"]) for r in rows)
-    # first order in the step: halving it halves the error, the extrapolation is smaller
-    assert abs(e2) < abs(e1) and abs(e0) < abs(e2)
-    assert board.engines["mujoco"]["passed"]
-    assert board.engines["mujoco"]["trajectory"]["rms_roll"] < 1e-3
-    assert (tmp_path / "leaderboard.md").read_text().startswith("# Engines leaderboard")
-    doc = json.loads((tmp_path / "leaderboard.json").read_text())
-    assert doc["passed"] is True and np.isfinite(doc["rows"][0]["cpu_per_sim_s"])

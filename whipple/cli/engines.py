@@ -3,7 +3,10 @@
 ``whipple engines [--json]`` lists every engine, whether it is installed, its version,
 the extra that installs it and its default settings. ``whipple engines compare --bike B
 --out DIR [--engines a,b] [--fast]`` runs the installed engines on the same cases
-(:mod:`whipple.compare.leaderboard`) and writes ``DIR/leaderboard.md`` and ``.json``.
+(:mod:`whipple.compare.leaderboard`) and writes ``DIR/leaderboard.md``, ``.json`` and two
+plots, with one progress line per run on stderr; ``--fast`` is the CI subset (written as
+``leaderboard.*`` as well). ``whipple engines compare --bike benchmark --out docs/engines``
+regenerates the committed report.
 
 Exit status: 0 listed, or every engine passed the gate; 1 an engine failed it; 2 bad
 input (an unknown engine, or one not installed: the line names the extra).
@@ -37,11 +40,13 @@ def add_engines_parser(subparsers) -> argparse.ArgumentParser:
     pc.add_argument(
         "--engines",
         default=None,
-        help="comma list of engines (default: every installed one but exact and, without "
-        "CUDA, mjwarp)",
+        help="comma list of engines (default: every installed one, exact included as the "
+        "fit's floor; without CUDA mjwarp is skipped with the reason unless named)",
     )
     pc.add_argument(
-        "--fast", action="store_true", help="the CI subset: 5 m/s, two time steps, 5 s runs"
+        "--fast",
+        action="store_true",
+        help="the CI subset: 5 m/s, the two coarsest steps, 5 s runs, a 1 s kick and the fall",
     )
     pc.set_defaults(func=run_engines_compare)
     return pe
@@ -76,11 +81,15 @@ def run_engines_compare(args: argparse.Namespace) -> int:
         engines = [e.strip() for e in args.engines.split(",") if e.strip()]
         if not engines:
             raise InputError("--engines: give at least one engine name")
-    board = run_leaderboard(p, out, engines=engines, cases=FAST if args.fast else FULL)
+    import sys
+
+    def progress(line: str) -> None:
+        print(line, file=sys.stderr, flush=True)
+
+    board = run_leaderboard(
+        p, out, engines=engines, cases=FAST if args.fast else FULL, progress=progress
+    )
     for name, e in board.engines.items():
-        print(
-            f"engines compare: {name} {e['version']}: {'PASS' if e['passed'] else 'FAIL'}"
-            + (f" ({e['broke']})" if e.get("broke") else "")
-        )
+        print(f"engines compare: {name} {e['version']}: {e['verdict']}")
     print(f"engines compare: report -> {out / 'leaderboard.md'}")
     return 0 if board.passed else 1
