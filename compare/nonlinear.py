@@ -239,6 +239,9 @@ class NonlinearStudy:
         Eigenvalue gate (1/s, relative) and trajectory gate (relative to peak).
     wall_time : float
         Seconds for the study.
+    engine : str
+        The engine against the exact model (:data:`whipple.sim.engines.REGISTRY`); its
+        traces, statuses and fits are under the key ``mujoco`` of each case whatever it is.
     """
 
     profile: str
@@ -251,6 +254,7 @@ class NonlinearStudy:
     rtol: float
     trajectory_tolerance: float
     wall_time: float
+    engine: str = "mujoco"
 
     @property
     def passed(self) -> bool:
@@ -261,6 +265,7 @@ class NonlinearStudy:
         """JSON-ready dict (``report.json``'s ``nonlinear``)."""
         return {
             "profile": self.profile,
+            "engine": self.engine,
             "speeds": self.speeds,
             "kicks": self.kicks,
             "tolerance": self.tolerance,
@@ -303,8 +308,17 @@ def _case(task: dict) -> dict:
     speed, duration = task["speed"], task["duration"]
     out = {}
     logs = {}
-    for name, engine in (("exact", ExactEngine(p)), ("mujoco", MujocoEngine(p, prof))):
-        path = Path(task["dir"]) / f"{task['label']}_{name}.mcap"
+    tested = task.get("engine", "mujoco")
+    if tested == "mujoco":
+        engine_under_test = MujocoEngine(p, prof)
+    else:
+        from whipple.sim.engines import make_engine
+
+        engine_under_test = make_engine(tested, p, profile=prof)
+    for name, engine in (("exact", ExactEngine(p)), ("mujoco", engine_under_test)):
+        # the tested engine's results go under "mujoco"; its log is named after it
+        stem = "exact" if name == "exact" else tested
+        path = Path(task["dir"]) / f"{task['label']}_{stem}.mcap"
         extra = {"on_singular": "stop"} if name == "exact" else {}
         r = record_run(path, engine, speed, duration, pert, **kw, **extra)
         out[name] = r
@@ -319,7 +333,12 @@ def _case(task: dict) -> dict:
     if task["richardson"]:
         tau = prof.timeconst_friction or prof.timeconst
         prof2 = prof.with_(name=f"{prof.name}x2", timeconst_friction=2 * tau)
-        r2 = MujocoEngine(p, prof2).run(speed, duration, pert, **kw)
+        if tested == "mujoco":
+            r2 = MujocoEngine(p, prof2).run(speed, duration, pert, **kw)
+        else:
+            from whipple.sim.engines import make_engine
+
+            r2 = make_engine(tested, p, profile=prof2).run(speed, duration, pert, **kw)
         res["richardson"] = richardson_traces(runs["mujoco"], dict(r2.traces))
     if task["fit"]:
         lam = eigenvalues(p, speed)[0]
@@ -404,6 +423,7 @@ def run_nonlinear_study(
     fall: tuple[float, float, float] | None = DEFAULT_FALL,
     jobs: int | None = None,
     progress: bool = False,
+    engine: str = "mujoco",
 ) -> NonlinearStudy:
     """Run every case of the module docstring and collect the results.
 
@@ -434,6 +454,9 @@ def run_nonlinear_study(
         Worker processes (default: CPUs available).
     progress : bool
         Progress bar on stderr.
+    engine : str
+        The engine against the exact model (default ``mujoco``); the Richardson
+        extrapolation in the friction time constant is run for the MuJoCo family only.
 
     Returns
     -------
@@ -457,10 +480,14 @@ def run_nonlinear_study(
         raise InputError(f"trajectory-tolerance: must be positive, got {trajectory_tolerance!r}")
     if not all(math.isfinite(v) and v > 0 for v in speeds):
         raise InputError("speeds: the nonlinear comparison needs positive speeds")
+    from whipple.sim.engines import REGISTRY, engine_class
+
+    engine_class(engine)  # unknown or not installed: refused before any work
+    mjcf_family = "profile" in REGISTRY[engine].defaults
     logdir = Path(out) / "nonlinear"
     logdir.mkdir(parents=True, exist_ok=True)
     tasks = []
-    base = {"p": p, "profile": profile, "dir": str(logdir), "duration": duration}
+    base = {"p": p, "profile": profile, "dir": str(logdir), "duration": duration, "engine": engine}
     for v in speeds:
         for k in kicks:
             tasks.append(
@@ -471,7 +498,7 @@ def run_nonlinear_study(
                     "speed": v,
                     "kick": k,
                     "perturbation": {"roll_rate": k, "label": f"kick {k:g}"},
-                    "richardson": True,
+                    "richardson": mjcf_family,
                     "fit": True,
                 }
             )
@@ -485,7 +512,7 @@ def run_nonlinear_study(
                     "speed": v,
                     "kick": k,
                     "perturbation": {"roll_rate": k, "label": f"IFToMM {name}"},
-                    "richardson": True,
+                    "richardson": mjcf_family,
                     "fit": False,
                 }
             )
@@ -500,7 +527,7 @@ def run_nonlinear_study(
                 "speed": fv,
                 "kick": fk,
                 "perturbation": {"roll_rate": fk, "label": f"kick {fk:g} (fall)"},
-                "richardson": True,
+                "richardson": mjcf_family,
                 "fit": False,
             }
         )
@@ -595,6 +622,7 @@ def run_nonlinear_study(
         rtol=rtol,
         trajectory_tolerance=trajectory_tolerance,
         wall_time=time.perf_counter() - t0,
+        engine=engine,
     )
 
 

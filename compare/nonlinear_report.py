@@ -50,8 +50,13 @@ def nonlinear_markdown(s: NonlinearStudy, plots: bool = True) -> str:
         "## Nonlinear: MuJoCo against the exact Whipple model",
         "",
         f"**{verdict}**: {n_ok} of {len(s.cases)} trajectories within {s.trajectory_tolerance:g} "
-        f"(largest roll or steer error relative to the motion's peak) — MuJoCo profile "
-        f"`{s.profile}`, exact model DOP853 1e-10; {s.wall_time:.1f} s.",
+        f"(largest roll or steer error relative to the motion's peak) — "
+        + (
+            f"MuJoCo profile `{s.profile}`"
+            if getattr(s, "engine", "mujoco") == "mujoco"
+            else f"engine `{s.engine}` (under the name MuJoCo below), profile `{s.profile}`"
+        )
+        + f", exact model DOP853 1e-10; {s.wall_time:.1f} s.",
         "",
         "Same start for both engines (a roll-rate kick from upright), same record times "
         "(up to the earlier fall). "

@@ -221,8 +221,17 @@ def _run_one(args) -> tuple[float, str]:
             record_run(partial, ExactEngine(p), speed, duration, Perturbation.kick(kick),
                        record_rate=_RECORD_RATE)  # fmt: skip
         else:
-            sim = make_engine(engine, p, profile=profile, mjcf=mjcf).simulator
-            record(partial, sim, speed, duration, Perturbation.kick(kick), record_rate=_RECORD_RATE)
+            extra = {} if mjcf is None else {"mjcf": mjcf}
+            eng = make_engine(engine, p, profile=profile, **extra)
+            sim = getattr(eng, "simulator", None)
+            if sim is not None:  # the MuJoCo family: MuJoCo's own log writer
+                record(partial, sim, speed, duration, Perturbation.kick(kick),
+                       record_rate=_RECORD_RATE)  # fmt: skip
+            else:  # any other engine (a StepEngine adapter): the engines' log writer
+                from whipple.sim.engines import record_run
+
+                record_run(partial, eng, speed, duration, Perturbation.kick(kick),
+                           record_rate=_RECORD_RATE)  # fmt: skip
     except BaseException:
         partial.unlink(missing_ok=True)
         raise
@@ -498,10 +507,12 @@ def check_comparison(
         dup = next(float(v) for v, n in zip(speeds, names, strict=True) if names.count(n) > 1)
         raise InputError(f"speeds: {dup:.10g} m/s is given twice (speeds must differ in 10 digits)")
     from whipple.models.mjcf import build_mjcf
-    from whipple.sim.engines import engine_class
+    from whipple.sim.engines import REGISTRY, engine_class
     from whipple.sim.rollout import mjcf_digest
 
     engine_class(engine)  # an unknown or uninstalled engine is refused before any work
+    if mjcf is not None and "profile" not in REGISTRY[engine].defaults:
+        raise InputError("mjcf: only for the MuJoCo engines (mujoco, mjx, mjwarp)")
     if engine == "exact":
         if mjcf is not None:
             raise InputError("mjcf: only for the MuJoCo engine")

@@ -48,11 +48,17 @@ class EigenmodeStart:
 
 
 def _one(args) -> tuple[int, Rollout]:
-    i, p, speed, duration, start, profile, method, kwargs = args
+    i, p, speed, duration, start, profile, method, kwargs, engine, settings = args
     pert = start(p, speed) if callable(start) else start
     if method == "extrapolated":
         return i, extrapolated_rollout(p, speed, duration, pert, profile=profile, **kwargs)
-    return i, Simulator(p, profile).run(speed, duration, pert, **kwargs)
+    if engine == "mujoco" and not settings:
+        return i, Simulator(p, profile).run(speed, duration, pert, **kwargs)
+    from .engines import make_engine
+
+    return i, make_engine(engine, p, profile=profile, **settings).run(
+        speed, duration, pert, **kwargs
+    )
 
 
 def sweep(
@@ -66,6 +72,8 @@ def sweep(
     jobs: int | None = None,
     backend: str | None = None,
     progress: bool = True,
+    engine: str = "mujoco",
+    settings: dict | None = None,
     **kwargs,
 ) -> list[Rollout]:
     """Run one rollout per speed in parallel.
@@ -96,20 +104,41 @@ def sweep(
         on every backend.
     progress : bool
         Draw a progress bar on stderr.
+    engine : str
+        A name of :data:`whipple.sim.engines.REGISTRY`: ``mujoco`` (the
+        :class:`~sim.rollout.Simulator` itself, the fast path) or any other engine, built
+        in each task by :func:`whipple.sim.engines.make_engine` with ``profile`` (used by
+        the MuJoCo family only) and ``settings``.
+    settings : dict, optional
+        The engine's own settings (e.g. ``timestep`` in s of a
+        :class:`~whipple.sim.engines.multibody.StepEngine`).
     **kwargs
-        Passed to :meth:`sim.rollout.Simulator.run`.
+        Passed to the engine's ``run`` (:meth:`sim.rollout.Simulator.run` for MuJoCo).
 
     Returns
     -------
     list of Rollout
-        In the order of ``speeds``.
+        In the order of ``speeds`` (each engine's own result, with the same traces).
     """
     if method not in ("single", "extrapolated"):
         raise InputError(f"method: unknown method {method!r} (single or extrapolated)")
+    settings = dict(settings or {})
+    if engine != "mujoco" or settings:
+        from .engines import engine_class
+
+        engine_class(engine)  # unknown or not installed: refused before any work
+        if method == "extrapolated":
+            raise InputError(
+                "method: 'extrapolated' is MuJoCo's (two friction time constants), "
+                f"not engine {engine!r}'s"
+            )
     profile = get_profile(profile)  # resolved once here; the object goes to every task
     speeds = [float(v) for v in speeds]
     jobs = jobs or default_workers()
-    tasks = [(i, p, v, duration, start, profile, method, kwargs) for i, v in enumerate(speeds)]
+    tasks = [
+        (i, p, v, duration, start, profile, method, kwargs, engine, settings)
+        for i, v in enumerate(speeds)
+    ]
     bar = Progress(len(tasks), "sweep") if progress else None
     if backend is None:
         backend = "serial" if jobs <= 1 or len(tasks) <= 1 else "processes"

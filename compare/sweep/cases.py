@@ -49,6 +49,10 @@ class Case:
         MuJoCo profile (:data:`whipple.models.profiles.PROFILES`).
     duration : float
         Simulated time of a ``rollout`` or ``exact`` case (s); 0 otherwise.
+    engine : str
+        The engine of a ``rollout`` (a name of :data:`whipple.sim.engines.REGISTRY`, in
+        its default settings, ``profile`` for the MuJoCo family); ``mujoco`` for the other
+        tasks.
     """
 
     bike: str
@@ -57,18 +61,21 @@ class Case:
     speed: float
     profile: str = DEFAULT_PROFILE
     duration: float = 0.0
+    engine: str = "mujoco"
 
     @functools.cached_property
     def id(self) -> str:
-        """16 hex digits of a SHA-256 of the inputs (values, task, speed, profile, duration).
+        """16 hex digits of a SHA-256 of the inputs (values, task, speed, profile, duration,
+        and the engine where it is not ``mujoco``: the ids of MuJoCo cases are those of
+        the sweeps before engines were added).
 
         The name does not enter: equal inputs are one case.
         """
-        key = json.dumps(
-            [list(map(float, self.values)), self.task, repr(float(self.speed)), self.profile,
-             repr(float(self.duration))]
-        )  # fmt: skip
-        return hashlib.sha256(key.encode()).hexdigest()[:16]
+        inputs = [list(map(float, self.values)), self.task, repr(float(self.speed)),
+                  self.profile, repr(float(self.duration))]  # fmt: skip
+        if self.engine != "mujoco":
+            inputs.append(self.engine)
+        return hashlib.sha256(json.dumps(inputs).encode()).hexdigest()[:16]
 
     def mapping(self) -> dict[str, float]:
         """The parameters keyed by symbol."""
@@ -91,6 +98,7 @@ def cases_for(
     *,
     profile: str = DEFAULT_PROFILE,
     duration: float = 6.0,
+    engine: str = "mujoco",
 ) -> list[Case]:
     """All cases of some bicycles at some speeds.
 
@@ -106,6 +114,10 @@ def cases_for(
         MuJoCo profile.
     duration : float
         Simulated seconds of a rollout (s).
+    engine : str
+        The engine of the ``rollout`` cases (:data:`whipple.sim.engines.REGISTRY`);
+        ``linearise`` and ``critical`` take MuJoCo's derivatives and refuse another,
+        ``exact`` is the exact model whatever it is.
 
     Returns
     -------
@@ -115,7 +127,8 @@ def cases_for(
     Raises
     ------
     ValueError
-        ``tasks:``, ``speeds:``, ``duration:`` or ``profile:`` naming the problem.
+        ``tasks:``, ``speeds:``, ``duration:``, ``profile:`` or ``engine:`` naming the
+        problem (an engine not installed names its extra).
     """
     from whipple.models.profiles import PROFILES
 
@@ -125,6 +138,16 @@ def cases_for(
         raise InputError("tasks: give at least one task")
     for t in tasks:
         _check_task(t)
+    if engine != "mujoco":
+        from whipple.sim.engines import engine_class
+
+        engine_class(engine)  # unknown or not installed: one InputError
+        bad = [t for t in tasks if t in ("linearise", "critical")]
+        if bad:
+            raise InputError(
+                f"engine: task {bad[0]!r} takes MuJoCo's finite-difference derivatives; "
+                f"only rollout runs on engine {engine!r}"
+            )
     sp = [float(v) for v in speeds]
     if any(t != "critical" for t in tasks):
         if not sp:
@@ -142,7 +165,10 @@ def cases_for(
             raise InputError(f"bike: {name!r} has {len(values)} values, need 26")
         for task in tasks:
             for v in [math.nan] if task == "critical" else sp:
-                c = Case(name, values, task, v, profile, duration if task in TIMED_TASKS else 0.0)
+                c = Case(
+                    name, values, task, v, profile, duration if task in TIMED_TASKS else 0.0,
+                    engine if task == "rollout" else "mujoco",
+                )  # fmt: skip
                 if c.id not in seen:
                     seen.add(c.id)
                     out.append(c)

@@ -84,6 +84,29 @@ def _critical(p: ParameterSet, case: Case, row: dict) -> None:
         row[f"err_{key}_speed"] = None if mj is None or th is None else mj - th
 
 
+#: Engines other than MuJoCo C kept per process, keyed by (values digest, profile,
+#: engine), as :data:`_MODELS`.
+_ENGINES: dict[tuple[str, str, str], object] = {}
+
+
+def _engine(p: ParameterSet, case: Case):
+    """The engine of a rollout case: MuJoCo C's cached simulator (the fast path), or
+    :func:`whipple.sim.engines.make_engine` of the case's engine in its default settings
+    (the case's profile for the MuJoCo family)."""
+    if case.engine == "mujoco":
+        return _simulator(p, case.profile)
+    from whipple.sim.engines import make_engine
+
+    key = (p.digest, case.profile, case.engine)
+    eng = _ENGINES.pop(key, None)
+    if eng is None:
+        eng = make_engine(case.engine, p, profile=case.profile)
+    _ENGINES[key] = eng
+    while len(_ENGINES) > _MODELS_KEPT:
+        _ENGINES.pop(next(iter(_ENGINES)))
+    return eng
+
+
 def _rollout(p: ParameterSet, case: Case, row: dict) -> None:
     from whipple.compare.modal import FitSettings, fit_traces
     from whipple.compare.pipeline import kick_for
@@ -92,9 +115,7 @@ def _rollout(p: ParameterSet, case: Case, row: dict) -> None:
 
     settings = FitSettings()
     kick = kick_for(p, case.speed, case.duration, settings.amplitude_limit)
-    r = _simulator(p, case.profile).run(
-        case.speed, case.duration, Perturbation.kick(kick), record_rate=200.0
-    )
+    r = _engine(p, case).run(case.speed, case.duration, Perturbation.kick(kick), record_rate=200.0)
     ref = linear_eigenvalues(p, case.speed)[0]
     row.update(_eig_cells("lin_", ref))
     fit = fit_traces(r.t, r["roll"], r["steer"], ref, settings)
@@ -107,7 +128,7 @@ def _rollout(p: ParameterSet, case: Case, row: dict) -> None:
     row["fit_err_weave_re"] = weave.varpro.real - weave.linear.real
     row["fit_err_weave_im"] = weave.varpro.imag - weave.linear.imag
     if r.status != "completed":
-        row["warnings"] = "; ".join([f"rollout {r.status}", *r.warnings])[:300]
+        row["warnings"] = "; ".join([f"rollout {r.status}", *getattr(r, "warnings", [])])[:300]
 
 
 _THEORY: dict[str, tuple[float | None, float | None]] = {}
@@ -190,6 +211,7 @@ def run_case(case: Case, exact: dict | None = None) -> dict[str, str]:
         task=case.task,
         speed=None if math.isnan(case.speed) else case.speed,
         profile=case.profile,
+        engine=case.engine,
         duration=case.duration,
         status="ok",
         **{f"p_{k}": v for k, v in case.mapping().items()},
@@ -260,6 +282,7 @@ def _lost_row(case: Case, exc: BaseException) -> dict[str, str]:
         task=case.task,
         speed=_cell(None if math.isnan(case.speed) else case.speed),
         profile=case.profile,
+        engine=case.engine,
         duration=_cell(case.duration),
         status="lost",
         reason=_first_line(exc),

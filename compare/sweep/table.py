@@ -34,14 +34,17 @@ __all__ = ["COLUMNS", "CHECK_COLUMN", "RESULTS", "read_results", "results_path",
 _MODES = (("weave", 0), ("capsize", 2), ("castor", 3))
 _EIG = [f"{m}_{part}" for m, _ in _MODES for part in ("re", "im")]
 #: Columns of ``results.csv``, in order. Eigenvalues in 1/s, speeds in m/s, the design
-#: parameters ``p_<symbol>`` in SI units; ``err_*`` is MuJoCo minus linear theory;
+#: parameters ``p_<symbol>`` in SI units; ``engine`` the engine of a rollout
+#: (:data:`whipple.sim.engines.REGISTRY`, ``mujoco`` for the other tasks); ``err_*`` is
+#: MuJoCo minus linear theory;
 #: ``max_abs_err`` the largest ``|err|`` of the four modes, ``weave_abs_err`` the weave's,
 #: ``max_rel_err`` the largest ``|err| / max(|lambda|, 1 1/s)``; ``exact_*`` the exact
 #: model's rollout from the command line's start (a 0.5 rad/s roll-rate kick): its status
 #: (completed, fallen, singular), fall and end times (s), final roll (rad) and how often
 #: it changed chart.
 COLUMNS: tuple[str, ...] = (
-    "case", "bike", "digest", "task", "speed", "profile", "duration", "status", "reason",
+    "case", "bike", "digest", "task", "speed", "profile", "engine", "duration", "status",
+    "reason",
     *(f"lin_{c}" for c in _EIG), *(f"mj_{c}" for c in _EIG), *(f"err_{c}" for c in _EIG),
     "max_abs_err", "weave_abs_err", "max_rel_err",
     "theory_weave_speed", "theory_capsize_speed", "mj_weave_speed", "mj_capsize_speed",

@@ -236,4 +236,5 @@ def run_reference(args: argparse.Namespace, p, speeds, out: Path):
         trajectory_tolerance=ttol,
         jobs=args.jobs,
         progress=not args.quiet,
+        engine=args.engine,
     )

@@ -73,6 +73,12 @@ def add_sweep_parser(subparsers) -> argparse.ArgumentParser:
     ps.add_argument(
         "--profile", default="fast", help=f"MuJoCo profile: {', '.join(sorted(PROFILES))}"
     )
+    ps.add_argument(
+        "--engine",
+        default="mujoco",
+        help="engine of the rollout task (default mujoco): any engine of 'whipple engines' "
+        "in its default settings (linearise and critical take MuJoCo's derivatives)",
+    )
     ps.add_argument("--duration", type=float, default=6.0, help="simulated time of a rollout (s)")
     ps.add_argument("--out", required=True, help="output directory (resumable)")
     ps.add_argument(
@@ -213,7 +219,14 @@ def run_sweep_command(args: argparse.Namespace) -> int:
             f"(choose from {', '.join(sorted(PROFILES))})"
         )
     bikes = bikes_of(args)
-    cases = cases_for(bikes, speeds, tasks, profile=args.profile, duration=args.duration)
+    try:
+        cases = cases_for(
+            bikes, speeds, tasks, profile=args.profile, duration=args.duration, engine=args.engine
+        )
+    except InputError as exc:
+        if str(exc).startswith("engine:"):
+            raise InputError(f"--{exc}") from None
+        raise
     logging.getLogger("distributed").setLevel(logging.ERROR)
     created = not out.exists()
     try:
