@@ -9,7 +9,7 @@ export MUJOCO_GL ?= egl
 # Worker processes fill the cores; nested BLAS threads only slow small matrices down.
 export OPENBLAS_NUM_THREADS ?= 1
 
-.PHONY: demo test test-fast test-oldest test-newest lint bench setup system-deps viewer models clean
+.PHONY: demo test test-fast test-oldest test-newest lint bench engines-report setup system-deps viewer models clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -71,11 +71,16 @@ bench: setup
 	$(BIN)/python benchmarks/bench_linear.py
 	$(BIN)/python benchmarks/bench_design.py
 	$(BIN)/python benchmarks/bench_sim.py
-	$(BIN)/python benchmarks/bench_engines.py --engines mujoco,exact,mjx
+	$(BIN)/python benchmarks/bench_engines.py
 	$(BIN)/python benchmarks/bench_nonlinear.py
 	$(BIN)/python benchmarks/bench_nonlinear_report.py
 	$(BIN)/python benchmarks/bench_uncertainty.py
 	OPENBLAS_NUM_THREADS=1 $(BIN)/python benchmarks/bench_sweep.py
+
+# docs/engines/: the engines' leaderboard, full and the CI subset, every installed engine
+engines-report: setup
+	$(BIN)/whipple engines compare --bike benchmark --out docs/engines
+	$(BIN)/whipple engines compare --bike benchmark --out docs/engines --fast
 
 clean:
 	rm -rf $(VENV) .venv-oldest .venv-newest $(OUT) .pytest_cache .ruff_cache *.egg-info

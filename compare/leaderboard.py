@@ -41,7 +41,8 @@ beside it. A failed run is a row of the report, never a crash; ``mjwarp`` is ski
 the reason, on a machine without CUDA unless it is named.
 
 Output (``DIR``): ``leaderboard.json``, ``leaderboard.md``, ``leaderboard_steps.png``
-(weave error against the step per engine) and ``leaderboard_trajectories.png``.
+(weave error against the step per engine) and ``leaderboard_trajectories.png`` (the
+``stem`` ``leaderboard_fast`` for the CI subset).
 """
 
 from __future__ import annotations
@@ -163,7 +164,9 @@ class Cases:
         Time steps (s) of the MuJoCo family, coarsest first, each a whole fraction of
         the previous (engines with their own ``EngineSpec.timesteps`` use those).
     duration : float
-        Simulated seconds per fit run (s).
+        Simulated seconds per fit run (s): ``compare``'s 8 s by default (with 6 s the fit
+        accepts a castor at 4 m/s that is 1.9e-2 1/s off on the exact model itself, its
+        kick being larger; with 8 s it refuses it as below 1 % of the motion, measured).
     trajectories : tuple of TrajectoryCase
         The trajectory cases against the exact model (speeds in m/s, kicks in rad/s,
         durations in s).
@@ -177,7 +180,7 @@ class Cases:
 
     speeds: tuple[float, ...] = (4.0, 5.0, 6.0)
     timesteps: tuple[float, ...] = (4e-4, 2e-4, 1e-4)
-    duration: float = 6.0
+    duration: float = 8.0
     trajectories: tuple[TrajectoryCase, ...] = TRAJECTORIES
     max_steps: int | None = None
     record_rate: float = 500.0
@@ -522,8 +525,11 @@ def _gate(lam: complex, tolerance: float, rtol: float) -> float:
     return tolerance + rtol * abs(lam)
 
 
-def _verdict(name: str, summary: dict, tolerance: float, rtol: float) -> str:
-    """The engine's one-sentence verdict, with the measured reason of a failure."""
+def _verdict(
+    name: str, summary: dict, tolerance: float, rtol: float, floor: dict | None = None
+) -> str:
+    """The engine's one-sentence verdict, with the measured reason of a failure
+    (``floor``: the exact model's summary, whose fitted errors are the fit's own)."""
     if summary.get("skipped"):
         return f"not run: {summary['skipped']}"
     reasons: list[str] = []
@@ -545,7 +551,14 @@ def _verdict(name: str, summary: dict, tolerance: float, rtol: float) -> str:
                 continue
             fine = speed["errors"][mode][-1]
             why = ""
-            if fine is not None and len(summary["steps"]) >= 2:
+            ref = ((floor or {}).get("speeds", {}).get(v, {}).get("final") or {}).get(mode)
+            if name != "exact" and ref is not None:
+                ref = complex(ref)
+                if max(abs(ref.real), abs(ref.imag)) > bound:
+                    why = (
+                        f"the exact model's own fit errs by {_c(ref)} 1/s: the fit, not the engine"
+                    )
+            if not why and fine is not None and len(summary["steps"]) >= 2:
                 fine = complex(fine)
                 change = abs(fine - e)
                 if change < 0.3 * abs(fine):
@@ -595,6 +608,8 @@ class Leaderboard:
     traces : dict
         Per trajectory case, per engine (and ``exact``): ``t`` (s) and ``roll`` (rad),
         for the plots (not in the JSON).
+    stem : str
+        Stem of the report's file names.
     """
 
     bike: str
@@ -605,6 +620,7 @@ class Leaderboard:
     engines: dict[str, dict[str, Any]] = field(default_factory=dict)
     wall_time: float = 0.0
     traces: dict[str, dict[str, dict[str, np.ndarray]]] = field(default_factory=dict)
+    stem: str = "leaderboard"
 
     @property
     def passed(self) -> bool:
@@ -721,9 +737,9 @@ class Leaderboard:
             )
         out += [
             "",
-            "![weave error against the step](leaderboard_steps.png)",
+            f"![weave error against the step]({self.stem}_steps.png)",
             "",
-            "![trajectories against the exact model](leaderboard_trajectories.png)",
+            f"![trajectories against the exact model]({self.stem}_trajectories.png)",
             "",
             f"{'PASS' if self.passed else 'FAIL'} ({self.wall_time:.0f} s).",
         ]
@@ -784,6 +800,7 @@ def run_leaderboard(
     settings: FitSettings | None = None,
     progress: Callable[[str], None] | None = None,
     plots: bool = True,
+    stem: str = "leaderboard",
 ) -> Leaderboard:
     """Run every engine on ``cases`` and write the report to ``out``.
 
@@ -808,6 +825,10 @@ def run_leaderboard(
         Called with one line per run (``print`` to stderr from the command line).
     plots : bool
         Write the two PNG plots.
+    stem : str
+        File names: ``STEM.json``, ``STEM.md``, ``STEM_steps.png``,
+        ``STEM_trajectories.png`` (the command line's ``--fast`` writes
+        ``leaderboard_fast.*`` beside the full report).
 
     Returns
     -------
@@ -827,6 +848,8 @@ def run_leaderboard(
         engines, skipped = _default_engines()
     for name in engines:
         engine_class(name)  # refuses unknown or missing engines before any work
+    # the exact model first: its fitted errors are the fit's floor in the other verdicts
+    engines = sorted(engines, key=lambda n: n != "exact")
     settings = settings or FitSettings()
     board = Leaderboard(p.name, cases, tolerance, rtol)
     out = Path(out)
@@ -1020,7 +1043,7 @@ def run_leaderboard(
         summary["energy_drift"] = max((r["energy_drift"] for r in measured), default=None)
         summary["max_slip"] = max((r["max_slip"] for r in measured), default=None)
         summary["broke"] = classify(list(rows.values()), summary["trajectories"])
-        summary["verdict"] = _verdict(name, summary, tolerance, rtol)
+        summary["verdict"] = _verdict(name, summary, tolerance, rtol, board.engines.get("exact"))
         summary["wall_time_s"] = time.perf_counter() - w0
         board.engines[name] = summary
         say(f"engines compare: {name} done in {summary['wall_time_s']:.0f} s: {summary['verdict']}")
@@ -1035,10 +1058,11 @@ def run_leaderboard(
             "verdict": f"not run: {why}",
         }
     board.wall_time = time.perf_counter() - t_start
+    board.stem = stem
     if plots:
         _plots(board, out)
-    (out / "leaderboard.json").write_text(json.dumps(board.to_json(), indent=1, allow_nan=False))
-    (out / "leaderboard.md").write_text("\n".join(board.lines()) + "\n")
+    (out / f"{stem}.json").write_text(json.dumps(board.to_json(), indent=1, allow_nan=False))
+    (out / f"{stem}.md").write_text("\n".join(board.lines()) + "\n")
     return board
 
 
@@ -1058,7 +1082,7 @@ def _plots(board: Leaderboard, out: Path) -> None:
     )
     plot_step_errors(list(axes[0]), data, speeds)
     fig.tight_layout()
-    save_figure(fig, out / "leaderboard_steps.png", None, atomic=True)
+    save_figure(fig, out / f"{board.stem}_steps.png", None, atomic=True)
     names = [c.name for c in board.cases.trajectories if c.name in board.traces]
     if names:
         fig, axes = plt.subplots(
@@ -1069,4 +1093,4 @@ def _plots(board: Leaderboard, out: Path) -> None:
         titles = [f"{n}: {cases[n].speed:g} m/s, {cases[n].kick:g} rad/s" for n in names]
         plot_trajectories(list(axes[0]), list(axes[1]), [board.traces[n] for n in names], titles)
         fig.tight_layout()
-        save_figure(fig, out / "leaderboard_trajectories.png", None, atomic=True)
+        save_figure(fig, out / f"{board.stem}_trajectories.png", None, atomic=True)

@@ -18,6 +18,11 @@ from whipple.pictures.report_plots import _legend
 
 __all__ = ["plot_step_errors", "plot_trajectories", "engine_colours"]
 
+#: Markers and dash patterns by engine order, so engines that coincide (MJX on MuJoCo C)
+#: still show: later engines are drawn smaller and with other dashes on top.
+_MARKERS = ("o", "s", "^", "D", "v", "P", "X", "<", ">")
+_DASHES = ("--", ":", "-.", (0, (5, 2, 1, 2)), (0, (1, 1)), (0, (8, 3)))
+
 
 def engine_colours(names) -> dict[str, str]:
     """A fixed colour per engine name (``exact`` black).
@@ -104,7 +109,9 @@ def plot_step_errors(axes, board: dict, speeds):
                                label=f"{name} (adaptive: fit floor)")  # fmt: skip
                 continue
             h, y = np.array(pts).T
-            ax.loglog(h, y, "o-", color=colours[name], lw=1.4, ms=5, label=name)
+            k = list(engines).index(name)
+            ax.loglog(h, y, "-", marker=_MARKERS[k % len(_MARKERS)], color=colours[name],
+                      lw=1.4, ms=max(3.0, 8.0 - 1.5 * k), label=name)  # fmt: skip
             if final is not None and final > 0 and len(pts) >= 2:
                 ax.loglog([x0, h.min()], [final, y[np.argmin(h)]], ":", color=colours[name])
                 ax.loglog([x0], [final], "o", mfc="white", mec=colours[name], ms=7, mew=1.5)
@@ -154,15 +161,16 @@ def plot_trajectories(axes, error_axes, cases, titles):
         ex = c.get("exact")
         if ex is not None:
             ax.plot(ex["t"], ex["roll"], "-", color="0.6", lw=3.5, alpha=0.6, label="exact")
-        for n, tr in c.items():
-            if n == "exact":
-                continue
-            ax.plot(tr["t"], tr["roll"], "--", color=colours[n], lw=1.0, label=n, zorder=3)
+        for j, (n, tr) in enumerate((n, tr) for n, tr in c.items() if n != "exact"):
+            dash = _DASHES[j % len(_DASHES)]
+            ax.plot(tr["t"], tr["roll"], linestyle=dash, color=colours[n], lw=1.0, label=n,
+                    zorder=3)  # fmt: skip
             if ex is not None:
                 t = np.asarray(ex["t"], dtype=float)
                 keep = t <= min(float(np.asarray(tr["t"])[-1]), float(t[-1]))
                 diff = np.interp(t[keep], tr["t"], tr["roll"]) - np.asarray(ex["roll"])[keep]
-                eax.plot(t[keep], diff, color=colours[n], lw=1.0, label=n)
+                eax.plot(t[keep], diff, linestyle="-" if j == 0 else dash, color=colours[n],
+                         lw=1.6 if j == 0 else 1.0, label=n)  # fmt: skip
         ax.set_title(title, fontsize=9)
         ax.grid(True, alpha=0.3)
         eax.grid(True, alpha=0.3)

@@ -166,6 +166,7 @@ def test_fast_subset_mujoco_and_exact(bike, tmp_path):
     2 rad/s kick and the fall against the exact model (fall at 1.93 s in both, within
     0.01 s; RMS roll error 8e-4 and 1.1e-3 rad, below 5e-3)."""
     board = run_leaderboard(bike, tmp_path, engines=["mujoco", "exact"], cases=FAST)
+    assert list(board.engines) == ["exact", "mujoco"]  # the fit's floor first
     rows = [r for r in board.rows if r["engine"] == "mujoco"]
     assert [r["timestep"] for r in rows] == [4e-4, 2e-4, "extrapolated"]
     e1, e2, e0 = (complex(r["weave_error"]) for r in rows)
@@ -204,3 +205,24 @@ def test_fake_step_engine_reproduces_mujoco_rows(fake, bike, tmp_path):
         a, b = complex(by[("mujoco", h)]["weave_error"]), complex(by[("fake", h)]["weave_error"])
         assert abs(a - b) < 1e-5, h
     assert board.engines["fake"]["passed"]
+
+
+def test_cli_fast_writes_leaderboard_fast_with_progress(bike, tmp_path, monkeypatch, capsys):
+    """``whipple engines compare --fast`` writes DIR/leaderboard_fast.* (beside a full
+    report's leaderboard.*), one progress line per run on stderr, one verdict line per
+    engine, exit 1 when an engine fails the gate (here: runs too short to fit)."""
+    from whipple.cli import main
+
+    tiny = Cases(speeds=(5.0,), timesteps=(1e-3, 5e-4), duration=0.2, trajectories=(),
+                 max_steps=2)  # fmt: skip
+    monkeypatch.setattr(lb, "FAST", tiny)
+    code = main(["engines", "compare", "--bike", "benchmark", "--out", str(tmp_path),
+                 "--fast", "--engines", "mujoco"])  # fmt: skip
+    cap = capsys.readouterr()
+    assert code == 1
+    assert "engines compare: [1/2] mujoco step 0.001 5 m/s" in cap.err
+    assert "engines compare: [2/2] mujoco step 0.0005 5 m/s" in cap.err
+    assert "engines compare: mujoco 4" in cap.out and "FAIL: 5 m/s: no weave fitted" in cap.out
+    names = sorted(p.name for p in tmp_path.iterdir())
+    assert names == ["leaderboard_fast.json", "leaderboard_fast.md", "leaderboard_fast_steps.png"]
+    assert "leaderboard_fast_steps.png" in (tmp_path / "leaderboard_fast.md").read_text()

@@ -4,9 +4,9 @@
 the extra that installs it and its default settings. ``whipple engines compare --bike B
 --out DIR [--engines a,b] [--fast]`` runs the installed engines on the same cases
 (:mod:`whipple.compare.leaderboard`) and writes ``DIR/leaderboard.md``, ``.json`` and two
-plots, with one progress line per run on stderr; ``--fast`` is the CI subset (written as
-``leaderboard.*`` as well). ``whipple engines compare --bike benchmark --out docs/engines``
-regenerates the committed report.
+plots, with one progress line per run on stderr; ``--fast`` is the CI subset, written as
+``DIR/leaderboard_fast.*``. ``whipple engines compare --bike benchmark --out docs/engines``
+(and ``--fast``; both: ``make engines-report``) regenerate the committed reports.
 
 Exit status: 0 listed, or every engine passed the gate; 1 an engine failed it; 2 bad
 input (an unknown engine, or one not installed: the line names the extra).
@@ -87,9 +87,14 @@ def run_engines_compare(args: argparse.Namespace) -> int:
         print(line, file=sys.stderr, flush=True)
 
     board = run_leaderboard(
-        p, out, engines=engines, cases=FAST if args.fast else FULL, progress=progress
+        p,
+        out,
+        engines=engines,
+        cases=FAST if args.fast else FULL,
+        progress=progress,
+        stem="leaderboard_fast" if args.fast else "leaderboard",
     )
     for name, e in board.engines.items():
         print(f"engines compare: {name} {e['version']}: {e['verdict']}")
-    print(f"engines compare: report -> {out / 'leaderboard.md'}")
+    print(f"engines compare: report -> {out / (board.stem + '.md')} ({board.wall_time:.0f} s)")
     return 0 if board.passed else 1
