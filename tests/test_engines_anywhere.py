@@ -145,3 +145,16 @@ def test_dask_sweep_of_exact_rollouts(bike, tmp_path):
         assert {k: v for k, v in a[c.id].items() if k != "warnings"} == {
             k: v for k, v in b[c.id].items() if k != "warnings"
         }
+
+
+def test_simulate_takes_a_step_engine(fake, tmp_path, capsys):
+    """``whipple simulate --engine fake`` writes the StepEngine's run with record_run."""
+    from whipple.sim.mcaplog import read_log
+
+    out = tmp_path / "f.mcap"
+    argv = ["simulate", "--engine", "fake", "--speed", "5", "--duration", "0.2", "--out", str(out)]
+    assert main(argv) == 0
+    assert "engine fake (timestep 0.0002, fail False)" in capsys.readouterr().out
+    log = read_log(out)
+    assert log.complete and log.metadata["run"]["engine"] == "fake"
+    assert abs(log.traces["t"][-1] - 0.2) < 1e-9

@@ -219,11 +219,13 @@ def _run_simulate(args: argparse.Namespace) -> int:
     engine_class(args.engine)  # unknown or not installed: one line naming the extra
     if args.engine == "exact":
         return _run_exact(args, p, pert, kwargs, out)
-    sim = (
-        Simulator(p, args.profile)
-        if args.engine == "mujoco"
-        else make_engine(args.engine, p, profile=args.profile).simulator
-    )
+    if args.engine == "mujoco":
+        sim = Simulator(p, args.profile)
+    else:
+        engine = make_engine(args.engine, p, profile=args.profile)
+        sim = getattr(engine, "simulator", None)
+        if sim is None:  # a StepEngine adapter (PyBullet, Drake, DART): the engines' writer
+            return _run_exact(args, p, pert, kwargs, out, engine)
     plan = sim.plan(args.speed, args.duration, perturbation=pert, **kwargs)
     if torque is not None:
         _warn_held_pulse(torque, float(sim.model.opt.timestep), plan)
@@ -269,8 +271,9 @@ def _run_simulate(args: argparse.Namespace) -> int:
     return 1 if result.status == "suspect" else 0
 
 
-def _run_exact(args: argparse.Namespace, p, pert, kwargs: dict, out: Path) -> int:
-    """``--engine exact``: the exact model's run, logged like a MuJoCo run.
+def _run_exact(args: argparse.Namespace, p, pert, kwargs: dict, out: Path, engine=None) -> int:
+    """``--engine exact`` (or an engine without a MuJoCo simulator, ``engine``): the run
+    written by :func:`whipple.sim.engines.record_run`, logged like a MuJoCo run.
 
     A failure of the integration (``SolverError``; ``SingularConfiguration`` where the
     front wheel lies flat) keeps the log of the records computed so far,
@@ -280,7 +283,7 @@ def _run_exact(args: argparse.Namespace, p, pert, kwargs: dict, out: Path) -> in
     from whipple.sim.outlock import lock_output
     from whipple.sim.signals import terminate_as_interrupt
 
-    engine = ExactEngine(p)
+    engine = ExactEngine(p) if engine is None else engine
     _check_exact_records(args.duration, kwargs["record_rate"])
     partial = out.with_name(out.name + ".partial")
     with lock_output(out), terminate_as_interrupt():
@@ -295,9 +298,14 @@ def _run_exact(args: argparse.Namespace, p, pert, kwargs: dict, out: Path) -> in
         _settle(partial, out, None)
     t_end = float(result.t[-1])
     state = f"fell at t = {result.fall_time:.4f} s" if result.fallen else f"completed {t_end:.4f} s"
+    if isinstance(engine, ExactEngine):
+        how = f"engine exact (DOP853 {engine.rtol:g})"
+    else:
+        settings = getattr(engine, "settings", dict)()
+        how = f"engine {engine.name} ({', '.join(f'{k} {v}' for k, v in settings.items())})"
     print(
-        f"simulate: {p.name} at {args.speed:g} m/s, {pert.label}, engine exact "
-        f"(DOP853 {engine.rtol:g}): {state}; final roll {result['roll'][-1]:+.4f} rad, speed "
+        f"simulate: {p.name} at {args.speed:g} m/s, {pert.label}, {how}: {state}; "
+        f"final roll {result['roll'][-1]:+.4f} rad, speed "
         f"{result['speed'][-1]:.4f} m/s; {len(result.t)} records in {result.wall_time:.2f} s "
         f"-> {out}"
     )
