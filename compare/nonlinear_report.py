@@ -47,7 +47,9 @@ def nonlinear_markdown(s: NonlinearStudy, plots: bool = True) -> str:
     verdict = "PASS" if s.passed else "FAIL"
     n_ok = sum(c.passed for c in s.cases)
     lines = [
-        "## Nonlinear: MuJoCo against the exact Whipple model",
+        "## Nonlinear: "
+        + ("MuJoCo" if getattr(s, "engine", "mujoco") == "mujoco" else f"engine `{s.engine}`")
+        + " against the exact Whipple model",
         "",
         f"**{verdict}**: {n_ok} of {len(s.cases)} trajectories within {s.trajectory_tolerance:g} "
         f"(largest roll or steer error relative to the motion's peak) — "
@@ -102,9 +104,11 @@ def nonlinear_markdown(s: NonlinearStudy, plots: bool = True) -> str:
         for c in ift:
             tr, x = c.trajectory, c.extrapolated
             r_end = (c.traces["exact"]["roll"][-1], c.traces["mujoco"]["roll"][-1])
+            # no extrapolation for an engine outside the MuJoCo family (no friction tau)
+            ex = "—" if x is None else f"{x.errors['roll']:.1e}, {x.errors['steer']:.1e}"
             lines.append(
                 f"| {c.label} | {c.speed:g} | {c.kick:g} | {tr.errors['roll']:.2e} | "
-                f"{tr.errors['steer']:.2e} | {x.errors['roll']:.1e}, {x.errors['steer']:.1e} | "
+                f"{tr.errors['steer']:.2e} | {ex} | "
                 f"{r_end[0]:.6e}, {r_end[1]:.6e} | {tr.energy_offset:+.1e} |"
             )
     lines += [

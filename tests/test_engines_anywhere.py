@@ -158,3 +158,19 @@ def test_simulate_takes_a_step_engine(fake, tmp_path, capsys):
     log = read_log(out)
     assert log.complete and log.metadata["run"]["engine"] == "fake"
     assert abs(log.traces["t"][-1] - 0.2) < 1e-9
+
+
+@pytest.mark.slow
+def test_compare_reference_exact_with_another_engine_end_to_end(tmp_path, capsys):
+    """``whipple compare --engine exact --reference exact``: both studies on the named
+    engine (exact against itself: every trajectory error 0), the report names it and shows
+    no MuJoCo extrapolation (measured 12 s of nonlinear study)."""
+    out = tmp_path / "c"
+    argv = ["compare", "--bike", "benchmark", "--speeds", "5", "--engine", "exact",
+            "--reference", "exact", "--kicks", "0.1", "--out", str(out), "--quiet"]  # fmt: skip
+    assert main(argv) == 0
+    md = (out / "report.md").read_text()
+    assert "## Nonlinear: engine `exact` against the exact Whipple model" in md
+    doc = json.loads((out / "report.json").read_text())["nonlinear"]
+    assert doc["engine"] == "exact" and doc["passed"]
+    assert (out / "nonlinear" / "M1_exact.mcap").exists()
