@@ -912,10 +912,10 @@ def run_leaderboard(
                     summary["settings"][_h(h)] = _settings(eng, r)
                     tr = r.traces
                     fit = fit_traces(tr["t"], tr["roll"], tr["steer"], lams[v], settings)
+                    m = _run_measures(tr)
                 except Exception as exc:  # what broke is a result of the leaderboard
                     row.update(status="error", error=f"{type(exc).__name__}: {exc}"[:300])
                     continue
-                m = _run_measures(tr)
                 row.update(
                     status=r.status,
                     cpu_per_sim_s=cpu / max(m["simulated"], 1e-12),
