@@ -252,11 +252,15 @@ def _run_simulate(args: argparse.Namespace) -> int:
         code, result = _run_exact(args, p, pert, kwargs, out)
         _compare_linear(args, p, pert, torque, result, plot)
         return code
-    sim = (
-        Simulator(p, args.profile)
-        if args.engine == "mujoco"
-        else make_engine(args.engine, p, profile=args.profile).simulator
-    )
+    if args.engine == "mujoco":
+        sim = Simulator(p, args.profile)
+    else:
+        engine = make_engine(args.engine, p, profile=args.profile)
+        sim = getattr(engine, "simulator", None)
+        if sim is None:  # a StepEngine adapter (PyBullet, Drake, DART): the engines' writer
+            code, result = _run_exact(args, p, pert, kwargs, out, engine)
+            _compare_linear(args, p, pert, torque, result, plot)
+            return code
     plan = sim.plan(args.speed, args.duration, perturbation=pert, **kwargs)
     from whipple.sim.inputs import LeanFeedback
 
@@ -415,9 +419,12 @@ def _compare_linear(args: argparse.Namespace, p, pert, torque, result, plot) -> 
         print(f"simulate: wrote {plot}")
 
 
-def _run_exact(args: argparse.Namespace, p, pert, kwargs: dict, out: Path) -> tuple[int, Any]:
-    """``--engine exact``: the exact model's run, logged like a MuJoCo run; returns the
-    exit status and the run.
+def _run_exact(
+    args: argparse.Namespace, p, pert, kwargs: dict, out: Path, engine=None
+) -> tuple[int, Any]:
+    """``--engine exact`` (or an engine without a MuJoCo simulator, ``engine``): the run
+    written by :func:`whipple.sim.engines.record_run`, logged like a MuJoCo run; returns
+    the exit status and the run.
 
     A failure of the integration (``SolverError``; ``SingularConfiguration`` where the
     front wheel lies flat) keeps the log of the records computed so far,
@@ -427,7 +434,7 @@ def _run_exact(args: argparse.Namespace, p, pert, kwargs: dict, out: Path) -> tu
     from whipple.sim.outlock import lock_output
     from whipple.sim.signals import terminate_as_interrupt
 
-    engine = ExactEngine(p)
+    engine = ExactEngine(p) if engine is None else engine
     _check_exact_records(args.duration, kwargs["record_rate"])
     partial = out.with_name(out.name + ".partial")
     with lock_output(out), terminate_as_interrupt():
@@ -442,10 +449,15 @@ def _run_exact(args: argparse.Namespace, p, pert, kwargs: dict, out: Path) -> tu
         _settle(partial, out, None)
     t_end = float(result.t[-1])
     state = f"fell at t = {result.fall_time:.4f} s" if result.fallen else f"completed {t_end:.4f} s"
+    if isinstance(engine, ExactEngine):
+        how = f"engine exact (DOP853 {engine.rtol:g})"
+    else:
+        settings = getattr(engine, "settings", dict)()
+        how = f"engine {engine.name} ({', '.join(f'{k} {v}' for k, v in settings.items())})"
     print(
         f"simulate: {p.name} at {args.speed:g} m/s, {pert.label}"
-        f"{_input_text(kwargs.get('steer_torque'))}, engine exact "
-        f"(DOP853 {engine.rtol:g}): {state}; final roll {result['roll'][-1]:+.4f} rad, speed "
+        f"{_input_text(kwargs.get('steer_torque'))}, {how}: {state}; "
+        f"final roll {result['roll'][-1]:+.4f} rad, speed "
         f"{result['speed'][-1]:.4f} m/s; {len(result.t)} records in {result.wall_time:.2f} s "
         f"-> {out}"
     )
