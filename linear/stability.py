@@ -519,20 +519,27 @@ class StabilitySummary:
         speeds.
     limiting_tests : list of (str or None, str or None)
         The test of :data:`TESTS` that vanishes at each end (``None`` for no end).
-    weave_speeds : list of float
-        All speeds (m/s) where ``R = 0`` (for a complex pair: it crosses the
-        imaginary axis).
-    capsize_speeds : list of float
-        All speeds (m/s) where ``E = 0`` (a real root crosses zero).
+    rh_zero_speeds : list of float
+        Every speed (m/s) where ``R = 0``, whichever way it crosses (for a complex
+        pair: it crosses the imaginary axis; also where two real roots ``s``, ``-s``
+        sum to zero).
+    e_zero_speeds : list of float
+        Every speed (m/s) where ``E = 0`` (a real root crosses zero), either way.
     bifurcation_speeds : list of float
         Speeds (m/s) in ``(0, 10 * max(1, stable ends))`` where two real roots meet.
     coefficients : dict of str to float
         ``a0, b1, c0, c2, d1, d3, e0, e2``.
-    weave_stabilising : list of float
-        Those of ``weave_speeds`` where ``R`` turns positive with rising speed and a
-        complex pair crosses the imaginary axis (not two real roots ``s``, ``-s``).
-    capsize_destabilising : list of float
-        Those of ``capsize_speeds`` where ``E`` turns negative with rising speed.
+    weave_stabilising_speeds : list of float
+        Those of ``rh_zero_speeds`` (m/s) where ``R`` turns positive with rising speed
+        and a complex pair crosses the imaginary axis into the left half-plane (not two
+        real roots ``s``, ``-s``); the first is :attr:`weave_speed`.
+    capsize_destabilising_speeds : list of float
+        Those of ``e_zero_speeds`` (m/s) where ``E`` turns negative with rising speed (a
+        real root becomes positive); the first is :attr:`capsize_speed`.
+    oscillation_destabilising_speeds : list of float
+        Those of ``rh_zero_speeds`` (m/s) where ``R`` turns negative with rising speed
+        and a complex pair crosses the imaginary axis into the right half-plane (an
+        oscillation becoming unstable).
     steer_spring, steer_damper : float
         The steer devices included (N m/rad, N m s/rad; :mod:`design.steer_devices`).
     end_crossings : list of (str or None, str or None)
@@ -542,12 +549,13 @@ class StabilitySummary:
 
     stable_ranges: list[tuple[float, float | None]]
     limiting_tests: list[tuple[str | None, str | None]]
-    weave_speeds: list[float]
-    capsize_speeds: list[float]
+    rh_zero_speeds: list[float]
+    e_zero_speeds: list[float]
     bifurcation_speeds: list[float]
     coefficients: dict[str, float]
-    weave_stabilising: list[float]
-    capsize_destabilising: list[float]
+    weave_stabilising_speeds: list[float]
+    capsize_destabilising_speeds: list[float]
+    oscillation_destabilising_speeds: list[float] = dataclasses.field(default_factory=list)
     steer_spring: float = 0.0
     steer_damper: float = 0.0
     end_crossings: list[tuple[str | None, str | None]] = dataclasses.field(default_factory=list)
@@ -560,12 +568,12 @@ class StabilitySummary:
     @property
     def weave_speed(self) -> float | None:
         """Weave speed (m/s): the lowest speed where ``R`` turns positive, or ``None``."""
-        return self.weave_stabilising[0] if self.weave_stabilising else None
+        return self.weave_stabilising_speeds[0] if self.weave_stabilising_speeds else None
 
     @property
     def capsize_speed(self) -> float | None:
         """Capsize speed (m/s): the lowest speed where ``E`` turns negative, or ``None``."""
-        return self.capsize_destabilising[0] if self.capsize_destabilising else None
+        return self.capsize_destabilising_speeds[0] if self.capsize_destabilising_speeds else None
 
     @property
     def bifurcation_speed(self) -> float | None:
@@ -602,16 +610,20 @@ class StabilitySummary:
     def as_dict(self) -> dict:
         """JSON-ready dictionary (the ``whipple stability --json`` contract).
 
-        The keys up to ``coefficients`` are the original contract; ``steer_spring``,
-        ``steer_damper``, ``ranges`` (:meth:`range_details`), ``physical_speed_limit``
-        and ``beyond_physical_limit`` were added after, then the keys named for what they
-        hold: ``rh_zero_speeds`` and ``e_zero_speeds`` (every speed where ``R`` or ``E``
-        vanishes, either way: what the old ``weave_speeds`` and ``capsize_speeds`` hold),
-        ``weave_stabilising_speeds`` (``R`` turning positive as a complex pair crosses
-        into the left half-plane; the first is ``weave_speed``) and
-        ``capsize_destabilising_speeds`` (``E`` turning negative; the first is
-        ``capsize_speed``). ``null`` marks a missing value,
-        and an upper end ``null`` means no upper limit.
+        ``stable_range``, ``stable_ranges``, ``limiting_tests``, ``weave_speed``,
+        ``capsize_speed``, ``bifurcation_speed``, ``bifurcation_speeds``,
+        ``coefficients``; then ``steer_spring``, ``steer_damper``, ``ranges``
+        (:meth:`range_details`), ``physical_speed_limit`` and ``beyond_physical_limit``;
+        then the lists of critical speeds, each named for what it holds:
+        ``rh_zero_speeds`` and ``e_zero_speeds`` (every speed where ``R`` or ``E``
+        vanishes, either way), ``weave_stabilising_speeds`` (``R`` turning positive as
+        a complex pair crosses into the left half-plane; the first is ``weave_speed``),
+        ``oscillation_destabilising_speeds`` (``R`` turning negative as a complex pair
+        crosses into the right half-plane) and ``capsize_destabilising_speeds`` (``E``
+        turning negative; the first is ``capsize_speed``). The old keys
+        ``weave_speeds`` and ``capsize_speeds``, which held every zero of ``R`` and
+        ``E`` (also where the weave destabilises), are gone (issue 26 item 16).
+        ``null`` marks a missing value, and an upper end ``null`` means no upper limit.
         """
         return {
             "stable_range": list(self.stable_range) if self.stable_range else None,
@@ -620,8 +632,6 @@ class StabilitySummary:
             "weave_speed": self.weave_speed,
             "capsize_speed": self.capsize_speed,
             "bifurcation_speed": self.bifurcation_speed,
-            "weave_speeds": self.weave_speeds,
-            "capsize_speeds": self.capsize_speeds,
             "bifurcation_speeds": self.bifurcation_speeds,
             "coefficients": self.coefficients,
             "steer_spring": self.steer_spring,
@@ -629,12 +639,11 @@ class StabilitySummary:
             "ranges": self.range_details(),
             "physical_speed_limit": PHYSICAL_SPEED_LIMIT,
             "beyond_physical_limit": self.beyond_physical_limit,
-            # Named for what they hold (``weave_speeds``/``capsize_speeds`` above are kept
-            # for old readers: every zero of R and E, whichever way it crosses).
-            "rh_zero_speeds": self.weave_speeds,
-            "e_zero_speeds": self.capsize_speeds,
-            "weave_stabilising_speeds": self.weave_stabilising,
-            "capsize_destabilising_speeds": self.capsize_destabilising,
+            "rh_zero_speeds": self.rh_zero_speeds,
+            "e_zero_speeds": self.e_zero_speeds,
+            "weave_stabilising_speeds": self.weave_stabilising_speeds,
+            "oscillation_destabilising_speeds": self.oscillation_destabilising_speeds,
+            "capsize_destabilising_speeds": self.capsize_destabilising_speeds,
         }
 
 
@@ -679,8 +688,9 @@ def summary(
         capsize = [float(v) for v in positive_roots(polys["E"])]
         dh, de = npoly.polyder(polys["RH"]), npoly.polyder(polys["E"])
         weave_up = [v for v in weave if npoly.polyval(v, dh) > 0 and _is_hopf(c, v)]
+        osc_down = [v for v in weave if npoly.polyval(v, dh) < 0 and _is_hopf(c, v)]
         capsize_down = [v for v in capsize if npoly.polyval(v, de) < 0]
-        return _finish(c, ranges, tests, weave, capsize, weave_up, capsize_down,
+        return _finish(c, ranges, tests, weave, capsize, weave_up, osc_down, capsize_down,
                        steer_spring, steer_damper)  # fmt: skip
     rng = stable_ranges(c)
     ranges, tests = [], []
@@ -699,12 +709,13 @@ def summary(
     # R also vanishes where two *real* roots sum to zero (s and -s): no oscillation
     # crosses the imaginary axis there, so it is no weave speed.
     weave_up = [v for v, d in zip(weave, slope_r, strict=True) if d > 0 and _is_hopf(c, v)]
+    osc_down = [v for v, d in zip(weave, slope_r, strict=True) if d < 0 and _is_hopf(c, v)]
     capsize_down = [v for v in capsize if float(c.e2) < 0]
-    return _finish(c, ranges, tests, weave, capsize, weave_up, capsize_down,
+    return _finish(c, ranges, tests, weave, capsize, weave_up, osc_down, capsize_down,
                    steer_spring, steer_damper)  # fmt: skip
 
 
-def _finish(c, ranges, tests, weave, capsize, weave_up, capsize_down, spring, damper):
+def _finish(c, ranges, tests, weave, capsize, weave_up, osc_down, capsize_down, spring, damper):
     ends = [x for r in ranges for x in r if x is not None] + weave + capsize
     crossings = [
         (crossing(c, lo, lt, True), None if hi is None else crossing(c, hi, ht, False))
@@ -714,12 +725,13 @@ def _finish(c, ranges, tests, weave, capsize, weave_up, capsize_down, spring, da
     return StabilitySummary(
         stable_ranges=ranges,
         limiting_tests=tests,
-        weave_speeds=weave,
-        capsize_speeds=capsize,
+        rh_zero_speeds=weave,
+        e_zero_speeds=capsize,
         bifurcation_speeds=_bifurcation_speeds(c, vmax),
         coefficients={k: float(v) for k, v in c.as_dict().items()},
-        weave_stabilising=weave_up,
-        capsize_destabilising=capsize_down,
+        weave_stabilising_speeds=weave_up,
+        capsize_destabilising_speeds=capsize_down,
+        oscillation_destabilising_speeds=osc_down,
         steer_spring=float(spring),
         steer_damper=float(damper),
         end_crossings=crossings,

@@ -183,17 +183,23 @@ def test_beyond_physical_limit_flagged_and_warned(capsys, gyro_free):
 
 def test_stability_json_keeps_its_old_keys(capsys):
     # tests/data/stability_benchmark_pre_devices.json: `whipple stability --bike benchmark
-    # --json` before the steer devices were added. Every old key is there, unchanged.
+    # --json` before the steer devices were added. Every old key is there, unchanged,
+    # except weave_speeds and capsize_speeds (issue 26 item 16: they held every zero of
+    # R and E, also where the weave destabilises), whose values are now rh_zero_speeds
+    # and e_zero_speeds.
     old = json.loads((DATA / "stability_benchmark_pre_devices.json").read_text())
+    renamed = {"weave_speeds": "rh_zero_speeds", "capsize_speeds": "e_zero_speeds"}
     _, out, _ = run(capsys, "stability", "--bike", "benchmark", "--json")
     new = strict_json(out)
-    assert list(new)[: len(old)] == list(old)
+    kept = [k for k in old if k not in renamed]
+    assert list(new)[: len(kept)] == kept
     for key, value in old.items():
-        assert new[key] == value, key  # same arithmetic: identical floats
+        assert new[renamed.get(key, key)] == value, key  # same arithmetic: identical floats
+    assert set(old) - set(new) == set(renamed)
     assert set(new) - set(old) == {
         "steer_spring", "steer_damper", "ranges", "physical_speed_limit", "beyond_physical_limit",
         "rh_zero_speeds", "e_zero_speeds", "weave_stabilising_speeds",
-        "capsize_destabilising_speeds",
+        "oscillation_destabilising_speeds", "capsize_destabilising_speeds",
     }  # fmt: skip
 
 

@@ -116,7 +116,7 @@ def test_limiting_test_names_and_json_contract():
 def test_r_zero_with_two_real_roots_is_no_weave_speed():
     # tests/data/variant_real_r0.toml: R = 0 at 1.83 and 2.63 m/s where two real roots
     # are s and -s (their sum vanishes, no oscillation crosses the imaginary axis): both
-    # stay in weave_speeds, neither is the weave speed; the bicycle is nowhere stable.
+    # stay in rh_zero_speeds, neither is the weave speed; the bicycle is nowhere stable.
     import warnings
 
     from whipple.linear.eigen import eigenvalues
@@ -126,8 +126,9 @@ def test_r_zero_with_two_real_roots_is_no_weave_speed():
         warnings.simplefilter("ignore", InertiaWarning)
         p = load(Path(__file__).parent / "data" / "variant_real_r0.toml")
     s = summary(p)
-    assert len(s.weave_speeds) == 2 and s.weave_speed is None and s.stable_ranges == []
-    for v in s.weave_speeds:
+    assert len(s.rh_zero_speeds) == 2 and s.weave_speed is None and s.stable_ranges == []
+    assert s.weave_stabilising_speeds == [] and s.oscillation_destabilising_speeds == []
+    for v in s.rh_zero_speeds:
         lam = eigenvalues(p, v)[0]
         assert np.all(lam.imag == 0)
         i, j = np.triu_indices(4, 1)
@@ -249,15 +250,19 @@ def test_crossing_names_what_happens_at_a_zero():
         warnings.simplefilter("ignore", InertiaWarning)
         q = load(Path(__file__).parent / "data" / "variant_real_r0.toml")
     sq = summary(q)
-    for vq in sq.weave_speeds:
+    for vq in sq.rh_zero_speeds:
         assert crossing(coefficients(q), vq, "RH", True) == "real_pair"
     assert set(CROSSINGS) >= {"weave_stabilising", "real_pair", "capsize"}
 
 
 def test_speed_keys_are_named_for_what_they_hold(capsys):
-    # Issue 26 item 16: two_stable_ranges's weave is stable at low speed, destabilises at
-    # 4.3455 (R turning negative) and restabilises at 6.4105 (R turning positive);
-    # "weave_speeds" lists both, "weave_speed" is the second.
+    # Issue 26 item 16. two_stable_ranges (linear/data/designs/two_stable_ranges.toml),
+    # eigenvalues from linear.eigen: the complex pair has a negative real part at every
+    # speed in (0, 4.3455) m/s (-0.606 at 0.5, -1.730 at 2, -0.010 at 4 m/s; 0 at v = 0),
+    # but a real root is positive up to 3.2776 m/s (E < 0); R turns negative at 4.3455
+    # (the pair destabilises: +0.001 at 4.4 m/s) and positive again at 6.4105 m/s (the
+    # weave speed: the lowest speed where the pair becomes stable with rising speed).
+    # The old keys weave_speeds / capsize_speeds held every zero of R / E and are gone.
     import json
 
     from tests.cli_helpers import run
@@ -265,8 +270,29 @@ def test_speed_keys_are_named_for_what_they_hold(capsys):
     code, out, err = run(capsys, "stability", "--bike", "two_stable_ranges", "--json")
     assert code == 0, err
     d = json.loads(out)
-    assert d["rh_zero_speeds"] == d["weave_speeds"] == pytest.approx([4.345530, 6.410484])
-    assert d["weave_stabilising_speeds"] == pytest.approx([6.410484])
+    assert "weave_speeds" not in d and "capsize_speeds" not in d
+    assert d["rh_zero_speeds"] == pytest.approx([4.345530, 6.410484], abs=1e-6)
+    assert d["oscillation_destabilising_speeds"] == pytest.approx([4.345530], abs=1e-6)
+    assert d["weave_stabilising_speeds"] == pytest.approx([6.410484], abs=1e-6)
     assert d["weave_speed"] == d["weave_stabilising_speeds"][0]
-    assert d["e_zero_speeds"] == d["capsize_speeds"] == pytest.approx([3.277590])
+    assert d["e_zero_speeds"] == pytest.approx([3.277590], abs=1e-6)
     assert d["capsize_destabilising_speeds"] == [] and d["capsize_speed"] is None
+    lam = eigenvalues(load("two_stable_ranges"), np.array([0.5, 2.0, 4.0, 4.4]))[:, 0]
+    assert np.all(lam[:3].real < 0) and lam[3].real > 0 and np.all(lam.imag != 0)
+    # With a steer damper of 2 N m s/rad (design.steer_devices, eigenvalues of the
+    # 4x4 state matrix): the pair exists below the bifurcation at 0.1674 m/s, real roots
+    # between, a pair again from 3.5169 m/s, unstable, which R = 0 stabilises at 4.8873
+    # m/s (the weave speed); R = 0 at 0.5087 m/s is two real roots s, -s (no crossing).
+    code, out, err = run(
+        capsys, "stability", "--bike", "two_stable_ranges", "--steer-damper", "2", "--json"
+    )
+    assert code == 0, err
+    d = json.loads(out)
+    assert "weave_speeds" not in d and "capsize_speeds" not in d
+    assert d["rh_zero_speeds"] == pytest.approx([0.508670, 4.887294], abs=1e-6)
+    assert d["weave_stabilising_speeds"] == pytest.approx([4.887294], abs=1e-6)
+    assert d["oscillation_destabilising_speeds"] == []
+    assert d["bifurcation_speeds"] == pytest.approx([0.167431, 3.516883], abs=1e-6)
+    assert d["stable_ranges"] == [[d["weave_speed"], None]]
+    s = summary(load("two_stable_ranges"))
+    assert not hasattr(s, "weave_speeds") and not hasattr(s, "capsize_speeds")
