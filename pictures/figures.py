@@ -23,6 +23,7 @@ __all__ = [
     "figure_shape_curves",
     "figure_stills",
     "figure_contact_sheet",
+    "sheet_label",
 ]
 
 MODES = ("weave", "capsize", "castor")
@@ -209,15 +210,39 @@ def figure_stills(p, speed: float, rows: list[dict]):
     return fig
 
 
-def figure_contact_sheet(p, cells: dict[tuple[float, str], np.ndarray], speeds, modes):
-    """One still per speed (rows) and mode (columns), each titled with its eigenvalue.
+def sheet_label(shape, info: dict) -> str:
+    """Two-line title of a contact-sheet still: mode, speed, time, eigenvalue, size, camera.
+
+    Parameters
+    ----------
+    shape : ModeShape
+        The mode (its eigenvalue).
+    info : dict
+        From :func:`pictures.render.render_sheet_still`: ``mode``, ``speed`` (m/s), ``t``
+        (s), ``lean_deg``, ``steer_deg`` (degrees) and ``view``.
+
+    Returns
+    -------
+    str
+    """
+    return (
+        f"{info['mode'].upper()}, v = {info['speed']:g} m/s, t = {info['t']:.2f} s: "
+        f"{_eigen_text(shape)}\n"
+        f"max lean {info['lean_deg']:.0f}°, steer {info['steer_deg']:.0f}°; {info['view']}"
+    )
+
+
+def figure_contact_sheet(p, cells: dict, speeds, modes):
+    """One still per speed (rows) and mode (columns), each labelled.
 
     Parameters
     ----------
     p : ParameterSet
         The bicycle.
-    cells : dict of (float, str) to ndarray
-        The still of each (speed in m/s, mode).
+    cells : dict of (float, str) to (ndarray, dict)
+        The still of each (speed in m/s, mode) and its label, from
+        :func:`pictures.render.render_sheet_still` (a bare ndarray: titled with the
+        speed, mode and eigenvalue only).
     speeds : sequence of float
         Speeds of the rows (m/s).
     modes : sequence of str
@@ -229,19 +254,40 @@ def figure_contact_sheet(p, cells: dict[tuple[float, str], np.ndarray], speeds, 
     """
     from whipple.pictures import draw as pictures
     from whipple.pictures.modeshapes import mode_shape
+    from whipple.pictures.render import (
+        SHEET_CAPSIZE_CLIP,
+        SHEET_MAX_ANGLE,
+        SHEET_MAX_LATERAL,
+        SHEET_MAX_YAW,
+    )
 
-    h, w = next(iter(cells.values())).shape[:2]
+    def split(cell):
+        return cell if isinstance(cell, tuple) else (cell, None)
+
+    h, w = split(next(iter(cells.values())))[0].shape[:2]
     cell = 4.0
-    fig = _figure((cell * len(modes), len(speeds) * (cell * h / w + 0.3) + 0.7))
+    fig = _figure((cell * len(modes), len(speeds) * (cell * h / w + 0.45) + 0.9))
     axes = fig.subplots(len(speeds), len(modes), squeeze=False)
     for i, v in enumerate(speeds):
         for j, mode in enumerate(modes):
             shape = mode_shape(p, v, mode)
-            title = f"v = {v:g} m/s, {mode}: {_eigen_text(shape)}"
-            pictures.draw_image(axes[i, j], cells[(v, mode)], title)
+            image, info = split(cells[(v, mode)])
+            title = (
+                sheet_label(shape, info) if info else f"v = {v:g} m/s, {mode}: {_eigen_text(shape)}"
+            )
+            pictures.draw_image(axes[i, j], image, title)
+            axes[i, j].title.set_fontsize(7.5)
+    angles = ", ".join(f"{np.degrees(a):.0f}° ({k})" for k, a in SHEET_MAX_ANGLE.items())
     fig.suptitle(
-        f"Eigenmotions of the {p.name} bicycle: mid-clip stills with a strobe of earlier "
-        "poses (faded, carried forward with the bicycle) and the rear-contact trail (red)",
-        fontsize=10,
+        f"Eigenmotions of the {p.name} bicycle, one still per speed and mode, each at its "
+        "largest deflection (the start of a decaying mode, the end of a growing one) and "
+        "from its own camera. Amplitudes exaggerated for the picture: lean and steer up "
+        f"to {angles}, yaw ≤ {SHEET_MAX_YAW:g} rad, drift ≤ {SHEET_MAX_LATERAL:g} m "
+        f"(capsize clip ≤ {SHEET_CAPSIZE_CLIP:g} s), beyond the small angles of the linear "
+        "theory. Faded: four other poses of the clip (capsize, castor: moved to the "
+        "still's contact point; weave: at their own sideways place); red: the MuJoCo "
+        "rear-contact track of the whole clip; green: the linear prediction",
+        fontsize=9,
+        wrap=True,
     )
     return fig

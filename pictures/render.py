@@ -65,6 +65,15 @@ __all__ = [
     "STROBE_ALPHA",
     "bicycle_mask",
     "sample_frames",
+    "SHEET_VIEWS",
+    "SHEET_PINNED",
+    "SHEET_MAX_ANGLE",
+    "SHEET_MAX_YAW",
+    "SHEET_MAX_LATERAL",
+    "SHEET_CAPSIZE_CLIP",
+    "sheet_motion",
+    "sheet_frames",
+    "render_sheet_still",
     "pitch_of",
     "movie_encoders",
     "write_movie",
@@ -772,7 +781,12 @@ def _polyline(
 
 
 def overlay_primitives(
-    p: ParameterSet, motion: Eigenmotion, qpos: np.ndarray, model, k: int
+    p: ParameterSet,
+    motion: Eigenmotion,
+    qpos: np.ndarray,
+    model,
+    k: int,
+    trail_to: int | None = None,
 ) -> list[Primitive]:
     """Linear prediction and the MuJoCo contact trail to draw over frame ``k``.
 
@@ -785,6 +799,9 @@ def overlay_primitives(
     model : mujoco.MjModel
     k : int
         Frame index.
+    trail_to : int, optional
+        Last sample of the red trail (default ``k``; the contact sheet draws the whole
+        clip's track).
 
     Returns
     -------
@@ -812,10 +829,11 @@ def overlay_primitives(
     g = Geometry.from_model(model)
     # The MuJoCo rear contact's trail up to t_k (a red line on the ground, over the green
     # prediction it follows) and its front contact as dots.
-    mr, _ = contact_points(g, qpos[: k + 1])
-    if k > 0:
+    end = k if trail_to is None else int(trail_to)
+    mr, _ = contact_points(g, qpos[: end + 1])
+    if end > 0:
         prims += _polyline(mr + lift, 0.011, _MJ_CONTACT, step, kind="capsule")
-    _, mf = contact_points(g, qpos[: k + 1 : max(1, n // 25)])
+    _, mf = contact_points(g, qpos[: end + 1 : max(1, n // 25)])
     for pt in mf:
         prims.append(Primitive("sphere", pt + lift, None, 0.014, _MJ_CONTACT))
     return prims
@@ -958,6 +976,159 @@ def render_eigenmotion(
         if own:
             r.close()
     return np.stack(out) if out else np.zeros((0, size[1], size[0], 3), np.uint8)
+
+
+#: Cameras of the contact sheet, per mode (name, view): each shows what moves. The weave
+#: (lean and steer together, a sinuous track) from behind and above; the capsize (nearly
+#: pure lean) from straight behind, low; the castor (nearly pure steer) from above.
+SHEET_VIEWS: dict[str, tuple[str, View]] = {
+    "weave": (
+        "from behind and above",
+        View(distance=3.6, azimuth=0.0, elevation=-45.0, height=0.3, ahead=0.6, follow=0.8),
+    ),
+    "capsize": (
+        "from behind",
+        View(distance=2.5, azimuth=0.0, elevation=-14.0, height=0.5, ahead=0.5, follow=1.0),
+    ),
+    "castor": (
+        "from above",
+        View(distance=2.4, azimuth=0.0, elevation=-72.0, height=0.2, ahead=0.6, follow=1.0),
+    ),
+}
+
+#: Contact sheet: modes whose strobe poses are moved to the still's rear contact point
+#: (sideways too, not only forward): the capsize's lean and the castor's steer are then
+#: seen as a fan about one place; the weave keeps its sideways sway.
+SHEET_PINNED: tuple[str, ...] = ("capsize", "castor")
+
+#: Contact sheet: largest lean and steer (rad) of each mode's picture, larger than
+#: :data:`pictures.modeshapes.MODE_MAX_ANGLE` (0.35 rad = 20°, 0.5 rad = 29°), with yaw
+#: within :data:`SHEET_MAX_YAW`, drift within :data:`SHEET_MAX_LATERAL` and the capsize
+#: clip at most :data:`SHEET_CAPSIZE_CLIP` long: exaggerated for the eye, beyond the
+#: small angles of the linear theory.
+SHEET_MAX_ANGLE: dict[str, float] = {"weave": 0.35, "capsize": 0.5, "castor": 0.5}
+#: Contact sheet: bound on the yaw (rad).
+SHEET_MAX_YAW = 0.6
+#: Contact sheet: bound on the sideways excursion (m).
+SHEET_MAX_LATERAL = 3.0
+#: Contact sheet: longest capsize clip (s): above 4 m/s the slow spiral would otherwise
+#: reach the yaw and drift bounds with a lean of a few degrees.
+SHEET_CAPSIZE_CLIP = 0.8
+
+
+def sheet_motion(p: ParameterSet, speed: float, mode: str) -> Eigenmotion:
+    """The complete eigenmotion drawn in the contact sheet (amplitudes of the sheet).
+
+    Parameters
+    ----------
+    p : ParameterSet
+        The bicycle.
+    speed : float
+        Forward speed (m/s).
+    mode : str
+        ``weave``, ``capsize`` or ``castor``.
+
+    Returns
+    -------
+    Eigenmotion
+        :func:`pictures.modeshapes.complete_eigenmotion` with lean and steer up to
+        :data:`SHEET_MAX_ANGLE`, yaw up to :data:`SHEET_MAX_YAW` and drift up to
+        :data:`SHEET_MAX_LATERAL`.
+    """
+    from .modeshapes import complete_eigenmotion, mode_shape, motion_duration
+
+    shape = mode_shape(p, speed, mode)
+    duration = motion_duration(shape)
+    if mode == "capsize":
+        duration = min(duration, SHEET_CAPSIZE_CLIP)
+    return complete_eigenmotion(
+        p,
+        shape,
+        duration=duration,
+        max_angle=SHEET_MAX_ANGLE.get(mode, 0.35),
+        max_yaw=SHEET_MAX_YAW,
+        max_lateral=SHEET_MAX_LATERAL,
+    )
+
+
+def sheet_frames(motion: Eigenmotion, count: int = len(STROBE_ALPHA)) -> tuple[int, list[int]]:
+    """The instant of a contact-sheet still and its strobe poses.
+
+    Parameters
+    ----------
+    motion : Eigenmotion
+        The motion (:func:`sheet_motion`).
+    count : int
+        Number of strobe poses.
+
+    Returns
+    -------
+    (int, list of int)
+        The sample of the largest deflection ``max(|phi|, |delta|)`` (the start of a
+        decaying mode, the end of a growing one), and ``count`` other samples spread
+        evenly over the clip, nearest in time first (so the most opaque strobe pose is
+        the nearest): the poses before and after, carried to the still's place.
+    """
+    n = len(motion)
+    k = int(np.argmax(np.maximum(np.abs(motion.phi), np.abs(motion.delta))))
+    grid = sample_frames(n, count + 1)
+    if k not in grid and len(grid) > count:
+        grid.pop(int(np.argmin([abs(i - k) for i in grid])))
+    others = sorted((i for i in grid if i != k), key=lambda i: (abs(i - k), i))
+    return k, others[:count]
+
+
+def render_sheet_still(
+    p: ParameterSet, motion: Eigenmotion, renderer: OffscreenRenderer
+) -> tuple[np.ndarray, dict]:
+    """One still of the contact sheet: the mode at its largest deflection, its own camera.
+
+    The MuJoCo bicycle at the sample of :func:`sheet_frames`, with faded poses of the
+    same clip before and after it (carried to its forward position, :func:`carried_forward`;
+    for the modes of :data:`SHEET_PINNED` also to its sideways position),
+    the green linear prediction, and the red rear-contact track of the whole clip, seen
+    from the camera of :data:`SHEET_VIEWS` for the mode.
+
+    Parameters
+    ----------
+    p : ParameterSet
+        The bicycle.
+    motion : Eigenmotion
+        From :func:`sheet_motion`.
+    renderer : OffscreenRenderer
+        The renderer (of :func:`build_render_model`).
+
+    Returns
+    -------
+    (ndarray, dict)
+        The frame (height, width, 3) and its label: ``mode``, ``speed`` (m/s), ``t`` (s),
+        ``view`` (the camera's name), ``lean_deg`` and ``steer_deg`` (largest over the
+        clip, degrees), ``amplitude`` (rad).
+    """
+    model = renderer.model
+    mode = motion.shape.mode
+    name, view = SHEET_VIEWS.get(mode, SHEET_VIEWS["weave"])
+    qpos = eigenmotion_qpos(model, motion)
+    lookat = follow_lookat(motion, view)
+    k, back = sheet_frames(motion)
+    prims = overlay_primitives(p, motion, qpos, model, k, trail_to=len(motion) - 1)
+    moved = carried_forward(model, motion, qpos[back], back, k) if back else []
+    if back and mode in SHEET_PINNED:
+        mj = _mujoco()
+        f = int(model.jnt_qposadr[mj.mj_name2id(model, mj.mjtObj.mjOBJ_JOINT, "rear_frame")])
+        moved[:, f + 1] += motion.y[np.asarray(back)] - motion.y[k]  # MuJoCo y = -y
+    poses = list(zip(moved, STROBE_ALPHA, strict=False))
+    frame = renderer.render(qpos[k], lookat[k], view, prims, None, poses)
+    info = {
+        "mode": mode,
+        "speed": motion.speed,
+        "t": float(motion.t[k]),
+        "view": name,
+        "lean_deg": float(np.degrees(np.max(np.abs(motion.phi)))),
+        "steer_deg": float(np.degrees(np.max(np.abs(motion.delta)))),
+        "amplitude": motion.amplitude,
+    }
+    return frame, info
 
 
 def sample_frames(n: int, count: int) -> list[int]:

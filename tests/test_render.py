@@ -356,3 +356,56 @@ def test_strobe_changes_the_still(bench, model, renderer):
         clip[-1],
         R.render_eigenmotion(bench, c, last, renderer=renderer, ghost=False, text=False)[0],
     )
+
+
+# --- the contact sheet (issue 26 item 20: "the 24 stills still look alike") ------------
+
+
+@pytest.mark.parametrize("v", SPEEDS)
+def test_sheet_motion_is_large_and_at_its_largest_deflection(bench, v):
+    # Each mode drawn with lean or steer of tens of degrees (pictures.render.SHEET_MAX_ANGLE:
+    # 0.35 rad = 20.05 deg for the weave, 0.5 rad = 28.65 deg otherwise), the still at the
+    # sample of the largest max(|phi|, |delta|). Before the sheet had its own motion, the
+    # capsize leaned 2-3 deg at 5-10 m/s (MODE_MAX_ANGLE and the 1.5 m drift bound).
+    for mode in ("weave", "capsize", "castor"):
+        m = R.sheet_motion(bench, v, mode)
+        big = np.maximum(np.abs(m.phi), np.abs(m.delta))
+        k, back = R.sheet_frames(m)
+        assert big[k] == big.max()
+        assert len(back) == len(R.STROBE_ALPHA) and k not in back
+        assert np.max(np.abs(m.psi)) <= R.SHEET_MAX_YAW + 1e-12
+        assert np.max(np.abs(m.y)) <= R.SHEET_MAX_LATERAL + 1e-12
+        # Measured: weave 20.05 deg (its larger angle) at every speed; capsize lean 28.65
+        # deg except 24.55 at 5 and 26.46 at 6 m/s (the 0.6 rad yaw bound); castor steer
+        # 28.65 deg.
+        want = {
+            "weave": (big, 20.0),
+            "capsize": (np.abs(m.phi), 24.5),
+            "castor": (np.abs(m.delta), 28.6),
+        }
+        angle, lo = want[mode]
+        assert np.degrees(angle.max()) >= lo, (mode, np.degrees(angle.max()))
+
+
+@pytest.mark.parametrize(
+    "v",
+    [0.0, pytest.param(4.0, marks=pytest.mark.slow)],  # 4 CPU-s each, 12 s wall at load 10
+)
+def test_sheet_stills_of_the_modes_differ(bench, renderer, v):
+    # Mean absolute difference per pixel and channel (0-255) between the stills of two
+    # modes at one speed, 160x120 frames on Mesa llvmpipe. Measured with the old sheet
+    # (mid-clip frame, one camera for all): 2.1 (weave-castor), 6.7 and 7.3 at 0 m/s;
+    # 22.2, 27.7, 29.1 at 4 m/s. With a camera, instant and amplitude per mode: 28.8-47.2
+    # at 0 m/s, 41.6-50.4 at 4 m/s (28.8-52.8 over 0, 2, 4, 6 and 10 m/s).
+    import itertools
+
+    still = {
+        mode: R.render_sheet_still(bench, R.sheet_motion(bench, v, mode), renderer)
+        for mode in ("weave", "capsize", "castor")
+    }
+    for a, b in itertools.combinations(still, 2):
+        diff = np.abs(still[a][0].astype(float) - still[b][0].astype(float)).mean()
+        assert diff > 25.0, (v, a, b, diff)
+    assert still["castor"][1]["view"] == "from above"
+    assert still["capsize"][1]["view"] == "from behind"
+    assert still["castor"][1]["steer_deg"] == pytest.approx(28.648, abs=1e-3)

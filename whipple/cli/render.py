@@ -16,7 +16,10 @@ Writes into ``DIR``:
   task e: stills of the MuJoCo model placed on the linear eigenmotion, camera moving
   forward at ``v``, the linear prediction in green over it, and the contact paths in top
   view;
-* ``contact_sheet.png``: one still per speed and mode;
+* ``contact_sheet.png``: one still per speed and mode, each mode at its largest
+  deflection (exaggerated amplitudes: lean and steer up to 20° for the weave, 29° for
+  the capsize and castor) from its own camera (weave from behind and above, capsize from
+  behind, castor from above: :data:`pictures.render.SHEET_VIEWS`);
 * with ``--movie``, ``eigenmotion_vSS.SS_MODE.gif`` (Pillow) or ``.mp4`` (needs an
   ``ffmpeg`` executable) per speed and mode, in real time at 25 frames per second.
 
@@ -179,7 +182,7 @@ def render_outputs(
     written: list[Path] = []
     speeds = [float(v) for v in speeds]
     nframes, render_s, encoder = 0, 0.0, None
-    thumbs: dict[tuple[float, str], np.ndarray] = {}
+    thumbs: dict[tuple[float, str], tuple[np.ndarray, dict]] = {}
     from whipple.sim.kinematics import Geometry, contact_points
 
     geom = Geometry.from_model(model)
@@ -196,25 +199,23 @@ def render_outputs(
                 motion = complete_eigenmotion(p, mode_shape(p, v, mode))
                 qpos = R.eigenmotion_qpos(model, motion)
                 idx = R.sample_frames(len(motion), stills)
-                mid = R.sample_frames(len(motion), 3)[1]
-                want = sorted({*idx, mid})
                 t0 = time.perf_counter()
-                frames = R.render_eigenmotion(p, motion, want, text=False, renderer=renderer)
+                frames = R.render_eigenmotion(p, motion, idx, text=False, renderer=renderer)
                 clip = R.render_eigenmotion(p, motion, renderer=renderer) if movie else None
+                # The contact sheet's still: its own amplitude, instant and camera.
+                thumbs[(v, mode)] = R.render_sheet_still(p, R.sheet_motion(p, v, mode), renderer)
                 render_s += time.perf_counter() - t0
-                nframes += len(want) + (len(clip) if movie else 0)
-                pick = dict(zip(want, frames, strict=True))
+                nframes += len(idx) + 1 + (len(clip) if movie else 0)
                 rear, front = contact_points(geom, qpos)
                 rows.append(
                     {
                         "motion": motion,
-                        "frames": np.stack([pick[k] for k in idx]),
+                        "frames": frames,
                         "index": idx,
                         "rear": rear,
                         "front": front,
                     }
                 )
-                thumbs[(v, mode)] = pick[mid]
                 if movie:
                     path = outdir / f"eigenmotion_{_tag(v)}_{mode}.{movie_format}"
                     encoder = R.write_movie(path, clip, fps=25.0)
