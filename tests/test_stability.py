@@ -294,5 +294,23 @@ def test_speed_keys_are_named_for_what_they_hold(capsys):
     assert d["oscillation_destabilising_speeds"] == []
     assert d["bifurcation_speeds"] == pytest.approx([0.167431, 3.516883], abs=1e-6)
     assert d["stable_ranges"] == [[d["weave_speed"], None]]
+    # The "with --steer-damper 2 it starts at 0.032": the benchmark with that
+    # damper. R = 0 at 0.032185 m/s where two real roots are s and -s (+-3.1319 1/s; no
+    # oscillation crosses), and at 4.514848 m/s, the weave speed.
+    from whipple.design import steer_devices as sd
+
+    code, out, err = run(
+        capsys, "stability", "--bike", "benchmark", "--steer-damper", "2", "--json"
+    )
+    assert code == 0, err
+    d = json.loads(out)
+    assert "weave_speeds" not in d and "capsize_speeds" not in d
+    assert d["rh_zero_speeds"] == pytest.approx([0.032185, 4.514848], abs=1e-6)
+    assert d["weave_stabilising_speeds"] == pytest.approx([4.514848], abs=1e-6)
+    assert d["oscillation_destabilising_speeds"] == []
+    assert d["weave_speed"] == d["stable_range"][0]
+    lam = np.sort(sd.eigenvalues(load("benchmark"), d["rh_zero_speeds"][0],
+                                 sd.SteerDevices(damper=2.0)).ravel())  # fmt: skip
+    assert np.all(lam.imag == 0) and abs(lam[1].real + lam[3].real) < 1e-6
     s = summary(load("two_stable_ranges"))
     assert not hasattr(s, "weave_speeds") and not hasattr(s, "capsize_speeds")
