@@ -21,6 +21,7 @@ __all__ = [
     "plot_fitted_over_theory",
     "plot_trace_fit",
     "plot_errors",
+    "ERROR_OFFSETS",
     "plot_convergence",
     "plot_split",
     "plot_iftomm",
@@ -155,8 +156,18 @@ def plot_trace_fit(ax_trace, ax_resid, result):
     return ax_trace, ax_resid
 
 
+#: Sideways offset of each mode's points and gate bars in :func:`plot_errors`, as a
+#: fraction of the speed span (at least 1 m/s): each mode's error sits under its own bar.
+ERROR_OFFSETS = {"weave": -0.03, "capsize": 0.0, "castor": 0.03}
+
+
 def plot_errors(ax, comparison):
-    """Absolute errors of the fitted eigenvalues against speed, with the tolerance.
+    """Absolute errors of the fitted eigenvalues against speed, with each one's gate.
+
+    Each mode's points and its gate bar (``tol + rtol |λ|``, in the mode's colour) are
+    moved sideways by :data:`ERROR_OFFSETS` of the speed span, so a point is read against
+    its own bar only (at 5 m/s the capsize's bar, 2.0e-3 1/s, lay under the castor's
+    passing error, 2.2e-3, whose own bar is 3.4e-3).
 
     Parameters
     ----------
@@ -165,12 +176,18 @@ def plot_errors(ax, comparison):
     comparison : Comparison
         The comparison.
     """
+    speeds = [s.speed for s in comparison.speeds]
+    span = max(1.0, (max(speeds) - min(speeds)) if speeds else 1.0)
+
+    def shift(name: str) -> float:
+        return ERROR_OFFSETS.get(name, 0.0) * span
+
     for name, marker in (("weave", "o"), ("capsize", "s"), ("castor", "^")):
         v, re, im = [], [], []
         for s in comparison.speeds:
             m = next((m for m in s.modes if m.name == name), None)
             if m is not None and m.error is not None:
-                v.append(s.speed)
+                v.append(s.speed + shift(name))
                 re.append(abs(m.error.real))
                 im.append(abs(m.error.imag))
         if v:
@@ -189,9 +206,9 @@ def plot_errors(ax, comparison):
             if m.error is None:
                 continue
             bound = comparison.tolerance + rtol * abs(m.linear)
-            lab = "gate tol + rtol |λ| (mode's colour)" if first else None
-            ax.plot([s.speed], [bound], "_", color=MODE_COLOURS.get(m.name, "r"), ms=14,
-                    mew=1.5, label=lab)  # fmt: skip
+            lab = "gate tol + rtol |λ| (mode's colour, over its points)" if first else None
+            ax.plot([s.speed + shift(m.name)], [bound], "_", color=MODE_COLOURS.get(m.name, "r"),
+                    ms=10, mew=1.5, label=lab, gid=f"gate-{m.name}")  # fmt: skip
             first = False
     n_ok = sum(bool(getattr(s, "passed", False)) for s in comparison.speeds)
     ax.set_title(

@@ -317,6 +317,34 @@ def test_error_plot_has_a_title_and_only_the_real_gate():
     assert gate.get_ydata()[0] == pytest.approx(2e-3 + 1e-4 * 14.0)  # above the error
 
 
+def test_error_plot_puts_each_point_under_its_own_gate():
+    # docs/compare/benchmark_nonlinear at 5 m/s: castor error 2.18e-3 (gate 2e-3 + 1e-4 *
+    # 14.08 = 3.41e-3) and capsize gate 2e-3 + 1e-4 * 0.323 = 2.03e-3, both at x = 5: the
+    # red capsize bar lay just under the passing castor point. Each mode now has its own x.
+    from whipple.pictures.report_plots import ERROR_OFFSETS, plot_errors
+
+    modes = [
+        SimpleNamespace(name="capsize", error=complex(1.4e-5, 0.0), linear=complex(-0.323, 0)),
+        SimpleNamespace(name="castor", error=complex(-2.18e-3, 0.0), linear=complex(-14.08, 0)),
+    ]
+    comp = SimpleNamespace(
+        speeds=[SimpleNamespace(speed=v, modes=modes, passed=True) for v in (4.0, 5.0, 6.0)],
+        tolerance=2e-3,
+        rtol=1e-4,
+    )
+    ax = Figure().subplots()
+    plot_errors(ax, comp)
+    gates = {ln.get_gid(): ln for ln in ax.get_lines() if (ln.get_gid() or "").startswith("gate")}
+    assert len(gates) == 2  # one gid per mode (the last bar of each)
+    for line in ax.get_lines():
+        if line.get_label().startswith("castor"):
+            x = np.asarray(line.get_xdata(), float)
+            np.testing.assert_allclose(x, [4.06, 5.06, 6.06])  # 0.03 of the 2 m/s span
+            assert gates["gate-castor"].get_xdata()[0] == pytest.approx(6.0 + 0.06)
+            assert gates["gate-capsize"].get_xdata()[0] == pytest.approx(6.0)
+    assert ERROR_OFFSETS["castor"] - ERROR_OFFSETS["capsize"] == pytest.approx(0.03)
+
+
 def test_iftomm_plot_shows_mujoco_on_top_and_the_error():
     # Issue 26 item 20: MuJoCo's dashed lines were hidden under the exact ones, and
     # there was no error panel.
