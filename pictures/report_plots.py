@@ -112,8 +112,10 @@ def plot_trace_fit(ax_trace, ax_resid, result):
     """
     tr = result.traces
     t = np.asarray(tr["t"], dtype=float)
-    ax_trace.plot(t, tr["roll"], color="k", lw=1.0, label="roll")
-    ax_trace.plot(t, tr["steer"], color="tab:orange", lw=1.0, label="steer")
+    lines = [
+        ax_trace.plot(t, tr["roll"], color="k", lw=1.0, label="roll")[0],
+        ax_trace.plot(t, tr["steer"], color="tab:orange", lw=1.0, label="steer")[0],
+    ]
     window = getattr(result, "window", None)
     if window is not None:
         lab = f"fit window {window[0]:.2f}-{window[1]:.2f} s"
@@ -136,15 +138,22 @@ def plot_trace_fit(ax_trace, ax_resid, result):
         ax_resid.set_ylim(*_window_ylim([r0, r1]))
     lo, hi = _window_ylim(shown)
     # A band above the data for the legend (LEGEND_ROOM of the data's range), so that it
-    # never covers a trace (it sat on the 3 m/s run).
+    # never covers a trace (it sat on the 3 m/s run). A run that leaves the scale upwards
+    # after the window is not drawn above ``hi`` (it crossed the band, under the legend,
+    # in the 3 m/s run that falls after its window); the legend says where it goes.
     ax_trace.set_ylim(lo, hi + LEGEND_ROOM * (hi - lo))
+    for line, key in zip(lines, ("roll", "steer"), strict=True):
+        y = np.asarray(tr[key], dtype=float)
+        line.set_ydata(np.where(y > hi, np.nan, y))
     every = np.concatenate([np.asarray(tr["roll"]), np.asarray(tr["steer"])])
     if every.size and (every.min() < lo or every.max() > hi):
         ax_trace.plot([], [], " ", label=f"(off scale: to {every[np.argmax(np.abs(every))]:.2g})")
     ax_trace.set_xlim(float(t.min()), float(t.max()))
+    # The refusal's first clause only (the whole reason is in the report's table): the
+    # full text ran across the neighbouring panels.
+    why = None if result.refused is None else str(result.refused).split(":")[0]
     ax_trace.set_title(
-        f"v = {result.speed:g} m/s"
-        + ("" if result.refused is None else f" (refused: {result.refused})"),
+        f"v = {result.speed:g} m/s" + ("" if why is None else f" (refused: {why})"),
         fontsize=9,
     )
     ax_trace.set_ylabel("MuJoCo angle (rad)")

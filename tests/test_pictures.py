@@ -299,6 +299,49 @@ def test_path_panel_has_equal_scales_and_no_warning(bench, caplog):
     assert y0 <= m.x.min() and y1 >= m.x.max() + bench.values["w"]
 
 
+def test_trace_legend_is_crossed_by_no_drawn_line_and_the_title_is_short():
+    # docs/compare/assignment at 3 m/s with the current rollout checks: the run leaves
+    # the scale upwards after its window (roll to +17 rad by 8 s) and crossed the legend
+    # band; its refusal ("rollout suspect: slip speed 8.23 m/s above ...", 250
+    # characters) ran across the neighbouring panels as the title.
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    from whipple.pictures.report_plots import plot_trace_fit
+
+    t = np.linspace(0.0, 8.0, 801)
+    roll = 1e-3 * np.sin(3 * t) * np.exp(0.1 * t)
+    roll[t > 5.5] = 2.0 * (t[t > 5.5] - 5.5) ** 2  # rises through the band after the window
+    steer = -0.5 * roll
+    inside = t <= 5.5
+    why = "rollout suspect: slip speed 8.23 m/s above the limit 0.03 m/s (from t = 7.4 s)"
+    res = SimpleNamespace(
+        speed=3.0,
+        refused=why,
+        window=(0.0, 5.5),
+        traces={"t": t, "roll": roll, "steer": steer},
+        fit_curves={"t": t[inside], "y": np.stack([roll[inside], steer[inside]])},
+    )
+    fig = Figure(figsize=(3.2, 5))
+    a, b = fig.subplots(2, 1)
+    plot_trace_fit(a, b, res)
+    assert a.get_title() == "v = 3 m/s (refused: rollout suspect)"
+    FigureCanvasAgg(fig).draw()
+    box = a.get_legend().get_window_extent()
+    for line in a.get_lines():
+        x, y = (np.asarray(d, dtype=float) for d in line.get_data())
+        ok = np.isfinite(y)
+        if not ok.any():
+            continue
+        pts = a.transData.transform(np.column_stack([x[ok], y[ok]]))
+        covered = (
+            (pts[:, 0] > box.x0)
+            & (pts[:, 0] < box.x1)
+            & (pts[:, 1] > box.y0)
+            & (pts[:, 1] < box.y1)
+        )
+        assert not covered.any(), line.get_label()
+
+
 def test_error_plot_has_a_title_and_only_the_real_gate():
     # Issue 26 item 20: no title, and a red "tolerance" line (the absolute part alone)
     # under which a passing castor error looked failed.
