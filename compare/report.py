@@ -243,7 +243,7 @@ def write_report(c: Comparison, out: str | Path, convergence=None) -> dict:
     fig.tight_layout()
     save_figure(fig, out / "eigenvalues.png", None, atomic=True)
 
-    fig, ax = plt.subplots(figsize=(6, 4), dpi=110)
+    fig, ax = plt.subplots(figsize=(7.4, 4), dpi=110)
     plot_errors(ax, c)
     fig.tight_layout()
     save_figure(fig, out / "errors.png", None, atomic=True)

@@ -215,7 +215,7 @@ def plot_errors(ax, comparison):
             if m.error is None:
                 continue
             bound = comparison.tolerance + rtol * abs(m.linear)
-            lab = "gate tol + rtol |λ| (mode's colour, over its points)" if first else None
+            lab = "gate tol + rtol |λ|\n(bar over each point)" if first else None
             ax.plot([s.speed + shift(m.name)], [bound], "_", color=MODE_COLOURS.get(m.name, "r"),
                     ms=10, mew=1.5, label=lab, gid=f"gate-{m.name}")  # fmt: skip
             first = False
@@ -227,7 +227,8 @@ def plot_errors(ax, comparison):
     )
     ax.set_xlabel("speed (m/s)")
     ax.set_ylabel("|fit - linear| (1/s)")
-    _legend(ax, fontsize=7)
+    # Outside the axes, to the right: inside, it covered the 5 m/s capsize point.
+    _legend(ax, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
     ax.grid(alpha=0.3, which="both")
     return ax
 
