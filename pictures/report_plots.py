@@ -21,6 +21,7 @@ __all__ = [
     "plot_fitted_over_theory",
     "plot_trace_fit",
     "plot_errors",
+    "ERROR_OFFSETS",
     "plot_convergence",
     "plot_split",
     "plot_iftomm",
@@ -111,8 +112,10 @@ def plot_trace_fit(ax_trace, ax_resid, result):
     """
     tr = result.traces
     t = np.asarray(tr["t"], dtype=float)
-    ax_trace.plot(t, tr["roll"], color="k", lw=1.0, label="roll")
-    ax_trace.plot(t, tr["steer"], color="tab:orange", lw=1.0, label="steer")
+    lines = [
+        ax_trace.plot(t, tr["roll"], color="k", lw=1.0, label="roll")[0],
+        ax_trace.plot(t, tr["steer"], color="tab:orange", lw=1.0, label="steer")[0],
+    ]
     window = getattr(result, "window", None)
     if window is not None:
         lab = f"fit window {window[0]:.2f}-{window[1]:.2f} s"
@@ -135,15 +138,22 @@ def plot_trace_fit(ax_trace, ax_resid, result):
         ax_resid.set_ylim(*_window_ylim([r0, r1]))
     lo, hi = _window_ylim(shown)
     # A band above the data for the legend (LEGEND_ROOM of the data's range), so that it
-    # never covers a trace (it sat on the 3 m/s run).
+    # never covers a trace (it sat on the 3 m/s run). A run that leaves the scale upwards
+    # after the window is not drawn above ``hi`` (it crossed the band, under the legend,
+    # in the 3 m/s run that falls after its window); the legend says where it goes.
     ax_trace.set_ylim(lo, hi + LEGEND_ROOM * (hi - lo))
+    for line, key in zip(lines, ("roll", "steer"), strict=True):
+        y = np.asarray(tr[key], dtype=float)
+        line.set_ydata(np.where(y > hi, np.nan, y))
     every = np.concatenate([np.asarray(tr["roll"]), np.asarray(tr["steer"])])
     if every.size and (every.min() < lo or every.max() > hi):
         ax_trace.plot([], [], " ", label=f"(off scale: to {every[np.argmax(np.abs(every))]:.2g})")
     ax_trace.set_xlim(float(t.min()), float(t.max()))
+    # The refusal's first clause only (the whole reason is in the report's table): the
+    # full text ran across the neighbouring panels.
+    why = None if result.refused is None else str(result.refused).split(":")[0]
     ax_trace.set_title(
-        f"v = {result.speed:g} m/s"
-        + ("" if result.refused is None else f" (refused: {result.refused})"),
+        f"v = {result.speed:g} m/s" + ("" if why is None else f" (refused: {why})"),
         fontsize=9,
     )
     ax_trace.set_ylabel("MuJoCo angle (rad)")
@@ -155,8 +165,18 @@ def plot_trace_fit(ax_trace, ax_resid, result):
     return ax_trace, ax_resid
 
 
+#: Sideways offset of each mode's points and gate bars in :func:`plot_errors`, as a
+#: fraction of the speed span (at least 1 m/s): each mode's error sits under its own bar.
+ERROR_OFFSETS = {"weave": -0.03, "capsize": 0.0, "castor": 0.03}
+
+
 def plot_errors(ax, comparison):
-    """Absolute errors of the fitted eigenvalues against speed, with the tolerance.
+    """Absolute errors of the fitted eigenvalues against speed, with each one's gate.
+
+    Each mode's points and its gate bar (``tol + rtol |λ|``, in the mode's colour) are
+    moved sideways by :data:`ERROR_OFFSETS` of the speed span, so a point is read against
+    its own bar only (at 5 m/s the capsize's bar, 2.0e-3 1/s, lay under the castor's
+    passing error, 2.2e-3, whose own bar is 3.4e-3).
 
     Parameters
     ----------
@@ -165,12 +185,18 @@ def plot_errors(ax, comparison):
     comparison : Comparison
         The comparison.
     """
+    speeds = [s.speed for s in comparison.speeds]
+    span = max(1.0, (max(speeds) - min(speeds)) if speeds else 1.0)
+
+    def shift(name: str) -> float:
+        return ERROR_OFFSETS.get(name, 0.0) * span
+
     for name, marker in (("weave", "o"), ("capsize", "s"), ("castor", "^")):
         v, re, im = [], [], []
         for s in comparison.speeds:
             m = next((m for m in s.modes if m.name == name), None)
             if m is not None and m.error is not None:
-                v.append(s.speed)
+                v.append(s.speed + shift(name))
                 re.append(abs(m.error.real))
                 im.append(abs(m.error.imag))
         if v:
@@ -189,9 +215,9 @@ def plot_errors(ax, comparison):
             if m.error is None:
                 continue
             bound = comparison.tolerance + rtol * abs(m.linear)
-            lab = "gate tol + rtol |λ| (mode's colour)" if first else None
-            ax.plot([s.speed], [bound], "_", color=MODE_COLOURS.get(m.name, "r"), ms=14,
-                    mew=1.5, label=lab)  # fmt: skip
+            lab = "gate tol + rtol |λ|\n(bar over each point)" if first else None
+            ax.plot([s.speed + shift(m.name)], [bound], "_", color=MODE_COLOURS.get(m.name, "r"),
+                    ms=10, mew=1.5, label=lab, gid=f"gate-{m.name}")  # fmt: skip
             first = False
     n_ok = sum(bool(getattr(s, "passed", False)) for s in comparison.speeds)
     ax.set_title(
@@ -201,7 +227,8 @@ def plot_errors(ax, comparison):
     )
     ax.set_xlabel("speed (m/s)")
     ax.set_ylabel("|fit - linear| (1/s)")
-    _legend(ax, fontsize=7)
+    # Outside the axes, to the right: inside, it covered the 5 m/s capsize point.
+    _legend(ax, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
     ax.grid(alpha=0.3, which="both")
     return ax
 
