@@ -17,6 +17,7 @@ mujoco      MuJoCo C (the generated MJCF, in a profile)         (core)       flo
 exact       the exact nonlinear Whipple model (DOP853)          (core)       float64
 mjx         MuJoCo XLA on JAX, same MJCF (CPU or GPU)           ``[mjx]``    float64 (x64)
 mjwarp      MuJoCo Warp, same MJCF (CUDA where present, CPU)    ``[mjwarp]`` float32
+dart        DART (dartpy), rigid LCP contact, ellipsoid tyres   ``[dart]``   float64
 ==========  =================================================  ===========  =============
 
 An engine whose extra is not installed is refused by :func:`make_engine` with
@@ -161,6 +162,28 @@ REGISTRY: dict[str, EngineSpec] = {
             extra="mjwarp",
             defaults={"profile": "fast", "device": None, "recentre": True},
             precision="float32",
+        ),
+        EngineSpec(
+            "dart",
+            "DART (dartpy): rigid LCP contact, thin-ellipsoid tyres on a plane (FCL)",
+            "dart:DartEngine",
+            ("dartpy",),
+            "dartpy",
+            extra="dart",
+            defaults={
+                "timestep": 5e-4,
+                "tyre": "ellipsoid",
+                "tyre_half_width": 1e-4,
+                "detector": "fcl",
+                "solver": "dantzig",
+                "friction": 2.0,
+                "erp": 0.01,
+                "max_erv": 1e-3,
+                "cfm": 1e-5,
+                "error_allowance": 0.0,
+            },
+            timesteps=(1e-3, 5e-4, 2.5e-4),
+            order=1,
         ),
     )
 }
