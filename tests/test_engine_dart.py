@@ -172,6 +172,7 @@ def test_bad_settings_are_refused_in_one_line(bike):
         ({"cfm": 0.0}, r"^cfm: must be at least 1e-9"),
         ({"timestep": 0.0}, r"^timestep: must be a positive"),
         ({"profile_x": 1}, r"^profile_x: not a setting of engine 'dart'"),
+        ({"mjcf": "<mujoco/>"}, r"^mjcf: the dart engine builds its model"),
     ]
     for settings, message in cases:
         with pytest.raises(InputError, match=message) as e:

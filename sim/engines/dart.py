@@ -180,6 +180,9 @@ class DartEngine(StepEngine):
         no contact at a positive gap, and the first step of a leaning start lifts the
         lowest point of a knife-edge tyre by ``r (phi' h)^2 / 2`` (a free fall of
         ``g h^2`` follows, 9.8 um at 1 ms, measured).
+    mjcf : None
+        Accepted as :func:`~whipple.sim.engines.make_engine` passes it; a text is refused
+        (the model is built from ``p``).
     """
 
     name = "dart"
@@ -197,9 +200,15 @@ class DartEngine(StepEngine):
         max_erv: float = DEFAULTS["max_erv"],
         cfm: float = DEFAULTS["cfm"],
         error_allowance: float = DEFAULTS["error_allowance"],
+        mjcf: str | None = None,
     ):
         import dartpy as dart
 
+        if mjcf is not None:
+            raise InputError(
+                "mjcf: the dart engine builds its model from the parameter set; a given "
+                "MJCF is only for the MuJoCo-family engines"
+            )
         for key, value, allowed in (
             ("tyre", tyre, TYRES),
             ("detector", detector, DETECTORS),
