@@ -17,6 +17,7 @@ mujoco      MuJoCo C (the generated MJCF, in a profile)         (core)       flo
 exact       the exact nonlinear Whipple model (DOP853)          (core)       float64
 mjx         MuJoCo XLA on JAX, same MJCF (CPU or GPU)           ``[mjx]``    float64 (x64)
 mjwarp      MuJoCo Warp, same MJCF (CUDA where present, CPU)    ``[mjwarp]`` float32
+pybullet    PyBullet (Featherstone, LCP contact, torus tyres)  [pybullet]   float64
 ==========  =================================================  ===========  =============
 
 An engine whose extra is not installed is refused by :func:`make_engine` with
@@ -161,6 +162,26 @@ REGISTRY: dict[str, EngineSpec] = {
             extra="mjwarp",
             defaults={"profile": "fast", "device": None, "recentre": True},
             precision="float32",
+        ),
+        EngineSpec(
+            "pybullet",
+            "PyBullet (Featherstone multibody, rigid LCP contact, 1 um-crown torus tyres)",
+            "pybullet_engine:PybulletEngine",
+            ("pybullet",),
+            "pybullet",
+            extra="pybullet",
+            defaults={
+                "timestep": 2.5e-4,
+                "length_scale": 1000.0,
+                "tyre": "torus",
+                "tyre_half_width": 1e-3,
+                "friction": 2.0,
+                "iterations": 50,
+                "solver": "si",
+                "residual": 1e-7,
+            },
+            timesteps=(1e-3, 5e-4, 2.5e-4),
+            order=1,
         ),
     )
 }
