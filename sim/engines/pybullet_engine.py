@@ -38,8 +38,11 @@ the step (the registry's ``timesteps`` and ``order = 1`` let the leaderboard ext
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
+import os
+import sys
 from typing import Any
 
 import numpy as np
@@ -55,6 +58,35 @@ BULLET_LINK_MARGIN = 1e-3
 
 _SOLVERS = ("si", "pgs", "dantzig")
 _TYRES = ("torus", "cylinder", "sphere")
+
+
+@contextlib.contextmanager
+def _quiet():
+    """Send the process's standard output and error (descriptors 1 and 2) to the null device.
+
+    PyBullet prints from C straight to the descriptors (its build time on import, the
+    solver it switched to), past Python's ``sys.stdout``: on standard output that would
+    corrupt JSON written there. Python exceptions are unaffected (raised, not printed).
+    """
+    saved = []
+    try:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        saved = [(fd, os.dup(fd)) for fd in (1, 2)]
+    except (OSError, ValueError):  # no real descriptors (captured): nothing to protect
+        for _, copy in saved:
+            os.close(copy)
+        yield
+        return
+    try:
+        with open(os.devnull, "w") as null:
+            for fd, _ in saved:
+                os.dup2(null.fileno(), fd)
+            yield
+    finally:
+        for fd, copy in saved:
+            os.dup2(copy, fd)
+            os.close(copy)
 
 
 def _principal(inertia: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -148,7 +180,8 @@ class PybulletEngine(StepEngine):
         solver: str = "si",
         residual: float = 1e-7,
     ):
-        import pybullet as pb
+        with _quiet():
+            import pybullet as pb
 
         super().__init__(p, timestep)
         k = _positive("length_scale", length_scale)
@@ -178,19 +211,20 @@ class PybulletEngine(StepEngine):
         c = self.cid
         g = self.geometry
         pb.setGravity(0.0, 0.0, -g.gravity * k, physicsClientId=c)
-        pb.setPhysicsEngineParameter(
-            fixedTimeStep=self.timestep,
-            numSolverIterations=iterations,
-            solverResidualThreshold=residual,
-            numSubSteps=0,
-            deterministicOverlappingPairs=1,
-            constraintSolverType={
-                "si": pb.CONSTRAINT_SOLVER_LCP_SI,
-                "pgs": pb.CONSTRAINT_SOLVER_LCP_PGS,
-                "dantzig": pb.CONSTRAINT_SOLVER_LCP_DANTZIG,
-            }[solver],
-            physicsClientId=c,
-        )
+        with _quiet():  # a solver other than SI is announced on stdout
+            pb.setPhysicsEngineParameter(
+                fixedTimeStep=self.timestep,
+                numSolverIterations=iterations,
+                solverResidualThreshold=residual,
+                numSubSteps=0,
+                deterministicOverlappingPairs=1,
+                constraintSolverType={
+                    "si": pb.CONSTRAINT_SOLVER_LCP_SI,
+                    "pgs": pb.CONSTRAINT_SOLVER_LCP_PGS,
+                    "dantzig": pb.CONSTRAINT_SOLVER_LCP_DANTZIG,
+                }[solver],
+                physicsClientId=c,
+            )
         self.ground = pb.createMultiBody(
             0.0, pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=c), physicsClientId=c
         )
