@@ -137,7 +137,7 @@ def _positive(name: str, value, *, integer: bool = False):
 
 
 class PybulletEngine(StepEngine):
-    """The Whipple bicycle in PyBullet (:mod:`module docstring <.pybullet_engine>`).
+    """The Whipple bicycle in PyBullet (the set-up: this module's docstring).
 
     Parameters
     ----------
