@@ -32,13 +32,13 @@ def bike():
     return load("benchmark")
 
 
-def _weave(p, timestep, duration=DURATION):
+def _weave(p, timestep, duration=DURATION, **engine_settings):
     """Fitted weave error and linear weave (1/s) of a run at SPEED kicked in the linear
     range."""
     settings = FitSettings()
     lam = eigenvalues(p, SPEED)[0]
     kick = kick_for(p, SPEED, duration, settings.amplitude_limit)
-    r = make_engine("pybullet", p, timestep=timestep).run(
+    r = make_engine("pybullet", p, timestep=timestep, **engine_settings).run(
         SPEED, duration, Perturbation.kick(kick), record_rate=500.0
     )
     assert r.status == "completed"
@@ -141,6 +141,16 @@ def test_a_wrong_inertia_moves_the_weave(bike, weave_at):
     assert abs(expected - (0.633 - 1.386j)) < 1e-3
     assert abs(moved - expected) < 0.02
     assert abs(moved) > 100 * abs(e_right)
+
+
+def test_the_margin_is_why_the_length_unit_is_small(bike, weave_at):
+    """In metres (length_scale 1) Bullet's fixed 1 mm link margin makes the tyres tori of
+    1 mm crown: the weave moves by -1.79e-2 +2.9e-3i 1/s against the default 1/1000 m
+    unit at the same step (measured; MuJoCo with 1 mm-crown ellipsoid tyres moves by
+    -1.797e-2 +2.88e-3i), seven times the gate; asserted within 1.5e-3 1/s."""
+    e_metres, _ = _weave(bike, 5e-4, length_scale=1.0)
+    e_default, _ = weave_at(5e-4)
+    assert abs((e_metres - e_default) - (-1.79e-2 + 2.9e-3j)) < 1.5e-3
 
 
 def test_bad_settings_are_one_line_input_errors(bike):
