@@ -24,6 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
+from tests.waiting import HANG_GUARD_S
+
 ROOT = Path(__file__).resolve().parents[1]
 VIEWER_DIR = ROOT / "tools" / "foxglove-viewer"
 BUNDLE = VIEWER_DIR / "node_modules" / "@foxglove" / "studio-base" / "assets" / "index.js"
@@ -126,6 +128,42 @@ class Viewer:
         self.page.locator('button[aria-label="Pause"], button[title="Pause"]').first.click()
         self.page.mouse.move(1, 1)
         self.page.wait_for_timeout(2000)
+
+    def play_until(self, reached, guard_s: float = HANG_GUARD_S) -> None:
+        """Press play, poll the time field until ``reached(time_ns)`` holds, press pause.
+
+        No wall time decides where playback stops (a busy machine plays slower and
+        clicks later): the poll does, bounded only by the hang guard ``guard_s`` (s).
+        """
+        import time
+
+        self.page.locator('button[aria-label="Play"], button[title="Play"]').first.click()
+        deadline = time.monotonic() + guard_s
+        while not reached(self.time_ns()) and time.monotonic() < deadline:
+            self.page.wait_for_timeout(50)
+        self.page.locator('button[aria-label="Pause"], button[title="Pause"]').first.click()
+        self.page.mouse.move(1, 1)
+
+    def screenshot_until(self, path: Path, drawn, guard_s: float = HANG_GUARD_S) -> np.ndarray:
+        """Screenshots until ``drawn(panel)`` holds; returns the last panel, drawn or not
+        after the hang guard ``guard_s`` (s).
+
+        The app draws the 3D panel on demand, and on a busy machine a frame may come late
+        or be dropped: every 5 s without the drawing, the time shown is entered again
+        (a seek to where the app already is), which draws the panel anew.
+        """
+        import time
+
+        deadline = time.monotonic() + guard_s
+        nudge = time.monotonic() + 5.0
+        panel = self.screenshot(path)
+        while not drawn(panel) and time.monotonic() < deadline:
+            self.page.wait_for_timeout(250)
+            if time.monotonic() > nudge:
+                self.seek(self.time_ns(), settle_ms=500)
+                nudge = time.monotonic() + 5.0
+            panel = self.screenshot(path)
+        return panel
 
     def time_ns(self) -> int:
         """The current time shown in the time field (ns since the epoch)."""

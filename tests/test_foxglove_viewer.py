@@ -26,6 +26,14 @@ pytestmark = pytest.mark.slow
 
 #: seek times (s after the start) of the two screenshots
 TIMES = (1.0, 2.5)
+#: length of the log (s): playing from TIMES[0] pauses long before its end
+LOG_S = 5.0
+
+
+def _bicycle_drawn(panel: np.ndarray) -> bool:
+    """The bodies and the ghost are on the panel (the thresholds the test asserts)."""
+    c = counts(panel)
+    return c["frame"] > 300 and c["fork"] > 200 and c["wheel"] > 300 and c["ghost"] > 300
 
 
 def classify(panel: np.ndarray) -> dict[str, np.ndarray]:
@@ -78,7 +86,7 @@ def fresh_log(tmp_path_factory) -> Path:
     from whipple.sim.state import Perturbation
 
     path = tmp_path_factory.mktemp("viewer") / "run.mcap"
-    record(path, load("benchmark"), 4.0, 3.0, Perturbation.kick(0.5), profile="fast",
+    record(path, load("benchmark"), 4.0, LOG_S, Perturbation.kick(0.5), profile="fast",
            record_rate=100.0)  # fmt: skip
     return path
 
@@ -100,11 +108,12 @@ def test_real_viewer_draws_the_moving_bicycle(fresh_log: Path, tmp_path: Path) -
             v.seek(t_ns)
             assert v.time_text() == f"{t_ns // 10**9}.{t_ns % 10**9:09d}"  # it went there
             shot = tmp_path / f"viewer_t{t:g}.png"
-            panels.append(v.screenshot(shot))
+            panels.append(v.screenshot_until(shot, _bicycle_drawn))
             shots.append(shot)
-        v.play(1.0)
+        # play from 1 s until the time field passes 1.2 s (polled, not timed), then pause
+        v.play_until(lambda t_ns: t_ns > start + round((TIMES[0] + 0.2) * 1e9))
         shot = tmp_path / "viewer_played.png"
-        panels.append(v.screenshot(shot))
+        panels.append(v.screenshot_until(shot, _bicycle_drawn))
         shots.append(shot)
         played = (v.time_ns() - start) / 1e9
         assert not v.errors, v.errors
@@ -116,7 +125,7 @@ def test_real_viewer_draws_the_moving_bicycle(fresh_log: Path, tmp_path: Path) -
     masks = [classify(p) for p in panels]
     found = [counts(p) for p in panels]
     print("pixel counts", dict(zip((*TIMES[::-1], f"played to {played:.3f}"), found, strict=True)))
-    assert TIMES[0] < played <= 3.0  # playing went on from the seek
+    assert TIMES[0] + 0.2 < played < LOG_S  # playing went on from the seek, and paused
     for c in found:
         # the bodies: the red frame, the blue fork and handlebar, the wheels
         assert c["frame"] > 300 and c["fork"] > 200 and c["wheel"] > 300, c
