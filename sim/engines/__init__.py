@@ -17,6 +17,7 @@ mujoco      MuJoCo C (the generated MJCF, in a profile)         (core)       flo
 exact       the exact nonlinear Whipple model (DOP853)          (core)       float64
 mjx         MuJoCo XLA on JAX, same MJCF (CPU or GPU)           ``[mjx]``    float64 (x64)
 mjwarp      MuJoCo Warp, same MJCF (CUDA where present, CPU)    ``[mjwarp]`` float32
+drake       Drake MultibodyPlant, discrete TAMSI, point contact ``[drake]``  float64
 ==========  =================================================  ===========  =============
 
 An engine whose extra is not installed is refused by :func:`make_engine` with
@@ -161,6 +162,29 @@ REGISTRY: dict[str, EngineSpec] = {
             extra="mjwarp",
             defaults={"profile": "fast", "device": None, "recentre": True},
             precision="float32",
+        ),
+        EngineSpec(
+            "drake",
+            "Drake MultibodyPlant (discrete TAMSI solver, point contact, thin ellipsoid tyres)",
+            "drake:DrakeEngine",
+            ("pydrake",),
+            "drake",
+            extra="drake",
+            defaults={
+                "timestep": 1e-4,
+                "solver": "tamsi",
+                "tyre": "ellipsoid",
+                "tyre_half_width": 1e-4,
+                "stiffness": 1e9,
+                "ground_ratio": 1e6,
+                "dissipation": 1.0,
+                "relaxation_time": 1e-4,
+                "friction": 2.0,
+                "stiction_tolerance": 1e-4,
+                "near_rigid_threshold": 1e-3,
+            },
+            timesteps=(4e-4, 2e-4, 1e-4),
+            order=1,
         ),
     )
 }
