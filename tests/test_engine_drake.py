@@ -66,18 +66,18 @@ def test_state_round_trip(bike):
 
 
 def test_run_completes_with_every_trace(bike):
-    """0.5 s at 5 m/s after a 0.5 rad/s kick at a 1 ms step: every trace present and
-    finite, the slip below 1 cm/s (measured 3.8 mm/s: the discrete step's creep, first
-    order in the step) and the energy within 1e-4 of its start (measured 4.4e-5)."""
-    r = make_engine("drake", bike, timestep=1e-3).run(
+    """0.5 s at 5 m/s after a 0.5 rad/s kick at a 0.4 ms step: every trace present and
+    finite, the slip below 3 mm/s (measured 1.5 mm/s: the discrete step's creep, first
+    order in the step) and the energy within 5e-5 of its start (measured 1.7e-5)."""
+    r = make_engine("drake", bike, timestep=4e-4).run(
         5.0, 0.5, Perturbation.kick(0.5), record_rate=100.0
     )
     assert r.status == "completed" and len(r["t"]) == 51
     for name in TRACE_NAMES:
         assert name in r.traces and np.all(np.isfinite(r[name])), name
-    assert np.max(r["slip"]) < 1e-2
+    assert np.max(r["slip"]) < 3e-3
     e = r["energy"]
-    assert np.max(np.abs(e - e[0])) / abs(e[0]) < 1e-4
+    assert np.max(np.abs(e - e[0])) / abs(e[0]) < 5e-5
     # the lean speeds the bicycle up: the exact model's speed at 0.5 s is 5.04948 m/s
     assert abs(r["speed"][-1] - 5.04948) < 1e-3
 
@@ -117,8 +117,8 @@ def test_a_wrong_parameter_moves_the_result_far_beyond_the_error_at_a_finer_step
 
 @pytest.mark.slow
 def test_weave_within_the_gate_at_the_default_step(bike):
-    """The weave at 5 m/s fitted from a 4 s run at the default step (1e-4 s) is within
-    compare's gate (measured |error| 2.0e-3 of 2.45e-3 1/s)."""
+    """The weave at 5 m/s fitted from a 4 s run at the default step (5e-5 s) is within
+    compare's gate (6 s run: |error| 1.0e-3 of 2.45e-3 1/s; first order in the step)."""
     w = _weave(bike, REGISTRY["drake"].defaults["timestep"])
     assert abs(w.error) <= GATE + GATE_RTOL * abs(w.linear)
 

@@ -171,7 +171,7 @@ REGISTRY: dict[str, EngineSpec] = {
             "drake",
             extra="drake",
             defaults={
-                "timestep": 1e-4,
+                "timestep": 5e-5,
                 "solver": "tamsi",
                 "tyre": "ellipsoid",
                 "tyre_half_width": 1e-4,

@@ -12,10 +12,12 @@ Contact (chosen by the experiments of ``docs/engines/drake.md``): each tyre is a
 ellipsoid of semi-axes ``(r, tyre_half_width, r)`` (the MJCF's tyre) with point contact
 on a half space, a stiff tyre (``stiffness``) on a ground ``ground_ratio`` times
 stiffer (Drake combines the two in series), Coulomb friction ``friction`` and the
-discrete contact solver ``solver`` (``"sap"``, ``"tamsi"``, ``"similar"`` or
-``"lagged"``). TAMSI regularises friction with the stiction tolerance
-``stiction_tolerance`` (m/s), a creep that does not vanish with the step; SAP's
-regularisation scales with the step.
+discrete contact solver ``solver`` (``"tamsi"``, the default, ``"sap"``,
+``"similar"`` or ``"lagged"``). TAMSI regularises friction with the stiction tolerance
+``stiction_tolerance`` (m/s): a sideways creep, measured as a weave bias of about
+0.15 1/s per m/s of tolerance (1.4e-5 1/s at the default 1e-4 m/s) that does not
+vanish with the step. The error of the default set-up is the step's, first order (it
+halves with the step, as MuJoCo's).
 
 State translation (:mod:`whipple.sim.engines.multibody`): Drake's floating joint holds
 ``(qw, qx, qy, qz, x, y, z)`` and the angular velocity in *world* coordinates, MuJoCo's
@@ -109,7 +111,7 @@ class DrakeEngine(StepEngine):
     def __init__(
         self,
         p: ParameterSet,
-        timestep: float = 1e-4,
+        timestep: float = 5e-5,
         solver: str = "tamsi",
         tyre: str = "ellipsoid",
         tyre_half_width: float = 1e-4,
