@@ -118,7 +118,7 @@ def test_a_wrong_parameter_moves_the_result_far_beyond_the_error_at_a_finer_step
 @pytest.mark.slow
 def test_weave_within_the_gate_at_the_default_step(bike):
     """The weave at 5 m/s fitted from a 4 s run at the default step (5e-5 s) is within
-    compare's gate (6 s run: |error| 1.0e-3 of 2.45e-3 1/s; first order in the step)."""
+    compare's gate (measured |error| 9.95e-4 of 2.45e-3 1/s; first order in the step)."""
     w = _weave(bike, REGISTRY["drake"].defaults["timestep"])
     assert abs(w.error) <= GATE + GATE_RTOL * abs(w.linear)
 
@@ -126,8 +126,8 @@ def test_weave_within_the_gate_at_the_default_step(bike):
 @pytest.mark.slow
 def test_weave_error_is_first_order_and_extrapolates_to_linear_theory(bike):
     """The weave error at 4e-4 and 2e-4 s halves with the step (first order, measured
-    ratio 2.0) and its Richardson extrapolation ``2 e(h/2) - e(h)`` is within a tenth of
-    the gate (measured 1e-4 1/s)."""
+    ratio 1.995) and its Richardson extrapolation ``2 e(h/2) - e(h)`` is within a tenth
+    of the gate (measured 3.4e-5 1/s: the fit's own error on the exact model is 2e-5)."""
     e1 = _weave(bike, 4e-4).error
     e2 = _weave(bike, 2e-4).error
     assert 1.7 < abs(e1) / abs(e2) < 2.3

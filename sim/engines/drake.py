@@ -136,10 +136,9 @@ class DrakeEngine(StepEngine):
         self.relaxation_time = _positive("relaxation_time", relaxation_time, zero=True)
         self.friction = _positive("friction", friction)
         self.stiction_tolerance = _positive("stiction_tolerance", stiction_tolerance)
-        nrt = float(near_rigid_threshold)
-        if not (math.isfinite(nrt) and nrt >= 0.0):
-            raise InputError(f"near_rigid_threshold: must be >= 0, got {near_rigid_threshold!r}")
-        self.near_rigid_threshold = nrt
+        self.near_rigid_threshold = _positive(
+            "near_rigid_threshold", near_rigid_threshold, zero=True
+        )
         # Drake warns that a half space takes no part in deformable contact (there is
         # none here): quiet its logger while the model is built.
         import pydrake.multibody.plant  # noqa: F401  (sets up the "drake" logger)
