@@ -147,6 +147,17 @@ def test_bad_settings_are_refused_in_one_line(bike):
     assert "\n" not in str(e.value)
 
 
+def test_a_solver_that_gives_up_is_a_run_error_in_one_line(bike):
+    """At a 10 ms step TAMSI fails to converge (measured: at 0.17 s after a 0.5 rad/s
+    kick): a RunError (exit 3) of one line naming the solver, the time and the step."""
+    from whipple.errors import RunError
+
+    eng = make_engine("drake", bike, timestep=1e-2)
+    with pytest.raises(RunError, match=r"^drake: the tamsi solver gave up at step \d+") as e:
+        eng.run(5.0, 1.0, Perturbation.kick(0.5))
+    assert "\n" not in str(e.value) and "step 0.01 s" in str(e.value)
+
+
 def test_runs_are_logged(bike, tmp_path):
     """record_run writes the run with the engine's settings; read_log gives it back."""
     from whipple.sim.mcaplog import read_log

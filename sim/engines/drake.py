@@ -33,17 +33,24 @@ from typing import Any
 
 import numpy as np
 
-from whipple.errors import InputError
+from whipple.errors import InputError, RunError
 from whipple.linear.parameters import ParameterSet
 
 from .multibody import StepEngine
 
-__all__ = ["DrakeEngine", "SOLVERS", "TYRES"]
+__all__ = ["DrakeEngine", "DrakeSolverError", "SOLVERS", "TYRES", "CONTACTS"]
 
 #: Discrete contact solvers (``solver`` setting) and Drake's names for them.
 SOLVERS = ("sap", "tamsi", "similar", "lagged")
+#: Contact models (``contact`` setting): point contact, or compliant-hydroelastic tyres
+#: on a rigid-hydroelastic ground (point contact where hydroelastic has no answer).
+CONTACTS = ("point", "hydroelastic")
 #: Tyre shapes (``tyre`` setting): the thin ellipsoid, a thin cylinder, a sphere.
 TYRES = ("ellipsoid", "cylinder", "sphere")
+
+
+class DrakeSolverError(RunError):
+    """Drake's discrete contact solver failed to converge on a step (exit 3)."""
 
 
 def _positive(key: str, value: Any, zero: bool = False) -> float:
@@ -104,6 +111,12 @@ class DrakeEngine(StepEngine):
         Friction regularisation speed of TAMSI (m/s).
     near_rigid_threshold : float
         SAP's near-rigid regime threshold (dimensionless; 0 disables).
+    contact : {'point', 'hydroelastic'}
+        Point contact, or compliant-hydroelastic tyres on a rigid-hydroelastic ground.
+    hydroelastic_modulus : float
+        Hydroelastic modulus of the tyres (Pa; ``contact='hydroelastic'``).
+    resolution_hint : float
+        Edge length of the tyres' hydroelastic mesh (m; ``contact='hydroelastic'``).
     """
 
     name = "drake"
@@ -122,6 +135,9 @@ class DrakeEngine(StepEngine):
         friction: float = 2.0,
         stiction_tolerance: float = 1e-4,
         near_rigid_threshold: float = 1e-3,
+        contact: str = "point",
+        hydroelastic_modulus: float = 1e8,
+        resolution_hint: float = 5e-3,
     ):
         super().__init__(p, timestep)
         if solver not in SOLVERS:
@@ -139,6 +155,11 @@ class DrakeEngine(StepEngine):
         self.near_rigid_threshold = _positive(
             "near_rigid_threshold", near_rigid_threshold, zero=True
         )
+        if contact not in CONTACTS:
+            raise InputError(f"contact: must be one of {', '.join(CONTACTS)}, got {contact!r}")
+        self.contact = contact
+        self.hydroelastic_modulus = _positive("hydroelastic_modulus", hydroelastic_modulus)
+        self.resolution_hint = _positive("resolution_hint", resolution_hint)
         # Drake warns that a half space takes no part in deformable contact (there is
         # none here): quiet its logger while the model is built.
         import pydrake.multibody.plant  # noqa: F401  (sets up the "drake" logger)
@@ -154,6 +175,8 @@ class DrakeEngine(StepEngine):
     # -- the model ------------------------------------------------------------------
     def _build(self) -> None:
         from pydrake.geometry import (
+            AddCompliantHydroelasticProperties,
+            AddRigidHydroelasticProperties,
             Cylinder,
             Ellipsoid,
             HalfSpace,
@@ -163,6 +186,7 @@ class DrakeEngine(StepEngine):
         from pydrake.math import RigidTransform, RotationMatrix
         from pydrake.multibody.plant import (
             AddMultibodyPlantSceneGraph,
+            ContactModel,
             CoulombFriction,
             DiscreteContactApproximation,
         )
@@ -222,8 +246,15 @@ class DrakeEngine(StepEngine):
         plant.AddJointActuator("steer_torque", self._joints["steer"])
         plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, -g.gravity])
 
-        def props(stiffness):
+        def props(stiffness, tyre=False):
             pp = ProximityProperties()
+            if self.contact == "hydroelastic":
+                if tyre:
+                    AddCompliantHydroelasticProperties(
+                        self.resolution_hint, self.hydroelastic_modulus, pp
+                    )
+                else:
+                    AddRigidHydroelasticProperties(pp)
             pp.AddProperty("material", "point_contact_stiffness", stiffness)
             pp.AddProperty("material", "hunt_crossley_dissipation", self.dissipation)
             pp.AddProperty("material", "relaxation_time", self.relaxation_time)
@@ -255,8 +286,10 @@ class DrakeEngine(StepEngine):
             else:
                 shape, pose = Sphere(radius), RigidTransform()
             plant.RegisterCollisionGeometry(
-                body, pose, shape, f"{body.name()}_tyre", props(self.stiffness)
+                body, pose, shape, f"{body.name()}_tyre", props(self.stiffness, tyre=True)
             )
+        if self.contact == "hydroelastic":
+            plant.set_contact_model(ContactModel.kHydroelasticWithFallback)
         plant.set_stiction_tolerance(self.stiction_tolerance)
         plant.set_sap_near_rigid_threshold(self.near_rigid_threshold)
         plant.Finalize()
@@ -318,7 +351,15 @@ class DrakeEngine(StepEngine):
             self._fixed.GetMutableData().get_mutable_value().SetAtIndex(0, tau)
             self._torque = tau
         self._k += 1
-        self._simulator.AdvanceTo(self._k * self.timestep)
+        try:
+            self._simulator.AdvanceTo(self._k * self.timestep)
+        except RuntimeError as exc:
+            text = str(exc).strip() or type(exc).__name__
+            first = text.splitlines()[0].split(". ")[0]
+            raise DrakeSolverError(
+                f"drake: the {self.solver} solver gave up at step {self._k} "
+                f"(t = {self._k * self.timestep:.6g} s, step {self.timestep:g} s): {first}"
+            ) from None
 
     def get_state(self) -> tuple[np.ndarray, np.ndarray]:
         """The plant's state in MuJoCo layout: ``qpos`` (nq,), ``qvel`` (nv,)."""
@@ -351,4 +392,7 @@ class DrakeEngine(StepEngine):
             "friction": self.friction,
             "stiction_tolerance": self.stiction_tolerance,
             "near_rigid_threshold": self.near_rigid_threshold,
+            "contact": self.contact,
+            "hydroelastic_modulus": self.hydroelastic_modulus,
+            "resolution_hint": self.resolution_hint,
         }
