@@ -10,17 +10,17 @@ parameter set.
 
 The registry (:data:`REGISTRY`) names every engine, installed or not:
 
-========  =================================================  ==============  =============
-name      what steps the model                               extra           precision
-========  =================================================  ==============  =============
-mujoco    MuJoCo C (the generated MJCF, in a profile)        (core)          float64
-exact     the exact nonlinear Whipple model (DOP853)         (core)          float64
-mjx       MuJoCo XLA on JAX, same MJCF (CPU or GPU)          ``[mjx]``       float64 (x64)
-mjwarp    MuJoCo Warp, same MJCF (CUDA where present, CPU)   ``[mjwarp]``    float32
-pybullet  PyBullet (Featherstone, LCP contact, torus tyres)  ``[pybullet]``  float64
-drake     Drake MultibodyPlant (discrete point contact)      ``[drake]``     float64
-dart      DART (dartpy), rigid LCP contact, ellipsoid tyres  ``[dart]``      float64
-========  =================================================  ==============  =============
+========  ===================================================  ==============  =============
+name      what steps the model                                 extra           precision
+========  ===================================================  ==============  =============
+mujoco    MuJoCo C (the generated MJCF, in a profile)          (core)          float64
+exact     the exact nonlinear Whipple model (DOP853)           (core)          float64
+mjx       MuJoCo XLA on JAX, same MJCF (CPU or GPU)            ``[mjx]``       float64 (x64)
+mjwarp    MuJoCo Warp, same MJCF (CUDA where present, CPU)     ``[mjwarp]``    float32
+pybullet  PyBullet (Featherstone, LCP contact, torus tyres)    ``[pybullet]``  float64
+drake     Drake MultibodyPlant, discrete TAMSI, point contact  ``[drake]``     float64
+dart      DART (dartpy), rigid LCP contact, ellipsoid tyres    ``[dart]``      float64
+========  ===================================================  ==============  =============
 
 An engine whose extra is not installed is refused by :func:`make_engine` with
 :class:`EngineNotInstalled` (an :class:`~whipple.errors.InputError`, exit 2 on the
@@ -205,6 +205,32 @@ REGISTRY: dict[str, EngineSpec] = {
                 "error_allowance": 0.0,
             },
             timesteps=(1e-3, 5e-4, 2.5e-4),
+            order=1,
+        ),
+        EngineSpec(
+            "drake",
+            "Drake MultibodyPlant (discrete TAMSI solver, point contact, thin ellipsoid tyres)",
+            "drake:DrakeEngine",
+            ("pydrake",),
+            "drake",
+            extra="drake",
+            defaults={
+                "timestep": 5e-5,
+                "solver": "tamsi",
+                "tyre": "ellipsoid",
+                "tyre_half_width": 1e-4,
+                "stiffness": 1e9,
+                "ground_ratio": 1e6,
+                "dissipation": 1.0,
+                "relaxation_time": 1e-4,
+                "friction": 2.0,
+                "stiction_tolerance": 1e-4,
+                "near_rigid_threshold": 1e-3,
+                "contact": "point",
+                "hydroelastic_modulus": 1e8,
+                "resolution_hint": 5e-3,
+            },
+            timesteps=(4e-4, 2e-4, 1e-4),
             order=1,
         ),
     )
