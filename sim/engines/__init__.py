@@ -346,4 +346,11 @@ def make_engine(name: str, p, *, profile=None, **settings: Any) -> Engine:
             f"{unknown[0]}: not a setting of engine {name!r} "
             f"(settings: {', '.join(spec.defaults) or 'none'})"
         )
+    for key, value in settings.items():
+        default = spec.defaults.get(key)
+        number = isinstance(value, int | float) and not isinstance(value, bool)
+        if isinstance(default, int | float) and not isinstance(default, bool) and not number:
+            raise InputError(f"{key}: must be a number for engine {name!r}, got {value!r}")
+        if isinstance(default, bool) and not isinstance(value, bool):
+            raise InputError(f"{key}: must be true or false for engine {name!r}, got {value!r}")
     return cls(p, **settings)

@@ -584,3 +584,58 @@ def __getattr__(name: str) -> Any:
         globals()["Progress"] = Progress
         return Progress
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def engine_settings(items: list[str]) -> dict[str, object]:
+    """``--engine-setting KEY=VALUE`` options as keywords of ``make_engine``.
+
+    A value is read as an integer, a number, ``true``/``false`` or ``none`` where it
+    is one, else kept as text; which keys an engine takes is
+    :func:`whipple.sim.engines.make_engine`'s to check (the message names the key).
+
+    Parameters
+    ----------
+    items : list of str
+        The options' ``KEY=VALUE`` texts.
+
+    Raises
+    ------
+    InputError
+        For an item without ``=`` or with an empty key, or a key given twice.
+    """
+    import math
+
+    from whipple.errors import InputError
+
+    out: dict[str, object] = {}
+    for item in items:
+        key, eq, text = item.partition("=")
+        key = key.strip().replace("-", "_")
+        if not eq or not key:
+            raise InputError(f"--engine-setting: must be KEY=VALUE, got {item!r}")
+        if key in out:
+            raise InputError(f"--engine-setting: {key} given twice")
+        if key == "profile":
+            raise InputError("--engine-setting: the profile is --profile's")
+        text = text.strip()
+        value: object = text
+        low = text.lower()
+        if low in ("true", "false"):
+            value = low == "true"
+        elif low == "none":
+            value = None
+        else:
+            try:
+                value = int(text)
+            except ValueError:
+                try:
+                    value = float(text)
+                except ValueError:
+                    value = text
+                else:
+                    if not math.isfinite(value):
+                        raise InputError(
+                            f"--engine-setting: {key} must be finite, got {text!r}"
+                        ) from None
+        out[key] = value
+    return out

@@ -74,6 +74,14 @@ def add_simulate_parser(subparsers) -> argparse.ArgumentParser:
         "model ('exact'; --profile is ignored) or any engine of 'whipple engines' (mjx, "
         "mjwarp: the same MJCF in --profile); same log topics and fields",
     )
+    ps.add_argument(
+        "--engine-setting",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="one of the engine's own settings (repeatable; 'whipple engines' lists them "
+        "with their defaults), e.g. --engine drake --engine-setting timestep=1e-4",
+    )
     ps.add_argument("--record-rate", type=float, default=100.0, help="records per second (Hz)")
     ps.add_argument(
         "--fall-angle",
@@ -248,14 +256,18 @@ def _run_simulate(args: argparse.Namespace) -> int:
                 "--control-rate: needs a steer input (--history, --lean-feedback, ...)"
             )
         kwargs["control_rate"] = control_rate
+    from whipple.cli.common import engine_settings
+
+    settings = engine_settings(getattr(args, "engine_setting", []))
     if args.engine == "exact":
-        code, result = _run_exact(args, p, pert, kwargs, out)
+        engine = make_engine("exact", p, **settings) if settings else None
+        code, result = _run_exact(args, p, pert, kwargs, out, engine)
         _compare_linear(args, p, pert, torque, result, plot)
         return code
-    if args.engine == "mujoco":
+    if args.engine == "mujoco" and not settings:
         sim = Simulator(p, args.profile)
     else:
-        engine = make_engine(args.engine, p, profile=args.profile)
+        engine = make_engine(args.engine, p, profile=args.profile, **settings)
         sim = getattr(engine, "simulator", None)
         if sim is None:  # a StepEngine adapter (PyBullet, Drake, DART): the engines' writer
             code, result = _run_exact(args, p, pert, kwargs, out, engine)
