@@ -36,7 +36,10 @@ a fall the exact model does not make or the reverse, a fall time off by more tha
 
 **The gate** is ``compare``'s (:func:`compare.pipeline.within` on every fitted mode at
 every speed, the weave required), applied to the extrapolated errors (to the only step's
-with one step), so CI can hold any engine to it; the trajectory columns are measured
+with one step), so CI can hold any engine to it. The modes judged at a speed are those
+the fit resolves on the exact model's run there (it has no step error): a mode the fit
+refuses on the exact model's own traces is not identifiable from the case, and one an
+engine's traces yield anyway is named in the verdict, not gated; the trajectory columns are measured
 beside it. A failed run is a row of the report, never a crash; ``mjwarp`` is skipped, with
 the reason, on a machine without CUDA unless it is named.
 
@@ -533,6 +536,7 @@ def _verdict(
     if summary.get("skipped"):
         return f"not run: {summary['skipped']}"
     reasons: list[str] = []
+    notes: list[str] = []
     worst = (0.0, "")
     for v, speed in summary["speeds"].items():
         if speed.get("failed_runs"):
@@ -540,8 +544,13 @@ def _verdict(
         final, lin = speed["final"], speed["linear"]
         if final.get("weave") is None:
             reasons.append(f"{v} m/s: no weave fitted ({speed.get('weave_reason') or 'refused'})")
+        for mode in speed.get("not_gated") or []:
+            notes.append(
+                f"{mode} at {v} m/s fitted ({_c(final[mode])} 1/s) but not gated: the fit "
+                "refuses it on the exact model's run"
+            )
         for mode, e in final.items():
-            if e is None or mode not in lin:
+            if e is None or mode not in lin or mode in (speed.get("not_gated") or []):
                 continue
             e, bound = complex(e), _gate(complex(lin[mode]), tolerance, rtol)
             ratio = max(abs(e.real), abs(e.imag)) / bound
@@ -575,13 +584,30 @@ def _verdict(
                 f"{mode} at {v} m/s: error {_c(e)} 1/s, {ratio:.2g} times the gate "
                 f"{bound:.2g} 1/s" + (f" ({why})" if why else "")
             )
+    tail = "".join(f"; {n}" for n in notes)
     if summary.get("passed"):
         return (
             f"PASS: every fitted mode within the gate at "
             f"{', '.join(summary['speeds'])} m/s; largest error {worst[0]:.2g} of the gate "
-            f"({worst[1]})"
+            f"({worst[1]})" + tail
         )
-    return "FAIL: " + "; ".join(reasons or ["no speed passed"])
+    return "FAIL: " + "; ".join(reasons or ["no speed passed"]) + tail
+
+
+def _resolved_modes(exact: dict | None, v: float) -> set[str] | None:
+    """The modes the fit resolves on the exact model's run at speed ``v`` (m/s), or
+    ``None`` where the exact model was not run (then every fitted mode is gated).
+
+    Parameters
+    ----------
+    exact : dict or None
+        The exact model's summary in the leaderboard.
+    v : float
+        The speed (m/s).
+    """
+    if not exact or f"{v:g}" not in exact.get("speeds", {}):
+        return None
+    return {k for k, e in exact["speeds"][f"{v:g}"]["final"].items() if e is not None}
 
 
 @dataclass
@@ -656,7 +682,8 @@ class Leaderboard:
             f"{', '.join(f'{h:g}' for h in c.timesteps)} s through the MJCF profile, the "
             "others at their own), Richardson-extrapolated to a zero step in the engine's "
             "order. Gate (as `compare`): every fitted mode's extrapolated error within "
-            f"{self.tolerance:g} + {self.rtol:g}·|λ| 1/s, the weave required.",
+            f"{self.tolerance:g} + {self.rtol:g}·|λ| 1/s, the weave required; the modes "
+            "judged at a speed are those the fit resolves on the exact model's run there.",
             "",
             "## Verdicts",
             "",
@@ -972,13 +999,24 @@ def run_leaderboard(
                 )
             else:
                 final = {k: e[-1] for k, e in errors.items()}
+            # The modes judged: those the fit resolves on the exact model's run at this
+            # speed (no step error there). A mode the fit refuses on the exact model's
+            # own traces is not identifiable from this case, and one an engine's traces
+            # yield anyway is reported, not gated (DART's capsize at 4 m/s: -9.4e-3 1/s
+            # fitted at 2.5e-4 s, 1.6e-3 / -1.9e-3 / -5.7e-3 at the three steps,
+            # while the exact model's, MuJoCo's, Drake's and PyBullet's fits refuse it).
+            resolved = _resolved_modes(board.engines.get("exact"), v) if name != "exact" else None
+            ungated = sorted(
+                k for k, e in final.items() if e is not None and resolved is not None
+                and k not in resolved
+            )  # fmt: skip
             ok = (
                 failed == 0
                 and final.get("weave") is not None
                 and all(
                     within(ModeResult(k, linear[k], error=e), tolerance, rtol)
                     for k, e in final.items()
-                    if e is not None and k in linear
+                    if e is not None and k in linear and k not in ungated
                 )
             )
             summary["speeds"][f"{v:g}"] = {
@@ -991,6 +1029,7 @@ def run_leaderboard(
                 "failed_runs": failed,
                 "weave_reason": weave_reason,
                 "linear_weave": complex(lam[0]),
+                "not_gated": ungated,
             }
         summary["passed"] = bool(summary["speeds"]) and all(
             s["passed"] for s in summary["speeds"].values()

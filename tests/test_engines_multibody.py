@@ -98,3 +98,23 @@ def test_base_runs_are_logged(bike, tmp_path):
     assert run["engine"] == "mujoco" and run["profile"]["timestep"] > 0
     assert log.metadata["result"]["status"] == "completed"
     assert np.allclose(log.traces["roll"], r["roll"])
+
+
+def test_base_holds_the_input_between_control_updates_as_the_mujoco_engine(bike):
+    """A 2 Hz sine of 0.5 N m updated at 50 Hz: the base's run is the MuJoCo engine's
+    (roll and steer within 1e-6 rad; measured 1e-8), and differs from the same input
+    applied every step by more than 1e-4 rad (the hold matters)."""
+    import math
+
+    def sine(t):
+        return 0.5 * math.sin(4.0 * math.pi * t)
+
+    kw = {"record_rate": 100.0, "steer_torque": sine}
+    a = _MujocoBehindTheBase(bike).run(5.0, 1.0, control_rate=50.0, **kw)
+    b = make_engine("mujoco", bike, profile="fast").run(5.0, 1.0, control_rate=50.0, **kw)
+    every = _MujocoBehindTheBase(bike).run(5.0, 1.0, **kw)
+    for name in ("roll", "steer"):
+        assert np.max(np.abs(a[name] - b[name])) < 1e-6
+    assert np.max(np.abs(a["steer"] - every["steer"])) > 1e-4
+    with pytest.raises(ValueError, match=r"^control_rate: must be positive"):
+        _MujocoBehindTheBase(bike).run(5.0, 0.1, control_rate=-1.0, **kw)

@@ -226,3 +226,29 @@ def test_cli_fast_writes_leaderboard_fast_with_progress(bike, tmp_path, monkeypa
     names = sorted(p.name for p in tmp_path.iterdir())
     assert names == ["leaderboard_fast.json", "leaderboard_fast.md", "leaderboard_fast_steps.png"]
     assert "leaderboard_fast_steps.png" in (tmp_path / "leaderboard_fast.md").read_text()
+
+
+def test_a_mode_the_exact_models_fit_refuses_is_reported_not_gated():
+    """DART at 4 m/s (docs/engines/leaderboard.md): its traces yield a capsize that the fit
+    refuses on the exact model's run (and on MuJoCo's, Drake's, PyBullet's); the verdict
+    names it with its error and judges the modes the exact run resolves."""
+    from whipple.compare.leaderboard import _resolved_modes, _verdict
+
+    exact = {"speeds": {"4": {"final": {"weave": -3.2e-5 + 4e-7j, "capsize": None}}}}
+    assert _resolved_modes(exact, 4.0) == {"weave"}
+    assert _resolved_modes(exact, 5.0) is None and _resolved_modes(None, 4.0) is None
+    lin = {"weave": -0.414 + 3.74j, "capsize": -0.206 + 0j}
+    speed = {
+        "final": {"weave": -1.5e-5 + 1.6e-5j, "capsize": -9.4e-3 + 0j},
+        "linear": lin,
+        "errors": {"weave": [1.9e-3], "capsize": [-5.7e-3]},
+        "not_gated": ["capsize"],
+    }
+    summary = {"speeds": {"4": speed}, "steps": [2.5e-4], "order": 1, "passed": True}
+    text = _verdict("dart", summary, 2e-3, 1e-4, exact)
+    assert text.startswith("PASS: every fitted mode within the gate at 4 m/s")
+    assert "capsize at 4 m/s fitted (-9.40e-03 +0.00e+00i 1/s) but not gated" in text
+    # gated, the same error fails by 4.7 times this gate
+    speed["not_gated"], summary["passed"] = [], False
+    text = _verdict("dart", summary, 2e-3, 1e-4, exact)
+    assert text.startswith("FAIL: capsize at 4 m/s: error -9.40e-03") and "4.7 times" in text

@@ -240,14 +240,21 @@ class StepEngine:
         steer_torque : None, float, callable or state feedback
             The steer-torque input (N m, :func:`torque_input`), evaluated every step.
         **kwargs
-            ``control_rate`` and ``block_duration`` of the MuJoCo engine are accepted
-            and ignored (the input acts every step); others are refused.
+            ``control_rate`` (Hz): the input is evaluated at that rate and held between
+            updates, as in the MuJoCo engine (default every step); ``block_duration`` of
+            the MuJoCo engine is accepted and ignored; others are refused.
         """
         from ..kinematics import observe
         from ..state import initial_state
 
         kwargs.pop("block_duration", None)
-        kwargs.pop("control_rate", None)
+        control_rate = kwargs.pop("control_rate", None)
+        n_ctl = 1
+        if control_rate is not None:
+            rate = float(control_rate)
+            if not (math.isfinite(rate) and rate > 0.0):
+                raise InputError(f"control_rate: must be positive (Hz), got {control_rate!r}")
+            n_ctl = max(1, round(1.0 / (rate * self.timestep)))
         if kwargs:
             raise InputError(f"{next(iter(kwargs))}: not an option of the {self.name} engine")
         for key, value in (("speed", speed), ("duration", duration), ("record_rate", record_rate)):
@@ -275,7 +282,8 @@ class StepEngine:
                 self.step(u)
                 k += 1
                 qpos, qvel = self.get_state()
-                u = torque(k * self.timestep, qpos, qvel, g)
+                if k % n_ctl == 0:
+                    u = torque(k * self.timestep, qpos, qvel, g)
             qp[rec], qv[rec], tau[rec] = qpos, qvel, u
             rec += 1
             if not (np.all(np.isfinite(qpos)) and np.all(np.isfinite(qvel))):
