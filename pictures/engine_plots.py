@@ -121,8 +121,11 @@ def plot_step_errors(axes, board: dict, speeds):
         ax.axvline(x0 * 1.3, color="0.8", lw=0.8)
         ticks = sorted(set(steps))
         ax.xaxis.set_minor_locator(NullLocator())
-        ax.set_xticks([x0, *ticks], ["0\n(extrap.)", *(f"{h:.3g}" for h in ticks)], fontsize=8)
-        ax.set_xlabel("time step (s)")
+        # in units of 1e-4 s, so that neighbouring steps (2 and 2.5, 4 and 5) stay legible
+        ax.set_xticks(
+            [x0, *ticks], ["0\n(extrap.)", *(f"{h / 1e-4:.3g}" for h in ticks)], fontsize=8
+        )
+        ax.set_xlabel("time step (1e-4 s)")
         ax.set_ylabel("weave error max(|Re|, |Im|) (1/s)")
         ax.set_title(f"{v} m/s")
         ax.grid(True, which="both", alpha=0.25)
