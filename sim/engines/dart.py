@@ -40,7 +40,8 @@ import numpy as np
 from whipple.errors import InputError, RunError
 from whipple.linear.parameters import ParameterSet
 
-from .multibody import StepEngine
+from ..kinematics import quat_to_mat
+from .multibody import StepEngine, choice_setting, positive_setting
 
 __all__ = ["DartEngine", "TYRES", "DETECTORS", "SOLVERS", "DEFAULTS"]
 
@@ -111,18 +112,6 @@ def _library():
             fn.argtypes, fn.restype = [ctypes.c_double], None
         _LIB.append(lib)
     return _LIB[0]
-
-
-def _quat_mat(q: np.ndarray) -> np.ndarray:
-    """Rotation matrix of a unit quaternion ``(w, x, y, z)``."""
-    w, x, y, z = (float(c) for c in q)
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-        ]
-    )
 
 
 def _quat_exp(q: np.ndarray) -> np.ndarray:
@@ -209,27 +198,18 @@ class DartEngine(StepEngine):
                 "mjcf: the dart engine builds its model from the parameter set; a given "
                 "MJCF is only for the MuJoCo-family engines"
             )
-        for key, value, allowed in (
-            ("tyre", tyre, TYRES),
-            ("detector", detector, DETECTORS),
-            ("solver", solver, SOLVERS),
-        ):
-            if value not in allowed:
-                raise InputError(f"{key}: must be one of {', '.join(allowed)}, got {value!r}")
-        for key, value, low in (
-            ("tyre_half_width", tyre_half_width, 0.0),
-            ("friction", friction, 0.0),
-        ):
-            if not (isinstance(value, int | float) and math.isfinite(value) and value > low):
-                raise InputError(f"{key}: must be a positive number, got {value!r}")
+        choice_setting("tyre", tyre, TYRES)
+        choice_setting("detector", detector, DETECTORS)
+        choice_setting("solver", solver, SOLVERS)
+        for key, value in (("tyre_half_width", tyre_half_width), ("friction", friction)):
+            positive_setting(key, value)
         for key, value in (
             ("erp", erp),
             ("max_erv", max_erv),
             ("cfm", cfm),
             ("error_allowance", error_allowance),
         ):
-            if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0.0):
-                raise InputError(f"{key}: must be a non-negative number, got {value!r}")
+            positive_setting(key, value, zero=True)
         if erp > 1.0:
             raise InputError(f"erp: must be at most 1, got {erp!r}")
         if cfm < 1e-9:  # DART raises it to 1e-9 with a warning at every contact
@@ -381,7 +361,7 @@ class DartEngine(StepEngine):
         f, fv = g.qadr["rear_frame"], g.vadr["rear_frame"]
         quat = np.asarray(qpos[f + 3 : f + 7], dtype=float)
         quat = quat / np.linalg.norm(quat)
-        rot = _quat_mat(quat)
+        rot = quat_to_mat(quat)
         pos, vel = np.zeros(self._ndof), np.zeros(self._ndof)
         pos[:3], pos[3:6] = _quat_exp(quat), qpos[f : f + 3]
         pos[5] -= self._sink  # the tyres at DART's resting depth (added back on reading)

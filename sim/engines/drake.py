@@ -36,7 +36,7 @@ import numpy as np
 from whipple.errors import InputError, RunError
 from whipple.linear.parameters import ParameterSet
 
-from .multibody import StepEngine
+from .multibody import StepEngine, choice_setting, positive_setting
 
 __all__ = ["DrakeEngine", "DrakeSolverError", "SOLVERS", "TYRES", "CONTACTS"]
 
@@ -51,17 +51,6 @@ TYRES = ("ellipsoid", "cylinder", "sphere")
 
 class DrakeSolverError(RunError):
     """Drake's discrete contact solver failed to converge on a step (exit 3)."""
-
-
-def _positive(key: str, value: Any, zero: bool = False) -> float:
-    what = "a non-negative" if zero else "a positive"
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise InputError(f"{key}: must be {what} number, got {value!r}") from None
-    if not (math.isfinite(x) and (x > 0.0 or (zero and x == 0.0))):
-        raise InputError(f"{key}: must be {what} number, got {value!r}")
-    return x
 
 
 def _rotate(quat, vec, inverse: bool = False) -> tuple[float, float, float]:
@@ -140,26 +129,21 @@ class DrakeEngine(StepEngine):
         resolution_hint: float = 5e-3,
     ):
         super().__init__(p, timestep)
-        if solver not in SOLVERS:
-            raise InputError(f"solver: must be one of {', '.join(SOLVERS)}, got {solver!r}")
-        if tyre not in TYRES:
-            raise InputError(f"tyre: must be one of {', '.join(TYRES)}, got {tyre!r}")
-        self.solver, self.tyre = solver, tyre
-        self.tyre_half_width = _positive("tyre_half_width", tyre_half_width)
-        self.stiffness = _positive("stiffness", stiffness)
-        self.ground_ratio = _positive("ground_ratio", ground_ratio)
-        self.dissipation = _positive("dissipation", dissipation)
-        self.relaxation_time = _positive("relaxation_time", relaxation_time, zero=True)
-        self.friction = _positive("friction", friction)
-        self.stiction_tolerance = _positive("stiction_tolerance", stiction_tolerance)
-        self.near_rigid_threshold = _positive(
+        self.solver = choice_setting("solver", solver, SOLVERS)
+        self.tyre = choice_setting("tyre", tyre, TYRES)
+        self.tyre_half_width = positive_setting("tyre_half_width", tyre_half_width)
+        self.stiffness = positive_setting("stiffness", stiffness)
+        self.ground_ratio = positive_setting("ground_ratio", ground_ratio)
+        self.dissipation = positive_setting("dissipation", dissipation)
+        self.relaxation_time = positive_setting("relaxation_time", relaxation_time, zero=True)
+        self.friction = positive_setting("friction", friction)
+        self.stiction_tolerance = positive_setting("stiction_tolerance", stiction_tolerance)
+        self.near_rigid_threshold = positive_setting(
             "near_rigid_threshold", near_rigid_threshold, zero=True
         )
-        if contact not in CONTACTS:
-            raise InputError(f"contact: must be one of {', '.join(CONTACTS)}, got {contact!r}")
-        self.contact = contact
-        self.hydroelastic_modulus = _positive("hydroelastic_modulus", hydroelastic_modulus)
-        self.resolution_hint = _positive("resolution_hint", resolution_hint)
+        self.contact = choice_setting("contact", contact, CONTACTS)
+        self.hydroelastic_modulus = positive_setting("hydroelastic_modulus", hydroelastic_modulus)
+        self.resolution_hint = positive_setting("resolution_hint", resolution_hint)
         # Drake warns that a half space takes no part in deformable contact (there is
         # none here): quiet its logger while the model is built.
         import pydrake.multibody.plant  # noqa: F401  (sets up the "drake" logger)

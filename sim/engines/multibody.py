@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+import numbers
 import time
 from typing import Any
 
@@ -40,7 +41,64 @@ from whipple.linear.parameters import ParameterSet
 
 from ..state import Perturbation
 
-__all__ = ["StepEngine", "EngineRollout", "torque_input"]
+__all__ = ["StepEngine", "EngineRollout", "torque_input", "positive_setting", "choice_setting"]
+
+
+def positive_setting(name: str, value: Any, *, zero: bool = False, integer: bool = False):
+    """An engine setting that must be a positive (or non-negative) number, checked.
+
+    Parameters
+    ----------
+    name : str
+        The setting's name (the message starts with it).
+    value : Any
+        The value given (its unit is the setting's: s, m, N/m, ...).
+    zero : bool
+        Zero is allowed too.
+    integer : bool
+        It must be a whole number (returned as ``int``).
+
+    Raises
+    ------
+    InputError
+        ``NAME: must be a positive number, got VALUE`` (or ``a non-negative number``,
+        ``a positive integer``), for anything else, booleans and text included.
+    """
+    kind = "a positive integer" if integer else "a non-negative number" if zero else (
+        "a positive number"
+    )  # fmt: skip
+    ok = (
+        isinstance(value, numbers.Real)
+        and not isinstance(value, bool)
+        and math.isfinite(value)
+        and (value > 0 or (zero and value == 0))
+        and (not integer or float(value) == int(value))
+    )
+    if not ok:
+        raise InputError(f"{name}: must be {kind}, got {value!r}")
+    return int(value) if integer else float(value)
+
+
+def choice_setting(name: str, value: Any, allowed) -> Any:
+    """An engine setting that must be one of ``allowed``, checked.
+
+    Parameters
+    ----------
+    name : str
+        The setting's name (the message starts with it).
+    value : Any
+        The value given.
+    allowed : sequence of str
+        The choices, in the order the message lists them.
+
+    Raises
+    ------
+    InputError
+        ``NAME: must be one of A, B, ..., got VALUE``.
+    """
+    if value not in allowed:
+        raise InputError(f"{name}: must be one of {', '.join(allowed)}, got {value!r}")
+    return value
 
 
 class EngineRollout(TraceAccess):
@@ -140,9 +198,7 @@ class StepEngine:
 
         from ..kinematics import Geometry
 
-        timestep = float(timestep)
-        if not (math.isfinite(timestep) and timestep > 0.0):
-            raise InputError(f"timestep: must be a positive number of seconds, got {timestep!r}")
+        timestep = positive_setting("timestep", timestep)
         self.params = p
         self.timestep = timestep
         self.built = build(p, warn=False)

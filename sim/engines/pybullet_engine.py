@@ -40,16 +40,13 @@ from __future__ import annotations
 
 import contextlib
 import json
-import math
 import os
 import sys
 from typing import Any
 
 import numpy as np
 
-from whipple.errors import InputError
-
-from .multibody import StepEngine
+from .multibody import StepEngine, choice_setting, positive_setting
 
 __all__ = ["PybulletEngine", "BULLET_LINK_MARGIN"]
 
@@ -122,20 +119,6 @@ def _z_to(axle: np.ndarray) -> np.ndarray:
     return np.column_stack([e1, np.cross(axle, e1), axle])
 
 
-def _positive(name: str, value, *, integer: bool = False):
-    """``value`` as a positive float (or int), else an InputError naming ``name``."""
-    try:
-        ok = not isinstance(value, bool) and math.isfinite(float(value)) and float(value) > 0
-    except (TypeError, ValueError):
-        ok = False
-    if ok and integer:
-        ok = float(value) == int(value)
-    if not ok:
-        kind = "a positive integer" if integer else "a positive number"
-        raise InputError(f"{name}: must be {kind}, got {value!r}")
-    return int(value) if integer else float(value)
-
-
 class PybulletEngine(StepEngine):
     """The Whipple bicycle in PyBullet (the set-up: this module's docstring).
 
@@ -184,15 +167,13 @@ class PybulletEngine(StepEngine):
             import pybullet as pb
 
         super().__init__(p, timestep)
-        k = _positive("length_scale", length_scale)
-        friction = _positive("friction", friction)
-        iterations = _positive("iterations", iterations, integer=True)
-        residual = _positive("residual", residual)
-        tyre_half_width = _positive("tyre_half_width", tyre_half_width)
-        if tyre not in _TYRES:
-            raise InputError(f"tyre: must be one of {', '.join(_TYRES)}, got {tyre!r}")
-        if solver not in _SOLVERS:
-            raise InputError(f"solver: must be one of {', '.join(_SOLVERS)}, got {solver!r}")
+        k = positive_setting("length_scale", length_scale)
+        friction = positive_setting("friction", friction)
+        iterations = positive_setting("iterations", iterations, integer=True)
+        residual = positive_setting("residual", residual)
+        tyre_half_width = positive_setting("tyre_half_width", tyre_half_width)
+        choice_setting("tyre", tyre, _TYRES)
+        choice_setting("solver", solver, _SOLVERS)
         self.k = k
         self.options = {
             "length_scale": k,
