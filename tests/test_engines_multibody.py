@@ -9,37 +9,27 @@ the base are those of the MuJoCo engine.
 
 from __future__ import annotations
 
-import mujoco
 import numpy as np
 import pytest
 
+from tests.fake_step_engine import FakeStep
+from whipple.compare.leaderboard import step_profile
 from whipple.linear.parameters import load
 from whipple.sim.engines import make_engine, record_run
 from whipple.sim.engines.multibody import StepEngine
 from whipple.sim.state import Perturbation
 
+#: the step of the runs (s); MuJoCo's engine runs the same MJCF profile at it
+STEP = 2e-4
 
-class _MujocoBehindTheBase(StepEngine):
-    name = "mujoco"
 
-    def __init__(self, p, profile="fast"):
-        from whipple.models.mjcf import build
+def _mujoco_behind_the_base(p):
+    """The tests' fake adapter (tests/fake_step_engine.py): MuJoCo behind the base."""
+    return FakeStep(p, STEP)
 
-        built = build(p, profile, warn=False)
-        super().__init__(p, built.model.opt.timestep)
-        self.m, self.d = built.model, mujoco.MjData(built.model)
-        self.act = mujoco.mj_name2id(self.m, mujoco.mjtObj.mjOBJ_ACTUATOR, "steer_torque")
 
-    def set_state(self, qpos, qvel):
-        self.d.qpos[:], self.d.qvel[:] = qpos, qvel
-        mujoco.mj_forward(self.m, self.d)
-
-    def step(self, steer_torque):
-        self.d.ctrl[self.act] = steer_torque
-        mujoco.mj_step(self.m, self.d)
-
-    def get_state(self):
-        return self.d.qpos.copy(), self.d.qvel.copy()
+def _mujoco_engine(p):
+    return make_engine("mujoco", p, profile=step_profile(STEP))
 
 
 @pytest.fixture(scope="module")
@@ -49,10 +39,10 @@ def bike():
 
 def test_base_reproduces_the_mujoco_engine(bike):
     """Kick 0.5 rad/s at 5 m/s for 1 s: roll and steer within 1e-6 rad of the MuJoCo engine
-    (measured 1.9e-8 and 6.5e-8 rad: the start's contact depth), every trace present."""
+    (measured 1.8e-8 and 1.7e-7 rad at 2e-4 s: the start's contact depth), every trace present."""
     kw = {"record_rate": 100.0}
-    a = _MujocoBehindTheBase(bike).run(5.0, 1.0, Perturbation.kick(0.5), **kw)
-    b = make_engine("mujoco", bike, profile="fast").run(5.0, 1.0, Perturbation.kick(0.5), **kw)
+    a = _mujoco_behind_the_base(bike).run(5.0, 1.0, Perturbation.kick(0.5), **kw)
+    b = _mujoco_engine(bike).run(5.0, 1.0, Perturbation.kick(0.5), **kw)
     assert a.status == "completed" and len(a.t) == len(b.t) == 101
     assert set(b.traces) <= set(a.traces)
     for name in ("roll", "steer"):
@@ -63,7 +53,7 @@ def test_base_reproduces_the_mujoco_engine(bike):
 def test_base_inputs_time_and_state_feedback(bike):
     """A constant torque, the same as a function of time, and a feedback input that
     returns the same constant give identical runs; the feedback sees the roll state."""
-    eng = _MujocoBehindTheBase(bike)
+    eng = _mujoco_behind_the_base(bike)
     seen = []
 
     class Feedback:
@@ -91,18 +81,19 @@ def test_base_runs_are_logged(bike, tmp_path):
     """record_run writes a StepEngine's run with the run metadata of log_metadata()."""
     from whipple.sim.mcaplog import read_log
 
-    eng = _MujocoBehindTheBase(bike)
+    eng = _mujoco_behind_the_base(bike)
     r = record_run(tmp_path / "b.mcap", eng, 5.0, 0.5, Perturbation.kick(0.5))
     log = read_log(tmp_path / "b.mcap")
     run = log.metadata["run"]
-    assert run["engine"] == "mujoco" and run["profile"]["timestep"] > 0
+    assert run["engine"] == eng.name == "fake" and run["profile"]["timestep"] == STEP
+    assert run["engine_version"] == "0-test"
     assert log.metadata["result"]["status"] == "completed"
     assert np.allclose(log.traces["roll"], r["roll"])
 
 
 def test_base_holds_the_input_between_control_updates_as_the_mujoco_engine(bike):
     """A 2 Hz sine of 0.5 N m updated at 50 Hz: the base's run is the MuJoCo engine's
-    (roll and steer within 1e-6 rad; measured 1e-8), and differs from the same input
+    (roll and steer within 1e-6 rad; measured 3e-15), and differs from the same input
     applied every step by more than 1e-4 rad (the hold matters)."""
     import math
 
@@ -110,11 +101,11 @@ def test_base_holds_the_input_between_control_updates_as_the_mujoco_engine(bike)
         return 0.5 * math.sin(4.0 * math.pi * t)
 
     kw = {"record_rate": 100.0, "steer_torque": sine}
-    a = _MujocoBehindTheBase(bike).run(5.0, 1.0, control_rate=50.0, **kw)
-    b = make_engine("mujoco", bike, profile="fast").run(5.0, 1.0, control_rate=50.0, **kw)
-    every = _MujocoBehindTheBase(bike).run(5.0, 1.0, **kw)
+    a = _mujoco_behind_the_base(bike).run(5.0, 1.0, control_rate=50.0, **kw)
+    b = _mujoco_engine(bike).run(5.0, 1.0, control_rate=50.0, **kw)
+    every = _mujoco_behind_the_base(bike).run(5.0, 1.0, **kw)
     for name in ("roll", "steer"):
         assert np.max(np.abs(a[name] - b[name])) < 1e-6
     assert np.max(np.abs(a["steer"] - every["steer"])) > 1e-4
     with pytest.raises(ValueError, match=r"^control_rate: must be positive"):
-        _MujocoBehindTheBase(bike).run(5.0, 0.1, control_rate=-1.0, **kw)
+        _mujoco_behind_the_base(bike).run(5.0, 0.1, control_rate=-1.0, **kw)
