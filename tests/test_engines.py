@@ -92,3 +92,18 @@ def test_cli_unknown_engine_exits_2(capsys, tmp_path):
     assert main(["simulate", "--engine", "nope", "--speed", "5", "--out",
                  str(tmp_path / "a.mcap")]) == 2  # fmt: skip
     assert "engine: must be one of" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("name", ["pybullet", "drake", "dart"])
+def test_registry_defaults_are_the_adapters_own(name):
+    """The registry lists each StepEngine adapter's settings without importing it; they
+    must be its constructor's defaults, every one (no setting listed that it lacks)."""
+    import inspect
+
+    from whipple.sim.engines import REGISTRY, engine_class, installed
+
+    if not installed(name):
+        pytest.skip(f"{name} is not installed")
+    params = inspect.signature(engine_class(name)).parameters
+    defaults = {k: v.default for k, v in params.items() if k not in ("p", "mjcf")}
+    assert REGISTRY[name].defaults == defaults
