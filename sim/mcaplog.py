@@ -66,6 +66,7 @@ from .live import LiveServer
 from .live import current as current_live
 from .mcapstream import MAGIC, BlockWriter
 from .rollout import TRACE_UNITS, Rollout, Simulator
+from .signals import deferred_signals, run_status
 from .state import Perturbation
 from .theory import MODE_NAMES, linear_eigenvalues
 
@@ -214,6 +215,15 @@ class LogWriter:
         except OSError as exc:
             raise _named(exc, self.path) from None
         self._file = _NamedFile(raw, self.path)
+        try:
+            with deferred_signals():  # a Ctrl-C here would leave a log that no one closes
+                self._start(metadata, live)
+        except BaseException as exc:  # closed with the status, as record() closes a run's
+            self._abandon(exc)
+            raise
+
+    def _start(self, metadata: dict, live: LiveServer | None) -> None:
+        """Write the header, the run's metadata, the schemas and channels, the bodies."""
         self._writer = BlockWriter(self._file, library="whipple-rig")
         self._live = live if live is not None else current_live()
         if self._live is not None:
@@ -243,6 +253,20 @@ class LogWriter:
             start = self.start_time_ns
             self._write_scene(fx.BODIES_TOPIC, [start], [fx.scene_bodies(self._geometry, start)])
         self._file.flush()
+
+    def _abandon(self, exc: BaseException) -> None:
+        """Close a log whose writer did not open it fully, with ``exc``'s status.
+
+        Where writing fails again (a full disk) the file is closed as it is: a log
+        without its closing magic, never renamed from ``NAME.partial``.
+        """
+        try:
+            if hasattr(self, "_writer"):
+                self.close({"status": run_status(exc), "error": f"{type(exc).__name__}: {exc}"})
+        except Exception:
+            pass  # the original error is the one to report
+        finally:
+            self._file.close()
 
     def _stamps(self, t) -> np.ndarray:
         sim_ns = np.rint(np.asarray(t, dtype=float) * 1e9).astype(np.int64)
@@ -274,7 +298,8 @@ class LogWriter:
             "capsize": float(lam[2].real),
             "castor": float(lam[3].real),
         }
-        self._writer.write_block(self._eigen, self._stamps([0.0]), [json.dumps(msg).encode()])
+        with deferred_signals():
+            self._writer.write_block(self._eigen, self._stamps([0.0]), [json.dumps(msg).encode()])
 
     def write_block(self, traces: dict[str, np.ndarray]) -> None:
         """Write one block of traces (``/sim/state``, ``/tf``, the scene), and flush.
@@ -292,13 +317,14 @@ class LogWriter:
         payloads = [(template % row).encode() for row in zip(*cols, strict=True)]
         if not payloads:
             return
-        self._writer.write_block(self._state, stamps, payloads, self._seq)
-        if self._geometry is not None:
-            self._write_foxglove(traces, stamps)
-        self._seq += len(payloads)
-        self._blocks += 1
-        if self._live is not None:
-            self._live.flush()
+        with deferred_signals():  # the block's chunks whole, or not begun
+            self._writer.write_block(self._state, stamps, payloads, self._seq)
+            if self._geometry is not None:
+                self._write_foxglove(traces, stamps)
+            self._seq += len(payloads)
+            self._blocks += 1
+            if self._live is not None:
+                self._live.flush()
 
     def _write_foxglove(self, traces: dict[str, np.ndarray], stamps: np.ndarray) -> None:
         g = self._geometry
@@ -335,14 +361,15 @@ class LogWriter:
             What the run ended with (status, fall time, ...); values that are not
             strings are stored as JSON.
         """
-        try:
-            if self._live is not None:
-                self._live.flush()
-            if result is not None:
-                self._writer.add_metadata("result", _stringify(result))
-            self._writer.finish()
-        finally:
-            self._file.close()
+        with deferred_signals():
+            try:
+                if self._live is not None:
+                    self._live.flush()
+                if result is not None:
+                    self._writer.add_metadata("result", _stringify(result))
+                self._writer.finish()
+            finally:
+                self._file.close()
 
 
 class _LiveTee:
@@ -511,16 +538,8 @@ def record(
             speed, duration, pert, on_block=block, block_duration=block_duration, **run_kwargs
         )
     except BaseException as exc:
-        from .signals import Terminated
-
-        if isinstance(exc, Terminated):
-            status = "terminated"
-        elif isinstance(exc, KeyboardInterrupt):
-            status = "interrupted"
-        else:
-            status = "error"
         try:
-            writer.close({"status": status, "error": f"{type(exc).__name__}: {exc}"})
+            writer.close({"status": run_status(exc), "error": f"{type(exc).__name__}: {exc}"})
         except OSError:
             pass  # the original error (e.g. a full disk) is the one to report
         raise

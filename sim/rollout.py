@@ -50,6 +50,7 @@ from whipple.models.profiles import Profile, get_profile
 
 from .inputs import describe_input, needs_state, sample_input, sample_state_input, steer_input
 from .kinematics import Geometry, contact_points, lean_steer_state, observe
+from .signals import deferred_signals
 from .state import Perturbation, initial_state
 
 __all__ = [
@@ -657,9 +658,10 @@ class Simulator:
             steps = np.arange(step, step + c)
             control = None
             if feedback:
-                c = self._advance_feedback(
-                    steer_torque, n_ctl, step, c, ctl_buf, buf, state0, warm, sin_fall, q_off
-                )
+                with deferred_signals():  # MuJoCo's bindings call Python: not cut in there
+                    c = self._advance_feedback(
+                        steer_torque, n_ctl, step, c, ctl_buf, buf, state0, warm, sin_fall, q_off
+                    )
                 u = ctl_buf[0, :c, act]
                 impulse += float(u.sum()) * dt
                 # the torque acting during the step that starts at each record
@@ -676,7 +678,8 @@ class Simulator:
                     ctl_buf[0, :c, act] = u
                     control = ctl_buf[:, :c]
                 out = buf[:, :c]
-                self._advance(control, out, state0, warm)
+                with deferred_signals():  # Ctrl-C waits for the chunk's end (ms)
+                    self._advance(control, out, state0, warm)
             self._check()
             states = out[0]
             if not np.isfinite(states).all():

@@ -397,16 +397,23 @@ def _start_simulate(
 @pytest.mark.parametrize(
     ("sig", "status"), [(signal.SIGTERM, "terminated"), (signal.SIGINT, "interrupted")]
 )
-def test_signal_closes_the_log_with_a_status(tmp_path, sig, status) -> None:
-    proc, path = _start_simulate(tmp_path)
+@pytest.mark.parametrize("size", [20_000, 300_000], ids=["as-the-log-opens", "mid-run"])
+def test_signal_closes_the_log_with_a_status(tmp_path, sig, status, size) -> None:
+    # 20 kB: the log's header, schemas and bodies are being written (25 kB); the signal
+    # then arrives in LogWriter's constructor or the first MuJoCo chunk, where 9 of 80
+    # tries under load once left NAME.partial or exit 70 (tests/test_signals.py).
+    proc, path = _start_simulate(tmp_path, size=size)
     proc.send_signal(sig)
     _, err = _communicate(proc, HANG_GUARD_S)
     expected = 143 if sig == signal.SIGTERM else 130  # 128 + signal number, as the shell
     assert proc.returncode == expected, (proc.returncode, err)
+    assert path.exists(), (sorted(q.name for q in tmp_path.iterdir()), err.decode())
     log = read_log(path)
     assert log.verified and not log.complete
     assert log.metadata["result"]["status"] == status
     assert "INTERRUPTED" in describe_log(path)[0]  # info does not call it complete
+    if size > 100_000:
+        assert log.t.size > 100  # the records written before the signal are kept
 
 
 def test_interrupt_does_not_wait_for_a_long_step(bench) -> None:

@@ -30,6 +30,7 @@ from whipple.errors import InputError
 from whipple.linear.parameters import ParameterSet
 from whipple.models.profiles import Profile
 
+from ..signals import run_status
 from ..state import Perturbation
 
 __all__ = [
@@ -470,9 +471,8 @@ def record_run(
         _write_blocks(writer, r.traces, block_duration, on_block)
     except BaseException as exc:
         if not closed:
-            status = "interrupted" if isinstance(exc, KeyboardInterrupt) else "error"
             try:
-                writer.close({"status": status, "error": f"{type(exc).__name__}: {exc}"})
+                writer.close({"status": run_status(exc), "error": f"{type(exc).__name__}: {exc}"})
             except OSError:
                 pass
         raise
