@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import functools
 import json
+import os
+import signal
 import subprocess
 import sys
 
@@ -142,6 +144,78 @@ def test_ctrl_c_while_the_command_module_loads_is_one_line(module):
         timeout=HANG_GUARD_S,
     )
     assert (proc.returncode, proc.stderr) == (130, "whipple: interrupted\n")
+
+
+_INTERRUPT_IN_EXEC = """
+import builtins, os, signal
+real = builtins.__import__
+def hook(name, *args, **kwargs):
+    if name == "whipple.sim.mcaplog":
+        builtins.__import__ = real
+        # as SciPy's imports do (scipy._lib.array_api_compat): code run by exec of a
+        # string, and Ctrl-C arrives within it
+        exec("os.kill(os.getpid(), signal.SIGINT)\\nfor _ in range(10**8): pass",
+             {"os": os, "signal": signal})
+    return real(name, *args, **kwargs)
+builtins.__import__ = hook
+"""
+
+
+def test_ctrl_c_within_exec_of_a_string_still_exits_130(tmp_path):
+    # CPython marks a KeyboardInterrupt that leaves exec(str) as unhandled and ended
+    # ``python -m whipple`` by SIGINT (-2) after main() printed its line and returned 130.
+    (tmp_path / "sitecustomize.py").write_text(_INTERRUPT_IN_EXEC)
+    env = {**os.environ, "PYTHONPATH": str(tmp_path), "OPENBLAS_NUM_THREADS": "1"}
+    out = tmp_path / "never.mcap"
+    argv = [sys.executable, "-m", "whipple", "simulate", "--speed", "5", "--duration", "1",
+            "--out", str(out)]  # fmt: skip
+    proc = subprocess.run(
+        argv,
+        capture_output=True,
+        text=True,
+        timeout=HANG_GUARD_S,
+        env=env,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
+    assert (proc.returncode, proc.stderr) == (130, "whipple: interrupted\n")
+    assert not out.exists()
+
+
+_INTERRUPT_IN_MUJOCO = """
+import os, signal, sys, time
+class Swallow:
+    def find_spec(self, name, path=None, target=None):
+        if name.startswith("mujoco."):
+            sys.meta_path.remove(self)
+            try:  # a bare except in a dependency's import, as pyGLFW's
+                os.kill(os.getpid(), signal.SIGINT)
+                time.sleep(0.2)
+            except:  # noqa: E722
+                pass
+        return None
+sys.meta_path.insert(0, Swallow())
+"""
+
+
+def test_ctrl_c_during_mujocos_import_is_not_swallowed(tmp_path):
+    # MuJoCo's import runs pyGLFW's ``try: import glfw_preview`` / ``except: pass``; a
+    # Ctrl-C there was lost and the run went on to its end (exit 0). It now waits for
+    # the import's end.
+    (tmp_path / "sitecustomize.py").write_text(_INTERRUPT_IN_MUJOCO)
+    env = {**os.environ, "PYTHONPATH": str(tmp_path), "OPENBLAS_NUM_THREADS": "1"}
+    out = tmp_path / "never.mcap"
+    argv = [sys.executable, "-m", "whipple", "simulate", "--speed", "5", "--duration", "2",
+            "--out", str(out)]  # fmt: skip
+    proc = subprocess.run(
+        argv,
+        capture_output=True,
+        text=True,
+        timeout=HANG_GUARD_S,
+        env=env,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
+    assert (proc.returncode, proc.stderr) == (130, "whipple: interrupted\n")
+    assert not out.exists()
 
 
 def test_the_console_script_is_the_interruptible_entry():

@@ -20,6 +20,9 @@ def run() -> int:
     try:
         from whipple.cli import main
     except KeyboardInterrupt:  # before whipple.cli.main can catch it
+        from whipple.errors import forget_unhandled_interrupt
+
+        forget_unhandled_interrupt()
         print("whipple: interrupted", file=sys.stderr)
         return 130
     return main()

@@ -36,7 +36,7 @@ two families.
 
 from __future__ import annotations
 
-__all__ = ["InputError", "RunError", "WhippleError"]
+__all__ = ["InputError", "RunError", "WhippleError", "forget_unhandled_interrupt"]
 
 
 class WhippleError(Exception):
@@ -53,3 +53,16 @@ class InputError(WhippleError, ValueError):
 
 class RunError(WhippleError, RuntimeError):
     """A failure while running on valid input; the message says what failed and where."""
+
+
+def forget_unhandled_interrupt() -> None:
+    """Let ``python -m whipple`` end with the status it returns after a Ctrl-C (130).
+
+    CPython marks a ``KeyboardInterrupt`` that leaves code run by ``exec`` of a string
+    as unhandled, even where a caller handles it, and then ends ``python -m`` by SIGINT
+    (status -2) instead of the status returned. SciPy's imports run such code
+    (``scipy._lib.array_api_compat``): a Ctrl-C during them ended ``whipple simulate``
+    with -2 after it printed ``whipple: interrupted``. Each ``exec`` of a string clears
+    the mark as it starts; this is one, run once the interruption is handled.
+    """
+    exec("pass")  # a constant string: clears the mark, runs nothing

@@ -92,7 +92,7 @@ from whipple.cli.common import (
     warn_line,
     write_text,
 )
-from whipple.errors import InputError, RunError
+from whipple.errors import InputError, RunError, forget_unhandled_interrupt
 from whipple.pictures.save import save_figure
 
 if TYPE_CHECKING:
@@ -644,8 +644,14 @@ def _check_mujoco(command: str) -> None:
     """Refuse a MuJoCo command where MuJoCo cannot be imported, saying why."""
     if command not in _MUJOCO_COMMANDS:
         return
+    from whipple.sim.signals import deferred_signals
+
     try:
-        import mujoco  # noqa: F401
+        # Ctrl-C waits for the end of MuJoCo's import (0.2 s): within it, pyGLFW's
+        # ``try: import glfw_preview`` / bare ``except:`` swallowed the KeyboardInterrupt
+        # and the run went on to its end (1 of 120 tries under load).
+        with deferred_signals():
+            import mujoco  # noqa: F401
     except Exception as exc:
         _reraise_interrupt(exc)
         why = " ".join(f"{type(exc).__name__}: {exc}".split())
@@ -731,6 +737,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt as exc:  # at any moment, imports included
         from whipple.sim.signals import EXIT_TERMINATED, Terminated
 
+        forget_unhandled_interrupt()
         if isinstance(exc, Terminated):  # SIGTERM, turned into an interruption by sim.signals
             print("whipple: terminated", file=sys.stderr)
             return EXIT_TERMINATED
