@@ -161,14 +161,13 @@ builtins.__import__ = hook
 """
 
 
-def test_ctrl_c_within_exec_of_a_string_still_exits_130(tmp_path):
-    # CPython marks a KeyboardInterrupt that leaves exec(str) as unhandled and ended
-    # ``python -m whipple`` by SIGINT (-2) after main() printed its line and returned 130.
-    (tmp_path / "sitecustomize.py").write_text(_INTERRUPT_IN_EXEC)
+def _simulate_interrupted(tmp_path, sitecustomize: str, duration: str) -> None:
+    """``python -m whipple simulate`` with ``sitecustomize`` sending Ctrl-C: 130, one line."""
+    (tmp_path / "sitecustomize.py").write_text(sitecustomize)
     env = {**os.environ, "PYTHONPATH": str(tmp_path), "OPENBLAS_NUM_THREADS": "1"}
     out = tmp_path / "never.mcap"
-    argv = [sys.executable, "-m", "whipple", "simulate", "--speed", "5", "--duration", "1",
-            "--out", str(out)]  # fmt: skip
+    argv = [sys.executable, "-m", "whipple", "simulate", "--speed", "5", "--duration",
+            duration, "--out", str(out)]  # fmt: skip
     proc = subprocess.run(
         argv,
         capture_output=True,
@@ -179,6 +178,12 @@ def test_ctrl_c_within_exec_of_a_string_still_exits_130(tmp_path):
     )
     assert (proc.returncode, proc.stderr) == (130, "whipple: interrupted\n")
     assert not out.exists()
+
+
+def test_ctrl_c_within_exec_of_a_string_still_exits_130(tmp_path):
+    # CPython marks a KeyboardInterrupt that leaves exec(str) as unhandled and ended
+    # ``python -m whipple`` by SIGINT (-2) after main() printed its line and returned 130.
+    _simulate_interrupted(tmp_path, _INTERRUPT_IN_EXEC, "1")
 
 
 _INTERRUPT_IN_MUJOCO = """
@@ -201,21 +206,7 @@ def test_ctrl_c_during_mujocos_import_is_not_swallowed(tmp_path):
     # MuJoCo's import runs pyGLFW's ``try: import glfw_preview`` / ``except: pass``; a
     # Ctrl-C there was lost and the run went on to its end (exit 0). It now waits for
     # the import's end.
-    (tmp_path / "sitecustomize.py").write_text(_INTERRUPT_IN_MUJOCO)
-    env = {**os.environ, "PYTHONPATH": str(tmp_path), "OPENBLAS_NUM_THREADS": "1"}
-    out = tmp_path / "never.mcap"
-    argv = [sys.executable, "-m", "whipple", "simulate", "--speed", "5", "--duration", "2",
-            "--out", str(out)]  # fmt: skip
-    proc = subprocess.run(
-        argv,
-        capture_output=True,
-        text=True,
-        timeout=HANG_GUARD_S,
-        env=env,
-        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
-    )
-    assert (proc.returncode, proc.stderr) == (130, "whipple: interrupted\n")
-    assert not out.exists()
+    _simulate_interrupted(tmp_path, _INTERRUPT_IN_MUJOCO, "2")
 
 
 def test_the_console_script_is_the_interruptible_entry():
