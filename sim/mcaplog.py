@@ -262,11 +262,28 @@ class LogWriter:
         """
         try:
             if hasattr(self, "_writer"):
-                self.close({"status": run_status(exc), "error": f"{type(exc).__name__}: {exc}"})
+                self.close_stopped(exc)
         except Exception:
             pass  # the original error is the one to report
         finally:
             self._file.close()
+
+    def close_stopped(self, exc: BaseException) -> None:
+        """Close the log of a run that ``exc`` stopped, with its status and the error.
+
+        ``result.status`` is :func:`sim.signals.run_status` of ``exc`` (``interrupted``,
+        ``terminated``, ``error``). A write that fails again (``OSError``: a full disk)
+        is not raised: the original error is the one to report.
+
+        Parameters
+        ----------
+        exc : BaseException
+            What stopped the run.
+        """
+        try:
+            self.close({"status": run_status(exc), "error": f"{type(exc).__name__}: {exc}"})
+        except OSError:
+            pass
 
     def _stamps(self, t) -> np.ndarray:
         sim_ns = np.rint(np.asarray(t, dtype=float) * 1e9).astype(np.int64)
@@ -538,10 +555,7 @@ def record(
             speed, duration, pert, on_block=block, block_duration=block_duration, **run_kwargs
         )
     except BaseException as exc:
-        try:
-            writer.close({"status": run_status(exc), "error": f"{type(exc).__name__}: {exc}"})
-        except OSError:
-            pass  # the original error (e.g. a full disk) is the one to report
+        writer.close_stopped(exc)
         raise
     writer.close(
         {

@@ -121,16 +121,16 @@ class _Deferred:
     def __enter__(self) -> None:
         global _depth
         self._saved = None
-        if not _main_thread():
+        self._counted = _main_thread()
+        if not self._counted:
             return
         if _depth == 0 and signal.getsignal(signal.SIGINT) is signal.default_int_handler:
             self._saved = signal.signal(signal.SIGINT, _handle)
         _depth += 1
-        self._counted = True
 
     def __exit__(self, *exc) -> None:
         global _depth, _pending
-        if not getattr(self, "_counted", False):
+        if not self._counted:
             return
         _depth -= 1
         if self._saved is not None:

@@ -30,7 +30,6 @@ from whipple.errors import InputError
 from whipple.linear.parameters import ParameterSet
 from whipple.models.profiles import Profile
 
-from ..signals import run_status
 from ..state import Perturbation
 
 __all__ = [
@@ -471,10 +470,7 @@ def record_run(
         _write_blocks(writer, r.traces, block_duration, on_block)
     except BaseException as exc:
         if not closed:
-            try:
-                writer.close({"status": run_status(exc), "error": f"{type(exc).__name__}: {exc}"})
-            except OSError:
-                pass
+            writer.close_stopped(exc)
         raise
     tr = r.traces
     checks = {
